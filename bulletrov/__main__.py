@@ -1,0 +1,7 @@
+"""``python -m bulletrov`` = the ``bulletrov`` command."""
+
+import sys
+
+from bulletrov.cli import main
+
+sys.exit(main())

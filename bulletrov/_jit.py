@@ -1,0 +1,52 @@
+"""Compilation of the per-step numerical kernels.
+
+The physics step runs millions of times, and NumPy on 6-vectors costs about a microsecond per
+operation; the kernels of ``frames``, ``hydro``, ``thrusters`` and the engines are therefore compiled with
+numba and cached on disk. numba's cache does not notice when a kernel's callee in another module
+changes, so the cache folder is keyed by a hash of bulletrov's sources: a changed source never runs
+stale machine code. ``NUMBA_CACHE_DIR`` still takes precedence. Set ``BULLETROV_NO_JIT=1`` to run the
+kernels as plain Python (debugging, coverage); results are the same.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+from typing import Any, Callable, TypeVar
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+_DISABLED = os.environ.get("BULLETROV_NO_JIT", "") not in ("", "0")
+JIT_ENABLED = not _DISABLED
+
+
+def _source_hash() -> str:
+    h = hashlib.sha1()
+    root = Path(__file__).resolve().parent
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return str(base / "bulletrov" / "numba" / _source_hash())
+
+
+if _DISABLED:
+
+    def kernel(func: F) -> F:
+        """Return ``func`` unchanged (JIT disabled)."""
+        return func
+
+else:
+    import numba
+
+    if not os.environ.get("NUMBA_CACHE_DIR"):
+        numba.config.CACHE_DIR = _cache_dir()
+
+    def kernel(func: F) -> F:
+        """Compile ``func`` in nopython mode, cached on disk, without fast-math (results stay IEEE)."""
+        return numba.njit(cache=True, fastmath=False, nogil=True)(func)  # type: ignore[return-value]

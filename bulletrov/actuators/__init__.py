@@ -1,0 +1,1 @@
+"""Actuators: compute a body wrench each physics step (MORSE's FluidForces / ThrustForces)."""

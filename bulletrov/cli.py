@@ -1,0 +1,177 @@
+"""The ``bulletrov`` command: run, compare, bench.
+
+Exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); 1 a bug or a failed run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import yaml
+
+from bulletrov.config import Scenario, load_scenario
+from bulletrov.errors import ConfigError
+
+EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("scenario", help="scenario file, or the name of a shipped scenario")
+        p.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
+        p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a scenario key by dotted path with a YAML value (repeatable)")
+        p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+        p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    run = sub.add_parser("run", help="run a scenario headless")
+    common(run)
+    run.add_argument("--engine", choices=["bullet", "reference"], default=None)
+    run.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
+    run.add_argument("--gui", action="store_true", help="PyBullet GUI (needs a display)")
+
+    cmp_ = sub.add_parser("compare", help="run both engines on a scenario and compare them")
+    common(cmp_)
+
+    bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
+    bench.add_argument("--steps", type=int, default=20000, help="physics steps per timed run")
+    bench.add_argument("--repeats", type=int, default=5, help="timed runs per configuration (median)")
+    bench.add_argument("--long", action="store_true", help="also a one-hour simulated run (slowdown check)")
+    return ap
+
+
+def _out_dir(args: argparse.Namespace, scenario: Scenario) -> Path:
+    if args.out is not None:
+        return Path(args.out)
+    stem = scenario.file.stem if scenario.file else "scenario"
+    return Path("runs") / stem
+
+
+def _write_run(out: Path, scenario: Scenario, result, plots: bool) -> None:  # type: ignore[no-untyped-def]
+    from bulletrov.recording.timeseries import write_timeseries
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_timeseries(result, out / "timeseries.csv")
+    summary = {
+        "scenario": scenario.label,
+        "engine": result.engine,
+        "vehicle": scenario.vehicle.name,
+        "status": "error" if result.error else "ok",
+        "error": result.error,
+        "steps": result.steps,
+        "dt": result.dt,
+        "simulated_time": result.simulated_time,
+        "wall_time": result.wall_time,
+        "real_time_factor": result.real_time_factor if math.isfinite(result.real_time_factor) else None,
+        "steps_per_second": result.steps / result.wall_time if result.wall_time > 0 else None,
+        "rows": int(result.data.shape[0]),
+        "final_state": result.final_state() if result.data.shape[0] else None,
+    }
+    if result.max_lag is not None:
+        summary["realtime"] = {"max_lag": result.max_lag}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "scenario.resolved.yaml").write_text(yaml.safe_dump(scenario.resolved(), sort_keys=False))
+    if plots and result.data.shape[0] > 1:
+        from bulletrov.recording.plots import plot_run
+
+        plot_run(result, out / "plot.png", title=f"{scenario.label} ({result.engine})")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from bulletrov.simulation import Simulation
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    out = _out_dir(args, scenario)
+    with Simulation(scenario, engine=args.engine, gui=args.gui) as sim:
+        result = sim.run(progress=not args.no_progress, realtime=args.realtime)
+    _write_run(out, scenario, result, plots=scenario.config.output.plots and not args.no_plots)
+    if result.error:
+        print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
+        return EXIT_BUG
+    msg = (f"{result.engine}: {result.steps} steps, {result.simulated_time:g} s simulated in "
+           f"{result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time) -> {out}")
+    if result.max_lag is not None:
+        msg += f"; largest lag behind the wall clock {result.max_lag * 1e3:.2f} ms"
+    print(msg)
+    return EXIT_OK
+
+
+STATE_NAMES = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
+
+
+def compare_results(a, b) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  # type: ignore[no-untyped-def]
+    """(times, differences a - b per state (angles wrapped), largest |difference| per state)."""
+    rows = min(a.data.shape[0], b.data.shape[0])
+    sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
+    sb = np.column_stack([b.data[:rows, 0:3], b.euler()[:rows], b.data[:rows, 7:13]])
+    diff = sa - sb
+    diff[:, 3:6] = (diff[:, 3:6] + np.pi) % (2 * np.pi) - np.pi
+    worst = {n: float(np.max(np.abs(diff[:, i]))) for i, n in enumerate(STATE_NAMES)}
+    return a.times[:rows], diff, worst
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from bulletrov.simulation import Simulation
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    out = _out_dir(args, scenario)
+    results = {}
+    for name in ("bullet", "reference"):
+        with Simulation(scenario, engine=name) as sim:
+            results[name] = sim.run(progress=not args.no_progress)
+    plots = scenario.config.output.plots and not args.no_plots
+    for name, r in results.items():
+        _write_run(out / name, scenario, r, plots=False)
+    a, b = results["bullet"], results["reference"]
+    t, diff, worst = compare_results(a, b)
+    header = "t," + ",".join(f"d_{n}" for n in STATE_NAMES)
+    np.savetxt(out / "compare.csv", np.column_stack([t, diff]), fmt="%.10g", delimiter=",", header=header,
+               comments="")
+    (out / "compare.json").write_text(json.dumps({"largest_error_bullet_minus_reference": worst}, indent=2) + "\n")
+    if plots:
+        from bulletrov.recording.plots import plot_compare
+
+        plot_compare(a, b, out / "compare.png", title=f"{scenario.label}: bullet (solid) vs reference (dashed)")
+    print(f"largest |bullet - reference| over {t[-1] if len(t) else 0:g} s -> {out}")
+    for n in STATE_NAMES:
+        unit = "deg" if n in ("roll", "pitch", "yaw") else ("m" if n in ("north", "east", "down") else
+                                                            ("m/s" if n in "uvw" else "rad/s"))
+        v = math.degrees(worst[n]) if unit == "deg" else worst[n]
+        print(f"  {n:>6}: {v:.3e} {unit}")
+    bad = [r.error for r in results.values() if r.error]
+    if bad:
+        print(f"bulletrov: run stopped: {bad[0]}", file=sys.stderr)
+        return EXIT_BUG
+    return EXIT_OK
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from bulletrov.bench import run_benchmark
+
+    run_benchmark(steps=args.steps, repeats=args.repeats, long_run=args.long)
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"run": cmd_run, "compare": cmd_compare, "bench": cmd_bench}[args.command](args)
+    except ConfigError as e:
+        print(f"bulletrov: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("bulletrov: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,521 @@
+"""Typed, strictly validated models of vehicle, world and scenario files.
+
+Every problem with an input file becomes a :class:`~bulletrov.errors.ConfigError` naming the file and
+the dotted key (``scenarios/x.yaml: initial.position_ned: expected 3 numbers, got 2``). Unknown keys
+are errors. Relative paths resolve against the folder of the file that names them.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+
+from bulletrov.errors import ConfigError
+from bulletrov.resources import data_dir
+
+# --------------------------------------------------------------------------------------------------
+# Field types with clear messages
+
+
+def _number(x: Any) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise ValueError(f"expected a number, got {x!r}")
+    if not math.isfinite(float(x)):
+        raise ValueError(f"expected a finite number, got {x!r}")
+    return float(x)
+
+
+def _vector(n: int | None) -> Any:
+    def check(x: Any) -> list[float]:
+        if not isinstance(x, (list, tuple)):
+            raise ValueError(f"expected a list of {n if n else 'some'} numbers, got {x!r}")
+        if n is not None and len(x) != n:
+            raise ValueError(f"expected {n} numbers, got {len(x)}")
+        return [_number(v) for v in x]
+
+    return BeforeValidator(check)
+
+
+def _matrix(rows: int, cols: int | None) -> Any:
+    def check(x: Any) -> list[list[float]]:
+        what = f"a {rows}x{cols if cols else 'N'} matrix (list of {rows} rows)"
+        if not isinstance(x, (list, tuple)) or len(x) != rows:
+            raise ValueError(f"expected {what}")
+        out = []
+        for row in x:
+            if not isinstance(row, (list, tuple)):
+                raise ValueError(f"expected {what}")
+            out.append([_number(v) for v in row])
+        widths = {len(r) for r in out}
+        if len(widths) != 1 or (cols is not None and widths != {cols}) or widths == {0}:
+            raise ValueError(f"expected {what}, got rows of lengths {sorted(widths)}")
+        return out
+
+    return BeforeValidator(check)
+
+
+def _diag_or_matrix6(x: Any) -> list[list[float]]:
+    """A 6-list (the diagonal) or a 6x6 matrix, returned as a 6x6 matrix."""
+    if isinstance(x, (list, tuple)) and len(x) == 6 and all(not isinstance(v, (list, tuple)) for v in x):
+        d = [_number(v) for v in x]
+        return [[d[i] if i == j else 0.0 for j in range(6)] for i in range(6)]
+    if isinstance(x, (list, tuple)) and len(x) == 6 and all(isinstance(r, (list, tuple)) and len(r) == 6 for r in x):
+        return [[_number(v) for v in r] for r in x]
+    raise ValueError("expected 6 numbers (the diagonal) or a 6x6 matrix")
+
+
+def _scalar_or_vector(x: Any) -> float | list[float]:
+    if isinstance(x, (list, tuple)):
+        return [_number(v) for v in x]
+    return _number(x)
+
+
+Number = Annotated[float, BeforeValidator(_number)]
+Vec3 = Annotated[list[float], _vector(3)]
+Vec6 = Annotated[list[float], _vector(6)]
+VecN = Annotated[list[float], _vector(None)]
+Mat3 = Annotated[list[list[float]], _matrix(3, 3)]
+Mat6 = Annotated[list[list[float]], BeforeValidator(_diag_or_matrix6)]
+Mat6xN = Annotated[list[list[float]], _matrix(6, None)]
+ScalarOrVec = Annotated[Union[float, list[float]], BeforeValidator(_scalar_or_vector)]
+Cubic = Annotated[list[float], _vector(4)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=False, validate_default=True)
+
+
+def _positive_definite(m: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(0.5 * (m + m.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+# --------------------------------------------------------------------------------------------------
+# Vehicle file
+
+
+class ThrustersConfig(_Strict):
+    """``thrusters:`` of a vehicle file. N thrusters = number of allocation columns."""
+
+    diameter: ScalarOrVec = Field(description="propeller diameter(s) [m]")
+    kt_forward: Cubic = Field(description="K_T(J) cubic for n > 0, highest power first")
+    kt_reverse: Cubic = Field(description="K_T(J) cubic for n < 0, highest power first")
+    advance_velocity: Literal["surge", "axial", "none"] = "surge"
+    max_rpm: ScalarOrVec = Field(description="RPM saturation (one or per thruster)")
+    allocation: Mat6xN = Field(description="6xN thrust allocation matrix T, tau = T f")
+    loss_forward: VecN = Field(description="thrust-loss factor per thruster for n > 0")
+    loss_reverse: VecN = Field(description="thrust-loss factor per thruster for n < 0")
+
+    @property
+    def count(self) -> int:
+        return len(self.allocation[0])
+
+    @model_validator(mode="after")
+    def _check_sizes(self) -> "ThrustersConfig":
+        n = self.count
+        for key in ("loss_forward", "loss_reverse"):
+            if len(getattr(self, key)) != n:
+                raise _KeyError(key, f"{len(getattr(self, key))} values for {n} thrusters (allocation has {n} columns)")
+        for key in ("diameter", "max_rpm"):
+            val = getattr(self, key)
+            vals = val if isinstance(val, list) else [val]
+            if isinstance(val, list) and len(val) != n:
+                raise _KeyError(key, f"{len(val)} values for {n} thrusters (allocation has {n} columns)")
+            if any(v <= 0 for v in vals):
+                raise _KeyError(key, "must be positive")
+        return self
+
+    def per_thruster(self, key: str) -> np.ndarray:
+        """A scalar-or-list key as an (N,) array."""
+        val = getattr(self, key)
+        return np.array(val if isinstance(val, list) else [val] * self.count, dtype=float)
+
+
+class VehicleConfig(_Strict):
+    """A vehicle file (SI units, body FRD at the CO)."""
+
+    name: str
+    base: str | None = None
+    urdf: str = Field(description="URDF file (geometry; its inertial is generated from this file)")
+    mass: Number
+    inertia_co: Mat3 = Field(description="inertia about the CO [kg m^2], body FRD")
+    cog: Vec3
+    cob: Vec3
+    buoyancy: Number | None = None
+    volume: Number | None = None
+    added_mass: Mat6
+    linear_damping: Mat6
+    quadratic_damping: Mat6
+    thrusters: ThrustersConfig
+
+    @model_validator(mode="after")
+    def _check_physics(self) -> "VehicleConfig":
+        if self.mass <= 0:
+            raise _KeyError("mass", f"must be positive, got {self.mass}")
+        if (self.buoyancy is None) == (self.volume is None):
+            raise _KeyError("buoyancy", "give exactly one of 'buoyancy' (N) or 'volume' (m^3)")
+        for key in ("buoyancy", "volume"):
+            v = getattr(self, key)
+            if v is not None and v < 0:
+                raise _KeyError(key, f"must not be negative, got {v}")
+        i_co = np.array(self.inertia_co)
+        if not np.allclose(i_co, i_co.T, atol=1e-9 * max(1.0, np.abs(i_co).max())):
+            raise _KeyError("inertia_co", "must be symmetric")
+        r = np.array(self.cog)
+        i_cg = i_co - self.mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+        if not _positive_definite(i_cg):
+            raise _KeyError("inertia_co", "is not a physical inertia: the inertia about the COG "
+                            "(parallel-axis theorem with mass and cog) is not positive definite")
+        m_a = np.array(self.added_mass)
+        if not np.allclose(m_a, m_a.T, atol=1e-9 * max(1.0, np.abs(m_a).max())):
+            raise _KeyError("added_mass", "must be symmetric")
+        from bulletrov.hydro import rigid_body_mass
+
+        if not _positive_definite(rigid_body_mass(self.mass, r, i_co) + m_a):
+            raise _KeyError("added_mass", "M_RB + M_A is not positive definite")
+        return self
+
+
+class _KeyError(ValueError):
+    """Raised inside validators to point at a specific key of the model being validated."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+        self.message = message
+
+
+# --------------------------------------------------------------------------------------------------
+# World file
+
+
+class WorldConfig(_Strict):
+    """A world file. ``open_water`` has nothing in it; seabeds and obstacles come with the world issue."""
+
+    name: str
+    description: str = ""
+
+
+# --------------------------------------------------------------------------------------------------
+# Scenario file
+
+
+class EnvironmentConfig(_Strict):
+    water_density: Number = 1025.0
+    gravity: Number = 9.81
+    current_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    @model_validator(mode="after")
+    def _check(self) -> "EnvironmentConfig":
+        if self.water_density <= 0:
+            raise _KeyError("water_density", "must be positive")
+        if self.gravity < 0:
+            raise _KeyError("gravity", "must not be negative")
+        return self
+
+
+class InitialConfig(_Strict):
+    position_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 5.0])
+    euler_deg: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    velocity_body: Vec6 = Field(default_factory=lambda: [0.0] * 6)
+
+
+class SimulationConfig(_Strict):
+    dt: Number = 0.01
+    duration: Number = 30.0
+    seed: int = 0
+    integrator: Literal["euler", "rk4"] = Field("euler", description="reference engine only")
+
+    @model_validator(mode="after")
+    def _check(self) -> "SimulationConfig":
+        if self.dt <= 0:
+            raise _KeyError("dt", f"must be positive, got {self.dt}")
+        if self.duration <= 0:
+            raise _KeyError("duration", f"must be positive, got {self.duration}")
+        if self.duration / self.dt > 1e9:
+            raise _KeyError("duration", "more than 1e9 steps")
+        return self
+
+
+class ScheduleEntry(_Strict):
+    t: Number
+    rpm: VecN | None = None
+    wrench_body: Vec6 | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> "ScheduleEntry":
+        if self.rpm is None and self.wrench_body is None:
+            raise _KeyError("rpm", "a schedule entry needs 'rpm' and/or 'wrench_body'")
+        return self
+
+
+class InputsConfig(_Strict):
+    rpm: VecN | None = None
+    wrench_body: Vec6 | None = None
+    schedule: list[ScheduleEntry] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _check(self) -> "InputsConfig":
+        ts = [e.t for e in self.schedule]
+        if any(b <= a for a, b in zip(ts, ts[1:])):
+            raise _KeyError("schedule", "entries must have strictly increasing t")
+        if ts and ts[0] < 0:
+            raise _KeyError("schedule", "t must not be negative")
+        return self
+
+
+class OutputConfig(_Strict):
+    rate: Number | None = Field(None, description="rows per simulated second; default: every physics step")
+    plots: bool = True
+
+    @model_validator(mode="after")
+    def _check(self) -> "OutputConfig":
+        if self.rate is not None and self.rate <= 0:
+            raise _KeyError("rate", "must be positive")
+        return self
+
+
+class ScenarioConfig(_Strict):
+    """A scenario file."""
+
+    vehicle: Union[str, dict[str, Any]] = "minerva"
+    world: str = "open_water"
+    engine: Literal["bullet", "reference"] = "bullet"
+    environment: EnvironmentConfig = Field(default_factory=EnvironmentConfig)
+    initial: InitialConfig = Field(default_factory=InitialConfig)
+    simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+    inputs: InputsConfig = Field(default_factory=InputsConfig)
+    output: OutputConfig = Field(default_factory=OutputConfig)
+
+
+# --------------------------------------------------------------------------------------------------
+# Loading
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    """Read a YAML mapping; every failure is a ConfigError naming the file."""
+    if not path.is_file():
+        raise ConfigError("file not found", path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"cannot read: {e}", path) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e)
+        raise ConfigError(f"YAML syntax error: {where}{problem}", path) from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"expected a mapping of keys at the top level, got {type(data).__name__}", path)
+    return data
+
+
+def _validation_error(err: ValidationError, file: Path | str, prefix: str = "") -> ConfigError:
+    """The first error of a pydantic ValidationError as a one-line ConfigError."""
+    e = err.errors()[0]
+    loc = [str(p) for p in e["loc"]]
+    # Drop union-branch markers pydantic inserts (e.g. 'str', 'dict[str,any]', 'function-after[...]').
+    loc = [p for p in loc if not (p.startswith("function-") or p in ("str", "dict[str,any]"))]
+    msg = e.get("msg", "invalid value")
+    ctx_err = (e.get("ctx") or {}).get("error")
+    if isinstance(ctx_err, _KeyError):
+        loc.append(ctx_err.key)
+        msg = ctx_err.message
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if e["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif e["type"] == "missing":
+        msg = "missing required key"
+    key = ".".join(([prefix] if prefix else []) + loc)
+    return ConfigError(msg, file, key or None)
+
+
+def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for k, v in override.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _resolve_ref(ref: str, kind: str, relative_to: Path) -> Path:
+    """A shipped name (``minerva``) or a path (relative to ``relative_to``) of a YAML file."""
+    p = Path(ref).expanduser()
+    if p.suffix in (".yaml", ".yml") or "/" in ref or p.is_absolute():
+        return p if p.is_absolute() else (relative_to / p).resolve()
+    return data_dir(kind) / f"{ref}.yaml"
+
+
+def _vehicle_raw(data: dict[str, Any], file: Path, folder: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    """Merge a raw vehicle mapping with its ``base`` chain; make ``urdf`` absolute."""
+    data = dict(data)
+    if isinstance(data.get("urdf"), str):
+        u = Path(data["urdf"]).expanduser()
+        data["urdf"] = str(u if u.is_absolute() else (folder / u).resolve())
+    base = data.get("base")
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ConfigError("expected a vehicle name or path", file, "base")
+    base_path = _resolve_ref(base, "vehicles", folder)
+    if base_path in seen:
+        raise ConfigError(f"circular base chain through {base_path}", file, "base")
+    if not base_path.is_file():
+        raise ConfigError(f"base vehicle not found: {base_path}", file, "base")
+    base_raw = _vehicle_raw(read_yaml(base_path), base_path, base_path.parent, seen + (base_path,))
+    base_raw.pop("base", None)
+    merged = _deep_merge(base_raw, data)
+    return merged
+
+
+def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = None,
+                 file_label: str | Path | None = None) -> VehicleConfig:
+    """Load and validate a vehicle: a shipped name, a path, or an inline mapping (which may use ``base``)."""
+    folder = relative_to or Path.cwd()
+    if isinstance(ref, dict):
+        file: Path | str = file_label or "<inline vehicle>"
+        raw = _vehicle_raw(ref, Path(str(file)), folder, ())
+        prefix = "vehicle" if file_label else ""
+    else:
+        path = _resolve_ref(str(ref), "vehicles", folder)
+        if not path.is_file():
+            raise ConfigError(f"vehicle not found: {ref}", file_label or path, "vehicle" if file_label else None)
+        file = path
+        raw = _vehicle_raw(read_yaml(path), path, path.parent, (path,))
+        prefix = ""
+    try:
+        cfg = VehicleConfig.model_validate(raw)
+    except ValidationError as e:
+        raise _validation_error(e, file, prefix) from None
+    if not Path(cfg.urdf).is_file():
+        raise ConfigError(f"URDF not found: {cfg.urdf}", file, f"{prefix + '.' if prefix else ''}urdf")
+    return cfg
+
+
+def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldConfig:
+    """Load and validate a world: a shipped name or a path."""
+    path = _resolve_ref(ref, "worlds", relative_to)
+    if not path.is_file():
+        raise ConfigError(f"world not found: {ref}", scenario_file, "world")
+    try:
+        return WorldConfig.model_validate(read_yaml(path))
+    except ValidationError as e:
+        raise _validation_error(e, path) from None
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` with a dotted key and a YAML value."""
+    if "=" not in text:
+        raise ConfigError(f"--set expects KEY=VALUE, got {text!r}", "command line", "--set")
+    key, value = text.split("=", 1)
+    key = key.strip()
+    try:
+        parsed = yaml.safe_load(value) if value.strip() else ""
+    except yaml.YAMLError:
+        raise ConfigError(f"value is not valid YAML: {value!r}", "command line", key) from None
+    return key, parsed
+
+
+def _model_has_path(model: type[BaseModel], parts: list[str]) -> bool:
+    field = model.model_fields.get(parts[0])
+    if field is None:
+        return False
+    if len(parts) == 1:
+        return True
+    ann = field.annotation
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return _model_has_path(ann, parts[1:])
+    return False
+
+
+def apply_overrides(raw: dict[str, Any], overrides: list[str], file: Path | str) -> dict[str, Any]:
+    """Set dotted keys (``initial.velocity_body=[0,0,0.2,0,0,0]``) in a raw scenario mapping."""
+    out = copy.deepcopy(raw)
+    for text in overrides:
+        key, value = parse_override(text)
+        parts = key.split(".")
+        if not all(parts) or not _model_has_path(ScenarioConfig, parts):
+            raise ConfigError("no such scenario key (from --set)", file, key)
+        node = out
+        for p in parts[:-1]:
+            if not isinstance(node.get(p), dict):
+                node[p] = {}
+            node = node[p]
+        node[parts[-1]] = value
+    return out
+
+
+class Scenario:
+    """A loaded scenario: the validated file plus its resolved vehicle and world."""
+
+    def __init__(self, config: ScenarioConfig, vehicle: VehicleConfig, world: WorldConfig,
+                 file: Path | None) -> None:
+        self.config = config
+        self.vehicle = vehicle
+        self.world = world
+        self.file = file
+
+    @property
+    def label(self) -> str:
+        return str(self.file) if self.file else "<scenario>"
+
+    def resolved(self) -> dict[str, Any]:
+        """The scenario with everything resolved (vehicle and world inline, defaults filled in)."""
+        d = self.config.model_dump(mode="json")
+        d["vehicle"] = self.vehicle.model_dump(mode="json", exclude_none=True)
+        d["vehicle"].pop("base", None)
+        d["world"] = self.world.model_dump(mode="json")
+        return d
+
+
+def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
+                       overrides: list[str] | None = None) -> Scenario:
+    """Validate a raw scenario mapping (``file`` labels errors and anchors relative paths)."""
+    label: Path | str = file if file is not None else "<scenario>"
+    folder = file.parent if file is not None else Path.cwd()
+    raw = apply_overrides(raw, overrides or [], label)
+    try:
+        cfg = ScenarioConfig.model_validate(raw)
+    except ValidationError as e:
+        raise _validation_error(e, label) from None
+    vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
+    world = load_world(cfg.world, folder, label)
+    _check_against_vehicle(cfg, vehicle, label)
+    return Scenario(cfg, vehicle, world, file)
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Load a scenario file (a path, or the name of a shipped scenario) with ``--set`` overrides."""
+    p = Path(path)
+    if not p.is_file() and not p.suffix and "/" not in str(path):
+        shipped = data_dir("scenarios") / f"{path}.yaml"
+        if shipped.is_file():
+            p = shipped
+    p = p.resolve() if p.is_file() else p
+    return load_scenario_dict(read_yaml(p), p, overrides)
+
+
+def _check_against_vehicle(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> None:
+    n = vehicle.thrusters.count
+    if cfg.inputs.rpm is not None and len(cfg.inputs.rpm) != n:
+        raise ConfigError(f"{len(cfg.inputs.rpm)} values for {n} thrusters of {vehicle.name}", label, "inputs.rpm")
+    for i, e in enumerate(cfg.inputs.schedule):
+        if e.rpm is not None and len(e.rpm) != n:
+            raise ConfigError(f"{len(e.rpm)} values for {n} thrusters of {vehicle.name}", label,
+                              f"inputs.schedule.{i}.rpm")

@@ -1,0 +1,54 @@
+"""The engine interface: a fixed-step integrator of one vehicle driven by thruster RPM and a wrench."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bulletrov.actuators.thrust_forces import ThrustForces
+from bulletrov.vehicle import VehicleModel
+
+
+class Engine:
+    """One vehicle in one world, stepped at a fixed ``dt``.
+
+    ``step(rpm, wrench_body)`` samples the current state and advances one step: ThrustForces turns the
+    RPM command into a body wrench, ``wrench_body`` (FRD at the CO) is added, the engine adds the water's
+    forces itself. After a call, :attr:`out` holds the sample at the *start* of that step:
+
+    ``[x_ned (13: p, q wxyz, nu), rpm applied (N), thrust (N) [N], tau_ext (6) [N, N m]]``
+
+    ``sample(...)`` fills :attr:`out` without advancing; ``state_ned()`` is the current 13-state.
+    """
+
+    name = "engine"
+
+    def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float) -> None:
+        self.model = model
+        self.dt = float(dt)
+        self.current_ned = np.asarray(current_ned, dtype=float)
+        self.thrusters = ThrustForces(model, self.current_ned)
+        n = model.n_thrusters
+        self.n_thrusters = n
+        self.out = np.zeros(13 + 2 * n + 6)
+
+    @property
+    def out_columns(self) -> list[str]:
+        n = self.n_thrusters
+        return (["x", "y", "z", "qw", "qx", "qy", "qz", "u", "v", "w", "p", "q", "r"]
+                + [f"rpm_{i + 1}" for i in range(n)] + [f"thrust_{i + 1}" for i in range(n)]
+                + ["tau_x", "tau_y", "tau_z", "tau_k", "tau_m", "tau_n"])
+
+    def reset(self, x_ned: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def state_ned(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass

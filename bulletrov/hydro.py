@@ -1,0 +1,217 @@
+"""Terms of the 6-DOF equation of motion of an ROV (thesis eq. 4.3, appendix D; Fossen 2011).
+
+    (M_RB + M_A) nu_dot + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau
+
+All quantities are in body FRD at the CO (centre of origin): ``nu = [u, v, w, p, q, r]`` in m/s and
+rad/s, forces in N, moments in N m, ``r_g``/``r_b`` the COG/COB in m from the CO. Rotation matrices
+``r_ned_frd`` map body FRD vectors into world NED. Pure functions: arrays in, new arrays out.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from bulletrov._jit import kernel
+from bulletrov.frames import cross, skew
+
+
+class HydroParams(NamedTuple):
+    """Numerical model of one vehicle in one environment (SI, body FRD at the CO)."""
+
+    mass: float  #: rigid-body mass m [kg]
+    r_g: np.ndarray  #: (3,) centre of gravity [m]
+    r_b: np.ndarray  #: (3,) centre of buoyancy [m]
+    inertia_co: np.ndarray  #: (3, 3) inertia about the CO [kg m^2]
+    m_rb: np.ndarray  #: (6, 6) rigid-body mass matrix M_RB (eq. D.1)
+    m_a: np.ndarray  #: (6, 6) added mass M_A (symmetric)
+    m_inv: np.ndarray  #: (6, 6) (M_RB + M_A)^-1
+    d_lin: np.ndarray  #: (6, 6) linear damping D_L
+    d_quad: np.ndarray  #: (6, 6) quadratic damping D_q (acts on |nu_r| * nu_r)
+    weight: float  #: W = m g [N]
+    buoyancy: float  #: B [N]
+
+
+@kernel
+def matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """a @ x for small dense matrices (a plain loop: faster than BLAS at 3x3 and 6x6)."""
+    n, m = a.shape
+    y = np.zeros(n)
+    for i in range(n):
+        s = 0.0
+        for j in range(m):
+            s += a[i, j] * x[j]
+        y[i] = s
+    return y
+
+
+@kernel
+def rigid_body_mass(mass: float, r_g: np.ndarray, inertia_co: np.ndarray) -> np.ndarray:
+    """M_RB = [[m I, -m S(r_g)], [m S(r_g), I_co]] (eq. D.1), I_co the inertia about the CO."""
+    m_rb = np.zeros((6, 6))
+    s = mass * skew(r_g)
+    for i in range(3):
+        m_rb[i, i] = mass
+        for j in range(3):
+            m_rb[i, 3 + j] = -s[i, j]
+            m_rb[3 + i, j] = s[i, j]
+            m_rb[3 + i, 3 + j] = inertia_co[i, j]
+    return m_rb
+
+
+@kernel
+def inertia_about_cog(mass: float, r_g: np.ndarray, inertia_co: np.ndarray) -> np.ndarray:
+    """Inertia about the COG from the inertia about the CO (parallel-axis theorem)."""
+    return inertia_co + mass * (skew(r_g) @ skew(r_g))
+
+
+@kernel
+def coriolis_rigid_body(mass: float, r_g: np.ndarray, inertia_co: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """C_RB(nu) (eq. D.3): [[0, -m S(v1) - m S(v2) S(r_g)], [-m S(v1) + m S(r_g) S(v2), -S(I_co v2)]]."""
+    v1 = nu[:3].copy()
+    v2 = nu[3:].copy()
+    s_v1 = skew(v1)
+    s_v2 = skew(v2)
+    s_rg = skew(r_g)
+    upper = -mass * s_v1 - mass * (s_v2 @ s_rg)
+    lower = -mass * s_v1 + mass * (s_rg @ s_v2)
+    ang = -skew(matvec(inertia_co, v2))
+    c = np.zeros((6, 6))
+    c[:3, 3:] = upper
+    c[3:, :3] = lower
+    c[3:, 3:] = ang
+    return c
+
+
+@kernel
+def coriolis_added_mass(m_a: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+    """C_A(nu_r) (eq. D.4), including the Munk moment; evaluate at the relative velocity nu_r."""
+    v1 = nu_r[:3].copy()
+    v2 = nu_r[3:].copy()
+    ab = matvec(m_a, nu_r)
+    a = ab[:3].copy()
+    b = ab[3:].copy()
+    s_a = skew(a)
+    c = np.zeros((6, 6))
+    c[:3, 3:] = -s_a
+    c[3:, :3] = -s_a
+    c[3:, 3:] = -skew(b)
+    return c
+
+
+@kernel
+def coriolis_rigid_body_force(mass: float, r_g: np.ndarray, inertia_co: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """C_RB(nu) nu in vector form (Newton-Euler about the CO; equals :func:`coriolis_rigid_body` times nu).
+
+    [m (w x v + w x (w x r_g)),  w x (I_co w) + m r_g x (w x v)]
+    """
+    v = nu[:3]
+    w = nu[3:]
+    f = np.empty(6)
+    f[:3] = mass * (cross(w, v) + cross(w, cross(w, r_g)))
+    f[3:] = cross(w, matvec(inertia_co, w)) + mass * cross(r_g, cross(w, v))
+    return f
+
+
+@kernel
+def coriolis_added_mass_force(m_a: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+    """C_A(nu_r) nu_r in vector form: [-a x w, -a x v - b x w], [a; b] = M_A nu_r (Munk moment included)."""
+    ab = matvec(m_a, nu_r)
+    a = ab[:3]
+    b = ab[3:]
+    v = nu_r[:3]
+    w = nu_r[3:]
+    f = np.empty(6)
+    f[:3] = -cross(a, w)
+    f[3:] = -cross(a, v) - cross(b, w)
+    return f
+
+
+@kernel
+def damping_force(d_lin: np.ndarray, d_quad: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+    """D(nu_r) nu_r = D_L nu_r + D_q (|nu_r| * nu_r) (eq. 4.4); resists the motion for positive D."""
+    return matvec(d_lin, nu_r) + matvec(d_quad, np.abs(nu_r) * nu_r)
+
+
+@kernel
+def restoring_force(
+    r_ned_frd: np.ndarray, weight: float, buoyancy: float, r_g: np.ndarray, r_b: np.ndarray
+) -> np.ndarray:
+    """g(eta): restoring forces and moments of weight at r_g and buoyancy at r_b (eq. D.7, any attitude)."""
+    down_body = r_ned_frd[2, :]  # the NED z axis seen in FRD (row 3 of R = column of R^T)
+    f_g = weight * down_body
+    f_b = -buoyancy * down_body
+    g = np.empty(6)
+    g[:3] = -(f_g + f_b)
+    g[3:] = -(cross(r_g, f_g) + cross(r_b, f_b))
+    return g
+
+
+@kernel
+def restoring_force_euler(
+    roll: float, pitch: float, weight: float, buoyancy: float, r_g: np.ndarray, r_b: np.ndarray
+) -> np.ndarray:
+    """g(eta) written out in Euler angles exactly as eq. D.7 (used to check :func:`restoring_force`)."""
+    sphi, cphi = np.sin(roll), np.cos(roll)
+    sth, cth = np.sin(pitch), np.cos(pitch)
+    w, b = weight, buoyancy
+    xg, yg, zg = r_g[0], r_g[1], r_g[2]
+    xb, yb, zb = r_b[0], r_b[1], r_b[2]
+    return np.array(
+        [
+            (w - b) * sth,
+            -(w - b) * cth * sphi,
+            -(w - b) * cth * cphi,
+            -(yg * w - yb * b) * cth * cphi + (zg * w - zb * b) * cth * sphi,
+            (zg * w - zb * b) * sth + (xg * w - xb * b) * cth * cphi,
+            -(xg * w - xb * b) * cth * sphi - (yg * w - yb * b) * sth,
+        ]
+    )
+
+
+@kernel
+def current_body(r_ned_frd: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
+    """Generalised current velocity nu_c = [R^T v_c, 0, 0, 0] of a uniform, irrotational current."""
+    nu_c = np.zeros(6)
+    nu_c[:3] = matvec(r_ned_frd.T, current_ned)
+    return nu_c
+
+
+@kernel
+def fluid_force(p: HydroParams, r_ned_frd: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+    """Everything the water does except added-mass inertia: -(C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta))."""
+    return -(
+        coriolis_added_mass_force(p.m_a, nu_r)
+        + damping_force(p.d_lin, p.d_quad, nu_r)
+        + restoring_force(r_ned_frd, p.weight, p.buoyancy, p.r_g, p.r_b)
+    )
+
+
+@kernel
+def body_acceleration(
+    p: HydroParams, r_ned_frd: np.ndarray, nu: np.ndarray, nu_r: np.ndarray, tau: np.ndarray
+) -> np.ndarray:
+    """nu_dot of eq. 4.9: (M_RB + M_A)^-1 (tau - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r - g(eta))."""
+    rhs = tau - coriolis_rigid_body_force(p.mass, p.r_g, p.inertia_co, nu) + fluid_force(p, r_ned_frd, nu_r)
+    return matvec(p.m_inv, rhs)
+
+
+# Packing: kernels take the parameters as one flat float64 array (fast to pass from Python), and
+# unpack it into a HydroParams of views inside compiled code.
+_HYDRO_LAYOUT = (("mass", ()), ("r_g", (3,)), ("r_b", (3,)), ("inertia_co", (3, 3)), ("m_rb", (6, 6)),
+                 ("m_a", (6, 6)), ("m_inv", (6, 6)), ("d_lin", (6, 6)), ("d_quad", (6, 6)), ("weight", ()),
+                 ("buoyancy", ()))
+
+
+def pack_hydro(p: HydroParams) -> np.ndarray:
+    """HydroParams -> one contiguous float64 array (see :func:`unpack_hydro`)."""
+    return np.concatenate([np.ravel(np.asarray(getattr(p, name), dtype=float)) for name, _ in _HYDRO_LAYOUT])
+
+
+@kernel
+def unpack_hydro(buf: np.ndarray) -> HydroParams:
+    """Flat array of :func:`pack_hydro` -> HydroParams of views (no copies)."""
+    mats = buf[16:196].reshape((5, 6, 6))
+    return HydroParams(buf[0], buf[1:4], buf[4:7], buf[7:16].reshape((3, 3)), mats[0], mats[1], mats[2],
+                       mats[3], mats[4], buf[196], buf[197])

@@ -1,0 +1,1 @@
+"""Modifiers: functions applied to sensor values (frame conversion, noise, faults)."""

@@ -1,0 +1,1 @@
+"""Run outputs: timeseries.csv, summary.json, scenario.resolved.yaml, plots."""

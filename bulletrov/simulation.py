@@ -1,0 +1,183 @@
+"""The simulation loop: one scenario, one engine, fixed physics steps, a preallocated log."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bulletrov.config import Scenario
+from bulletrov.engines import create_engine
+from bulletrov.engines.base import Engine
+from bulletrov.errors import BulletrovError, ConfigError
+from bulletrov.frames import euler_from_quat
+from bulletrov.inputs import InputSchedule
+from bulletrov.state import make_state
+from bulletrov.vehicle import VehicleModel, build_vehicle_model
+
+
+class SimulationDiverged(BulletrovError):
+    """The state became non-finite."""
+
+
+@dataclass
+class RunResult:
+    """What a run produced: the sampled rows (engine ``out`` layout) and the timing."""
+
+    engine: str
+    columns: list[str]  #: engine out columns (x, y, z, qw.., u.., rpm_i, thrust_i, tau_*)
+    times: np.ndarray  #: (rows,) simulated time [s]
+    data: np.ndarray  #: (rows, len(columns))
+    steps: int  #: physics steps taken
+    dt: float
+    wall_time: float  #: seconds spent in the loop
+    n_thrusters: int
+    max_lag: float | None = None  #: with realtime pacing: largest lag behind the wall clock [s]
+    error: str | None = None  #: set when the run stopped early
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def simulated_time(self) -> float:
+        return self.steps * self.dt
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.simulated_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    def euler(self) -> np.ndarray:
+        """(rows, 3) roll, pitch, yaw [rad] (zyx, FRD in NED)."""
+        q = self.data[:, 3:7]
+        return np.array([euler_from_quat(np.ascontiguousarray(r)) for r in q]).reshape(-1, 3)
+
+    def final_state(self) -> dict[str, float]:
+        names = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
+        row = self.data[-1]
+        vals = list(row[0:3]) + list(euler_from_quat(np.ascontiguousarray(row[3:7]))) + list(row[7:13])
+        return {n: float(v) for n, v in zip(names, vals)}
+
+
+class Simulation:
+    """Build the engine for a scenario and run it.
+
+    Parameters
+    ----------
+    scenario
+        A loaded scenario (:func:`bulletrov.config.load_scenario`).
+    engine
+        Engine name overriding the scenario's ``engine``.
+    gui
+        Open PyBullet's GUI (needs a display; Bullet engine only).
+    """
+
+    def __init__(self, scenario: Scenario, engine: str | None = None, gui: bool = False) -> None:
+        cfg = scenario.config
+        self.scenario = scenario
+        self.model: VehicleModel = build_vehicle_model(scenario.vehicle, cfg.environment)
+        self.dt = float(cfg.simulation.dt)
+        self.steps = int(round(cfg.simulation.duration / self.dt))
+        rate = cfg.output.rate
+        self.stride = 1
+        if rate is not None:
+            stride = 1.0 / (rate * self.dt)
+            if stride < 1.0 - 1e-9 or abs(stride - round(stride)) > 1e-6:
+                raise ConfigError(f"must divide the physics rate {1.0 / self.dt:g} Hz into whole steps",
+                                  scenario.label, "output.rate")
+            self.stride = int(round(stride))
+        self.engine_name = engine or cfg.engine
+        self.inputs = InputSchedule(cfg.inputs, self.model.n_thrusters, self.dt)
+        self.engine: Engine = create_engine(
+            self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
+            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui)
+        ini = cfg.initial
+        self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
+        self.engine.reset(self.x0)
+
+    def close(self) -> None:
+        self.engine.close()
+
+    def __enter__(self) -> "Simulation":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def run(self, progress: bool = False, realtime: bool = False) -> RunResult:
+        """Run the whole scenario; rows every ``output.rate`` (default every physics step).
+
+        A failure inside the loop stops the run; the rows so far are kept and ``error`` is set.
+        """
+        eng = self.engine
+        stride = self.stride
+        n = self.steps
+        rows = n // stride + 1
+        data = np.empty((rows, eng.out.shape[0]))
+        segments = self.inputs.segments
+        seg_i = 0
+        rpm, wrench = segments[0][1], segments[0][2]
+        next_switch = segments[1][0] if len(segments) > 1 else n + 1
+        bar = _progress_bar(n) if progress else None
+        max_lag = 0.0
+        error: str | None = None
+        dt = self.dt
+        step = eng.step
+        k = 0
+        ticks: list[float] = []  # wall clock every 1000 steps (to check that long runs do not slow down)
+        t0 = time.perf_counter()
+        try:
+            for k in range(n):
+                if k == next_switch:
+                    seg_i += 1
+                    rpm, wrench = segments[seg_i][1], segments[seg_i][2]
+                    next_switch = segments[seg_i + 1][0] if seg_i + 1 < len(segments) else n + 1
+                out = step(rpm, wrench)
+                if k % stride == 0:
+                    data[k // stride] = out
+                if k % 1000 == 999:
+                    ticks.append(time.perf_counter() - t0)
+                    if not np.isfinite(out[:13]).all():
+                        raise SimulationDiverged(f"state is not finite at t = {k * dt:.6g} s")
+                    if bar is not None:
+                        bar.update(1000)
+                if realtime:
+                    lag = (time.perf_counter() - t0) - (k + 1) * dt
+                    if lag < 0.0:
+                        time.sleep(-lag)
+                    elif lag > max_lag:
+                        max_lag = lag
+            k = n
+            out = eng.sample(rpm, wrench)
+            if not np.isfinite(out[:13]).all():
+                raise SimulationDiverged(f"state is not finite at t = {n * dt:.6g} s")
+            if n % stride == 0:
+                data[n // stride] = out
+        except BulletrovError as e:
+            error = str(e)
+        except Exception as e:  # keep the log written so far; the caller reports the bug
+            error = f"{type(e).__name__}: {e}"
+        wall = time.perf_counter() - t0
+        if bar is not None:
+            bar.close()
+        kept = min(rows, (k - 1) // stride + 1 if error else rows)
+        kept = max(kept, 0)
+        return RunResult(
+            engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
+            steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,
+            max_lag=max_lag if realtime else None, error=error, extra={"ticks": ticks})
+
+
+def _progress_bar(total: int):  # type: ignore[no-untyped-def]
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", unit_scale=True, delay=2.0, mininterval=0.5, leave=False,
+                desc="simulating")
+
+
+def run_scenario(scenario: Scenario, engine: str | None = None, **kwargs: object) -> RunResult:
+    """Build, run and close a simulation of ``scenario``."""
+    with Simulation(scenario, engine=engine) as sim:
+        return sim.run(**kwargs)  # type: ignore[arg-type]

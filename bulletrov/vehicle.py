@@ -1,0 +1,69 @@
+"""The numerical model of a vehicle in an environment, built from the validated files."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bulletrov.config import EnvironmentConfig, VehicleConfig
+from bulletrov.hydro import HydroParams, inertia_about_cog, rigid_body_mass
+from bulletrov.thrusters import ADVANCE_MODES, ThrusterParams, unit_axes
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """Everything the engines and actuators need of one vehicle, as arrays (SI, FRD at the CO)."""
+
+    name: str
+    urdf: str
+    hydro: HydroParams
+    thrusters: ThrusterParams
+    water_density: float  #: rho [kg/m^3]
+    gravity: float  #: g [m/s^2]
+
+    @property
+    def n_thrusters(self) -> int:
+        return int(self.thrusters.allocation.shape[1])
+
+    @property
+    def inertia_cog(self) -> np.ndarray:
+        """(3, 3) inertia about the COG, body FRD [kg m^2]."""
+        return inertia_about_cog(self.hydro.mass, self.hydro.r_g, self.hydro.inertia_co)
+
+
+def build_vehicle_model(vehicle: VehicleConfig, env: EnvironmentConfig) -> VehicleModel:
+    """Arrays of the vehicle file in the given environment (buoyancy from volume uses rho g V)."""
+    mass = float(vehicle.mass)
+    r_g = np.array(vehicle.cog, dtype=float)
+    r_b = np.array(vehicle.cob, dtype=float)
+    inertia_co = np.array(vehicle.inertia_co, dtype=float)
+    m_rb = rigid_body_mass(mass, r_g, inertia_co)
+    m_a = np.array(vehicle.added_mass, dtype=float)
+    weight = mass * env.gravity
+    if vehicle.buoyancy is not None:
+        buoyancy = float(vehicle.buoyancy)
+    else:
+        buoyancy = env.water_density * env.gravity * float(vehicle.volume or 0.0)
+    hydro = HydroParams(
+        mass=mass, r_g=r_g, r_b=r_b, inertia_co=inertia_co, m_rb=m_rb, m_a=m_a,
+        m_inv=np.linalg.inv(m_rb + m_a),
+        d_lin=np.array(vehicle.linear_damping, dtype=float),
+        d_quad=np.array(vehicle.quadratic_damping, dtype=float),
+        weight=float(weight), buoyancy=buoyancy,
+    )
+    t = vehicle.thrusters
+    allocation = np.array(t.allocation, dtype=float)
+    thrusters = ThrusterParams(
+        diameter=t.per_thruster("diameter"),
+        kt_forward=np.array(t.kt_forward, dtype=float),
+        kt_reverse=np.array(t.kt_reverse, dtype=float),
+        loss_forward=np.array(t.loss_forward, dtype=float),
+        loss_reverse=np.array(t.loss_reverse, dtype=float),
+        allocation=allocation,
+        axis=unit_axes(allocation),
+        advance=ADVANCE_MODES[t.advance_velocity],
+        max_rpm=t.per_thruster("max_rpm"),
+    )
+    return VehicleModel(vehicle.name, vehicle.urdf, hydro, thrusters,
+                        float(env.water_density), float(env.gravity))
