@@ -1,0 +1,35 @@
+"""Shared helpers for the test suite."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+import pytest
+
+from bulletrov.config import load_scenario_dict
+from bulletrov.simulation import RunResult, run_scenario
+
+
+def scenario(**sections: Any):  # type: ignore[no-untyped-def]
+    """A scenario from keyword sections (``inputs={...}``, ``simulation={...}``), vehicle Minerva by default."""
+    return load_scenario_dict(copy.deepcopy(sections))
+
+
+def run(engine: str, **sections: Any) -> RunResult:
+    """Run a scenario built from sections on one engine; fail the test on a run error."""
+    r = run_scenario(scenario(**sections), engine=engine)
+    assert r.error is None, r.error
+    return r
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)
+
+from hypothesis import settings  # noqa: E402
+
+# The first call of a kernel compiles it (or loads it from the cache): no per-example deadline.
+settings.register_profile("bulletrov", deadline=None, max_examples=100)
+settings.load_profile("bulletrov")

@@ -1,0 +1,109 @@
+"""Frames: ENU<->NED and FLU<->FRD round trips (property tests) and golden values."""
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bulletrov import frames as f
+from bulletrov.modifiers.ned import state_enu_from_ned, state_ned_from_enu
+
+finite = st.floats(-1e4, 1e4, allow_nan=False)
+vec3 = st.tuples(finite, finite, finite).map(np.array)
+angle = st.floats(-math.pi, math.pi, allow_nan=False)
+# pitch away from +-90 deg, where zyx Euler angles are singular
+pitch = st.floats(-1.5, 1.5, allow_nan=False)
+quat = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 4).filter(lambda q: sum(x * x for x in q) > 1e-3).map(
+    lambda q: f.quat_normalize(np.array(q)))
+
+
+def same_rotation(qa: np.ndarray, qb: np.ndarray) -> bool:
+    return abs(abs(float(np.dot(qa, qb))) - 1.0) < 1e-9
+
+
+@given(vec3)
+def test_position_round_trip(p):
+    assert np.allclose(f.ned_to_enu(f.enu_to_ned(p)), p)
+    assert np.allclose(f.enu_to_ned(p), f.R_NED_ENU @ p)
+
+
+@given(vec3)
+def test_body_vector_round_trip(v):
+    assert np.allclose(f.frd_to_flu(f.flu_to_frd(v)), v)
+    assert np.allclose(f.flu_to_frd(v), f.R_FLU_FRD @ v)
+
+
+@given(quat)
+def test_quaternion_round_trip(q):
+    q2 = f.quat_enu_flu_from_ned_frd(f.quat_ned_frd_from_enu_flu(q))
+    assert same_rotation(q, q2)
+
+
+@given(quat, vec3)
+def test_quaternion_conversion_is_the_frame_change(q_enu_flu, v_flu):
+    """R_ned_frd v_frd must equal the NED form of R_enu_flu v_flu (same physical vector)."""
+    q_ned_frd = f.quat_ned_frd_from_enu_flu(q_enu_flu)
+    world_enu = f.quat_to_rotation(q_enu_flu) @ v_flu
+    world_ned = f.quat_to_rotation(q_ned_frd) @ f.flu_to_frd(v_flu)
+    assert np.allclose(f.enu_to_ned(world_enu), world_ned, atol=1e-9 * (1 + np.abs(v_flu).max()))
+
+
+@given(angle, pitch, angle)
+def test_euler_round_trip(roll, pitch_, yaw):
+    rpy = np.array([roll, pitch_, yaw])
+    back = f.euler_ned_from_enu(f.euler_enu_from_ned(rpy))
+    assert same_rotation(f.quat_from_euler(*rpy), f.quat_from_euler(*back))
+    e = f.euler_from_quat(f.quat_from_euler(roll, pitch_, yaw))
+    assert same_rotation(f.quat_from_euler(*e), f.quat_from_euler(roll, pitch_, yaw))
+    assert abs(e[1] - pitch_) < 1e-9
+
+
+@given(quat, vec3, vec3, vec3)
+@settings(max_examples=50)
+def test_state_round_trip(q, p, v, w):
+    x = np.concatenate([p, q, v, w])
+    x2 = state_enu_from_ned(state_ned_from_enu(x))
+    assert np.allclose(x2[[0, 1, 2, 7, 8, 9, 10, 11, 12]], x[[0, 1, 2, 7, 8, 9, 10, 11, 12]])
+    assert same_rotation(x2[3:7], x[3:7])
+
+
+@given(angle)
+def test_level_yaw_golden_relation(yaw_enu):
+    """Level vehicle: yaw_NED = pi/2 - yaw_ENU (wrapped), roll = pitch = 0."""
+    rpy = f.euler_ned_from_enu(np.array([0.0, 0.0, yaw_enu]))
+    assert abs(rpy[0]) < 1e-9 and abs(rpy[1]) < 1e-9
+    assert abs(f.wrap_angle(rpy[2] - (math.pi / 2 - yaw_enu))) < 1e-9
+
+
+def test_golden_values():
+    # Heading north in NED = facing +y in ENU = yaw_ENU of 90 deg.
+    assert np.allclose(f.euler_ned_from_enu(np.array([0.0, 0.0, math.pi / 2])), [0, 0, 0], atol=1e-12)
+    # Heading east in NED (yaw 90 deg) = facing +x in ENU (yaw 0).
+    assert np.allclose(f.euler_ned_from_enu(np.array([0.0, 0.0, 0.0])), [0, 0, math.pi / 2], atol=1e-12)
+    # Nose up 10 deg: FLU pitch is -10 deg (rotation about the left axis), FRD pitch +10 deg.
+    assert np.allclose(f.euler_ned_from_enu(np.radians([0.0, -10.0, 90.0])), np.radians([0, 10, 0]), atol=1e-12)
+    # Starboard down 5 deg: roll +5 deg in both (the forward axis is shared). MORSE swapped roll and yaw.
+    assert np.allclose(f.euler_ned_from_enu(np.radians([5.0, 0.0, 90.0])), np.radians([5, 0, 0]), atol=1e-12)
+    # Positions: 1 m east, 2 m north, 3 m up -> N 2, E 1, D -3.
+    assert np.allclose(f.enu_to_ned(np.array([1.0, 2.0, 3.0])), [2, 1, -3])
+    # Quaternion of a 90 deg yaw in NED, as a rotation matrix: x_body (forward) points east.
+    r = f.quat_to_rotation(f.quat_from_euler(0.0, 0.0, math.pi / 2))
+    assert np.allclose(r @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+    # PyBullet quaternion order.
+    assert np.allclose(f.quat_from_xyzw(np.array([0.1, 0.2, 0.3, 0.9])), [0.9, 0.1, 0.2, 0.3])
+
+
+@given(quat)
+def test_rotation_quaternion_round_trip(q):
+    assert same_rotation(f.rotation_to_quat(f.quat_to_rotation(q)), q)
+    r = f.quat_to_rotation(q)
+    assert np.allclose(r @ r.T, np.eye(3), atol=1e-12) and abs(np.linalg.det(r) - 1) < 1e-12
+
+
+def test_quaternion_kinematics_integrates_a_constant_rate():
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    w = np.array([0.0, 0.0, 0.1])
+    for _ in range(10000):  # 10 s of RK-free Euler with tiny steps
+        q = f.quat_normalize(q + 1e-3 * f.quat_kinematics(q, w))
+    assert abs(f.euler_from_quat(q)[2] - 1.0) < 1e-4

@@ -1,0 +1,121 @@
+"""Fossen model terms against hand-derived values (thesis appendix D, minerva.md)."""
+
+import math
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from bulletrov import frames as f
+from bulletrov import hydro as h
+
+M = 460.0
+R_G = np.array([0.0, 0.0, 0.15])
+R_B = np.array([0.0, 0.0, -0.12])
+I_CO = np.diag([105.26, 104.02, 50.31])
+M_A = np.diag([293.0, 302.0, 326.0, 52.0, 52.0, 57.0])
+D_L = np.diag([29.0, 41.0, 254.0, 34.0, 59.0, 45.0])
+D_Q = np.diag([292.0, 584.0, 635.0, 84.0, 148.0, 100.0])
+W = M * 9.81
+B = W + 5.0
+
+nu_st = st.tuples(*[st.floats(-3, 3, allow_nan=False)] * 6).map(np.array)
+
+
+def test_rigid_body_mass_minerva_golden():
+    m_rb = h.rigid_body_mass(M, R_G, I_CO)
+    expected = np.array([
+        [460, 0, 0, 0, 69, 0],      # -m S(r_g): m z_g = 460 * 0.15 = 69
+        [0, 460, 0, -69, 0, 0],
+        [0, 0, 460, 0, 0, 0],
+        [0, -69, 0, 105.26, 0, 0],  # m S(r_g)
+        [69, 0, 0, 0, 104.02, 0],
+        [0, 0, 0, 0, 0, 50.31],
+    ])
+    assert np.allclose(m_rb, expected, atol=1e-12)
+    assert np.allclose(m_rb, m_rb.T)
+
+
+def test_inertia_about_cog_parallel_axis():
+    i_cg = h.inertia_about_cog(M, R_G, I_CO)
+    assert np.allclose(i_cg, np.diag([105.26 - 460 * 0.0225, 104.02 - 460 * 0.0225, 50.31]))
+
+
+@given(nu_st)
+def test_coriolis_rigid_body_matrix_equals_newton_euler(nu):
+    c = h.coriolis_rigid_body(M, R_G, I_CO, nu)
+    v, w = nu[:3], nu[3:]
+    # Newton-Euler about the CO written out by hand
+    f_lin = M * (np.cross(w, v) + np.cross(w, np.cross(w, R_G)))
+    f_ang = np.cross(w, I_CO @ w) + M * np.cross(R_G, np.cross(w, v))
+    assert np.allclose(c @ nu, np.concatenate([f_lin, f_ang]), atol=1e-9)
+    assert np.allclose(h.coriolis_rigid_body_force(M, R_G, I_CO, nu), c @ nu, atol=1e-9)
+    assert abs(nu @ c @ nu) < 1e-8  # Coriolis forces do no work
+
+
+@given(nu_st)
+def test_coriolis_added_mass_skew_and_vector_form(nu):
+    c = h.coriolis_added_mass(M_A, nu)
+    assert np.allclose(c, -c.T)
+    assert np.allclose(h.coriolis_added_mass_force(M_A, nu), c @ nu, atol=1e-9)
+
+
+def test_munk_moment_golden():
+    """Surge + sway only: C_A nu_r = [0, 0, 0, 0, 0, (A11 - A22)(-u v)] = 9 u v in yaw for Minerva."""
+    u, v = 0.6, 0.2
+    f_ca = h.coriolis_added_mass(M_A, np.array([u, v, 0, 0, 0, 0])) @ np.array([u, v, 0, 0, 0, 0])
+    assert np.allclose(f_ca[:5], 0.0)
+    assert math.isclose(f_ca[5], (302.0 - 293.0) * u * v, rel_tol=1e-12)
+
+
+def test_damping_golden():
+    nu = np.array([0.5, -0.2, 0.1, 0.0, 0.3, -0.4])
+    d = h.damping_force(D_L, D_Q, nu)
+    expected = np.diag(D_L) * nu + np.diag(D_Q) * np.abs(nu) * nu
+    assert np.allclose(d, expected)
+    assert math.isclose(d[0], 29 * 0.5 + 292 * 0.25)
+
+
+@given(st.floats(-1.5, 1.5), st.floats(-1.4, 1.4), st.floats(-3.1, 3.1))
+def test_restoring_force_equals_d7(roll, pitch, yaw):
+    r = f.quat_to_rotation(f.quat_from_euler(roll, pitch, yaw))
+    rg = np.array([0.01, -0.02, 0.15])
+    rb = np.array([-0.03, 0.01, -0.12])
+    assert np.allclose(h.restoring_force(r, W, B, rg, rb), h.restoring_force_euler(roll, pitch, W, B, rg, rb),
+                       atol=1e-9)
+
+
+def test_restoring_force_level_and_rolled_golden():
+    g = h.restoring_force(np.eye(3), W, B, R_G, R_B)
+    assert np.allclose(g, [0, 0, 5.0, 0, 0, 0])  # B - W = 5 N up: g_z = -(W - B) = +5
+    phi = math.radians(10)
+    g = h.restoring_force(f.quat_to_rotation(f.quat_from_euler(phi, 0, 0)), W, B, R_G, R_B)
+    # righting moment K = (z_g W - z_b B) sin(phi) (D.7, row 4)
+    assert math.isclose(g[3], (0.15 * W + 0.12 * B) * math.sin(phi), rel_tol=1e-12)
+
+
+def test_current_body_frame():
+    r = f.quat_to_rotation(f.quat_from_euler(0, 0, math.pi / 2))  # heading east
+    nu_c = h.current_body(r, np.array([1.0, 0.0, 0.0]))  # current to the north = from the port side
+    assert np.allclose(nu_c, [0, -1, 0, 0, 0, 0], atol=1e-12)
+
+
+def _params(mass=M, m_a=M_A):
+    m_rb = h.rigid_body_mass(mass, R_G, I_CO)
+    return h.HydroParams(mass, R_G, R_B, I_CO, m_rb, m_a, np.linalg.inv(m_rb + m_a), D_L, D_Q, mass * 9.81,
+                         mass * 9.81 + 5.0)
+
+
+def test_body_acceleration_at_rest_is_the_net_buoyancy():
+    """At rest, level, no thrust: nu_dot = (M_RB + M_A)^-1 [0, 0, -5, 0, 0, 0]."""
+    p = _params()
+    acc = h.body_acceleration(p, np.eye(3), np.zeros(6), np.zeros(6), np.zeros(6))
+    assert np.allclose(acc, np.linalg.solve(p.m_rb + p.m_a, [0, 0, -5.0, 0, 0, 0]))
+    assert acc[2] < 0  # rises
+
+
+def test_pack_unpack_round_trip():
+    p = _params()
+    q = h.unpack_hydro(h.pack_hydro(p))
+    for a, b in zip(p, q):
+        assert np.allclose(a, b)
