@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from bulletrov.errors import ConfigError
-from bulletrov.frames import R_FLU_FRD
+from bulletrov.frames import R_FLU_FRD, euler_from_quat, quat_from_euler, quat_to_rotation, rotation_to_quat
 from bulletrov.vehicle import VehicleModel
 
 
@@ -17,6 +17,21 @@ def inertial_flu(model: VehicleModel) -> tuple[np.ndarray, float, np.ndarray]:
     cog_flu = R_FLU_FRD @ model.hydro.r_g
     inertia_flu = R_FLU_FRD @ model.inertia_cog @ R_FLU_FRD.T
     return cog_flu, model.hydro.mass, inertia_flu
+
+
+def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(principal moments, zyx Euler angles [rad] of the principal axes) of a 3x3 inertia.
+
+    URDF loaders diagonalise off-diagonal inertias themselves, with an iterative solver good to about
+    1e-9 relative; diagonalising here to machine precision keeps Bullet's body equal to the file's M_RB.
+    """
+    off = inertia - np.diag(np.diag(inertia))
+    if not off.any():
+        return np.diag(inertia).copy(), np.zeros(3)
+    moments, axes = np.linalg.eigh(inertia)
+    if np.linalg.det(axes) < 0:
+        axes[:, 2] = -axes[:, 2]
+    return moments, euler_from_quat(rotation_to_quat(np.ascontiguousarray(axes)))
 
 
 def _fmt(v: float) -> str:
@@ -38,10 +53,11 @@ def urdf_text(model: VehicleModel) -> str:
         link.remove(old)
     cog, mass, inertia = inertial_flu(model)
     inertial = ET.Element("inertial")
-    ET.SubElement(inertial, "origin", xyz=" ".join(_fmt(c) for c in cog), rpy="0 0 0")
+    moments, rpy = principal_axes(inertia)
+    ET.SubElement(inertial, "origin", xyz=" ".join(_fmt(c) for c in cog), rpy=" ".join(_fmt(a) for a in rpy))
     ET.SubElement(inertial, "mass", value=_fmt(mass))
-    ET.SubElement(inertial, "inertia", ixx=_fmt(inertia[0, 0]), ixy=_fmt(inertia[0, 1]), ixz=_fmt(inertia[0, 2]),
-                  iyy=_fmt(inertia[1, 1]), iyz=_fmt(inertia[1, 2]), izz=_fmt(inertia[2, 2]))
+    ET.SubElement(inertial, "inertia", ixx=_fmt(moments[0]), ixy="0", ixz="0", iyy=_fmt(moments[1]), iyz="0",
+                  izz=_fmt(moments[2]))
     link.insert(0, inertial)
     for mesh in root.iter("mesh"):
         fn = mesh.get("filename")
@@ -51,7 +67,7 @@ def urdf_text(model: VehicleModel) -> str:
 
 
 def read_inertial(path: str | Path) -> tuple[np.ndarray, float, np.ndarray]:
-    """(origin xyz, mass, inertia matrix) of the root link's <inertial> of a URDF file (FLU)."""
+    """(origin xyz, mass, inertia matrix in the link axes) of the root link's <inertial> (FLU)."""
     link = ET.parse(path).getroot().find("link")
     assert link is not None
     inertial = link.find("inertial")
@@ -64,4 +80,6 @@ def read_inertial(path: str | Path) -> tuple[np.ndarray, float, np.ndarray]:
     assert i is not None
     g = lambda k: float(i.get(k, "0"))  # noqa: E731
     inertia = np.array([[g("ixx"), g("ixy"), g("ixz")], [g("ixy"), g("iyy"), g("iyz")], [g("ixz"), g("iyz"), g("izz")]])
-    return xyz, mass, inertia
+    rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+    r = quat_to_rotation(quat_from_euler(rpy[0], rpy[1], rpy[2]))
+    return xyz, mass, r @ inertia @ r.T
