@@ -109,61 +109,63 @@ class Simulation:
     def run(self, progress: bool = False, realtime: bool = False) -> RunResult:
         """Run the whole scenario; rows every ``output.rate`` (default every physics step).
 
-        A failure inside the loop stops the run; the rows so far are kept and ``error`` is set.
+        The loop advances in chunks of constant input (at most 1000 steps; 10 ms of simulated time when
+        pacing to the wall clock). A failure inside the loop stops the run; the rows so far are kept and
+        ``error`` is set.
         """
         eng = self.engine
         stride = self.stride
         n = self.steps
+        dt = self.dt
         rows = n // stride + 1
-        data = np.empty((rows, eng.out.shape[0]))
-        segments = self.inputs.segments
-        seg_i = 0
-        rpm, wrench = segments[0][1], segments[0][2]
-        next_switch = segments[1][0] if len(segments) > 1 else n + 1
+        data = np.full((rows, eng.out.shape[0]), np.nan)
+        chunk = max(1, int(round(0.01 / dt))) if realtime else 1000
+        switches = [seg[0] for seg in self.inputs.segments[1:]] + [n]
         bar = _progress_bar(n) if progress else None
         max_lag = 0.0
         error: str | None = None
-        dt = self.dt
-        step = eng.step
-        k = 0
-        ticks: list[float] = []  # wall clock every 1000 steps (to check that long runs do not slow down)
+        ticks: list[float] = []  # wall clock after every chunk of 1000 steps (long-run slowdown check)
+        seg_i, k = 0, 0
+        # compile / load the kernels before the clock starts (a zero-step advance changes nothing)
+        eng.advance(self.inputs.segments[0][1], self.inputs.segments[0][2], 0, data, 0, stride)
+        eng.sample(self.inputs.segments[0][1], self.inputs.segments[0][2])
         t0 = time.perf_counter()
         try:
-            for k in range(n):
-                if k == next_switch:
+            while k < n:
+                while k >= switches[seg_i]:
                     seg_i += 1
-                    rpm, wrench = segments[seg_i][1], segments[seg_i][2]
-                    next_switch = segments[seg_i + 1][0] if seg_i + 1 < len(segments) else n + 1
-                out = step(rpm, wrench)
-                if k % stride == 0:
-                    data[k // stride] = out
-                if k % 1000 == 999:
+                _, rpm, wrench = self.inputs.segments[seg_i]
+                m = min(chunk - k % chunk, switches[seg_i] - k, n - k)
+                eng.advance(rpm, wrench, m, data, k, stride)
+                k += m
+                if not np.isfinite(eng.out[:13]).all():
+                    raise SimulationDiverged(f"state is not finite at t <= {k * dt:.6g} s")
+                if k % 1000 == 0:
                     ticks.append(time.perf_counter() - t0)
-                    if not np.isfinite(out[:13]).all():
-                        raise SimulationDiverged(f"state is not finite at t = {k * dt:.6g} s")
-                    if bar is not None:
-                        bar.update(1000)
+                if bar is not None:
+                    bar.update(m)
                 if realtime:
-                    lag = (time.perf_counter() - t0) - (k + 1) * dt
+                    lag = (time.perf_counter() - t0) - k * dt
                     if lag < 0.0:
                         time.sleep(-lag)
                     elif lag > max_lag:
                         max_lag = lag
-            k = n
+            rpm, wrench = self.inputs.at_step(n)
             out = eng.sample(rpm, wrench)
             if not np.isfinite(out[:13]).all():
                 raise SimulationDiverged(f"state is not finite at t = {n * dt:.6g} s")
             if n % stride == 0:
                 data[n // stride] = out
+            kept = rows
         except BulletrovError as e:
             error = str(e)
+            kept = (k - 1) // stride + 1 if k > 0 else 0
         except Exception as e:  # keep the log written so far; the caller reports the bug
             error = f"{type(e).__name__}: {e}"
+            kept = (k - 1) // stride + 1 if k > 0 else 0
         wall = time.perf_counter() - t0
         if bar is not None:
             bar.close()
-        kept = min(rows, (k - 1) // stride + 1 if error else rows)
-        kept = max(kept, 0)
         return RunResult(
             engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
             steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,

@@ -50,5 +50,14 @@ class Engine:
     def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
+    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
+                stride: int) -> None:
+        """``n`` steps with constant inputs from global step ``k0``; sample k goes to ``log[k // stride]``
+        when ``k % stride == 0``. Engines override this with a faster loop; the result is the same."""
+        for k in range(k0, k0 + n):
+            out = self.step(rpm, wrench_body)
+            if k % stride == 0:
+                log[k // stride] = out
+
     def close(self) -> None:
         pass

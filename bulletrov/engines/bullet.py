@@ -150,6 +150,25 @@ class BulletEngine(Engine):
         pb.stepSimulation(physicsClientId=c)
         return self.out
 
+    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
+                stride: int) -> None:
+        # the body of step() with attribute look-ups hoisted out of the loop
+        c, body, frame = self.client, self.body, pb.WORLD_FRAME
+        get_pose, get_vel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
+        apply_force, apply_torque, step = pb.applyExternalForce, pb.applyExternalTorque, pb.stepSimulation
+        args = (rpm, wrench_body, self._hbuf, self._tbuf, self.current_ned, self._rho, self.com_in_link,
+                self.q_link_com, self.out)
+        out = self.out
+        for k in range(k0, k0 + n):
+            pos, orn = get_pose(body, physicsClientId=c)
+            v, w = get_vel(body, physicsClientId=c)
+            force, torque = _bullet_kernel(pos, orn, v, w, *args)
+            apply_force(body, -1, force, pos, frame, physicsClientId=c)
+            apply_torque(body, -1, torque, frame, physicsClientId=c)
+            step(physicsClientId=c)
+            if k % stride == 0:
+                log[k // stride] = out
+
     def spatial_inertia_co(self) -> np.ndarray:
         """6x6 spatial inertia of the Bullet body about the CO in body FRD (compare with M_RB)."""
         info = pb.getDynamicsInfo(self.body, -1, physicsClientId=self.client)

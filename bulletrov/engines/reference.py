@@ -73,6 +73,17 @@ def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np
         x[:] = reference_step(unpack_hydro(hbuf), x, tau, current_ned, dt, method)
 
 
+@kernel
+def _reference_advance(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np.ndarray, wrench: np.ndarray,
+                       current_ned: np.ndarray, rho: float, dt: float, method: int, out: np.ndarray, n: int,
+                       log: np.ndarray, k0: int, stride: int) -> None:
+    """``n`` steps of :func:`_reference_kernel` in compiled code, logging every ``stride``-th sample."""
+    for k in range(k0, k0 + n):
+        _reference_kernel(hbuf, tbuf, x, rpm, wrench, current_ned, rho, dt, method, True, out)
+        if k % stride == 0:
+            log[k // stride, :] = out
+
+
 @register("reference")
 class ReferenceEngine(Engine):
     """Pure NumPy/numba integrator of the full Fossen model."""
@@ -105,3 +116,8 @@ class ReferenceEngine(Engine):
         _reference_kernel(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
                           self.dt, self._method, True, self.out)
         return self.out
+
+    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
+                stride: int) -> None:
+        _reference_advance(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
+                           self.dt, self._method, self.out, n, log, k0, stride)

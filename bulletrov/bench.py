@@ -1,0 +1,107 @@
+"""``bulletrov bench``: speed of the Bullet engine, the reference engine and a bare PyBullet loop.
+
+All three run in the same process, interleaved, ``repeats`` times each; medians are printed. The
+Bullet and reference figures are whole :meth:`Simulation.run` loops (ThrustForces, FluidForces, the
+ENU->NED state modifier and the in-memory log); the bare loop makes the same PyBullet calls per step
+(two state reads, one force, one torque, one step) and nothing else. Writing timeseries.csv is timed
+separately (it happens once, after the loop).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from bulletrov.config import load_scenario_dict
+from bulletrov.simulation import Simulation
+from bulletrov.urdf import urdf_text
+
+DT = 0.01
+
+
+def _scenario(steps: int):  # type: ignore[no-untyped-def]
+    return load_scenario_dict({"simulation": {"dt": DT, "duration": steps * DT},
+                               "inputs": {"rpm": [0, 0, 0, 700, 1000]}})
+
+
+def bare_pybullet_loop(steps: int) -> float:
+    """Seconds for ``steps`` iterations of the bare PyBullet loop on the Minerva body."""
+    sim = Simulation(_scenario(1), engine="reference")  # only to build the vehicle model
+    model = sim.model
+    sim.close()
+    c = pb.connect(pb.DIRECT)
+    try:
+        pb.setGravity(0, 0, 0, physicsClientId=c)
+        pb.setPhysicsEngineParameter(fixedTimeStep=DT, numSubSteps=0, physicsClientId=c)
+        fd, path = tempfile.mkstemp(suffix=".urdf")
+        with os.fdopen(fd, "w") as f:
+            f.write(urdf_text(model))
+        body = pb.loadURDF(path, basePosition=(0, 0, -5), flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        os.unlink(path)
+        pb.changeDynamics(body, -1, linearDamping=0, angularDamping=0, physicsClientId=c)
+        force, torque, frame = (1.0, 0.0, 0.0), (0.0, 0.0, 0.1), pb.WORLD_FRAME
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
+            v, w = pb.getBaseVelocity(body, physicsClientId=c)
+            pb.applyExternalForce(body, -1, force, pos, frame, physicsClientId=c)
+            pb.applyExternalTorque(body, -1, torque, frame, physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
+        return time.perf_counter() - t0
+    finally:
+        pb.disconnect(c)
+
+
+def engine_loop(engine: str, steps: int):  # type: ignore[no-untyped-def]
+    with Simulation(_scenario(steps), engine=engine) as sim:
+        return sim.run()
+
+
+def run_benchmark(steps: int = 20000, repeats: int = 5, long_run: bool = False) -> dict[str, float]:
+    """Print and return the figures (median microseconds per physics step and ratios)."""
+    # warm up: compile or load the kernels, first PyBullet connection
+    engine_loop("bullet", 200)
+    engine_loop("reference", 200)
+    bare_pybullet_loop(200)
+    times: dict[str, list[float]] = {"bare": [], "bullet": [], "reference": []}
+    for _ in range(repeats):
+        times["bare"].append(bare_pybullet_loop(steps) / steps)
+        times["bullet"].append(engine_loop("bullet", steps).wall_time / steps)
+        times["reference"].append(engine_loop("reference", steps).wall_time / steps)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"bulletrov bench: {steps} steps x {repeats} runs each, dt = {DT} s, medians (same process)")
+    print(f"{'loop':<34}{'us/step':>9}{'steps/s':>11}{'x real time':>13}{'vs bare':>9}")
+    labels = {"bare": "bare PyBullet loop", "bullet": "Bullet engine (full step + log)",
+              "reference": "reference engine (Euler)"}
+    for k in ("bare", "bullet", "reference"):
+        us = med[k] * 1e6
+        print(f"{labels[k]:<34}{us:>9.2f}{1 / med[k]:>11.0f}{DT / med[k]:>13.0f}{med[k] / med['bare']:>9.2f}")
+    # CSV writing (once per run, after the loop)
+    r = engine_loop("bullet", steps)
+    from bulletrov.recording.timeseries import write_timeseries
+
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        write_timeseries(r, Path(d) / "timeseries.csv")
+        csv_us = (time.perf_counter() - t0) / r.data.shape[0] * 1e6
+    print(f"writing timeseries.csv: {csv_us:.2f} us per row (after the loop)")
+    out = {"bare_us": med["bare"] * 1e6, "bullet_us": med["bullet"] * 1e6, "reference_us": med["reference"] * 1e6,
+           "bullet_vs_bare": med["bullet"] / med["bare"], "csv_us_per_row": csv_us}
+    if long_run:
+        n = int(3600 / DT)
+        r = engine_loop("bullet", n)
+        ticks = np.array([0.0] + r.extra["ticks"])  # wall clock every 1000 steps
+        per_chunk = np.diff(ticks) / 1000
+        tenth = max(1, len(per_chunk) // 10)
+        first, last = float(np.median(per_chunk[:tenth])), float(np.median(per_chunk[-tenth:]))
+        print(f"one hour simulated ({n} steps) in {r.wall_time:.1f} s ({r.real_time_factor:.0f}x real time): "
+              f"first 10% {first * 1e6:.2f} us/step, last 10% {last * 1e6:.2f} us/step "
+              f"(ratio {last / first:.3f})")
+        out.update(long_first_us=first * 1e6, long_last_us=last * 1e6)
+    return out
