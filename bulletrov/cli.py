@@ -89,7 +89,12 @@ def _write_run(out: Path, scenario: Scenario, result, plots: bool) -> None:  # t
 def cmd_run(args: argparse.Namespace) -> int:
     from bulletrov.simulation import Simulation
 
+    import os
+
     scenario = load_scenario(args.scenario, args.overrides)
+    if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
+                          "--gui")
     out = _out_dir(args, scenario)
     with Simulation(scenario, engine=args.engine, gui=args.gui) as sim:
         result = sim.run(progress=not args.no_progress, realtime=args.realtime)

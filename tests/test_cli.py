@@ -157,3 +157,16 @@ def test_bad_input_from_the_real_command(tmp_path):
     assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert "bad.yaml: initial.euler_deg" in p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_gui_without_display_is_a_clear_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["run", str(short_scenario(tmp_path)), "--gui", "--out", str(tmp_path / "o")]) == 2
+    assert "--gui" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_shipped_scenario_by_name(tmp_path):
+    assert main(["run", "demo", "--out", str(tmp_path / "d"), "--no-plots", "--no-progress",
+                 "--set", "simulation.duration=1"]) == 0

@@ -123,3 +123,15 @@ def test_neutral_vehicle_at_rest_does_not_move_600s(engine):
     drift = np.max(np.linalg.norm(r.data[:, 0:3] - r.data[0, 0:3], axis=1))
     assert drift < 1e-5
     assert np.max(np.abs(r.data[:, 7:13])) < 1e-6
+
+
+def test_reference_integrators_converge_to_the_same_motion():
+    """Euler (thesis Method 1) is first order, RK4 fourth: at dt = 1 ms both agree with RK4 at 10 ms."""
+    base = dict(inputs={"rpm": [0, 0, 0, 700, 1000]})
+    rk4 = run("reference", simulation={"duration": 30, "dt": 0.01, "integrator": "rk4"}, **base)
+    fine = run("reference", simulation={"duration": 30, "dt": 0.001, "integrator": "euler"}, **base)
+    coarse = run("reference", simulation={"duration": 30, "dt": 0.01, "integrator": "euler"}, **base)
+    err_fine = np.linalg.norm(fine.data[-1, 0:3] - rk4.data[-1, 0:3])
+    err_coarse = np.linalg.norm(coarse.data[-1, 0:3] - rk4.data[-1, 0:3])
+    assert err_fine < 0.2 * err_coarse  # first-order convergence of Euler towards the RK4 answer
+    assert err_coarse < 0.05
