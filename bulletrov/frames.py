@@ -191,6 +191,22 @@ def quat_kinematics(q: np.ndarray, omega_body: np.ndarray) -> np.ndarray:
     return 0.5 * quat_multiply(q, np.array([0.0, omega_body[0], omega_body[1], omega_body[2]]))
 
 
+@kernel
+def quat_rate_matrix(q: np.ndarray) -> np.ndarray:
+    """T_q(q), the 4x3 matrix with q_dot = T_q(q) omega (Fossen 2011 eq. 2.83)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return 0.5 * np.array([[-x, -y, -z], [w, -z, y], [z, w, -x], [-y, x, w]])
+
+
+@kernel
+def kinematics_matrix(q: np.ndarray) -> np.ndarray:
+    """J_q(q) = blockdiag(R(q), T_q(q)), 7x6, with eta_dot = J_q(q) nu (thesis eq. 4.12-4.13)."""
+    j = np.zeros((7, 6))
+    j[0:3, 0:3] = quat_to_rotation(q)
+    j[3:7, 3:6] = quat_rate_matrix(q)
+    return j
+
+
 def euler_ned_from_enu(rpy_enu_flu: np.ndarray) -> np.ndarray:
     """zyx Euler angles of FRD in NED from zyx Euler angles of FLU in ENU (rad).
 

@@ -107,3 +107,12 @@ def test_quaternion_kinematics_integrates_a_constant_rate():
     for _ in range(10000):  # 10 s of RK-free Euler with tiny steps
         q = f.quat_normalize(q + 1e-3 * f.quat_kinematics(q, w))
     assert abs(f.euler_from_quat(q)[2] - 1.0) < 1e-4
+
+
+@given(quat, vec3, vec3)
+def test_kinematics_matrix_is_eq_4_12(q, v, w):
+    nu = np.concatenate([v, w])
+    eta_dot = f.kinematics_matrix(q) @ nu
+    assert np.allclose(eta_dot[:3], f.quat_to_rotation(q) @ v)
+    assert np.allclose(eta_dot[3:], f.quat_kinematics(q, w), atol=1e-9)
+    assert abs(q @ eta_dot[3:]) < 1e-9 * (1 + np.abs(w).max())  # keeps |q| = 1
