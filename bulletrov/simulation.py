@@ -121,7 +121,6 @@ class Simulation:
         data = np.full((rows, eng.out.shape[0]), np.nan)
         chunk = max(1, int(round(0.01 / dt))) if realtime else 1000
         switches = [seg[0] for seg in self.inputs.segments[1:]] + [n]
-        bar = _progress_bar(n) if progress else None
         max_lag = 0.0
         error: str | None = None
         ticks: list[float] = []  # wall clock after every chunk of 1000 steps (long-run slowdown check)
@@ -129,6 +128,7 @@ class Simulation:
         # compile / load the kernels before the clock starts (a zero-step advance changes nothing)
         eng.advance(self.inputs.segments[0][1], self.inputs.segments[0][2], 0, data, 0, stride)
         eng.sample(self.inputs.segments[0][1], self.inputs.segments[0][2])
+        bar = _progress_bar(n) if progress else None
         t0 = time.perf_counter()
         try:
             while k < n:
