@@ -56,7 +56,8 @@ def _out_dir(args: argparse.Namespace, scenario: Scenario) -> Path:
     return Path("runs") / stem
 
 
-def _write_run(out: Path, scenario: Scenario, result, plots: bool) -> None:  # type: ignore[no-untyped-def]
+def _write_run(out: Path, scenario: Scenario, result, plots: bool,  # type: ignore[no-untyped-def]
+               sensors: list | None = None) -> None:
     from bulletrov.recording.timeseries import write_timeseries
 
     out.mkdir(parents=True, exist_ok=True)
@@ -78,6 +79,21 @@ def _write_run(out: Path, scenario: Scenario, result, plots: bool) -> None:  # t
     }
     if result.max_lag is not None:
         summary["realtime"] = {"max_lag": result.max_lag}
+    if scenario.world.seabed is not None or scenario.world.obstacles or scenario.world.rocks \
+            or scenario.world.pipelines:
+        from bulletrov.recording.contacts import contact_summary, write_contacts
+
+        write_contacts(result.contacts, out / "contacts.csv")
+        summary["contacts"] = contact_summary(result.contacts)
+    if sensors:
+        for sensor in sensors:
+            sensor.close()
+            if sensor.type_name == "camera":
+                sensor.write_csv(out / "camera" / f"{sensor.name}.csv")
+            else:
+                (out / "sensors").mkdir(exist_ok=True)
+                sensor.write_csv(out / "sensors" / f"{sensor.name}.csv")
+        summary["sensors"] = {s.name: {"type": s.type_name, "samples": len(s.rows)} for s in sensors}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "scenario.resolved.yaml").write_text(yaml.safe_dump(scenario.resolved(), sort_keys=False))
     if plots and result.data.shape[0] > 1:
@@ -96,9 +112,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
     out = _out_dir(args, scenario)
-    with Simulation(scenario, engine=args.engine, gui=args.gui) as sim:
+    with Simulation(scenario, engine=args.engine, gui=args.gui, output_dir=out) as sim:
         result = sim.run(progress=not args.no_progress, realtime=args.realtime)
-    _write_run(out, scenario, result, plots=scenario.config.output.plots and not args.no_plots)
+        _write_run(out, scenario, result, plots=scenario.config.output.plots and not args.no_plots,
+                   sensors=sim.sensors)
     if result.error:
         print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
         return EXIT_BUG

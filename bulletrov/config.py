@@ -8,102 +8,25 @@ are errors. Relative paths resolve against the folder of the file that names the
 from __future__ import annotations
 
 import copy
-import math
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Any, Literal, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from bulletrov.errors import ConfigError
+from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, Vec6, VecN, \
+    positive_definite
 from bulletrov.resources import data_dir
-
-# --------------------------------------------------------------------------------------------------
-# Field types with clear messages
-
-
-def _number(x: Any) -> float:
-    if isinstance(x, bool) or not isinstance(x, (int, float)):
-        raise ValueError(f"expected a number, got {x!r}")
-    if not math.isfinite(float(x)):
-        raise ValueError(f"expected a finite number, got {x!r}")
-    return float(x)
-
-
-def _vector(n: int | None) -> Any:
-    def check(x: Any) -> list[float]:
-        if not isinstance(x, (list, tuple)):
-            raise ValueError(f"expected a list of {n if n else 'some'} numbers, got {x!r}")
-        if n is not None and len(x) != n:
-            raise ValueError(f"expected {n} numbers, got {len(x)}")
-        return [_number(v) for v in x]
-
-    return BeforeValidator(check)
-
-
-def _matrix(rows: int, cols: int | None) -> Any:
-    def check(x: Any) -> list[list[float]]:
-        what = f"a {rows}x{cols if cols else 'N'} matrix (list of {rows} rows)"
-        if not isinstance(x, (list, tuple)) or len(x) != rows:
-            raise ValueError(f"expected {what}")
-        out = []
-        for row in x:
-            if not isinstance(row, (list, tuple)):
-                raise ValueError(f"expected {what}")
-            out.append([_number(v) for v in row])
-        widths = {len(r) for r in out}
-        if len(widths) != 1 or (cols is not None and widths != {cols}) or widths == {0}:
-            raise ValueError(f"expected {what}, got rows of lengths {sorted(widths)}")
-        return out
-
-    return BeforeValidator(check)
-
-
-def _diag_or_matrix6(x: Any) -> list[list[float]]:
-    """A 6-list (the diagonal) or a 6x6 matrix, returned as a 6x6 matrix."""
-    if isinstance(x, (list, tuple)) and len(x) == 6 and all(not isinstance(v, (list, tuple)) for v in x):
-        d = [_number(v) for v in x]
-        return [[d[i] if i == j else 0.0 for j in range(6)] for i in range(6)]
-    if isinstance(x, (list, tuple)) and len(x) == 6 and all(isinstance(r, (list, tuple)) and len(r) == 6 for r in x):
-        return [[_number(v) for v in r] for r in x]
-    raise ValueError("expected 6 numbers (the diagonal) or a 6x6 matrix")
-
-
-def _scalar_or_vector(x: Any) -> float | list[float]:
-    if isinstance(x, (list, tuple)):
-        return [_number(v) for v in x]
-    return _number(x)
-
-
-Number = Annotated[float, BeforeValidator(_number)]
-Vec3 = Annotated[list[float], _vector(3)]
-Vec6 = Annotated[list[float], _vector(6)]
-VecN = Annotated[list[float], _vector(None)]
-Mat3 = Annotated[list[list[float]], _matrix(3, 3)]
-Mat6 = Annotated[list[list[float]], BeforeValidator(_diag_or_matrix6)]
-Mat6xN = Annotated[list[list[float]], _matrix(6, None)]
-ScalarOrVec = Annotated[Union[float, list[float]], BeforeValidator(_scalar_or_vector)]
-Cubic = Annotated[list[float], _vector(4)]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=False, validate_default=True)
-
-
-def _positive_definite(m: np.ndarray) -> bool:
-    try:
-        np.linalg.cholesky(0.5 * (m + m.T))
-    except np.linalg.LinAlgError:
-        return False
-    return True
-
+from bulletrov.sensors.config import MountConfig, SensorConfig
+from bulletrov.world.config import WorldConfig
 
 # --------------------------------------------------------------------------------------------------
 # Vehicle file
 
 
-class ThrustersConfig(_Strict):
+class ThrustersConfig(Strict):
     """``thrusters:`` of a vehicle file. N thrusters = number of allocation columns."""
 
     diameter: ScalarOrVec = Field(description="propeller diameter(s) [m]")
@@ -124,14 +47,14 @@ class ThrustersConfig(_Strict):
         n = self.count
         for key in ("loss_forward", "loss_reverse"):
             if len(getattr(self, key)) != n:
-                raise _KeyError(key, f"{len(getattr(self, key))} values for {n} thrusters (allocation has {n} columns)")
+                raise KeyProblem(key, f"{len(getattr(self, key))} values for {n} thrusters (allocation has {n} columns)")
         for key in ("diameter", "max_rpm"):
             val = getattr(self, key)
             vals = val if isinstance(val, list) else [val]
             if isinstance(val, list) and len(val) != n:
-                raise _KeyError(key, f"{len(val)} values for {n} thrusters (allocation has {n} columns)")
+                raise KeyProblem(key, f"{len(val)} values for {n} thrusters (allocation has {n} columns)")
             if any(v <= 0 for v in vals):
-                raise _KeyError(key, "must be positive")
+                raise KeyProblem(key, "must be positive")
         return self
 
     def per_thruster(self, key: str) -> np.ndarray:
@@ -140,7 +63,7 @@ class ThrustersConfig(_Strict):
         return np.array(val if isinstance(val, list) else [val] * self.count, dtype=float)
 
 
-class VehicleConfig(_Strict):
+class VehicleConfig(Strict):
     """A vehicle file (SI units, body FRD at the CO)."""
 
     name: str
@@ -156,60 +79,42 @@ class VehicleConfig(_Strict):
     linear_damping: Mat6
     quadratic_damping: Mat6
     thrusters: ThrustersConfig
+    mounts: dict[str, MountConfig] = Field(default_factory=dict,
+                                           description="named sensor mounts (position FRD [m], euler_deg)")
 
     @model_validator(mode="after")
     def _check_physics(self) -> "VehicleConfig":
         if self.mass <= 0:
-            raise _KeyError("mass", f"must be positive, got {self.mass}")
+            raise KeyProblem("mass", f"must be positive, got {self.mass}")
         if (self.buoyancy is None) == (self.volume is None):
-            raise _KeyError("buoyancy", "give exactly one of 'buoyancy' (N) or 'volume' (m^3)")
+            raise KeyProblem("buoyancy", "give exactly one of 'buoyancy' (N) or 'volume' (m^3)")
         for key in ("buoyancy", "volume"):
             v = getattr(self, key)
             if v is not None and v < 0:
-                raise _KeyError(key, f"must not be negative, got {v}")
+                raise KeyProblem(key, f"must not be negative, got {v}")
         i_co = np.array(self.inertia_co)
         if not np.allclose(i_co, i_co.T, atol=1e-9 * max(1.0, np.abs(i_co).max())):
-            raise _KeyError("inertia_co", "must be symmetric")
+            raise KeyProblem("inertia_co", "must be symmetric")
         r = np.array(self.cog)
         i_cg = i_co - self.mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
-        if not _positive_definite(i_cg):
-            raise _KeyError("inertia_co", "is not a physical inertia: the inertia about the COG "
+        if not positive_definite(i_cg):
+            raise KeyProblem("inertia_co", "is not a physical inertia: the inertia about the COG "
                             "(parallel-axis theorem with mass and cog) is not positive definite")
         m_a = np.array(self.added_mass)
         if not np.allclose(m_a, m_a.T, atol=1e-9 * max(1.0, np.abs(m_a).max())):
-            raise _KeyError("added_mass", "must be symmetric")
+            raise KeyProblem("added_mass", "must be symmetric")
         from bulletrov.hydro import rigid_body_mass
 
-        if not _positive_definite(rigid_body_mass(self.mass, r, i_co) + m_a):
-            raise _KeyError("added_mass", "M_RB + M_A is not positive definite")
+        if not positive_definite(rigid_body_mass(self.mass, r, i_co) + m_a):
+            raise KeyProblem("added_mass", "M_RB + M_A is not positive definite")
         return self
-
-
-class _KeyError(ValueError):
-    """Raised inside validators to point at a specific key of the model being validated."""
-
-    def __init__(self, key: str, message: str) -> None:
-        super().__init__(message)
-        self.key = key
-        self.message = message
-
-
-# --------------------------------------------------------------------------------------------------
-# World file
-
-
-class WorldConfig(_Strict):
-    """A world file. ``open_water`` has nothing in it; seabeds and obstacles come with the world issue."""
-
-    name: str
-    description: str = ""
 
 
 # --------------------------------------------------------------------------------------------------
 # Scenario file
 
 
-class EnvironmentConfig(_Strict):
+class EnvironmentConfig(Strict):
     water_density: Number = 1025.0
     gravity: Number = 9.81
     current_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -217,19 +122,19 @@ class EnvironmentConfig(_Strict):
     @model_validator(mode="after")
     def _check(self) -> "EnvironmentConfig":
         if self.water_density <= 0:
-            raise _KeyError("water_density", "must be positive")
+            raise KeyProblem("water_density", "must be positive")
         if self.gravity < 0:
-            raise _KeyError("gravity", "must not be negative")
+            raise KeyProblem("gravity", "must not be negative")
         return self
 
 
-class InitialConfig(_Strict):
+class InitialConfig(Strict):
     position_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 5.0])
     euler_deg: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     velocity_body: Vec6 = Field(default_factory=lambda: [0.0] * 6)
 
 
-class SimulationConfig(_Strict):
+class SimulationConfig(Strict):
     dt: Number = 0.01
     duration: Number = 30.0
     seed: int = 0
@@ -238,15 +143,15 @@ class SimulationConfig(_Strict):
     @model_validator(mode="after")
     def _check(self) -> "SimulationConfig":
         if self.dt <= 0:
-            raise _KeyError("dt", f"must be positive, got {self.dt}")
+            raise KeyProblem("dt", f"must be positive, got {self.dt}")
         if self.duration <= 0:
-            raise _KeyError("duration", f"must be positive, got {self.duration}")
+            raise KeyProblem("duration", f"must be positive, got {self.duration}")
         if self.duration / self.dt > 1e9:
-            raise _KeyError("duration", "more than 1e9 steps")
+            raise KeyProblem("duration", "more than 1e9 steps")
         return self
 
 
-class ScheduleEntry(_Strict):
+class ScheduleEntry(Strict):
     t: Number
     rpm: VecN | None = None
     wrench_body: Vec6 | None = None
@@ -254,11 +159,11 @@ class ScheduleEntry(_Strict):
     @model_validator(mode="after")
     def _check(self) -> "ScheduleEntry":
         if self.rpm is None and self.wrench_body is None:
-            raise _KeyError("rpm", "a schedule entry needs 'rpm' and/or 'wrench_body'")
+            raise KeyProblem("rpm", "a schedule entry needs 'rpm' and/or 'wrench_body'")
         return self
 
 
-class InputsConfig(_Strict):
+class InputsConfig(Strict):
     rpm: VecN | None = None
     wrench_body: Vec6 | None = None
     schedule: list[ScheduleEntry] = Field(default_factory=list)
@@ -267,24 +172,24 @@ class InputsConfig(_Strict):
     def _check(self) -> "InputsConfig":
         ts = [e.t for e in self.schedule]
         if any(b <= a for a, b in zip(ts, ts[1:])):
-            raise _KeyError("schedule", "entries must have strictly increasing t")
+            raise KeyProblem("schedule", "entries must have strictly increasing t")
         if ts and ts[0] < 0:
-            raise _KeyError("schedule", "t must not be negative")
+            raise KeyProblem("schedule", "t must not be negative")
         return self
 
 
-class OutputConfig(_Strict):
+class OutputConfig(Strict):
     rate: Number | None = Field(None, description="rows per simulated second; default: every physics step")
     plots: bool = True
 
     @model_validator(mode="after")
     def _check(self) -> "OutputConfig":
         if self.rate is not None and self.rate <= 0:
-            raise _KeyError("rate", "must be positive")
+            raise KeyProblem("rate", "must be positive")
         return self
 
 
-class ScenarioConfig(_Strict):
+class ScenarioConfig(Strict):
     """A scenario file."""
 
     vehicle: Union[str, dict[str, Any]] = "minerva"
@@ -295,6 +200,7 @@ class ScenarioConfig(_Strict):
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
     inputs: InputsConfig = Field(default_factory=InputsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
+    sensors: list[dict[str, Any]] = Field(default_factory=list, description="sensor entries (type, rate, ...)")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -331,7 +237,7 @@ def _validation_error(err: ValidationError, file: Path | str, prefix: str = "") 
     loc = [p for p in loc if not (p.startswith("function-") or p in ("str", "dict[str,any]"))]
     msg = e.get("msg", "invalid value")
     ctx_err = (e.get("ctx") or {}).get("error")
-    if isinstance(ctx_err, _KeyError):
+    if isinstance(ctx_err, KeyProblem):
         loc.append(ctx_err.key)
         msg = ctx_err.message
     elif msg.startswith("Value error, "):
@@ -409,14 +315,38 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
 
 
 def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldConfig:
-    """Load and validate a world: a shipped name or a path."""
+    """Load and validate a world (a shipped name or a path); file paths in it become absolute."""
     path = _resolve_ref(ref, "worlds", relative_to)
     if not path.is_file():
         raise ConfigError(f"world not found: {ref}", scenario_file, "world")
     try:
-        return WorldConfig.model_validate(read_yaml(path))
+        world = WorldConfig.model_validate(read_yaml(path))
     except ValidationError as e:
         raise _validation_error(e, path) from None
+    if world.seabed is not None and world.seabed.texture:
+        tx = Path(world.seabed.texture).expanduser()
+        tx = tx if tx.is_absolute() else (path.parent / tx)
+        if not tx.is_file():
+            tx = data_dir("worlds") / world.seabed.texture  # the shipped textures
+        if not tx.is_file():
+            raise ConfigError(f"texture not found: {world.seabed.texture}", path, "seabed.texture")
+        world.seabed.texture = str(tx.resolve())
+    if world.seabed is not None and world.seabed.heightmap:
+        hm = Path(world.seabed.heightmap).expanduser()
+        world.seabed.heightmap = str(hm if hm.is_absolute() else (path.parent / hm).resolve())
+        from bulletrov.world.seabed import load_heightmap
+
+        try:
+            load_heightmap(world.seabed)
+        except ValueError as e:
+            raise ConfigError(str(e), path, "seabed.heightmap") from None
+    for i, ob in enumerate(world.obstacles):
+        if ob.type == "mesh":
+            m = Path(ob.file).expanduser()
+            ob.file = str(m if m.is_absolute() else (path.parent / m).resolve())
+            if not Path(ob.file).is_file():
+                raise ConfigError(f"mesh not found: {ob.file}", path, f"obstacles.{i}.file")
+    return world
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -465,11 +395,12 @@ class Scenario:
     """A loaded scenario: the validated file plus its resolved vehicle and world."""
 
     def __init__(self, config: ScenarioConfig, vehicle: VehicleConfig, world: WorldConfig,
-                 file: Path | None) -> None:
+                 file: Path | None, sensors: list[SensorConfig] | None = None) -> None:
         self.config = config
         self.vehicle = vehicle
         self.world = world
         self.file = file
+        self.sensors = sensors or []  #: validated sensor entries, each with its final name
 
     @property
     def label(self) -> str:
@@ -481,6 +412,7 @@ class Scenario:
         d["vehicle"] = self.vehicle.model_dump(mode="json", exclude_none=True)
         d["vehicle"].pop("base", None)
         d["world"] = self.world.model_dump(mode="json")
+        d["sensors"] = [c.model_dump(mode="json", exclude_none=True) for c in self.sensors]
         return d
 
 
@@ -497,7 +429,8 @@ def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
     vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
     world = load_world(cfg.world, folder, label)
     _check_against_vehicle(cfg, vehicle, label)
-    return Scenario(cfg, vehicle, world, file)
+    sensors = _load_sensors(cfg, vehicle, label)
+    return Scenario(cfg, vehicle, world, file, sensors)
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
@@ -509,6 +442,46 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
             p = shipped
     p = p.resolve() if p.is_file() else p
     return load_scenario_dict(read_yaml(p), p, overrides)
+
+
+def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> list[SensorConfig]:
+    """Validate each ``sensors:`` entry with its type's model; name unnamed ones after their type."""
+    from bulletrov.sensors.registry import SENSOR_TYPES
+
+    out: list[SensorConfig] = []
+    names: set[str] = set()
+    dt = cfg.simulation.dt
+    for i, raw in enumerate(cfg.sensors):
+        key = f"sensors.{i}"
+        if not isinstance(raw, dict):
+            raise ConfigError("expected a mapping with a 'type'", label, key)
+        kind = raw.get("type")
+        if kind not in SENSOR_TYPES:
+            raise ConfigError(f"unknown sensor type {kind!r} (known: {', '.join(sorted(SENSOR_TYPES))})", label,
+                              f"{key}.type")
+        try:
+            sc = SENSOR_TYPES[kind].Config.model_validate(raw)
+        except ValidationError as e:
+            raise _validation_error(e, label, key) from None
+        period = 1.0 / (sc.rate * dt)
+        if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
+            raise ConfigError(f"{sc.rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
+                              label, f"{key}.rate")
+        if isinstance(sc.mount, str) and sc.mount not in vehicle.mounts:
+            raise ConfigError(f"vehicle {vehicle.name} has no mount {sc.mount!r} (has: "
+                              f"{', '.join(sorted(vehicle.mounts)) or 'none'})", label, f"{key}.mount")
+        name = sc.name or kind
+        if sc.name is None and name in names:
+            j = 2
+            while f"{kind}_{j}" in names:
+                j += 1
+            name = f"{kind}_{j}"
+        if name in names:
+            raise ConfigError(f"two sensors named {name!r}", label, f"{key}.name")
+        names.add(name)
+        sc.name = name
+        out.append(sc)
+    return out
 
 
 def _check_against_vehicle(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> None:

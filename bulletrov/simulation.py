@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +17,8 @@ from bulletrov.frames import euler_from_quat
 from bulletrov.inputs import InputSchedule
 from bulletrov.state import make_state
 from bulletrov.vehicle import VehicleModel, build_vehicle_model
+from bulletrov.sensors.base import Sensor, SensorContext, Truth
+from bulletrov.world.seabed import Seabed
 
 
 class SimulationDiverged(BulletrovError):
@@ -27,7 +30,7 @@ class RunResult:
     """What a run produced: the sampled rows (engine ``out`` layout) and the timing."""
 
     engine: str
-    columns: list[str]  #: engine out columns (x, y, z, qw.., u.., rpm_i, thrust_i, tau_*)
+    columns: list[str]  #: engine out columns (north, east, down, q_w.., u.., rpm_i, thrust_i, tau_*)
     times: np.ndarray  #: (rows,) simulated time [s]
     data: np.ndarray  #: (rows, len(columns))
     steps: int  #: physics steps taken
@@ -36,6 +39,8 @@ class RunResult:
     n_thrusters: int
     max_lag: float | None = None  #: with realtime pacing: largest lag behind the wall clock [s]
     error: str | None = None  #: set when the run stopped early
+    #: contact points: (t, other body name, north, east, down of the point on the other body, normal force)
+    contacts: list[tuple[float, str, float, float, float, float]] = field(default_factory=list)
     extra: dict = field(default_factory=dict)
 
     @property
@@ -74,7 +79,8 @@ class Simulation:
         Open PyBullet's GUI (needs a display; Bullet engine only).
     """
 
-    def __init__(self, scenario: Scenario, engine: str | None = None, gui: bool = False) -> None:
+    def __init__(self, scenario: Scenario, engine: str | None = None, gui: bool = False,
+                 output_dir: Path | None = None) -> None:
         cfg = scenario.config
         self.scenario = scenario
         self.model: VehicleModel = build_vehicle_model(scenario.vehicle, cfg.environment)
@@ -89,15 +95,51 @@ class Simulation:
                                   scenario.label, "output.rate")
             self.stride = int(round(stride))
         self.engine_name = engine or cfg.engine
+        self.output_dir = output_dir
         self.inputs = InputSchedule(cfg.inputs, self.model.n_thrusters, self.dt)
+        self.seabed = Seabed.from_config(scenario.world.seabed)
         self.engine: Engine = create_engine(
             self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
-            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui)
+            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed)
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         self.engine.reset(self.x0)
+        self.sensors: list[Sensor] = self._build_sensors()
+
+    def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+        """Ray casts for sensors: world bodies on Bullet, the seabed function elsewhere."""
+        if hasattr(self.engine, "raycast_ned"):
+            return self.engine.raycast_ned(origins, dirs, max_range)  # type: ignore[attr-defined]
+        return np.array([self.seabed.raycast(o, d, max_range) for o, d in zip(origins, dirs)])
+
+    def _build_sensors(self) -> list[Sensor]:
+        from bulletrov.sensors.registry import SENSOR_TYPES
+
+        cfg = self.scenario.config
+        ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
+                            seed=cfg.simulation.seed, raycast=self._raycast, engine=self.engine,
+                            mounts=self.scenario.vehicle.mounts)
+        sensors = []
+        for i, sc in enumerate(self.scenario.sensors):
+            try:
+                sensor = SENSOR_TYPES[sc.type](sc, str(sc.name), ctx, self.dt)
+            except ValueError as e:
+                raise ConfigError(f"{e} (engine: {self.engine_name})", self.scenario.label, f"sensors.{i}.type") from None
+            if self.output_dir is not None and hasattr(sensor, "output_dir"):
+                sensor.output_dir = self.output_dir / "camera"  # type: ignore[attr-defined]
+            sensors.append(sensor)
+        return sensors
+
+    def _sample_sensors(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> None:
+        due = [s for s in self.sensors if s.due(k)]
+        if due:
+            truth = Truth(k * self.dt, self.engine.sample(rpm, wrench).copy(), self.engine.n_thrusters)
+            for sensor in due:
+                sensor.sample(truth)
 
     def close(self) -> None:
+        for s in getattr(self, "sensors", []):
+            s.close()
         self.engine.close()
 
     def __enter__(self) -> "Simulation":
@@ -136,6 +178,9 @@ class Simulation:
                     seg_i += 1
                 _, rpm, wrench = self.inputs.segments[seg_i]
                 m = min(chunk - k % chunk, switches[seg_i] - k, n - k)
+                if self.sensors:
+                    self._sample_sensors(k, rpm, wrench)
+                    m = min(m, min(s.steps_to_next(k) for s in self.sensors))
                 eng.advance(rpm, wrench, m, data, k, stride)
                 k += m
                 if not np.isfinite(eng.out[:13]).all():
@@ -151,6 +196,8 @@ class Simulation:
                     elif lag > max_lag:
                         max_lag = lag
             rpm, wrench = self.inputs.at_step(n)
+            if self.sensors:
+                self._sample_sensors(n, rpm, wrench)
             out = eng.sample(rpm, wrench)
             if not np.isfinite(out[:13]).all():
                 raise SimulationDiverged(f"state is not finite at t = {n * dt:.6g} s")
@@ -169,7 +216,12 @@ class Simulation:
         return RunResult(
             engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
             steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,
-            max_lag=max_lag if realtime else None, error=error, extra={"ticks": ticks})
+            max_lag=max_lag if realtime else None, error=error, contacts=self._contacts(), extra={"ticks": ticks})
+
+    def _contacts(self) -> list[tuple[float, str, float, float, float, float]]:
+        raw = getattr(self.engine, "contacts", [])
+        name = getattr(self.engine, "contact_body_name", str)
+        return [(t, name(b), n, e, d, f) for (t, b, n, e, d, f) in raw]
 
 
 def _progress_bar(total: int):  # type: ignore[no-untyped-def]

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from bulletrov.frames import quat_from_euler
+from bulletrov._jit import kernel
+from bulletrov.frames import quat_from_euler, quat_to_rotation
+from bulletrov.hydro import matvec
 
 P = slice(0, 3)  #: position of the CO in the world [m]
 Q = slice(3, 7)  #: attitude quaternion body -> world (w, x, y, z)
@@ -25,3 +27,25 @@ def make_state(position_ned: np.ndarray, euler_rad: np.ndarray, velocity_body: n
     x[Q] = quat_from_euler(float(euler_rad[0]), float(euler_rad[1]), float(euler_rad[2]))
     x[NU] = velocity_body
     return x
+
+
+@kernel
+def velocity_ned(x_ned: np.ndarray) -> np.ndarray:
+    """[CO velocity in world NED (3), angular velocity body FRD (3)] of a NED/FRD 13-state."""
+    out = np.empty(6)
+    out[0:3] = matvec(quat_to_rotation(x_ned[3:7]), x_ned[7:10])
+    out[3:6] = x_ned[10:13]
+    return out
+
+
+@kernel
+def finite_difference_acceleration(x_ned: np.ndarray, previous: np.ndarray, dt: float, update: bool,
+                                   out: np.ndarray) -> None:
+    """Acceleration over the last step: out = [CO acceleration NED (3) [m/s^2], angular acceleration
+    FRD (3) [rad/s^2]] from ``previous`` (:func:`velocity_ned` one step earlier); ``update`` stores the
+    current velocities in ``previous``."""
+    now = velocity_ned(x_ned)
+    for i in range(6):
+        out[i] = (now[i] - previous[i]) / dt
+    if update:
+        previous[:] = now

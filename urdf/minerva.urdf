@@ -116,10 +116,50 @@
       <geometry><box size="0.06 0.1 0.06"/></geometry>
       <material name="light"/>
     </visual>
-    <!-- collision: the frame envelope (skids to the top of the buoyancy block) -->
-    <collision name="frame_envelope">
-      <origin xyz="0 0 0.0" rpy="0 0 0"/>
-      <geometry><box size="1.4 0.85 0.8"/></geometry>
+    <!-- collision: the open frame (skids, posts, crossbars, rails) and the buoyancy block -->
+    <collision name="skid_port">
+      <origin xyz="0 0.38 -0.36" rpy="0 0 0"/>
+      <geometry><box size="1.4 0.05 0.08"/></geometry>
+    </collision>
+    <collision name="rail_port">
+      <origin xyz="0 0.38 0.1" rpy="0 0 0"/>
+      <geometry><box size="1.3 0.04 0.04"/></geometry>
+    </collision>
+    <collision name="post_port_fwd">
+      <origin xyz="0.6 0.38 -0.13" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.04 0.46"/></geometry>
+    </collision>
+    <collision name="post_port_aft">
+      <origin xyz="-0.6 0.38 -0.13" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.04 0.46"/></geometry>
+    </collision>
+    <collision name="skid_stbd">
+      <origin xyz="0 -0.38 -0.36" rpy="0 0 0"/>
+      <geometry><box size="1.4 0.05 0.08"/></geometry>
+    </collision>
+    <collision name="rail_stbd">
+      <origin xyz="0 -0.38 0.1" rpy="0 0 0"/>
+      <geometry><box size="1.3 0.04 0.04"/></geometry>
+    </collision>
+    <collision name="post_stbd_fwd">
+      <origin xyz="0.6 -0.38 -0.13" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.04 0.46"/></geometry>
+    </collision>
+    <collision name="post_stbd_aft">
+      <origin xyz="-0.6 -0.38 -0.13" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.04 0.46"/></geometry>
+    </collision>
+    <collision name="crossbar_fwd">
+      <origin xyz="0.6 0 -0.36" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.8 0.04"/></geometry>
+    </collision>
+    <collision name="crossbar_aft">
+      <origin xyz="-0.6 0 -0.36" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.8 0.04"/></geometry>
+    </collision>
+    <collision name="buoyancy_block">
+      <origin xyz="0 0 0.25" rpy="0 0 0"/>
+      <geometry><box size="1.36 0.82 0.3"/></geometry>
     </collision>
   </link>
 </robot>

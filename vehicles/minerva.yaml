@@ -31,3 +31,13 @@ thrusters:
     - [0.166, 0.0,  0.0,  0.335, -0.335]
   loss_forward: [1.04, 0.58, 0.58, 0.72, 0.72]   # Table E.1
   loss_reverse: [1.04, 0.58, 0.58, 0.53, 0.53]
+# Sensor mounts (body FRD [m] from the CO; zyx Euler angles [deg] of the sensor axes). A camera looks
+# along its x axis with image "up" towards -z; pitch -30 deg looks forward and down.
+mounts:
+  camera: {position: [0.75, 0.0, 0.05], euler_deg: [0, -30, 0]}
+  dvl: {position: [-0.2, 0.0, 0.38], euler_deg: [0, 0, 0]}
+  altimeter: {position: [0.3, 0.0, 0.38], euler_deg: [0, 0, 0]}
+  imu: {position: [0.0, 0.0, 0.1], euler_deg: [0, 0, 0]}
+  depth: {position: [-0.3, 0.2, 0.2], euler_deg: [0, 0, 0]}
+  heading: {position: [0.0, 0.0, 0.0], euler_deg: [0, 0, 0]}
+  usbl: {position: [-0.4, 0.0, -0.40], euler_deg: [0, 0, 0]}

@@ -15,7 +15,8 @@ class Engine:
     RPM command into a body wrench, ``wrench_body`` (FRD at the CO) is added, the engine adds the water's
     forces itself. After a call, :attr:`out` holds the sample at the *start* of that step:
 
-    ``[x_ned (13: p, q wxyz, nu), rpm applied (N), thrust (N) [N], tau_ext (6) [N, N m]]``
+    ``[x_ned (13: p, q wxyz, nu), rpm applied (N), thrust (N) [N], tau_ext (6) [N, N m],
+    accel_ned (3) [m/s^2], alpha_frd (3) [rad/s^2]]`` -- the last two over the step that led here.
 
     ``sample(...)`` fills :attr:`out` without advancing; ``state_ned()`` is the current 13-state.
     """
@@ -29,14 +30,16 @@ class Engine:
         self.thrusters = ThrustForces(model, self.current_ned)
         n = model.n_thrusters
         self.n_thrusters = n
-        self.out = np.zeros(13 + 2 * n + 6)
+        self.out = np.zeros(13 + 2 * n + 12)
+        self.previous_velocity = np.zeros(6)  #: velocity_ned() of the previous step (accelerations)
 
     @property
     def out_columns(self) -> list[str]:
         n = self.n_thrusters
-        return (["x", "y", "z", "qw", "qx", "qy", "qz", "u", "v", "w", "p", "q", "r"]
+        return (["north", "east", "down", "q_w", "q_x", "q_y", "q_z", "u", "v", "w", "p", "q", "r"]
                 + [f"rpm_{i + 1}" for i in range(n)] + [f"thrust_{i + 1}" for i in range(n)]
-                + ["tau_x", "tau_y", "tau_z", "tau_k", "tau_m", "tau_n"])
+                + ["tau_x", "tau_y", "tau_z", "tau_k", "tau_m", "tau_n"]
+                + ["a_north", "a_east", "a_down", "alpha_p", "alpha_q", "alpha_r"])
 
     def reset(self, x_ned: np.ndarray) -> None:
         raise NotImplementedError

@@ -20,12 +20,16 @@ from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench
 from bulletrov.actuators.thrust_forces import thrust_wrench
 from bulletrov.engines.base import Engine
 from bulletrov.engines import register
-from bulletrov.frames import R_FLU_FRD, cross, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
+from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
 from bulletrov.hydro import matvec
+from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.modifiers.ned import state_enu_from_ned, state_ned_from_enu
 from bulletrov.urdf import urdf_text
 from bulletrov.vehicle import VehicleModel
+from bulletrov.world.bullet import build_world
+from bulletrov.world.config import WorldConfig
+from bulletrov.world.seabed import Seabed
 
 
 @kernel
@@ -68,17 +72,35 @@ def world_wrench(tau_frd: np.ndarray, x_enu: np.ndarray, com_in_link: np.ndarray
 
 
 @kernel
+def contact_wrench_frd(x_enu: np.ndarray, points_enu: np.ndarray, forces_enu: np.ndarray) -> np.ndarray:
+    """Sum of contact forces (world ENU, at world points) as a body wrench FRD at the CO."""
+    r = quat_to_rotation(x_enu[3:7])
+    f = np.zeros(3)
+    m = np.zeros(3)
+    for i in range(points_enu.shape[0]):
+        fi = forces_enu[i]
+        f += fi
+        m += cross(points_enu[i] - x_enu[0:3], fi)
+    out = np.empty(6)
+    out[0:3] = flu_to_frd(matvec(r.T, f))
+    out[3:6] = flu_to_frd(matvec(r.T, m))
+    return out
+
+
+@kernel
 def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, wrench: np.ndarray,
                    hbuf: np.ndarray, tbuf: np.ndarray, current_ned: np.ndarray, rho: float,
-                   com_in_link: np.ndarray, q_link_com: np.ndarray, out: np.ndarray) -> tuple:
+                   com_in_link: np.ndarray, q_link_com: np.ndarray, tau_contact: np.ndarray, dt: float,
+                   update: bool, previous: np.ndarray, out: np.ndarray) -> tuple:
     """Sample into ``out`` and return the (force, torque) to apply at the COM, world ENU."""
     n = rpm.shape[0]
     x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
     x_ned = state_ned_from_enu(x_enu)
     out[0:13] = x_ned
     tau_ext = thrust_wrench(tbuf, x_ned, rpm, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
-    out[13 + 2 * n:] = tau_ext
-    return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned), x_enu, com_in_link)
+    out[13 + 2 * n:19 + 2 * n] = tau_ext
+    finite_difference_acceleration(x_ned, previous, dt, update, out[19 + 2 * n:])
+    return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned, tau_contact), x_enu, com_in_link)
 
 
 @register("bullet")
@@ -88,8 +110,9 @@ class BulletEngine(Engine):
     name = "bullet"
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float, gui: bool = False,
-                 **_: object) -> None:
+                 world: WorldConfig | None = None, seabed: Seabed | None = None, **_: object) -> None:
         super().__init__(model, current_ned, dt)
+        self.seabed = seabed if seabed is not None else Seabed("none")
         self.fluid = FluidForces(model, self.current_ned)
         self._hbuf = self.fluid.params
         self._tbuf = self.thrusters.params
@@ -111,13 +134,21 @@ class BulletEngine(Engine):
         info = pb.getDynamicsInfo(self.body, -1, physicsClientId=c)
         self.com_in_link = np.array(info[3], dtype=float)  # COM in the FLU link frame
         self.q_link_com = quat_from_xyzw(np.array(info[4], dtype=float))  # inertial-frame axes in the link
+        self.world_bodies: dict[int, str] = build_world(c, world, self.seabed) if world is not None else {}
+        self.tau_contact = np.zeros(6)  #: contact wrench of the last step, FRD at the CO
+        #: (t, other body id, contact point on the other body NED [m], normal force [N]) per contact point
+        self.contacts: list[tuple[float, int, float, float, float, float]] = []
+        self._t = 0.0
 
     # -- state --------------------------------------------------------------------------------------
-    def reset(self, x_ned: np.ndarray) -> None:
+    def reset(self, x_ned: np.ndarray, t: float = 0.0) -> None:
+        self._t = t
+        self.tau_contact[:] = 0.0
         x_enu = state_enu_from_ned(np.asarray(x_ned, dtype=float))
         pos, orn, v, w = com_state_from_co(x_enu, self.com_in_link, self.q_link_com)
         pb.resetBasePositionAndOrientation(self.body, pos, orn, physicsClientId=self.client)
         pb.resetBaseVelocity(self.body, v, w, physicsClientId=self.client)
+        self.previous_velocity[:] = velocity_ned(np.asarray(x_ned, dtype=float))
 
     def state_enu(self) -> np.ndarray:
         """CO state in world ENU / body FLU (Bullet's native frames)."""
@@ -130,34 +161,86 @@ class BulletEngine(Engine):
         return state_ned_from_enu(self.state_enu())
 
     # -- stepping -----------------------------------------------------------------------------------
-    def _prepare(self, rpm: np.ndarray, wrench_body: np.ndarray) -> tuple:
+    def _prepare(self, rpm: np.ndarray, wrench_body: np.ndarray, update: bool) -> tuple:
         c = self.client
         pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
         v, w = pb.getBaseVelocity(self.body, physicsClientId=c)
         force, torque = _bullet_kernel(pos, orn, v, w, rpm, wrench_body, self._hbuf, self._tbuf,
-                                       self.current_ned, self._rho, self.com_in_link, self.q_link_com, self.out)
+                                       self.current_ned, self._rho, self.com_in_link, self.q_link_com,
+                                       self.tau_contact, self.dt, update, self.previous_velocity, self.out)
         return pos, force, torque
 
+    def _after_step(self) -> None:
+        """Contacts of the step just taken: log them, keep their wrench for the next added-mass solve."""
+        self._t += self.dt
+        pts = pb.getContactPoints(bodyA=self.body, physicsClientId=self.client)
+        if not pts:
+            if self.tau_contact.any():
+                self.tau_contact[:] = 0.0
+            return
+        where = np.array([p[5] for p in pts], dtype=float)  # on the vehicle, world ENU
+        forces = np.array([[p[9] * p[7][i] + p[10] * p[11][i] + p[12] * p[13][i] for i in range(3)] for p in pts])
+        self.tau_contact[:] = contact_wrench_frd(self.state_enu(), where, forces)
+        t = self._t
+        for p in pts:
+            on_b = p[6]
+            self.contacts.append((t, p[2], on_b[1], on_b[0], -on_b[2], p[9]))
+
+    def raycast_ned(self, origins_ned: np.ndarray, directions_ned: np.ndarray, max_range: float) -> np.ndarray:
+        """Ranges [m] along unit NED rays to the first world body (the vehicle itself excluded); nan = none."""
+        starts = np.column_stack([origins_ned[:, 1], origins_ned[:, 0], -origins_ned[:, 2]])
+        dirs = np.column_stack([directions_ned[:, 1], directions_ned[:, 0], -directions_ned[:, 2]])
+        ranges = np.full(len(starts), np.nan)
+        offset = np.zeros(len(starts))
+        todo = list(range(len(starts)))
+        for _ in range(4):  # re-cast past the vehicle's own geometry if a ray starts inside it
+            if not todo:
+                break
+            a = starts[todo] + dirs[todo] * offset[todo, None]
+            b = starts[todo] + dirs[todo] * max_range
+            hits = pb.rayTestBatch(a.tolist(), b.tolist(), physicsClientId=self.client)
+            again = []
+            for i, h in zip(todo, hits):
+                if h[0] < 0:
+                    continue
+                r = offset[i] + h[2] * (max_range - offset[i])
+                if h[0] == self.body:
+                    offset[i] = r + 1e-3
+                    again.append(i)
+                else:
+                    ranges[i] = r
+            todo = again
+        return ranges
+
+    def contact_body_name(self, body_id: int) -> str:
+        return self.world_bodies.get(body_id, f"body_{body_id}")
+
     def sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
-        self._prepare(rpm, wrench_body)
+        self._prepare(rpm, wrench_body, False)
         return self.out
 
     def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
-        pos, force, torque = self._prepare(rpm, wrench_body)
+        pos, force, torque = self._prepare(rpm, wrench_body, True)
         c = self.client
         pb.applyExternalForce(self.body, -1, force, pos, pb.WORLD_FRAME, physicsClientId=c)
         pb.applyExternalTorque(self.body, -1, torque, pb.WORLD_FRAME, physicsClientId=c)
         pb.stepSimulation(physicsClientId=c)
+        if self.world_bodies:
+            self._after_step()
+        else:
+            self._t += self.dt
         return self.out
 
     def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
                 stride: int) -> None:
+        if self.world_bodies:  # contacts possible: the plain loop with contact handling
+            return Engine.advance(self, rpm, wrench_body, n, log, k0, stride)
         # the body of step() with attribute look-ups hoisted out of the loop
         c, body, frame = self.client, self.body, pb.WORLD_FRAME
         get_pose, get_vel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
         apply_force, apply_torque, step = pb.applyExternalForce, pb.applyExternalTorque, pb.stepSimulation
         args = (rpm, wrench_body, self._hbuf, self._tbuf, self.current_ned, self._rho, self.com_in_link,
-                self.q_link_com, self.out)
+                self.q_link_com, self.tau_contact, self.dt, True, self.previous_velocity, self.out)
         out = self.out
         for k in range(k0, k0 + n):
             pos, orn = get_pose(body, physicsClientId=c)
@@ -168,6 +251,7 @@ class BulletEngine(Engine):
             step(physicsClientId=c)
             if k % stride == 0:
                 log[k // stride] = out
+        self._t += n * self.dt
 
     def spatial_inertia_co(self) -> np.ndarray:
         """6x6 spatial inertia of the Bullet body about the CO in body FRD (compare with M_RB)."""

@@ -1,15 +1,33 @@
-"""Sensor base class: declared outputs (checked when the class is defined), a rate, modifiers."""
+"""Sensor framework: declared outputs, mounts, one random stream each, noise/fault modifiers, CSV rows.
+
+A sensor type is a class with ``type_name``, a pydantic ``Config`` (``sensors.config.SensorConfig`` plus
+its own keys), its ``outputs`` (name, shape, unit, frame; checked when the class is defined), default
+noise per output, and :meth:`Sensor.truth`. :meth:`Sensor.sample` passes the truth through the noise and
+fault modifiers and keeps both: each row of ``DIR/sensors/NAME.csv`` is
+``t, measured fields..., valid..., true fields...``.
+"""
 
 from __future__ import annotations
 
+import math
+import zlib
+from collections import deque
 from dataclasses import dataclass
-from typing import Callable, ClassVar
+from pathlib import Path
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
-from bulletrov.engines.base import Engine
+from bulletrov.frames import cross, quat_from_euler, quat_to_rotation
+from bulletrov.modifiers.faults import Dropout, IncreasedVariance, WildPoints
+from bulletrov.modifiers.noise import ConstantBias, GaussianNoise, Quantization, RandomWalkBias
+from bulletrov.sensors.config import MountConfig, NoiseSpec, SensorConfig
 
-FRAMES = ("ned", "frd", "enu", "flu", "none")
+def _end(t: float | None) -> float:
+    return math.inf if t is None else float(t)
+
+
+FRAMES = ("ned", "frd", "sensor", "enu", "flu", "none")
 
 
 @dataclass(frozen=True)
@@ -29,19 +47,64 @@ class Output:
         if not all(isinstance(n, int) and n > 0 for n in self.shape):
             raise TypeError(f"sensor output {self.name!r}: shape must be positive integers")
 
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape)) if self.shape else 1
 
-Modifier = Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]
+    def columns(self, prefix: str = "") -> list[str]:
+        if self.size == 1:
+            return [prefix + self.name]
+        return [f"{prefix}{self.name}_{i + 1}" for i in range(self.size)]
+
+
+class Truth:
+    """The true vehicle state at one instant, as the sensors see it (NED/FRD, SI)."""
+
+    def __init__(self, t: float, sample: np.ndarray, n_thrusters: int) -> None:
+        self.t = t
+        self.x = sample[0:13]
+        self.p_ned = sample[0:3]
+        self.q_ned_frd = sample[3:7]
+        self.r_ned_frd = quat_to_rotation(np.ascontiguousarray(sample[3:7]))
+        self.v_frd = sample[7:10]
+        self.w_frd = sample[10:13]
+        k = 19 + 2 * n_thrusters
+        self.a_ned = sample[k:k + 3]
+        self.alpha_frd = sample[k + 3:k + 6]
+
+    def point_ned(self, r_frd: np.ndarray) -> np.ndarray:
+        """World NED position of a point fixed in the body at r_frd [m] from the CO."""
+        return self.p_ned + self.r_ned_frd @ r_frd
+
+    def point_velocity_frd(self, r_frd: np.ndarray) -> np.ndarray:
+        """Velocity over ground of a body-fixed point, body FRD [m/s]."""
+        return self.v_frd + cross(self.w_frd, r_frd)
+
+
+@dataclass
+class SensorContext:
+    """What sensors may query besides the vehicle state."""
+
+    gravity: float
+    water_density: float
+    seed: int
+    #: ray cast: (origins NED (k, 3), unit directions NED (k, 3), max range) -> ranges (k,), nan = no hit
+    raycast: Callable[[np.ndarray, np.ndarray, float], np.ndarray]
+    engine: Any = None
+    mounts: dict[str, MountConfig] | None = None
 
 
 class Sensor:
-    """A sensor samples the engine every ``1 / rate`` s of simulated time (a multiple of the step).
+    """Base class of every sensor type (see the module docstring)."""
 
-    Subclasses declare ``outputs`` (a tuple of :class:`Output`) and implement :meth:`read`, which
-    returns values in the engine's native frames; :meth:`measure` passes them through the modifiers
-    and checks the result against the declaration.
-    """
-
+    type_name: ClassVar[str] = ""
+    Config: ClassVar[type[SensorConfig]] = SensorConfig
     outputs: ClassVar[tuple[Output, ...]] = ()
+    #: extra validity columns besides ``valid`` (e.g. per DVL beam): name -> size
+    validity: ClassVar[dict[str, int]] = {}
+    default_noise: ClassVar[dict[str, dict[str, Any]]] = {}
+    #: outputs that are angles: noise is wrapped back into (-pi, pi]
+    angles: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
@@ -50,23 +113,123 @@ class Sensor:
         names = [o.name for o in cls.outputs]
         if len(set(names)) != len(names):
             raise TypeError(f"{cls.__name__}.outputs has duplicate names")
+        unknown = set(cls.default_noise) - set(names)
+        if unknown:
+            raise TypeError(f"{cls.__name__}.default_noise names unknown outputs {sorted(unknown)}")
 
-    def __init__(self, rate: float | None = None, modifiers: list[Modifier] | None = None) -> None:
-        if rate is not None and rate <= 0:
-            raise ValueError("sensor rate must be positive")
-        self.rate = rate
-        self.modifiers = list(modifiers or [])
+    def __init__(self, cfg: SensorConfig, name: str, ctx: SensorContext, dt: float) -> None:
+        self.cfg = cfg
+        self.name = name
+        self.ctx = ctx
+        self.period_steps = max(1, int(round(1.0 / (cfg.rate * dt))))
+        mount = cfg.mount
+        if isinstance(mount, str):
+            mount = (ctx.mounts or {})[mount]
+        mount = mount or self.default_mount(ctx)
+        self.mount_position = np.array(mount.position, dtype=float)
+        e = np.radians(mount.euler_deg)
+        self.r_body_sensor = quat_to_rotation(quat_from_euler(float(e[0]), float(e[1]), float(e[2])))
+        self.rng = np.random.default_rng([int(ctx.seed), zlib.crc32(name.encode())])
+        self._chains = {o.name: self._field_chain(o, cfg, dt) for o in self.outputs}
+        self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
+        self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
+        self.rows: list[list[float]] = []
 
-    def read(self, engine: Engine) -> dict[str, np.ndarray]:
+    # -- configuration ------------------------------------------------------------------------------
+    def default_mount(self, ctx: SensorContext) -> MountConfig:
+        """The vehicle's mount named after the sensor type, else the CO."""
+        return (ctx.mounts or {}).get(self.type_name, MountConfig())
+
+    def _noise_spec(self, cfg: SensorConfig, field: str) -> NoiseSpec:
+        if isinstance(cfg.noise, NoiseSpec):
+            return cfg.noise
+        if isinstance(cfg.noise, dict) and field in cfg.noise:
+            return cfg.noise[field]
+        return NoiseSpec.model_validate(self.default_noise.get(field, {}))
+
+    def _field_chain(self, out: Output, cfg: SensorConfig, dt: float) -> list[Callable[..., np.ndarray]]:
+        spec = self._noise_spec(cfg, out.name)
+        std = spec.density * math.sqrt(cfg.rate) if spec.density is not None else spec.std
+        noise = GaussianNoise(std, out.shape)
+        chain: list[Callable[..., np.ndarray]] = []
+        for f in cfg.faults:
+            if f.type == "variance" and f.field in (None, out.name):
+                chain.append(IncreasedVariance(noise, float(f.factor or 1.0), f.start, _end(f.end)))
+        if np.any(np.asarray(spec.bias) != 0):
+            chain.append(ConstantBias(spec.bias))
+        if spec.random_walk > 0:
+            chain.append(RandomWalkBias(spec.random_walk, out.shape))
+        chain.append(noise)
+        for f in cfg.faults:
+            if f.type == "wild_points" and f.field in (None, out.name):
+                chain.append(WildPoints(float(f.probability or 0.0), float(f.magnitude or 0.0), f.start, _end(f.end)))
+        if spec.quantization > 0:
+            chain.append(Quantization(spec.quantization))
+        return chain
+
+    # -- measuring ----------------------------------------------------------------------------------
+    def truth(self, truth: Truth) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """(true value per output, validity: ``{"valid": bool, ...}``) at this instant."""
         raise NotImplementedError
 
-    def measure(self, engine: Engine) -> dict[str, np.ndarray]:
-        """Read, apply the modifiers, check names and shapes."""
-        values = self.read(engine)
-        for mod in self.modifiers:
-            values = mod(values)
+    def due(self, k: int) -> bool:
+        """Whether the sensor samples at physics step k."""
+        return k % self.period_steps == 0
+
+    def steps_to_next(self, k: int) -> int:
+        """Steps from k to the next sample after k (>= 1): where the loop must stop next."""
+        return self.period_steps - k % self.period_steps
+
+    def close(self) -> None:
+        """Release files or resources (cameras with video writers)."""
+
+    def sample(self, truth: Truth) -> None:
+        """Measure at ``truth.t``: modifiers on the true values, latency, dropout; append a CSV row."""
+        true, validity = self.truth(truth)
         for o in self.outputs:
-            v = values.get(o.name)
+            v = true.get(o.name)
             if v is None or np.shape(v) != o.shape:
-                raise ValueError(f"{type(self).__name__}: output {o.name!r} missing or not of shape {o.shape}")
-        return values
+                raise ValueError(f"sensor {self.name}: output {o.name!r} missing or not of shape {o.shape}")
+        measured = {}
+        for o in self.outputs:
+            v = np.asarray(true[o.name], dtype=float)
+            for mod in self._chains[o.name]:
+                v = mod(truth.t, v, self.rng)
+            if o.name in self.angles:
+                v = (v + math.pi) % (2 * math.pi) - math.pi
+            measured[o.name] = v
+        # latency: deliver the measurement taken latency seconds ago
+        self._delay.append((truth.t, measured, validity))
+        while len(self._delay) > 1 and self._delay[1][0] <= truth.t - self.cfg.latency + 1e-12:
+            self._delay.popleft()
+        t_meas, measured, validity = self._delay[0]
+        if t_meas > truth.t - self.cfg.latency + 1e-12:
+            return  # nothing old enough yet
+        if any(d.drops(truth.t) for d in self._dropouts):
+            return
+        row = [truth.t]
+        for o in self.outputs:
+            row.extend(np.ravel(measured[o.name]).tolist())
+        row.append(float(bool(validity.get("valid", True))))
+        for key, size in self.validity.items():
+            row.extend(np.ravel(validity[key]).astype(float).tolist()[:size])
+        for o in self.outputs:
+            row.extend(np.ravel(true[o.name]).tolist())
+        self.rows.append(row)
+
+    # -- output -------------------------------------------------------------------------------------
+    def header(self) -> list[str]:
+        cols = ["t"]
+        for o in self.outputs:
+            cols += o.columns()
+        cols.append("valid")
+        for key, size in self.validity.items():
+            cols += [f"{key}_{i + 1}" for i in range(size)] if size > 1 else [key]
+        for o in self.outputs:
+            cols += o.columns("true_")
+        return cols
+
+    def write_csv(self, path: Path) -> None:
+        header = ",".join(self.header())
+        data = np.array(self.rows, dtype=float).reshape(-1, len(self.header()))
+        np.savetxt(path, data, fmt="%.10g", delimiter=",", header=header, comments="")

@@ -1,28 +1,26 @@
-"""Velocity sensor: body linear and angular velocity of the CO (MORSE's velocity sensor + FLU->FRD)."""
+"""Velocity sensor: body linear and angular velocity, from the engine's native frames through FLU->FRD."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from bulletrov.engines.base import Engine
 from bulletrov.modifiers.ned import velocity_to_frd
-from bulletrov.sensors.base import Output, Sensor
-
-
-def velocity_flu_to_frd(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Modifier: body velocities FLU -> FRD."""
-    v, w = velocity_to_frd(values["linear"], values["angular"])
-    return {"linear": v, "angular": w}
+from bulletrov.sensors.base import Output, Sensor, Truth
 
 
 class VelocitySensor(Sensor):
-    """Linear [m/s] and angular [rad/s] velocity of the CO in body FRD."""
+    """linear [m/s] (of the mount point) and angular [rad/s] velocity in body FRD."""
 
+    type_name = "velocity"
     outputs = (Output("linear", (3,), "m/s", "frd"), Output("angular", (3,), "rad/s", "frd"))
 
-    def __init__(self, engine: Engine, rate: float | None = None) -> None:
-        super().__init__(rate, [velocity_flu_to_frd] if hasattr(engine, "state_enu") else [])
-
-    def read(self, engine: Engine) -> dict[str, np.ndarray]:
-        x = engine.state_enu() if hasattr(engine, "state_enu") else engine.state_ned()  # type: ignore[attr-defined]
-        return {"linear": x[7:10].copy(), "angular": x[10:13].copy()}
+    def truth(self, truth: Truth) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        eng = self.ctx.engine
+        if eng is not None and hasattr(eng, "state_enu"):
+            x_enu = eng.state_enu()
+            v, w = velocity_to_frd(x_enu[7:10], x_enu[10:13])
+        else:
+            v, w = np.asarray(truth.v_frd, dtype=float), np.asarray(truth.w_frd, dtype=float)
+        return {"linear": v + np.cross(w, self.mount_position), "angular": w}, {"valid": True}

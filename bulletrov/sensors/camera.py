@@ -1,0 +1,169 @@
+"""Camera: off-screen frames of the Bullet world (TinyRenderer, no display or GPU) with the underwater
+appearance of :mod:`bulletrov.sensors.underwater`, written as PNG files and/or an MP4 video.
+
+The camera looks along its x axis (image right = y, image down = z) at the mount pose. Frames go to
+``DIR/camera/NAME_000123.png`` (and ``NAME_depth_000123.png``, range in mm as 16-bit PNG, with
+``depth_image: true``), ``DIR/camera/NAME.mp4`` with ``video: true``, and ``DIR/camera/NAME.csv``
+lists t, frame and file per frame. Without an output folder the frames are kept in ``self.frames``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal, Union
+
+import numpy as np
+import pybullet as pb
+from pydantic import Field, model_validator
+
+from bulletrov.fields import KeyProblem, Number, Strict
+from bulletrov.frames import ned_to_enu
+from bulletrov.sensors.base import Sensor, Truth
+from bulletrov.sensors.config import SensorConfig
+from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, linear_depth, underwater
+
+
+class LampConfig(Strict):
+    """The vehicle's lamps (co-located with the camera): relative power and the range r0 of the falloff."""
+
+    power: Number = 0.6
+    range: Number = 4.0
+
+
+class CameraConfig(SensorConfig):
+    rate: Number = 5.0
+    width: int = Field(320, ge=16, le=4096)
+    height: int = Field(240, ge=16, le=4096)
+    fov_deg: Number = Field(70.0, description="vertical field of view [deg]")
+    near: Number = 0.05
+    far: Number = 60.0
+    water: Union[Literal["clear_ocean", "ocean", "coastal", "turbid"], dict[str, list[float]]] = "coastal"
+    lamps: LampConfig = Field(default_factory=LampConfig)
+    exposure: Union[Literal["auto"], float] = Field("auto", description="'auto' or a fixed gain")
+    png: bool = True
+    video: bool = False
+    depth_image: bool = False
+
+    @model_validator(mode="after")
+    def _check(self) -> "CameraConfig":
+        if not 1 < self.fov_deg < 170:
+            raise KeyProblem("fov_deg", "must be in (1, 170) deg")
+        if not 0 < self.near < self.far:
+            raise KeyProblem("far", "needs 0 < near < far")
+        if isinstance(self.water, dict):
+            keys = {"attenuation", "diffuse", "veiling"}
+            if set(self.water) != keys or any(len(v) != 3 for v in self.water.values()):
+                raise KeyProblem("water", "a custom water type needs attenuation, diffuse and veiling (3 each)")
+        return self
+
+    def water_type(self) -> WaterType:
+        if isinstance(self.water, str):
+            return WATER_TYPES[self.water]
+        w = self.water
+        return WaterType(tuple(w["attenuation"]), tuple(w["diffuse"]), tuple(w["veiling"]))  # type: ignore[arg-type]
+
+
+class CameraSensor(Sensor):
+    """Underwater camera frames (RGB uint8, shape (height, width, 3)) and range images [m]."""
+
+    type_name = "camera"
+    Config = CameraConfig
+    outputs = ()
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        eng = self.ctx.engine
+        if eng is None or not hasattr(eng, "client"):
+            raise ValueError("camera sensors need the bullet engine")
+        cfg: CameraConfig = self.cfg  # type: ignore[assignment]
+        self.client = eng.client
+        self.water = cfg.water_type()
+        self.projection = pb.computeProjectionMatrixFOV(cfg.fov_deg, cfg.width / cfg.height, cfg.near, cfg.far,
+                                                        physicsClientId=self.client)
+        self._rays = camera_rays(cfg.width, cfg.height, cfg.fov_deg).astype(np.float32)
+        self._ray_len = np.linalg.norm(self._rays, axis=-1)
+        self.output_dir: Path | None = None
+        self.frames: list[tuple[float, np.ndarray, np.ndarray]] = []  #: (t, rgb, range) without output_dir
+        self.index: list[tuple[float, int, str]] = []
+        self._video: Any = None
+        self.capture_steps: list[int] | None = None  #: set by ``bulletrov capture``: sample only here
+
+    # -- scheduling (capture mode samples at given steps only) --------------------------------------
+    def due(self, k: int) -> bool:
+        if self.capture_steps is not None:
+            return k in self.capture_steps
+        return super().due(k)
+
+    def steps_to_next(self, k: int) -> int:
+        if self.capture_steps is not None:
+            later = [s - k for s in self.capture_steps if s > k]
+            return min(later) if later else 1 << 60
+        return super().steps_to_next(k)
+
+    # -- rendering ----------------------------------------------------------------------------------
+    def camera_pose(self, truth: Truth) -> tuple[np.ndarray, np.ndarray]:
+        """(position NED [m], rotation camera axes -> NED) at this instant."""
+        r_cam = truth.r_ned_frd @ self.r_body_sensor
+        return truth.point_ned(self.mount_position), r_cam
+
+    def render(self, truth: Truth) -> tuple[np.ndarray, np.ndarray]:
+        """(RGB uint8 (h, w, 3) with the underwater appearance, range [m] per pixel, inf where no hit)."""
+        cfg: CameraConfig = self.cfg  # type: ignore[assignment]
+        p, r_cam = self.camera_pose(truth)
+        eye = ned_to_enu(p)
+        target = ned_to_enu(p + r_cam[:, 0])
+        up = ned_to_enu(-r_cam[:, 2])
+        view = pb.computeViewMatrix(eye.tolist(), target.tolist(), up.tolist(), physicsClientId=self.client)
+        _, _, rgba, depth_buf, _ = pb.getCameraImage(
+            cfg.width, cfg.height, view, self.projection, renderer=pb.ER_TINY_RENDERER, shadow=0,
+            lightDirection=[0.2, 0.1, 1.0], lightAmbientCoeff=0.55, lightDiffuseCoeff=0.55,
+            lightSpecularCoeff=0.0, flags=pb.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)[..., :3] * np.float32(1 / 255)
+        zbuf = np.asarray(depth_buf, dtype=np.float32).reshape(cfg.height, cfg.width)
+        hit = zbuf < 1.0 - 1e-6
+        axial = linear_depth(zbuf, np.float32(cfg.near), np.float32(cfg.far))
+        gain = None if cfg.exposure == "auto" else float(cfg.exposure)
+        img = underwater(rgb, axial, hit, self._rays, r_cam, float(p[2]), self.water, cfg.lamps.power,
+                         cfg.lamps.range, exposure=gain)
+        return (img * 255.0 + 0.5).astype(np.uint8), np.where(hit, axial * self._ray_len, math.inf)
+
+    def sample(self, truth: Truth) -> None:
+        rgb, rng = self.render(truth)
+        frame = len(self.index)
+        cfg: CameraConfig = self.cfg  # type: ignore[assignment]
+        if self.output_dir is None:
+            self.frames.append((truth.t, rgb, rng))
+            self.index.append((truth.t, frame, ""))
+            return
+        import cv2
+
+        self.output_dir.mkdir(parents=True, exist_ok=True)
+        bgr = np.ascontiguousarray(rgb[..., ::-1])
+        name = f"{self.name}_{frame:06d}.png"
+        if cfg.png:
+            cv2.imwrite(str(self.output_dir / name), bgr)
+        if cfg.depth_image:
+            mm = np.clip(np.where(np.isfinite(rng), rng * 1000.0, 65535), 0, 65535).astype(np.uint16)
+            cv2.imwrite(str(self.output_dir / f"{self.name}_depth_{frame:06d}.png"), mm)
+        if cfg.video:
+            if self._video is None:
+                fourcc = cv2.VideoWriter_fourcc(*"mp4v")
+                self._video = cv2.VideoWriter(str(self.output_dir / f"{self.name}.mp4"), fourcc,
+                                              float(cfg.rate), (cfg.width, cfg.height))
+            self._video.write(bgr)
+        self.index.append((truth.t, frame, name if cfg.png else ""))
+
+    def close(self) -> None:
+        if self._video is not None:
+            self._video.release()
+            self._video = None
+
+    def write_csv(self, path: Path) -> None:
+        """The frame index (t, frame, file) next to the images (``DIR/camera/NAME.csv``)."""
+        folder = self.output_dir or path.parent
+        folder.mkdir(parents=True, exist_ok=True)
+        with open(folder / f"{self.name}.csv", "w") as f:
+            f.write("t,frame,file\n")
+            for t, i, name in self.index:
+                f.write(f"{t:.10g},{i},{name}\n")

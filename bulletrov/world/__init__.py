@@ -1,0 +1,1 @@
+"""Worlds: seabed terrain and obstacles (config, pure terrain queries, PyBullet glue)."""
