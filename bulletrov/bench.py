@@ -93,6 +93,20 @@ def run_benchmark(steps: int = 20000, repeats: int = 5, long_run: bool = False) 
     print(f"writing timeseries.csv: {csv_us:.2f} us per row (after the loop)")
     out = {"bare_us": med["bare"] * 1e6, "bullet_us": med["bullet"] * 1e6, "reference_us": med["reference"] * 1e6,
            "bullet_vs_bare": med["bullet"] / med["bare"], "csv_us_per_row": csv_us}
+    # a world with a seabed: contact checks every step
+    world_times = []
+    for _ in range(repeats):
+        sc = load_scenario_dict({"world": "flat_seabed", "simulation": {"dt": DT, "duration": steps * DT},
+                                 "inputs": {"rpm": [0, 0, 0, 700, 1000]}})
+        with Simulation(sc, engine="bullet") as sim:
+            world_times.append(sim.run().wall_time / steps)
+    w_us = statistics.median(world_times) * 1e6
+    print(f"Bullet engine over flat_seabed (contact checks): {w_us:.2f} us/step ({DT / (w_us * 1e-6):.0f}x real time)")
+    out["bullet_seabed_us"] = w_us
+    cam = camera_fps()
+    print(f"camera 320x240 over the default seabed: render {cam['render_fps']:.1f} frames/s, render + underwater "
+          f"effect {cam['effect_fps']:.1f} frames/s, with PNG writing {cam['png_fps']:.1f} frames/s")
+    out.update(cam)
     if long_run:
         n = int(3600 / DT)
         r = engine_loop("bullet", n)
@@ -105,3 +119,39 @@ def run_benchmark(steps: int = 20000, repeats: int = 5, long_run: bool = False) 
               f"(ratio {last / first:.3f})")
         out.update(long_first_us=first * 1e6, long_last_us=last * 1e6)
     return out
+
+
+def camera_fps(frames: int = 40) -> dict[str, float]:
+    """Frames per second of the camera over the default seabed (median of single-frame timings)."""
+    import cv2
+
+    from bulletrov.sensors.base import Truth
+
+    sc = load_scenario_dict({"world": "seabed", "initial": {"position_ned": [-43, -14, 20.5], "euler_deg": [0, 0, 60]},
+                             "simulation": {"duration": 1},
+                             "sensors": [{"type": "camera", "mount": "camera", "width": 320, "height": 240}]})
+    with Simulation(sc, engine="bullet") as sim:
+        cam = sim.sensors[0]
+        truth = Truth(0.0, sim.engine.sample(np.zeros(5), np.zeros(6)).copy(), 5)
+        cam.render(truth)
+        p, r_cam = cam.camera_pose(truth)
+        from bulletrov.frames import ned_to_enu
+
+        view = pb.computeViewMatrix(ned_to_enu(p).tolist(), ned_to_enu(p + r_cam[:, 0]).tolist(),
+                                    ned_to_enu(-r_cam[:, 2]).tolist(), physicsClientId=cam.client)
+        render, effect, png = [], [], []
+        with tempfile.TemporaryDirectory() as d:
+            for _ in range(frames):
+                t0 = time.perf_counter()
+                pb.getCameraImage(320, 240, view, cam.projection, renderer=pb.ER_TINY_RENDERER, shadow=0,
+                                  flags=pb.ER_NO_SEGMENTATION_MASK, physicsClientId=cam.client)
+                t1 = time.perf_counter()
+                rgb, _ = cam.render(truth)
+                t2 = time.perf_counter()
+                cv2.imwrite(str(Path(d) / "f.png"), rgb[..., ::-1])
+                t3 = time.perf_counter()
+                render.append(t1 - t0)
+                effect.append(t2 - t1)
+                png.append(t2 - t1 + t3 - t2)
+    return {"render_fps": 1 / statistics.median(render), "effect_fps": 1 / statistics.median(effect),
+            "png_fps": 1 / statistics.median(png)}

@@ -42,6 +42,12 @@ def _parser() -> argparse.ArgumentParser:
     cmp_ = sub.add_parser("compare", help="run both engines on a scenario and compare them")
     common(cmp_)
 
+    cap = sub.add_parser("capture", help="write camera frames at given simulated times, nothing else")
+    cap.add_argument("scenario")
+    cap.add_argument("--at", required=True, help="simulated times [s], comma-separated: --at 5,10.5,30")
+    cap.add_argument("--out", type=Path, default=None)
+    cap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=int, default=20000, help="physics steps per timed run")
     bench.add_argument("--repeats", type=int, default=5, help="timed runs per configuration (median)")
@@ -176,6 +182,47 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_capture(args: argparse.Namespace) -> int:
+    """Frames of every camera of the scenario (or of a default camera on the vehicle's ``camera``
+    mount) at the requested times, into DIR/camera/; the simulation stops after the last one."""
+    from bulletrov.simulation import Simulation
+
+    try:
+        times = sorted(float(t) for t in args.at.split(",") if t.strip())
+    except ValueError:
+        raise ConfigError(f"expected comma-separated times in seconds, got {args.at!r}", "command line", "--at") from None
+    if not times or times[0] < 0:
+        raise ConfigError("give at least one time >= 0", "command line", "--at")
+    scenario = load_scenario(args.scenario, args.overrides)
+    cams = [c for c in scenario.sensors if c.type == "camera"]
+    if not cams:
+        from bulletrov.sensors.camera import CameraConfig
+
+        mount = "camera" if "camera" in scenario.vehicle.mounts else None
+        cams = [CameraConfig(type="camera", name="camera", mount=mount)]
+    dt = scenario.config.simulation.dt
+    if times[-1] > scenario.config.simulation.duration + 1e-9:
+        raise ConfigError(f"{times[-1]:g} s is after the end of the scenario "
+                          f"({scenario.config.simulation.duration:g} s)", "command line", "--at")
+    scenario.sensors = [c.model_copy(update={"video": False}) for c in cams]
+    scenario.config.simulation.duration = max(times[-1], dt)
+    out = _out_dir(args, scenario)
+    with Simulation(scenario, output_dir=out) as sim:
+        steps = sorted({int(round(t / dt)) for t in times})
+        for cam in sim.sensors:
+            cam.capture_steps = steps  # type: ignore[attr-defined]
+        result = sim.run()
+        for cam in sim.sensors:
+            cam.close()
+            cam.write_csv(out / "camera" / f"{cam.name}.csv")
+    if result.error:
+        print(f"bulletrov: run stopped: {result.error}", file=sys.stderr)
+        return EXIT_BUG
+    n = sum(len(c.index) for c in sim.sensors)  # type: ignore[attr-defined]
+    print(f"{n} frames at t = {', '.join(f'{t:g}' for t in times)} s -> {out / 'camera'}")
+    return EXIT_OK
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from bulletrov.bench import run_benchmark
 
@@ -186,7 +233,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "compare": cmd_compare, "bench": cmd_bench}[args.command](args)
+        commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "bench": cmd_bench}
+        return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -53,15 +53,17 @@ class CameraConfig(SensorConfig):
             raise KeyProblem("far", "needs 0 < near < far")
         if isinstance(self.water, dict):
             keys = {"attenuation", "diffuse", "veiling"}
-            if set(self.water) != keys or any(len(v) != 3 for v in self.water.values()):
-                raise KeyProblem("water", "a custom water type needs attenuation, diffuse and veiling (3 each)")
+            if not keys <= set(self.water) <= keys | {"scattering"} or any(len(v) != 3 for v in self.water.values()):
+                raise KeyProblem("water", "a custom water type needs attenuation, diffuse, veiling and optionally "
+                                          "scattering (3 values each, R G B)")
         return self
 
     def water_type(self) -> WaterType:
         if isinstance(self.water, str):
             return WATER_TYPES[self.water]
         w = self.water
-        return WaterType(tuple(w["attenuation"]), tuple(w["diffuse"]), tuple(w["veiling"]))  # type: ignore[arg-type]
+        return WaterType(tuple(w["attenuation"]), tuple(w["diffuse"]), tuple(w["veiling"]),  # type: ignore[arg-type]
+                         tuple(w.get("scattering", [0.3 * a for a in w["attenuation"]])))  # type: ignore[arg-type]
 
 
 class CameraSensor(Sensor):
@@ -119,14 +121,14 @@ class CameraSensor(Sensor):
             cfg.width, cfg.height, view, self.projection, renderer=pb.ER_TINY_RENDERER, shadow=0,
             lightDirection=[0.2, 0.1, 1.0], lightAmbientCoeff=0.55, lightDiffuseCoeff=0.55,
             lightSpecularCoeff=0.0, flags=pb.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)[..., :3] * np.float32(1 / 255)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)
         zbuf = np.asarray(depth_buf, dtype=np.float32).reshape(cfg.height, cfg.width)
         hit = zbuf < 1.0 - 1e-6
         axial = linear_depth(zbuf, np.float32(cfg.near), np.float32(cfg.far))
         gain = None if cfg.exposure == "auto" else float(cfg.exposure)
         img = underwater(rgb, axial, hit, self._rays, r_cam, float(p[2]), self.water, cfg.lamps.power,
                          cfg.lamps.range, exposure=gain)
-        return (img * 255.0 + 0.5).astype(np.uint8), np.where(hit, axial * self._ray_len, math.inf)
+        return img, np.where(hit, axial * self._ray_len, math.inf)
 
     def sample(self, truth: Truth) -> None:
         rgb, rng = self.render(truth)

@@ -4,18 +4,24 @@ Per colour channel (red, green, blue), for a pixel whose ray meets a surface at 
 [m] below the surface, seen by a camera at depth z_c (a simplified Jaffe-McGlamery model):
 
     E   = S exp(-K_d z)  +  P exp(-c r) / (1 + (r / r0)^2)      sunlight from above + the vehicle's lamps
-    I   = J E exp(-c r)  +  B_inf exp(-K_d z_c) (1 - exp(-c r))  direct signal + backscatter (veiling light)
+    I   = J E exp(-c r)                                          direct signal
+        + B_inf exp(-K_d z_c) (1 - exp(-c r))                    backscatter of sunlight (veiling light)
+        + k b P (1 - exp(-2 c min(r, 2 r0))) / (2 c)             backscatter of the lamps' light
 
 J is the surface colour as rendered in white light, c the beam attenuation and K_d the diffuse
 attenuation of the water (1/m, red highest in ocean and coastal water: red fades first), B_inf the
-colour of the water column far away. Rays that meet nothing show the water column (r -> inf).
+colour of the water column far away, b the scattering coefficient and k = 0.05 the fraction scattered
+back towards the camera. Rays that meet nothing show the water column (r -> inf).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from bulletrov._jit import kernel
 
 
 @dataclass(frozen=True)
@@ -25,14 +31,15 @@ class WaterType:
     attenuation: tuple[float, float, float]  #: beam attenuation c
     diffuse: tuple[float, float, float]  #: diffuse (downwelling) attenuation K_d
     veiling: tuple[float, float, float]  #: B_inf, water colour at infinite range (sunlit, at the surface)
+    scattering: tuple[float, float, float] = (0.05, 0.05, 0.05)  #: scattering coefficient b
 
 
 #: Jerlov-like water types from clear ocean to turbid harbour water.
 WATER_TYPES: dict[str, WaterType] = {
-    "clear_ocean": WaterType((0.40, 0.065, 0.045), (0.35, 0.05, 0.03), (0.03, 0.20, 0.38)),
-    "ocean": WaterType((0.45, 0.12, 0.10), (0.38, 0.08, 0.07), (0.04, 0.24, 0.34)),
-    "coastal": WaterType((0.60, 0.30, 0.36), (0.45, 0.13, 0.17), (0.06, 0.30, 0.27)),
-    "turbid": WaterType((1.30, 1.00, 1.15), (0.90, 0.60, 0.70), (0.18, 0.32, 0.24)),
+    "clear_ocean": WaterType((0.40, 0.065, 0.045), (0.35, 0.05, 0.03), (0.03, 0.20, 0.38), (0.03, 0.03, 0.03)),
+    "ocean": WaterType((0.45, 0.12, 0.10), (0.38, 0.08, 0.07), (0.04, 0.24, 0.34), (0.06, 0.06, 0.06)),
+    "coastal": WaterType((0.60, 0.30, 0.36), (0.45, 0.13, 0.17), (0.06, 0.30, 0.27), (0.25, 0.25, 0.25)),
+    "turbid": WaterType((1.30, 1.00, 1.15), (0.90, 0.60, 0.70), (0.18, 0.32, 0.24), (0.90, 0.85, 0.85)),
 }
 
 
@@ -51,31 +58,65 @@ def camera_rays(width: int, height: int, fov_y_deg: float) -> np.ndarray:
     return np.stack([np.ones_like(xx), xx, yy], axis=-1)
 
 
-def underwater(rgb: np.ndarray, axial_distance: np.ndarray, hit: np.ndarray, rays: np.ndarray,
+@kernel
+def _underwater_pixels(rgba: np.ndarray, axial: np.ndarray, hit: np.ndarray, rays: np.ndarray, down_row: np.ndarray,
+                       camera_depth: float, c: np.ndarray, kd: np.ndarray, b_inf: np.ndarray, b: np.ndarray,
+                       sun: float, lamp_power: float, lamp_range: float) -> np.ndarray:
+    """The per-pixel model of the module docstring (one pass, float32 (h, w, 3), before exposure)."""
+    h, w = axial.shape
+    out = np.empty((h, w, 3), dtype=np.float32)
+    r_max = 2.0 * lamp_range
+    for i in range(h):
+        for j in range(w):
+            rx, ry, rz = rays[i, j, 0], rays[i, j, 1], rays[i, j, 2]
+            ray_len = math.sqrt(rx * rx + ry * ry + rz * rz)
+            if hit[i, j]:
+                r = axial[i, j] * ray_len
+                z = max(camera_depth + r * (rx * down_row[0] + ry * down_row[1] + rz * down_row[2]) / ray_len, 0.0)
+                lamp = lamp_power / (1.0 + (r / lamp_range) ** 2)
+                r_lamp = min(r, r_max)
+                for k in range(3):
+                    trans = math.exp(-c[k] * r)
+                    irr = sun * math.exp(-kd[k] * z) + lamp * trans
+                    back_lamp = 0.05 * lamp_power * b[k] * (1.0 - math.exp(-2.0 * c[k] * r_lamp)) / (2.0 * c[k])
+                    out[i, j, k] = rgba[i, j, k] / 255.0 * irr * trans + b_inf[k] * (1.0 - trans) + back_lamp
+            else:
+                for k in range(3):
+                    back_lamp = 0.05 * lamp_power * b[k] * (1.0 - math.exp(-2.0 * c[k] * r_max)) / (2.0 * c[k])
+                    out[i, j, k] = b_inf[k] + back_lamp
+    return out
+
+
+def underwater(rgba: np.ndarray, axial_distance: np.ndarray, hit: np.ndarray, rays: np.ndarray,
                r_ned_cam: np.ndarray, camera_depth: float, water: WaterType, lamp_power: float,
                lamp_range: float, sun: float = 1.0, exposure: float | None = None) -> np.ndarray:
-    """Underwater appearance (float32 image 0..1, (h, w, 3)) of a rendered image ``rgb`` (0..1).
+    """Underwater appearance (uint8 (h, w, 3)) of a rendered image ``rgba`` (uint8 (h, w, 3 or 4)).
 
     ``axial_distance`` is the linear depth along the optical axis [m], ``rays`` from
-    :func:`camera_rays`. ``exposure``: a fixed gain, or None for auto exposure (mean brightness 0.4,
-    gain within 1..40, the brightest 2% unclipped), as a camera would.
+    :func:`camera_rays`. ``exposure``: a fixed gain, or None for auto exposure (mean brightness 0.35,
+    gain within 1..100, the brightest 2% unclipped), as a camera would.
     """
-    f32 = np.float32
-    c = np.asarray(water.attenuation, dtype=f32)
-    kd = np.asarray(water.diffuse, dtype=f32)
-    b_inf = np.asarray(water.veiling, dtype=f32) * f32(sun) * np.exp(-kd * f32(max(camera_depth, 0.0)))
-    ray_len = np.sqrt(np.einsum("hwk,hwk->hw", rays, rays, dtype=f32))
-    r = np.where(hit, axial_distance.astype(f32) * ray_len, f32(0.0))
-    down = (rays @ r_ned_cam[2, :].astype(f32)) / ray_len  # NED down component of each unit ray
-    z = np.maximum(f32(camera_depth) + r * down, f32(0.0))
-    trans = np.exp(-c * r[..., None])
-    lamp = f32(lamp_power) / (f32(1.0) + (r / f32(lamp_range)) ** 2)
-    irradiance = f32(sun) * np.exp(-kd * z[..., None]) + lamp[..., None] * trans
-    out = rgb * irradiance * trans + b_inf * (f32(1.0) - trans)
-    out = np.where(hit[..., None], out, b_inf)
+    kd = np.asarray(water.diffuse, dtype=np.float64)
+    b_inf = np.asarray(water.veiling, dtype=np.float64) * sun * np.exp(-kd * max(camera_depth, 0.0))
+    out = _underwater_pixels(rgba, axial_distance, hit, rays, np.ascontiguousarray(r_ned_cam[2, :], dtype=np.float64),
+                             float(camera_depth), np.asarray(water.attenuation, dtype=np.float64), kd, b_inf,
+                             np.asarray(water.scattering, dtype=np.float64), float(sun), float(lamp_power),
+                             float(lamp_range))
     gain = exposure
     if gain is None:  # mean brightness 0.35 unless that would clip the brightest 2% of the image
         sub = out[::4, ::4]
         gain = min(0.35 / max(float(sub.mean()), 1e-6), 0.95 / max(float(np.percentile(sub, 98)), 1e-6))
-        gain = float(np.clip(gain, 1.0, 40.0))
-    return np.clip(out * f32(gain), 0.0, 1.0)
+        gain = float(np.clip(gain, 1.0, 100.0))
+    return _to_uint8(out, np.float32(gain))
+
+
+@kernel
+def _to_uint8(img: np.ndarray, gain: np.float32) -> np.ndarray:
+    h, w, n = img.shape
+    out = np.empty((h, w, n), dtype=np.uint8)
+    for i in range(h):
+        for j in range(w):
+            for k in range(n):
+                v = img[i, j, k] * gain
+                out[i, j, k] = np.uint8(255.0 * min(max(v, 0.0), 1.0) + 0.5)
+    return out
