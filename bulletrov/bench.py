@@ -109,15 +109,21 @@ def run_benchmark(steps: int = 20000, repeats: int = 5, long_run: bool = False) 
     out.update(cam)
     if long_run:
         n = int(3600 / DT)
-        r = engine_loop("bullet", n)
-        ticks = np.array([0.0] + r.extra["ticks"])  # wall clock every 1000 steps
-        per_chunk = np.diff(ticks) / 1000
-        tenth = max(1, len(per_chunk) // 10)
-        first, last = float(np.median(per_chunk[:tenth])), float(np.median(per_chunk[-tenth:]))
-        print(f"one hour simulated ({n} steps) in {r.wall_time:.1f} s ({r.real_time_factor:.0f}x real time): "
-              f"first 10% {first * 1e6:.2f} us/step, last 10% {last * 1e6:.2f} us/step "
-              f"(ratio {last / first:.3f})")
-        out.update(long_first_us=first * 1e6, long_last_us=last * 1e6)
+        ratios, firsts, lasts, walls = [], [], [], []
+        for _ in range(3):
+            r = engine_loop("bullet", n)
+            per_chunk = np.diff(np.array([0.0] + r.extra["ticks"])) / 1000  # wall clock every 1000 steps
+            tenth = max(1, len(per_chunk) // 10)
+            first, last = float(np.median(per_chunk[:tenth])), float(np.median(per_chunk[-tenth:]))
+            ratios.append(last / first)
+            firsts.append(first)
+            lasts.append(last)
+            walls.append(r.wall_time)
+        print(f"one hour simulated ({n} steps), 3 runs: {statistics.median(walls):.1f} s each "
+              f"({3600 / statistics.median(walls):.0f}x real time); last 10% / first 10% of the steps: "
+              f"{statistics.median(lasts) * 1e6:.2f} / {statistics.median(firsts) * 1e6:.2f} us/step, ratio "
+              f"{statistics.median(ratios):.3f} (runs: {', '.join(f'{x:.3f}' for x in ratios)})")
+        out.update(long_ratio=statistics.median(ratios))
     return out
 
 

@@ -158,3 +158,20 @@ def test_world_and_sensor_bad_input(tmp_path, capsys, case, where, what):
     assert len(err.splitlines()) == 1 and where in err and what in err, err
     assert ("w.yaml" in err) if "heightmap" in case else ("s.yaml" in err)
     assert not out.exists()
+
+
+def test_mesh_obstacle(tmp_path):
+    """A Wavefront mesh (a 2 m cube) as an obstacle: rays hit its top face."""
+    v = [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    faces = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    (tmp_path / "cube.obj").write_text("".join(f"v {a} {b} {c}\n" for a, b, c in v)
+                                       + "".join("f " + " ".join(map(str, f)) + "\n" for f in faces))
+    (tmp_path / "w.yaml").write_text(yaml.safe_dump({
+        "name": "mesh_world", "seabed": {"type": "flat", "depth": 30.0},
+        "obstacles": [{"type": "mesh", "name": "cube", "file": "cube.obj", "position_ned": [0, 0, 10]}]}))
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({"world": "w.yaml", "simulation": {"duration": 1},
+                                                     "initial": {"position_ned": [20, 0, 5]}}))
+    with Simulation(load_scenario(tmp_path / "s.yaml"), engine="bullet") as sim:
+        r = sim.engine.raycast_ned(np.array([[0.0, 0.0, 0.0]]), np.array([[0.0, 0.0, 1.0]]), 50.0)[0]
+        assert abs(r - 9.0) < 0.05  # top of the cube at 9 m (centre 10 m, +-1 m)
+        assert "cube" in sim.engine.world_bodies.values()
