@@ -19,6 +19,7 @@ from bulletrov.errors import ConfigError
 from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, Vec6, VecN, \
     positive_definite
 from bulletrov.resources import data_dir
+from bulletrov.control.system import ControlConfig
 from bulletrov.sensors.config import MountConfig, SensorConfig
 from bulletrov.world.config import WorldConfig
 
@@ -201,6 +202,7 @@ class ScenarioConfig(Strict):
     inputs: InputsConfig = Field(default_factory=InputsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
     sensors: list[dict[str, Any]] = Field(default_factory=list, description="sensor entries (type, rate, ...)")
+    control: ControlConfig | None = None
 
 
 # --------------------------------------------------------------------------------------------------
@@ -368,9 +370,12 @@ def _model_has_path(model: type[BaseModel], parts: list[str]) -> bool:
         return False
     if len(parts) == 1:
         return True
-    ann = field.annotation
-    if isinstance(ann, type) and issubclass(ann, BaseModel):
-        return _model_has_path(ann, parts[1:])
+    import typing
+
+    candidates = [field.annotation, *typing.get_args(field.annotation)]  # X or Optional[X]
+    for ann in candidates:
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            return _model_has_path(ann, parts[1:])
     return False
 
 

@@ -39,6 +39,7 @@ class RunResult:
     n_thrusters: int
     max_lag: float | None = None  #: with realtime pacing: largest lag behind the wall clock [s]
     error: str | None = None  #: set when the run stopped early
+    error_is_config: bool = False  #: the stop was a configuration error (a module broke its contract)
     #: contact points: (t, other body name, north, east, down of the point on the other body, normal force)
     contacts: list[tuple[float, str, float, float, float, float]] = field(default_factory=list)
     extra: dict = field(default_factory=dict)
@@ -105,6 +106,20 @@ class Simulation:
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         self.engine.reset(self.x0)
         self.sensors: list[Sensor] = self._build_sensors()
+        self.control = self._build_control()
+
+    def _build_control(self):  # type: ignore[no-untyped-def]
+        cfg = self.scenario.config.control
+        if cfg is None:
+            return None
+        from bulletrov.control.module import ModuleContext, NavState
+        from bulletrov.control.system import build_control
+
+        ctx = ModuleContext(dt=self.dt, n_thrusters=self.model.n_thrusters, vehicle=self.model,
+                            initial=NavState.from_state(self.x0),
+                            extras={"base_dir": self.scenario.file.parent if self.scenario.file else None,
+                                    "sensor_types": {f"sensors/{s.name}": s.type_name for s in self.sensors}})
+        return build_control(cfg, self.scenario.label, ctx.extras["base_dir"], self.dt, ctx)
 
     def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
         """Ray casts for sensors: world bodies on Bullet, the seabed function elsewhere."""
@@ -137,6 +152,11 @@ class Simulation:
             for sensor in due:
                 sensor.sample(truth)
 
+    def _control_tick(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
+        x = self.engine.sample(rpm, wrench)[0:13].copy()
+        msgs = {f"sensors/{s.name}": s.last_delivered for s in self.sensors if s.last_delivered is not None}
+        return self.control.tick(k, k * self.dt, x, msgs)
+
     def close(self) -> None:
         for s in getattr(self, "sensors", []):
             s.close()
@@ -167,6 +187,9 @@ class Simulation:
         error: str | None = None
         ticks: list[float] = []  # wall clock after every chunk of 1000 steps (long-run slowdown check)
         seg_i, k = 0, 0
+        control = self.control
+        rpm_control: np.ndarray | None = None
+        error_is_config = False
         # compile / load the kernels before the clock starts (a zero-step advance changes nothing)
         eng.advance(self.inputs.segments[0][1], self.inputs.segments[0][2], 0, data, 0, stride)
         eng.sample(self.inputs.segments[0][1], self.inputs.segments[0][2])
@@ -178,9 +201,17 @@ class Simulation:
                     seg_i += 1
                 _, rpm, wrench = self.inputs.segments[seg_i]
                 m = min(chunk - k % chunk, switches[seg_i] - k, n - k)
+                if rpm_control is not None:
+                    rpm = rpm_control
                 if self.sensors:
                     self._sample_sensors(k, rpm, wrench)
                     m = min(m, min(s.steps_to_next(k) for s in self.sensors))
+                if control is not None:
+                    if control.due(k):
+                        rpm_control = self._control_tick(k, rpm, wrench)
+                        if rpm_control is not None:
+                            rpm = rpm_control
+                    m = min(m, control.steps_to_next(k))
                 eng.advance(rpm, wrench, m, data, k, stride)
                 k += m
                 if not np.isfinite(eng.out[:13]).all():
@@ -196,6 +227,8 @@ class Simulation:
                     elif lag > max_lag:
                         max_lag = lag
             rpm, wrench = self.inputs.at_step(n)
+            if rpm_control is not None:
+                rpm = rpm_control
             if self.sensors:
                 self._sample_sensors(n, rpm, wrench)
             out = eng.sample(rpm, wrench)
@@ -206,6 +239,7 @@ class Simulation:
             kept = rows
         except BulletrovError as e:
             error = str(e)
+            error_is_config = bool(getattr(e, "config", False))
             kept = (k - 1) // stride + 1 if k > 0 else 0
         except Exception as e:  # keep the log written so far; the caller reports the bug
             error = f"{type(e).__name__}: {e}"
@@ -216,7 +250,8 @@ class Simulation:
         return RunResult(
             engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
             steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,
-            max_lag=max_lag if realtime else None, error=error, contacts=self._contacts(), extra={"ticks": ticks})
+            max_lag=max_lag if realtime else None, error=error, error_is_config=error_is_config,
+            contacts=self._contacts(), extra={"ticks": ticks})
 
     def _contacts(self) -> list[tuple[float, str, float, float, float, float]]:
         raw = getattr(self.engine, "contacts", [])

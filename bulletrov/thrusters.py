@@ -14,6 +14,11 @@ import numpy as np
 
 from bulletrov._jit import kernel
 
+#: K_T(J) is evaluated with J clamped to this range: the cubic fits describe open-water tests of
+#: moderate advance ratios, and evaluated far outside (a vehicle moving fast against a slow propeller)
+#: a cubic grows without bound and would feed thrust back into the motion.
+J_LIMIT = 1.0
+
 #: Advance-velocity models (``thrusters.advance_velocity`` in the vehicle file).
 ADVANCE_SURGE = 0  #: V_a = u_r (water-relative surge) for every thruster, as the thesis' ROS model
 ADVANCE_AXIAL = 1  #: V_a = water-relative inflow along each thruster's axis at its position
@@ -83,7 +88,7 @@ def thrust_from_rps(
         if n == 0.0:
             continue
         d = tp.diameter[i]
-        j = v_advance[i] / (n * d)
+        j = min(J_LIMIT, max(-J_LIMIT, v_advance[i] / (n * d)))
         if n > 0.0:
             kt = kt_cubic(tp.kt_forward, j)
             theta = tp.loss_forward[i]
@@ -158,25 +163,32 @@ def rpm_for_thrust(
 ) -> float:
     """Shaft speed [RPM] that gives ``thrust`` [N] at advance velocity ``v_advance`` [m/s].
 
-    Inverts F(n) = K_T(V_a/(n D)) rho D^4 |n| n theta by bisection on n (monotonic over the useful
-    range); returns 0 for zero thrust.
+    Inverts F(n) = K_T(V_a/(n D)) rho D^4 |n| n theta by bisection on the largest root: from a speed
+    high enough (small J, where the K_T fit is valid and F grows with n) down to where F falls below
+    the target. Returns 0 for zero thrust.
     """
     if thrust == 0.0:
         return 0.0
     sign = 1.0 if thrust > 0.0 else -1.0
     coeffs = kt_forward if sign > 0 else kt_reverse
     theta = loss_forward if sign > 0 else loss_reverse
+    target = abs(thrust)
 
-    def force(n: float) -> float:
-        return kt_cubic(coeffs, v_advance / (n * diameter)) * water_density * diameter**4 * abs(n) * n * theta
+    def force(n_abs: float) -> float:  # thrust magnitude in the commanded direction
+        n = sign * n_abs
+        j = min(J_LIMIT, max(-J_LIMIT, v_advance / (n * diameter)))
+        return sign * kt_cubic(coeffs, j) * water_density * diameter**4 * n_abs * n * theta
 
-    lo, hi = 1e-6 * sign, 1.0 * sign
-    while abs(force(hi)) < abs(thrust) and abs(hi) < 1e4:
+    hi = 1.0
+    while force(hi) < target and hi < 1e4:
         hi *= 2.0
-    for _ in range(100):
+    lo = hi
+    while force(lo) >= target and lo > 1e-6:
+        lo *= 0.5
+    for _ in range(80):
         mid = 0.5 * (lo + hi)
-        if abs(force(mid)) < abs(thrust):
+        if force(mid) < target:
             lo = mid
         else:
             hi = mid
-    return 60.0 * 0.5 * (lo + hi)
+    return sign * 60.0 * hi

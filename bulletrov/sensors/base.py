@@ -134,6 +134,8 @@ class Sensor:
         self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
         self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
         self.rows: list[list[float]] = []
+        #: the newest delivered measurement: (t, {output: value}, valid), for the control bus
+        self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None
 
     # -- configuration ------------------------------------------------------------------------------
     def default_mount(self, ctx: SensorContext) -> MountConfig:
@@ -207,6 +209,7 @@ class Sensor:
             return  # nothing old enough yet
         if any(d.drops(truth.t) for d in self._dropouts):
             return
+        self.last_delivered = (truth.t, measured, bool(validity.get("valid", True)))
         row = [truth.t]
         for o in self.outputs:
             row.extend(np.ravel(measured[o.name]).tolist())

@@ -1,0 +1,65 @@
+"""From desired body forces to thruster RPM through the thruster model (not RPM = T^+ tau).
+
+1. Thrust per thruster by least squares, f = T^+ tau (the pseudo-inverse of the allocation matrix).
+2. Saturation that keeps the yaw moment for any layout: the yaw part f_N = T^+ [0 0 0 0 0 N] is kept
+   (scaled down only if it alone exceeds a thruster's range) and the rest f_r = T^+ [X Y Z K M 0] is
+   scaled by the largest alpha in [0, 1] that keeps f_N + alpha f_r inside every thruster's range.
+3. RPM per thruster that gives that thrust at the current advance velocity (inverting K_T(J)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bulletrov.thrusters import ThrusterParams, advance_velocities, rpm_for_thrust, thrust_from_rps
+
+
+class ThrustAllocator:
+    """Desired body wrench (FRD at the CO) -> RPM per thruster for one vehicle."""
+
+    def __init__(self, thrusters: ThrusterParams, water_density: float) -> None:
+        self.tp = thrusters
+        self.rho = float(water_density)
+        self.pinv = np.linalg.pinv(thrusters.allocation)
+
+    def thrust_limits(self, nu_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(most negative, most positive) thrust [N] per thruster at max RPM and this velocity."""
+        va = advance_velocities(self.tp.advance, self.tp.axis, np.asarray(nu_r, dtype=float))
+        n_max = self.tp.max_rpm / 60.0
+        hi = thrust_from_rps(n_max, va, self.tp, self.rho)
+        lo = thrust_from_rps(-n_max, va, self.tp, self.rho)
+        return np.minimum(lo, 0.0), np.maximum(hi, 0.0)
+
+    def thrusts(self, tau: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+        """Thrust per thruster [N] for a desired wrench, saturated keeping the yaw moment."""
+        tau = np.asarray(tau, dtype=float)
+        lo, hi = self.thrust_limits(nu_r)
+        yaw = np.zeros(6)
+        yaw[5] = tau[5]
+        f_n = self.pinv @ yaw
+        f_r = self.pinv @ (tau - yaw)
+        scale_n = _fit(np.zeros_like(f_n), f_n, lo, hi)
+        f_n = scale_n * f_n
+        return f_n + _fit(f_n, f_r, lo, hi) * f_r
+
+    def rpm(self, tau: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+        """RPM per thruster for a desired wrench at the water-relative body velocity nu_r."""
+        f = self.thrusts(tau, nu_r)
+        va = advance_velocities(self.tp.advance, self.tp.axis, np.asarray(nu_r, dtype=float))
+        out = np.zeros(len(f))
+        for i, fi in enumerate(f):
+            out[i] = rpm_for_thrust(float(fi), float(va[i]), float(self.tp.diameter[i]), self.tp.kt_forward,
+                                    self.tp.kt_reverse, float(self.tp.loss_forward[i]),
+                                    float(self.tp.loss_reverse[i]), self.rho)
+        return np.clip(out, -self.tp.max_rpm, self.tp.max_rpm)
+
+
+def _fit(base: np.ndarray, extra: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Largest alpha in [0, 1] with lo <= base + alpha extra <= hi (base assumed inside)."""
+    alpha = 1.0
+    for b, e, a_lo, a_hi in zip(base, extra, lo, hi):
+        if e > 1e-12:
+            alpha = min(alpha, max(0.0, (a_hi - b) / e))
+        elif e < -1e-12:
+            alpha = min(alpha, max(0.0, (a_lo - b) / e))
+    return alpha

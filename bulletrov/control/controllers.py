@@ -1,0 +1,131 @@
+"""Controllers: DP PID (eq. 4.24) and the path controller (eq. 4.26-4.30), both turning desired
+body forces into RPM through the thruster model (:class:`~bulletrov.control.allocation.ThrustAllocator`)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from bulletrov.control.allocation import ThrustAllocator
+from bulletrov.control.module import Module, ModuleContext
+from bulletrov.frames import wrap_angle
+
+
+class Pid:
+    """u = -kp e - kd e_dot - ki int e, the integral clamped so that |ki int e| <= limit (anti-windup)."""
+
+    def __init__(self, kp: float, ki: float = 0.0, kd: float = 0.0, limit: float = math.inf) -> None:
+        self.kp, self.ki, self.kd, self.limit = float(kp), float(ki), float(kd), float(limit)
+        self.integral = 0.0
+
+    def __call__(self, error: float, rate: float, dt: float) -> float:
+        if self.ki > 0.0:
+            bound = self.limit / self.ki
+            self.integral = float(np.clip(self.integral + error * dt, -bound, bound))
+        return -self.kp * error - self.kd * rate - self.ki * self.integral
+
+
+def _gains(params: dict[str, Any], key: str, default: dict[str, float]) -> dict[str, float]:
+    g = dict(default)
+    g.update(params.get(key, {}) or {})
+    return g
+
+
+class _RpmController(Module):
+    stage = 40
+
+    def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
+        super().__init__(name, params, context)
+        vehicle = context.vehicle
+        self.allocator = ThrustAllocator(vehicle.thrusters, vehicle.water_density) if vehicle is not None else None
+        self._last_t: float | None = None
+
+    def _dt(self, t: float) -> float:
+        dt = self.context.dt if self._last_t is None else t - self._last_t
+        self._last_t = t
+        return dt
+
+    def to_rpm(self, tau: np.ndarray, nav: Any) -> np.ndarray:
+        assert self.allocator is not None
+        return self.allocator.rpm(tau, nav.nu)
+
+
+class DpController(_RpmController):
+    """Dynamic positioning, eq. 4.24: tau = -R^T(psi) Kp (eta - eta_d) - Kd nu - R^T(psi) Ki int (eta - eta_d)
+    in surge, sway, heave and yaw (roll and pitch left to the vehicle's stability)."""
+
+    type_name = "dp"
+    inputs = {"nav": "nav/truth"}
+    outputs = {"rpm": "rpm/dp", "tau": "tau/dp"}
+    DEFAULTS = {"kp": [120.0, 120.0, 200.0, 60.0], "kd": [450.0, 450.0, 500.0, 120.0],
+                "ki": [6.0, 6.0, 10.0, 3.0], "integral_limit": [60.0, 60.0, 80.0, 15.0]}
+
+    def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
+        super().__init__(name, params, context)
+        g = _gains(params, "gains", self.DEFAULTS)
+        self.kp, self.kd, self.ki = (np.array(g[k], dtype=float) for k in ("kp", "kd", "ki"))
+        self.limit = np.array(g["integral_limit"], dtype=float)
+        sp = params.get("setpoint") or {}
+        ini = context.initial
+        self.position = np.array(sp.get("position_ned", ini.p_ned if ini is not None else [0, 0, 0]), dtype=float)
+        self.heading = math.radians(float(sp["heading_deg"])) if "heading_deg" in sp else \
+            (ini.yaw if ini is not None else 0.0)
+        self.integral = np.zeros(4)
+
+    def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
+        nav = inputs.get("nav")
+        if nav is None:
+            return {}
+        dt = self._dt(t)
+        psi = nav.yaw
+        e = np.array([*(nav.p_ned - self.position), wrap_angle(psi - self.heading)])
+        bound = np.where(self.ki > 0, self.limit / np.maximum(self.ki, 1e-12), 0.0)
+        self.integral = np.clip(self.integral + e * dt, -bound, bound)
+        c, s = math.cos(psi), math.sin(psi)
+        rt = np.array([[c, s, 0.0, 0.0], [-s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+        nu4 = nav.nu[[0, 1, 2, 5]]
+        pc = -rt @ (self.kp * e) - self.kd * nu4 - rt @ (self.ki * self.integral)
+        tau = np.array([pc[0], pc[1], pc[2], 0.0, 0.0, pc[3]])
+        return {"rpm": self.to_rpm(tau, nav), "tau": tau}
+
+
+class PathController(_RpmController):
+    """Heading PID (eq. 4.26), depth PI (4.27), speed PI (4.28) with the speed reduced linearly to 0 at
+    90 deg heading error (4.29), plus the steady-state surge damping D(u_d) u_d as feed-forward."""
+
+    type_name = "path_controller"
+    inputs = {"guidance": "guidance/los_b", "nav": "nav/truth"}
+    outputs = {"rpm": "rpm/path", "tau": "tau/path"}
+    DEFAULTS = {"heading": {"kp": 60.0, "ki": 2.0, "kd": 110.0, "limit": 20.0},
+                "depth": {"kp": 250.0, "ki": 12.0, "limit": 80.0},
+                "speed": {"kp": 350.0, "ki": 30.0, "limit": 60.0}}
+
+    def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
+        super().__init__(name, params, context)
+        g = {k: _gains(params.get("gains", {}) or {}, k, v) for k, v in self.DEFAULTS.items()}
+        self.heading = Pid(g["heading"]["kp"], g["heading"]["ki"], g["heading"]["kd"], g["heading"]["limit"])
+        self.depth = Pid(g["depth"]["kp"], g["depth"]["ki"], 0.0, g["depth"]["limit"])
+        self.speed = Pid(g["speed"]["kp"], g["speed"]["ki"], 0.0, g["speed"]["limit"])
+        self.max_speed = params.get("speed")
+        v = context.vehicle
+        self._d_lin = float(v.hydro.d_lin[0, 0]) if v is not None else 0.0
+        self._d_quad = float(v.hydro.d_quad[0, 0]) if v is not None else 0.0
+        self.desired_speed = 0.0
+
+    def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
+        g, nav = inputs.get("guidance"), inputs.get("nav")
+        if g is None or nav is None:
+            return {}
+        dt = self._dt(t)
+        e_psi = wrap_angle(nav.yaw - g.heading)
+        top = float(self.max_speed) if self.max_speed is not None else g.speed
+        top = min(top, g.speed) if g.done else top
+        u_d = max(0.0, top * (1.0 - abs(e_psi) / (math.pi / 2)))  # eq. 4.29
+        self.desired_speed = u_d
+        n = self.heading(e_psi, float(nav.nu[5]), dt)
+        z = self.depth(float(nav.p_ned[2]) - g.depth, 0.0, dt)
+        x = self.speed(float(nav.nu[0]) - u_d, 0.0, dt) + self._d_lin * u_d + self._d_quad * u_d * abs(u_d)
+        tau = np.array([x, 0.0, z, 0.0, 0.0, n])
+        return {"rpm": self.to_rpm(tau, nav), "tau": tau}

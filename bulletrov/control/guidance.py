@@ -1,0 +1,129 @@
+"""Line-of-sight guidance (thesis section 4.4; Fossen 2011 ch. 10): LOS A and LOS B modules."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from bulletrov.control.messages import Guidance
+from bulletrov.control.module import Module, ModuleContext
+from bulletrov.control.paths import along_cross_track
+from bulletrov.frames import wrap_angle
+
+
+class LosLaw:
+    """Lookahead-based steering, eq. 4.16-4.18: chi_d = alpha_k + atan(-Kp e - Ki int e), Kp = 1/lookahead.
+
+    The integral is clamped (anti-windup) so that Ki |int e| <= ``integral_limit``.
+    """
+
+    def __init__(self, lookahead: float, ki: float = 0.0, integral_limit: float = 1.0) -> None:
+        self.kp = 1.0 / float(lookahead)
+        self.ki = float(ki)
+        self.limit = float(integral_limit)
+        self.integral = 0.0
+
+    def course(self, alpha: float, e: float, dt: float) -> float:
+        if self.ki > 0.0:
+            self.integral = float(np.clip(self.integral + e * dt, -self.limit / self.ki, self.limit / self.ki))
+        return wrap_angle(alpha + math.atan(-self.kp * e - self.ki * self.integral))
+
+
+def sideslip(u: float, v: float, min_speed: float = 0.15, limit: float = math.radians(30.0)) -> float:
+    """beta = asin(v / U), eq. 4.21, while moving ahead: 0 below ``min_speed`` forward, and within
+    +-``limit`` (at low speed the sway from a current would otherwise ask for a sideways heading)."""
+    if u < min_speed:
+        return 0.0
+    return max(-limit, min(limit, math.asin(max(-1.0, min(1.0, v / math.hypot(u, v))))))
+
+
+class _Los(Module):
+    stage = 30
+
+    def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
+        super().__init__(name, params, context)
+        self.law = LosLaw(float(params.get("lookahead", 5.0)), float(params.get("ki", 0.0)),
+                          float(params.get("integral_limit", 1.0)))
+        self.speed = float(params.get("speed", 0.5))
+        self.radius = float(params.get("acceptance_radius", 2.0))
+        self.period = float(params.get("period", context.dt))
+        self._last_t: float | None = None
+
+    def _dt(self, t: float) -> float:
+        dt = 0.0 if self._last_t is None else t - self._last_t
+        self._last_t = t
+        return dt
+
+
+class LosA(_Los):
+    """LOS A: steers along the waypoint pair published by a waypoint publisher; no sideslip
+    compensation (it reads no velocity), so psi_d = chi_d."""
+
+    type_name = "los_a"
+    inputs = {"waypoints": "waypoints", "nav": "nav/truth"}
+    outputs = {"guidance": "guidance/los_a"}
+
+    def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
+        pair, nav = inputs.get("waypoints"), inputs.get("nav")
+        if pair is None or nav is None:
+            return {}
+        alpha, s, e, length = along_cross_track(pair.previous, pair.next, nav.p_ned[:2])
+        if pair.index != getattr(self, "_index", pair.index):
+            self.law.integral = 0.0  # e is measured from the new segment
+        self._index = pair.index
+        chi = self.law.course(alpha, e, self._dt(t))
+        done = pair.last and math.hypot(*(pair.next[:2] - nav.p_ned[:2])) <= self.radius
+        return {"guidance": Guidance(chi, float(pair.next[2]), 0.0 if done else self.speed, pair.index, e, s, done)}
+
+
+class LosB(_Los):
+    """LOS B: holds the whole path, switches waypoints on along-track distance (eq. 4.23) and
+    compensates the sideslip from the body velocity (eq. 4.20-4.21), the drift low-pass filtered in
+    north-east (``sideslip_filter`` [s])."""
+
+    type_name = "los_b"
+    inputs = {"path": "path", "nav": "nav/truth"}
+    outputs = {"guidance": "guidance/los_b"}
+
+    def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
+        super().__init__(name, params, context)
+        self.k = 1
+        self.compensate = bool(params.get("sideslip", True))
+        # The body sway v also moves with the vehicle's own yaw: a heading change turns the ground
+        # velocity in the body frame at once, and beta = asin(v/U) then makes the heading command chase
+        # the heading (a course loop through the slow sway dynamics, which oscillates). The drift is
+        # therefore low-pass filtered as a world-frame (NED) vector, which stays put when the vehicle
+        # turns (a current has one direction on every leg), and projected on the body each step.
+        self.beta_tau = float(params.get("sideslip_filter", 20.0))
+        self.drift_ne = np.zeros(2)
+        self.straight_rate = float(params.get("straight_yaw_rate", 0.02))  #: [rad/s] below: going straight
+        self.beta = 0.0
+
+    def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
+        path, nav = inputs.get("path"), inputs.get("nav")
+        if path is None or nav is None:
+            return {}
+        wp = path.waypoints
+        while True:
+            alpha, s, e, length = along_cross_track(wp[self.k - 1], wp[self.k], nav.p_ned[:2])
+            if self.k < len(wp) - 1 and length - s <= self.radius:
+                self.k += 1
+                self.law.integral = 0.0  # e is measured from the new segment
+                continue
+            break
+        dt = self._dt(t)
+        chi = self.law.course(alpha, e, dt)
+        if self.compensate:
+            c, sn = math.cos(nav.yaw), math.sin(nav.yaw)
+            v = float(nav.nu[1])
+            sway_ne = np.array([-sn * v, c * v])  # the body sway velocity, in north-east
+            a = dt / (self.beta_tau + dt) if self.beta_tau > 0 else 1.0
+            if abs(float(nav.nu[5])) < self.straight_rate:  # turning skids sideways: learn on straight runs
+                self.drift_ne += a * (sway_ne - self.drift_ne)
+            v_drift = -sn * self.drift_ne[0] + c * self.drift_ne[1]  # back onto today's body y axis
+            self.beta = sideslip(float(nav.nu[0]), v_drift)
+        done = self.k == len(wp) - 1 and length - s <= self.radius
+        return {"guidance": Guidance(wrap_angle(chi - self.beta), float(wp[self.k, 2]), 0.0 if done else self.speed,
+                                     self.k, e, s, done)}

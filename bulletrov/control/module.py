@@ -1,0 +1,76 @@
+"""Module base class: a block with declared input and output ports, parameters and a step function.
+
+Like a Drake LeafSystem: state lives in the module, wiring is by topic name from the scenario, and a
+module is testable without the simulator by calling :meth:`Module.step` with fixed inputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from bulletrov.frames import euler_from_quat
+
+
+@dataclass(frozen=True)
+class NavState:
+    """Navigation state of the CO: position NED [m], zyx Euler angles [rad], body FRD velocities."""
+
+    p_ned: np.ndarray  #: (3,) north, east, down [m]
+    euler: np.ndarray  #: (3,) roll, pitch, yaw [rad]
+    nu: np.ndarray  #: (6,) u, v, w [m/s], p, q, r [rad/s]
+    t: float = 0.0
+
+    @classmethod
+    def from_state(cls, x_ned: np.ndarray, t: float = 0.0) -> "NavState":
+        """From a 13-state [p, q (w x y z), nu] (:mod:`bulletrov.state`)."""
+        x = np.asarray(x_ned, dtype=float)
+        return cls(x[0:3].copy(), euler_from_quat(np.ascontiguousarray(x[3:7])), x[7:13].copy(), t)
+
+    @property
+    def yaw(self) -> float:
+        return float(self.euler[2])
+
+
+@dataclass
+class ModuleContext:
+    """What a module may know besides its inputs: the vehicle, the step, the initial state."""
+
+    dt: float
+    n_thrusters: int
+    vehicle: Any = None  #: bulletrov.vehicle.VehicleModel
+    initial: NavState | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+class Module:
+    """Base class of every control module (built-in or plug-in).
+
+    Class attributes: ``inputs`` and ``outputs`` map port names to their default topics; ``stage``
+    orders modules within a control tick (planners 10, estimators 20, guidance 30, controllers 40).
+    The scenario may rename any topic. :meth:`step` gets ``{port: value or None}`` and returns
+    ``{port: value}`` for the ports it publishes this tick.
+    """
+
+    type_name: ClassVar[str] = ""
+    stage: ClassVar[int] = 50
+    inputs: ClassVar[dict[str, str]] = {}
+    outputs: ClassVar[dict[str, str]] = {}
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        for attr in ("inputs", "outputs"):
+            ports = getattr(cls, attr)
+            if not isinstance(ports, dict) or not all(isinstance(k, str) and isinstance(v, str)
+                                                      for k, v in ports.items()):
+                raise TypeError(f"{cls.__name__}.{attr} must map port names to default topic names")
+
+    def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
+        self.name = name
+        self.params = params
+        self.context = context
+
+    def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
+        raise NotImplementedError

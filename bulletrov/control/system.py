@@ -1,0 +1,261 @@
+"""The control system of a scenario: modules wired by topic on a bus, stepped at their rates.
+
+Each control tick (a physics step at which some module is due) the simulation publishes the true
+state on ``nav/truth`` (and each sensor's latest delivered sample on ``sensors/NAME``), the due
+modules step in stage order (planners, estimators, guidance, controllers), and the RPM on the
+thruster topic (``control.thrusters``) drives ThrustForces until the next tick. Scheduled switches
+change the thruster topic, or the topic a module input reads, at the first tick at or after their time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from bulletrov.control.bus import Bus
+from bulletrov.control.messages import Guidance
+from bulletrov.control.module import Module, ModuleContext, NavState
+from bulletrov.errors import BulletrovError, ConfigError
+from bulletrov.fields import KeyProblem, Number, Strict
+
+COMMON_KEYS = {"type", "name", "rate", "inputs", "outputs"}
+
+
+class SwitchConfig(Strict):
+    """``{t, thrusters: TOPIC}`` or ``{t, module: NAME, input: PORT, topic: TOPIC}``."""
+
+    t: Number
+    thrusters: str | None = None
+    module: str | None = None
+    input: str | None = None
+    topic: str | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> "SwitchConfig":
+        if (self.thrusters is None) == (self.module is None):
+            raise KeyProblem("thrusters", "a switch sets either 'thrusters' or 'module' + 'input' + 'topic'")
+        if self.module is not None and (self.input is None or self.topic is None):
+            raise KeyProblem("input", "a module switch needs 'input' and 'topic'")
+        return self
+
+
+class ControlConfig(Strict):
+    thrusters: str | None = Field(None, description="topic whose RPM drives the thrusters")
+    modules: list[dict[str, Any]] = Field(default_factory=list)
+    switches: list[SwitchConfig] = Field(default_factory=list)
+
+
+class ModuleError(BulletrovError):
+    """A module broke its contract or raised; ``config`` says whether it is a configuration error."""
+
+    def __init__(self, message: str, config: bool = False) -> None:
+        super().__init__(message)
+        self.config = config
+
+
+@dataclass
+class _Slot:
+    module: Module
+    period: int
+    inputs: dict[str, str]
+    outputs: dict[str, str]
+
+
+def _ports(cls: type[Module], entry: dict[str, Any]) -> dict[str, str]:
+    ports = dict(cls.inputs)
+    if cls.type_name == "ekf":
+        ports.update({f"sensor_{i}": t for i, t in enumerate(entry.get("sensors", []))})
+    return ports
+
+
+def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: float, context: ModuleContext
+                  ) -> "ControlSystem":
+    """Instantiate the modules of ``cfg`` (ConfigError naming the entry for anything wrong)."""
+    from bulletrov.control.plugins import load_plugin
+    from bulletrov.control.planners import check_path_spec
+    from bulletrov.control.registry import MODULE_TYPES
+
+    slots: list[_Slot] = []
+    names: set[str] = set()
+    for i, entry in enumerate(cfg.modules):
+        key = f"control.modules.{i}"
+        if not isinstance(entry, dict) or not isinstance(entry.get("type"), str):
+            raise ConfigError("expected a mapping with a 'type'", label, f"{key}.type")
+        kind = entry["type"]
+        if kind in MODULE_TYPES:
+            cls = MODULE_TYPES[kind]
+        elif ":" in kind:
+            cls = load_plugin(kind, base_dir, label, f"{key}.type")
+        else:
+            raise ConfigError(f"unknown module type {kind!r} (built in: {', '.join(sorted(MODULE_TYPES))}; "
+                              "or FILE.py:Class)", label, f"{key}.type")
+        name = str(entry.get("name") or (kind if kind in MODULE_TYPES else kind.rsplit(":", 1)[1]))
+        if name in names:
+            raise ConfigError(f"two modules named {name!r}", label, f"{key}.name")
+        names.add(name)
+        rate = entry.get("rate", 10.0)
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or rate <= 0:
+            raise ConfigError(f"must be a positive number [Hz], got {rate!r}", label, f"{key}.rate")
+        period = 1.0 / (rate * dt)
+        if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
+            raise ConfigError(f"{rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
+                              label, f"{key}.rate")
+        inputs = _ports(cls, entry)
+        outputs = dict(cls.outputs)
+        for what, ports in (("inputs", inputs), ("outputs", outputs)):
+            given = entry.get(what) or {}
+            if not isinstance(given, dict):
+                raise ConfigError("expected a mapping of port: topic", label, f"{key}.{what}")
+            for port, topic in given.items():
+                if port not in ports:
+                    raise ConfigError(f"{name} has no {what[:-1]} port {port!r} (has: {', '.join(ports) or 'none'})",
+                                      label, f"{key}.{what}.{port}")
+                if not isinstance(topic, str) or not topic:
+                    raise ConfigError("a topic name is a non-empty string", label, f"{key}.{what}.{port}")
+                ports[port] = topic
+        params = {k: v for k, v in entry.items() if k not in COMMON_KEYS}
+        if kind == "planner":
+            if "path" not in params:
+                raise ConfigError("a planner needs a 'path'", label, f"{key}.path")
+            check_path_spec(params["path"], label, f"{key}.path", base_dir)
+        try:
+            module = cls(name, params, context)
+        except ConfigError:
+            raise
+        except Exception as e:
+            raise ConfigError(f"module {name} cannot start: {type(e).__name__}: {e}", label, key) from None
+        slots.append(_Slot(module, int(round(period)), inputs, outputs))
+    for j, sw in enumerate(cfg.switches):
+        if sw.module is not None:
+            slot = next((s for s in slots if s.module.name == sw.module), None)
+            if slot is None:
+                raise ConfigError(f"no module named {sw.module!r}", label, f"control.switches.{j}.module")
+            if sw.input not in slot.inputs:
+                raise ConfigError(f"{sw.module} has no input {sw.input!r}", label, f"control.switches.{j}.input")
+    return ControlSystem(slots, cfg, context.n_thrusters)
+
+
+class ControlSystem:
+    """Modules on a bus with their rates, the thruster topic and the switch schedule."""
+
+    def __init__(self, slots: list[_Slot], cfg: ControlConfig, n_thrusters: int) -> None:
+        self.slots = sorted(slots, key=lambda s: s.module.stage)  # stable: scenario order within a stage
+        self.bus = Bus()
+        self.thruster_topic = cfg.thrusters
+        self.switches = sorted(cfg.switches, key=lambda s: s.t)
+        self.n_thrusters = n_thrusters
+        self.log: list[tuple[float, ...]] = []  #: per tick: t, psi_d, depth_d, speed_d, index, cross-track
+        self.path: np.ndarray | None = None
+        self.switch_log: list[tuple[float, str]] = []
+
+    def due(self, k: int) -> bool:
+        return any(k % s.period == 0 for s in self.slots)
+
+    def steps_to_next(self, k: int) -> int:
+        return min(s.period - k % s.period for s in self.slots) if self.slots else 1 << 60
+
+    def set_thrusters(self, topic: str, t: float = math.nan) -> None:
+        """Switch the topic the thrusters follow (takes effect at the next control tick)."""
+        self.thruster_topic = topic
+        self.switch_log.append((t, f"thrusters <- {topic}"))
+
+    def rewire(self, module: str, port: str, topic: str, t: float = math.nan) -> None:
+        """Let ``module`` read ``port`` from ``topic`` from the next control tick on."""
+        slot = next(s for s in self.slots if s.module.name == module)
+        slot.inputs[port] = topic
+        self.switch_log.append((t, f"{module}.{port} <- {topic}"))
+
+    def tick(self, k: int, t: float, x_ned: np.ndarray, sensor_msgs: dict[str, Any]) -> np.ndarray | None:
+        """One control tick; returns the RPM on the thruster topic (None while it has none)."""
+        while self.switches and self.switches[0].t <= t + 1e-9:
+            sw = self.switches.pop(0)
+            if sw.thrusters is not None:
+                self.set_thrusters(sw.thrusters, t)
+            else:
+                self.rewire(str(sw.module), str(sw.input), str(sw.topic), t)
+        bus = self.bus
+        bus.publish("nav/truth", NavState.from_state(x_ned, t), t, "simulation")
+        for topic, msg in sensor_msgs.items():
+            bus.publish(topic, msg, t, "sensors")
+        for slot in self.slots:
+            if k % slot.period:
+                continue
+            m = slot.module
+            ins = {port: bus.value(topic, m.name) for port, topic in slot.inputs.items()}
+            try:
+                outs = m.step(t, ins) or {}
+            except Exception as e:
+                raise ModuleError(f"module {m.name} raised {type(e).__name__}: {e}") from None
+            if not isinstance(outs, dict):
+                raise ModuleError(f"module {m.name}: step() must return a dict of port: value", config=True)
+            for port, value in outs.items():
+                if port not in slot.outputs:
+                    raise ModuleError(f"module {m.name} published on undeclared port {port!r}", config=True)
+                bus.publish(slot.outputs[port], value, t, m.name)
+        rpm = None
+        if self.thruster_topic is not None:
+            val = bus.value(self.thruster_topic, "thrusters")
+            if val is not None:
+                rpm = np.asarray(val, dtype=float)
+                if rpm.shape != (self.n_thrusters,) or not np.all(np.isfinite(rpm)):
+                    who = ", ".join(sorted(bus.publishers.get(self.thruster_topic, {"?"})))
+                    raise ModuleError(f"module {who} published RPM of shape {rpm.shape} on {self.thruster_topic}"
+                                      f" (the vehicle has {self.n_thrusters} thrusters, finite values)", config=True)
+        self._log(t)
+        return rpm
+
+    def active_guidance(self) -> Guidance | None:
+        """The guidance the module driving the thrusters reads (None for DP or plug-ins without one)."""
+        for slot in self.slots:
+            if self.thruster_topic in slot.outputs.values() and "guidance" in slot.inputs:
+                g = self.bus.value(slot.inputs["guidance"])
+                return g if isinstance(g, Guidance) else None
+        return None
+
+    def active_path(self) -> np.ndarray | None:
+        """Waypoints of the path behind the active guidance (via its path/waypoints input)."""
+        for slot in self.slots:
+            if self.thruster_topic in slot.outputs.values() and "guidance" in slot.inputs:
+                topic = slot.inputs["guidance"]
+                for g in self.slots:
+                    if topic in g.outputs.values():
+                        for port in ("path", "waypoints"):
+                            if port in g.inputs:
+                                v = self.bus.value(g.inputs[port])
+                                if v is not None:
+                                    return v.waypoints if hasattr(v, "waypoints") else v.path
+        return None
+
+    def _log(self, t: float) -> None:
+        g = self.active_guidance()
+        if g is None:
+            self.log.append((t, math.nan, math.nan, math.nan, math.nan, math.nan))
+        else:
+            speed = next((s.module.desired_speed for s in self.slots  # type: ignore[attr-defined]
+                          if self.thruster_topic in s.outputs.values() and hasattr(s.module, "desired_speed")),
+                         g.speed)
+            self.log.append((t, g.heading, g.depth, speed, float(g.index), g.cross_track))
+        if self.path is None:
+            self.path = self.active_path()
+
+    def graph(self) -> tuple[list[tuple[str, str]], list[tuple[str, str]], set[str]]:
+        """(module -> topic edges, topic -> module edges, names in the active loop) for drawing."""
+        pub = [(s.module.name, topic) for s in self.slots for topic in s.outputs.values()]
+        sub = [(topic, s.module.name) for s in self.slots for topic in s.inputs.values()]
+        active: set[str] = set()
+        frontier = [self.thruster_topic] if self.thruster_topic else []
+        while frontier:
+            topic = frontier.pop()
+            if topic in active:
+                continue
+            active.add(topic)
+            for s in self.slots:
+                if topic in s.outputs.values() and s.module.name not in active:
+                    active.add(s.module.name)
+                    frontier.extend(s.inputs.values())
+        return pub, sub, active
