@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
+from bulletrov._pybullet import pb
 
 from bulletrov.config import load_scenario_dict
 from bulletrov.simulation import Simulation

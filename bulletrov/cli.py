@@ -48,6 +48,11 @@ def _parser() -> argparse.ArgumentParser:
     cap.add_argument("--out", type=Path, default=None)
     cap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
+    graph = sub.add_parser("graph", help="draw the module/topic graph of a scenario (PNG)")
+    graph.add_argument("scenario")
+    graph.add_argument("--out", type=Path, default=None, help="PNG file (default: runs/NAME/graph.png)")
+    graph.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=int, default=20000, help="physics steps per timed run")
     bench.add_argument("--repeats", type=int, default=5, help="timed runs per configuration (median)")
@@ -102,10 +107,16 @@ def _write_run(out: Path, scenario: Scenario, result, plots: bool,  # type: igno
         summary["sensors"] = {s.name: {"type": s.type_name, "samples": len(s.rows)} for s in sensors}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "scenario.resolved.yaml").write_text(yaml.safe_dump(scenario.resolved(), sort_keys=False))
+    path = result.extra.get("path")
+    if path is not None:
+        np.savetxt(out / "path.csv", np.asarray(path), fmt="%.10g", delimiter=",", header="north,east,down",
+                   comments="")
     if plots and result.data.shape[0] > 1:
-        from bulletrov.recording.plots import plot_run
+        from bulletrov.recording.plots import plot_control, plot_run
 
         plot_run(result, out / "plot.png", title=f"{scenario.label} ({result.engine})")
+        if result.extra.get("control_log") is not None:
+            plot_control(result, out / "control.png", title=f"{scenario.label} ({result.engine})")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -124,7 +135,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                    sensors=sim.sensors)
     if result.error:
         print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
-        return EXIT_BUG
+        return EXIT_BAD_INPUT if result.error_is_config else EXIT_BUG
     msg = (f"{result.engine}: {result.steps} steps, {result.simulated_time:g} s simulated in "
            f"{result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time) -> {out}")
     if result.max_lag is not None:
@@ -223,6 +234,22 @@ def cmd_capture(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_graph(args: argparse.Namespace) -> int:
+    from bulletrov.recording.graph import draw_graph
+    from bulletrov.simulation import Simulation
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    if scenario.config.control is None:
+        raise ConfigError("the scenario has no control section: there is no module graph", scenario.label,
+                          "control")
+    out = Path(args.out) if args.out is not None else _out_dir(args, scenario) / "graph.png"
+    with Simulation(scenario) as sim:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        draw_graph(sim.control, out, title=f"{scenario.label}: thrusters <- {sim.control.thruster_topic}")
+    print(f"module graph -> {out}")
+    return EXIT_OK
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from bulletrov.bench import run_benchmark
 
@@ -233,7 +260,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "bench": cmd_bench}
+        commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
+                    "bench": cmd_bench}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)

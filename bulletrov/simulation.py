@@ -251,7 +251,13 @@ class Simulation:
             engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
             steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,
             max_lag=max_lag if realtime else None, error=error, error_is_config=error_is_config,
-            contacts=self._contacts(), extra={"ticks": ticks})
+            contacts=self._contacts(), extra={"ticks": ticks, **self._control_outputs()})
+
+    def _control_outputs(self) -> dict:
+        if self.control is None:
+            return {}
+        log = np.array(self.control.log, dtype=float).reshape(-1, 6)
+        return {"control_log": log, "path": self.control.path, "switches": list(self.control.switch_log)}
 
     def _contacts(self) -> list[tuple[float, str, float, float, float, float]]:
         raw = getattr(self.engine, "contacts", [])

@@ -13,7 +13,7 @@ import os
 import tempfile
 
 import numpy as np
-import pybullet as pb
+from bulletrov._pybullet import pb
 
 from bulletrov._jit import kernel
 from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench

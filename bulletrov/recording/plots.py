@@ -72,3 +72,50 @@ def plot_compare(a: RunResult, b: RunResult, path: Path, title: str = "") -> Non
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
+    """control.png: trajectory over the path (thesis Fig. 5.21 style), cross-track error, heading,
+    depth and speed against their desired values, RPM per thruster."""
+    from bulletrov.recording.timeseries import hold
+
+    plt, fig, axes = _figure()
+    d, t = result.data, result.times
+    log = result.extra["control_log"]
+    held = hold(log, t) if len(log) else np.full((len(t), 5), np.nan)
+    path = result.extra.get("path")
+    ax = axes[0, 0]
+    if path is not None:
+        ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k--", lw=1, label="path")
+        ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k.", ms=3)
+    ax.plot(d[:, 1], d[:, 0], label="vehicle")
+    ax.set(xlabel="east [m]", ylabel="north [m]", title="trajectory over the path")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=7)
+    axes[0, 1].plot(t, held[:, 4])
+    axes[0, 1].set(xlabel="t [s]", ylabel="[m]", title="cross-track error")
+    yaw = np.degrees(np.unwrap(result.euler()[:, 2]))
+    axes[0, 2].plot(t, yaw, label="yaw")
+    axes[0, 2].plot(t, np.degrees(np.unwrap(np.nan_to_num(held[:, 0]))) * np.where(np.isnan(held[:, 0]), np.nan, 1),
+                    "--", label="desired")
+    axes[0, 2].set(xlabel="t [s]", ylabel="[deg]", title="heading")
+    axes[0, 2].legend(fontsize=7)
+    axes[1, 0].plot(t, d[:, 2], label="depth")
+    axes[1, 0].plot(t, held[:, 1], "--", label="desired")
+    axes[1, 0].invert_yaxis()
+    axes[1, 0].set(xlabel="t [s]", ylabel="[m]", title="depth")
+    axes[1, 0].legend(fontsize=7)
+    axes[1, 1].plot(t, d[:, 7], label="u")
+    axes[1, 1].plot(t, held[:, 2], "--", label="desired")
+    axes[1, 1].set(xlabel="t [s]", ylabel="[m/s]", title="speed")
+    axes[1, 1].legend(fontsize=7)
+    for i in range(result.n_thrusters):
+        axes[1, 2].plot(t, d[:, 13 + i], label=f"rpm_{i + 1}")
+    axes[1, 2].set(xlabel="t [s]", ylabel="[RPM]", title="thruster RPM")
+    axes[1, 2].legend(fontsize=7)
+    for a in axes.flat:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(title or "control")
+    fig.tight_layout()
+    fig.savefig(path_png, dpi=90)
+    plt.close(fig)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Literal, Union
 
 import numpy as np
-import pybullet as pb
+from bulletrov._pybullet import pb
 from pydantic import Field, model_validator
 
 from bulletrov.fields import KeyProblem, Number, Strict

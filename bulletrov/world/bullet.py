@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pybullet as pb
+from bulletrov._pybullet import pb
 
 from bulletrov.frames import cross, ned_to_enu, quat_enu_flu_from_ned_frd, quat_from_euler, quat_to_xyzw, \
     rotation_to_quat

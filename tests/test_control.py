@@ -1,0 +1,267 @@
+"""Control system: modules as blocks, DP, switches, planners followed to the end, plug-ins, EKF."""
+
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from bulletrov.cli import main
+from bulletrov.config import EnvironmentConfig, load_scenario, load_vehicle
+from bulletrov.control import NavState
+from bulletrov.control import paths
+from bulletrov.control.allocation import ThrustAllocator
+from bulletrov.control.controllers import DpController, PathController
+from bulletrov.control.guidance import LosB, LosLaw
+from bulletrov.control.messages import Guidance, PathMsg
+from bulletrov.control.module import ModuleContext
+from bulletrov.control.planners import WaypointPublisher
+from bulletrov.simulation import Simulation
+from bulletrov.vehicle import build_vehicle_model
+
+ROOT = Path(__file__).resolve().parent.parent
+MODEL = build_vehicle_model(load_vehicle("minerva"), EnvironmentConfig())
+
+
+def nav(p=(0, 0, 5), yaw=0.0, nu=(0, 0, 0, 0, 0, 0)):
+    return NavState(np.array(p, float), np.array([0, 0, yaw], float), np.array(nu, float))
+
+
+def ctx():
+    return ModuleContext(dt=0.01, n_thrusters=5, vehicle=MODEL, initial=nav())
+
+
+# ---- blocks, no simulator ------------------------------------------------------------------------
+
+def test_los_law_steers_back_to_the_path():
+    law = LosLaw(lookahead=5.0)
+    # path along north (alpha = 0); vehicle 5 m to starboard (e = +5): steer 45 deg to port
+    assert math.isclose(law.course(0.0, 5.0, 0.1), -math.pi / 4)
+    alpha, s, e, length = paths.along_cross_track(np.array([0, 0]), np.array([10, 0]), np.array([4.0, 2.0]))
+    assert (alpha, s, e, length) == (0.0, 4.0, 2.0, 10.0)  # eq. 4.19
+
+
+def test_los_b_switches_on_along_track_and_compensates_sideslip():
+    los = LosB("los_b", {"lookahead": 5.0, "acceptance_radius": 2.0, "sideslip_filter": 0.0}, ctx())
+    path = PathMsg(np.array([[0, 0, 5], [20, 0, 5], [20, 20, 6]], float))
+    g = los.step(0.0, {"path": path, "nav": nav((5, 0, 5))})["guidance"]
+    assert g.index == 1 and abs(g.heading) < 1e-12 and g.depth == 5
+    g = los.step(0.1, {"path": path, "nav": nav((18.5, 0, 5))})["guidance"]
+    assert g.index == 2 and g.depth == 6  # 1.5 m before the corner, inside R: the next leg
+    # drifting to starboard at 0.1 m/s while surging at 0.5 m/s: heading turned by -asin(v / U) (eq. 4.20)
+    los2 = LosB("los_b", {"sideslip_filter": 0.0}, ctx())
+    g = los2.step(0.0, {"path": path, "nav": nav((5, 0, 5), nu=(0.5, 0.1, 0, 0, 0, 0))})["guidance"]
+    assert math.isclose(g.heading, -math.asin(0.1 / math.hypot(0.5, 0.1)), rel_tol=1e-9)
+
+
+def test_waypoint_publisher_circle_of_acceptance():
+    wp = WaypointPublisher("wp", {"acceptance_radius": 2.0}, ctx())
+    path = PathMsg(np.array([[0, 0, 5], [10, 0, 5], [10, 10, 5]], float))
+    assert wp.step(0, {"path": path, "nav": nav((7.5, 0, 5))})["waypoints"].index == 1
+    out = wp.step(0, {"path": path, "nav": nav((8.5, 0.5, 5))})["waypoints"]
+    assert out.index == 2 and out.last and np.allclose(out.previous, [10, 0, 5])
+
+
+def test_dp_pid_pushes_towards_the_setpoint_in_body_axes():
+    dp = DpController("dp", {"setpoint": {"position_ned": [0, 0, 5], "heading_deg": 0}}, ctx())
+    # 2 m north of the setpoint, heading east: the way back (south) is the vehicle's starboard side
+    tau = dp.step(0.0, {"nav": nav((2, 0, 5), yaw=math.pi / 2)})["tau"]
+    assert tau[1] > 0 and abs(tau[0]) < 1e-6 * abs(tau[1])
+    assert tau[5] < 0  # and turn back to north (yaw error +90 deg)
+
+
+def test_path_controller_reduces_speed_with_heading_error():
+    pc = PathController("pc", {}, ctx())
+    g = Guidance(heading=math.radians(45), depth=5, speed=0.6, index=1, cross_track=0, along_track=0)
+    pc.step(0.0, {"guidance": g, "nav": nav()})
+    assert math.isclose(pc.desired_speed, 0.3)  # eq. 4.29: linear to 0 at 90 deg
+    g = Guidance(heading=math.radians(100), depth=5, speed=0.6, index=1, cross_track=0, along_track=0)
+    pc.step(0.1, {"guidance": g, "nav": nav()})
+    assert pc.desired_speed == 0.0
+
+
+def test_allocation_keeps_the_yaw_moment_when_saturating():
+    alloc = ThrustAllocator(MODEL.thrusters, MODEL.water_density)
+    tau = np.array([5000.0, 0, 0, 0, 0, 30.0])  # far more surge than the thrusters give
+    f = alloc.thrusts(tau, np.zeros(6))
+    achieved = MODEL.thrusters.allocation @ f
+    assert math.isclose(achieved[5], 30.0, rel_tol=1e-9)  # the yaw moment survives
+    assert 0 < achieved[0] < 5000.0
+    lo, hi = alloc.thrust_limits(np.zeros(6))
+    assert np.all(f <= hi + 1e-9) and np.all(f >= lo - 1e-9)
+    # an unsaturated wrench comes out exactly, and RPM reproduce the thrust through K_T
+    tau = np.array([80.0, 10.0, 20.0, 0.0, 0.0, 5.0])
+    f = alloc.thrusts(tau, np.zeros(6))
+    assert np.allclose(MODEL.thrusters.allocation @ f, [80, 10, 20, 0, 0, 5], atol=1e-9)
+    from bulletrov.thrusters import thrust_from_rpm
+
+    assert np.allclose(thrust_from_rpm(alloc.rpm(tau, np.zeros(6)), np.zeros(6), MODEL.thrusters, 1025.0), f,
+                       rtol=1e-6, atol=1e-6)
+
+
+def test_path_shapes_start_at_the_vehicle():
+    start = np.array([3.0, 4.0, 6.0])
+    for wp in (paths.straight(start, 0.5, 30, 2), paths.sine(start, 0.5, 60, 5, 30, 2),
+               paths.lawn_mower(start, 0.5, 40, 10, 4), paths.spiral(start, 0.5, 10, 2, 5, 2)):
+        assert np.allclose(wp[0], start)
+    sp = paths.spiral(start, 0.0, 10.0, 1.0, 5.0, 1.0)
+    centre = start[:2] + [0.0, 10.0]  # to starboard of a northward heading
+    assert np.allclose(np.linalg.norm(sp[:, :2] - centre, axis=1), 10.0)
+    assert math.isclose(sp[-1, 2] - sp[0, 2], 5.0)
+    lm = paths.lawn_mower(np.zeros(3), 0.0, 40, 10, 4)
+    assert np.allclose(lm[:, :2], [[0, 0], [40, 0], [40, 10], [0, 10], [0, 20], [40, 20], [40, 30], [0, 30]])
+    h = paths.hermite(lm, 1.0)
+    assert np.allclose(h[0], lm[0]) and np.allclose(h[-1], lm[-1]) and len(h) > 150
+
+
+# ---- in the simulator ---------------------------------------------------------------------------
+
+def test_dp_holds_position_against_current():
+    with Simulation(load_scenario("dp_current")) as sim:
+        r = sim.run()
+    late = r.times > 100
+    assert np.max(np.linalg.norm(r.data[late, 0:2], axis=1)) < 0.25
+    assert np.degrees(np.max(np.abs(r.euler()[late, 2]))) < 2.0
+
+
+def test_scheduled_switch_path_to_dp():
+    with Simulation(load_scenario("switch_path_to_dp")) as sim:
+        r = sim.run()
+        log = sim.control.switch_log
+    assert log and log[0][0] == pytest.approx(60.0) and "rpm/dp" in log[0][1]
+    t = r.times
+    before, after = t < 60 - 1e-9, t > 60 + 1e-9
+    assert np.all(np.isfinite(r.data[:, 0]))
+    # before: cruising north on the path controller; after: DP brings it back to its setpoint and holds
+    assert r.data[before, 7].max() > 0.4
+    hold = t > 100
+    assert np.max(np.linalg.norm(r.data[hold, 0:2] - [25, 0], axis=1)) < 0.5
+
+
+@pytest.mark.parametrize("shape", ["straight", "sine", "lawn_mower", "spiral", "waypoints"])
+def test_every_planner_shape_is_followed_to_its_last_waypoint(shape, tmp_path):
+    specs = {"straight": {"type": "straight", "to_ned": [40, 10, 5], "spacing": 5},
+             "sine": {"type": "sine", "length": 60, "amplitude": 4, "wavelength": 30},
+             "lawn_mower": {"type": "lawn_mower", "length": 30, "width": 10, "legs": 3},
+             "spiral": {"type": "spiral", "radius": 10, "turns": 1, "depth_change": 3},
+             "waypoints": {"type": "waypoints", "file": "wp.csv"}}
+    (tmp_path / "wp.csv").write_text("# north,east,down\n0,0,5\n15,5,6\n25,-5,6\n35,0,5\n")
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+        "simulation": {"duration": 300}, "output": {"rate": 10},
+        "control": {"thrusters": "rpm/path", "modules": [
+            {"type": "planner", "rate": 1, "path": specs[shape]},
+            {"type": "los_b", "rate": 10, "speed": 0.5},
+            {"type": "path_controller", "rate": 10}]}}))
+    with Simulation(load_scenario(tmp_path / "s.yaml")) as sim:
+        r = sim.run()
+        path = sim.control.path
+    assert r.error is None
+    closest = np.min(np.linalg.norm(r.data[:, 0:3] - path[-1], axis=1))
+    assert closest < 2.5  # reaches the last waypoint (within the acceptance radius and some)
+    log = np.array(sim.control.log)
+    assert log[-1, 4] == len(path) - 1  # the guidance got to the last segment
+
+
+def test_run_outputs_path_and_guidance_columns(tmp_path):
+    out = tmp_path / "o"
+    assert main(["run", "thesis_scenario_1", "--out", str(out), "--no-progress", "--set", "simulation.duration=20"]) == 0
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    for c in ("heading_desired", "depth_desired", "speed_desired", "waypoint_index", "cross_track_error"):
+        assert c in header
+    assert (out / "path.csv").read_text().startswith("north,east,down")
+    assert (out / "control.png").stat().st_size > 10000
+
+
+def test_graph_command(tmp_path):
+    assert main(["graph", "thesis_scenario_3", "--out", str(tmp_path / "g.png")]) == 0
+    assert (tmp_path / "g.png").stat().st_size > 5000
+
+
+def test_ekf_estimate_beats_the_noisy_measurements():
+    s = load_scenario("dp_current", ["simulation.duration=60", "simulation.seed=3",
+                                     "sensors=[{type: pose, rate: 10, noise: {position: {std: 0.2}, euler: {std: 0.02}}},"
+                                     " {type: velocity, rate: 10, noise: {linear: {std: 0.03}, angular: {std: 0.005}}}]",
+                                     "control.modules=[{type: ekf, rate: 10, sensors: [sensors/pose, sensors/velocity],"
+                                     " measurement_std: {pose: {position: 0.2, euler: 0.02}, velocity: {linear: 0.03}}},"
+                                     " {type: dp, rate: 10, inputs: {nav: nav/estimate}}]"])
+    with Simulation(s) as sim:
+        errs, raw = [], []
+        ekf = sim.control.slots[0].module
+        orig = ekf.step
+
+        def step(t, ins):
+            out = orig(t, ins)
+            truth = sim.control.bus.value("nav/truth")
+            if t > 10:
+                errs.append(out["estimate"].p_ned[0] - truth.p_ned[0])
+                m = sim.control.bus.value("sensors/pose")
+                raw.append(m[1]["position"][0] - truth.p_ned[0])
+            return out
+
+        ekf.step = step
+        r = sim.run()
+    assert r.error is None
+    assert np.std(errs) < 0.6 * np.std(raw)  # filtered position is better than the measurement
+    assert np.max(np.linalg.norm(r.data[r.times > 40, 0:2], axis=1)) < 0.6  # DP on the estimate holds
+
+
+# ---- plug-ins -----------------------------------------------------------------------------------
+
+def test_example_plugin_runs_from_a_copy(tmp_path):
+    shutil.copytree(ROOT / "examples/custom_controller", tmp_path / "ex")
+    p = subprocess.run([sys.executable, "-m", "bulletrov", "run", str(tmp_path / "ex/scenario.yaml"), "--out",
+                        str(tmp_path / "o"), "--no-plots", "--no-progress", "--set", "simulation.duration=60"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    import json
+
+    final = json.loads((tmp_path / "o/summary.json").read_text())["final_state"]
+    assert abs(math.degrees(final["yaw"]) - 45) < 2 and abs(final["down"] - 8) < 0.1
+
+
+def test_example_controller_as_a_block():
+    sys.path.insert(0, str(ROOT / "examples/custom_controller"))
+    try:
+        from my_controller import HeadingDepthHold
+    finally:
+        sys.path.pop(0)
+    ctrl = HeadingDepthHold("hold", {"heading_deg": 90}, ctx())
+    out = ctrl.step(0.0, {"nav": nav()})
+    assert out["rpm"][3] > out["rpm"][4]  # turning to starboard: the port main thruster pushes harder
+
+
+BAD = {
+    "missing file": ("nothere.py:X", None, 2, "not found"),
+    "import error": ("bad.py:X", "import nosuchmodule_xyz\n", 2, "cannot import"),
+    "wrong base": ("bad.py:X", "class X:\n    pass\n", 2, "not a subclass"),
+    "no class": ("bad.py:Y", "x = 1\n", 2, "no class"),
+    "raises": ("bad.py:X", "from bulletrov.control import Module\nclass X(Module):\n    outputs = {'rpm': 'rpm/x'}\n"
+               "    def step(self, t, inputs):\n        raise RuntimeError('boom')\n", 1, "raised RuntimeError: boom"),
+    "wrong rpm length": ("bad.py:X", "from bulletrov.control import Module\nclass X(Module):\n"
+                         "    outputs = {'rpm': 'rpm/x'}\n    def step(self, t, inputs):\n        return {'rpm': [1, 2]}\n",
+                         2, "shape (2,)"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_plugins_give_one_line(tmp_path, case):
+    spec, code, exit_code, what = BAD[case]
+    if code is not None:
+        (tmp_path / "bad.py").write_text(code)
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({"simulation": {"duration": 5}, "control": {
+        "thrusters": "rpm/x", "modules": [{"type": spec, "name": "mine", "rate": 10}]}}))
+    out = tmp_path / "o"
+    p = subprocess.run([sys.executable, "-m", "bulletrov", "run", str(tmp_path / "s.yaml"), "--out", str(out),
+                        "--no-plots", "--no-progress"], capture_output=True, text=True)
+    err = p.stderr.strip().splitlines()
+    assert p.returncode == exit_code, p.stderr
+    assert len(err) == 1 and what in err[0] and "Traceback" not in p.stderr
+    assert ("mine" in err[0]) or ("control.modules.0" in err[0])
+    if exit_code == 2 and case in ("missing file", "import error", "wrong base", "no class"):
+        assert not out.exists()
+    else:  # stopped while running: the log so far is kept
+        assert (out / "timeseries.csv").is_file() and (out / "summary.json").is_file()
