@@ -265,3 +265,24 @@ def test_bad_plugins_give_one_line(tmp_path, case):
         assert not out.exists()
     else:  # stopped while running: the log so far is kept
         assert (out / "timeseries.csv").is_file() and (out / "summary.json").is_file()
+
+
+def mean_cross_track_after(scenario_name, t_from):
+    with Simulation(load_scenario(scenario_name)) as sim:
+        r = sim.run()
+        path = sim.control.path
+        log = np.array(sim.control.log)
+    reach = np.linalg.norm(r.data[:, 0:2] - path[-1, :2], axis=1)
+    t_end = r.times[int(np.argmin(reach))]
+    sel = (log[:, 0] > t_from) & (log[:, 0] < t_end)
+    return float(np.mean(np.abs(log[sel, 5]))), float(reach.min())
+
+
+def test_sideslip_compensation_removes_the_current_offset_on_a_straight_line():
+    """Thesis Fig. 5.22: with 0.05 m/s across the line, LOS A settles beside it, at about
+    lookahead * tan(asin(c / U)) = 5 m * 0.1 = 0.5 m; LOS B (sideslip compensated) gets back on it."""
+    e_a, reach_a = mean_cross_track_after("straight_current_los_a", 100.0)
+    e_b, reach_b = mean_cross_track_after("straight_current_los_b", 100.0)
+    assert 0.3 < e_a < 0.7
+    assert e_b < 0.4 * e_a
+    assert reach_a < 2.5 and reach_b < 2.5

@@ -96,7 +96,7 @@ class LosB(_Los):
         # the heading (a course loop through the slow sway dynamics, which oscillates). The drift is
         # therefore low-pass filtered as a world-frame (NED) vector, which stays put when the vehicle
         # turns (a current has one direction on every leg), and projected on the body each step.
-        self.beta_tau = float(params.get("sideslip_filter", 20.0))
+        self.beta_tau = float(params.get("sideslip_filter", 60.0))
         self.drift_ne = np.zeros(2)
         self.straight_rate = float(params.get("straight_yaw_rate", 0.02))  #: [rad/s] below: going straight
         self.beta = 0.0
