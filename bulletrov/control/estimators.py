@@ -39,7 +39,7 @@ class Ekf(Module):
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        ini = context.initial or NavState(np.zeros(3), np.zeros(3), np.zeros(6))
+        ini = context.start
         self.x = np.array([*ini.p_ned, ini.yaw, *ini.nu[0:3], ini.nu[5]], dtype=float)
         self.P = np.diag([1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.1, 0.05]) ** 2
         q = params.get("process_noise", {})

@@ -44,6 +44,11 @@ class ModuleContext:
     initial: NavState | None = None
     extras: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def start(self) -> NavState:
+        """The initial state (at rest at the origin when none is given)."""
+        return self.initial or NavState(np.zeros(3), np.zeros(3), np.zeros(6))
+
 
 class Module:
     """Base class of every control module (built-in or plug-in).

@@ -10,7 +10,7 @@ import numpy as np
 
 from bulletrov.control import paths
 from bulletrov.control.messages import PathMsg, WaypointPair
-from bulletrov.control.module import Module, ModuleContext, NavState
+from bulletrov.control.module import Module, ModuleContext
 from bulletrov.errors import ConfigError
 
 SHAPES = ("straight", "sine", "lawn_mower", "spiral", "waypoints")
@@ -86,7 +86,7 @@ class PathPlanner(Module):
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        ini = context.initial or NavState(np.zeros(3), np.zeros(3), np.zeros(6))
+        ini = context.start
         self.waypoints = make_path(params["path"], ini.p_ned, ini.yaw, context.extras.get("base_dir"))
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
