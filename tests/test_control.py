@@ -286,3 +286,14 @@ def test_sideslip_compensation_removes_the_current_offset_on_a_straight_line():
     assert 0.3 < e_a < 0.7
     assert e_b < 0.4 * e_a
     assert reach_a < 2.5 and reach_b < 2.5
+
+
+def test_line_and_arc_smoothing():
+    lm = paths.lawn_mower(np.zeros(3), 0.0, 40, 10, 2)  # (0,0) (40,0) (40,10) (0,10)
+    a = paths.line_and_arc(lm, radius=8.0, spacing=0.5)  # a 10 m shift allows at most a 5 m radius
+    assert np.allclose(a[0], lm[0]) and np.allclose(a[-1], lm[-1])
+    assert np.all(np.linalg.norm(np.diff(a[:, :2], axis=0), axis=1) > 1e-9)  # no repeated points
+    # the U-turn is a half circle of radius 5 about (35, 5)
+    turn = a[(a[:, 0] > 35.0 + 1e-6)]
+    assert np.allclose(np.linalg.norm(turn[:, :2] - [35.0, 5.0], axis=1), 5.0, atol=1e-9)
+    assert abs(turn[:, 0].max() - 40.0) < 1e-6

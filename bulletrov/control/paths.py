@@ -85,6 +85,45 @@ def hermite(waypoints: np.ndarray, spacing: float) -> np.ndarray:
     return np.array(out)
 
 
+def line_and_arc(waypoints: np.ndarray, radius: float, spacing: float) -> np.ndarray:
+    """Straight lines joined by circular arcs (Fossen 2011, 10.3.1): each corner becomes an arc of
+    ``radius`` tangent to both legs (smaller where a leg is too short: the tangent points never pass
+    a leg's midpoint), sampled every ``spacing`` metres. Depth varies linearly along each piece."""
+    w = np.asarray(waypoints, dtype=float)
+    if len(w) < 3:
+        return w.copy()
+    # tangent points per interior waypoint
+    pieces = [w[0]]
+    for i in range(1, len(w) - 1):
+        a, b, c = w[i - 1], w[i], w[i + 1]
+        u1 = (b - a)[:2] / np.linalg.norm((b - a)[:2])
+        u2 = (c - b)[:2] / np.linalg.norm((c - b)[:2])
+        turn = math.atan2(u1[0] * u2[1] - u1[1] * u2[0], float(u1 @ u2))
+        if abs(turn) < 1e-6:
+            pieces.append(b)
+            continue
+        half = math.tan(abs(turn) / 2.0)
+        d = min(radius * half, 0.5 * np.linalg.norm((b - a)[:2]), 0.5 * np.linalg.norm((c - b)[:2]))
+        rho = d / half
+        p_in = b[:2] - d * u1
+        centre = p_in + rho * np.sign(turn) * np.array([-u1[1], u1[0]])
+        n = max(2, int(math.ceil(rho * abs(turn) / spacing)) + 1)
+        phi0 = math.atan2(p_in[1] - centre[1], p_in[0] - centre[0])
+        for phi in phi0 + np.sign(turn) * np.linspace(0.0, abs(turn), n):
+            pieces.append(np.array([centre[0] + rho * math.cos(phi), centre[1] + rho * math.sin(phi), b[2]]))
+    pieces.append(w[-1])
+    # resample the straight parts every ``spacing`` metres (dropping repeated points)
+    out = [pieces[0]]
+    for p in pieces[1:]:
+        q = out[-1]
+        if np.linalg.norm(p - q) < 1e-9:
+            continue
+        n = max(1, int(math.ceil(np.linalg.norm(p[:2] - q[:2]) / spacing)))
+        for s in np.linspace(0.0, 1.0, n + 1)[1:]:
+            out.append(q + s * (p - q))
+    return np.array(out)
+
+
 def along_cross_track(p0: np.ndarray, p1: np.ndarray, position_ne: np.ndarray) -> tuple[float, float, float, float]:
     """(alpha_k [rad], along-track s [m], cross-track e [m], segment length [m]) of eq. 4.17 and 4.19."""
     alpha = math.atan2(p1[1] - p0[1], p1[0] - p0[0])

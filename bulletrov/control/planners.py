@@ -48,8 +48,11 @@ def make_path(spec: dict[str, Any], start_ned: np.ndarray, heading: float, base_
                 wp = np.column_stack([wp, np.full(len(wp), start[2])])
     else:
         raise ValueError(f"unknown path type {kind!r}")
-    if spec.get("smoothing", "none") == "hermite":
+    smoothing = spec.get("smoothing", "none")
+    if smoothing == "hermite":
         wp = paths.hermite(wp, spacing)
+    elif smoothing == "arc":
+        wp = paths.line_and_arc(wp, float(spec.get("turn_radius", 5.0)), min(spacing, 1.0))
     return wp
 
 
@@ -57,8 +60,9 @@ def check_path_spec(spec: Any, file: str, key: str, base_dir: Path | None) -> No
     """ConfigError for a path spec that cannot produce waypoints."""
     if not isinstance(spec, dict) or spec.get("type") not in SHAPES:
         raise ConfigError(f"expected a mapping with type one of {', '.join(SHAPES)}", file, f"{key}.type")
-    if spec.get("smoothing", "none") not in ("none", "hermite"):
-        raise ConfigError("smoothing is none or hermite", file, f"{key}.smoothing")
+    if spec.get("smoothing", "none") not in ("none", "hermite", "arc"):
+        raise ConfigError("smoothing is none, hermite or arc (line-and-arc, with turn_radius)", file,
+                          f"{key}.smoothing")
     if spec["type"] == "waypoints":
         if "points" not in spec and "file" not in spec:
             raise ConfigError("waypoints need 'points' or 'file' (CSV of north,east[,down])", file, key)
