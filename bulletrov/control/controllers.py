@@ -14,14 +14,18 @@ from bulletrov.frames import wrap_angle
 
 
 class Pid:
-    """u = -kp e - kd e_dot - ki int e, the integral clamped so that |ki int e| <= limit (anti-windup)."""
+    """u = -kp e - kd e_dot - ki int e, the integral clamped so that |ki int e| <= limit, and only
+    accumulated while |e| <= ``band`` (anti-windup: large transients, such as a turn at a waypoint,
+    do not charge the integrator)."""
 
-    def __init__(self, kp: float, ki: float = 0.0, kd: float = 0.0, limit: float = math.inf) -> None:
+    def __init__(self, kp: float, ki: float = 0.0, kd: float = 0.0, limit: float = math.inf,
+                 band: float = math.inf) -> None:
         self.kp, self.ki, self.kd, self.limit = float(kp), float(ki), float(kd), float(limit)
+        self.band = float(band)
         self.integral = 0.0
 
     def __call__(self, error: float, rate: float, dt: float) -> float:
-        if self.ki > 0.0:
+        if self.ki > 0.0 and abs(error) <= self.band:
             bound = self.limit / self.ki
             self.integral = float(np.clip(self.integral + error * dt, -bound, bound))
         return -self.kp * error - self.kd * rate - self.ki * self.integral
@@ -98,14 +102,15 @@ class PathController(_RpmController):
     type_name = "path_controller"
     inputs = {"guidance": "guidance/los_b", "nav": "nav/truth"}
     outputs = {"rpm": "rpm/path", "tau": "tau/path"}
-    DEFAULTS = {"heading": {"kp": 60.0, "ki": 2.0, "kd": 110.0, "limit": 20.0},
+    DEFAULTS = {"heading": {"kp": 60.0, "ki": 2.0, "kd": 110.0, "limit": 20.0, "band_deg": 180.0},
                 "depth": {"kp": 250.0, "ki": 12.0, "limit": 80.0},
                 "speed": {"kp": 350.0, "ki": 30.0, "limit": 60.0}}
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         g = {k: _gains(params.get("gains", {}) or {}, k, v) for k, v in self.DEFAULTS.items()}
-        self.heading = Pid(g["heading"]["kp"], g["heading"]["ki"], g["heading"]["kd"], g["heading"]["limit"])
+        self.heading = Pid(g["heading"]["kp"], g["heading"]["ki"], g["heading"]["kd"], g["heading"]["limit"],
+                           math.radians(g["heading"]["band_deg"]))
         self.depth = Pid(g["depth"]["kp"], g["depth"]["ki"], 0.0, g["depth"]["limit"])
         self.speed = Pid(g["speed"]["kp"], g["speed"]["ki"], 0.0, g["speed"]["limit"])
         self.max_speed = params.get("speed")
