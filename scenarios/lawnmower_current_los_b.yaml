@@ -11,7 +11,7 @@ control:
   modules:
     - {type: planner, rate: 1, path: {type: lawn_mower, length: 40, width: 10, legs: 4}}
     - {type: waypoint_publisher, rate: 10, acceptance_radius: 2.0}
-    - {type: los_a, rate: 10, lookahead: 5.0, speed: 0.5, acceptance_radius: 2.0}
-    - {type: los_b, rate: 10, lookahead: 5.0, speed: 0.5, acceptance_radius: 2.0}
+    - {type: los_a, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5, acceptance_radius: 2.0}
+    - {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5, acceptance_radius: 2.0}
     - {type: path_controller, name: path_controller, rate: 10, inputs: {guidance: guidance/los_b}}
     - {type: dp, rate: 10}

@@ -14,21 +14,38 @@ from bulletrov.frames import wrap_angle
 
 
 class LosLaw:
-    """Lookahead-based steering, eq. 4.16-4.18: chi_d = alpha_k + atan(-Kp e - Ki int e), Kp = 1/lookahead.
+    """Lookahead-based steering, eq. 4.16-4.18: chi_d = alpha_k + atan(-Kp e - Ki int e - Kd e_dot),
+    Kp = 1/lookahead.
 
-    The integral is clamped (anti-windup) so that Ki |int e| <= ``integral_limit``.
+    The integral is clamped (anti-windup) so that Ki |int e| <= ``integral_limit``. ``kd`` [s/m] (0 in
+    the thesis) damps the cross-track loop: an ROV's course follows its heading only through the slow
+    sway dynamics (about 10 s for Minerva), which leaves the plain law underdamped; e_dot is the change
+    of e between steps on the same segment.
     """
 
-    def __init__(self, lookahead: float, ki: float = 0.0, integral_limit: float = 1.0) -> None:
+    def __init__(self, lookahead: float, ki: float = 0.0, integral_limit: float = 1.0, kd: float = 0.0) -> None:
         self.kp = 1.0 / float(lookahead)
         self.ki = float(ki)
+        self.kd = float(kd)
         self.limit = float(integral_limit)
         self.integral = 0.0
+        self._e_prev: float | None = None
+        self.e_rate = 0.0
+
+    def reset(self) -> None:
+        """A new segment: e is measured from another line."""
+        self.integral = 0.0
+        self._e_prev = None
 
     def course(self, alpha: float, e: float, dt: float) -> float:
         if self.ki > 0.0:
             self.integral = float(np.clip(self.integral + e * dt, -self.limit / self.ki, self.limit / self.ki))
-        return wrap_angle(alpha + math.atan(-self.kp * e - self.ki * self.integral))
+        if self._e_prev is not None and dt > 0.0:
+            self.e_rate = (e - self._e_prev) / dt
+        else:
+            self.e_rate = 0.0
+        self._e_prev = e
+        return wrap_angle(alpha + math.atan(-self.kp * e - self.ki * self.integral - self.kd * self.e_rate))
 
 
 def sideslip(u: float, v: float, min_speed: float = 0.15, limit: float = math.radians(30.0)) -> float:
@@ -45,7 +62,7 @@ class _Los(Module):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         self.law = LosLaw(float(params.get("lookahead", 5.0)), float(params.get("ki", 0.0)),
-                          float(params.get("integral_limit", 1.0)))
+                          float(params.get("integral_limit", 1.0)), float(params.get("kd", 0.0)))
         self.speed = float(params.get("speed", 0.5))
         self.radius = float(params.get("acceptance_radius", 2.0))
         self.period = float(params.get("period", context.dt))
@@ -71,7 +88,7 @@ class LosA(_Los):
             return {}
         alpha, s, e, length = along_cross_track(pair.previous, pair.next, nav.p_ned[:2])
         if pair.index != getattr(self, "_index", pair.index):
-            self.law.integral = 0.0  # e is measured from the new segment
+            self.law.reset()  # e is measured from the new segment
         self._index = pair.index
         chi = self.law.course(alpha, e, self._dt(t))
         done = pair.last and math.hypot(*(pair.next[:2] - nav.p_ned[:2])) <= self.radius
@@ -110,7 +127,7 @@ class LosB(_Los):
             alpha, s, e, length = along_cross_track(wp[self.k - 1], wp[self.k], nav.p_ned[:2])
             if self.k < len(wp) - 1 and length - s <= self.radius:
                 self.k += 1
-                self.law.integral = 0.0  # e is measured from the new segment
+                self.law.reset()  # e is measured from the new segment
                 continue
             break
         dt = self._dt(t)
