@@ -7,7 +7,8 @@ import numpy as np
 from bulletrov._jit import kernel
 from bulletrov.frames import quat_to_rotation
 from bulletrov.hydro import current_body
-from bulletrov.thrusters import allocate, pack_thrusters, saturate_rpm, thrust_from_rpm, unpack_thrusters
+from bulletrov.thrusters import advance_velocities, allocate, pack_thrusters, saturate_rpm, thrust_from_rps, \
+    unpack_thrusters
 from bulletrov.vehicle import VehicleModel
 
 
@@ -22,7 +23,7 @@ def thrust_wrench(tbuf: np.ndarray, x_ned: np.ndarray, rpm_command: np.ndarray, 
     tp = unpack_thrusters(tbuf)
     nu_r = x_ned[7:13] - current_body(quat_to_rotation(x_ned[3:7]), current_ned)
     rpm = saturate_rpm(rpm_command, tp.max_rpm)
-    thrust = thrust_from_rpm(rpm, nu_r, tp, water_density)
+    thrust = thrust_from_rps(rpm / 60.0, advance_velocities(tp.advance, tp.axis, nu_r), tp, water_density)
     out_rpm[:] = rpm
     out_thrust[:] = thrust
     return allocate(tp.allocation, thrust)
