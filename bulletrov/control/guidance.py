@@ -116,6 +116,7 @@ class LosB(_Los):
         self.beta_tau = float(params.get("sideslip_filter", 60.0))
         self.drift_ne = np.zeros(2)
         self.straight_rate = float(params.get("straight_yaw_rate", 0.02))  #: [rad/s] below: going straight
+        self.steady_e_rate = float(params.get("steady_cross_track_rate", 0.005))  #: [m/s] below: settled
         self.beta = 0.0
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
@@ -137,7 +138,8 @@ class LosB(_Los):
             v = float(nav.nu[1])
             sway_ne = np.array([-sn * v, c * v])  # the body sway velocity, in north-east
             a = dt / (self.beta_tau + dt) if self.beta_tau > 0 else 1.0
-            if abs(float(nav.nu[5])) < self.straight_rate:  # turning skids sideways: learn on straight runs
+            steady = abs(float(nav.nu[5])) < self.straight_rate and abs(self.law.e_rate) < self.steady_e_rate
+            if steady:  # turning skids sideways: learn the drift on steady straight runs only
                 self.drift_ne += a * (sway_ne - self.drift_ne)
             v_drift = -sn * self.drift_ne[0] + c * self.drift_ne[1]  # back onto today's body y axis
             self.beta = sideslip(float(nav.nu[0]), v_drift)
