@@ -297,3 +297,20 @@ def test_line_and_arc_smoothing():
     turn = a[(a[:, 0] > 35.0 + 1e-6)]
     assert np.allclose(np.linalg.norm(turn[:, :2] - [35.0, 5.0], axis=1), 5.0, atol=1e-9)
     assert abs(turn[:, 0].max() - 40.0) < 1e-6
+
+
+def test_two_modules_of_one_type_need_their_own_topics(tmp_path, capsys):
+    base = {"simulation": {"duration": 2}, "control": {"thrusters": "rpm/path", "modules": [
+        {"type": "planner", "rate": 1, "path": {"type": "straight", "length": 20}},
+        {"type": "los_b", "name": "slow", "rate": 10, "speed": 0.3},
+        {"type": "los_b", "name": "fast", "rate": 10, "speed": 0.6},
+        {"type": "path_controller", "rate": 10, "inputs": {"guidance": "guidance/fast"}}]}}
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(base))
+    assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "both publish on 'guidance/los_b'" in capsys.readouterr().err
+    base["control"]["modules"][2]["outputs"] = {"guidance": "guidance/fast"}
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(base))
+    with Simulation(load_scenario(tmp_path / "s.yaml")) as sim:
+        sim.run()
+        assert sim.control.bus.value("guidance/fast").speed == 0.6
+        assert sim.control.bus.value("guidance/los_b").speed == 0.3

@@ -130,6 +130,13 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
         except Exception as e:
             raise ConfigError(f"module {name} cannot start: {type(e).__name__}: {e}", label, key) from None
         slots.append(_Slot(module, int(round(period)), inputs, outputs))
+    published: dict[str, str] = {}
+    for i, slot in enumerate(slots):
+        for port, topic in slot.outputs.items():
+            if topic in published:
+                raise ConfigError(f"{slot.module.name} and {published[topic]} both publish on {topic!r}: give one "
+                                  f"of them outputs: {{{port}: another/topic}}", label, f"control.modules.{i}.outputs")
+            published[topic] = slot.module.name
     for j, sw in enumerate(cfg.switches):
         if sw.module is not None:
             slot = next((s for s in slots if s.module.name == sw.module), None)
