@@ -157,6 +157,16 @@ def unpack_thrusters(buf: np.ndarray) -> ThrusterParams:
     return ThrusterParams(diameter, kt_f, kt_r, loss_f, loss_r, alloc, axis, int(buf[1]), buf[o:o + n])
 
 
+@kernel
+def _directed_thrust(n_abs: float, sign: float, coeffs: np.ndarray, v_advance: float, diameter: float,
+                     theta: float, water_density: float) -> float:
+    """Thrust [N] in the direction ``sign`` at shaft speed sign * n_abs [rev/s]."""
+    n = sign * n_abs
+    j = min(J_LIMIT, max(-J_LIMIT, v_advance / (n * diameter)))
+    return sign * kt_cubic(coeffs, j) * water_density * diameter**4 * n_abs * n * theta
+
+
+@kernel
 def rpm_for_thrust(
     thrust: float, v_advance: float, diameter: float, kt_forward: np.ndarray, kt_reverse: np.ndarray,
     loss_forward: float, loss_reverse: float, water_density: float,
@@ -173,21 +183,15 @@ def rpm_for_thrust(
     coeffs = kt_forward if sign > 0 else kt_reverse
     theta = loss_forward if sign > 0 else loss_reverse
     target = abs(thrust)
-
-    def force(n_abs: float) -> float:  # thrust magnitude in the commanded direction
-        n = sign * n_abs
-        j = min(J_LIMIT, max(-J_LIMIT, v_advance / (n * diameter)))
-        return sign * kt_cubic(coeffs, j) * water_density * diameter**4 * n_abs * n * theta
-
     hi = 1.0
-    while force(hi) < target and hi < 1e4:
+    while _directed_thrust(hi, sign, coeffs, v_advance, diameter, theta, water_density) < target and hi < 1e4:
         hi *= 2.0
     lo = hi
-    while force(lo) >= target and lo > 1e-6:
+    while _directed_thrust(lo, sign, coeffs, v_advance, diameter, theta, water_density) >= target and lo > 1e-6:
         lo *= 0.5
     for _ in range(80):
         mid = 0.5 * (lo + hi)
-        if force(mid) < target:
+        if _directed_thrust(mid, sign, coeffs, v_advance, diameter, theta, water_density) < target:
             lo = mid
         else:
             hi = mid
