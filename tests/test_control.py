@@ -84,6 +84,20 @@ def test_path_controller_reduces_speed_with_heading_error():
     assert pc.desired_speed == 0.0
 
 
+def test_heading_integrator_does_not_charge_in_a_turn():
+    """Conditional integration: a 90 deg heading step leaves the integrator empty, a 5 deg error fills
+    it at ki * e per second."""
+    pc = PathController("pc", {}, ctx())
+    turn = Guidance(heading=math.radians(90), depth=5, speed=0.5, index=1, cross_track=0, along_track=0)
+    for k in range(100):
+        pc.step(0.1 * k, {"guidance": turn, "nav": nav()})
+    assert pc.heading.integral == 0.0
+    near = Guidance(heading=math.radians(5), depth=5, speed=0.5, index=1, cross_track=0, along_track=0)
+    for k in range(100, 110):
+        pc.step(0.1 * k, {"guidance": near, "nav": nav()})
+    assert math.isclose(pc.heading.integral, -math.radians(5) * 1.0, rel_tol=1e-9)  # 10 steps of 0.1 s
+
+
 def test_allocation_keeps_the_yaw_moment_when_saturating():
     alloc = ThrustAllocator(MODEL.thrusters, MODEL.water_density)
     tau = np.array([5000.0, 0, 0, 0, 0, 30.0])  # far more surge than the thrusters give
@@ -286,6 +300,29 @@ def test_sideslip_compensation_removes_the_current_offset_on_a_straight_line():
     assert 0.3 < e_a < 0.7
     assert e_b < 0.4 * e_a
     assert reach_a < 2.5 and reach_b < 2.5
+
+
+def rms_distance_to_path(scenario_name):
+    """RMS horizontal distance [m] of the track (1 s samples) to the path until the closest approach to
+    the last waypoint, and that approach [m]."""
+    with Simulation(load_scenario(scenario_name)) as sim:
+        r = sim.run()
+        path = sim.control.path
+    reach = np.linalg.norm(r.data[:, 0:2] - path[-1, :2], axis=1)
+    end = int(np.argmin(reach))
+    d = paths.distance_to_path(r.data[:end:10, 0:2], path[:, :2])
+    return float(np.sqrt(np.mean(d**2))), float(reach.min())
+
+
+def test_sideslip_compensation_halves_the_lawn_mower_error_in_a_cross_current():
+    """Thesis Fig. 5.21b/c: 0.05 m/s to the east across the 40 m legs. LOS A crabs by keeping an offset
+    (about lookahead * tan(asin(c / U)) = 0.5 m on each long leg); LOS B, compensating the sideslip, stays
+    on the path: at most half LOS A's RMS distance, and it reaches the last waypoint."""
+    rms_a, _ = rms_distance_to_path("lawnmower_current_los_a")
+    rms_b, reach_b = rms_distance_to_path("lawnmower_current_los_b")
+    assert rms_a > 0.35  # the offset LOS A cannot remove
+    assert rms_b <= 0.5 * rms_a
+    assert reach_b < 2.0  # inside the circle of acceptance of the last waypoint
 
 
 def test_line_and_arc_smoothing():

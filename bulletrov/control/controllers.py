@@ -97,12 +97,17 @@ class DpController(_RpmController):
 
 class PathController(_RpmController):
     """Heading PID (eq. 4.26), depth PI (4.27), speed PI (4.28) with the speed reduced linearly to 0 at
-    90 deg heading error (4.29), plus the steady-state surge damping D(u_d) u_d as feed-forward."""
+    90 deg heading error (4.29), plus the steady-state surge damping D(u_d) u_d as feed-forward.
+
+    The heading integrator only runs within +-``band_deg`` (10 deg) of the setpoint: a 90 deg turn at a
+    waypoint would otherwise charge it, and the charge leaves a heading bias that decays with
+    kp/ki = 30 s, far into the next leg (on a lawn mower it even happens to crab into a cross current).
+    """
 
     type_name = "path_controller"
     inputs = {"guidance": "guidance/los_b", "nav": "nav/truth"}
     outputs = {"rpm": "rpm/path", "tau": "tau/path"}
-    DEFAULTS = {"heading": {"kp": 60.0, "ki": 2.0, "kd": 110.0, "limit": 20.0, "band_deg": 180.0},
+    DEFAULTS = {"heading": {"kp": 60.0, "ki": 2.0, "kd": 110.0, "limit": 20.0, "band_deg": 10.0},
                 "depth": {"kp": 250.0, "ki": 12.0, "limit": 80.0},
                 "speed": {"kp": 350.0, "ki": 30.0, "limit": 60.0}}
 

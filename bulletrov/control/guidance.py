@@ -97,8 +97,8 @@ class LosA(_Los):
 
 class LosB(_Los):
     """LOS B: holds the whole path, switches waypoints on along-track distance (eq. 4.23) and
-    compensates the sideslip from the body velocity (eq. 4.20-4.21), the drift low-pass filtered in
-    north-east (``sideslip_filter`` [s])."""
+    compensates the sideslip from the body velocity (eq. 4.20-4.21), the sway low-pass filtered as a
+    north-east vector (``sideslip_filter`` [s], 20 s; 0 takes the instantaneous sway)."""
 
     type_name = "los_b"
     inputs = {"path": "path", "nav": "nav/truth"}
@@ -110,13 +110,11 @@ class LosB(_Los):
         self.compensate = bool(params.get("sideslip", True))
         # The body sway v also moves with the vehicle's own yaw: a heading change turns the ground
         # velocity in the body frame at once, and beta = asin(v/U) then makes the heading command chase
-        # the heading (a course loop through the slow sway dynamics, which oscillates). The drift is
+        # the heading (a course loop through the slow sway dynamics, which oscillates). The sway is
         # therefore low-pass filtered as a world-frame (NED) vector, which stays put when the vehicle
         # turns (a current has one direction on every leg), and projected on the body each step.
-        self.beta_tau = float(params.get("sideslip_filter", 60.0))
+        self.beta_tau = float(params.get("sideslip_filter", 20.0))
         self.drift_ne = np.zeros(2)
-        self.straight_rate = float(params.get("straight_yaw_rate", 0.02))  #: [rad/s] below: going straight
-        self.steady_e_rate = float(params.get("steady_cross_track_rate", 0.005))  #: [m/s] below: settled
         self.beta = 0.0
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
@@ -138,9 +136,7 @@ class LosB(_Los):
             v = float(nav.nu[1])
             sway_ne = np.array([-sn * v, c * v])  # the body sway velocity, in north-east
             a = dt / (self.beta_tau + dt) if self.beta_tau > 0 else 1.0
-            steady = abs(float(nav.nu[5])) < self.straight_rate and abs(self.law.e_rate) < self.steady_e_rate
-            if steady:  # turning skids sideways: learn the drift on steady straight runs only
-                self.drift_ne += a * (sway_ne - self.drift_ne)
+            self.drift_ne += a * (sway_ne - self.drift_ne)
             v_drift = -sn * self.drift_ne[0] + c * self.drift_ne[1]  # back onto today's body y axis
             self.beta = sideslip(float(nav.nu[0]), v_drift)
         done = self.k == len(wp) - 1 and length - s <= self.radius
