@@ -17,7 +17,7 @@ from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from bulletrov.errors import ConfigError
 from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, Vec6, VecN, \
-    positive_definite
+    config_error, positive_definite
 from bulletrov.resources import data_dir
 from bulletrov.control.system import ControlConfig
 from bulletrov.sensors.config import MountConfig, SensorConfig
@@ -231,27 +231,6 @@ def read_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
-def _validation_error(err: ValidationError, file: Path | str, prefix: str = "") -> ConfigError:
-    """The first error of a pydantic ValidationError as a one-line ConfigError."""
-    e = err.errors()[0]
-    loc = [str(p) for p in e["loc"]]
-    # Drop union-branch markers pydantic inserts (e.g. 'str', 'dict[str,any]', 'function-after[...]').
-    loc = [p for p in loc if not (p.startswith("function-") or p in ("str", "dict[str,any]"))]
-    msg = e.get("msg", "invalid value")
-    ctx_err = (e.get("ctx") or {}).get("error")
-    if isinstance(ctx_err, KeyProblem):
-        loc.append(ctx_err.key)
-        msg = ctx_err.message
-    elif msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    if e["type"] == "extra_forbidden":
-        msg = "unknown key"
-    elif e["type"] == "missing":
-        msg = "missing required key"
-    key = ".".join(([prefix] if prefix else []) + loc)
-    return ConfigError(msg, file, key or None)
-
-
 def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
     out = copy.deepcopy(base)
     for k, v in override.items():
@@ -310,7 +289,7 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
     try:
         cfg = VehicleConfig.model_validate(raw)
     except ValidationError as e:
-        raise _validation_error(e, file, prefix) from None
+        raise config_error(e, file, prefix) from None
     if not Path(cfg.urdf).is_file():
         raise ConfigError(f"URDF not found: {cfg.urdf}", file, f"{prefix + '.' if prefix else ''}urdf")
     return cfg
@@ -324,7 +303,7 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
     try:
         world = WorldConfig.model_validate(read_yaml(path))
     except ValidationError as e:
-        raise _validation_error(e, path) from None
+        raise config_error(e, path) from None
     if world.seabed is not None and world.seabed.texture:
         tx = Path(world.seabed.texture).expanduser()
         tx = tx if tx.is_absolute() else (path.parent / tx)
@@ -430,7 +409,7 @@ def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
     try:
         cfg = ScenarioConfig.model_validate(raw)
     except ValidationError as e:
-        raise _validation_error(e, label) from None
+        raise config_error(e, label) from None
     vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
     world = load_world(cfg.world, folder, label)
     _check_against_vehicle(cfg, vehicle, label)
@@ -467,7 +446,7 @@ def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str
         try:
             sc = SENSOR_TYPES[kind].Config.model_validate(raw)
         except ValidationError as e:
-            raise _validation_error(e, label, key) from None
+            raise config_error(e, label, key) from None
         period = 1.0 / (sc.rate * dt)
         if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
             raise ConfigError(f"{sc.rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",

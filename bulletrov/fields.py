@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Annotated, Any, Union
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict
+from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
+
+from bulletrov.errors import ConfigError
 
 def _number(x: Any) -> float:
     if isinstance(x, bool) or not isinstance(x, (int, float)):
@@ -93,3 +96,24 @@ class KeyProblem(ValueError):
         super().__init__(message)
         self.key = key
         self.message = message
+
+
+def config_error(err: ValidationError, file: Path | str, prefix: str = "") -> ConfigError:
+    """The first error of a pydantic ValidationError as a one-line ConfigError."""
+    e = err.errors()[0]
+    loc = [str(p) for p in e["loc"]]
+    # Drop union-branch markers pydantic inserts (e.g. 'str', 'dict[str,any]', 'function-after[...]').
+    loc = [p for p in loc if not (p.startswith("function-") or p in ("str", "dict[str,any]"))]
+    msg = e.get("msg", "invalid value")
+    ctx_err = (e.get("ctx") or {}).get("error")
+    if isinstance(ctx_err, KeyProblem):
+        loc.append(ctx_err.key)
+        msg = ctx_err.message
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if e["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif e["type"] == "missing":
+        msg = "missing required key"
+    key = ".".join(([prefix] if prefix else []) + loc)
+    return ConfigError(msg, file, key or None)

@@ -258,6 +258,9 @@ BAD = {
     "wrong rpm length": ("bad.py:X", "from bulletrov.control import Module\nclass X(Module):\n"
                          "    outputs = {'rpm': 'rpm/x'}\n    def step(self, t, inputs):\n        return {'rpm': [1, 2]}\n",
                          2, "shape (2,)"),
+    "parameter model": ("bad.py:X", "from bulletrov.control import Module\nfrom bulletrov.fields import Number, Strict\n"
+                        "class P(Strict):\n    gain: Number\nclass X(Module):\n    Params = P\n"
+                        "    outputs = {'rpm': 'rpm/x'}\n", 2, "control.modules.0.gain: missing required key"),
 }
 
 
@@ -275,7 +278,7 @@ def test_bad_plugins_give_one_line(tmp_path, case):
     assert p.returncode == exit_code, p.stderr
     assert len(err) == 1 and what in err[0] and "Traceback" not in p.stderr
     assert ("mine" in err[0]) or ("control.modules.0" in err[0])
-    if exit_code == 2 and case in ("missing file", "import error", "wrong base", "no class"):
+    if exit_code == 2 and case in ("missing file", "import error", "wrong base", "no class", "parameter model"):
         assert not out.exists()
     else:  # stopped while running: the log so far is kept
         assert (out / "timeseries.csv").is_file() and (out / "summary.json").is_file()
@@ -351,3 +354,35 @@ def test_two_modules_of_one_type_need_their_own_topics(tmp_path, capsys):
         sim.run()
         assert sim.control.bus.value("guidance/fast").speed == 0.6
         assert sim.control.bus.value("guidance/los_b").speed == 0.3
+
+
+BAD_PARAMS = {  # module entry edit -> (key, words of the message)
+    "typo": ({"los_b": {"lookahed": 3}}, "control.modules.1.lookahed", "unknown key"),
+    "not positive": ({"los_b": {"lookahead": 0}}, "control.modules.1.lookahead", "greater than 0"),
+    "not a number": ({"los_b": {"speed": "fast"}}, "control.modules.1.speed", "expected a number"),
+    "gain typo": ({"path_controller": {"gains": {"heading": {"kpp": 1}}}},
+                  "control.modules.2.gains.heading.kpp", "unknown key"),
+    "dp gains": ({"dp": {"gains": {"kp": [1, 2, 3]}}}, "control.modules.3.gains.kp", "expected 4 numbers"),
+    "path shape": ({"planner": {"path": {"type": "circle"}}}, "control.modules.0.path.type", "'lawn_mower'"),
+    "path key": ({"planner": {"path": {"type": "straight", "lenght": 20}}}, "control.modules.0.path.lenght",
+                 "unknown key"),
+    "ekf std": ({"ekf": {"measurement_std": {"pose": {"positon": 0.1}}}},
+                "control.modules.4.measurement_std.pose.positon", "position"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_PARAMS))
+def test_bad_module_parameters_give_one_line(tmp_path, capsys, case):
+    edit, key, words = BAD_PARAMS[case]
+    modules = [{"type": "planner", "rate": 1, "path": {"type": "straight", "length": 20}},
+               {"type": "los_b", "rate": 10}, {"type": "path_controller", "rate": 10}, {"type": "dp", "rate": 10},
+               {"type": "ekf", "rate": 10, "sensors": []}]
+    for m in modules:
+        m.update(edit.get(m["type"], {}))
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({"simulation": {"duration": 1}, "control": {
+        "thrusters": "rpm/path", "modules": modules}}))
+    out = tmp_path / "o"
+    assert main(["run", str(tmp_path / "s.yaml"), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"s.yaml: {key}: " in err[0] and words in err[0], err
+    assert not out.exists()

@@ -10,6 +10,7 @@ import numpy as np
 
 from bulletrov.control.allocation import ThrustAllocator
 from bulletrov.control.module import Module, ModuleContext
+from bulletrov.control.params import DpParams, PathControllerParams
 from bulletrov.frames import wrap_angle
 
 
@@ -29,12 +30,6 @@ class Pid:
             bound = self.limit / self.ki
             self.integral = float(np.clip(self.integral + error * dt, -bound, bound))
         return -self.kp * error - self.kd * rate - self.ki * self.integral
-
-
-def _gains(params: dict[str, Any], key: str, default: dict[str, float]) -> dict[str, float]:
-    g = dict(default)
-    g.update(params.get(key, {}) or {})
-    return g
 
 
 class _RpmController(Module):
@@ -63,19 +58,16 @@ class DpController(_RpmController):
     type_name = "dp"
     inputs = {"nav": "nav/truth"}
     outputs = {"rpm": "rpm/dp", "tau": "tau/dp"}
-    DEFAULTS = {"kp": [120.0, 120.0, 200.0, 60.0], "kd": [450.0, 450.0, 500.0, 120.0],
-                "ki": [6.0, 6.0, 10.0, 3.0], "integral_limit": [60.0, 60.0, 80.0, 15.0]}
+    Params = DpParams
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        g = _gains(params, "gains", self.DEFAULTS)
-        self.kp, self.kd, self.ki = (np.array(g[k], dtype=float) for k in ("kp", "kd", "ki"))
-        self.limit = np.array(g["integral_limit"], dtype=float)
-        sp = params.get("setpoint") or {}
-        ini = context.initial
-        self.position = np.array(sp.get("position_ned", ini.p_ned if ini is not None else [0, 0, 0]), dtype=float)
-        self.heading = math.radians(float(sp["heading_deg"])) if "heading_deg" in sp else \
-            (ini.yaw if ini is not None else 0.0)
+        g, sp = self.settings.gains, self.settings.setpoint
+        self.kp, self.kd, self.ki = (np.array(v, dtype=float) for v in (g.kp, g.kd, g.ki))
+        self.limit = np.array(g.integral_limit, dtype=float)
+        ini = context.start
+        self.position = np.array(sp.position_ned if sp.position_ned is not None else ini.p_ned, dtype=float)
+        self.heading = math.radians(sp.heading_deg) if sp.heading_deg is not None else ini.yaw
         self.integral = np.zeros(4)
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
@@ -107,18 +99,15 @@ class PathController(_RpmController):
     type_name = "path_controller"
     inputs = {"guidance": "guidance/los_b", "nav": "nav/truth"}
     outputs = {"rpm": "rpm/path", "tau": "tau/path"}
-    DEFAULTS = {"heading": {"kp": 60.0, "ki": 2.0, "kd": 110.0, "limit": 20.0, "band_deg": 10.0},
-                "depth": {"kp": 250.0, "ki": 12.0, "limit": 80.0},
-                "speed": {"kp": 350.0, "ki": 30.0, "limit": 60.0}}
+    Params = PathControllerParams
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        g = {k: _gains(params.get("gains", {}) or {}, k, v) for k, v in self.DEFAULTS.items()}
-        self.heading = Pid(g["heading"]["kp"], g["heading"]["ki"], g["heading"]["kd"], g["heading"]["limit"],
-                           math.radians(g["heading"]["band_deg"]))
-        self.depth = Pid(g["depth"]["kp"], g["depth"]["ki"], 0.0, g["depth"]["limit"])
-        self.speed = Pid(g["speed"]["kp"], g["speed"]["ki"], 0.0, g["speed"]["limit"])
-        self.max_speed = params.get("speed")
+        h, d, sp = self.settings.gains.heading, self.settings.gains.depth, self.settings.gains.speed
+        self.heading = Pid(h.kp, h.ki, h.kd, h.limit, math.radians(h.band_deg))
+        self.depth = Pid(d.kp, d.ki, 0.0, d.limit)
+        self.speed = Pid(sp.kp, sp.ki, 0.0, sp.limit)
+        self.max_speed = self.settings.speed
         v = context.vehicle
         self._d_lin = float(v.hydro.d_lin[0, 0]) if v is not None else 0.0
         self._d_quad = float(v.hydro.d_quad[0, 0]) if v is not None else 0.0

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from bulletrov.control.module import Module, ModuleContext, NavState
+from bulletrov.control.params import EkfParams
 from bulletrov.frames import wrap_angle
 
 # measurement models: sensor type -> (state indices, output field, field components, default std)
@@ -36,22 +37,23 @@ class Ekf(Module):
     stage = 20
     inputs: dict[str, str] = {}
     outputs = {"estimate": "nav/estimate"}
+    Params = EkfParams
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         ini = context.start
         self.x = np.array([*ini.p_ned, ini.yaw, *ini.nu[0:3], ini.nu[5]], dtype=float)
         self.P = np.diag([1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.1, 0.05]) ** 2
-        q = params.get("process_noise", {})
-        self.q_vel = float(q.get("velocity", 0.05))  # m/s^2 / sqrt(Hz): random-walk acceleration
-        self.q_rate = float(q.get("yaw_rate", 0.02))
-        self.std = params.get("measurement_std", {})
+        q = self.settings.process_noise
+        self.q_vel = q.velocity  # m/s^2 / sqrt(Hz): random-walk acceleration
+        self.q_rate = q.yaw_rate
+        self.std = self.settings.measurement_std
         self.sensor_types: dict[str, str] = dict(context.extras.get("sensor_types", {}))
         self.roll_pitch = ini.euler[0:2].copy()
         self._t: float | None = None
         self._used: dict[str, float] = {}
         # one input port per sensor topic
-        self.ports = {f"sensor_{i}": topic for i, topic in enumerate(params.get("sensors", []))}
+        self.ports = {f"sensor_{i}": topic for i, topic in enumerate(self.settings.sensors)}
 
     def predict(self, dt: float) -> None:
         if dt <= 0.0:

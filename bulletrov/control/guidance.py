@@ -9,6 +9,7 @@ import numpy as np
 
 from bulletrov.control.messages import Guidance
 from bulletrov.control.module import Module, ModuleContext
+from bulletrov.control.params import LosAParams, LosBParams
 from bulletrov.control.paths import along_cross_track
 from bulletrov.frames import wrap_angle
 
@@ -61,11 +62,10 @@ class _Los(Module):
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        self.law = LosLaw(float(params.get("lookahead", 5.0)), float(params.get("ki", 0.0)),
-                          float(params.get("integral_limit", 1.0)), float(params.get("kd", 0.0)))
-        self.speed = float(params.get("speed", 0.5))
-        self.radius = float(params.get("acceptance_radius", 2.0))
-        self.period = float(params.get("period", context.dt))
+        p = self.settings
+        self.law = LosLaw(p.lookahead, p.ki, p.integral_limit, p.kd)
+        self.speed = p.speed
+        self.radius = p.acceptance_radius
         self._last_t: float | None = None
 
     def _dt(self, t: float) -> float:
@@ -81,6 +81,7 @@ class LosA(_Los):
     type_name = "los_a"
     inputs = {"waypoints": "waypoints", "nav": "nav/truth"}
     outputs = {"guidance": "guidance/los_a"}
+    Params = LosAParams
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         pair, nav = inputs.get("waypoints"), inputs.get("nav")
@@ -103,17 +104,18 @@ class LosB(_Los):
     type_name = "los_b"
     inputs = {"path": "path", "nav": "nav/truth"}
     outputs = {"guidance": "guidance/los_b"}
+    Params = LosBParams
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         self.k = 1
-        self.compensate = bool(params.get("sideslip", True))
+        self.compensate = self.settings.sideslip
         # The body sway v also moves with the vehicle's own yaw: a heading change turns the ground
         # velocity in the body frame at once, and beta = asin(v/U) then makes the heading command chase
         # the heading (a course loop through the slow sway dynamics, which oscillates). The sway is
         # therefore low-pass filtered as a world-frame (NED) vector, which stays put when the vehicle
         # turns (a current has one direction on every leg), and projected on the body each step.
-        self.beta_tau = float(params.get("sideslip_filter", 20.0))
+        self.beta_tau = self.settings.sideslip_filter
         self.drift_ne = np.zeros(2)
         self.beta = 0.0
 

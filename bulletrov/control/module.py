@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import BaseModel
 
 from bulletrov.frames import euler_from_quat
 
@@ -63,6 +64,8 @@ class Module:
     stage: ClassVar[int] = 50
     inputs: ClassVar[dict[str, str]] = {}
     outputs: ClassVar[dict[str, str]] = {}
+    #: optional pydantic model of the parameters (unknown keys and bad values then fail at load time)
+    Params: ClassVar[type[BaseModel] | None] = None
 
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
@@ -74,8 +77,10 @@ class Module:
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         self.name = name
-        self.params = params
+        self.params = params  #: the entry's keys besides type, name, rate, inputs and outputs
         self.context = context
+        #: ``params`` validated by :attr:`Params` (defaults filled in), or None without a model
+        self.settings: Any = self.Params.model_validate(params) if self.Params is not None else None
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         raise NotImplementedError

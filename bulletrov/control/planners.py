@@ -11,69 +11,51 @@ import numpy as np
 from bulletrov.control import paths
 from bulletrov.control.messages import PathMsg, WaypointPair
 from bulletrov.control.module import Module, ModuleContext
+from bulletrov.control.params import PathSpec, PlannerParams, WaypointPublisherParams
 from bulletrov.errors import ConfigError
 
-SHAPES = ("straight", "sine", "lawn_mower", "spiral", "waypoints")
 
-
-def make_path(spec: dict[str, Any], start_ned: np.ndarray, heading: float, base_dir: Path | None = None) -> np.ndarray:
-    """Waypoints (n, 3) of a path spec (``type`` one of SHAPES, the shape's keys, ``smoothing``)."""
-    kind = spec.get("type")
-    spacing = float(spec.get("spacing", 2.0))
-    depth = spec.get("depth")
+def make_path(spec: PathSpec, start_ned: np.ndarray, heading: float, base_dir: Path | None = None) -> np.ndarray:
+    """Waypoints (n, 3) of a path spec, from the start point along the heading [rad]."""
     start = np.array(start_ned, dtype=float)
-    if depth is not None:
-        start[2] = float(depth)
+    if spec.depth is not None:
+        start[2] = spec.depth
+    kind, spacing = spec.type, spec.spacing
     if kind == "straight":
-        end = spec.get("to_ned")
-        wp = paths.straight(start, heading, float(spec.get("length", 50.0)), spacing,
-                            np.array(end, dtype=float) if end is not None else None)
+        end = np.array(spec.to_ned, dtype=float) if spec.to_ned is not None else None
+        wp = paths.straight(start, heading, spec.length or 50.0, spacing, end)
     elif kind == "sine":
-        wp = paths.sine(start, heading, float(spec.get("length", 60.0)), float(spec.get("amplitude", 5.0)),
-                        float(spec.get("wavelength", 30.0)), spacing)
+        wp = paths.sine(start, heading, spec.length or 60.0, spec.amplitude, spec.wavelength, spacing)
     elif kind == "lawn_mower":
-        wp = paths.lawn_mower(start, heading, float(spec.get("length", 40.0)), float(spec.get("width", 10.0)),
-                              int(spec.get("legs", 4)))
+        wp = paths.lawn_mower(start, heading, spec.length or 40.0, spec.width, spec.legs)
     elif kind == "spiral":
-        wp = paths.spiral(start, heading, float(spec.get("radius", 10.0)), float(spec.get("turns", 2.0)),
-                          float(spec.get("depth_change", 5.0)), spacing)
-    elif kind == "waypoints":
-        if "points" in spec:
-            wp = np.array(spec["points"], dtype=float)
+        wp = paths.spiral(start, heading, spec.radius, spec.turns, spec.depth_change, spacing)
+    else:  # waypoints
+        if spec.points is not None:
+            wp = np.array(spec.points, dtype=float)
         else:
-            f = Path(str(spec["file"]))
-            f = f if f.is_absolute() or base_dir is None else base_dir / f
-            wp = np.loadtxt(f, delimiter=",", ndmin=2, comments="#")
-            if wp.shape[1] == 2:
-                wp = np.column_stack([wp, np.full(len(wp), start[2])])
-    else:
-        raise ValueError(f"unknown path type {kind!r}")
-    smoothing = spec.get("smoothing", "none")
-    if smoothing == "hermite":
+            wp = np.loadtxt(_waypoint_file(spec, base_dir), delimiter=",", ndmin=2, comments="#")
+        if wp.ndim == 2 and wp.shape[1] == 2:
+            wp = np.column_stack([wp, np.full(len(wp), start[2])])
+    if spec.smoothing == "hermite":
         wp = paths.hermite(wp, spacing)
-    elif smoothing == "arc":
-        wp = paths.line_and_arc(wp, float(spec.get("turn_radius", 5.0)), min(spacing, 1.0))
+    elif spec.smoothing == "arc":
+        wp = paths.line_and_arc(wp, spec.turn_radius, min(spacing, 1.0))
     return wp
 
 
-def check_path_spec(spec: Any, file: str, key: str, base_dir: Path | None) -> None:
-    """ConfigError for a path spec that cannot produce waypoints."""
-    if not isinstance(spec, dict) or spec.get("type") not in SHAPES:
-        raise ConfigError(f"expected a mapping with type one of {', '.join(SHAPES)}", file, f"{key}.type")
-    if spec.get("smoothing", "none") not in ("none", "hermite", "arc"):
-        raise ConfigError("smoothing is none, hermite or arc (line-and-arc, with turn_radius)", file,
-                          f"{key}.smoothing")
-    if spec["type"] == "waypoints":
-        if "points" not in spec and "file" not in spec:
-            raise ConfigError("waypoints need 'points' or 'file' (CSV of north,east[,down])", file, key)
-        if "file" in spec:
-            f = Path(str(spec["file"]))
-            f = f if f.is_absolute() or base_dir is None else base_dir / f
-            if not f.is_file():
-                raise ConfigError(f"waypoint file not found: {f}", file, f"{key}.file")
+def _waypoint_file(spec: PathSpec, base_dir: Path | None) -> Path:
+    f = Path(str(spec.file))
+    return f if f.is_absolute() or base_dir is None else base_dir / f
+
+
+def check_path_spec(spec: PathSpec, file: str, key: str, base_dir: Path | None) -> None:
+    """ConfigError for a (validated) path spec that cannot produce waypoints."""
+    if spec.type == "waypoints" and spec.points is None and not _waypoint_file(spec, base_dir).is_file():
+        raise ConfigError(f"waypoint file not found: {_waypoint_file(spec, base_dir)}", file, f"{key}.file")
     try:
         wp = make_path(spec, np.zeros(3), 0.0, base_dir)
-    except (ValueError, TypeError, KeyError) as e:
+    except (ValueError, TypeError) as e:
         raise ConfigError(f"bad path: {e}", file, key) from None
     if wp.ndim != 2 or wp.shape[1] != 3 or len(wp) < 2 or not np.all(np.isfinite(wp)):
         raise ConfigError("a path needs at least 2 waypoints of north, east, down", file, key)
@@ -87,11 +69,12 @@ class PathPlanner(Module):
     stage = 10
     inputs: dict[str, str] = {}
     outputs = {"path": "path"}
+    Params = PlannerParams
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         ini = context.start
-        self.waypoints = make_path(params["path"], ini.p_ned, ini.yaw, context.extras.get("base_dir"))
+        self.waypoints = make_path(self.settings.path, ini.p_ned, ini.yaw, context.extras.get("base_dir"))
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         return {"path": PathMsg(self.waypoints)}
@@ -105,10 +88,11 @@ class WaypointPublisher(Module):
     stage = 15
     inputs = {"path": "path", "nav": "nav/truth"}
     outputs = {"waypoints": "waypoints"}
+    Params = WaypointPublisherParams
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        self.radius = float(params.get("acceptance_radius", 2.0))
+        self.radius = self.settings.acceptance_radius
         self.k = 1
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:

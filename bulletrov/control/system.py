@@ -15,13 +15,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from bulletrov.control.bus import Bus
 from bulletrov.control.messages import Guidance
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.errors import BulletrovError, ConfigError
-from bulletrov.fields import KeyProblem, Number, Strict
+from bulletrov.fields import KeyProblem, Number, Strict, config_error
 
 COMMON_KEYS = {"type", "name", "rate", "inputs", "outputs"}
 
@@ -119,10 +119,13 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                     raise ConfigError("a topic name is a non-empty string", label, f"{key}.{what}.{port}")
                 ports[port] = topic
         params = {k: v for k, v in entry.items() if k not in COMMON_KEYS}
-        if kind == "planner":
-            if "path" not in params:
-                raise ConfigError("a planner needs a 'path'", label, f"{key}.path")
-            check_path_spec(params["path"], label, f"{key}.path", base_dir)
+        if cls.Params is not None:
+            try:
+                settings = cls.Params.model_validate(params)
+            except ValidationError as e:
+                raise config_error(e, label, key) from None
+            if kind == "planner":
+                check_path_spec(settings.path, label, f"{key}.path", base_dir)
         try:
             module = cls(name, params, context)
         except ConfigError:

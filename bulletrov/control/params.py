@@ -1,0 +1,144 @@
+"""Parameter models of the built-in control modules: the keys a scenario's module entry may carry
+besides ``type, name, rate, inputs, outputs``, with their defaults. Unknown keys and bad values are
+one-line configuration errors naming the key (``control.modules.3.lookahead: ...``).
+
+A plug-in may declare its own ``Params`` model the same way (a :class:`bulletrov.fields.Strict`
+subclass); without one it gets its entry's keys as a plain dict.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from bulletrov.fields import KeyProblem, Number, Strict, Vec3, _vector
+
+Positive = Annotated[Number, Field(gt=0)]
+NonNegative = Annotated[Number, Field(ge=0)]
+Vec4 = Annotated[list[float], _vector(4)]
+
+class PathSpec(Strict):
+    """``path:`` of a planner: the shape and its keys (unused keys of other shapes are allowed)."""
+
+    type: Literal["straight", "sine", "lawn_mower", "spiral", "waypoints"]
+    spacing: Positive = 2.0  #: [m] between generated waypoints
+    depth: Number | None = None  #: [m] NED down; default: the initial depth
+    to_ned: Vec3 | None = None  #: straight: end point
+    length: Positive | None = None  #: straight 50, sine 60, lawn mower 40 [m]
+    amplitude: Number = 5.0  #: sine [m]
+    wavelength: Positive = 30.0  #: sine [m]
+    width: Number = 10.0  #: lawn mower: step between legs [m], + to starboard
+    legs: Annotated[int, Field(ge=1)] = 4  #: lawn mower
+    radius: Positive = 10.0  #: spiral [m]
+    turns: Positive = 2.0  #: spiral
+    depth_change: Number = 5.0  #: spiral [m] over all turns
+    points: list[Annotated[list[float], _vector(None)]] | None = None  #: waypoints inline [[n, e, d], ...]
+    file: str | None = None  #: waypoints CSV (north, east[, down]), relative to the scenario
+    smoothing: Literal["none", "hermite", "arc"] = "none"
+    turn_radius: Positive = 5.0  #: line-and-arc [m]
+
+    @model_validator(mode="after")
+    def _check(self) -> "PathSpec":
+        if self.type == "waypoints" and self.points is None and self.file is None:
+            raise KeyProblem("points", "waypoints need 'points' or 'file' (CSV of north,east[,down])")
+        if self.points is not None and any(len(p) not in (2, 3) for p in self.points):
+            raise KeyProblem("points", "each waypoint is [north, east] or [north, east, down]")
+        return self
+
+
+class PlannerParams(Strict):
+    path: PathSpec
+
+
+class WaypointPublisherParams(Strict):
+    acceptance_radius: Positive = 2.0  #: R of eq. 4.22 [m]
+
+
+class LosAParams(Strict):
+    lookahead: Positive = 5.0  #: [m], Kp = 1 / lookahead (eq. 4.18)
+    ki: NonNegative = 0.0  #: integral gain [1/(m s)]
+    integral_limit: Positive = 1.0  #: |ki int e| bound
+    kd: NonNegative = 0.0  #: cross-track damping [s/m]
+    speed: NonNegative = 0.5  #: desired surge speed [m/s]
+    acceptance_radius: Positive = 2.0  #: [m] the last waypoint counts as reached inside it
+
+
+class LosBParams(LosAParams):
+    sideslip: bool = True  #: compensate the sideslip (eq. 4.20-4.21)
+    sideslip_filter: NonNegative = 20.0  #: time constant of the sway filter [s]; 0: instantaneous
+
+
+class DpGains(Strict):
+    """Per axis north, east, down, heading."""
+
+    kp: Vec4 = [120.0, 120.0, 200.0, 60.0]
+    kd: Vec4 = [450.0, 450.0, 500.0, 120.0]
+    ki: Vec4 = [6.0, 6.0, 10.0, 3.0]
+    integral_limit: Vec4 = [60.0, 60.0, 80.0, 15.0]  #: |ki int e| bound [N, N m]
+
+
+class DpSetpoint(Strict):
+    position_ned: Vec3 | None = None  #: default: the initial position
+    heading_deg: Number | None = None  #: default: the initial heading
+
+
+class DpParams(Strict):
+    gains: DpGains = Field(default_factory=DpGains)
+    setpoint: DpSetpoint = Field(default_factory=DpSetpoint)
+
+
+class HeadingGains(Strict):
+    kp: NonNegative = 60.0  #: [N m / rad]
+    ki: NonNegative = 2.0
+    kd: NonNegative = 110.0  #: [N m s / rad]
+    limit: NonNegative = 20.0  #: |ki int e| bound [N m]
+    band_deg: Positive = 10.0  #: integrate only within this heading error [deg]
+
+
+class DepthGains(Strict):
+    kp: NonNegative = 250.0  #: [N / m]
+    ki: NonNegative = 12.0
+    limit: NonNegative = 80.0  #: [N]
+
+
+class SpeedGains(Strict):
+    kp: NonNegative = 350.0  #: [N s / m]
+    ki: NonNegative = 30.0
+    limit: NonNegative = 60.0  #: [N]
+
+
+class PathGains(Strict):
+    heading: HeadingGains = Field(default_factory=HeadingGains)
+    depth: DepthGains = Field(default_factory=DepthGains)
+    speed: SpeedGains = Field(default_factory=SpeedGains)
+
+
+class PathControllerParams(Strict):
+    gains: PathGains = Field(default_factory=PathGains)
+    speed: NonNegative | None = None  #: cap on the guidance's speed [m/s]
+
+
+class ProcessNoise(Strict):
+    velocity: Positive = 0.05  #: random-walk acceleration [m/s^2 / sqrt(Hz)]
+    yaw_rate: Positive = 0.02  #: [rad/s^2 / sqrt(Hz)]
+
+
+class EkfParams(Strict):
+    sensors: list[str] = Field(default_factory=list)  #: sensor topics, e.g. sensors/pose
+    process_noise: ProcessNoise = Field(default_factory=ProcessNoise)
+    #: per sensor type and field, e.g. {pose: {position: 0.2}}; default: the model's values
+    measurement_std: dict[str, dict[str, Annotated[Number, Field(gt=0)] | list[Positive]]] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _check(self) -> "EkfParams":
+        from bulletrov.control.estimators import MODELS
+
+        for kind, fields in self.measurement_std.items():
+            if kind not in MODELS:
+                raise KeyProblem(f"measurement_std.{kind}", f"no such sensor type (has: {', '.join(MODELS)})")
+            known = [f for _, f, _, _ in MODELS[kind]]
+            for name in fields:
+                if name not in known:
+                    raise KeyProblem(f"measurement_std.{kind}.{name}", f"{kind} has: {', '.join(known)}")
+        return self
