@@ -146,6 +146,30 @@ def quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 
 @kernel
+def rotation_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) of zyx Euler angles (Fossen 2011 eq. 2.18), body to world."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
+            [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+@kernel
+def euler_rate_matrix(roll: float, pitch: float) -> np.ndarray:
+    """T(Theta) of Theta_dot = T omega_body for zyx Euler angles (Fossen 2011 eq. 2.29); singular at
+    pitch = +-90 deg."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, tp = math.cos(pitch), math.tan(pitch)
+    return np.array([[1.0, sr * tp, cr * tp], [0.0, cr, -sr], [0.0, sr / cp, cr / cp]])
+
+
+@kernel
 def euler_from_quat(q: np.ndarray) -> np.ndarray:
     """zyx Euler angles (roll, pitch, yaw) in rad of a unit quaternion; yaw and roll in (-pi, pi]."""
     w, x, y, z = q[0], q[1], q[2], q[3]

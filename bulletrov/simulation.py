@@ -118,7 +118,9 @@ class Simulation:
         ctx = ModuleContext(dt=self.dt, n_thrusters=self.model.n_thrusters, vehicle=self.model,
                             initial=NavState.from_state(self.x0),
                             extras={"base_dir": self.scenario.file.parent if self.scenario.file else None,
-                                    "sensor_types": {f"sensors/{s.name}": s.type_name for s in self.sensors}})
+                                    "sensor_types": {f"sensors/{s.name}": s.type_name for s in self.sensors},
+                                    "sensor_mounts": {f"sensors/{s.name}": (s.mount_position, s.r_body_sensor)
+                                                      for s in self.sensors}})
         return build_control(cfg, self.scenario.label, ctx.extras["base_dir"], self.dt, ctx)
 
     def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:

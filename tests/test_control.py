@@ -16,6 +16,7 @@ from bulletrov.control import NavState
 from bulletrov.control import paths
 from bulletrov.control.allocation import ThrustAllocator
 from bulletrov.control.controllers import DpController, PathController
+from bulletrov.control.estimators import Ekf
 from bulletrov.control.guidance import LosB, LosLaw
 from bulletrov.control.messages import Guidance, PathMsg
 from bulletrov.control.module import ModuleContext
@@ -96,6 +97,28 @@ def test_heading_integrator_does_not_charge_in_a_turn():
     for k in range(100, 110):
         pc.step(0.1 * k, {"guidance": near, "nav": nav()})
     assert math.isclose(pc.heading.integral, -math.radians(5) * 1.0, rel_tol=1e-9)  # 10 steps of 0.1 s
+
+
+def test_ekf_block_undoes_the_lever_arms():
+    """A depth cell 0.3 m below the CO reading 5.3 m, a heading reference at 30 deg: after a few updates
+    the CO is at 5.0 m and the heading at 30 deg; a DVL mounted 1 m forward of the CO sees the yaw rate
+    as sway, v_dvl = v + omega x r, which the filter attributes to r, not to v."""
+    c = ModuleContext(dt=0.01, n_thrusters=5, vehicle=MODEL, initial=nav((0, 0, 4)),
+                      extras={"sensor_types": {"sensors/d": "depth", "sensors/h": "heading", "sensors/v": "dvl",
+                                               "sensors/g": "imu"},
+                              "sensor_mounts": {"sensors/d": ([0, 0, 0.3], np.eye(3)), "sensors/h": ([0, 0, 0], np.eye(3)),
+                                                "sensors/v": ([1.0, 0, 0], np.eye(3)), "sensors/g": ([0, 0, 0], np.eye(3))}})
+    ekf = Ekf("ekf", {"sensors": ["sensors/d", "sensors/h", "sensors/v", "sensors/g"]}, c)
+    for k in range(50):
+        t = 0.1 * k
+        yaw = math.radians(30) + 0.1 * t
+        est = ekf.step(t, {"sensor_0": (t, {"depth": np.array([5.3])}, True),
+                           "sensor_1": (t, {"attitude": np.array([0.0, 0.0, yaw])}, True),
+                           "sensor_2": (t, {"velocity": np.array([0.0, 0.1, 0.0])}, True),
+                           "sensor_3": (t, {"angular_rate": np.array([0.0, 0.0, 0.1])}, True)})["estimate"]
+    assert abs(est.p_ned[2] - 5.0) < 0.01
+    assert abs(est.yaw - yaw) < 0.01
+    assert abs(est.nu[5] - 0.1) < 0.005 and abs(est.nu[1]) < 0.01  # omega x r = 0.1 m/s of the DVL's sway
 
 
 def test_allocation_keeps_the_yaw_moment_when_saturating():
@@ -221,6 +244,45 @@ def test_ekf_estimate_beats_the_noisy_measurements():
     assert r.error is None
     assert np.std(errs) < 0.6 * np.std(raw)  # filtered position is better than the measurement
     assert np.max(np.linalg.norm(r.data[r.times > 40, 0:2], axis=1)) < 0.6  # DP on the estimate holds
+
+
+def test_ekf_with_mounted_navigation_sensors_closes_the_path_loop():
+    """USBL (1 Hz), DVL, depth cell, heading reference and IMU at Minerva's mounts, the path controller
+    on the estimate: the 0.2 m lever arm of the depth cell (and the USBL's 0.4 m) do not bias the
+    estimate, and roll, pitch and heading come out within a fraction of a degree."""
+    sensors = ["usbl", "dvl", "depth", "heading", "imu"]
+    s = load_scenario("lawnmower_current_los_b", [
+        "world=flat_seabed", "simulation.duration=150",
+        "sensors=[{type: usbl, rate: 1}, {type: dvl, rate: 5}, {type: depth, rate: 10}, {type: heading, rate: 10},"
+        " {type: imu, rate: 50}]",
+        "control.modules=[{type: planner, rate: 1, path: {type: lawn_mower, length: 40, width: 10, legs: 4}},"
+        f" {{type: ekf, rate: 10, sensors: [{', '.join('sensors/' + n for n in sensors)}]}},"
+        " {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5, inputs: {nav: nav/estimate}},"
+        " {type: path_controller, rate: 10, inputs: {nav: nav/estimate}}]"])
+    rows = []
+    with Simulation(s) as sim:
+        ekf = next(slot.module for slot in sim.control.slots if slot.module.type_name == "ekf")
+        orig = ekf.step
+
+        def step(t, ins):
+            out = orig(t, ins)
+            truth, est = sim.control.bus.value("nav/truth"), out["estimate"]
+            cell = sim.control.bus.value("sensors/depth")[1]["depth"][0] if t > 0 else math.nan
+            rows.append([t, *(est.p_ned - truth.p_ned), *np.arctan2(np.sin(est.euler - truth.euler),
+                                                                     np.cos(est.euler - truth.euler)),
+                         cell - truth.p_ned[2]])
+            return out
+
+        ekf.step = step
+        r = sim.run()
+    assert r.error is None
+    e = np.array(rows)
+    e = e[e[:, 0] > 20]
+    assert abs(np.mean(e[:, 7]) - 0.2) < 0.02  # the depth cell reads 0.2 m deeper than the CO ...
+    assert abs(np.mean(e[:, 3])) < 0.01 and np.max(np.abs(e[:, 3])) < 0.03  # ... the estimate does not
+    assert np.sqrt(np.mean(np.sum(e[:, 1:3] ** 2, axis=1))) < 0.15  # horizontal position RMS [m]
+    assert np.max(np.abs(e[:, 4:7])) < math.radians(2.0) and np.max(np.abs(e[:, 4:6])) < math.radians(0.3)
+    assert np.max(paths.distance_to_path(r.data[:, 0:2], sim.control.path[:, :2])) < 1.5  # the loop holds
 
 
 # ---- plug-ins -----------------------------------------------------------------------------------

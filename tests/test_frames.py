@@ -116,3 +116,17 @@ def test_kinematics_matrix_is_eq_4_12(q, v, w):
     assert np.allclose(eta_dot[:3], f.quat_to_rotation(q) @ v)
     assert np.allclose(eta_dot[3:], f.quat_kinematics(q, w), atol=1e-9)
     assert abs(q @ eta_dot[3:]) < 1e-9 * (1 + np.abs(w).max())  # keeps |q| = 1
+
+
+def test_rotation_from_euler_and_euler_rates():
+    """R(Theta) equals the quaternion route; Theta_dot = T(Theta) omega turns R as R_dot = R S(omega)."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        roll, pitch, yaw = rng.uniform(-1.2, 1.2, 3)
+        omega = rng.normal(size=3)
+        r = f.rotation_from_euler(roll, pitch, yaw)
+        assert np.allclose(r, f.quat_to_rotation(f.quat_from_euler(roll, pitch, yaw)), atol=1e-12)
+        h = 1e-6
+        rates = f.euler_rate_matrix(roll, pitch) @ omega
+        r_dot = (f.rotation_from_euler(*(np.array([roll, pitch, yaw]) + h * rates)) - r) / h
+        assert np.allclose(r_dot, r @ f.skew(omega), atol=1e-5)

@@ -1,32 +1,45 @@
-"""Extended Kalman filter for position, heading and velocities from the navigation sensors.
+"""Extended Kalman filter for position, attitude and velocities from the navigation sensors.
 
-State x = [north, east, down, yaw, u, v, w, r]: kinematics p_dot = R_z(yaw) [u, v, w] and
-yaw_dot = r, velocities as random walks (process noise). Roll and pitch, which an ROV keeps near zero
-by its metacentric stability, pass through from the latest attitude measurement. Each sensor topic
-(``sensors/NAME``) updates the parts it measures: pose (position, yaw), velocity (u, v, w, r),
-dvl (u, v, w), depth (down), heading (yaw), usbl (position), imu (r).
+State x = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r]: the CO in NED, zyx Euler angles,
+body FRD velocities. Process model: p_dot = R(Theta) v, Theta_dot = T(Theta) omega (Fossen 2011,
+eq. 2.18 and 2.29), the linear and angular velocities random walks driven by white acceleration
+(``process_noise``). Each sensor topic updates what its sensor measures, at the sensor's mount point r
+and axes R_bs from the vehicle file, so that a depth cell below the CO or a USBL transponder behind
+it does not bias the estimate:
+
+==========  ==========================================================
+pose        position = p + R r; euler = Theta
+velocity    linear = v + omega x r; angular = omega (body axes)
+dvl         velocity = R_bs^T (v + omega x r)
+depth       depth = (p + R r)_down
+heading     attitude = Euler angles of R R_bs
+usbl        position = p + R r
+imu         angular_rate = R_bs^T omega
+==========  ==========================================================
+
+The models and the predict/update steps are compiled kernels (:mod:`bulletrov.control.ekf_math`);
+angle innovations are wrapped. A measurement is used at the tick it arrives (its latency is not undone).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from bulletrov.control import ekf_math as em
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.control.params import EkfParams
-from bulletrov.frames import wrap_angle
 
-# measurement models: sensor type -> (state indices, output field, field components, default std)
-MODELS: dict[str, list[tuple[list[int], str, list[int], list[float]]]] = {
-    "pose": [([0, 1, 2], "position", [0, 1, 2], [0.1, 0.1, 0.1]), ([3], "euler", [2], [0.01])],
-    "velocity": [([4, 5, 6], "linear", [0, 1, 2], [0.02, 0.02, 0.02]), ([7], "angular", [2], [0.005])],
-    "dvl": [([4, 5, 6], "velocity", [0, 1, 2], [0.01, 0.01, 0.01])],
-    "depth": [([2], "depth", [0], [0.02])],
-    "heading": [([3], "attitude", [2], [0.01])],
-    "usbl": [([0, 1, 2], "position", [0, 1, 2], [0.5, 0.5, 0.5])],
-    "imu": [([7], "angular_rate", [2], [0.002])],
+#: sensor type -> output field -> (measurement model, is an angle, default std per component)
+MODELS: dict[str, dict[str, tuple[int, bool, list[float]]]] = {
+    "pose": {"position": (em.MOUNT_POSITION, False, [0.1] * 3), "euler": (em.BODY_EULER, True, [0.01] * 3)},
+    "velocity": {"linear": (em.MOUNT_VELOCITY_BODY, False, [0.02] * 3), "angular": (em.BODY_RATE, False, [0.005] * 3)},
+    "dvl": {"velocity": (em.MOUNT_VELOCITY_SENSOR, False, [0.01] * 3)},
+    "depth": {"depth": (em.MOUNT_DEPTH, False, [0.02])},
+    "heading": {"attitude": (em.SENSOR_EULER, True, [0.002, 0.002, 0.01])},
+    "usbl": {"position": (em.MOUNT_POSITION, False, [0.5] * 3)},
+    "imu": {"angular_rate": (em.SENSOR_RATE, False, [0.002] * 3)},
 }
 
 
@@ -42,63 +55,38 @@ class Ekf(Module):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         ini = context.start
-        self.x = np.array([*ini.p_ned, ini.yaw, *ini.nu[0:3], ini.nu[5]], dtype=float)
-        self.P = np.diag([1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.1, 0.05]) ** 2
+        self.x = np.array([*ini.p_ned, *ini.euler, *ini.nu], dtype=float)
+        self.P = np.diag([1.0] * 3 + [0.1] * 3 + [0.1] * 3 + [0.05] * 3) ** 2
         q = self.settings.process_noise
-        self.q_vel = q.velocity  # m/s^2 / sqrt(Hz): random-walk acceleration
-        self.q_rate = q.yaw_rate
-        self.std = self.settings.measurement_std
+        self.q_diag = np.array([0.0] * 6 + [q.linear**2] * 3 + [q.angular**2] * 3)
         self.sensor_types: dict[str, str] = dict(context.extras.get("sensor_types", {}))
-        self.roll_pitch = ini.euler[0:2].copy()
+        mounts = context.extras.get("sensor_mounts", {})
+        self.mounts = {topic: (np.asarray(m[0], dtype=float), np.ascontiguousarray(m[1], dtype=float))
+                       for topic, m in mounts.items()}
+        self._std = {(kind, field): np.asarray(self.settings.measurement_std.get(kind, {}).get(field, model[2]),
+                                               dtype=float)
+                     for kind, fields in MODELS.items() for field, model in fields.items()}
         self._t: float | None = None
         self._used: dict[str, float] = {}
         # one input port per sensor topic
         self.ports = {f"sensor_{i}": topic for i, topic in enumerate(self.settings.sensors)}
 
     def predict(self, dt: float) -> None:
-        if dt <= 0.0:
-            return
-        yaw = self.x[3]
-        c, s = math.cos(yaw), math.sin(yaw)
-        u, v, w = self.x[4:7]
-        self.x[0] += dt * (c * u - s * v)
-        self.x[1] += dt * (s * u + c * v)
-        self.x[2] += dt * w
-        self.x[3] = wrap_angle(self.x[3] + dt * self.x[7])
-        f = np.eye(8)
-        f[0, 3] = dt * (-s * u - c * v)
-        f[1, 3] = dt * (c * u - s * v)
-        f[0, 4], f[0, 5] = dt * c, -dt * s
-        f[1, 4], f[1, 5] = dt * s, dt * c
-        f[2, 6] = dt
-        f[3, 7] = dt
-        qd = np.zeros(8)
-        qd[4:7] = self.q_vel**2 * dt
-        qd[7] = self.q_rate**2 * dt
-        self.P = f @ self.P @ f.T + np.diag(qd)
+        """Propagate x and P over dt."""
+        if dt > 0.0:
+            self.x, self.P = em.predict(self.x, self.P, dt, self.q_diag)
 
-    def update(self, kind: str, values: dict[str, np.ndarray]) -> None:
-        for idx, field, comps, std in MODELS.get(kind, []):
+    def update(self, kind: str, values: dict[str, np.ndarray], topic: str = "") -> None:
+        """Correct with the fields of one sensor sample (``kind`` is the sensor type)."""
+        r, r_bs = self.mounts.get(topic, (np.zeros(3), np.eye(3)))
+        for field, (model, is_angle, _) in MODELS.get(kind, {}).items():
             if field not in values:
                 continue
-            z = np.asarray(values[field], dtype=float).ravel()[comps]
+            z = np.asarray(values[field], dtype=float).ravel()
             if not np.all(np.isfinite(z)):
                 continue
-            sd = np.asarray(self.std.get(kind, {}).get(field, std), dtype=float) * np.ones(len(idx))
-            h = np.zeros((len(idx), 8))
-            h[np.arange(len(idx)), idx] = 1.0
-            y = z - self.x[idx]
-            if 3 in idx:
-                y[idx.index(3)] = wrap_angle(float(y[idx.index(3)]))
-            s_mat = h @ self.P @ h.T + np.diag(sd**2)
-            k = self.P @ h.T @ np.linalg.inv(s_mat)
-            self.x = self.x + k @ y
-            self.x[3] = wrap_angle(self.x[3])
-            self.P = (np.eye(8) - k @ h) @ self.P
-        if kind == "heading" and "attitude" in values:
-            self.roll_pitch = np.asarray(values["attitude"], dtype=float)[0:2].copy()
-        elif kind == "pose" and "euler" in values:
-            self.roll_pitch = np.asarray(values["euler"], dtype=float)[0:2].copy()
+            std = self._std[(kind, field)] * np.ones(len(z))
+            self.x, self.P = em.update(self.x, self.P, z, std, model, is_angle, r, r_bs)
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         self.predict(0.0 if self._t is None else t - self._t)
@@ -111,6 +99,5 @@ class Ekf(Module):
             if self._used.get(port) == ts or not valid:
                 continue
             self._used[port] = ts
-            self.update(self.sensor_types.get(topic, ""), values)
-        nu = np.array([self.x[4], self.x[5], self.x[6], 0.0, 0.0, self.x[7]])
-        return {"estimate": NavState(self.x[0:3].copy(), np.array([*self.roll_pitch, self.x[3]]), nu, t)}
+            self.update(self.sensor_types.get(topic, ""), values, topic)
+        return {"estimate": NavState(self.x[0:3].copy(), self.x[3:6].copy(), self.x[6:12].copy(), t)}

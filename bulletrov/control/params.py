@@ -120,15 +120,16 @@ class PathControllerParams(Strict):
 
 
 class ProcessNoise(Strict):
-    velocity: Positive = 0.05  #: random-walk acceleration [m/s^2 / sqrt(Hz)]
-    yaw_rate: Positive = 0.02  #: [rad/s^2 / sqrt(Hz)]
+    linear: Positive = 0.05  #: white acceleration driving u, v, w [m/s^2 / sqrt(Hz)]
+    angular: Positive = 0.02  #: white angular acceleration driving p, q, r [rad/s^2 / sqrt(Hz)]
 
 
 class EkfParams(Strict):
     sensors: list[str] = Field(default_factory=list)  #: sensor topics, e.g. sensors/pose
     process_noise: ProcessNoise = Field(default_factory=ProcessNoise)
-    #: per sensor type and field, e.g. {pose: {position: 0.2}}; default: the model's values
-    measurement_std: dict[str, dict[str, Annotated[Number, Field(gt=0)] | list[Positive]]] = Field(default_factory=dict)
+    #: per sensor type and field, a std or one per component, e.g. {pose: {position: 0.2}};
+    #: default: the filter's values (bulletrov.control.estimators.MODELS)
+    measurement_std: dict[str, dict[str, Positive | list[Positive]]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _check(self) -> "EkfParams":
@@ -137,8 +138,10 @@ class EkfParams(Strict):
         for kind, fields in self.measurement_std.items():
             if kind not in MODELS:
                 raise KeyProblem(f"measurement_std.{kind}", f"no such sensor type (has: {', '.join(MODELS)})")
-            known = [f for _, f, _, _ in MODELS[kind]]
-            for name in fields:
-                if name not in known:
-                    raise KeyProblem(f"measurement_std.{kind}.{name}", f"{kind} has: {', '.join(known)}")
+            for name, std in fields.items():
+                if name not in MODELS[kind]:
+                    raise KeyProblem(f"measurement_std.{kind}.{name}", f"{kind} has: {', '.join(MODELS[kind])}")
+                n = len(MODELS[kind][name][2])
+                if isinstance(std, list) and len(std) != n:
+                    raise KeyProblem(f"measurement_std.{kind}.{name}", f"expected one std or {n}")
         return self

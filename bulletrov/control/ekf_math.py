@@ -1,0 +1,116 @@
+"""The EKF's models and steps as compiled kernels (pure functions; see :mod:`bulletrov.control.estimators`).
+
+State x = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r]. Measurement models are numbered
+(``MOUNT_POSITION`` ...) and take the sensor's mount point r [m] (body FRD) and its axes R_bs
+(body-from-sensor rotation). Jacobians are central differences of these few-line models.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bulletrov._jit import kernel
+from bulletrov.frames import cross, euler_from_quat, euler_rate_matrix, rotation_from_euler, rotation_to_quat
+
+N_STATES = 12
+
+MOUNT_POSITION = 0  #: p + R r (pose, USBL)
+BODY_EULER = 1  #: Theta (pose)
+SENSOR_EULER = 2  #: Euler angles of R R_bs (heading reference)
+MOUNT_VELOCITY_BODY = 3  #: v + omega x r (velocity sensor)
+BODY_RATE = 4  #: omega (velocity sensor)
+MOUNT_VELOCITY_SENSOR = 5  #: R_bs^T (v + omega x r) (DVL)
+MOUNT_DEPTH = 6  #: (p + R r)_down (depth cell)
+SENSOR_RATE = 7  #: R_bs^T omega (gyro)
+
+
+@kernel
+def measure(model: int, x: np.ndarray, r: np.ndarray, r_bs: np.ndarray) -> np.ndarray:
+    """The predicted measurement of a model at state x."""
+    rot = rotation_from_euler(x[3], x[4], x[5])
+    if model == MOUNT_POSITION:
+        return x[0:3] + rot @ r
+    if model == BODY_EULER:
+        return x[3:6].copy()
+    if model == SENSOR_EULER:
+        return euler_from_quat(rotation_to_quat(np.ascontiguousarray(rot @ r_bs)))
+    if model == MOUNT_VELOCITY_BODY:
+        return x[6:9] + cross(x[9:12], r)
+    if model == BODY_RATE:
+        return x[9:12].copy()
+    if model == MOUNT_VELOCITY_SENSOR:
+        return r_bs.T @ (x[6:9] + cross(x[9:12], r))
+    if model == MOUNT_DEPTH:
+        return np.array([x[2] + (rot @ r)[2]])
+    return r_bs.T @ x[9:12]  # SENSOR_RATE
+
+
+@kernel
+def wrap_all(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped to [-pi, pi]."""
+    return np.arctan2(np.sin(a), np.cos(a))
+
+
+@kernel
+def measure_jacobian(model: int, x: np.ndarray, r: np.ndarray, r_bs: np.ndarray, is_angle: bool) -> np.ndarray:
+    """d measure / d x by central differences."""
+    h = 1e-6
+    m = measure(model, x, r, r_bs).shape[0]
+    jac = np.zeros((m, N_STATES))
+    for i in range(N_STATES):
+        xp, xm = x.copy(), x.copy()
+        xp[i] += h
+        xm[i] -= h
+        d = measure(model, xp, r, r_bs) - measure(model, xm, r, r_bs)
+        if is_angle:
+            d = wrap_all(d)
+        jac[:, i] = d / (2.0 * h)
+    return jac
+
+
+@kernel
+def process_step(x: np.ndarray, dt: float) -> np.ndarray:
+    """x after dt: p_dot = R(Theta) v, Theta_dot = T(Theta) omega (forward Euler), velocities constant;
+    angles wrapped."""
+    out = x.copy()
+    out[0:3] += dt * (rotation_from_euler(x[3], x[4], x[5]) @ x[6:9])
+    out[3:6] = wrap_all(x[3:6] + dt * (euler_rate_matrix(x[3], x[4]) @ x[9:12]))
+    return out
+
+
+@kernel
+def predict(x: np.ndarray, p: np.ndarray, dt: float, q_diag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x, P) propagated over dt with the process noise density q_diag (per state). The transition
+    Jacobian: identity, dt R and dt T in the velocity columns, central differences in the angle columns."""
+    h = 1e-6
+    f = np.eye(N_STATES)
+    f[0:3, 6:9] += dt * rotation_from_euler(x[3], x[4], x[5])
+    f[3:6, 9:12] += dt * euler_rate_matrix(x[3], x[4])
+    for i in range(3, 6):
+        xp, xm = x.copy(), x.copy()
+        xp[i] += h
+        xm[i] -= h
+        d = process_step(xp, dt) - process_step(xm, dt)
+        d[3:6] = wrap_all(d[3:6])
+        f[0:6, i] = d[0:6] / (2.0 * h)
+    q = np.zeros((N_STATES, N_STATES))
+    for i in range(N_STATES):
+        q[i, i] = q_diag[i] * dt
+    return process_step(x, dt), f @ p @ f.T + q
+
+
+@kernel
+def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, std: np.ndarray, model: int, is_angle: bool,
+           r: np.ndarray, r_bs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x, P) corrected by measurement z of a model with noise std per component (Joseph form)."""
+    hj = measure_jacobian(model, x, r, r_bs, is_angle)
+    y = z - measure(model, x, r, r_bs)
+    if is_angle:
+        y = wrap_all(y)
+    rm = np.diag(std * std)
+    s = hj @ p @ hj.T + rm
+    k = np.linalg.solve(s, hj @ p).T  # P H^T S^-1 (S and P symmetric)
+    x_new = x + k @ y
+    x_new[3:6] = wrap_all(x_new[3:6])
+    ikh = np.eye(N_STATES) - k @ hj
+    return x_new, ikh @ p @ ikh.T + k @ rm @ k.T
