@@ -4,7 +4,7 @@ vehicle: minerva
 world: open_water
 environment: {current_ned: [0.0, 0.05, 0.0]}
 initial: {position_ned: [0, 0, 5], euler_deg: [0, 0, 0]}
-simulation: {dt: 0.01, duration: 500, seed: 0}
+simulation: {dt: 0.01, duration: 420, seed: 0}
 output: {rate: 10}
 control:
   thrusters: rpm/path

@@ -59,6 +59,19 @@ def test_los_b_switches_on_along_track_and_compensates_sideslip():
     assert math.isclose(g.heading, -math.asin(0.1 / math.hypot(0.5, 0.1)), rel_tol=1e-9)
 
 
+def test_los_b_latches_at_the_last_waypoint():
+    """Arrived: speed 0 and the arrival heading from then on, also when the current carries the vehicle
+    out of the circle again (no creeping back and forth)."""
+    los = LosB("los_b", {"sideslip": False}, ctx())
+    path = PathMsg(np.array([[0, 0, 5], [20, 0, 5]], float))
+    g = los.step(0.0, {"path": path, "nav": nav((10, 0.5, 5))})["guidance"]
+    assert not g.done and g.speed == 0.5
+    arrived = los.step(1.0, {"path": path, "nav": nav((19, 0.5, 5))})["guidance"]
+    assert arrived.done and arrived.speed == 0.0
+    later = los.step(2.0, {"path": path, "nav": nav((15, 4.0, 5))})["guidance"]
+    assert later.done and later.speed == 0.0 and later.heading == arrived.heading
+
+
 def test_waypoint_publisher_circle_of_acceptance():
     wp = WaypointPublisher("wp", {"acceptance_radius": 2.0}, ctx())
     path = PathMsg(np.array([[0, 0, 5], [10, 0, 5], [10, 10, 5]], float))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -67,6 +68,16 @@ class _Los(Module):
         self.speed = p.speed
         self.radius = p.acceptance_radius
         self._last_t: float | None = None
+        self._arrival: Guidance | None = None
+
+    def _publish(self, g: Guidance) -> dict[str, Any]:
+        """The guidance, latched at the last waypoint: from the first arrival on, speed 0 and the heading
+        and depth of that moment (the vehicle stops and holds heading; switch to DP to hold position)."""
+        if self._arrival is None and g.done:
+            self._arrival = g
+        if self._arrival is not None:
+            g = replace(g, heading=self._arrival.heading, depth=self._arrival.depth, speed=0.0, done=True)
+        return {"guidance": g}
 
     def _dt(self, t: float) -> float:
         dt = 0.0 if self._last_t is None else t - self._last_t
@@ -93,7 +104,7 @@ class LosA(_Los):
         self._index = pair.index
         chi = self.law.course(alpha, e, self._dt(t))
         done = pair.last and math.hypot(*(pair.next[:2] - nav.p_ned[:2])) <= self.radius
-        return {"guidance": Guidance(chi, float(pair.next[2]), 0.0 if done else self.speed, pair.index, e, s, done)}
+        return self._publish(Guidance(chi, float(pair.next[2]), self.speed, pair.index, e, s, done))
 
 
 class LosB(_Los):
@@ -142,5 +153,4 @@ class LosB(_Los):
             v_drift = -sn * self.drift_ne[0] + c * self.drift_ne[1]  # back onto today's body y axis
             self.beta = sideslip(float(nav.nu[0]), v_drift)
         done = self.k == len(wp) - 1 and length - s <= self.radius
-        return {"guidance": Guidance(wrap_angle(chi - self.beta), float(wp[self.k, 2]), 0.0 if done else self.speed,
-                                     self.k, e, s, done)}
+        return self._publish(Guidance(wrap_angle(chi - self.beta), float(wp[self.k, 2]), self.speed, self.k, e, s, done))
