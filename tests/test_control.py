@@ -443,6 +443,9 @@ BAD_PARAMS = {  # module entry edit -> (key, words of the message)
                  "unknown key"),
     "ekf std": ({"ekf": {"measurement_std": {"pose": {"positon": 0.1}}}},
                 "control.modules.4.measurement_std.pose.positon", "position"),
+    "nested typo": ({"los_b": {"params": {"lookahed": 3}}}, "control.modules.1.params.lookahed", "unknown key"),
+    "given twice": ({"los_b": {"lookahead": 4, "params": {"lookahead": 3}}}, "control.modules.1.params.lookahead",
+                    "given both"),
 }
 
 
@@ -461,3 +464,14 @@ def test_bad_module_parameters_give_one_line(tmp_path, capsys, case):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"s.yaml: {key}: " in err[0] and words in err[0], err
     assert not out.exists()
+
+
+def test_module_parameters_may_be_nested_under_params(tmp_path):
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({"simulation": {"duration": 0.5}, "control": {
+        "thrusters": "rpm/path", "modules": [
+            {"type": "planner", "rate": 1, "params": {"path": {"type": "straight", "length": 20}}},
+            {"type": "los_b", "rate": 10, "params": {"lookahead": 3.0, "speed": 0.4}},
+            {"type": "path_controller", "rate": 10}]}}))
+    with Simulation(load_scenario(tmp_path / "s.yaml")) as sim:
+        los = sim.control.slots[1].module
+        assert los.settings.lookahead == 3.0 and los.speed == 0.4

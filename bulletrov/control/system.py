@@ -118,12 +118,20 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                 if not isinstance(topic, str) or not topic:
                     raise ConfigError("a topic name is a non-empty string", label, f"{key}.{what}.{port}")
                 ports[port] = topic
-        params = {k: v for k, v in entry.items() if k not in COMMON_KEYS}
+        params = {k: v for k, v in entry.items() if k not in COMMON_KEYS and k != "params"}
+        nested = entry.get("params", {})
+        if not isinstance(nested, dict):
+            raise ConfigError("expected a mapping of parameters", label, f"{key}.params")
+        for k, v in nested.items():
+            if k in params:
+                raise ConfigError(f"{k!r} is given both in the entry and in its params", label, f"{key}.params.{k}")
+            params[k] = v
         if cls.Params is not None:
             try:
                 settings = cls.Params.model_validate(params)
             except ValidationError as e:
-                raise config_error(e, label, key) from None
+                loc = e.errors()[0]["loc"]
+                raise config_error(e, label, f"{key}.params" if loc and loc[0] in nested else key) from None
             if kind == "planner":
                 check_path_spec(settings.path, label, f"{key}.path", base_dir)
         try:
