@@ -18,11 +18,25 @@ from pathlib import Path
 import numpy as np
 from bulletrov._pybullet import pb
 
-from bulletrov.config import load_scenario_dict
+from bulletrov.config import load_scenario, load_scenario_dict
 from bulletrov.simulation import Simulation
 from bulletrov.urdf import urdf_text
 
 DT = 0.01
+
+
+#: whole-loop runs of the lawn-mower scenario, 100 s simulated: label -> --set overrides
+CONTROL_RUNS = {
+    "lawn mower, 6 control modules at 10 Hz": [],
+    "+ EKF on USBL, DVL, depth, heading, IMU (loop on the estimate)": [
+        "world=flat_seabed",
+        "sensors=[{type: usbl, rate: 1}, {type: dvl, rate: 5}, {type: depth, rate: 10}, {type: heading, rate: 10},"
+        " {type: imu, rate: 50}]",
+        "control.modules=[{type: planner, rate: 1, path: {type: lawn_mower, length: 40, width: 10, legs: 4}},"
+        " {type: ekf, rate: 10, sensors: [sensors/usbl, sensors/dvl, sensors/depth, sensors/heading, sensors/imu]},"
+        " {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0, inputs: {nav: nav/estimate}},"
+        " {type: path_controller, rate: 10, inputs: {nav: nav/estimate}}]"],
+}
 
 
 def _scenario(steps: int):  # type: ignore[no-untyped-def]
@@ -103,6 +117,14 @@ def run_benchmark(steps: int = 20000, repeats: int = 5, long_run: bool = False) 
     w_us = statistics.median(world_times) * 1e6
     print(f"Bullet engine over flat_seabed (contact checks): {w_us:.2f} us/step ({DT / (w_us * 1e-6):.0f}x real time)")
     out["bullet_seabed_us"] = w_us
+    for label, sets in CONTROL_RUNS.items():
+        walls = []
+        for _ in range(repeats):
+            with Simulation(load_scenario("lawnmower_current_los_b", ["simulation.duration=100", *sets])) as sim:
+                walls.append(sim.run().wall_time)
+        wall = statistics.median(walls)
+        print(f"{label}: {wall / 1e4 * 1e6:.2f} us/step ({100.0 / wall:.0f}x real time)")
+        out[f"control_x_real_time_{len(out)}"] = 100.0 / wall
     cam = camera_fps()
     print(f"camera 320x240 over the default seabed: render {cam['render_fps']:.1f} frames/s, render + underwater "
           f"effect {cam['effect_fps']:.1f} frames/s, with PNG writing {cam['png_fps']:.1f} frames/s")
