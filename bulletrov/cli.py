@@ -38,6 +38,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--engine", choices=["bullet", "reference"], default=None)
     run.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     run.add_argument("--gui", action="store_true", help="PyBullet GUI (needs a display)")
+    run.add_argument("--topics", action="store_true", help="record every bus topic to DIR/topics.mcap")
 
     cmp_ = sub.add_parser("compare", help="run both engines on a scenario and compare them")
     common(cmp_)
@@ -52,6 +53,11 @@ def _parser() -> argparse.ArgumentParser:
     graph.add_argument("scenario")
     graph.add_argument("--out", type=Path, default=None, help="PNG file (default: runs/NAME/graph.png)")
     graph.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+
+    top = sub.add_parser("topics", help="list the topics of a recorded topics.mcap, or export one as CSV")
+    top.add_argument("file", type=Path, help="a run's topics.mcap (or its folder)")
+    top.add_argument("--csv", metavar="TOPIC", default=None, help="write this topic's messages as CSV")
+    top.add_argument("--out", type=Path, default=None, help="CSV file (default: next to the recording)")
 
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=int, default=20000, help="physics steps per timed run")
@@ -124,7 +130,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     import os
 
-    scenario = load_scenario(args.scenario, args.overrides)
+    scenario = load_scenario(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
     if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
@@ -250,6 +256,39 @@ def cmd_graph(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_topics(args: argparse.Namespace) -> int:
+    from bulletrov.recording.topics import flatten, read_topics
+
+    path = Path(args.file)
+    path = path / "topics.mcap" if path.is_dir() else path
+    if not path.is_file():
+        raise ConfigError("no such recording (run with --topics or output.topics: true)", str(path))
+    try:
+        topics = read_topics(path)
+    except Exception as e:  # not an MCAP file, or truncated
+        raise ConfigError(f"cannot read the recording: {type(e).__name__}: {e}", str(path)) from None
+    if args.csv is None:
+        print(f"{path}: {len(topics)} topics")
+        for name, msgs in sorted(topics.items()):
+            t0, t1 = msgs[0][0], msgs[-1][0]
+            rate = (len(msgs) - 1) / (t1 - t0) if len(msgs) > 1 and t1 > t0 else 0.0
+            fields = ", ".join(list(flatten(msgs[-1][1]))[:8])
+            print(f"  {name:<24} {len(msgs):>7} messages  {t0:8.2f}-{t1:8.2f} s  {rate:6.2f} Hz  {fields}")
+        return EXIT_OK
+    if args.csv not in topics:
+        raise ConfigError(f"no topic {args.csv!r} (has: {', '.join(sorted(topics))})", str(path), "--csv")
+    rows = [flatten(m) for _, m in topics[args.csv]]
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    out = args.out or path.with_name(args.csv.replace("/", "_") + ".csv")
+    with open(out, "w") as f:
+        f.write(",".join(["t", *columns]) + "\n")
+        for (t, _), r in zip(topics[args.csv], rows):
+            f.write(",".join([f"{t:.9g}", *("" if r.get(c) is None else f"{r[c]:.10g}" if isinstance(r[c], float)
+                                            else str(r[c]) for c in columns)]) + "\n")
+    print(f"{args.csv}: {len(rows)} messages -> {out}")
+    return EXIT_OK
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from bulletrov.bench import run_benchmark
 
@@ -261,7 +300,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
-                    "bench": cmd_bench}
+                    "topics": cmd_topics, "bench": cmd_bench}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)

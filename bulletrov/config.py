@@ -182,11 +182,15 @@ class InputsConfig(Strict):
 class OutputConfig(Strict):
     rate: Number | None = Field(None, description="rows per simulated second; default: every physics step")
     plots: bool = True
+    topics: Union[bool, list[str]] = Field(False, description="record the control bus to topics.mcap: true for "
+                                                             "every topic, or a list of names / shell patterns")
 
     @model_validator(mode="after")
     def _check(self) -> "OutputConfig":
         if self.rate is not None and self.rate <= 0:
             raise KeyProblem("rate", "must be positive")
+        if isinstance(self.topics, list) and not all(self.topics):
+            raise KeyProblem("topics", "topic names or patterns are non-empty strings")
         return self
 
 
@@ -469,6 +473,9 @@ def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str
 
 
 def _check_against_vehicle(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> None:
+    if cfg.output.topics and cfg.control is None:
+        raise ConfigError("topics are recorded from the control bus: the scenario has no control section",
+                          label, "output.topics")
     n = vehicle.thrusters.count
     if cfg.inputs.rpm is not None and len(cfg.inputs.rpm) != n:
         raise ConfigError(f"{len(cfg.inputs.rpm)} values for {n} thrusters of {vehicle.name}", label, "inputs.rpm")

@@ -15,6 +15,7 @@ from bulletrov.engines.base import Engine
 from bulletrov.errors import BulletrovError, ConfigError
 from bulletrov.frames import euler_from_quat
 from bulletrov.inputs import InputSchedule
+from bulletrov.recording.topics import TopicRecorder
 from bulletrov.state import make_state
 from bulletrov.vehicle import VehicleModel, build_vehicle_model
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
@@ -107,6 +108,7 @@ class Simulation:
         self.engine.reset(self.x0)
         self.sensors: list[Sensor] = self._build_sensors()
         self.control = self._build_control()
+        self._recorder: TopicRecorder | None = None
 
     def _build_control(self):  # type: ignore[no-untyped-def]
         cfg = self.scenario.config.control
@@ -159,7 +161,18 @@ class Simulation:
         msgs = {f"sensors/{s.name}": s.last_delivered for s in self.sensors if s.last_delivered is not None}
         return self.control.tick(k, k * self.dt, x, msgs)
 
+    def _start_recorder(self) -> None:
+        """Record the bus to ``output_dir/topics.mcap`` when ``output.topics`` asks for it."""
+        wanted = self.scenario.config.output.topics
+        if not wanted or self.control is None or self.output_dir is None:
+            return
+        patterns = ["*"] if wanted is True else list(wanted)
+        self._recorder = TopicRecorder(self.output_dir / "topics.mcap", patterns)
+        self.control.bus.listener = self._recorder.record
+
     def close(self) -> None:
+        if getattr(self, "_recorder", None) is not None:
+            self._recorder.close()  # type: ignore[union-attr]
         for s in getattr(self, "sensors", []):
             s.close()
         self.engine.close()
@@ -196,6 +209,7 @@ class Simulation:
         eng.advance(self.inputs.segments[0][1], self.inputs.segments[0][2], 0, data, 0, stride)
         eng.sample(self.inputs.segments[0][1], self.inputs.segments[0][2])
         bar = _progress_bar(n) if progress else None
+        self._start_recorder()
         t0 = time.perf_counter()
         try:
             while k < n:
@@ -249,6 +263,8 @@ class Simulation:
         wall = time.perf_counter() - t0
         if bar is not None:
             bar.close()
+        if self._recorder is not None:
+            self._recorder.close()  # a finished file, also after a failure
         return RunResult(
             engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
             steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 
 @dataclass(frozen=True)
@@ -22,10 +22,14 @@ class Bus:
         self._latest: dict[str, Message] = {}
         self.publishers: dict[str, set[str]] = {}
         self.readers: dict[str, set[str]] = {}
+        #: called with (topic, value, t, publisher) on every publish (e.g. a topic recorder)
+        self.listener: Callable[[str, Any, float, str], None] | None = None
 
     def publish(self, topic: str, value: Any, t: float, publisher: str = "") -> None:
         self._latest[topic] = Message(value, t, publisher)
         self.publishers.setdefault(topic, set()).add(publisher)
+        if self.listener is not None:
+            self.listener(topic, value, t, publisher)
 
     def latest(self, topic: str, reader: str = "") -> Message | None:
         """The newest message on ``topic`` (None before the first)."""

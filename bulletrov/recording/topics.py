@@ -1,0 +1,160 @@
+"""Record the control bus to ``DIR/topics.mcap`` (the thesis' wish for rosbag, section 8.8).
+
+Every message published on a recorded topic becomes an MCAP message with JSON encoding and a JSON
+schema inferred from the first message, stamped with the simulated time, so that Foxglove (or the
+``mcap`` library, or ``bulletrov topics``) can plot any topic after the run: guidance, each
+controller's RPM and wrench, ``nav/truth`` against ``nav/estimate``, sensor samples. Sensor topics
+carry ``(stamp, values, valid)``: a sample is recorded once, when it is new. A large message that did
+not change since the last one on its topic (a path republished every tick) is recorded once per change.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import fnmatch
+import json
+import math
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+#: encoded messages larger than this [bytes] are skipped while unchanged
+UNCHANGED_LIMIT = 512
+
+
+def encode(value: Any) -> Any:
+    """A JSON-compatible form of a bus payload (dataclasses and dicts as objects, arrays as lists;
+    non-finite numbers as null)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: encode(getattr(value, f.name)) for f in dataclasses.fields(value) if f.name != "path"}
+    if isinstance(value, dict):
+        return {str(k): encode(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return encode(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [encode(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    return repr(value)
+
+
+def sensor_sample(msg: tuple[float, dict[str, Any], bool]) -> dict[str, Any]:
+    """A sensor topic's ``(stamp, values, valid)`` as one object."""
+    stamp, values, valid = msg
+    return {"stamp": float(stamp), **{k: encode(v) for k, v in values.items()}, "valid": bool(valid)}
+
+
+def json_schema(obj: Any) -> dict[str, Any]:
+    """A JSON schema describing ``obj`` (types of its fields, recursively)."""
+    if isinstance(obj, dict):
+        return {"type": "object", "properties": {k: json_schema(v) for k, v in obj.items()}}
+    if isinstance(obj, list):
+        return {"type": "array", "items": json_schema(obj[0]) if obj else {}}
+    if isinstance(obj, bool):
+        return {"type": "boolean"}
+    if isinstance(obj, (int, float)) or obj is None:
+        return {"type": ["number", "null"]}
+    return {"type": "string"}
+
+
+def _is_sensor_sample(value: Any) -> bool:
+    return isinstance(value, tuple) and len(value) == 3 and isinstance(value[1], dict)
+
+
+class TopicRecorder:
+    """Writes the messages of the topics matching ``patterns`` (shell-style, ``*`` for all)."""
+
+    def __init__(self, path: Path, patterns: list[str]) -> None:
+        self.path = Path(path)
+        self.patterns = list(patterns)
+        self._stream: IO[bytes] | None = None
+        self._writer: Writer | None = None
+        self._channels: dict[str, int] = {}
+        self._last: dict[str, Any] = {}  # per topic: the last sensor stamp or large encoded message
+        self.counts: dict[str, int] = {}
+
+    def wants(self, topic: str) -> bool:
+        return any(fnmatch.fnmatchcase(topic, p) for p in self.patterns)
+
+    def _open(self) -> Writer:
+        if self._writer is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._stream = open(self.path, "wb")
+            self._writer = Writer(self._stream)
+            self._writer.start(profile="", library="bulletrov")
+        return self._writer
+
+    def record(self, topic: str, value: Any, t: float, publisher: str = "") -> None:
+        """One message published on the bus at simulated time t [s]."""
+        if not self.wants(topic):
+            return
+        if _is_sensor_sample(value):
+            if self._last.get(topic) == value[0]:
+                return
+            self._last[topic] = value[0]
+            obj = sensor_sample(value)
+        else:
+            obj = encode(value)
+            if not isinstance(obj, dict):
+                obj = {"value": obj}
+        data = json.dumps(obj, separators=(",", ":")).encode()
+        if len(data) > UNCHANGED_LIMIT and not _is_sensor_sample(value):
+            if self._last.get(topic) == data:
+                return
+            self._last[topic] = data
+        writer = self._open()
+        channel = self._channels.get(topic)
+        if channel is None:
+            schema = writer.register_schema(name=topic, encoding="jsonschema",
+                                            data=json.dumps(json_schema(obj)).encode())
+            channel = writer.register_channel(topic=topic, message_encoding="json", schema_id=schema,
+                                              metadata={"publisher": publisher})
+            self._channels[topic] = channel
+        ns = int(round(t * 1e9))
+        writer.add_message(channel_id=channel, log_time=ns, publish_time=ns, data=data,
+                           sequence=self.counts.get(topic, 0))
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def close(self) -> None:
+        """Finish the file (also after a crashed run: what was recorded stays readable)."""
+        if self._writer is not None:
+            self._writer.finish()
+            self._writer = None
+        if self._stream is not None:
+            self._stream.close()
+            self._stream = None
+
+
+def read_topics(path: Path, topics: list[str] | None = None) -> dict[str, list[tuple[float, dict[str, Any]]]]:
+    """{topic: [(t [s], message), ...]} of a recorded file."""
+    out: dict[str, list[tuple[float, dict[str, Any]]]] = {}
+    with open(path, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(topics=topics):
+            out.setdefault(channel.topic, []).append((message.log_time * 1e-9, json.loads(message.data)))
+    return out
+
+
+def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
+    """Nested objects and lists as flat columns: ``p_ned_1``, ``values.depth_1`` style names."""
+    if isinstance(obj, dict):
+        out: dict[str, Any] = {}
+        for k, v in obj.items():
+            out.update(flatten(v, f"{prefix}{k}" if not prefix else f"{prefix}.{k}"))
+        return out
+    if isinstance(obj, list):
+        if len(obj) == 1 and not isinstance(obj[0], (list, dict)):
+            return {prefix: obj[0]}
+        out = {}
+        for i, v in enumerate(obj):
+            out.update(flatten(v, f"{prefix}_{i + 1}"))
+        return out
+    return {prefix or "value": obj}
