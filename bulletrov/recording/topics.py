@@ -33,6 +33,8 @@ def encode(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): encode(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
+        if value.dtype.kind in "iub" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            return value.tolist()  # the common case, without visiting each element
         return encode(value.tolist())
     if isinstance(value, (list, tuple)):
         return [encode(v) for v in value]
