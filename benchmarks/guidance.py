@@ -1,6 +1,6 @@
 """Print the path-following figures quoted in the README: RMS distance to the path, LOS A against
-LOS B, for the shipped lawn-mower and straight-line scenarios and for the lawn mower under other
-currents (``--set environment.current_ned=...``). Run: ``python benchmarks/guidance.py``."""
+LOS B, over the shipped lawn-mower, straight-line, sine (thesis scenarios 1/2) and spiral scenarios
+with several currents (``--set environment.current_ned=...``). Run: ``python benchmarks/guidance.py``."""
 
 from __future__ import annotations
 
@@ -10,38 +10,50 @@ from bulletrov.config import load_scenario
 from bulletrov.control.paths import distance_to_path
 from bulletrov.simulation import Simulation
 
-#: lawn-mower currents [north, east, down] m/s beside the shipped 0.05 m/s east (legs run north-south)
-CURRENTS = ([0.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, -0.05, 0.0], [0.05, 0.0, 0.0], [0.035, 0.035, 0.0])
+#: shape -> (LOS A scenario, LOS B scenario, extra --set for each)
+SCENARIOS = {
+    "lawn mower 40 m x 10 m": ("lawnmower_current_los_a", "lawnmower_current_los_b", [], []),
+    "straight line 120 m": ("straight_current_los_a", "straight_current_los_b", [], []),
+    "sine 80 m, 200 waypoints": ("thesis_scenario_2", "thesis_scenario_1", [], []),
+    "spiral r = 10 m, 2 turns": ("spiral", "spiral", ["control.modules=" + (
+        "[{type: planner, rate: 1, path: {type: spiral, radius: 10, turns: 2, depth_change: 5, spacing: 2}},"
+        " {type: waypoint_publisher, rate: 10}, {type: los_a, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5},"
+        " {type: path_controller, rate: 10, inputs: {guidance: guidance/los_a}}]")], []),
+}
+#: currents [north, east, down] m/s per shape (the lawn mower's legs run north-south, the line east)
+CURRENTS = {
+    "lawn mower 40 m x 10 m": ([0.0, 0.05, 0.0], [0.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, -0.05, 0.0],
+                               [0.05, 0.0, 0.0], [0.035, 0.035, 0.0]),
+    "straight line 120 m": ([0.05, 0.0, 0.0], [0.0, 0.0, 0.0]),
+    "sine 80 m, 200 waypoints": ([0.0, 0.0, 0.0], [0.0, 0.05, 0.0], [0.05, 0.0, 0.0]),
+    "spiral r = 10 m, 2 turns": ([0.0, 0.0, 0.0], [0.0, 0.05, 0.0]),
+}
 
 
-def rms_to_path(name: str, overrides: list[str] | None = None) -> tuple[float, float, float]:
-    """(RMS distance to the path until the closest approach to the last waypoint [m], that approach [m],
-    mean |cross-track| over the last half of the way [m])."""
+def rms_to_path(name: str, overrides: list[str] | None = None) -> tuple[float, float]:
+    """(RMS distance of the track to the path until the closest approach to the last waypoint in the
+    last two thirds of the run [m], that approach [m])."""
     with Simulation(load_scenario(name, overrides)) as sim:
         r = sim.run()
         path = sim.control.path
-        log = np.array(sim.control.log)
     reach = np.linalg.norm(r.data[:, 0:2] - path[-1, :2], axis=1)
+    reach[: len(reach) // 3] = np.inf  # a closed path (the spiral) ends where it starts
     end = int(np.argmin(reach))
     d = distance_to_path(r.data[:end:10, 0:2], path[:, :2])
-    t_end = r.times[end]
-    late = (log[:, 0] > 0.5 * t_end) & (log[:, 0] < t_end)
-    return float(np.sqrt(np.mean(d**2))), float(reach.min()), float(np.mean(np.abs(log[late, 5])))
+    return float(np.sqrt(np.mean(d**2))), float(reach[end])
 
 
 def main() -> None:
-    for pair in (("lawnmower_current_los_a", "lawnmower_current_los_b"),
-                 ("straight_current_los_a", "straight_current_los_b")):
-        for name in pair:
-            rms, reach, late = rms_to_path(name)
-            print(f"{name:<26} RMS distance to path {rms:.3f} m, closest to the last waypoint {reach:.2f} m, "
-                  f"mean |cross-track| over the second half {late:.3f} m")
-    print("lawn mower 40 m x 10 m, other currents (north, east m/s): RMS LOS A, LOS B, ratio")
-    for current in CURRENTS:
-        sets = [f"environment.current_ned=[{current[0]}, {current[1]}, {current[2]}]"]
-        a = rms_to_path("lawnmower_current_los_a", sets)[0]
-        b = rms_to_path("lawnmower_current_los_b", sets)[0]
-        print(f"  current {current[0]:+.3f} {current[1]:+.3f}: {a:.3f} m  {b:.3f} m  {b / a:.2f}")
+    print(f"{'path':<26}{'current N, E [m/s]':>20}{'LOS A [m]':>11}{'LOS B [m]':>11}{'B / A':>7}")
+    ratios = []
+    for shape, (name_a, name_b, sets_a, sets_b) in SCENARIOS.items():
+        for c in CURRENTS[shape]:
+            cur = [f"environment.current_ned=[{c[0]}, {c[1]}, {c[2]}]"]
+            a, _ = rms_to_path(name_a, sets_a + cur)
+            b, _ = rms_to_path(name_b, sets_b + cur)
+            ratios.append(b / a)
+            print(f"{shape:<26}{f'{c[0]:+.3f} {c[1]:+.3f}':>20}{a:>11.3f}{b:>11.3f}{b / a:>7.2f}")
+    print(f"B / A: mean {np.mean(ratios):.2f}, largest {np.max(ratios):.2f}")
 
 
 if __name__ == "__main__":

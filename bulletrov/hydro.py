@@ -134,6 +134,17 @@ def damping_force(d_lin: np.ndarray, d_quad: np.ndarray, nu_r: np.ndarray) -> np
     return matvec(d_lin, nu_r) + matvec(d_quad, np.abs(nu_r) * nu_r)
 
 
+def sway_skid_rate(p: HydroParams, u_r: float, v_r: float, r: float) -> float:
+    """d v_r / dt [m/s^2] of a vehicle turning at yaw rate r [rad/s] with surge u_r [m/s] and no sway
+    force: the sway row of -(C_RB + C_A) nu - D nu over (M_RB + M_A)_vv, heave, roll and pitch at rest.
+    It keeps moving the way it was going while it turns, so it skids outwards: with Minerva's
+    (m - X_udot) u r against the sway damping, v_r ~ -0.15 m/s at u = 0.5 m/s, r = 0.05 rad/s."""
+    nu = np.array([u_r, v_r, 0.0, 0.0, 0.0, r])
+    f = coriolis_rigid_body_force(p.mass, p.r_g, p.inertia_co, nu) + coriolis_added_mass_force(p.m_a, nu) \
+        + damping_force(p.d_lin, p.d_quad, nu)
+    return float(-f[1] / (p.m_rb[1, 1] + p.m_a[1, 1]))
+
+
 @kernel
 def restoring_force(
     r_ned_frd: np.ndarray, weight: float, buoyancy: float, r_g: np.ndarray, r_b: np.ndarray

@@ -8,7 +8,7 @@ output: {rate: 10}
 control:
   thrusters: rpm/dp
   modules:
-    - {type: planner, rate: 1, path: {type: sine, length: 80, amplitude: 5, wavelength: 40, spacing: 2}}
+    - {type: planner, rate: 1, path: {type: sine, length: 80, amplitude: 5, wavelength: 40, count: 200}}
     - {type: waypoint_publisher, rate: 10, acceptance_radius: 2.0}
     - {type: los_a, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5}
     - {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5}

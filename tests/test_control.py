@@ -403,6 +403,15 @@ def test_sideslip_compensation_halves_the_lawn_mower_error_in_a_cross_current():
     assert reach_b < 2.0  # inside the circle of acceptance of the last waypoint
 
 
+def test_sideslip_compensation_does_not_hurt_on_a_curved_path():
+    """Thesis scenarios 1 and 2 (sine, no current): Minerva skids outwards in every bend (~0.15 m/s at
+    r = 0.05 rad/s), which a sideslip estimate must not take for current. LOS B predicts the skid with
+    the sway model and follows the sine at least as well as LOS A (measured: 0.23 against 0.43 m RMS)."""
+    rms_a, _ = rms_distance_to_path("thesis_scenario_2")
+    rms_b, reach_b = rms_distance_to_path("thesis_scenario_1")
+    assert rms_b <= rms_a and reach_b < 2.0
+
+
 def test_line_and_arc_smoothing():
     lm = paths.lawn_mower(np.zeros(3), 0.0, 40, 10, 2)  # (0,0) (40,0) (40,10) (0,10)
     a = paths.line_and_arc(lm, radius=8.0, spacing=0.5)  # a 10 m shift allows at most a 5 m radius

@@ -119,3 +119,21 @@ def test_pack_unpack_round_trip():
     q = h.unpack_hydro(h.pack_hydro(p))
     for a, b in zip(p, q):
         assert np.allclose(a, b)
+
+
+def test_sway_skid_of_a_turning_vehicle():
+    """Steady skid at surge u and yaw rate r with no sway force: (m + M_A,uu) u r + d_v v + d_vv |v| v = 0,
+    Minerva: 753 u r = -(41 v - 584 v^2) for v < 0 -> v = -0.1478 m/s at u = 0.5 m/s, r = 0.05 rad/s."""
+    from scipy.optimize import brentq
+
+    from bulletrov.config import EnvironmentConfig, load_vehicle
+    from bulletrov.hydro import sway_skid_rate
+    from bulletrov.vehicle import build_vehicle_model
+
+    p = build_vehicle_model(load_vehicle("minerva"), EnvironmentConfig()).hydro
+    u, r = 0.5, 0.05
+    v = brentq(lambda v: sway_skid_rate(p, u, v, r), -1.0, 0.0)
+    x = (-41.0 + math.sqrt(41.0**2 + 4 * 584.0 * 753.0 * u * r)) / (2 * 584.0)
+    assert math.isclose(v, -x, rel_tol=1e-9) and math.isclose(v, -0.1478, abs_tol=1e-4)
+    assert sway_skid_rate(p, u, 0.0, 0.0) == 0.0  # going straight: no skid
+    assert math.isclose(sway_skid_rate(p, u, 0.0, r), -753.0 * u * r / (460.0 + 302.0), rel_tol=1e-12)

@@ -13,6 +13,9 @@ from bulletrov.control.module import Module, ModuleContext
 from bulletrov.control.params import LosAParams, LosBParams
 from bulletrov.control.paths import along_cross_track
 from bulletrov.frames import wrap_angle
+from bulletrov.hydro import sway_skid_rate
+
+SKID_STEP = 0.05  #: [s] integration step of the skid prediction
 
 
 class LosLaw:
@@ -109,8 +112,10 @@ class LosA(_Los):
 
 class LosB(_Los):
     """LOS B: holds the whole path, switches waypoints on along-track distance (eq. 4.23) and
-    compensates the sideslip from the body velocity (eq. 4.20-4.21), the sway low-pass filtered as a
-    north-east vector (``sideslip_filter`` [s], 20 s; 0 takes the instantaneous sway)."""
+    compensates the sideslip (eq. 4.20-4.21): beta = asin(v_beta / U) with v_beta the drift, the body
+    sway not explained by turning low-pass filtered as a north-east vector (``sideslip_filter`` [s], 20 s;
+    0 takes the instantaneous sway), plus a fraction of the turning skid predicted by the vehicle's
+    sway model (:func:`bulletrov.hydro.sway_skid_rate`)."""
 
     type_name = "los_b"
     inputs = {"path": "path", "nav": "nav/truth"}
@@ -128,6 +133,14 @@ class LosB(_Los):
         # turns (a current has one direction on every leg), and projected on the body each step.
         self.beta_tau = self.settings.sideslip_filter
         self.drift_ne = np.zeros(2)
+        # A turning vehicle skids outwards through the water (its own sway, not the current's): with the
+        # vehicle's sway model the skid is predicted and taken out before the drift is filtered, and a
+        # fraction of it (``skid_feedforward``) enters beta at once. All of it closes a loop through the
+        # yaw rate (heading command -> r -> skid -> heading command) that oscillates; 0.25-0.4 did best
+        # over lawn mower, straight, sine and spiral paths with and without current.
+        vehicle = context.vehicle
+        self.hydro = vehicle.hydro if (vehicle is not None and self.settings.skid_model) else None
+        self.skid = 0.0  #: predicted water-relative sway from turning [m/s]
         self.beta = 0.0
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
@@ -146,11 +159,15 @@ class LosB(_Los):
         chi = self.law.course(alpha, e, dt)
         if self.compensate:
             c, sn = math.cos(nav.yaw), math.sin(nav.yaw)
-            v = float(nav.nu[1])
-            sway_ne = np.array([-sn * v, c * v])  # the body sway velocity, in north-east
+            if self.hydro is not None and dt > 0.0:
+                n_sub = max(1, int(math.ceil(dt / SKID_STEP)))
+                for _ in range(n_sub):
+                    self.skid += dt / n_sub * sway_skid_rate(self.hydro, float(nav.nu[0]), self.skid, float(nav.nu[5]))
+            v = float(nav.nu[1]) - self.skid
+            sway_ne = np.array([-sn * v, c * v])  # the body sway not explained by turning, in north-east
             a = dt / (self.beta_tau + dt) if self.beta_tau > 0 else 1.0
             self.drift_ne += a * (sway_ne - self.drift_ne)
             v_drift = -sn * self.drift_ne[0] + c * self.drift_ne[1]  # back onto today's body y axis
-            self.beta = sideslip(float(nav.nu[0]), v_drift)
+            self.beta = sideslip(float(nav.nu[0]), v_drift + self.settings.skid_feedforward * self.skid)
         done = self.k == len(wp) - 1 and length - s <= self.radius
         return self._publish(Guidance(wrap_angle(chi - self.beta), float(wp[self.k, 2]), self.speed, self.k, e, s, done))

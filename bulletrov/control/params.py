@@ -23,6 +23,7 @@ class PathSpec(Strict):
 
     type: Literal["straight", "sine", "lawn_mower", "spiral", "waypoints"]
     spacing: Positive = 2.0  #: [m] between generated waypoints
+    count: Annotated[int, Field(ge=2)] | None = None  #: straight, sine, spiral: this many waypoints instead
     depth: Number | None = None  #: [m] NED down; default: the initial depth
     to_ned: Vec3 | None = None  #: straight: end point
     length: Positive | None = None  #: straight 50, sine 60, lawn mower 40 [m]
@@ -67,6 +68,8 @@ class LosAParams(Strict):
 class LosBParams(LosAParams):
     sideslip: bool = True  #: compensate the sideslip (eq. 4.20-4.21)
     sideslip_filter: NonNegative = 20.0  #: time constant of the sway filter [s]; 0: instantaneous
+    skid_model: bool = True  #: predict the turning skid with the vehicle's sway model (not learned as drift)
+    skid_feedforward: NonNegative = 0.3  #: fraction of the predicted skid compensated at once
 
 
 class DpGains(Strict):

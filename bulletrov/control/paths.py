@@ -11,6 +11,11 @@ import math
 import numpy as np
 
 
+def _pieces(extent: float, spacing: float) -> int:
+    """Pieces of at most ``spacing`` covering ``extent`` (an exact multiple is not rounded up)."""
+    return int(math.ceil(extent / spacing - 1e-9))
+
+
 def _rotate(along: np.ndarray, across: np.ndarray, heading: float) -> tuple[np.ndarray, np.ndarray]:
     """(along, across-to-starboard) offsets -> (north, east) offsets for a heading [rad]."""
     c, s = math.cos(heading), math.sin(heading)
@@ -23,14 +28,14 @@ def straight(start_ned: np.ndarray, heading: float, length: float, spacing: floa
     start = np.asarray(start_ned, dtype=float)
     end = np.asarray(end_ned, dtype=float) if end_ned is not None else \
         start + np.array([length * math.cos(heading), length * math.sin(heading), 0.0])
-    n = max(2, int(math.ceil(np.linalg.norm(end - start) / spacing)) + 1)
+    n = max(2, _pieces(float(np.linalg.norm(end - start)), spacing) + 1)
     return start + np.linspace(0.0, 1.0, n)[:, None] * (end - start)
 
 
 def sine(start_ned: np.ndarray, heading: float, length: float, amplitude: float, wavelength: float,
          spacing: float) -> np.ndarray:
     """A sine wave in the north-east plane, starting at the start point, constant depth."""
-    n = max(2, int(math.ceil(length / spacing)) + 1)
+    n = max(2, _pieces(length, spacing) + 1)
     along = np.linspace(0.0, length, n)
     across = amplitude * np.sin(2.0 * math.pi * along / wavelength)
     dn, de = _rotate(along, across, heading)
@@ -54,7 +59,7 @@ def spiral(start_ned: np.ndarray, heading: float, radius: float, turns: float, d
            spacing: float) -> np.ndarray:
     """A circle to starboard through the start point with a constant change of depth (a helix)."""
     arc = 2.0 * math.pi * radius * turns
-    n = max(3, int(math.ceil(arc / spacing)) + 1)
+    n = max(3, _pieces(arc, spacing) + 1)
     phi = np.linspace(0.0, 2.0 * math.pi * turns, n)
     # centre one radius to starboard; start on the circle moving along the heading
     along = radius * np.sin(phi)

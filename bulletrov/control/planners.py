@@ -23,13 +23,16 @@ def make_path(spec: PathSpec, start_ned: np.ndarray, heading: float, base_dir: P
     kind, spacing = spec.type, spec.spacing
     if kind == "straight":
         end = np.array(spec.to_ned, dtype=float) if spec.to_ned is not None else None
-        wp = paths.straight(start, heading, spec.length or 50.0, spacing, end)
+        length = float(np.linalg.norm(end - start)) if end is not None else (spec.length or 50.0)
+        wp = paths.straight(start, heading, length, _spacing(spec, length), end)
     elif kind == "sine":
-        wp = paths.sine(start, heading, spec.length or 60.0, spec.amplitude, spec.wavelength, spacing)
+        length = spec.length or 60.0
+        wp = paths.sine(start, heading, length, spec.amplitude, spec.wavelength, _spacing(spec, length))
     elif kind == "lawn_mower":
         wp = paths.lawn_mower(start, heading, spec.length or 40.0, spec.width, spec.legs)
     elif kind == "spiral":
-        wp = paths.spiral(start, heading, spec.radius, spec.turns, spec.depth_change, spacing)
+        arc = 2.0 * math.pi * spec.radius * spec.turns
+        wp = paths.spiral(start, heading, spec.radius, spec.turns, spec.depth_change, _spacing(spec, arc))
     else:  # waypoints
         if spec.points is not None:
             wp = np.array(spec.points, dtype=float)
@@ -42,6 +45,12 @@ def make_path(spec: PathSpec, start_ned: np.ndarray, heading: float, base_dir: P
     elif spec.smoothing == "arc":
         wp = paths.line_and_arc(wp, spec.turn_radius, min(spacing, 1.0))
     return wp
+
+
+def _spacing(spec: PathSpec, extent: float) -> float:
+    """The spacing [m] that gives ``count`` waypoints over ``extent`` [m] (the shapes' own measure:
+    the length along the heading, or the arc), else ``spacing``."""
+    return extent / (spec.count - 1) if spec.count is not None else spec.spacing
 
 
 def _waypoint_file(spec: PathSpec, base_dir: Path | None) -> Path:
