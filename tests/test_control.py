@@ -484,3 +484,15 @@ def test_module_parameters_may_be_nested_under_params(tmp_path):
     with Simulation(load_scenario(tmp_path / "s.yaml")) as sim:
         los = sim.control.slots[1].module
         assert los.settings.lookahead == 3.0 and los.speed == 0.4
+
+
+def test_planner_count_gives_that_many_waypoints():
+    from bulletrov.control.params import PathSpec
+    from bulletrov.control.planners import make_path
+
+    start = np.array([0.0, 0.0, 5.0])
+    for spec, end in ((dict(type="sine", length=80, amplitude=5, wavelength=40, count=200), [80, 0, 5]),
+                      (dict(type="straight", to_ned=[0, 120, 5], count=25), [0, 120, 5]),
+                      (dict(type="spiral", radius=10, turns=2, depth_change=5, count=200), [0, 0, 10])):
+        wp = make_path(PathSpec.model_validate(spec), start, 0.0)
+        assert len(wp) == spec["count"] and np.allclose(wp[-1], end, atol=1e-9)
