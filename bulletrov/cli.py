@@ -111,6 +111,9 @@ def _write_run(out: Path, scenario: Scenario, result, plots: bool,  # type: igno
                 (out / "sensors").mkdir(exist_ok=True)
                 sensor.write_csv(out / "sensors" / f"{sensor.name}.csv")
         summary["sensors"] = {s.name: {"type": s.type_name, "samples": len(s.rows)} for s in sensors}
+    if result.extra.get("current"):
+        np.savetxt(out / "current.csv", np.array(result.extra["current"]), fmt="%.10g", delimiter=",",
+                   header="t,current_north,current_east,current_down", comments="")
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "scenario.resolved.yaml").write_text(yaml.safe_dump(scenario.resolved(), sort_keys=False))
     path = result.extra.get("path")

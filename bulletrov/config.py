@@ -115,10 +115,44 @@ class VehicleConfig(Strict):
 # Scenario file
 
 
+class GaussMarkovConfig(Strict):
+    """A slowly varying part of the current (first-order Gauss-Markov per horizontal component)."""
+
+    std: Number = Field(description="stationary standard deviation per component [m/s]")
+    time_constant: Number = Field(description="correlation time T [s]")
+
+    @model_validator(mode="after")
+    def _check(self) -> "GaussMarkovConfig":
+        if self.std < 0:
+            raise KeyProblem("std", "must not be negative")
+        if self.time_constant <= 0:
+            raise KeyProblem("time_constant", "must be positive")
+        return self
+
+
+class CurrentConfig(Strict):
+    """A current varying with depth and time (``bulletrov.current``)."""
+
+    profile: list[Vec3] | None = Field(None, description="rows [depth, north, east] (m, m/s), depths increasing")
+    variation: GaussMarkovConfig | None = None
+    update_period: Number = Field(0.1, description="the engines hold the current this long [s]")
+
+    @model_validator(mode="after")
+    def _check(self) -> "CurrentConfig":
+        if self.profile is not None:
+            depths = [row[0] for row in self.profile]
+            if not depths or any(b <= a for a, b in zip(depths, depths[1:])):
+                raise KeyProblem("profile", "rows [depth, north, east] with depths increasing")
+        if self.update_period <= 0:
+            raise KeyProblem("update_period", "must be positive")
+        return self
+
+
 class EnvironmentConfig(Strict):
     water_density: Number = 1025.0
     gravity: Number = 9.81
     current_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    current: CurrentConfig | None = None
 
     @model_validator(mode="after")
     def _check(self) -> "EnvironmentConfig":
@@ -126,6 +160,8 @@ class EnvironmentConfig(Strict):
             raise KeyProblem("water_density", "must be positive")
         if self.gravity < 0:
             raise KeyProblem("gravity", "must not be negative")
+        if self.current is not None and self.current.profile is not None and any(self.current_ned):
+            raise KeyProblem("current_ned", "give either current_ned or current.profile")
         return self
 
 

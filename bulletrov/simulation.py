@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bulletrov.config import Scenario
+from bulletrov.current import CurrentModel
 from bulletrov.engines import create_engine
 from bulletrov.engines.base import Engine
 from bulletrov.errors import BulletrovError, ConfigError
@@ -106,6 +107,9 @@ class Simulation:
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         self.engine.reset(self.x0)
+        self.current = CurrentModel.from_config(cfg.environment, cfg.simulation.seed)
+        self.current_log: list[tuple[float, float, float, float]] = []  #: t and the current NED, per update
+        self._current_steps = max(1, int(round(self.current.update_period / self.dt)))
         self.sensors: list[Sensor] = self._build_sensors()
         self.control = self._build_control()
         self._recorder: TopicRecorder | None = None
@@ -155,6 +159,13 @@ class Simulation:
             truth = Truth(k * self.dt, self.engine.sample(rpm, wrench).copy(), self.engine.n_thrusters)
             for sensor in due:
                 sensor.sample(truth)
+
+    def _update_current(self, k: int) -> None:
+        """Set the current for the next update period from the model at the vehicle's depth."""
+        t = k * self.dt
+        c = self.current.at(t, float(self.engine.state_ned()[2]))
+        self.engine.set_current(c)
+        self.current_log.append((t, float(c[0]), float(c[1]), float(c[2])))
 
     def _control_tick(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
         x = self.engine.sample(rpm, wrench)[0:13].copy()
@@ -210,6 +221,8 @@ class Simulation:
         eng.sample(self.inputs.segments[0][1], self.inputs.segments[0][2])
         bar = _progress_bar(n) if progress else None
         self._start_recorder()
+        varying = self.current.varies
+        upd = self._current_steps
         t0 = time.perf_counter()
         try:
             while k < n:
@@ -219,6 +232,10 @@ class Simulation:
                 m = min(chunk - k % chunk, switches[seg_i] - k, n - k)
                 if rpm_control is not None:
                     rpm = rpm_control
+                if varying:
+                    if k % upd == 0:
+                        self._update_current(k)
+                    m = min(m, upd - k % upd)
                 if self.sensors:
                     self._sample_sensors(k, rpm, wrench)
                     m = min(m, min(s.steps_to_next(k) for s in self.sensors))
@@ -269,7 +286,8 @@ class Simulation:
             engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
             steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,
             max_lag=max_lag if realtime else None, error=error, error_is_config=error_is_config,
-            contacts=self._contacts(), extra={"ticks": ticks, **self._control_outputs()})
+            contacts=self._contacts(), extra={"ticks": ticks, "current": list(self.current_log),
+                                              **self._control_outputs()})
 
     def _control_outputs(self) -> dict:
         if self.control is None:

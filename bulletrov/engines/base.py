@@ -41,6 +41,10 @@ class Engine:
                 + ["tau_x", "tau_y", "tau_z", "tau_k", "tau_m", "tau_n"]
                 + ["a_north", "a_east", "a_down", "alpha_p", "alpha_q", "alpha_r"])
 
+    def set_current(self, current_ned: np.ndarray) -> None:
+        """The current [m/s NED] from the next step on (written in place: the actuators share the array)."""
+        self.current_ned[:] = current_ned
+
     def reset(self, x_ned: np.ndarray) -> None:
         raise NotImplementedError
 
