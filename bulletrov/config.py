@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import copy
 from pathlib import Path
-from typing import Any, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, Field, ValidationError, model_validator
 
 from bulletrov.errors import ConfigError
 from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, Vec6, VecN, \
@@ -215,18 +215,23 @@ class InputsConfig(Strict):
         return self
 
 
+def _topics(x: Any) -> bool | list[str]:
+    if isinstance(x, bool) or (isinstance(x, list) and all(isinstance(t, str) and t for t in x)):
+        return x
+    raise ValueError(f"true, false or a list of topic names / shell patterns, got {x!r}")
+
+
 class OutputConfig(Strict):
     rate: Number | None = Field(None, description="rows per simulated second; default: every physics step")
     plots: bool = True
-    topics: Union[bool, list[str]] = Field(False, description="record the control bus to topics.mcap: true for "
-                                                             "every topic, or a list of names / shell patterns")
+    topics: Annotated[Union[bool, list[str]], BeforeValidator(_topics)] = Field(
+        False, description="record the control bus to topics.mcap: true for every topic, or a list of names / "
+                           "shell patterns")
 
     @model_validator(mode="after")
     def _check(self) -> "OutputConfig":
         if self.rate is not None and self.rate <= 0:
             raise KeyProblem("rate", "must be positive")
-        if isinstance(self.topics, list) and not all(self.topics):
-            raise KeyProblem("topics", "topic names or patterns are non-empty strings")
         return self
 
 
