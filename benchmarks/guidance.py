@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from bulletrov.config import load_scenario
-from bulletrov.control.paths import distance_to_path
+from bulletrov.recording.metrics import control_summary
 from bulletrov.simulation import Simulation
 
 #: shape -> (LOS A scenario, LOS B scenario, extra --set for each)
@@ -31,16 +31,12 @@ CURRENTS = {
 
 
 def rms_to_path(name: str, overrides: list[str] | None = None) -> tuple[float, float]:
-    """(RMS distance of the track to the path until the closest approach to the last waypoint in the
-    last two thirds of the run [m], that approach [m])."""
+    """(RMS distance of the track to the path until the closest approach to the last waypoint [m], that
+    approach [m]), as in the run's summary.json."""
     with Simulation(load_scenario(name, overrides)) as sim:
-        r = sim.run()
-        path = sim.control.path
-    reach = np.linalg.norm(r.data[:, 0:2] - path[-1, :2], axis=1)
-    reach[: len(reach) // 3] = np.inf  # a closed path (the spiral) ends where it starts
-    end = int(np.argmin(reach))
-    d = distance_to_path(r.data[:end:10, 0:2], path[:, :2])
-    return float(np.sqrt(np.mean(d**2))), float(reach[end])
+        c = control_summary(sim.run())
+    assert c is not None
+    return c["rms_distance_to_path"], c["closest_to_last_waypoint"]
 
 
 def main() -> None:

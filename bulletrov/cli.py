@@ -111,6 +111,11 @@ def _write_run(out: Path, scenario: Scenario, result, plots: bool,  # type: igno
                 (out / "sensors").mkdir(exist_ok=True)
                 sensor.write_csv(out / "sensors" / f"{sensor.name}.csv")
         summary["sensors"] = {s.name: {"type": s.type_name, "samples": len(s.rows)} for s in sensors}
+    from bulletrov.recording.metrics import control_summary
+
+    control = control_summary(result)
+    if control is not None:
+        summary["control"] = control
     if result.extra.get("current"):
         np.savetxt(out / "current.csv", np.array(result.extra["current"]), fmt="%.10g", delimiter=",",
                    header="t,current_north,current_east,current_down", comments="")

@@ -84,3 +84,26 @@ def test_topics_command(tmp_path, capsys):
     assert "no topic 'nope'" in capsys.readouterr().err
     assert main(["run", "demo", "--out", str(tmp_path / "d"), "--topics"]) == 2  # no control section
     assert "output.topics" in capsys.readouterr().err and not (tmp_path / "d").exists()
+
+
+def test_path_following_figures_of_a_made_up_run():
+    """A track 0.3 m beside a 20 m straight path, 1 deg off in heading and 0.1 m too deep, ending at
+    x = 19.95 m; the guidance switches to the last leg at t = 20 s."""
+    from bulletrov.recording.metrics import path_following
+
+    t = np.arange(0.0, 40.0, 0.1)
+    track = np.column_stack([0.5 * t, np.full(len(t), 0.3), np.full(len(t), 5.1)])
+    path = np.array([[0.0, 0.0, 5.0], [10.0, 0.0, 5.0], [20.0, 0.0, 5.0]])
+    log = np.column_stack([t, np.full(len(t), math.radians(1.0)), np.full(len(t), 5.0), np.full(len(t), 0.5),
+                           np.where(t < 20, 1, 2), np.full(len(t), 0.3)])
+    f = path_following(t, track, np.zeros(len(t)), path, log)
+    assert math.isclose(f["rms_distance_to_path"], 0.3, rel_tol=1e-9)
+    assert math.isclose(f["max_distance_to_path"], 0.3, rel_tol=1e-9)
+    assert math.isclose(f["mean_abs_cross_track"], 0.3, rel_tol=1e-9)
+    assert math.isclose(f["rms_depth_error"], 0.1, rel_tol=1e-9)
+    assert math.isclose(f["rms_heading_error_deg"], 1.0, rel_tol=1e-9)
+    assert f["reached_last_leg"] and math.isclose(f["closest_to_last_waypoint"], math.hypot(0.05, 0.3), rel_tol=1e-6)
+    assert math.isclose(f["time_at_closest"], 39.9, abs_tol=1e-9)
+    # never on the last leg: the whole run counts, and it says so
+    log[:, 4] = 1
+    assert not path_following(t, track, np.zeros(len(t)), path, log)["reached_last_leg"]
