@@ -87,8 +87,6 @@ def coriolis_rigid_body(mass: float, r_g: np.ndarray, inertia_co: np.ndarray, nu
 @kernel
 def coriolis_added_mass(m_a: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
     """C_A(nu_r) (eq. D.4), including the Munk moment; evaluate at the relative velocity nu_r."""
-    v1 = nu_r[:3].copy()
-    v2 = nu_r[3:].copy()
     ab = matvec(m_a, nu_r)
     a = ab[:3].copy()
     b = ab[3:].copy()

@@ -1,5 +1,5 @@
 # A scheduled module switch: the path controller follows a straight line, and at t = 60 s the
-# thrusters switch to the DP controller's topic, which holds the position it is given.
+# thrusters switch to the DP controller's topic, which holds the position and heading of that moment.
 vehicle: minerva
 world: open_water
 initial: {position_ned: [0, 0, 5], euler_deg: [0, 0, 0]}
@@ -13,6 +13,6 @@ control:
     - {type: los_a, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5}
     - {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5}
     - {type: path_controller, rate: 10, inputs: {guidance: guidance/los_b}}
-    - {type: dp, rate: 10, setpoint: {position_ned: [25, 0, 5], heading_deg: 0}}
+    - {type: dp, rate: 10, setpoint: {hold_at_switch: true}}
   switches:
     - {t: 60, thrusters: rpm/dp}

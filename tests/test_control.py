@@ -88,6 +88,16 @@ def test_dp_pid_pushes_towards_the_setpoint_in_body_axes():
     assert tau[5] < 0  # and turn back to north (yaw error +90 deg)
 
 
+def test_dp_hold_at_switch_takes_the_position_of_that_moment():
+    dp = DpController("dp", {"setpoint": {"hold_at_switch": True}}, ctx())
+    dp.step(0.0, {"nav": nav((3, 4, 6), yaw=0.5)})
+    assert np.allclose(dp.position, [0, 0, 5]) and dp.integral.any()  # before: the initial pose
+    dp.activated(10.0, nav((3, 4, 6), yaw=0.5))
+    assert np.allclose(dp.position, [3, 4, 6]) and dp.heading == 0.5 and not dp.integral.any()
+    tau = dp.step(10.1, {"nav": nav((3, 4, 6), yaw=0.5)})["tau"]
+    assert np.allclose(tau, 0.0, atol=1e-9)  # on the spot, at rest: nothing to do
+
+
 def test_path_controller_reduces_speed_with_heading_error():
     pc = PathController("pc", {}, ctx())
     g = Guidance(heading=math.radians(45), depth=5, speed=0.6, index=1, cross_track=0, along_track=0)
@@ -178,18 +188,32 @@ def test_dp_holds_position_against_current():
     assert np.degrees(np.max(np.abs(r.euler()[late, 2]))) < 2.0
 
 
-def test_scheduled_switch_path_to_dp():
-    with Simulation(load_scenario("switch_path_to_dp")) as sim:
-        r = sim.run()
-        log = sim.control.switch_log
-    assert log and log[0][0] == pytest.approx(60.0) and "rpm/dp" in log[0][1]
-    t = r.times
-    before, after = t < 60 - 1e-9, t > 60 + 1e-9
-    assert np.all(np.isfinite(r.data[:, 0]))
-    # before: cruising north on the path controller; after: DP brings it back to its setpoint and holds
-    assert r.data[before, 7].max() > 0.4
-    hold = t > 100
-    assert np.max(np.linalg.norm(r.data[hold, 0:2] - [25, 0], axis=1)) < 0.5
+def test_scheduled_switch_path_to_dp(tmp_path):
+    """Path controller until t = 60 s, then DP (setpoint: hold_at_switch): the thrusters follow rpm/dp
+    from that control tick on, and the vehicle holds the position it had then."""
+    from bulletrov.recording.topics import read_topics
+
+    out = tmp_path / "o"
+    assert main(["run", "switch_path_to_dp", "--out", str(out), "--no-progress", "--no-plots", "--topics"]) == 0
+    topics = read_topics(out / "topics.mcap", ["rpm/dp", "rpm/path", "nav/truth"])
+    ts = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    rpm_cols = [f"rpm_{i}" for i in range(1, 6)]
+
+    def applied(t):  # the RPM the thrusters ran at in the step starting at tick t (that row)
+        i = int(np.argmin(np.abs(ts["t"] - t)))
+        return np.array([ts[c][i] for c in rpm_cols])
+
+    for topic, window in (("rpm/path", (50.0, 60.0)), ("rpm/dp", (60.0, 70.0))):
+        for t, msg in topics[topic]:
+            if window[0] <= t < window[1] - 1e-9:
+                assert np.allclose(applied(t), np.clip(msg["value"], -1500, 1500), atol=1e-6), (topic, t)
+    t60, nav60 = next((t, m) for t, m in topics["nav/truth"] if t >= 60.0 - 1e-9)
+    assert abs(t60 - 60.0) < 1e-9 and ts["u"][ts["t"] < 60].max() > 0.4  # cruising when it switched
+    hold = ts["t"] > 60
+    off = np.hypot(ts["north"][hold] - nav60["p_ned"][0], ts["east"][hold] - nav60["p_ned"][1])
+    assert off.max() < 1.5  # it brakes from 0.5 m/s ...
+    assert off[ts["t"][hold] > 100].max() < 0.25  # ... and holds the spot
+
 
 
 @pytest.mark.parametrize("shape", ["straight", "sine", "lawn_mower", "spiral", "waypoints"])
@@ -452,6 +476,8 @@ BAD_PARAMS = {  # module entry edit -> (key, words of the message)
                  "unknown key"),
     "ekf std": ({"ekf": {"measurement_std": {"pose": {"positon": 0.1}}}},
                 "control.modules.4.measurement_std.pose.positon", "position"),
+    "hold and setpoint": ({"dp": {"setpoint": {"hold_at_switch": True, "heading_deg": 3}}},
+                          "control.modules.3.setpoint.hold_at_switch", "either"),
     "nested typo": ({"los_b": {"params": {"lookahed": 3}}}, "control.modules.1.params.lookahed", "unknown key"),
     "given twice": ({"los_b": {"lookahead": 4, "params": {"lookahead": 3}}}, "control.modules.1.params.lookahead",
                     "given both"),

@@ -70,6 +70,13 @@ class DpController(_RpmController):
         self.heading = math.radians(sp.heading_deg) if sp.heading_deg is not None else ini.yaw
         self.integral = np.zeros(4)
 
+    def activated(self, t: float, nav: Any) -> None:
+        """With ``setpoint.hold_at_switch``: hold where the vehicle is now (integrators start empty)."""
+        if self.settings.setpoint.hold_at_switch and nav is not None:
+            self.position = np.array(nav.p_ned, dtype=float)
+            self.heading = nav.yaw
+            self.integral = np.zeros(4)
+
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         nav = inputs.get("nav")
         if nav is None:

@@ -84,3 +84,7 @@ class Module:
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         raise NotImplementedError
+
+    def activated(self, t: float, nav: NavState | None) -> None:
+        """Called when the thrusters switch to one of this module's topics (``nav``: the true state then);
+        a controller may take its setpoint from it. Does nothing by default."""

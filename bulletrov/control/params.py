@@ -84,6 +84,14 @@ class DpGains(Strict):
 class DpSetpoint(Strict):
     position_ned: Vec3 | None = None  #: default: the initial position
     heading_deg: Number | None = None  #: default: the initial heading
+    #: hold the position and heading the vehicle has when the thrusters switch to this controller
+    hold_at_switch: bool = False
+
+    @model_validator(mode="after")
+    def _check(self) -> "DpSetpoint":
+        if self.hold_at_switch and (self.position_ned is not None or self.heading_deg is not None):
+            raise KeyProblem("hold_at_switch", "give either hold_at_switch or position_ned / heading_deg")
+        return self
 
 
 class DpParams(Strict):

@@ -178,9 +178,14 @@ class ControlSystem:
         return min(s.period - k % s.period for s in self.slots) if self.slots else 1 << 60
 
     def set_thrusters(self, topic: str, t: float = math.nan) -> None:
-        """Switch the topic the thrusters follow (takes effect at the next control tick)."""
+        """Switch the topic the thrusters follow (takes effect at the next control tick); the modules
+        publishing on it hear of it (:meth:`Module.activated`)."""
         self.thruster_topic = topic
         self.switch_log.append((t, f"thrusters <- {topic}"))
+        nav = self.bus.value("nav/truth")
+        for slot in self.slots:
+            if topic in slot.outputs.values():
+                slot.module.activated(t, nav)
 
     def rewire(self, module: str, port: str, topic: str, t: float = math.nan) -> None:
         """Let ``module`` read ``port`` from ``topic`` from the next control tick on."""
@@ -190,16 +195,16 @@ class ControlSystem:
 
     def tick(self, k: int, t: float, x_ned: np.ndarray, sensor_msgs: dict[str, Any]) -> np.ndarray | None:
         """One control tick; returns the RPM on the thruster topic (None while it has none)."""
+        bus = self.bus
+        bus.publish("nav/truth", NavState.from_state(x_ned, t), t, "simulation")
+        for topic, msg in sensor_msgs.items():
+            bus.publish(topic, msg, t, "sensors")
         while self.switches and self.switches[0].t <= t + 1e-9:
             sw = self.switches.pop(0)
             if sw.thrusters is not None:
                 self.set_thrusters(sw.thrusters, t)
             else:
                 self.rewire(str(sw.module), str(sw.input), str(sw.topic), t)
-        bus = self.bus
-        bus.publish("nav/truth", NavState.from_state(x_ned, t), t, "simulation")
-        for topic, msg in sensor_msgs.items():
-            bus.publish(topic, msg, t, "sensors")
         for slot in self.slots:
             if k % slot.period:
                 continue
