@@ -54,6 +54,17 @@ def _parser() -> argparse.ArgumentParser:
     graph.add_argument("--out", type=Path, default=None, help="PNG file (default: runs/NAME/graph.png)")
     graph.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
+    bat = sub.add_parser("batch", help="run a scenario over a grid of overrides and seeds, in parallel")
+    bat.add_argument("scenario")
+    bat.add_argument("--vary", action="append", default=[], metavar="KEY=[V1, V2, ...]",
+                     help="values of one scenario key (repeat for a grid)")
+    bat.add_argument("--seeds", default=None, help="A-B or a comma-separated list (sets simulation.seed)")
+    bat.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    bat.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    bat.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME_batch)")
+    bat.add_argument("--keep-runs", action="store_true", help="also write each run's folder DIR/run_NNN/")
+    bat.add_argument("--no-progress", action="store_true")
+
     top = sub.add_parser("topics", help="list the topics of a recorded topics.mcap, or export one as CSV")
     top.add_argument("file", type=Path, help="a run's topics.mcap (or its folder)")
     top.add_argument("--csv", metavar="TOPIC", default=None, help="write this topic's messages as CSV")
@@ -237,6 +248,27 @@ def cmd_topics(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_batch(args: argparse.Namespace) -> int:
+    from bulletrov.batch import FIGURES, parse_seeds, parse_vary, run_batch
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    varies = [parse_vary(v) for v in args.vary]
+    seeds = parse_seeds(args.seeds)
+    out = Path(args.out) if args.out is not None else Path("runs") / f"{_out_dir(args, scenario).name}_batch"
+    rows = run_batch(args.scenario, args.overrides, varies, seeds, out, jobs=args.jobs, keep_runs=args.keep_runs,
+                     progress=not args.no_progress)
+    shown = [f for f in FIGURES[:3] + ("closest_to_last_waypoint",) if any(r.get(f) is not None for r in rows)]
+    keys = [k for k, _ in varies] + (["seed"] if seeds != [None] else [])
+    print("  ".join(["run", *keys, "status", *shown]))
+    for r in rows:
+        cells = [str(r["run"]), *(str(r.get(k)) for k in keys), r["status"]]
+        cells += [f"{r[f]:.3f}" if isinstance(r.get(f), float) else "-" for f in shown]
+        print("  ".join(cells))
+    failed = [r for r in rows if r["status"] != "ok"]
+    print(f"{len(rows)} runs, {len(failed)} failed -> {out}/batch.csv")
+    return EXIT_BUG if failed else EXIT_OK
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from bulletrov.bench import run_benchmark
 
@@ -248,7 +280,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
-                    "topics": cmd_topics, "bench": cmd_bench}
+                    "topics": cmd_topics, "batch": cmd_batch,
+                    "bench": cmd_bench}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)

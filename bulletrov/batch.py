@@ -1,0 +1,160 @@
+"""Batch runs: one scenario over a grid of overrides and seeds, in parallel, summarised in one table.
+
+Each combination of the ``--vary`` values (a cartesian product) and the seeds is a run; every run is
+validated before the first starts. ``DIR/batch.csv`` holds one row per run: the varied values, the
+seed, the status, the real-time factor, the path-following figures of ``summary.json`` (with a
+planner) and the final pose; ``DIR/batch.json`` adds median, min and max per figure. With
+``keep_runs`` each run also writes its own folder ``DIR/run_NNN/``.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import csv
+import itertools
+import json
+import math
+import multiprocessing
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from bulletrov.config import load_scenario
+from bulletrov.errors import ConfigError
+
+#: figures of a run's control summary copied into the table
+FIGURES = ("rms_distance_to_path", "max_distance_to_path", "mean_abs_cross_track", "rms_depth_error",
+           "rms_heading_error_deg", "closest_to_last_waypoint", "time_at_closest")
+
+
+def parse_vary(text: str) -> tuple[str, list[Any]]:
+    """``KEY=[v1, v2, ...]`` (a YAML list) -> (key, values)."""
+    if "=" not in text:
+        raise ConfigError(f"--vary expects KEY=[v1, v2, ...], got {text!r}", "command line", "--vary")
+    key, value = text.split("=", 1)
+    try:
+        values = yaml.safe_load(value)
+    except yaml.YAMLError:
+        raise ConfigError(f"not valid YAML: {value!r}", "command line", f"--vary {key}") from None
+    if not isinstance(values, list) or not values:
+        raise ConfigError("expected a non-empty YAML list of values", "command line", f"--vary {key}")
+    return key.strip(), values
+
+
+def parse_seeds(text: str | None) -> list[int | None]:
+    """``0-9`` or ``1,5,7`` -> seeds; None keeps the scenario's seed."""
+    if text is None:
+        return [None]
+    try:
+        if "-" in text:
+            a, b = (int(x) for x in text.split("-", 1))
+            seeds = list(range(a, b + 1))
+        else:
+            seeds = [int(x) for x in text.split(",")]
+    except ValueError:
+        seeds = []
+    if not seeds:
+        raise ConfigError(f"expected A-B or a comma-separated list of integers, got {text!r}", "command line",
+                          "--seeds")
+    return list(seeds)
+
+
+def _dump(value: Any) -> str:
+    return yaml.safe_dump(value, default_flow_style=True, width=10**6).strip().removesuffix("...").strip()
+
+
+def plan(varies: list[tuple[str, list[Any]]], seeds: list[int | None]) -> list[dict[str, Any]]:
+    """The runs: {"values": {key: value}, "seed": seed or None, "overrides": [KEY=VALUE, ...]}."""
+    runs = []
+    keys = [k for k, _ in varies]
+    for combo in itertools.product(*[v for _, v in varies]):
+        for seed in seeds:
+            overrides = [f"{k}={_dump(v)}" for k, v in zip(keys, combo)]
+            if seed is not None:
+                overrides.append(f"simulation.seed={seed}")
+            runs.append({"values": dict(zip(keys, combo)), "seed": seed, "overrides": overrides})
+    return runs
+
+
+def _run_one(scenario: str, overrides: list[str], run_dir: str | None) -> dict[str, Any]:
+    """One run in a worker process: its row of figures (never raises for a failed run)."""
+    from bulletrov.recording.metrics import control_summary
+    from bulletrov.recording.outputs import write_run
+    from bulletrov.simulation import Simulation
+
+    sc = load_scenario(scenario, overrides)
+    out = Path(run_dir) if run_dir else None
+    with Simulation(sc, output_dir=out) as sim:
+        result = sim.run()
+        if out is not None:
+            write_run(out, sc, result, plots=False, sensors=sim.sensors)
+    row: dict[str, Any] = {"status": "error" if result.error else "ok", "error": result.error or "",
+                           "real_time_factor": result.real_time_factor}
+    control = control_summary(result) or {}
+    for f in FIGURES:
+        row[f] = control.get(f)
+    if result.data.shape[0]:
+        final = result.data[-1]
+        row.update(final_north=float(final[0]), final_east=float(final[1]), final_down=float(final[2]),
+                   final_yaw_deg=math.degrees(float(result.euler()[-1, 2])))
+    return row
+
+
+def run_batch(scenario: str, overrides: list[str], varies: list[tuple[str, list[Any]]], seeds: list[int | None],
+              out: Path, jobs: int = 2, keep_runs: bool = False, progress: bool = True) -> list[dict[str, Any]]:
+    """Validate every run, execute them on ``jobs`` processes, write batch.csv / batch.json; the rows."""
+    runs = plan(varies, seeds)
+    for r in runs:  # every combination must load before anything runs or is written
+        load_scenario(scenario, [*overrides, *r["overrides"]])
+    out.mkdir(parents=True, exist_ok=True)
+    rows: list[dict[str, Any] | None] = [None] * len(runs)
+    ctx = multiprocessing.get_context("fork")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(runs), unit="run", leave=False)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=ctx) as pool:
+        futures = {pool.submit(_run_one, scenario, [*overrides, *r["overrides"]],
+                               str(out / f"run_{i:03d}") if keep_runs else None): i for i, r in enumerate(runs)}
+        for fut in concurrent.futures.as_completed(futures):
+            i = futures[fut]
+            try:
+                row = fut.result()
+            except Exception as e:  # a worker died: that run failed, the others go on
+                row = {"status": "error", "error": f"{type(e).__name__}: {e}"}
+            rows[i] = {"run": i, **{k: _dump(v) for k, v in runs[i]["values"].items()},
+                       "seed": runs[i]["seed"], **row}
+            if bar is not None:
+                bar.update(1)
+    if bar is not None:
+        bar.close()
+    done = [r for r in rows if r is not None]
+    _write_table(out / "batch.csv", done)
+    (out / "batch.json").write_text(json.dumps({"scenario": scenario, "overrides": overrides,
+                                                "vary": {k: v for k, v in varies}, "runs": len(done),
+                                                "failed": sum(r["status"] != "ok" for r in done),
+                                                "figures": statistics(done)}, indent=2) + "\n")
+    return done
+
+
+def statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Median, min and max of each numeric figure over the runs that have it."""
+    out = {}
+    for key in (*FIGURES, "real_time_factor"):
+        vals = [r[key] for r in rows if isinstance(r.get(key), (int, float)) and math.isfinite(r[key])]
+        if vals:
+            out[key] = {"median": float(np.median(vals)), "min": float(min(vals)), "max": float(max(vals))}
+    return out
+
+
+def _write_table(path: Path, rows: list[dict[str, Any]]) -> None:
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns)
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: "" if r.get(c) is None else (f"{r[c]:.6g}" if isinstance(r[c], float) else r[c])
+                        for c in columns})
