@@ -39,6 +39,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     run.add_argument("--gui", action="store_true", help="PyBullet GUI (needs a display)")
     run.add_argument("--topics", action="store_true", help="record every bus topic to DIR/topics.mcap")
+    run.add_argument("--live", action="store_true", help="redraw DIR/live.png (track over the path) every second")
 
     cmp_ = sub.add_parser("compare", help="run both engines on a scenario and compare them")
     common(cmp_)
@@ -94,10 +95,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
     out = _out_dir(args, scenario)
+    live = None
+    if args.live:
+        from bulletrov.recording.live import LiveView
+
+        live = LiveView(out / "live.png", title=str(scenario.label))
+        print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
     with Simulation(scenario, engine=args.engine, gui=args.gui, output_dir=out) as sim:
-        result = sim.run(progress=not args.no_progress, realtime=args.realtime)
+        result = sim.run(progress=not args.no_progress, realtime=args.realtime, live=live)
         write_run(out, scenario, result, plots=scenario.config.output.plots and not args.no_plots,
-                   sensors=sim.sensors)
+                  sensors=sim.sensors)
+    if live is not None:
+        live.close()
     if result.error:
         print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
         return EXIT_BAD_INPUT if result.error_is_config else EXIT_BUG

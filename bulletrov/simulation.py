@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import Any
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -160,6 +161,14 @@ class Simulation:
             for sensor in due:
                 sensor.sample(truth)
 
+    def _live_update(self, live: Any, data: np.ndarray, k: int, force: bool = False) -> None:
+        """Redraw the live view from the rows logged up to step k."""
+        rows = min(k // self.stride + 1, data.shape[0])
+        track = data[:rows, 0:3]
+        ok = np.isfinite(track[:, 0])
+        path = self.control.path if self.control is not None else None
+        live.update(np.arange(rows)[ok] * self.stride * self.dt, track[ok], path, force=force)
+
     def _update_current(self, k: int) -> None:
         """Set the current for the next update period from the model at the vehicle's depth."""
         t = k * self.dt
@@ -194,7 +203,7 @@ class Simulation:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def run(self, progress: bool = False, realtime: bool = False) -> RunResult:
+    def run(self, progress: bool = False, realtime: bool = False, live: Any = None) -> RunResult:
         """Run the whole scenario; rows every ``output.rate`` (default every physics step).
 
         The loop advances in chunks of constant input (at most 1000 steps; 10 ms of simulated time when
@@ -253,6 +262,8 @@ class Simulation:
                     ticks.append(time.perf_counter() - t0)
                 if bar is not None:
                     bar.update(m)
+                if live is not None and live.due():
+                    self._live_update(live, data, k)
                 if realtime:
                     lag = (time.perf_counter() - t0) - k * dt
                     if lag < 0.0:
@@ -280,6 +291,8 @@ class Simulation:
         wall = time.perf_counter() - t0
         if bar is not None:
             bar.close()
+        if live is not None:
+            self._live_update(live, data, k, force=True)
         if self._recorder is not None:
             self._recorder.close()  # a finished file, also after a failure
         return RunResult(

@@ -107,3 +107,20 @@ def test_path_following_figures_of_a_made_up_run():
     # never on the last leg: the whole run counts, and it says so
     log[:, 4] = 1
     assert not path_following(t, track, np.zeros(len(t)), path, log)["reached_last_leg"]
+
+
+def test_live_view_redraws_while_running(tmp_path):
+    from bulletrov.config import load_scenario
+    from bulletrov.recording.live import LiveView
+    from bulletrov.simulation import Simulation
+
+    live = LiveView(tmp_path / "live.png", period=0.0)  # every chunk of the loop
+    with Simulation(load_scenario("straight_current_los_b", ["simulation.duration=30"])) as sim:
+        sim.run(live=live)
+        east_now = float(sim.engine.state_ned()[1])
+    assert live.updates >= 3  # 3000 steps in chunks of at most 1000, plus the last
+    assert (tmp_path / "live.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(live._path_line.get_xdata()) > 2 and math.isclose(live._track.get_xdata()[-1], east_now,
+                                                                 abs_tol=0.2)
+    live.close()
+    assert not list(tmp_path.glob("*.tmp.png"))
