@@ -38,6 +38,8 @@ class ThrustersConfig(Strict):
     allocation: Mat6xN = Field(description="6xN thrust allocation matrix T, tau = T f")
     loss_forward: VecN = Field(description="thrust-loss factor per thruster for n > 0")
     loss_reverse: VecN = Field(description="thrust-loss factor per thruster for n < 0")
+    time_constant: ScalarOrVec = Field(0.0, description="first-order lag of the shaft speed behind the "
+                                                        "command [s] (one or per thruster); 0: none, as the thesis")
 
     @property
     def count(self) -> int:
@@ -56,6 +58,11 @@ class ThrustersConfig(Strict):
                 raise KeyProblem(key, f"{len(val)} values for {n} thrusters (allocation has {n} columns)")
             if any(v <= 0 for v in vals):
                 raise KeyProblem(key, "must be positive")
+        tc = self.time_constant if isinstance(self.time_constant, list) else [self.time_constant]
+        if isinstance(self.time_constant, list) and len(tc) != n:
+            raise KeyProblem("time_constant", f"{len(tc)} values for {n} thrusters (allocation has {n} columns)")
+        if any(v < 0 for v in tc):
+            raise KeyProblem("time_constant", "must not be negative")
         return self
 
     def per_thruster(self, key: str) -> np.ndarray:

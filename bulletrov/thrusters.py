@@ -108,6 +108,26 @@ def saturate_rpm(rpm: np.ndarray, max_rpm: np.ndarray) -> np.ndarray:
     return out
 
 
+def motor_lag(time_constant: np.ndarray, dt: float) -> np.ndarray:
+    """Per-step factor a = 1 - exp(-dt / tau) of a first-order shaft-speed lag (1 where tau = 0)."""
+    tc = np.asarray(time_constant, dtype=float)
+    return np.where(tc > 0.0, 1.0 - np.exp(-dt / np.where(tc > 0.0, tc, 1.0)), 1.0)
+
+
+@kernel
+def motor_rpm(rpm_command: np.ndarray, motor: np.ndarray, lag: np.ndarray, max_rpm: np.ndarray,
+              update: bool) -> np.ndarray:
+    """Shaft speeds [RPM] over the coming step: motor + lag (saturated command - motor), the exact
+    discretisation of a first-order lag; with ``update`` the motor state (N,) moves there."""
+    target = saturate_rpm(rpm_command, max_rpm)
+    out = np.empty(target.shape[0])
+    for i in range(target.shape[0]):
+        out[i] = motor[i] + lag[i] * (target[i] - motor[i])
+        if update:
+            motor[i] = out[i]
+    return out
+
+
 @kernel
 def thrust_from_rpm(
     rpm: np.ndarray, nu_r: np.ndarray, tp: ThrusterParams, water_density: float

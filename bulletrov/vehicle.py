@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,6 +21,8 @@ class VehicleModel:
     thrusters: ThrusterParams
     water_density: float  #: rho [kg/m^3]
     gravity: float  #: g [m/s^2]
+    #: (N,) first-order lag of each shaft speed behind its command [s]; 0: none
+    thruster_time_constant: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def n_thrusters(self) -> int:
@@ -66,4 +68,4 @@ def build_vehicle_model(vehicle: VehicleConfig, env: EnvironmentConfig) -> Vehic
         max_rpm=t.per_thruster("max_rpm"),
     )
     return VehicleModel(vehicle.name, vehicle.urdf, hydro, thrusters,
-                        float(env.water_density), float(env.gravity))
+                        float(env.water_density), float(env.gravity), t.per_thruster("time_constant"))

@@ -84,3 +84,27 @@ def test_pack_unpack_round_trip():
     q = th.unpack_thrusters(th.pack_thrusters(tp))
     for a, b in zip(tp, q):
         assert np.allclose(a, b)
+
+
+def test_motor_lag_is_a_first_order_step_response():
+    """tau = 0.5 s, 1000 RPM commanded from rest: 1 - 1/e of it after one time constant, on both engines;
+    tau = 0 leaves the command as it is (the thesis)."""
+    from bulletrov.config import load_scenario_dict
+    from bulletrov.simulation import Simulation
+    from bulletrov.thrusters import motor_lag, motor_rpm
+
+    assert np.array_equal(motor_lag(np.array([0.0, 0.5]), 0.01), [1.0, 1.0 - math.exp(-0.02)])
+    motor = np.zeros(2)
+    out = motor_rpm(np.array([2000.0, -100.0]), motor, np.array([1.0, 0.5]), np.array([1500.0, 1500.0]), False)
+    assert np.array_equal(out, [1500.0, -50.0]) and not motor.any()  # saturated; sampling leaves the state
+    for engine in ("bullet", "reference"):
+        sc = load_scenario_dict({"vehicle": {"base": "minerva", "thrusters": {"time_constant": 0.5}},
+                                 "simulation": {"duration": 2.0}, "inputs": {"rpm": [0, 0, 0, 1000, 1000]}})
+        with Simulation(sc, engine=engine) as sim:
+            r = sim.run()
+        rpm4 = r.column("rpm_4")
+        # the row at step k holds the shaft speed over that step: 1 - exp(-(k + 1) dt / tau) of the command
+        expected = 1000.0 * (1.0 - np.exp(-(np.arange(len(rpm4)) + 1) * 0.01 / 0.5))
+        assert np.allclose(rpm4[:-1], expected[:-1], rtol=1e-9), engine
+        i = int(np.argmin(np.abs(r.times - 0.5)))
+        assert abs(rpm4[i] / 1000.0 - (1.0 - math.exp(-1.0))) < 0.01  # one time constant

@@ -23,6 +23,7 @@ from bulletrov.engines import register
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
 from bulletrov.hydro import matvec
+from bulletrov.thrusters import motor_rpm, unpack_thrusters
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.modifiers.ned import state_enu_from_ned, state_ned_from_enu
 from bulletrov.urdf import urdf_text
@@ -91,13 +92,14 @@ def contact_wrench_frd(x_enu: np.ndarray, points_enu: np.ndarray, forces_enu: np
 def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, wrench: np.ndarray,
                    hbuf: np.ndarray, tbuf: np.ndarray, current_ned: np.ndarray, rho: float,
                    com_in_link: np.ndarray, q_link_com: np.ndarray, tau_contact: np.ndarray, dt: float,
-                   update: bool, previous: np.ndarray, out: np.ndarray) -> tuple:
+                   update: bool, previous: np.ndarray, motor: np.ndarray, lag: np.ndarray, out: np.ndarray) -> tuple:
     """Sample into ``out`` and return the (force, torque) to apply at the COM, world ENU."""
     n = rpm.shape[0]
     x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
     x_ned = state_ned_from_enu(x_enu)
     out[0:13] = x_ned
-    tau_ext = thrust_wrench(tbuf, x_ned, rpm, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
+    shaft = motor_rpm(rpm, motor, lag, unpack_thrusters(tbuf).max_rpm, update)
+    tau_ext = thrust_wrench(tbuf, x_ned, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
     out[13 + 2 * n:19 + 2 * n] = tau_ext
     finite_difference_acceleration(x_ned, previous, dt, update, out[19 + 2 * n:])
     return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned, tau_contact), x_enu, com_in_link)
@@ -144,6 +146,7 @@ class BulletEngine(Engine):
     def reset(self, x_ned: np.ndarray, t: float = 0.0) -> None:
         self._t = t
         self.tau_contact[:] = 0.0
+        self.motor[:] = 0.0
         x_enu = state_enu_from_ned(np.asarray(x_ned, dtype=float))
         pos, orn, v, w = com_state_from_co(x_enu, self.com_in_link, self.q_link_com)
         pb.resetBasePositionAndOrientation(self.body, pos, orn, physicsClientId=self.client)
@@ -167,7 +170,8 @@ class BulletEngine(Engine):
         v, w = pb.getBaseVelocity(self.body, physicsClientId=c)
         force, torque = _bullet_kernel(pos, orn, v, w, rpm, wrench_body, self._hbuf, self._tbuf,
                                        self.current_ned, self._rho, self.com_in_link, self.q_link_com,
-                                       self.tau_contact, self.dt, update, self.previous_velocity, self.out)
+                                       self.tau_contact, self.dt, update, self.previous_velocity, self.motor,
+                                       self.motor_lag, self.out)
         return pos, force, torque
 
     def _after_step(self) -> None:
@@ -240,7 +244,8 @@ class BulletEngine(Engine):
         get_pose, get_vel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
         apply_force, apply_torque, step = pb.applyExternalForce, pb.applyExternalTorque, pb.stepSimulation
         args = (rpm, wrench_body, self._hbuf, self._tbuf, self.current_ned, self._rho, self.com_in_link,
-                self.q_link_com, self.tau_contact, self.dt, True, self.previous_velocity, self.out)
+                self.q_link_com, self.tau_contact, self.dt, True, self.previous_velocity, self.motor, self.motor_lag,
+                self.out)
         out = self.out
         for k in range(k0, k0 + n):
             pos, orn = get_pose(body, physicsClientId=c)

@@ -17,6 +17,7 @@ from bulletrov.engines.base import Engine
 from bulletrov.frames import quat_kinematics, quat_normalize, quat_to_rotation
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.hydro import HydroParams, body_acceleration, current_body, matvec, pack_hydro, unpack_hydro
+from bulletrov.thrusters import motor_rpm, unpack_thrusters
 from bulletrov.vehicle import VehicleModel
 
 EULER = 0
@@ -64,11 +65,12 @@ def reference_step(p: HydroParams, x: np.ndarray, tau: np.ndarray, current_ned: 
 @kernel
 def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np.ndarray, wrench: np.ndarray,
                       current_ned: np.ndarray, rho: float, dt: float, method: int, advance: bool,
-                      previous: np.ndarray, out: np.ndarray) -> None:
+                      previous: np.ndarray, motor: np.ndarray, lag: np.ndarray, out: np.ndarray) -> None:
     """Sample (thrusters at state x) into ``out``; if ``advance``, integrate x in place by one step."""
     n = rpm.shape[0]
     out[0:13] = x
-    tau = thrust_wrench(tbuf, x, rpm, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
+    shaft = motor_rpm(rpm, motor, lag, unpack_thrusters(tbuf).max_rpm, advance)
+    tau = thrust_wrench(tbuf, x, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
     out[13 + 2 * n:19 + 2 * n] = tau
     finite_difference_acceleration(x, previous, dt, advance, out[19 + 2 * n:])
     if advance:
@@ -78,10 +80,11 @@ def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np
 @kernel
 def _reference_advance(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np.ndarray, wrench: np.ndarray,
                        current_ned: np.ndarray, rho: float, dt: float, method: int, previous: np.ndarray,
-                       out: np.ndarray, n: int, log: np.ndarray, k0: int, stride: int) -> None:
+                       motor: np.ndarray, lag: np.ndarray, out: np.ndarray, n: int, log: np.ndarray, k0: int,
+                       stride: int) -> None:
     """``n`` steps of :func:`_reference_kernel` in compiled code, logging every ``stride``-th sample."""
     for k in range(k0, k0 + n):
-        _reference_kernel(hbuf, tbuf, x, rpm, wrench, current_ned, rho, dt, method, True, previous, out)
+        _reference_kernel(hbuf, tbuf, x, rpm, wrench, current_ned, rho, dt, method, True, previous, motor, lag, out)
         if k % stride == 0:
             log[k // stride, :] = out
 
@@ -103,6 +106,7 @@ class ReferenceEngine(Engine):
         self._x[3] = 1.0
 
     def reset(self, x_ned: np.ndarray) -> None:
+        self.motor[:] = 0.0
         self._x = np.array(x_ned, dtype=float)
         self._x[3:7] = quat_normalize(self._x[3:7])
         self.previous_velocity[:] = velocity_ned(self._x)
@@ -112,15 +116,18 @@ class ReferenceEngine(Engine):
 
     def sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         _reference_kernel(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
-                          self.dt, self._method, False, self.previous_velocity, self.out)
+                          self.dt, self._method, False, self.previous_velocity, self.motor, self.motor_lag,
+                          self.out)
         return self.out
 
     def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         _reference_kernel(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
-                          self.dt, self._method, True, self.previous_velocity, self.out)
+                          self.dt, self._method, True, self.previous_velocity, self.motor, self.motor_lag,
+                          self.out)
         return self.out
 
     def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
                 stride: int) -> None:
         _reference_advance(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
-                           self.dt, self._method, self.previous_velocity, self.out, n, log, k0, stride)
+                           self.dt, self._method, self.previous_velocity, self.motor, self.motor_lag, self.out, n,
+                           log, k0, stride)
