@@ -115,17 +115,23 @@ def motor_lag(time_constant: np.ndarray, dt: float) -> np.ndarray:
 
 
 @kernel
-def motor_rpm(rpm_command: np.ndarray, motor: np.ndarray, lag: np.ndarray, max_rpm: np.ndarray,
-              update: bool) -> np.ndarray:
-    """Shaft speeds [RPM] over the coming step: motor + lag (saturated command - motor), the exact
-    discretisation of a first-order lag; with ``update`` the motor state (N,) moves there."""
-    target = saturate_rpm(rpm_command, max_rpm)
-    out = np.empty(target.shape[0])
-    for i in range(target.shape[0]):
-        out[i] = motor[i] + lag[i] * (target[i] - motor[i])
+def motor_rpm(rpm_command: np.ndarray, motor: np.ndarray, params: np.ndarray, update: bool) -> np.ndarray:
+    """Shaft speeds [RPM] over the coming step: motor + a (saturated command - motor), the exact
+    discretisation of a first-order lag; ``params`` = [a (N), max_rpm (N)] (:func:`motor_params`). With
+    ``update`` the motor state (N,) moves there."""
+    n = motor.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        target = min(params[n + i], max(-params[n + i], rpm_command[i]))
+        out[i] = motor[i] + params[i] * (target - motor[i])
         if update:
             motor[i] = out[i]
     return out
+
+
+def motor_params(time_constant: np.ndarray, max_rpm: np.ndarray, dt: float) -> np.ndarray:
+    """[a (N), max_rpm (N)] for :func:`motor_rpm` (a of :func:`motor_lag`)."""
+    return np.concatenate([motor_lag(time_constant, dt), np.asarray(max_rpm, dtype=float)])
 
 
 @kernel

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from bulletrov.actuators.thrust_forces import ThrustForces
-from bulletrov.thrusters import motor_lag
+from bulletrov.thrusters import motor_params
 from bulletrov.vehicle import VehicleModel
 
 
@@ -34,7 +34,7 @@ class Engine:
         self.out = np.zeros(13 + 2 * n + 12)
         tc = model.thruster_time_constant if len(model.thruster_time_constant) == n else np.zeros(n)
         self.motor = np.zeros(n)  #: shaft speeds [RPM] (the thrusters start at rest)
-        self.motor_lag = motor_lag(tc, self.dt)  #: per-step factor of the shaft-speed lag (1: none)
+        self.motor_lag = motor_params(tc, model.thrusters.max_rpm, self.dt)  #: lag factors (1: none), max RPM
         self.previous_velocity = np.zeros(6)  #: velocity_ned() of the previous step (accelerations)
 
     @property

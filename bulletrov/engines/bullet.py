@@ -23,7 +23,7 @@ from bulletrov.engines import register
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
 from bulletrov.hydro import matvec
-from bulletrov.thrusters import motor_rpm, unpack_thrusters
+from bulletrov.thrusters import motor_rpm
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.modifiers.ned import state_enu_from_ned, state_ned_from_enu
 from bulletrov.urdf import urdf_text
@@ -98,7 +98,7 @@ def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, 
     x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
     x_ned = state_ned_from_enu(x_enu)
     out[0:13] = x_ned
-    shaft = motor_rpm(rpm, motor, lag, unpack_thrusters(tbuf).max_rpm, update)
+    shaft = motor_rpm(rpm, motor, lag, update)
     tau_ext = thrust_wrench(tbuf, x_ned, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
     out[13 + 2 * n:19 + 2 * n] = tau_ext
     finite_difference_acceleration(x_ned, previous, dt, update, out[19 + 2 * n:])

@@ -17,7 +17,7 @@ from bulletrov.engines.base import Engine
 from bulletrov.frames import quat_kinematics, quat_normalize, quat_to_rotation
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.hydro import HydroParams, body_acceleration, current_body, matvec, pack_hydro, unpack_hydro
-from bulletrov.thrusters import motor_rpm, unpack_thrusters
+from bulletrov.thrusters import motor_rpm
 from bulletrov.vehicle import VehicleModel
 
 EULER = 0
@@ -69,7 +69,7 @@ def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np
     """Sample (thrusters at state x) into ``out``; if ``advance``, integrate x in place by one step."""
     n = rpm.shape[0]
     out[0:13] = x
-    shaft = motor_rpm(rpm, motor, lag, unpack_thrusters(tbuf).max_rpm, advance)
+    shaft = motor_rpm(rpm, motor, lag, advance)
     tau = thrust_wrench(tbuf, x, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
     out[13 + 2 * n:19 + 2 * n] = tau
     finite_difference_acceleration(x, previous, dt, advance, out[19 + 2 * n:])
