@@ -522,3 +522,29 @@ def test_planner_count_gives_that_many_waypoints():
                       (dict(type="spiral", radius=10, turns=2, depth_change=5, count=200), [0, 0, 10])):
         wp = make_path(PathSpec.model_validate(spec), start, 0.0)
         assert len(wp) == spec["count"] and np.allclose(wp[-1], end, atol=1e-9)
+
+
+@pytest.mark.parametrize("edit, key", [
+    ({"thrusters": "rpm/pth"}, "control.thrusters"),
+    ({"modules.2.inputs": {"guidance": "guidance/los_c"}}, "control.modules.2.inputs.guidance"),
+    ({"modules.1.type": "los_a"}, "control.modules.1"),  # reads 'waypoints': no waypoint publisher
+    ({"modules.3.sensors": ["sensors/sonar"]}, "control.modules.3.sensors"),
+    ({"switches": [{"t": 5, "thrusters": "rpm/dpp"}]}, "control.switches.0.thrusters"),
+])
+def test_a_topic_nobody_publishes_is_a_configuration_error(tmp_path, capsys, edit, key):
+    """A typo in a topic name would leave a module reading None for the whole run: refused at load."""
+    control = {"thrusters": "rpm/path", "modules": [
+        {"type": "planner", "rate": 1, "path": {"type": "straight", "length": 20}},
+        {"type": "los_b", "rate": 10}, {"type": "path_controller", "rate": 10},
+        {"type": "ekf", "rate": 10, "sensors": []}], "switches": []}
+    for k, v in edit.items():
+        parts = k.split(".")
+        node = control
+        for part in parts[:-1]:
+            node = node[int(part)] if isinstance(node, list) else node[part]
+        node[parts[-1]] = v
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({"simulation": {"duration": 1}, "control": control}))
+    assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"s.yaml: {key}: " in err[0] and "nothing publishes" in err[0], err
+    assert not (tmp_path / "o").exists()

@@ -148,6 +148,22 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                 raise ConfigError(f"{slot.module.name} and {published[topic]} both publish on {topic!r}: give one "
                                   f"of them outputs: {{{port}: another/topic}}", label, f"control.modules.{i}.outputs")
             published[topic] = slot.module.name
+    # every topic read must be published by a module, the simulation (nav/truth) or a sensor
+    available = {*published, "nav/truth", *context.extras.get("sensor_types", {})}
+
+    def unpublished(topic: str, key: str, what: str) -> ConfigError:
+        near = ", ".join(sorted(available))
+        return ConfigError(f"{what} {topic!r}, which nothing publishes (published: {near})", label, key)
+
+    for i, (entry, slot) in enumerate(zip(cfg.modules, slots)):
+        given = entry.get("inputs") or {}
+        for port, topic in slot.inputs.items():
+            if topic not in available:
+                key = f"control.modules.{i}.inputs.{port}" if port in given else (
+                    f"control.modules.{i}.sensors" if port.startswith("sensor_") else f"control.modules.{i}")
+                raise unpublished(topic, key, f"{slot.module.name} reads {port} from")
+    if cfg.thrusters is not None and cfg.thrusters not in available:
+        raise unpublished(cfg.thrusters, "control.thrusters", "the thrusters follow")
     for j, sw in enumerate(cfg.switches):
         if sw.module is not None:
             slot = next((s for s in slots if s.module.name == sw.module), None)
@@ -155,6 +171,9 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                 raise ConfigError(f"no module named {sw.module!r}", label, f"control.switches.{j}.module")
             if sw.input not in slot.inputs:
                 raise ConfigError(f"{sw.module} has no input {sw.input!r}", label, f"control.switches.{j}.input")
+        topic, key = (sw.thrusters, "thrusters") if sw.thrusters is not None else (sw.topic, "topic")
+        if topic not in available:
+            raise unpublished(str(topic), f"control.switches.{j}.{key}", "the switch names")
     return ControlSystem(slots, cfg, context.n_thrusters)
 
 
