@@ -157,7 +157,8 @@ class Simulation:
     def _sample_sensors(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> None:
         due = [s for s in self.sensors if s.due(k)]
         if due:
-            truth = Truth(k * self.dt, self.engine.sample(rpm, wrench).copy(), self.engine.n_thrusters)
+            truth = Truth(k * self.dt, self.engine.sample(rpm, wrench).copy(), self.engine.n_thrusters,
+                          self.engine.current_ned)
             for sensor in due:
                 sensor.sample(truth)
 

@@ -207,3 +207,22 @@ def test_output_declarations_are_checked():
             outputs = (Output("a", (3,), "m", "ned"), Output("a", (3,), "m", "ned"))
     with pytest.raises(TypeError):
         Output("x", (3,), "m", "north-ish")
+
+
+def test_dvl_water_track_is_the_velocity_through_the_water():
+    """Drifting in a 0.3 m/s current with a yaw rate: bottom track = v + w x r, water track = that minus
+    the current, in the sensor axes (Minerva's DVL mount)."""
+    s = scenario(world="flat_seabed", initial={"position_ned": [0, 0, 12], "euler_deg": [0, 0, 30],
+                                                "velocity_body": [0.2, 0, 0, 0, 0, 0.05]},
+                 environment={"current_ned": [0.3, 0.0, 0.0]}, simulation={"duration": 2, "seed": 1},
+                 sensors=[{"type": "dvl", "rate": 10, "noise": {"velocity": {"std": 0.0},
+                                                                "water_velocity": {"std": 0.0}}}])
+    with Simulation(s, engine="bullet") as sim:
+        sim.run()
+        h, rows = sensor_rows(sim, "dvl")
+    bottom = np.column_stack([col(h, rows, f"true_velocity_{i}") for i in (1, 2, 3)])
+    water = np.column_stack([col(h, rows, f"true_water_velocity_{i}") for i in (1, 2, 3)])
+    # the current in body axes at the logged yaw (level vehicle): what separates the two
+    assert np.all(np.linalg.norm(bottom - water, axis=1) > 0.29) and np.allclose(
+        np.linalg.norm(bottom - water, axis=1), 0.3, atol=1e-3)
+    assert np.allclose(water, np.column_stack([col(h, rows, f"water_velocity_{i}") for i in (1, 2, 3)]))

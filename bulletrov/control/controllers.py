@@ -47,8 +47,17 @@ class _RpmController(Module):
         return dt
 
     def to_rpm(self, tau: np.ndarray, nav: Any) -> np.ndarray:
+        """RPM for a desired body wrench at the water-relative velocity: the navigation's velocity with
+        its current taken out when it knows one (else over ground, as if the water stood still)."""
         assert self.allocator is not None
-        return self.allocator.rpm(tau, nav.nu)
+        nu = nav.nu
+        current = getattr(nav, "current_ned", None)
+        if current is not None:
+            c, s = math.cos(nav.yaw), math.sin(nav.yaw)
+            nu = nu.copy()
+            nu[0] -= c * current[0] + s * current[1]
+            nu[1] -= -s * current[0] + c * current[1]
+        return self.allocator.rpm(tau, nu)
 
 
 class DpController(_RpmController):

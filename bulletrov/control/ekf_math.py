@@ -1,6 +1,7 @@
 """The EKF's models and steps as compiled kernels (pure functions; see :mod:`bulletrov.control.estimators`).
 
-State x = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r]. Measurement models are numbered
+State x = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r, current north, current east]
+(the current a random walk, seen through a DVL's water track). Measurement models are numbered
 (``MOUNT_POSITION`` ...) and take the sensor's mount point r [m] (body FRD) and its axes R_bs
 (body-from-sensor rotation). Jacobians are central differences of these few-line models.
 """
@@ -12,7 +13,7 @@ import numpy as np
 from bulletrov._jit import kernel
 from bulletrov.frames import cross, euler_from_quat, euler_rate_matrix, rotation_from_euler, rotation_to_quat
 
-N_STATES = 12
+N_STATES = 14
 
 MOUNT_POSITION = 0  #: p + R r (pose, USBL)
 BODY_EULER = 1  #: Theta (pose)
@@ -22,6 +23,7 @@ BODY_RATE = 4  #: omega (velocity sensor)
 MOUNT_VELOCITY_SENSOR = 5  #: R_bs^T (v + omega x r) (DVL)
 MOUNT_DEPTH = 6  #: (p + R r)_down (depth cell)
 SENSOR_RATE = 7  #: R_bs^T omega (gyro)
+MOUNT_WATER_VELOCITY_SENSOR = 8  #: R_bs^T (v + omega x r - R^T c) (DVL water track)
 
 
 @kernel
@@ -42,7 +44,10 @@ def measure(model: int, x: np.ndarray, r: np.ndarray, r_bs: np.ndarray) -> np.nd
         return r_bs.T @ (x[6:9] + cross(x[9:12], r))
     if model == MOUNT_DEPTH:
         return np.array([x[2] + (rot @ r)[2]])
-    return r_bs.T @ x[9:12]  # SENSOR_RATE
+    if model == SENSOR_RATE:
+        return r_bs.T @ x[9:12]
+    c = np.array([x[12], x[13], 0.0])  # MOUNT_WATER_VELOCITY_SENSOR
+    return r_bs.T @ (x[6:9] + cross(x[9:12], r) - rot.T @ c)
 
 
 @kernel

@@ -1,16 +1,18 @@
 """Extended Kalman filter for position, attitude and velocities from the navigation sensors.
 
-State x = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r]: the CO in NED, zyx Euler angles,
-body FRD velocities. Process model: p_dot = R(Theta) v, Theta_dot = T(Theta) omega (Fossen 2011,
-eq. 2.18 and 2.29), the linear and angular velocities random walks driven by white acceleration
-(``process_noise``). Each sensor topic updates what its sensor measures, at the sensor's mount point r
+State x = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r, c_north, c_east]: the CO in NED, zyx
+Euler angles, body FRD velocities and the horizontal current. Process model: p_dot = R(Theta) v,
+Theta_dot = T(Theta) omega (Fossen 2011, eq. 2.18 and 2.29), the linear and angular velocities random
+walks driven by white acceleration, the current a slow random walk (``process_noise``). The current is
+seen only through a DVL's water track (velocity through the water = over ground - current); the
+estimate carries it (``NavState.current_ned``) once a water-track sample has been used. Each sensor topic updates what its sensor measures, at the sensor's mount point r
 and axes R_bs from the vehicle file, so that a depth cell below the CO or a USBL transponder behind
 it does not bias the estimate:
 
 ==========  ==========================================================
 pose        position = p + R r; euler = Theta
 velocity    linear = v + omega x r; angular = omega (body axes)
-dvl         velocity = R_bs^T (v + omega x r)
+dvl         velocity = R_bs^T (v + omega x r); water_velocity = R_bs^T (v + omega x r - R^T c)
 depth       depth = (p + R r)_down
 heading     attitude = Euler angles of R R_bs
 usbl        position = p + R r
@@ -31,16 +33,19 @@ from bulletrov.control import ekf_math as em
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.control.params import EkfParams
 
-#: sensor type -> output field -> (measurement model, is an angle, default std per component)
+#: sensor type -> output field -> (measurement model, is an angle, default std per component); a field is
+#: used only from a sample flagged valid, except the DVL's water track (valid without bottom lock)
 MODELS: dict[str, dict[str, tuple[int, bool, list[float]]]] = {
     "pose": {"position": (em.MOUNT_POSITION, False, [0.1] * 3), "euler": (em.BODY_EULER, True, [0.01] * 3)},
     "velocity": {"linear": (em.MOUNT_VELOCITY_BODY, False, [0.02] * 3), "angular": (em.BODY_RATE, False, [0.005] * 3)},
-    "dvl": {"velocity": (em.MOUNT_VELOCITY_SENSOR, False, [0.01] * 3)},
+    "dvl": {"velocity": (em.MOUNT_VELOCITY_SENSOR, False, [0.01] * 3),
+            "water_velocity": (em.MOUNT_WATER_VELOCITY_SENSOR, False, [0.02] * 3)},
     "depth": {"depth": (em.MOUNT_DEPTH, False, [0.02])},
     "heading": {"attitude": (em.SENSOR_EULER, True, [0.002, 0.002, 0.01])},
     "usbl": {"position": (em.MOUNT_POSITION, False, [0.5] * 3)},
     "imu": {"angular_rate": (em.SENSOR_RATE, False, [0.002] * 3)},
 }
+WITHOUT_LOCK = {("dvl", "water_velocity")}
 
 
 class Ekf(Module):
@@ -55,10 +60,11 @@ class Ekf(Module):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         ini = context.start
-        self.x = np.array([*ini.p_ned, *ini.euler, *ini.nu], dtype=float)
-        self.P = np.diag([1.0] * 3 + [0.1] * 3 + [0.1] * 3 + [0.05] * 3) ** 2
+        self.x = np.array([*ini.p_ned, *ini.euler, *ini.nu, 0.0, 0.0], dtype=float)
+        self.P = np.diag([1.0] * 3 + [0.1] * 3 + [0.1] * 3 + [0.05] * 3 + [0.2] * 2) ** 2
         q = self.settings.process_noise
-        self.q_diag = np.array([0.0] * 6 + [q.linear**2] * 3 + [q.angular**2] * 3)
+        self.q_diag = np.array([0.0] * 6 + [q.linear**2] * 3 + [q.angular**2] * 3 + [q.current**2] * 2)
+        self.current_seen = False  #: a water-track sample was used: the current is observed
         self.sensor_types: dict[str, str] = dict(context.extras.get("sensor_types", {}))
         mounts = context.extras.get("sensor_mounts", {})
         self.mounts = {topic: (np.asarray(m[0], dtype=float), np.ascontiguousarray(m[1], dtype=float))
@@ -76,17 +82,19 @@ class Ekf(Module):
         if dt > 0.0:
             self.x, self.P = em.predict(self.x, self.P, dt, self.q_diag)
 
-    def update(self, kind: str, values: dict[str, np.ndarray], topic: str = "") -> None:
+    def update(self, kind: str, values: dict[str, np.ndarray], topic: str = "", valid: bool = True) -> None:
         """Correct with the fields of one sensor sample (``kind`` is the sensor type)."""
         r, r_bs = self.mounts.get(topic, (np.zeros(3), np.eye(3)))
         for field, (model, is_angle, _) in MODELS.get(kind, {}).items():
-            if field not in values:
+            if field not in values or not (valid or (kind, field) in WITHOUT_LOCK):
                 continue
             z = np.asarray(values[field], dtype=float).ravel()
             if not np.all(np.isfinite(z)):
                 continue
             std = self._std[(kind, field)] * np.ones(len(z))
             self.x, self.P = em.update(self.x, self.P, z, std, model, is_angle, r, r_bs)
+            if model == em.MOUNT_WATER_VELOCITY_SENSOR:
+                self.current_seen = True
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         self.predict(0.0 if self._t is None else t - self._t)
@@ -96,8 +104,9 @@ class Ekf(Module):
             if msg is None:
                 continue
             ts, values, valid = msg
-            if self._used.get(port) == ts or not valid:
+            if self._used.get(port) == ts:
                 continue
             self._used[port] = ts
-            self.update(self.sensor_types.get(topic, ""), values, topic)
-        return {"estimate": NavState(self.x[0:3].copy(), self.x[3:6].copy(), self.x[6:12].copy(), t)}
+            self.update(self.sensor_types.get(topic, ""), values, topic, valid)
+        current = np.array([self.x[12], self.x[13], 0.0]) if self.current_seen else None
+        return {"estimate": NavState(self.x[0:3].copy(), self.x[3:6].copy(), self.x[6:12].copy(), t, current)}

@@ -115,7 +115,9 @@ class LosB(_Los):
     compensates the sideslip (eq. 4.20-4.21): beta = asin(v_beta / U) with v_beta the drift, the body
     sway not explained by turning low-pass filtered as a north-east vector (``sideslip_filter`` [s], 20 s;
     0 takes the instantaneous sway), plus a fraction of the turning skid predicted by the vehicle's
-    sway model (:func:`bulletrov.hydro.sway_skid_rate`)."""
+    sway model (:func:`bulletrov.hydro.sway_skid_rate`). When the navigation input knows the current
+    (an EKF with a DVL water track), its part across the body is the drift instead
+    (``sideslip_source: auto``; ``sway`` always filters the sway)."""
 
     type_name = "los_b"
     inputs = {"path": "path", "nav": "nav/truth"}
@@ -159,15 +161,20 @@ class LosB(_Los):
         chi = self.law.course(alpha, e, dt)
         if self.compensate:
             c, sn = math.cos(nav.yaw), math.sin(nav.yaw)
+            current = nav.current_ned if self.settings.sideslip_source == "auto" else None
+            u_r = float(nav.nu[0]) - (0.0 if current is None else c * current[0] + sn * current[1])
             if self.hydro is not None and dt > 0.0:
                 n_sub = max(1, int(math.ceil(dt / SKID_STEP)))
                 for _ in range(n_sub):
-                    self.skid += dt / n_sub * sway_skid_rate(self.hydro, float(nav.nu[0]), self.skid, float(nav.nu[5]))
-            v = float(nav.nu[1]) - self.skid
-            sway_ne = np.array([-sn * v, c * v])  # the body sway not explained by turning, in north-east
-            a = dt / (self.beta_tau + dt) if self.beta_tau > 0 else 1.0
-            self.drift_ne += a * (sway_ne - self.drift_ne)
-            v_drift = -sn * self.drift_ne[0] + c * self.drift_ne[1]  # back onto today's body y axis
+                    self.skid += dt / n_sub * sway_skid_rate(self.hydro, u_r, self.skid, float(nav.nu[5]))
+            if current is not None:  # the navigation knows the current: its part across the body
+                v_drift = -sn * float(current[0]) + c * float(current[1])
+            else:
+                v = float(nav.nu[1]) - self.skid
+                sway_ne = np.array([-sn * v, c * v])  # the body sway not explained by turning, in north-east
+                a = dt / (self.beta_tau + dt) if self.beta_tau > 0 else 1.0
+                self.drift_ne += a * (sway_ne - self.drift_ne)
+                v_drift = -sn * self.drift_ne[0] + c * self.drift_ne[1]  # back onto today's body y axis
             self.beta = sideslip(float(nav.nu[0]), v_drift + self.settings.skid_feedforward * self.skid)
         done = self.k == len(wp) - 1 and length - s <= self.radius
         return self._publish(Guidance(wrap_angle(chi - self.beta), float(wp[self.k, 2]), self.speed, self.k, e, s, done))

@@ -23,6 +23,8 @@ class NavState:
     euler: np.ndarray  #: (3,) roll, pitch, yaw [rad]
     nu: np.ndarray  #: (6,) u, v, w [m/s], p, q, r [rad/s]
     t: float = 0.0
+    #: (3,) the current NED [m/s] where the source knows it (an EKF with a DVL water track), else None
+    current_ned: np.ndarray | None = None
 
     @classmethod
     def from_state(cls, x_ned: np.ndarray, t: float = 0.0) -> "NavState":

@@ -70,6 +70,8 @@ class LosBParams(LosAParams):
     sideslip_filter: NonNegative = 20.0  #: time constant of the sway filter [s]; 0: instantaneous
     skid_model: bool = True  #: predict the turning skid with the vehicle's sway model (not learned as drift)
     skid_feedforward: NonNegative = 0.3  #: fraction of the predicted skid compensated at once
+    #: auto: the navigation's current when it has one (an EKF with a DVL water track), else the sway filter
+    sideslip_source: Literal["auto", "sway"] = "auto"
 
 
 class DpGains(Strict):
@@ -133,6 +135,7 @@ class PathControllerParams(Strict):
 class ProcessNoise(Strict):
     linear: Positive = 0.05  #: white acceleration driving u, v, w [m/s^2 / sqrt(Hz)]
     angular: Positive = 0.02  #: white angular acceleration driving p, q, r [rad/s^2 / sqrt(Hz)]
+    current: Positive = 0.002  #: random walk of the current [m/s / sqrt(s)]
 
 
 class EkfParams(Strict):

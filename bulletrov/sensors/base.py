@@ -60,8 +60,10 @@ class Output:
 class Truth:
     """The true vehicle state at one instant, as the sensors see it (NED/FRD, SI)."""
 
-    def __init__(self, t: float, sample: np.ndarray, n_thrusters: int) -> None:
+    def __init__(self, t: float, sample: np.ndarray, n_thrusters: int,
+                 current_ned: np.ndarray | None = None) -> None:
         self.t = t
+        self.current_ned = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
         self.x = sample[0:13]
         self.p_ned = sample[0:3]
         self.q_ned_frd = sample[3:7]
@@ -79,6 +81,10 @@ class Truth:
     def point_velocity_frd(self, r_frd: np.ndarray) -> np.ndarray:
         """Velocity over ground of a body-fixed point, body FRD [m/s]."""
         return self.v_frd + cross(self.w_frd, r_frd)
+
+    def point_water_velocity_frd(self, r_frd: np.ndarray) -> np.ndarray:
+        """Velocity through the water of a body-fixed point, body FRD [m/s] (the current taken out)."""
+        return self.point_velocity_frd(r_frd) - self.r_ned_frd.T @ self.current_ned
 
 
 @dataclass

@@ -41,14 +41,17 @@ def beam_directions(beam_angle_deg: float) -> np.ndarray:
 
 
 class DvlSensor(Sensor):
-    """velocity [m/s] (sensor axes), altitude [m], per-beam range [m]; ``beam_valid`` per beam."""
+    """velocity [m/s] over ground (bottom track, sensor axes), water_velocity [m/s] through the water
+    layer (water track, sensor axes: always available, the current taken out), altitude [m], per-beam
+    range [m]; ``beam_valid`` per beam."""
 
     type_name = "dvl"
     Config = DvlConfig
-    outputs = (Output("velocity", (3,), "m/s", "sensor"), Output("altitude", (1,), "m", "none"),
-               Output("range", (4,), "m", "none"))
+    outputs = (Output("velocity", (3,), "m/s", "sensor"), Output("water_velocity", (3,), "m/s", "sensor"),
+               Output("altitude", (1,), "m", "none"), Output("range", (4,), "m", "none"))
     validity = {"beam_valid": 4}
-    default_noise = {"velocity": {"std": 0.003}, "altitude": {"std": 0.02}, "range": {"std": 0.02}}
+    default_noise = {"velocity": {"std": 0.003}, "water_velocity": {"std": 0.01}, "altitude": {"std": 0.02},
+                     "range": {"std": 0.02}}
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -65,5 +68,6 @@ class DvlSensor(Sensor):
         # altitude: vertical (sensor z) component of the valid beams, averaged
         alt = float(np.mean(ranges[ok] * self.beams_sensor[ok, 2])) if ok.any() else math.nan
         rng = np.where(ok, ranges, math.nan)
-        return ({"velocity": v_sensor if valid else np.full(3, math.nan), "altitude": np.array([alt]),
-                 "range": rng}, {"valid": valid, "beam_valid": ok})
+        v_water = self.r_body_sensor.T @ truth.point_water_velocity_frd(self.mount_position)
+        return ({"velocity": v_sensor if valid else np.full(3, math.nan), "water_velocity": v_water,
+                 "altitude": np.array([alt]), "range": rng}, {"valid": valid, "beam_valid": ok})
