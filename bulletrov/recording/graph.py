@@ -11,6 +11,47 @@ from pathlib import Path
 from bulletrov.control.system import ControlSystem
 
 
+COLUMN_WIDTH = 2.2  #: horizontal distance between layers
+ROW_HEIGHT = 1.1
+
+
+def layered_layout(edges: list[tuple[str, str]], sweeps: int = 4) -> dict[str, tuple[float, float]]:
+    """Positions of a directed graph in layers (a Sugiyama-style sketch): each node one layer right of
+    its furthest predecessor, then the nodes of each layer ordered by the mean row of their neighbours
+    in the previous layer, sweeping forwards and backwards to cut crossings. Cycles are cut off."""
+    nodes = sorted({n for e in edges for n in e})
+    layer = {n: 0 for n in nodes}
+    for _ in range(len(nodes)):  # longest path; at most len(nodes) rounds (a cycle stops growing there)
+        changed = False
+        for a, b in edges:
+            if layer[b] < layer[a] + 1 and layer[a] + 1 < len(nodes):
+                layer[b] = layer[a] + 1
+                changed = True
+        if not changed:
+            break
+    rows: dict[int, list[str]] = {}
+    for n in nodes:
+        rows.setdefault(layer[n], []).append(n)
+    preds = {n: [a for a, b in edges if b == n] for n in nodes}
+    succs = {n: [b for a, b in edges if a == n] for n in nodes}
+
+    def order(layers: list[int], neighbours: dict[str, list[str]]) -> None:
+        for c in layers:
+            index = {n: i for r in rows.values() for i, n in enumerate(r)}
+            rows[c].sort(key=lambda n: (sum(index[m] for m in neighbours[n]) / len(neighbours[n])
+                                        if neighbours[n] else index[n], n))
+
+    cols = sorted(rows)
+    for _ in range(sweeps):
+        order(cols[1:], preds)
+        order(cols[-2::-1], succs)
+    pos = {}
+    for c, names in rows.items():
+        for i, name in enumerate(names):
+            pos[name] = (c * COLUMN_WIDTH, -(i - (len(names) - 1) / 2) * ROW_HEIGHT)
+    return pos
+
+
 def draw_graph(control: ControlSystem, path: Path, title: str = "") -> None:
     import matplotlib
 
@@ -24,32 +65,19 @@ def draw_graph(control: ControlSystem, path: Path, title: str = "") -> None:
         pub = pub + ([] if any(t == thr for _, t in pub) else [])
         sub = sub + [(thr, "thrusters")]
         active |= {"thrusters"}
-    # columns: sources (nav/truth, sensors) 0, then modules by stage, each followed by its topics
-    stages = sorted({s.module.stage for s in control.slots})
-    col: dict[str, int] = {}
-    for topic, _ in sub:
-        if not any(t == topic for _, t in pub):
-            col[topic] = 0
-    for s in control.slots:
-        c = 1 + 2 * stages.index(s.module.stage)
-        col[s.module.name] = c
-        for t in s.outputs.values():
-            col[t] = max(col.get(t, 0), c + 1)
-    col["thrusters"] = max(col.values(), default=0) + 1
-    by_col: dict[int, list[str]] = {}
-    for name, c in col.items():
-        by_col.setdefault(c, []).append(name)
-    pos = {}
-    for c, names in by_col.items():
-        for i, name in enumerate(sorted(names)):
-            pos[name] = (c * 2.2, -(i - (len(names) - 1) / 2) * 1.1)
+    pos = layered_layout(pub + sub)
+    by_col: dict[float, list[str]] = {}
+    for name, (x, _) in pos.items():
+        by_col.setdefault(x, []).append(name)
     modules = {s.module.name for s in control.slots} | {"thrusters"}
     fig, ax = plt.subplots(figsize=(max(8, 1.6 * len(by_col) + 2), max(4, 1.1 * max(len(v) for v in by_col.values()) + 2)))
     for a, b in pub + sub:
         on = a in active and b in active
         (x0, y0), (x1, y1) = pos[a], pos[b]
+        long = abs(x1 - x0) > COLUMN_WIDTH + 1e-9  # skips a column: bend it round the nodes in between
         ax.annotate("", xy=(x1 - 0.75, y1), xytext=(x0 + 0.75, y0),
-                    arrowprops=dict(arrowstyle="->", color="tab:red" if on else "0.7", lw=2.0 if on else 1.0))
+                    arrowprops=dict(arrowstyle="->", color="tab:red" if on else "0.7", lw=2.0 if on else 1.0,
+                                    connectionstyle="arc3,rad=-0.25" if long else "arc3,rad=0"))
     for name, (x, y) in pos.items():
         on = name in active
         face = ("#ffd9b3" if name in modules else "#cfe8ff") if on else "0.95"
