@@ -589,3 +589,13 @@ def test_ekf_estimates_the_current_from_the_dvl_water_track():
         sim.run()
     late = np.array([c for t, c in seen if t > 30 and c is not None])
     assert len(late) > 1000 and np.max(np.abs(late - [0.0, 0.05, 0.0]), axis=0).max() < 0.005
+
+
+def test_graph_layout_layers_by_longest_path():
+    from bulletrov.recording.graph import COLUMN_WIDTH, layered_layout
+
+    pos = layered_layout([("nav", "ekf"), ("ekf", "est"), ("est", "ctrl"), ("nav", "ctrl"), ("ctrl", "rpm"),
+                          ("rpm", "ctrl")])  # with a feedback edge: must still terminate
+    assert pos["nav"][0] == 0.0 and pos["ekf"][0] == COLUMN_WIDTH and pos["est"][0] == 2 * COLUMN_WIDTH
+    assert pos["ctrl"][0] > pos["est"][0]  # one layer right of its furthest predecessor
+    assert len(set(pos.values())) == len(pos)  # no two nodes on one spot
