@@ -599,3 +599,27 @@ def test_graph_layout_layers_by_longest_path():
     assert pos["nav"][0] == 0.0 and pos["ekf"][0] == COLUMN_WIDTH and pos["est"][0] == 2 * COLUMN_WIDTH
     assert pos["ctrl"][0] > pos["est"][0]  # one layer right of its furthest predecessor
     assert len(set(pos.values())) == len(pos)  # no two nodes on one spot
+
+
+def test_ekf_compensates_a_late_usbl():
+    """A USBL fix arriving 1 s late at 0.5 m/s is 0.5 m behind: the EKF compares it with its state carried
+    back by 1 s and keeps the along-track error small (measured 0.03 m; taken as current, 0.47 m)."""
+    sets = ["world=flat_seabed", "simulation.duration=90", "environment.current_ned=[0,0,0]",
+            "sensors=[{type: usbl, rate: 1, latency: 1.0}, {type: dvl, rate: 5}, {type: heading, rate: 10},"
+            " {type: depth, rate: 10}]",
+            "control.modules=[{type: planner, rate: 1, path: {type: straight, length: 100}},"
+            " {type: ekf, rate: 10, sensors: [sensors/usbl, sensors/dvl, sensors/heading, sensors/depth]},"
+            " {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0}, {type: path_controller, rate: 10}]"]
+    with Simulation(load_scenario("lawnmower_ekf", sets)) as sim:
+        ekf = next(slot.module for slot in sim.control.slots if slot.module.type_name == "ekf")
+        orig, err = ekf.step, []
+
+        def step(t, ins):
+            out = orig(t, ins)
+            err.append((t, out["estimate"].p_ned[0] - sim.control.bus.value("nav/truth").p_ned[0]))
+            return out
+
+        ekf.step = step
+        sim.run()
+    e = np.array(err)
+    assert abs(np.mean(e[e[:, 0] > 30, 1])) < 0.1

@@ -106,10 +106,13 @@ def predict(x: np.ndarray, p: np.ndarray, dt: float, q_diag: np.ndarray) -> tupl
 
 @kernel
 def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, std: np.ndarray, model: int, is_angle: bool,
-           r: np.ndarray, r_bs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(x, P) corrected by measurement z of a model with noise std per component (Joseph form)."""
-    hj = measure_jacobian(model, x, r, r_bs, is_angle)
-    y = z - measure(model, x, r, r_bs)
+           r: np.ndarray, r_bs: np.ndarray, age: float) -> tuple[np.ndarray, np.ndarray]:
+    """(x, P) corrected by measurement z of a model with noise std per component (Joseph form). A
+    measurement taken ``age`` [s] ago is compared with the state carried back that far by the process
+    model (a first-order latency compensation: the correction itself applies to the present)."""
+    xm = process_step(x, -age) if age > 0.0 else x
+    hj = measure_jacobian(model, xm, r, r_bs, is_angle)
+    y = z - measure(model, xm, r, r_bs)
     if is_angle:
         y = wrap_all(y)
     rm = np.diag(std * std)

@@ -20,7 +20,8 @@ imu         angular_rate = R_bs^T omega
 ==========  ==========================================================
 
 The models and the predict/update steps are compiled kernels (:mod:`bulletrov.control.ekf_math`);
-angle innovations are wrapped. A measurement is used at the tick it arrives (its latency is not undone).
+angle innovations are wrapped. A measurement that arrives late (a sensor latency; samples carry the time
+they were taken) is compared with the state carried back to that time by the process model.
 """
 
 from __future__ import annotations
@@ -82,8 +83,9 @@ class Ekf(Module):
         if dt > 0.0:
             self.x, self.P = em.predict(self.x, self.P, dt, self.q_diag)
 
-    def update(self, kind: str, values: dict[str, np.ndarray], topic: str = "", valid: bool = True) -> None:
-        """Correct with the fields of one sensor sample (``kind`` is the sensor type)."""
+    def update(self, kind: str, values: dict[str, np.ndarray], topic: str = "", valid: bool = True,
+               age: float = 0.0) -> None:
+        """Correct with the fields of one sensor sample (``kind`` is the sensor type) taken ``age`` [s] ago."""
         r, r_bs = self.mounts.get(topic, (np.zeros(3), np.eye(3)))
         for field, (model, is_angle, _) in MODELS.get(kind, {}).items():
             if field not in values or not (valid or (kind, field) in WITHOUT_LOCK):
@@ -92,7 +94,7 @@ class Ekf(Module):
             if not np.all(np.isfinite(z)):
                 continue
             std = self._std[(kind, field)] * np.ones(len(z))
-            self.x, self.P = em.update(self.x, self.P, z, std, model, is_angle, r, r_bs)
+            self.x, self.P = em.update(self.x, self.P, z, std, model, is_angle, r, r_bs, age)
             if model == em.MOUNT_WATER_VELOCITY_SENSOR:
                 self.current_seen = True
 
@@ -107,6 +109,6 @@ class Ekf(Module):
             if self._used.get(port) == ts:
                 continue
             self._used[port] = ts
-            self.update(self.sensor_types.get(topic, ""), values, topic, valid)
+            self.update(self.sensor_types.get(topic, ""), values, topic, valid, max(0.0, t - ts))
         current = np.array([self.x[12], self.x[13], 0.0]) if self.current_seen else None
         return {"estimate": NavState(self.x[0:3].copy(), self.x[3:6].copy(), self.x[6:12].copy(), t, current)}

@@ -140,7 +140,8 @@ class Sensor:
         self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
         self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
         self.rows: list[list[float]] = []
-        #: the newest delivered measurement: (t, {output: value}, valid), for the control bus
+        #: the newest delivered measurement: (time it was taken, {output: value}, valid), for the control
+        #: bus; with a latency it arrives that much later
         self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None
 
     # -- configuration ------------------------------------------------------------------------------
@@ -215,7 +216,7 @@ class Sensor:
             return  # nothing old enough yet
         if any(d.drops(truth.t) for d in self._dropouts):
             return
-        self.last_delivered = (truth.t, measured, bool(validity.get("valid", True)))
+        self.last_delivered = (t_meas, measured, bool(validity.get("valid", True)))
         row = [truth.t]
         for o in self.outputs:
             row.extend(np.ravel(measured[o.name]).tolist())
