@@ -30,7 +30,9 @@ class HydroParams(NamedTuple):
     d_lin: np.ndarray  #: (6, 6) linear damping D_L
     d_quad: np.ndarray  #: (6, 6) quadratic damping D_q (acts on |nu_r| * nu_r)
     weight: float  #: W = m g [N]
-    buoyancy: float  #: B [N]
+    buoyancy: float  #: B [N], fully submerged
+    hull_bottom: float = 0.0  #: depth of the hull's lowest point below the CO [m] (body FRD z)
+    hull_height: float = 0.0  #: vertical extent of the hull [m]; 0: always fully submerged
 
 
 @kernel
@@ -188,21 +190,31 @@ def current_body(r_ned_frd: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def fluid_force(p: HydroParams, r_ned_frd: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
-    """Everything the water does except added-mass inertia: -(C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta))."""
+def submerged_fraction(p: HydroParams, depth: float) -> float:
+    """Share of the hull below the sea surface at CO depth ``depth`` [m] (level hull, by its vertical
+    extent): buoyancy scales with it, so a positively buoyant vehicle floats instead of flying off."""
+    if p.hull_height <= 0.0:
+        return 1.0
+    return min(1.0, max(0.0, (depth + p.hull_bottom) / p.hull_height))
+
+
+@kernel
+def fluid_force(p: HydroParams, r_ned_frd: np.ndarray, nu_r: np.ndarray, depth: float = 1e9) -> np.ndarray:
+    """Everything the water does except added-mass inertia: -(C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta)),
+    the buoyancy scaled by the submerged fraction at CO depth ``depth`` [m]."""
     return -(
         coriolis_added_mass_force(p.m_a, nu_r)
         + damping_force(p.d_lin, p.d_quad, nu_r)
-        + restoring_force(r_ned_frd, p.weight, p.buoyancy, p.r_g, p.r_b)
+        + restoring_force(r_ned_frd, p.weight, p.buoyancy * submerged_fraction(p, depth), p.r_g, p.r_b)
     )
 
 
 @kernel
 def body_acceleration(
-    p: HydroParams, r_ned_frd: np.ndarray, nu: np.ndarray, nu_r: np.ndarray, tau: np.ndarray
+    p: HydroParams, r_ned_frd: np.ndarray, nu: np.ndarray, nu_r: np.ndarray, tau: np.ndarray, depth: float = 1e9
 ) -> np.ndarray:
     """nu_dot of eq. 4.9: (M_RB + M_A)^-1 (tau - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r - g(eta))."""
-    rhs = tau - coriolis_rigid_body_force(p.mass, p.r_g, p.inertia_co, nu) + fluid_force(p, r_ned_frd, nu_r)
+    rhs = tau - coriolis_rigid_body_force(p.mass, p.r_g, p.inertia_co, nu) + fluid_force(p, r_ned_frd, nu_r, depth)
     return matvec(p.m_inv, rhs)
 
 
@@ -210,7 +222,7 @@ def body_acceleration(
 # unpack it into a HydroParams of views inside compiled code.
 _HYDRO_LAYOUT = (("mass", ()), ("r_g", (3,)), ("r_b", (3,)), ("inertia_co", (3, 3)), ("m_rb", (6, 6)),
                  ("m_a", (6, 6)), ("m_inv", (6, 6)), ("d_lin", (6, 6)), ("d_quad", (6, 6)), ("weight", ()),
-                 ("buoyancy", ()))
+                 ("buoyancy", ()), ("hull_bottom", ()), ("hull_height", ()))
 
 
 def pack_hydro(p: HydroParams) -> np.ndarray:
@@ -223,4 +235,4 @@ def unpack_hydro(buf: np.ndarray) -> HydroParams:
     """Flat array of :func:`pack_hydro` -> HydroParams of views (no copies)."""
     mats = buf[16:196].reshape((5, 6, 6))
     return HydroParams(buf[0], buf[1:4], buf[4:7], buf[7:16].reshape((3, 3)), mats[0], mats[1], mats[2],
-                       mats[3], mats[4], buf[196], buf[197])
+                       mats[3], mats[4], buf[196], buf[197], buf[198], buf[199])

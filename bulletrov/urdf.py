@@ -104,3 +104,16 @@ def collision_box_corners(path: str | Path) -> np.ndarray:
                 for sz in (-0.5, 0.5):
                     corners.append(xyz + r @ (size * np.array([sx, sy, sz])))
     return np.array(corners)
+
+
+def hull_extent(path: str | Path) -> tuple[float, float]:
+    """(depth of the lowest point below the CO [m], vertical extent [m]) of the root link's collision
+    boxes, body FRD with the vehicle level; (0, 0) when the URDF has none or cannot be read."""
+    try:
+        corners = collision_box_corners(path)
+    except (OSError, ET.ParseError, AssertionError):
+        return 0.0, 0.0
+    if len(corners) == 0:
+        return 0.0, 0.0
+    z_down = -corners[:, 2]  # FLU z is up
+    return float(z_down.max()), float(z_down.max() - z_down.min())

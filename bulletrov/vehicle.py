@@ -47,12 +47,15 @@ def build_vehicle_model(vehicle: VehicleConfig, env: EnvironmentConfig) -> Vehic
         buoyancy = float(vehicle.buoyancy)
     else:
         buoyancy = env.water_density * env.gravity * float(vehicle.volume or 0.0)
+    from bulletrov.urdf import hull_extent  # (urdf.py builds on VehicleModel)
+
+    bottom, height = hull_extent(vehicle.urdf)  # the free surface: buoyancy by the submerged share
     hydro = HydroParams(
         mass=mass, r_g=r_g, r_b=r_b, inertia_co=inertia_co, m_rb=m_rb, m_a=m_a,
         m_inv=np.linalg.inv(m_rb + m_a),
         d_lin=np.array(vehicle.linear_damping, dtype=float),
         d_quad=np.array(vehicle.quadratic_damping, dtype=float),
-        weight=float(weight), buoyancy=buoyancy,
+        weight=float(weight), buoyancy=buoyancy, hull_bottom=bottom, hull_height=height,
     )
     t = vehicle.thrusters
     allocation = np.array(t.allocation, dtype=float)

@@ -108,7 +108,8 @@ def test_added_mass_scaling_changes_rise_time_as_reference():
 def test_triple_added_mass_is_stable_600s():
     """M_A x 3 (A33 = 978 kg, about twice the rigid-body mass): case (iii) stays bounded and exact."""
     sections = dict(vehicle={"base": "minerva", "added_mass": [3 * a for a in MINERVA_MA]},
-                    inputs={"rpm": [0, 0, 0, 700, 1000]}, simulation={"duration": 600})
+                    inputs={"rpm": [0, 0, 0, 700, 1000]}, simulation={"duration": 600},
+                    initial={"position_ned": [0, 0, 20]})  # rising ~9 m in 600 s: stays below the surface
     a = run("bullet", **sections)
     b = run("reference", **sections)
     assert np.all(np.isfinite(a.data))
@@ -135,3 +136,13 @@ def test_reference_integrators_converge_to_the_same_motion():
     err_coarse = np.linalg.norm(coarse.data[-1, 0:3] - rk4.data[-1, 0:3])
     assert err_fine < 0.2 * err_coarse  # first-order convergence of Euler towards the RK4 answer
     assert err_coarse < 0.05
+
+
+@pytest.mark.parametrize("engine", ["bullet", "reference"])
+def test_a_positively_buoyant_vehicle_floats_at_the_surface(engine):
+    """Minerva (5 N positive) rises from 2 m and floats where the submerged share of its 0.8 m hull
+    (0.4 m below the CO) carries its weight: CO depth = 0.8 W / B - 0.4 m = 0.3991 m, at rest."""
+    r = run(engine, initial={"position_ned": [0, 0, 2]}, simulation={"duration": 400})
+    w, b = 460 * 9.81, 460 * 9.81 + 5.0
+    assert abs(r.data[-1, 2] - (0.8 * w / b - 0.4)) < 1e-4
+    assert np.all(r.data[:, 2] > 0.39) and abs(r.data[-1, 9]) < 1e-5

@@ -137,3 +137,14 @@ def test_sway_skid_of_a_turning_vehicle():
     assert math.isclose(v, -x, rel_tol=1e-9) and math.isclose(v, -0.1478, abs_tol=1e-4)
     assert sway_skid_rate(p, u, 0.0, 0.0) == 0.0  # going straight: no skid
     assert math.isclose(sway_skid_rate(p, u, 0.0, r), -753.0 * u * r / (460.0 + 302.0), rel_tol=1e-12)
+
+
+def test_buoyancy_scales_with_the_submerged_share_of_the_hull():
+    """A hull reaching 0.4 m below and 0.4 m above the CO: fully wet below 0.4 m CO depth, dry above -0.4 m."""
+    p = _params()._replace(hull_bottom=0.4, hull_height=0.8)
+    assert h.submerged_fraction(p, 5.0) == 1.0 and h.submerged_fraction(p, -1.0) == 0.0
+    assert math.isclose(h.submerged_fraction(p, 0.0), 0.5)
+    heave = [h.fluid_force(p, np.eye(3), np.zeros(6), d)[2] for d in (5.0, 0.0, -1.0)]
+    assert math.isclose(heave[0], -5.0) and math.isclose(heave[1], p.weight - p.buoyancy / 2)  # FRD: + is down
+    assert math.isclose(heave[2], p.weight)  # out of the water: its whole weight
+    assert h.submerged_fraction(_params(), -100.0) == 1.0  # hull_height 0: always submerged (old behaviour)

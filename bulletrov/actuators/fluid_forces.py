@@ -39,7 +39,7 @@ def applied_wrench(hbuf: np.ndarray, x_ned: np.ndarray, tau_ext: np.ndarray, cur
     r = quat_to_rotation(x_ned[3:7])
     nu = x_ned[7:13].copy()
     nu_r = nu - current_body(r, current_ned)
-    f_water = fluid_force(p, r, nu_r)
+    f_water = fluid_force(p, r, nu_r, x_ned[2])
     nu_dot = matvec(p.m_inv, tau_ext + tau_contact + f_water
                     - coriolis_rigid_body_force(p.mass, p.r_g, p.inertia_co, nu))
     return tau_ext + f_water - matvec(p.m_a, nu_dot)

@@ -34,7 +34,7 @@ def state_derivative(p: HydroParams, x: np.ndarray, tau: np.ndarray, current_ned
     dx = np.empty(13)
     dx[0:3] = matvec(r, nu[:3].copy())
     dx[3:7] = quat_kinematics(q, nu[3:])
-    dx[7:13] = body_acceleration(p, r, nu, nu_r, tau)
+    dx[7:13] = body_acceleration(p, r, nu, nu_r, tau, x[2])
     return dx
 
 
@@ -47,7 +47,7 @@ def reference_step(p: HydroParams, x: np.ndarray, tau: np.ndarray, current_ned: 
         r = quat_to_rotation(q)
         nu = x[7:13].copy()
         nu_r = nu - current_body(r, current_ned)
-        nu_new = nu + dt * body_acceleration(p, r, nu, nu_r, tau)
+        nu_new = nu + dt * body_acceleration(p, r, nu, nu_r, tau, x[2])
         out = np.empty(13)
         out[0:3] = x[0:3] + dt * matvec(r, nu_new[:3].copy())
         out[3:7] = quat_normalize(q + dt * quat_kinematics(q, nu_new[3:]))
