@@ -307,7 +307,8 @@ class Simulation:
         if self.control is None:
             return {}
         log = np.array(self.control.log, dtype=float).reshape(-1, 6)
-        return {"control_log": log, "path": self.control.path, "switches": list(self.control.switch_log)}
+        return {"control_log": log, "path": self.control.path, "switches": list(self.control.switch_log),
+                "nav_log": np.array(self.control.nav_log, dtype=float).reshape(-1, 4)}
 
     def _contacts(self) -> list[tuple[float, str, float, float, float, float]]:
         raw = getattr(self.engine, "contacts", [])

@@ -124,3 +124,14 @@ def test_live_view_redraws_while_running(tmp_path):
                                                                  abs_tol=0.2)
     live.close()
     assert not list(tmp_path.glob("*.tmp.png"))
+
+
+def test_navigation_error_of_an_estimate():
+    from bulletrov.recording.metrics import navigation_error
+
+    t = np.arange(0.0, 10.0, 0.1)
+    track = np.column_stack([t, np.zeros_like(t), np.full_like(t, 5.0)])
+    nav = np.column_stack([t[::10], t[::10] + 0.3, np.full(10, 0.4), np.full(10, 5.2)])  # 0.5 m off, 0.2 m deep
+    f = navigation_error(t, track, nav)
+    assert math.isclose(f["rms_navigation_error_horizontal"], 0.5) and math.isclose(f["max_navigation_error_horizontal"], 0.5)
+    assert math.isclose(f["rms_navigation_error_depth"], 0.2)

@@ -189,6 +189,9 @@ class ControlSystem:
         self.log: list[tuple[float, ...]] = []  #: per tick: t, psi_d, depth_d, speed_d, index, cross-track
         self.path: np.ndarray | None = None
         self.switch_log: list[tuple[float, str]] = []
+        #: per tick: t and the position (NED) the module driving the thrusters navigates by, when that is
+        #: not the truth (an estimate): for plots and the navigation error in summary.json
+        self.nav_log: list[tuple[float, float, float, float]] = []
 
     def due(self, k: int) -> bool:
         return any(k % s.period == 0 for s in self.slots)
@@ -273,7 +276,17 @@ class ControlSystem:
                                     return v.waypoints if hasattr(v, "waypoints") else v.path
         return None
 
+    def _log_navigation(self, t: float) -> None:
+        for slot in self.slots:
+            if self.thruster_topic in slot.outputs.values() and "nav" in slot.inputs:
+                topic = slot.inputs["nav"]
+                nav = self.bus.value(topic)
+                if topic != "nav/truth" and isinstance(nav, NavState):
+                    self.nav_log.append((t, float(nav.p_ned[0]), float(nav.p_ned[1]), float(nav.p_ned[2])))
+                return
+
     def _log(self, t: float) -> None:
+        self._log_navigation(t)
         g = self.active_guidance()
         if g is None:
             self.log.append((t, math.nan, math.nan, math.nan, math.nan, math.nan))

@@ -75,4 +75,18 @@ def control_summary(result: Any) -> dict[str, Any] | None:
     if path is not None and result.data.shape[0] > 1:
         out.update(path_following(result.times, result.data[:, 0:3], result.euler()[:, 2], np.asarray(path),
                                   np.asarray(log)))
+    nav = result.extra.get("nav_log")
+    if nav is not None and len(nav) and result.data.shape[0] > 1:
+        out.update(navigation_error(result.times, result.data[:, 0:3], np.asarray(nav)))
     return out
+
+
+def navigation_error(times: np.ndarray, track_ned: np.ndarray, nav_log: np.ndarray) -> dict[str, float]:
+    """RMS / largest horizontal and RMS vertical error [m] of the position the loop navigated by
+    (``nav_log`` rows t, north, east, down) against the true track."""
+    truth = np.column_stack([np.interp(nav_log[:, 0], times, track_ned[:, i]) for i in range(3)])
+    err = nav_log[:, 1:4] - truth
+    horizontal = np.hypot(err[:, 0], err[:, 1])
+    return {"rms_navigation_error_horizontal": float(np.sqrt(np.mean(horizontal**2))),
+            "max_navigation_error_horizontal": float(horizontal.max()),
+            "rms_navigation_error_depth": float(np.sqrt(np.mean(err[:, 2] ** 2)))}

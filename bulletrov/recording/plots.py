@@ -89,6 +89,9 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
         ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k--", lw=1, label="path")
         ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k.", ms=3)
     ax.plot(d[:, 1], d[:, 0], label="vehicle")
+    nav = result.extra.get("nav_log")
+    if nav is not None and len(nav):
+        ax.plot(nav[:, 2], nav[:, 1], ":", lw=1.2, label="navigation estimate")
     ax.set(xlabel="east [m]", ylabel="north [m]", title="trajectory over the path")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=7)
