@@ -185,6 +185,20 @@ def test_allocation_keeps_the_yaw_moment_when_saturating():
                        rtol=1e-6, atol=1e-6)
 
 
+def test_small_thruster_shares_are_switched_off_and_reallocated():
+    """Cruising with a 1 N m yaw command: thruster 1's share (~0.5 N) would need ~+-260 RPM under the
+    surge-inflow K_T model; it is switched off and thrusters 4/5 give surge and moment alone (least
+    squares with the yaw moment weighted first: their 10 deg toe-in leaves 0.5 N of sway)."""
+    tau = np.array([87.5, 0, 0, 0, 0, 1.0])
+    nu = np.array([0.5, 0, 0, 0, 0, 0])
+    pure = ThrustAllocator(MODEL.thrusters, MODEL.water_density, min_thrust=0.0).thrusts(tau, nu)
+    assert 0.0 < abs(pure[0]) < 1.0  # the pseudo-inverse share
+    f = ThrustAllocator(MODEL.thrusters, MODEL.water_density).thrusts(tau, nu)
+    assert f[0] == 0.0 and f[1] == 0.0 and f[2] == 0.0
+    got = MODEL.thrusters.allocation @ f
+    assert np.allclose(got[[0, 5]], tau[[0, 5]], rtol=0.01) and abs(got[1]) < 0.6
+
+
 def test_path_shapes_start_at_the_vehicle():
     start = np.array([3.0, 4.0, 6.0])
     for wp in (paths.straight(start, 0.5, 30, 2), paths.sine(start, 0.5, 60, 5, 30, 2),

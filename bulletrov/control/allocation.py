@@ -4,6 +4,7 @@
 2. Saturation that keeps the yaw moment for any layout: the yaw part f_N = T^+ [0 0 0 0 0 N] is kept
    (scaled down only if it alone exceeds a thruster's range) and the rest f_r = T^+ [X Y Z K M 0] is
    scaled by the largest alpha in [0, 1] that keeps f_N + alpha f_r inside every thruster's range.
+   Thrusters with a share below ``min_thrust`` are switched off and the wrench solved again without them.
 3. RPM per thruster that gives that thrust at the current advance velocity (inverting K_T(J)).
 """
 
@@ -14,13 +15,26 @@ import numpy as np
 from bulletrov.thrusters import ThrusterParams, advance_velocities, rpm_for_thrust, thrust_from_rps
 
 
-class ThrustAllocator:
-    """Desired body wrench (FRD at the CO) -> RPM per thruster for one vehicle."""
+#: row weights X Y Z K M N of the re-allocation without the switched-off thrusters: the fewer thrusters
+#: may not give the whole wrench, and the yaw moment (what steers) goes first
+REDUCED_WEIGHTS = (1.0, 1.0, 1.0, 1.0, 1.0, 10.0)
 
-    def __init__(self, thrusters: ThrusterParams, water_density: float) -> None:
+
+class ThrustAllocator:
+    """Desired body wrench (FRD at the CO) -> RPM per thruster for one vehicle.
+
+    A thruster whose share is below ``min_thrust`` [N] is switched off and the wrench re-allocated
+    to the others: with the surge-inflow K_T model a thruster can only give a small thrust by jumping
+    to the speed where K_T(J) crosses zero (about +-260 RPM for Minerva at 0.5 m/s), so small shares
+    made the lateral thruster chatter between +-260 RPM on noise.
+    """
+
+    def __init__(self, thrusters: ThrusterParams, water_density: float, min_thrust: float = 1.0) -> None:
         self.tp = thrusters
         self.rho = float(water_density)
         self.pinv = np.linalg.pinv(thrusters.allocation)
+        self.min_thrust = float(min_thrust)
+        self._pinv_of: dict[tuple[bool, ...], np.ndarray] = {}
 
     def thrust_limits(self, nu_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(most negative, most positive) thrust [N] per thruster at max RPM and this velocity."""
@@ -34,13 +48,17 @@ class ThrustAllocator:
         """Thrust per thruster [N] for a desired wrench, saturated keeping the yaw moment."""
         tau = np.asarray(tau, dtype=float)
         lo, hi = self.thrust_limits(nu_r)
-        yaw = np.zeros(6)
-        yaw[5] = tau[5]
-        f_n = self.pinv @ yaw
-        f_r = self.pinv @ (tau - yaw)
-        scale_n = _fit(np.zeros_like(f_n), f_n, lo, hi)
-        f_n = scale_n * f_n
-        return f_n + _fit(f_n, f_r, lo, hi) * f_r
+        f = _saturated(self.pinv, tau, lo, hi)
+        small = np.abs(f) < self.min_thrust
+        if small.any() and not small.all():
+            keep = ~small
+            key = tuple(bool(k) for k in keep)
+            if key not in self._pinv_of:  # least squares with the yaw moment weighted first
+                w = np.diag(REDUCED_WEIGHTS)
+                self._pinv_of[key] = np.linalg.pinv(w @ self.tp.allocation[:, keep]) @ w
+            f = np.zeros_like(f)
+            f[keep] = _saturated(self._pinv_of[key], tau, lo[keep], hi[keep])
+        return f
 
     def rpm(self, tau: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
         """RPM per thruster for a desired wrench at the water-relative body velocity nu_r."""
@@ -52,6 +70,17 @@ class ThrustAllocator:
                                     self.tp.kt_reverse, float(self.tp.loss_forward[i]),
                                     float(self.tp.loss_reverse[i]), self.rho)
         return np.clip(out, -self.tp.max_rpm, self.tp.max_rpm)
+
+
+def _saturated(pinv: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Least-squares thrusts pinv tau within [lo, hi], the yaw part kept (scaled only if it alone does
+    not fit), the rest scaled to fit."""
+    yaw = np.zeros(6)
+    yaw[5] = tau[5]
+    f_n = pinv @ yaw
+    f_r = pinv @ (tau - yaw)
+    f_n = _fit(np.zeros_like(f_n), f_n, lo, hi) * f_n
+    return f_n + _fit(f_n, f_r, lo, hi) * f_r
 
 
 def _fit(base: np.ndarray, extra: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:

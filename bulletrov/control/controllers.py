@@ -38,7 +38,9 @@ class _RpmController(Module):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         vehicle = context.vehicle
-        self.allocator = ThrustAllocator(vehicle.thrusters, vehicle.water_density) if vehicle is not None else None
+        min_thrust = getattr(self.settings, "min_thrust", 1.0)
+        self.allocator = ThrustAllocator(vehicle.thrusters, vehicle.water_density, min_thrust) \
+            if vehicle is not None else None
         self._last_t: float | None = None
 
     def _dt(self, t: float) -> float:

@@ -99,6 +99,8 @@ class DpSetpoint(Strict):
 class DpParams(Strict):
     gains: DpGains = Field(default_factory=DpGains)
     setpoint: DpSetpoint = Field(default_factory=DpSetpoint)
+    min_thrust: NonNegative = 1.0  #: [N] smaller thruster shares are switched off and re-allocated
+
 
 
 class HeadingGains(Strict):
@@ -130,6 +132,7 @@ class PathGains(Strict):
 class PathControllerParams(Strict):
     gains: PathGains = Field(default_factory=PathGains)
     speed: NonNegative | None = None  #: cap on the guidance's speed [m/s]
+    min_thrust: NonNegative = 1.0  #: [N] smaller thruster shares are switched off and re-allocated
 
 
 class ProcessNoise(Strict):
