@@ -197,6 +197,13 @@ def test_small_thruster_shares_are_switched_off_and_reallocated():
     assert f[0] == 0.0 and f[1] == 0.0 and f[2] == 0.0
     got = MODEL.thrusters.allocation @ f
     assert np.allclose(got[[0, 5]], tau[[0, 5]], rtol=0.01) and abs(got[1]) < 0.6
+    # hysteresis: off below 1 N, back on only above 2 N (a share of ~0.48 N per N m here)
+    alloc = ThrustAllocator(MODEL.thrusters, MODEL.water_density)
+    share = {n: alloc.thrusts(np.array([87.5, 0, 0, 0, 0, n]), nu)[0] for n in (3.1,)}
+    assert share[3.1] > 1.0  # 1.5 N: on
+    assert alloc.thrusts(tau, nu)[0] == 0.0  # 0.5 N: off
+    assert alloc.thrusts(np.array([87.5, 0, 0, 0, 0, 3.1]), nu)[0] == 0.0  # 1.5 N: stays off
+    assert alloc.thrusts(np.array([87.5, 0, 0, 0, 0, 5.2]), nu)[0] > 2.0  # 2.5 N: on again
 
 
 def test_path_shapes_start_at_the_vehicle():
@@ -589,7 +596,7 @@ def test_a_topic_nobody_publishes_is_a_configuration_error(tmp_path, capsys, edi
 def test_ekf_estimates_the_current_from_the_dvl_water_track():
     """lawnmower_ekf: 0.05 m/s to the east; bottom and water track together give the current (to 5 mm/s
     after 30 s), the estimate carries it, and LOS B on it follows the path better than on the truth's
-    filtered sway (measured 0.101 against 0.161 m RMS)."""
+    filtered sway (measured 0.103 against 0.163 m RMS)."""
     with Simulation(load_scenario("lawnmower_ekf", ["simulation.duration=150"])) as sim:
         ekf = next(slot.module for slot in sim.control.slots if slot.module.type_name == "ekf")
         orig, seen = ekf.step, []

@@ -4,7 +4,8 @@
 2. Saturation that keeps the yaw moment for any layout: the yaw part f_N = T^+ [0 0 0 0 0 N] is kept
    (scaled down only if it alone exceeds a thruster's range) and the rest f_r = T^+ [X Y Z K M 0] is
    scaled by the largest alpha in [0, 1] that keeps f_N + alpha f_r inside every thruster's range.
-   Thrusters with a share below ``min_thrust`` are switched off and the wrench solved again without them.
+   Thrusters with a share below ``min_thrust`` are switched off (back on above twice that) and the
+   wrench solved again without them.
 3. RPM per thruster that gives that thrust at the current advance velocity (inverting K_T(J)).
 """
 
@@ -23,8 +24,8 @@ REDUCED_WEIGHTS = (1.0, 1.0, 1.0, 1.0, 1.0, 10.0)
 class ThrustAllocator:
     """Desired body wrench (FRD at the CO) -> RPM per thruster for one vehicle.
 
-    A thruster whose share is below ``min_thrust`` [N] is switched off and the wrench re-allocated
-    to the others: with the surge-inflow K_T model a thruster can only give a small thrust by jumping
+    A thruster whose share is below ``min_thrust`` [N] is switched off (and back on above twice that)
+    and the wrench re-allocated to the others: with the surge-inflow K_T model a thruster can only give a small thrust by jumping
     to the speed where K_T(J) crosses zero (about +-260 RPM for Minerva at 0.5 m/s), so small shares
     made the lateral thruster chatter between +-260 RPM on noise.
     """
@@ -35,6 +36,7 @@ class ThrustAllocator:
         self.pinv = np.linalg.pinv(thrusters.allocation)
         self.min_thrust = float(min_thrust)
         self._pinv_of: dict[tuple[bool, ...], np.ndarray] = {}
+        self._off = np.zeros(thrusters.allocation.shape[1], dtype=bool)  #: switched off at the last call
 
     def thrust_limits(self, nu_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(most negative, most positive) thrust [N] per thruster at max RPM and this velocity."""
@@ -49,7 +51,9 @@ class ThrustAllocator:
         tau = np.asarray(tau, dtype=float)
         lo, hi = self.thrust_limits(nu_r)
         f = _saturated(self.pinv, tau, lo, hi)
-        small = np.abs(f) < self.min_thrust
+        # hysteresis: a thruster that is off comes back above twice the threshold
+        small = np.abs(f) < np.where(self._off, 2.0 * self.min_thrust, self.min_thrust)
+        self._off = small
         if small.any() and not small.all():
             keep = ~small
             key = tuple(bool(k) for k in keep)
