@@ -54,3 +54,22 @@ def test_a_failing_run_is_reported_and_the_others_finish(tmp_path, capsys):
                  "--no-progress"]) == 1
     rows = list(csv.DictReader(open(out / "batch.csv")))
     assert [r["status"] for r in rows] == ["ok", "error"] and "boom" in rows[1]["error"]
+
+
+def test_list_entries_by_index_in_set_and_vary(tmp_path, capsys):
+    """``control.modules.3.lookahead``: one module's parameter, in --set and in a batch sweep."""
+    out = tmp_path / "b"
+    assert main(["batch", "straight_current_los_b", "--set", "simulation.duration=40",
+                 "--vary", "control.modules.3.lookahead=[2.0, 8.0]", "--out", str(out), "--no-progress",
+                 "--keep-runs"]) == 0
+    rows = list(csv.DictReader(open(out / "batch.csv")))
+    assert [r["control.modules.3.lookahead"] for r in rows] == ["2.0", "8.0"]
+    for i, la in enumerate((2.0, 8.0)):
+        resolved = yaml.safe_load((out / f"run_00{i}" / "scenario.resolved.yaml").read_text())
+        assert resolved["control"]["modules"][3]["lookahead"] == la
+    for bad, words in (("control.modules.9.lookahead=3", "out of range"), ("control.modules.x.rate=3", "no such"),
+                       ("initial.position_ned.1=2.5", None)):
+        code = main(["run", "straight_current_los_b", "--out", str(tmp_path / "o"), "--no-progress", "--no-plots",
+                     "--set", "simulation.duration=1", "--set", bad])
+        err = capsys.readouterr().err
+        assert (code == 2 and words in err) if words else code == 0, (bad, err)
