@@ -266,7 +266,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else Path("runs") / f"{_out_dir(args, scenario).name}_batch"
     rows = run_batch(args.scenario, args.overrides, varies, seeds, out, jobs=args.jobs, keep_runs=args.keep_runs,
                      progress=not args.no_progress)
-    shown = [f for f in FIGURES[:3] + ("closest_to_last_waypoint",) if any(r.get(f) is not None for r in rows)]
+    shown = [f for f in FIGURES[:3] + ("closest_to_last_waypoint",) if any(r.get(f) is not None for r in rows)] \
+        or [f for f in ("final_north", "final_east", "final_down") if any(r.get(f) is not None for r in rows)]
     keys = [k for k, _ in varies] + (["seed"] if seeds != [None] else [])
     print("  ".join(["run", *keys, "status", *shown]))
     for r in rows:
