@@ -180,7 +180,7 @@ class Simulation:
     def _control_tick(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
         x = self.engine.sample(rpm, wrench)[0:13].copy()
         msgs = {f"sensors/{s.name}": s.last_delivered for s in self.sensors if s.last_delivered is not None}
-        return self.control.tick(k, k * self.dt, x, msgs)
+        return self.control.tick(k, k * self.dt, x, msgs, self.engine.current_ned)
 
     def _start_recorder(self) -> None:
         """Record the bus to ``output_dir/topics.mcap`` when ``output.topics`` asks for it."""

@@ -37,7 +37,8 @@ def test_a_control_run_records_every_topic(tmp_path):
                  "--set", "sensors=[{type: depth, rate: 4}]"]) == 0
     got = read_topics(out / "topics.mcap")
     assert {"nav/truth", "path", "waypoints", "guidance/los_a", "guidance/los_b", "rpm/path", "tau/path", "rpm/dp",
-            "sensors/depth"} <= set(got)
+            "sensors/depth", "env/current"} <= set(got)
+    assert got["env/current"][-1][1]["value"] == [0.05, 0.0, 0.0]  # the scenario's true current
     assert len(got["guidance/los_b"]) == 300  # 10 Hz for 30 s
     assert 119 <= len(got["sensors/depth"]) <= 121  # each 4 Hz sample once
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1, max_rows=2000)

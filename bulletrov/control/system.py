@@ -148,8 +148,8 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                 raise ConfigError(f"{slot.module.name} and {published[topic]} both publish on {topic!r}: give one "
                                   f"of them outputs: {{{port}: another/topic}}", label, f"control.modules.{i}.outputs")
             published[topic] = slot.module.name
-    # every topic read must be published by a module, the simulation (nav/truth) or a sensor
-    available = {*published, "nav/truth", *context.extras.get("sensor_types", {})}
+    # every topic read must be published by a module, the simulation (nav/truth, env/current) or a sensor
+    available = {*published, "nav/truth", "env/current", *context.extras.get("sensor_types", {})}
 
     def unpublished(topic: str, key: str, what: str) -> ConfigError:
         near = ", ".join(sorted(available))
@@ -215,10 +215,14 @@ class ControlSystem:
         slot.inputs[port] = topic
         self.switch_log.append((t, f"{module}.{port} <- {topic}"))
 
-    def tick(self, k: int, t: float, x_ned: np.ndarray, sensor_msgs: dict[str, Any]) -> np.ndarray | None:
-        """One control tick; returns the RPM on the thruster topic (None while it has none)."""
+    def tick(self, k: int, t: float, x_ned: np.ndarray, sensor_msgs: dict[str, Any],
+             current_ned: np.ndarray | None = None) -> np.ndarray | None:
+        """One control tick; returns the RPM on the thruster topic (None while it has none). The true
+        current, when given, is published on ``env/current`` (for plots and reference controllers)."""
         bus = self.bus
         bus.publish("nav/truth", NavState.from_state(x_ned, t), t, "simulation")
+        if current_ned is not None:
+            bus.publish("env/current", np.array(current_ned, dtype=float), t, "simulation")
         for topic, msg in sensor_msgs.items():
             bus.publish(topic, msg, t, "sensors")
         while self.switches and self.switches[0].t <= t + 1e-9:
