@@ -596,7 +596,7 @@ def test_a_topic_nobody_publishes_is_a_configuration_error(tmp_path, capsys, edi
 def test_ekf_estimates_the_current_from_the_dvl_water_track():
     """lawnmower_ekf: 0.05 m/s to the east; bottom and water track together give the current (to 5 mm/s
     after 30 s), the estimate carries it, and LOS B on it follows the path better than on the truth's
-    filtered sway (measured 0.103 against 0.163 m RMS)."""
+    filtered sway (measured 0.107 against 0.164 m RMS)."""
     with Simulation(load_scenario("lawnmower_ekf", ["simulation.duration=150"])) as sim:
         ekf = next(slot.module for slot in sim.control.slots if slot.module.type_name == "ekf")
         orig, seen = ekf.step, []

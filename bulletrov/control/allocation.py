@@ -50,18 +50,19 @@ class ThrustAllocator:
         """Thrust per thruster [N] for a desired wrench, saturated keeping the yaw moment."""
         tau = np.asarray(tau, dtype=float)
         lo, hi = self.thrust_limits(nu_r)
-        f = _saturated(self.pinv, tau, lo, hi)
-        # hysteresis: a thruster that is off comes back above twice the threshold
-        small = np.abs(f) < np.where(self._off, 2.0 * self.min_thrust, self.min_thrust)
+        # shares of the plain least-squares solution; hysteresis: a thruster that is off comes back
+        # above twice the threshold
+        small = np.abs(self.pinv @ tau) < np.where(self._off, 2.0 * self.min_thrust, self.min_thrust)
         self._off = small
-        if small.any() and not small.all():
-            keep = ~small
-            key = tuple(bool(k) for k in keep)
-            if key not in self._pinv_of:  # least squares with the yaw moment weighted first
-                w = np.diag(REDUCED_WEIGHTS)
-                self._pinv_of[key] = np.linalg.pinv(w @ self.tp.allocation[:, keep]) @ w
-            f = np.zeros_like(f)
-            f[keep] = _saturated(self._pinv_of[key], tau, lo[keep], hi[keep])
+        if not small.any() or small.all():
+            return _saturated(self.pinv, tau, lo, hi)
+        keep = ~small
+        key = tuple(bool(k) for k in keep)
+        if key not in self._pinv_of:  # least squares with the yaw moment weighted first
+            w = np.diag(REDUCED_WEIGHTS)
+            self._pinv_of[key] = np.linalg.pinv(w @ self.tp.allocation[:, keep]) @ w
+        f = np.zeros(len(keep))
+        f[keep] = _saturated(self._pinv_of[key], tau, lo[keep], hi[keep])
         return f
 
     def rpm(self, tau: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
