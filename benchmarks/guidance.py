@@ -15,10 +15,7 @@ SCENARIOS = {
     "lawn mower 40 m x 10 m": ("lawnmower_current_los_a", "lawnmower_current_los_b", [], []),
     "straight line 120 m": ("straight_current_los_a", "straight_current_los_b", [], []),
     "sine 80 m, 200 waypoints": ("thesis_scenario_2", "thesis_scenario_1", [], []),
-    "spiral r = 10 m, 2 turns": ("spiral", "spiral", ["control.modules=" + (
-        "[{type: planner, rate: 1, path: {type: spiral, radius: 10, turns: 2, depth_change: 5, spacing: 2}},"
-        " {type: waypoint_publisher, rate: 10}, {type: los_a, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5},"
-        " {type: path_controller, rate: 10, inputs: {guidance: guidance/los_a}}]")], []),
+    "spiral r = 10 m, 2 turns": ("spiral", "spiral", ["control.modules.4.inputs={guidance: guidance/los_a}"], []),
 }
 #: currents [north, east, down] m/s per shape (the lawn mower's legs run north-south, the line east)
 CURRENTS = {

@@ -10,7 +10,6 @@ planner) and the final pose; ``DIR/batch.json`` adds median, min and max per fig
 from __future__ import annotations
 
 import concurrent.futures
-import csv
 import itertools
 import json
 import math
@@ -23,6 +22,7 @@ import yaml
 
 from bulletrov.config import load_scenario
 from bulletrov.errors import ConfigError
+from bulletrov.recording.outputs import write_table
 
 #: figures of a run's control summary copied into the table
 FIGURES = ("rms_distance_to_path", "max_distance_to_path", "mean_abs_cross_track", "rms_depth_error",
@@ -132,7 +132,7 @@ def run_batch(scenario: str, overrides: list[str], varies: list[tuple[str, list[
     if bar is not None:
         bar.close()
     done = [r for r in rows if r is not None]
-    _write_table(out / "batch.csv", done)
+    write_table(out / "batch.csv", done, digits=6)
     (out / "batch.json").write_text(json.dumps({"scenario": scenario, "overrides": overrides,
                                                 "vary": {k: v for k, v in varies}, "runs": len(done),
                                                 "failed": sum(r["status"] != "ok" for r in done),
@@ -148,13 +148,3 @@ def statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
         if vals:
             out[key] = {"median": float(np.median(vals)), "min": float(min(vals)), "max": float(max(vals))}
     return out
-
-
-def _write_table(path: Path, rows: list[dict[str, Any]]) -> None:
-    columns = list(dict.fromkeys(k for r in rows for k in r))
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns)
-        w.writeheader()
-        for r in rows:
-            w.writerow({c: "" if r.get(c) is None else (f"{r[c]:.6g}" if isinstance(r[c], float) else r[c])
-                        for c in columns})

@@ -25,17 +25,10 @@ from bulletrov.urdf import urdf_text
 DT = 0.01
 
 
-#: whole-loop runs of the lawn-mower scenario, 100 s simulated: label -> --set overrides
+#: whole-loop runs, 100 s simulated each: label -> shipped scenario
 CONTROL_RUNS = {
-    "lawn mower, 6 control modules at 10 Hz": [],
-    "+ EKF on USBL, DVL, depth, heading, IMU (loop on the estimate)": [
-        "world=flat_seabed",
-        "sensors=[{type: usbl, rate: 1}, {type: dvl, rate: 5}, {type: depth, rate: 10}, {type: heading, rate: 10},"
-        " {type: imu, rate: 50}]",
-        "control.modules=[{type: planner, rate: 1, path: {type: lawn_mower, length: 40, width: 10, legs: 4}},"
-        " {type: ekf, rate: 10, sensors: [sensors/usbl, sensors/dvl, sensors/depth, sensors/heading, sensors/imu]},"
-        " {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0, inputs: {nav: nav/estimate}},"
-        " {type: path_controller, rate: 10, inputs: {nav: nav/estimate}}]"],
+    "lawn mower, 6 control modules at 10 Hz": "lawnmower_current_los_b",
+    "+ EKF on USBL, DVL, depth, heading, IMU (loop on the estimate)": "lawnmower_ekf",
 }
 
 
@@ -117,10 +110,10 @@ def run_benchmark(steps: int = 20000, repeats: int = 5, long_run: bool = False) 
     w_us = statistics.median(world_times) * 1e6
     print(f"Bullet engine over flat_seabed (contact checks): {w_us:.2f} us/step ({DT / (w_us * 1e-6):.0f}x real time)")
     out["bullet_seabed_us"] = w_us
-    for label, sets in CONTROL_RUNS.items():
+    for label, name in CONTROL_RUNS.items():
         walls = []
         for _ in range(repeats):
-            with Simulation(load_scenario("lawnmower_current_los_b", ["simulation.duration=100", *sets])) as sim:
+            with Simulation(load_scenario(name, ["simulation.duration=100"])) as sim:
                 walls.append(sim.run().wall_time)
         wall = statistics.median(walls)
         print(f"{label}: {wall / 1e4 * 1e6:.2f} us/step ({100.0 / wall:.0f}x real time)")

@@ -16,7 +16,7 @@ import numpy as np
 
 from bulletrov.config import Scenario, load_scenario
 from bulletrov.errors import ConfigError
-from bulletrov.recording.outputs import write_run
+from bulletrov.recording.outputs import write_run, write_table
 
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -245,14 +245,9 @@ def cmd_topics(args: argparse.Namespace) -> int:
         return EXIT_OK
     if args.csv not in topics:
         raise ConfigError(f"no topic {args.csv!r} (has: {', '.join(sorted(topics))})", str(path), "--csv")
-    rows = [flatten(m) for _, m in topics[args.csv]]
-    columns = list(dict.fromkeys(k for r in rows for k in r))
+    rows = [{"t": t, **flatten(m)} for t, m in topics[args.csv]]
     out = args.out or path.with_name(args.csv.replace("/", "_") + ".csv")
-    with open(out, "w") as f:
-        f.write(",".join(["t", *columns]) + "\n")
-        for (t, _), r in zip(topics[args.csv], rows):
-            f.write(",".join([f"{t:.9g}", *("" if r.get(c) is None else f"{r[c]:.10g}" if isinstance(r[c], float)
-                                            else str(r[c]) for c in columns)]) + "\n")
+    write_table(out, rows)
     print(f"{args.csv}: {len(rows)} messages -> {out}")
     return EXIT_OK
 

@@ -252,3 +252,9 @@ def wrap_angle(a: float) -> float:
     if w <= 0.0:
         w += 2.0 * math.pi
     return w - math.pi
+
+
+@kernel
+def wrap_angles(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped to [-pi, pi] (element-wise)."""
+    return np.arctan2(np.sin(a), np.cos(a))

@@ -115,12 +115,12 @@ def motor_lag(time_constant: np.ndarray, dt: float) -> np.ndarray:
 
 
 @kernel
-def motor_rpm(rpm_command: np.ndarray, motor: np.ndarray, params: np.ndarray, update: bool) -> np.ndarray:
-    """Shaft speeds [RPM] over the coming step: motor + a (saturated command - motor), the exact
-    discretisation of a first-order lag; ``params`` = [a (N), max_rpm (N)] (:func:`motor_params`). With
-    ``update`` the motor state (N,) moves there."""
+def motor_rpm(rpm_command: np.ndarray, motor: np.ndarray, params: np.ndarray, update: bool,
+              out: np.ndarray) -> np.ndarray:
+    """Shaft speeds [RPM] over the coming step, written into ``out`` (N,): motor + a (saturated
+    command - motor), the exact discretisation of a first-order lag; ``params`` = [a (N), max_rpm (N)]
+    (:func:`motor_params`). With ``update`` the motor state (N,) moves there."""
     n = motor.shape[0]
-    out = np.empty(n)
     for i in range(n):
         target = min(params[n + i], max(-params[n + i], rpm_command[i]))
         out[i] = motor[i] + params[i] * (target - motor[i])

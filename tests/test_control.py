@@ -330,15 +330,7 @@ def test_ekf_with_mounted_navigation_sensors_closes_the_path_loop():
     """USBL (1 Hz), DVL, depth cell, heading reference and IMU at Minerva's mounts, the path controller
     on the estimate: the 0.2 m lever arm of the depth cell (and the USBL's 0.4 m) do not bias the
     estimate, and roll, pitch and heading come out within a fraction of a degree."""
-    sensors = ["usbl", "dvl", "depth", "heading", "imu"]
-    s = load_scenario("lawnmower_current_los_b", [
-        "world=flat_seabed", "simulation.duration=150",
-        "sensors=[{type: usbl, rate: 1}, {type: dvl, rate: 5}, {type: depth, rate: 10}, {type: heading, rate: 10},"
-        " {type: imu, rate: 50}]",
-        "control.modules=[{type: planner, rate: 1, path: {type: lawn_mower, length: 40, width: 10, legs: 4}},"
-        f" {{type: ekf, rate: 10, sensors: [{', '.join('sensors/' + n for n in sensors)}]}},"
-        " {type: los_b, rate: 10, lookahead: 5.0, kd: 1.0, speed: 0.5, inputs: {nav: nav/estimate}},"
-        " {type: path_controller, rate: 10, inputs: {nav: nav/estimate}}]"])
+    s = load_scenario("lawnmower_ekf", ["simulation.duration=150"])
     rows = []
     with Simulation(s) as sim:
         ekf = next(slot.module for slot in sim.control.slots if slot.module.type_name == "ekf")

@@ -95,7 +95,7 @@ def test_motor_lag_is_a_first_order_step_response():
 
     assert np.array_equal(motor_lag(np.array([0.0, 0.5]), 0.01), [1.0, 1.0 - math.exp(-0.02)])
     motor = np.zeros(2)
-    out = motor_rpm(np.array([2000.0, -100.0]), motor, np.array([1.0, 0.5, 1500.0, 1500.0]), False)
+    out = motor_rpm(np.array([2000.0, -100.0]), motor, np.array([1.0, 0.5, 1500.0, 1500.0]), False, np.zeros(2))
     assert np.array_equal(out, [1500.0, -50.0]) and not motor.any()  # saturated; sampling leaves the state
     for engine in ("bullet", "reference"):
         sc = load_scenario_dict({"vehicle": {"base": "minerva", "thrusters": {"time_constant": 0.5}},

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from bulletrov._jit import kernel
-from bulletrov.frames import cross, euler_from_quat, euler_rate_matrix, rotation_from_euler, rotation_to_quat
+from bulletrov.frames import cross, euler_from_quat, euler_rate_matrix, rotation_from_euler, rotation_to_quat, \
+    wrap_angles
 
 N_STATES = 14
 
@@ -51,12 +52,6 @@ def measure(model: int, x: np.ndarray, r: np.ndarray, r_bs: np.ndarray) -> np.nd
 
 
 @kernel
-def wrap_all(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped to [-pi, pi]."""
-    return np.arctan2(np.sin(a), np.cos(a))
-
-
-@kernel
 def measure_jacobian(model: int, x: np.ndarray, r: np.ndarray, r_bs: np.ndarray, is_angle: bool) -> np.ndarray:
     """d measure / d x by central differences."""
     h = 1e-6
@@ -68,7 +63,7 @@ def measure_jacobian(model: int, x: np.ndarray, r: np.ndarray, r_bs: np.ndarray,
         xm[i] -= h
         d = measure(model, xp, r, r_bs) - measure(model, xm, r, r_bs)
         if is_angle:
-            d = wrap_all(d)
+            d = wrap_angles(d)
         jac[:, i] = d / (2.0 * h)
     return jac
 
@@ -79,7 +74,7 @@ def process_step(x: np.ndarray, dt: float) -> np.ndarray:
     angles wrapped."""
     out = x.copy()
     out[0:3] += dt * (rotation_from_euler(x[3], x[4], x[5]) @ x[6:9])
-    out[3:6] = wrap_all(x[3:6] + dt * (euler_rate_matrix(x[3], x[4]) @ x[9:12]))
+    out[3:6] = wrap_angles(x[3:6] + dt * (euler_rate_matrix(x[3], x[4]) @ x[9:12]))
     return out
 
 
@@ -96,7 +91,7 @@ def predict(x: np.ndarray, p: np.ndarray, dt: float, q_diag: np.ndarray) -> tupl
         xp[i] += h
         xm[i] -= h
         d = process_step(xp, dt) - process_step(xm, dt)
-        d[3:6] = wrap_all(d[3:6])
+        d[3:6] = wrap_angles(d[3:6])
         f[0:6, i] = d[0:6] / (2.0 * h)
     q = np.zeros((N_STATES, N_STATES))
     for i in range(N_STATES):
@@ -114,11 +109,11 @@ def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, std: np.ndarray, model: 
     hj = measure_jacobian(model, xm, r, r_bs, is_angle)
     y = z - measure(model, xm, r, r_bs)
     if is_angle:
-        y = wrap_all(y)
+        y = wrap_angles(y)
     rm = np.diag(std * std)
     s = hj @ p @ hj.T + rm
     k = np.linalg.solve(s, hj @ p).T  # P H^T S^-1 (S and P symmetric)
     x_new = x + k @ y
-    x_new[3:6] = wrap_all(x_new[3:6])
+    x_new[3:6] = wrap_angles(x_new[3:6])
     ikh = np.eye(N_STATES) - k @ hj
     return x_new, ikh @ p @ ikh.T + k @ rm @ k.T

@@ -98,7 +98,7 @@ def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, 
     x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
     x_ned = state_ned_from_enu(x_enu)
     out[0:13] = x_ned
-    shaft = motor_rpm(rpm, motor, lag, update)
+    shaft = motor_rpm(rpm, motor, lag, update, out[13:13 + n])  # the sample's RPM slots
     tau_ext = thrust_wrench(tbuf, x_ned, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
     out[13 + 2 * n:19 + 2 * n] = tau_ext
     finite_difference_acceleration(x_ned, previous, dt, update, out[19 + 2 * n:])

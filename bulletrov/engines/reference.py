@@ -69,7 +69,7 @@ def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np
     """Sample (thrusters at state x) into ``out``; if ``advance``, integrate x in place by one step."""
     n = rpm.shape[0]
     out[0:13] = x
-    shaft = motor_rpm(rpm, motor, lag, advance)
+    shaft = motor_rpm(rpm, motor, lag, advance, out[13:13 + n])  # the sample's RPM slots
     tau = thrust_wrench(tbuf, x, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
     out[13 + 2 * n:19 + 2 * n] = tau
     finite_difference_acceleration(x, previous, dt, advance, out[19 + 2 * n:])

@@ -12,12 +12,9 @@ from typing import Any
 import numpy as np
 
 from bulletrov.control.paths import distance_to_path
+from bulletrov.frames import wrap_angles
 
 SAMPLE_PERIOD = 0.1  #: [s] the track is compared with the path at this period (or the rows' own)
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.arctan2(np.sin(a), np.cos(a))
 
 
 def path_following(times: np.ndarray, track_ned: np.ndarray, yaw: np.ndarray, path_ned: np.ndarray,
@@ -48,7 +45,7 @@ def path_following(times: np.ndarray, track_ned: np.ndarray, yaw: np.ndarray, pa
     lt = log[ticks]
     depth_err = np.interp(lt[:, 0], times, track_ned[:, 2]) - lt[:, 2] if len(lt) else np.zeros(0)
     yaw_t = np.interp(lt[:, 0], times, np.unwrap(yaw)) if len(lt) else np.zeros(0)
-    head_err = _wrap(yaw_t - lt[:, 1]) if len(lt) else np.zeros(0)
+    head_err = wrap_angles(np.ascontiguousarray(yaw_t - lt[:, 1])) if len(lt) else np.zeros(0)
 
     def rms(x: np.ndarray) -> float | None:
         return float(np.sqrt(np.mean(x**2))) if len(x) else None

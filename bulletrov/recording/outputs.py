@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -72,3 +73,15 @@ def write_run(out: Path, scenario: Scenario, result, plots: bool,  # type: ignor
         plot_run(result, out / "plot.png", title=f"{scenario.label} ({result.engine})")
         if result.extra.get("control_log") is not None:
             plot_control(result, out / "control.png", title=f"{scenario.label} ({result.engine})")
+
+
+def write_table(path: Path, rows: list[dict], digits: int = 10) -> None:
+    """Rows of {column: value} as CSV (columns in order of first appearance; None empty; floats with
+    ``digits`` significant digits)."""
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns)
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: "" if r.get(c) is None else (f"{r[c]:.{digits}g}" if isinstance(r[c], float) else r[c])
+                        for c in columns})
