@@ -80,25 +80,24 @@ def plan(varies: list[tuple[str, list[Any]]], seeds: list[int | None]) -> list[d
 
 def _run_one(scenario: str, overrides: list[str], run_dir: str | None) -> dict[str, Any]:
     """One run in a worker process: its row of figures (never raises for a failed run)."""
-    from bulletrov.recording.metrics import control_summary
-    from bulletrov.recording.outputs import write_run
+    from bulletrov.recording.outputs import RunFolder
     from bulletrov.simulation import Simulation
 
     sc = load_scenario(scenario, overrides)
     out = Path(run_dir) if run_dir else None
-    with Simulation(sc, output_dir=out) as sim:
+    folder = RunFolder(out, sc, plots=False)  # out None: the summary only
+    with Simulation(sc, output_dir=out, observers=[folder], keep=False) as sim:
         result = sim.run()
-        if out is not None:
-            write_run(out, sc, result, plots=False, sensors=sim.sensors)
+    summary = folder.summary or {}
     row: dict[str, Any] = {"status": "error" if result.error else "ok", "error": result.error or "",
                            "real_time_factor": result.real_time_factor}
-    control = control_summary(result) or {}
+    control = summary.get("control") or {}
     for f in FIGURES:
         row[f] = control.get(f)
-    if result.data.shape[0]:
-        final = result.data[-1]
-        row.update(final_north=float(final[0]), final_east=float(final[1]), final_down=float(final[2]),
-                   final_yaw_deg=math.degrees(float(result.euler()[-1, 2])))
+    final = summary.get("final_state")
+    if final:
+        row.update(final_north=final["north"], final_east=final["east"], final_down=final["down"],
+                   final_yaw_deg=math.degrees(final["yaw"]))
     return row
 
 

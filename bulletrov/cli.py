@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -15,10 +16,11 @@ from typing import Sequence
 import numpy as np
 
 from bulletrov.config import Scenario, load_scenario
-from bulletrov.errors import ConfigError
-from bulletrov.recording.outputs import write_run, write_table
+from bulletrov.errors import ConfigError, Terminated
+from bulletrov.result import STATE_NAMES
 
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143  #: 128 + the signal number, as shells report it
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -85,28 +87,48 @@ def _out_dir(args: argparse.Namespace, scenario: Scenario) -> Path:
     return Path("runs") / stem
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from bulletrov.simulation import Simulation
+def _interrupted(e: KeyboardInterrupt, sim, out: Path | None) -> int:  # type: ignore[no-untyped-def]
+    """One line on stderr and the exit code of an interrupted run (its outputs are finished)."""
+    what = "terminated" if isinstance(e, Terminated) else "interrupted"
+    where = f"; outputs so far in {out}" if out is not None else ""
+    print(f"bulletrov: {what} at t = {sim.t:g} s{where}", file=sys.stderr)
+    return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
 
+
+def cmd_run(args: argparse.Namespace) -> int:
     import os
+
+    from bulletrov.recording.outputs import RunFolder
+    from bulletrov.simulation import Simulation
 
     scenario = load_scenario(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
     if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
     out = _out_dir(args, scenario)
+    observers: list = [RunFolder(out, scenario, plots=scenario.config.output.plots and not args.no_plots)]
+    if not args.no_progress:
+        from bulletrov.recording.progress import ProgressBar
+
+        observers.append(ProgressBar())
     live = None
     if args.live:
-        from bulletrov.recording.live import LiveView
+        from bulletrov.recording.live import LiveObserver, LiveView
 
         live = LiveView(out / "live.png", title=str(scenario.label))
+        observers.append(LiveObserver(live))
         print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
-    with Simulation(scenario, engine=args.engine, gui=args.gui, output_dir=out) as sim:
-        result = sim.run(progress=not args.no_progress, realtime=args.realtime, live=live)
-        write_run(out, scenario, result, plots=scenario.config.output.plots and not args.no_plots,
-                  sensors=sim.sensors)
-    if live is not None:
-        live.close()
+    with Simulation(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
+                    keep=False) as sim:
+        try:
+            result = sim.run(realtime=args.realtime)
+        except KeyboardInterrupt as e:
+            return _interrupted(e, sim, out)
+        finally:
+            if live is not None:
+                live.close()
+    for problem in sim.observer_errors:
+        print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
     if result.error:
         print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
         return EXIT_BAD_INPUT if result.error_is_config else EXIT_BUG
@@ -115,10 +137,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if result.max_lag is not None:
         msg += f"; largest lag behind the wall clock {result.max_lag * 1e3:.2f} ms"
     print(msg)
-    return EXIT_OK
-
-
-STATE_NAMES = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
+    return EXIT_BUG if sim.observer_errors else EXIT_OK
 
 
 def compare_results(a, b) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  # type: ignore[no-untyped-def]
@@ -133,17 +152,19 @@ def compare_results(a, b) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  #
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    from bulletrov.recording.outputs import RunFolder
     from bulletrov.simulation import Simulation
 
     scenario = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, scenario)
     results = {}
     for name in ("bullet", "reference"):
-        with Simulation(scenario, engine=name) as sim:
-            results[name] = sim.run(progress=not args.no_progress)
+        with Simulation(scenario, engine=name, observers=[RunFolder(out / name, scenario, plots=False)]) as sim:
+            try:
+                results[name] = sim.run()
+            except KeyboardInterrupt as e:
+                return _interrupted(e, sim, out / name)
     plots = scenario.config.output.plots and not args.no_plots
-    for name, r in results.items():
-        write_run(out / name, scenario, r, plots=False)
     a, b = results["bullet"], results["reference"]
     t, diff, worst = compare_results(a, b)
     header = "t," + ",".join(f"d_{n}" for n in STATE_NAMES)
@@ -192,11 +213,14 @@ def cmd_capture(args: argparse.Namespace) -> int:
     scenario.sensors = [c.model_copy(update={"video": False}) for c in cams]
     scenario.config.simulation.duration = max(times[-1], dt)
     out = _out_dir(args, scenario)
-    with Simulation(scenario, output_dir=out) as sim:
+    with Simulation(scenario, output_dir=out, keep=False) as sim:
         steps = sorted({int(round(t / dt)) for t in times})
         for cam in sim.sensors:
             cam.capture_steps = steps  # type: ignore[attr-defined]
-        result = sim.run()
+        try:
+            result = sim.run()
+        except KeyboardInterrupt as e:
+            return _interrupted(e, sim, out)
         for cam in sim.sensors:
             cam.close()
             cam.write_csv(out / "camera" / f"{cam.name}.csv")
@@ -217,7 +241,7 @@ def cmd_graph(args: argparse.Namespace) -> int:
         raise ConfigError("the scenario has no control section: there is no module graph", scenario.label,
                           "control")
     out = Path(args.out) if args.out is not None else _out_dir(args, scenario) / "graph.png"
-    with Simulation(scenario) as sim:
+    with Simulation(scenario, keep=False) as sim:
         out.parent.mkdir(parents=True, exist_ok=True)
         draw_graph(sim.control, out, title=f"{scenario.label}: thrusters <- {sim.control.thruster_topic}")
     print(f"module graph -> {out}")
@@ -245,6 +269,8 @@ def cmd_topics(args: argparse.Namespace) -> int:
         return EXIT_OK
     if args.csv not in topics:
         raise ConfigError(f"no topic {args.csv!r} (has: {', '.join(sorted(topics))})", str(path), "--csv")
+    from bulletrov.recording.outputs import write_table
+
     rows = [{"t": t, **flatten(m)} for t, m in topics[args.csv]]
     out = args.out or path.with_name(args.csv.replace("/", "_") + ".csv")
     write_table(out, rows)
@@ -281,8 +307,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
                     "topics": cmd_topics, "batch": cmd_batch,
@@ -291,12 +322,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("bulletrov: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        print(f"bulletrov: {'terminated' if isinstance(e, Terminated) else 'interrupted'}", file=sys.stderr)
+        return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return EXIT_OK
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":

@@ -24,3 +24,7 @@ class ConfigError(BulletrovError):
     def __str__(self) -> str:
         parts = [p for p in (self.file, self.key) if p]
         return ": ".join(parts + [" ".join(self.message.split())])
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: handled like Ctrl-C (outputs finished), reported with exit code 143."""

@@ -182,6 +182,15 @@ def euler_from_quat(q: np.ndarray) -> np.ndarray:
 
 
 @kernel
+def euler_from_quats(q: np.ndarray) -> np.ndarray:
+    """(n, 3) zyx Euler angles [rad] of (n, 4) quaternions (w x y z), row by row as :func:`euler_from_quat`."""
+    out = np.empty((q.shape[0], 3))
+    for i in range(q.shape[0]):
+        out[i] = euler_from_quat(q[i].copy())
+    return out
+
+
+@kernel
 def quat_ned_frd_from_enu_flu(q_enu_flu: np.ndarray) -> np.ndarray:
     """Attitude of body FRD in world NED from the attitude of body FLU in world ENU."""
     q_ned_enu = np.array([0.0, SQRT_HALF, SQRT_HALF, 0.0])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from bulletrov.config import InputsConfig
@@ -12,20 +14,37 @@ class InputSchedule:
 
     A schedule entry takes effect at the first physics step whose start time is >= its ``t`` and keeps
     its values until the next entry sets them again; keys an entry leaves out keep their previous value.
+    :meth:`set` adds an entry while the simulation runs (the step API's ``set_rpm`` / ``set_wrench``).
     """
 
     def __init__(self, cfg: InputsConfig, n_thrusters: int, dt: float) -> None:
+        self.n_thrusters = n_thrusters
         rpm = np.array(cfg.rpm if cfg.rpm is not None else [0.0] * n_thrusters, dtype=float)
         wrench = np.array(cfg.wrench_body if cfg.wrench_body is not None else [0.0] * 6, dtype=float)
-        self._segments: list[tuple[int, np.ndarray, np.ndarray]] = [(0, rpm, wrench)]
+        #: step -> (rpm or None, wrench or None): what each entry sets
+        self._entries: dict[int, tuple[np.ndarray | None, np.ndarray | None]] = {0: (rpm, wrench)}
+        self._resolve()
         for e in cfg.schedule:
-            step = int(np.ceil(e.t / dt - 1e-9))
-            rpm = np.array(e.rpm, dtype=float) if e.rpm is not None else rpm
-            wrench = np.array(e.wrench_body, dtype=float) if e.wrench_body is not None else wrench
-            if step <= self._segments[-1][0]:
-                self._segments[-1] = (self._segments[-1][0], rpm, wrench)
-            else:
-                self._segments.append((step, rpm, wrench))
+            self.set(int(np.ceil(e.t / dt - 1e-9)), None if e.rpm is None else np.array(e.rpm, dtype=float),
+                     None if e.wrench_body is None else np.array(e.wrench_body, dtype=float))
+
+    def set(self, step: int, rpm: np.ndarray | None = None, wrench: np.ndarray | None = None) -> None:
+        """From physics step ``step`` on, ``rpm`` and/or ``wrench`` (None: keep the value in force)."""
+        old_rpm, old_wrench = self._entries.get(step, (None, None))
+        self._entries[step] = (old_rpm if rpm is None else np.array(rpm, dtype=float),
+                               old_wrench if wrench is None else np.array(wrench, dtype=float))
+        self._resolve()
+
+    def _resolve(self) -> None:
+        segs: list[tuple[int, np.ndarray, np.ndarray]] = []
+        rpm = wrench = None
+        for step in sorted(self._entries):
+            r, w = self._entries[step]
+            rpm = r if r is not None else rpm
+            wrench = w if w is not None else wrench
+            segs.append((step, rpm, wrench))  # type: ignore[arg-type]
+        self._segments = segs
+        self._starts = [s[0] for s in segs]
 
     @property
     def segments(self) -> list[tuple[int, np.ndarray, np.ndarray]]:
@@ -34,9 +53,10 @@ class InputSchedule:
 
     def at_step(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """(rpm, wrench) in force during physics step k."""
-        cur = self._segments[0]
-        for seg in self._segments:
-            if seg[0] > k:
-                break
-            cur = seg
-        return cur[1], cur[2]
+        seg = self._segments[bisect.bisect_right(self._starts, k) - 1]
+        return seg[1], seg[2]
+
+    def steps_to_change(self, k: int) -> int:
+        """Steps from k to the next step at which the inputs change (a large number when never)."""
+        i = bisect.bisect_right(self._starts, k)
+        return self._starts[i] - k if i < len(self._starts) else 1 << 60

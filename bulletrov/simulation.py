@@ -1,134 +1,180 @@
-"""The simulation loop: one scenario, one engine, fixed physics steps, a preallocated log."""
+"""The simulation loop and its step API: one scenario, one engine, fixed physics steps, observers.
+
+``Simulation`` is driven from outside (:meth:`~Simulation.step`, :meth:`~Simulation.set_rpm`,
+:meth:`~Simulation.publish`, :meth:`~Simulation.reset`); ``bulletrov run`` is one driver of it
+(:meth:`~Simulation.run`), a ROS node, a Gymnasium environment or a test harness are others. What the
+run produces goes to observers (:mod:`bulletrov.observer`) while it goes; the loop knows them by
+that interface only.
+
+Within a physics step k, in this order: the current is updated (when it varies), due sensors measure
+and publish, due control modules tick (on ``nav/truth``, the sensor topics and whatever else is on the
+bus), then the engine advances. The engine advances in blocks of constant input up to the next such
+event (at most 1000 steps), and each block's samples go to the observers.
+"""
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
-from typing import Any
-from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from bulletrov.config import Scenario
+from bulletrov.config import Scenario, load_scenario
+from bulletrov.control.bus import Bus
+from bulletrov.control.module import NavState
 from bulletrov.current import CurrentModel
 from bulletrov.engines import create_engine
 from bulletrov.engines.base import Engine
 from bulletrov.errors import BulletrovError, ConfigError
-from bulletrov.frames import euler_from_quat
 from bulletrov.inputs import InputSchedule
-from bulletrov.recording.topics import TopicRecorder
+from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
+from bulletrov.result import ResultRecorder, RunResult, empty_result
+from bulletrov.sample import SampleLayout
+from bulletrov.sensors.base import Sensor, SensorContext, Truth
 from bulletrov.state import make_state
 from bulletrov.vehicle import VehicleModel, build_vehicle_model
-from bulletrov.sensors.base import Sensor, SensorContext, Truth
 from bulletrov.world.seabed import Seabed
+
+if TYPE_CHECKING:
+    from bulletrov.control.system import ControlSystem
+
+BLOCK = 1000  #: most steps the engine takes in one go (observers hear of them after each block)
 
 
 class SimulationDiverged(BulletrovError):
     """The state became non-finite."""
 
 
-@dataclass
-class RunResult:
-    """What a run produced: the sampled rows (engine ``out`` layout) and the timing."""
+class RunEnded(BulletrovError):
+    """The run has ended (an error stopped it, or it was closed): ``reset()`` starts it again."""
 
-    engine: str
-    columns: list[str]  #: engine out columns (north, east, down, q_w.., u.., rpm_i, thrust_i, tau_*)
-    times: np.ndarray  #: (rows,) simulated time [s]
-    data: np.ndarray  #: (rows, len(columns))
-    steps: int  #: physics steps taken
-    dt: float
-    wall_time: float  #: seconds spent in the loop
-    n_thrusters: int
-    max_lag: float | None = None  #: with realtime pacing: largest lag behind the wall clock [s]
-    error: str | None = None  #: set when the run stopped early
-    error_is_config: bool = False  #: the stop was a configuration error (a module broke its contract)
-    #: contact points: (t, other body name, north, east, down of the point on the other body, normal force)
-    contacts: list[tuple[float, str, float, float, float, float]] = field(default_factory=list)
-    extra: dict = field(default_factory=dict)
 
-    @property
-    def simulated_time(self) -> float:
-        return self.steps * self.dt
-
-    @property
-    def real_time_factor(self) -> float:
-        return self.simulated_time / self.wall_time if self.wall_time > 0 else math.inf
-
-    def column(self, name: str) -> np.ndarray:
-        return self.data[:, self.columns.index(name)]
-
-    def euler(self) -> np.ndarray:
-        """(rows, 3) roll, pitch, yaw [rad] (zyx, FRD in NED)."""
-        q = self.data[:, 3:7]
-        return np.array([euler_from_quat(np.ascontiguousarray(r)) for r in q]).reshape(-1, 3)
-
-    def final_state(self) -> dict[str, float]:
-        names = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
-        row = self.data[-1]
-        vals = list(row[0:3]) + list(euler_from_quat(np.ascontiguousarray(row[3:7]))) + list(row[7:13])
-        return {n: float(v) for n, v in zip(names, vals)}
+def steps_per_period(rate: float, dt: float, file: str, key: str) -> int:
+    """Physics steps per period of ``rate`` [Hz]; a ConfigError unless it divides the physics rate."""
+    period = 1.0 / (rate * dt)
+    if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
+        raise ConfigError(f"{rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
+                          file, key)
+    return int(round(period))
 
 
 class Simulation:
-    """Build the engine for a scenario and run it.
+    """A scenario on one engine, stepped from outside or run to its end.
 
     Parameters
     ----------
     scenario
-        A loaded scenario (:func:`bulletrov.config.load_scenario`).
+        A loaded scenario (:func:`bulletrov.config.load_scenario`), or see :meth:`from_file`.
     engine
         Engine name overriding the scenario's ``engine``.
     gui
         Open PyBullet's GUI (needs a display; Bullet engine only).
+    output_dir
+        Folder for what sensors write themselves (camera frames); the run's files are written by
+        observers (:meth:`from_file` with ``out`` attaches the standard ones).
+    observers
+        Observers to attach (:meth:`attach` adds more before the first step).
+    keep
+        Keep the run in memory for :meth:`run`'s :class:`~bulletrov.result.RunResult` (rows at the
+        scenario's output rate). Long runs from the command line stream to files instead.
     """
 
     def __init__(self, scenario: Scenario, engine: str | None = None, gui: bool = False,
-                 output_dir: Path | None = None) -> None:
+                 output_dir: Path | None = None, observers: Iterable[Observer] = (), keep: bool = True) -> None:
         cfg = scenario.config
         self.scenario = scenario
         self.model: VehicleModel = build_vehicle_model(scenario.vehicle, cfg.environment)
+        self.layout = SampleLayout(self.model.n_thrusters)
         self.dt = float(cfg.simulation.dt)
-        self.steps = int(round(cfg.simulation.duration / self.dt))
-        rate = cfg.output.rate
-        self.stride = 1
-        if rate is not None:
-            stride = 1.0 / (rate * self.dt)
-            if stride < 1.0 - 1e-9 or abs(stride - round(stride)) > 1e-6:
-                raise ConfigError(f"must divide the physics rate {1.0 / self.dt:g} Hz into whole steps",
-                                  scenario.label, "output.rate")
-            self.stride = int(round(stride))
+        self.steps = int(round(cfg.simulation.duration / self.dt))  #: steps of the scenario's duration
+        self.stride = 1  #: physics steps per output row (``output.rate``)
+        if cfg.output.rate is not None:
+            self.stride = steps_per_period(cfg.output.rate, self.dt, scenario.label, "output.rate")
         self.engine_name = engine or cfg.engine
         self.output_dir = output_dir
-        self.inputs = InputSchedule(cfg.inputs, self.model.n_thrusters, self.dt)
         self.seabed = Seabed.from_config(scenario.world.seabed)
         self.engine: Engine = create_engine(
             self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
             dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed)
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
-        self.engine.reset(self.x0)
-        self.current = CurrentModel.from_config(cfg.environment, cfg.simulation.seed)
-        self.current_log: list[tuple[float, float, float, float]] = []  #: t and the current NED, per update
-        self._current_steps = max(1, int(round(self.current.update_period / self.dt)))
-        self.sensors: list[Sensor] = self._build_sensors()
-        self.control = self._build_control()
-        self._recorder: TopicRecorder | None = None
+        self.observers: list[Observer] = []
+        self._hooks: dict[str, list[Any]] = {h: [] for h in HOOKS}
+        self.observer_errors: list[str] = []  #: observers that failed to finish (their files may be short)
+        self._recorder = ResultRecorder() if keep else None
+        for obs in ([self._recorder] if self._recorder is not None else []) + list(observers):
+            self.attach(obs)
+        self._rows = np.zeros((BLOCK, self.layout.size))
+        self._build_episode(int(cfg.simulation.seed))
 
-    def _build_control(self):  # type: ignore[no-untyped-def]
+    @classmethod
+    def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
+                  out: str | Path | None = None, engine: str | None = None, plots: bool = True,
+                  **kwargs: Any) -> "Simulation":
+        """Load a scenario file (or a shipped scenario's name) with overrides, as ``bulletrov run``.
+
+        ``overrides`` takes the dotted keys of ``--set`` (``{"simulation.duration": 60}`` or
+        ``["simulation.duration=60"]``), checked the same way. With ``out`` the run writes the folder
+        ``bulletrov run --out`` writes (streamed while it goes); ``out=None`` writes nothing.
+        """
+        sets = _override_list(overrides)
+        scenario = load_scenario(path, sets)
+        observers = list(kwargs.pop("observers", ()))
+        if out is not None:
+            from bulletrov.recording.outputs import RunFolder
+
+            observers.append(RunFolder(Path(out), scenario, plots=plots and scenario.config.output.plots))
+        return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
+                   **kwargs)
+
+    # -- observers ----------------------------------------------------------------------------------
+    def attach(self, observer: Observer) -> Observer:
+        """Add an observer (before the first step of a run: it hears the whole run)."""
+        self.observers.append(observer)
+        self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in HOOKS}
+        return observer
+
+    def _notify(self, hook: str, *args: Any) -> None:
+        for fn in self._hooks[hook]:
+            fn(self, *args)
+
+    # -- episode state ------------------------------------------------------------------------------
+    def _build_episode(self, seed: int) -> None:
+        """Sensors, control system, current and inputs at their initial state for ``seed``."""
+        cfg = self.scenario.config
+        self.seed = seed
+        self.k = 0  #: physics steps taken
+        self.bus = Bus()
+        self.inputs = InputSchedule(cfg.inputs, self.model.n_thrusters, self.dt)
+        self.engine.reset(self.x0)
+        self.engine.set_current(np.array(cfg.environment.current_ned, dtype=float))
+        self.current = CurrentModel.from_config(cfg.environment, seed)
+        self._current_steps = max(1, int(round(self.current.update_period / self.dt)))
+        self.sensors: list[Sensor] = self._build_sensors(seed)
+        self.control: ControlSystem | None = self._build_control(seed)
+        self._rpm_control: np.ndarray | None = None
+        self._started = False
+        self._ended: RunEnd | None = None
+        self._wall = 0.0
+        self._max_lag = 0.0
+        self._paced = False  #: some steps were paced to the wall clock
+
+    def _build_control(self, seed: int) -> "ControlSystem | None":
         cfg = self.scenario.config.control
         if cfg is None:
             return None
-        from bulletrov.control.module import ModuleContext, NavState
+        from bulletrov.control.module import ModuleContext
         from bulletrov.control.system import build_control
 
+        base_dir = self.scenario.file.parent if self.scenario.file else None
         ctx = ModuleContext(dt=self.dt, n_thrusters=self.model.n_thrusters, vehicle=self.model,
-                            initial=NavState.from_state(self.x0),
-                            extras={"base_dir": self.scenario.file.parent if self.scenario.file else None,
+                            initial=NavState.from_state(self.x0), seed=seed,
+                            extras={"base_dir": base_dir,
                                     "sensor_types": {f"sensors/{s.name}": s.type_name for s in self.sensors},
                                     "sensor_mounts": {f"sensors/{s.name}": (s.mount_position, s.r_body_sensor)
                                                       for s in self.sensors}})
-        return build_control(cfg, self.scenario.label, ctx.extras["base_dir"], self.dt, ctx)
+        return build_control(cfg, self.scenario.label, base_dir, self.dt, ctx, self.bus)
 
     def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
         """Ray casts for sensors: world bodies on Bullet, the seabed function elsewhere."""
@@ -136,12 +182,12 @@ class Simulation:
             return self.engine.raycast_ned(origins, dirs, max_range)  # type: ignore[attr-defined]
         return np.array([self.seabed.raycast(o, d, max_range) for o, d in zip(origins, dirs)])
 
-    def _build_sensors(self) -> list[Sensor]:
+    def _build_sensors(self, seed: int) -> list[Sensor]:
         from bulletrov.sensors.registry import SENSOR_TYPES
 
         cfg = self.scenario.config
         ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
-                            seed=cfg.simulation.seed, raycast=self._raycast, engine=self.engine,
+                            seed=seed, raycast=self._raycast, engine=self.engine,
                             mounts=self.scenario.vehicle.mounts)
         sensors = []
         for i, sc in enumerate(self.scenario.sensors):
@@ -154,94 +200,180 @@ class Simulation:
             sensors.append(sensor)
         return sensors
 
+    # -- the step API -------------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self.k * self.dt
+
+    @property
+    def state(self) -> NavState:
+        """The true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`."""
+        return NavState.from_state(self.engine.state_ned(), self.t)
+
+    @property
+    def done(self) -> bool:
+        """The scenario's duration is reached (or the run ended)."""
+        return self._ended is not None or self.k >= self.steps
+
+    def set_rpm(self, rpm: Sequence[float]) -> None:
+        """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``; a
+        control system's thruster topic still takes precedence while it publishes)."""
+        rpm = np.asarray(rpm, dtype=float)
+        if rpm.shape != (self.model.n_thrusters,) or not np.all(np.isfinite(rpm)):
+            raise ValueError(f"set_rpm: expected {self.model.n_thrusters} finite values, got {rpm.shape}")
+        self.inputs.set(self.k, rpm=rpm)
+
+    def set_wrench(self, wrench_body: Sequence[float]) -> None:
+        """External body wrench [N, N m], FRD at the CO, from the next step on (as ``inputs.wrench_body``)."""
+        w = np.asarray(wrench_body, dtype=float)
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            raise ValueError(f"set_wrench: expected 6 finite values, got {w.shape}")
+        self.inputs.set(self.k, wrench=w)
+
+    def publish(self, topic: str, value: Any) -> None:
+        """Put a message on the bus now, as a module would (publisher ``api``)."""
+        self.bus.publish(topic, value, self.t, "api")
+
+    def reset(self, seed: int | None = None) -> NavState:
+        """Back to the initial state; sensors, modules, current and inputs start anew. ``seed`` (an
+        int) reseeds every random stream; None keeps the current seed. Observers of a run already started
+        hear its end (status ``reset``) and start again with the next step. Returns :attr:`state`."""
+        if self._started and self._ended is None:
+            self._end("reset")
+        self._build_episode(self.seed if seed is None else int(seed))
+        return self.state
+
+    def step(self, n: int = 1) -> NavState:
+        """Advance ``n`` physics steps (sensors, modules, switches and observers as in a run); returns
+        :attr:`state`. An error inside ends the run (observers keep what it did) and is raised."""
+        if n < 0:
+            raise ValueError(f"step: n must be >= 0, got {n}")
+        if self._ended is not None:
+            raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
+        self._start()
+        try:
+            self._advance(self.k + n)
+        except KeyboardInterrupt:
+            self._end("interrupted")
+            raise
+        except BulletrovError as e:
+            self._end("error", str(e), bool(getattr(e, "config", False)))
+            raise
+        except Exception as e:
+            self._end("error", f"{type(e).__name__}: {e}")
+            raise
+        return self.state
+
+    def run(self, realtime: bool = False) -> RunResult:
+        """The rest of the scenario, then the end of the run (what ``bulletrov run`` does).
+
+        A failure inside the loop stops the run; the outputs keep what it did and the result says why
+        (``error``). With ``realtime`` the loop is paced to the wall clock (in 10 ms slices of simulated
+        time). Ctrl-C ends the run (status ``interrupted``, outputs finished) and is raised again.
+        """
+        if self._ended is None:
+            self._start()
+            try:
+                self._advance(self.steps, realtime=realtime)
+                self._finish()
+            except KeyboardInterrupt:
+                self._end("interrupted")
+                raise
+            except BulletrovError as e:
+                self._end("error", str(e), bool(getattr(e, "config", False)))
+            except Exception as e:  # keep the log written so far; the caller reports the bug
+                self._end("error", f"{type(e).__name__}: {e}")
+        return self.result()
+
+    def result(self) -> RunResult:
+        """The run in memory (rows only with ``keep=True``); ends the run if it has not ended."""
+        if self._ended is None:
+            self.close_run()
+        end = self._ended
+        assert end is not None
+        if self._recorder is not None and self._recorder.result is not None:
+            return self._recorder.result
+        return empty_result(self, end)
+
+    def close_run(self) -> None:
+        """End the run where it is: the sample at :attr:`t` is the last row; observers finish."""
+        if self._ended is None:
+            if not self._started:
+                self._start()
+            try:
+                self._finish()
+            except BulletrovError as e:
+                self._end("error", str(e), bool(getattr(e, "config", False)))
+
+    def close(self) -> None:
+        """Finish the outputs (the run ends at :attr:`t`) and release the engine."""
+        try:
+            if getattr(self, "_ended", True) is None:
+                self.close_run()
+        finally:
+            for s in getattr(self, "sensors", []):
+                s.close()
+            self.engine.close()
+
+    def __enter__(self) -> "Simulation":
+        return self
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if exc_type is not None and getattr(self, "_ended", True) is None and self._started:
+            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
+            self._end(status, None if status == "interrupted" else f"{type(exc).__name__}: {exc}")
+        self.close()
+
+    # -- the loop -----------------------------------------------------------------------------------
+    def _start(self) -> None:
+        if not self._started:
+            self._started = True
+            rpm, wrench = self.inputs.at_step(0)
+            self.engine.sample(rpm, wrench)  # compile / load the kernels before the clock runs
+            self._notify("on_start")
+
+    def _inputs(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        rpm, wrench = self.inputs.at_step(k)
+        return (self._rpm_control if self._rpm_control is not None else rpm), wrench
+
     def _sample_sensors(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> None:
         due = [s for s in self.sensors if s.due(k)]
-        if due:
-            truth = Truth(k * self.dt, self.engine.sample(rpm, wrench).copy(), self.engine.n_thrusters,
-                          self.engine.current_ned)
-            for sensor in due:
-                sensor.sample(truth)
-
-    def _live_update(self, live: Any, data: np.ndarray, k: int, force: bool = False) -> None:
-        """Redraw the live view from the rows logged up to step k."""
-        rows = min(k // self.stride + 1, data.shape[0])
-        track = data[:rows, 0:3]
-        ok = np.isfinite(track[:, 0])
-        path = self.control.path if self.control is not None else None
-        live.update(np.arange(rows)[ok] * self.stride * self.dt, track[ok], path, force=force)
+        if not due:
+            return
+        t = k * self.dt
+        truth = Truth(t, self.engine.sample(rpm, wrench).copy(), self.model.n_thrusters, self.engine.current_ned)
+        for sensor in due:
+            row = sensor.sample(truth)
+            if row is not None:
+                msg = sensor.last_delivered
+                assert msg is not None
+                self.bus.publish(f"sensors/{sensor.name}", msg, t, sensor.name, stamp=msg[0])
+                self._notify("on_sensor", sensor, row)
 
     def _update_current(self, k: int) -> None:
         """Set the current for the next update period from the model at the vehicle's depth."""
         t = k * self.dt
         c = self.current.at(t, float(self.engine.state_ned()[2]))
         self.engine.set_current(c)
-        self.current_log.append((t, float(c[0]), float(c[1]), float(c[2])))
+        self._notify("on_current", t, c)
 
-    def _control_tick(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
-        x = self.engine.sample(rpm, wrench)[0:13].copy()
-        msgs = {f"sensors/{s.name}": s.last_delivered for s in self.sensors if s.last_delivered is not None}
-        return self.control.tick(k, k * self.dt, x, msgs, self.engine.current_ned)
-
-    def _start_recorder(self) -> None:
-        """Record the bus to ``output_dir/topics.mcap`` when ``output.topics`` asks for it."""
-        wanted = self.scenario.config.output.topics
-        if not wanted or self.control is None or self.output_dir is None:
-            return
-        patterns = ["*"] if wanted is True else list(wanted)
-        self._recorder = TopicRecorder(self.output_dir / "topics.mcap", patterns)
-        self.control.bus.listener = self._recorder.record
-
-    def close(self) -> None:
-        if getattr(self, "_recorder", None) is not None:
-            self._recorder.close()  # type: ignore[union-attr]
-        for s in getattr(self, "sensors", []):
-            s.close()
-        self.engine.close()
-
-    def __enter__(self) -> "Simulation":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def run(self, progress: bool = False, realtime: bool = False, live: Any = None) -> RunResult:
-        """Run the whole scenario; rows every ``output.rate`` (default every physics step).
-
-        The loop advances in chunks of constant input (at most 1000 steps; 10 ms of simulated time when
-        pacing to the wall clock). A failure inside the loop stops the run; the rows so far are kept and
-        ``error`` is set.
-        """
-        eng = self.engine
-        stride = self.stride
-        n = self.steps
-        dt = self.dt
-        rows = n // stride + 1
-        data = np.full((rows, eng.out.shape[0]), np.nan)
-        chunk = max(1, int(round(0.01 / dt))) if realtime else 1000
-        switches = [seg[0] for seg in self.inputs.segments[1:]] + [n]
-        max_lag = 0.0
-        error: str | None = None
-        ticks: list[float] = []  # wall clock after every chunk of 1000 steps (long-run slowdown check)
-        seg_i, k = 0, 0
-        control = self.control
-        rpm_control: np.ndarray | None = None
-        error_is_config = False
-        # compile / load the kernels before the clock starts (a zero-step advance changes nothing)
-        eng.advance(self.inputs.segments[0][1], self.inputs.segments[0][2], 0, data, 0, stride)
-        eng.sample(self.inputs.segments[0][1], self.inputs.segments[0][2])
-        bar = _progress_bar(n) if progress else None
-        self._start_recorder()
-        varying = self.current.varies
-        upd = self._current_steps
+    def _advance(self, target: int, realtime: bool = False) -> None:
+        """Step until ``k == target``."""
+        eng, dt, control = self.engine, self.dt, self.control
+        block = max(1, int(round(0.01 / dt))) if realtime else BLOCK
+        varying, upd = self.current.varies, self._current_steps
+        rows = self._rows
+        rows_hooks, contact_hooks = self._hooks["on_rows"], self._hooks["on_contacts"]
+        self._paced = self._paced or realtime
+        k_start = self.k
         t0 = time.perf_counter()
+        wall0 = self._wall
         try:
-            while k < n:
-                while k >= switches[seg_i]:
-                    seg_i += 1
-                _, rpm, wrench = self.inputs.segments[seg_i]
-                m = min(chunk - k % chunk, switches[seg_i] - k, n - k)
-                if rpm_control is not None:
-                    rpm = rpm_control
+            while self.k < target:
+                k = self.k
+                rpm, wrench = self._inputs(k)
+                m = min(block - k % block, self.inputs.steps_to_change(k), target - k)
                 if varying:
                     if k % upd == 0:
                         self._update_current(k)
@@ -251,79 +383,81 @@ class Simulation:
                     m = min(m, min(s.steps_to_next(k) for s in self.sensors))
                 if control is not None:
                     if control.due(k):
-                        rpm_control = self._control_tick(k, rpm, wrench)
+                        x = eng.sample(rpm, wrench)[0:13].copy()
+                        rpm_control = control.tick(k, k * dt, x, eng.current_ned)
                         if rpm_control is not None:
+                            self._rpm_control = rpm_control
                             rpm = rpm_control
+                        self._notify("on_tick", k * dt)
                     m = min(m, control.steps_to_next(k))
-                eng.advance(rpm, wrench, m, data, k, stride)
-                k += m
-                if not np.isfinite(eng.out[:13]).all():
-                    raise SimulationDiverged(f"state is not finite at t <= {k * dt:.6g} s")
-                if k % 1000 == 0:
-                    ticks.append(time.perf_counter() - t0)
-                if bar is not None:
-                    bar.update(m)
-                if live is not None and live.due():
-                    self._live_update(live, data, k)
-                if realtime:
-                    lag = (time.perf_counter() - t0) - k * dt
+                eng.advance(rpm, wrench, m, rows)
+                self.k = k + m
+                if rows_hooks:
+                    block_rows = Rows(k, dt, rows[:m])
+                    for fn in rows_hooks:
+                        fn(self, block_rows)
+                contacts = getattr(eng, "contacts", None)
+                if contacts:
+                    if contact_hooks:
+                        name = eng.contact_body_name  # type: ignore[attr-defined]
+                        named = [(t, name(b), n, e, d, f) for (t, b, n, e, d, f) in contacts]
+                        for fn in contact_hooks:
+                            fn(self, named)
+                    contacts.clear()
+                if not np.isfinite(eng.out[0:13]).all():
+                    raise SimulationDiverged(f"state is not finite at t <= {self.k * dt:.6g} s")
+                if realtime:  # the wall clock runs from the first step of this call
+                    lag = (time.perf_counter() - t0) - (self.k - k_start) * dt
                     if lag < 0.0:
                         time.sleep(-lag)
-                    elif lag > max_lag:
-                        max_lag = lag
-            rpm, wrench = self.inputs.at_step(n)
-            if rpm_control is not None:
-                rpm = rpm_control
-            if self.sensors:
-                self._sample_sensors(n, rpm, wrench)
-            out = eng.sample(rpm, wrench)
-            if not np.isfinite(out[:13]).all():
-                raise SimulationDiverged(f"state is not finite at t = {n * dt:.6g} s")
-            if n % stride == 0:
-                data[n // stride] = out
-            kept = rows
-        except BulletrovError as e:
-            error = str(e)
-            error_is_config = bool(getattr(e, "config", False))
-            kept = (k - 1) // stride + 1 if k > 0 else 0
-        except Exception as e:  # keep the log written so far; the caller reports the bug
-            error = f"{type(e).__name__}: {e}"
-            kept = (k - 1) // stride + 1 if k > 0 else 0
-        wall = time.perf_counter() - t0
-        if bar is not None:
-            bar.close()
-        if live is not None:
-            self._live_update(live, data, k, force=True)
-        if self._recorder is not None:
-            self._recorder.close()  # a finished file, also after a failure
-        return RunResult(
-            engine=eng.name, columns=eng.out_columns, times=np.arange(kept) * stride * dt, data=data[:kept].copy(),
-            steps=k, dt=dt, wall_time=wall, n_thrusters=eng.n_thrusters,
-            max_lag=max_lag if realtime else None, error=error, error_is_config=error_is_config,
-            contacts=self._contacts(), extra={"ticks": ticks, "current": list(self.current_log),
-                                              **self._control_outputs()})
+                    elif lag > self._max_lag:
+                        self._max_lag = lag
+        finally:
+            self._wall = wall0 + time.perf_counter() - t0
 
-    def _control_outputs(self) -> dict:
-        if self.control is None:
-            return {}
-        log = np.array(self.control.log, dtype=float).reshape(-1, 6)
-        return {"control_log": log, "path": self.control.path, "switches": list(self.control.switch_log),
-                "nav_log": np.array(self.control.nav_log, dtype=float).reshape(-1, 4)}
+    def _finish(self) -> None:
+        """The last row: sensors at step k and the sample at k (no step taken), then the end."""
+        k = self.k
+        rpm, wrench = self._inputs(k)
+        if self.sensors:
+            self._sample_sensors(k, rpm, wrench)
+        out = self.engine.sample(rpm, wrench)
+        if not np.isfinite(out[0:13]).all():
+            raise SimulationDiverged(f"state is not finite at t = {k * self.dt:.6g} s")
+        self._rows[0] = out
+        self._notify("on_rows", Rows(k, self.dt, self._rows[:1]))
+        self._end("ok")
 
-    def _contacts(self) -> list[tuple[float, str, float, float, float, float]]:
-        raw = getattr(self.engine, "contacts", [])
-        name = getattr(self.engine, "contact_body_name", str)
-        return [(t, name(b), n, e, d, f) for (t, b, n, e, d, f) in raw]
+    def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:
+        if self._ended is not None:
+            return
+        self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
+                             error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None)
+        for fn in self._hooks["on_end"]:
+            try:
+                fn(self, self._ended)
+            except KeyboardInterrupt:
+                raise
+            except Exception as e:  # one broken observer must not cost the others their files
+                self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
 
 
-def _progress_bar(total: int):  # type: ignore[no-untyped-def]
-    from tqdm import tqdm
+def _override_list(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[str]:
+    """``{"a.b": 1}`` or ``["a.b=1"]`` as ``--set`` strings (values dumped as flow YAML)."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, Mapping):
+        import yaml
 
-    return tqdm(total=total, unit="step", unit_scale=True, delay=2.0, mininterval=0.5, leave=False,
-                desc="simulating")
+        out = []
+        for key, value in overrides.items():
+            text = yaml.safe_dump(value, default_flow_style=True, width=10**9).strip()
+            out.append(f"{key}={text.removesuffix('...').strip()}")
+        return out
+    return [str(o) for o in overrides]
 
 
 def run_scenario(scenario: Scenario, engine: str | None = None, **kwargs: object) -> RunResult:
-    """Build, run and close a simulation of ``scenario``."""
+    """Build, run and close a simulation of ``scenario`` (the result kept in memory)."""
     with Simulation(scenario, engine=engine) as sim:
         return sim.run(**kwargs)  # type: ignore[arg-type]

@@ -275,11 +275,11 @@ def test_every_planner_shape_is_followed_to_its_last_waypoint(shape, tmp_path):
             {"type": "path_controller", "rate": 10}]}}))
     with Simulation(load_scenario(tmp_path / "s.yaml")) as sim:
         r = sim.run()
-        path = sim.control.path
+        path = r.path
     assert r.error is None
     closest = np.min(np.linalg.norm(r.data[:, 0:3] - path[-1], axis=1))
     assert closest < 2.5  # reaches the last waypoint (within the acceptance radius and some)
-    log = np.array(sim.control.log)
+    log = r.control_log
     assert log[-1, 4] == len(path) - 1  # the guidance got to the last segment
 
 
@@ -354,7 +354,7 @@ def test_ekf_with_mounted_navigation_sensors_closes_the_path_loop():
     assert abs(np.mean(e[:, 3])) < 0.01 and np.max(np.abs(e[:, 3])) < 0.03  # ... the estimate does not
     assert np.sqrt(np.mean(np.sum(e[:, 1:3] ** 2, axis=1))) < 0.15  # horizontal position RMS [m]
     assert np.max(np.abs(e[:, 4:7])) < math.radians(2.0) and np.max(np.abs(e[:, 4:6])) < math.radians(0.3)
-    assert np.max(paths.distance_to_path(r.data[:, 0:2], sim.control.path[:, :2])) < 1.5  # the loop holds
+    assert np.max(paths.distance_to_path(r.data[:, 0:2], r.path[:, :2])) < 1.5  # the loop holds
 
 
 # ---- plug-ins -----------------------------------------------------------------------------------
@@ -421,8 +421,8 @@ def test_bad_plugins_give_one_line(tmp_path, case):
 def mean_cross_track_after(scenario_name, t_from):
     with Simulation(load_scenario(scenario_name)) as sim:
         r = sim.run()
-        path = sim.control.path
-        log = np.array(sim.control.log)
+        path = r.path
+        log = r.control_log
     reach = np.linalg.norm(r.data[:, 0:2] - path[-1, :2], axis=1)
     t_end = r.times[int(np.argmin(reach))]
     sel = (log[:, 0] > t_from) & (log[:, 0] < t_end)
@@ -444,7 +444,7 @@ def rms_distance_to_path(scenario_name):
     the last waypoint, and that approach [m]."""
     with Simulation(load_scenario(scenario_name)) as sim:
         r = sim.run()
-        path = sim.control.path
+        path = r.path
     reach = np.linalg.norm(r.data[:, 0:2] - path[-1, :2], axis=1)
     end = int(np.argmin(reach))
     d = paths.distance_to_path(r.data[:end:10, 0:2], path[:, :2])

@@ -49,7 +49,7 @@ def test_varying_current_is_seeded_and_written(tmp_path):
     runs = []
     for _ in range(2):
         with Simulation(load_scenario_dict(base)) as sim:
-            runs.append(np.array(sim.run().extra["current"]))
+            runs.append(np.array(sim.run().current))
     assert np.array_equal(runs[0], runs[1])  # the same seed, the same current
     assert len(runs[0]) == 600 and np.all(np.abs(runs[0][:, 1] - 0.1) < 0.2) and np.ptp(runs[0][:, 1]) > 0
     import yaml

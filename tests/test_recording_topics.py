@@ -112,12 +112,13 @@ def test_path_following_figures_of_a_made_up_run():
 
 def test_live_view_redraws_while_running(tmp_path):
     from bulletrov.config import load_scenario
-    from bulletrov.recording.live import LiveView
+    from bulletrov.recording.live import LiveObserver, LiveView
     from bulletrov.simulation import Simulation
 
     live = LiveView(tmp_path / "live.png", period=0.0)  # every chunk of the loop
-    with Simulation(load_scenario("straight_current_los_b", ["simulation.duration=30"])) as sim:
-        sim.run(live=live)
+    with Simulation(load_scenario("straight_current_los_b", ["simulation.duration=30"]),
+                    observers=[LiveObserver(live)]) as sim:
+        sim.run()
         east_now = float(sim.engine.state_ned()[1])
     assert live.updates >= 3  # 3000 steps in chunks of at most 1000, plus the last
     assert (tmp_path / "live.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

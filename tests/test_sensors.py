@@ -12,7 +12,7 @@ from conftest import scenario
 
 def sensor_rows(sim, name):
     s = next(s for s in sim.sensors if s.name == name)
-    return s.header(), np.array(s.rows)
+    return s.header(), sim.result().sensor_rows[name]
 
 
 def col(header, rows, name):

@@ -100,8 +100,8 @@ def test_negatively_buoyant_vehicle_settles_without_jitter():
         # resting on the skids: CO 0.40 m above the bottom
         assert abs(r.data[-1, 2] - (20.0 - 0.40)) < 0.005
         # the seabed carries the net weight (contacts accelerate the added mass too)
-        last_t = sim.engine.contacts[-1][0]
-        fn = sum(c[5] for c in sim.engine.contacts if c[0] == last_t)
+        last_t = r.contacts[-1][0]
+        fn = sum(c[5] for c in r.contacts if c[0] == last_t)
         assert abs(fn - 50.0) < 0.5
 
 

@@ -1,44 +1,94 @@
-"""In-process publish/subscribe on named topics: the latest value and its timestamp per topic."""
+"""In-process publish/subscribe on named topics: the latest value per topic, any number of subscribers,
+and queues that keep every message between two reads (lossless ports)."""
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Any, Callable
+
+#: a subscriber: called with every message published on its topic
+Subscriber = Callable[["Message"], None]
 
 
 @dataclass(frozen=True)
 class Message:
-    """A value on a topic and the simulated time [s] it was published."""
+    """A value on a topic: when it was published [s, simulated], by whom, and when it was taken.
 
+    ``stamp`` is the time the value describes (a sensor sample's measurement time, which is earlier than
+    ``t`` with a latency); it equals ``t`` when the publisher gives none.
+    """
+
+    topic: str
     value: Any
     t: float
     publisher: str
+    stamp: float
+
+
+class Queue:
+    """Every message on one topic since the last :meth:`drain`, oldest first (a queued port)."""
+
+    def __init__(self, topic: str, maxlen: int | None = None) -> None:
+        self.topic = topic
+        self._items: deque[Message] = deque(maxlen=maxlen)
+
+    def __call__(self, msg: Message) -> None:
+        self._items.append(msg)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def drain(self) -> list[Message]:
+        """The messages since the previous drain, oldest first; the queue is empty afterwards."""
+        items = list(self._items)
+        self._items.clear()
+        return items
 
 
 class Bus:
-    """Latest message per topic; records who publishes and who reads what (for ``bulletrov graph``)."""
+    """Latest message per topic, subscribers per topic (or ``"*"`` for all), and the publishers of each
+    topic (for ``bulletrov graph`` and error messages)."""
 
     def __init__(self) -> None:
         self._latest: dict[str, Message] = {}
+        self._subscribers: dict[str, list[Subscriber]] = {}
+        self._everything: list[Subscriber] = []
         self.publishers: dict[str, set[str]] = {}
-        self.readers: dict[str, set[str]] = {}
-        #: called with (topic, value, t, publisher) on every publish (e.g. a topic recorder)
-        self.listener: Callable[[str, Any, float, str], None] | None = None
 
-    def publish(self, topic: str, value: Any, t: float, publisher: str = "") -> None:
-        self._latest[topic] = Message(value, t, publisher)
-        self.publishers.setdefault(topic, set()).add(publisher)
-        if self.listener is not None:
-            self.listener(topic, value, t, publisher)
+    def publish(self, topic: str, value: Any, t: float, publisher: str = "", stamp: float | None = None) -> None:
+        """Put ``value`` on ``topic`` at simulated time ``t``; every subscriber of it hears of it now."""
+        msg = Message(topic, value, t, publisher, t if stamp is None else stamp)
+        self._latest[topic] = msg
+        known = self.publishers.get(topic)
+        if known is None:
+            self.publishers[topic] = {publisher}
+        elif publisher not in known:
+            known.add(publisher)
+        for sub in self._subscribers.get(topic, ()):
+            sub(msg)
+        for sub in self._everything:
+            sub(msg)
 
-    def latest(self, topic: str, reader: str = "") -> Message | None:
+    def subscribe(self, topic: str, callback: Subscriber) -> Callable[[], None]:
+        """Call ``callback(message)`` for every message on ``topic`` (``"*"``: on every topic) from now on;
+        returns a function that unsubscribes."""
+        subs = self._everything if topic == "*" else self._subscribers.setdefault(topic, [])
+        subs.append(callback)
+        return lambda: subs.remove(callback) if callback in subs else None
+
+    def queue(self, topic: str, maxlen: int | None = None) -> Queue:
+        """A :class:`Queue` subscribed to ``topic`` (``maxlen``: keep only the newest that many)."""
+        q = Queue(topic, maxlen)
+        self.subscribe(topic, q)
+        return q
+
+    def latest(self, topic: str) -> Message | None:
         """The newest message on ``topic`` (None before the first)."""
-        if reader:
-            self.readers.setdefault(topic, set()).add(reader)
         return self._latest.get(topic)
 
-    def value(self, topic: str, reader: str = "") -> Any:
-        m = self.latest(topic, reader)
+    def value(self, topic: str) -> Any:
+        m = self._latest.get(topic)
         return None if m is None else m.value
 
     @property

@@ -131,6 +131,9 @@ class PathController(_RpmController):
         self._d_quad = float(v.hydro.d_quad[0, 0]) if v is not None else 0.0
         self.desired_speed = 0.0
 
+    def speed_setpoint(self) -> float | None:
+        return self.desired_speed
+
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         g, nav = inputs.get("guidance"), inputs.get("nav")
         if g is None or nav is None:

@@ -50,13 +50,26 @@ WITHOUT_LOCK = {("dvl", "water_velocity")}
 
 
 class Ekf(Module):
-    """Publishes ``nav/estimate`` (a :class:`NavState`) from the sensor topics listed in ``sensors``."""
+    """Publishes ``nav/estimate`` (a :class:`NavState`) from the sensor topics listed in ``sensors``.
+
+    Every sensor port is queued: each tick the filter uses every sample delivered since the previous
+    one (an IMU at 100 Hz into the filter at 10 Hz: all ten), in the order they were taken. Fed
+    directly (without the simulation), a port may also take one ``(stamp, values, valid)`` sample.
+    """
 
     type_name = "ekf"
     stage = 20
     inputs: dict[str, str] = {}
     outputs = {"estimate": "nav/estimate"}
     Params = EkfParams
+
+    @classmethod
+    def input_ports(cls, entry: dict[str, Any]) -> dict[str, str]:
+        return {f"sensor_{i}": t for i, t in enumerate(entry.get("sensors", []))}
+
+    @classmethod
+    def queued_ports(cls, entry: dict[str, Any]) -> set[str]:
+        return set(cls.input_ports(entry))
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
@@ -74,9 +87,11 @@ class Ekf(Module):
                                                dtype=float)
                      for kind, fields in MODELS.items() for field, model in fields.items()}
         self._t: float | None = None
-        self._used: dict[str, float] = {}
         # one input port per sensor topic
         self.ports = {f"sensor_{i}": topic for i, topic in enumerate(self.settings.sensors)}
+        #: samples used per sensor port (each is used once)
+        self.samples_used: dict[str, int] = {port: 0 for port in self.ports}
+        self._last_stamp: dict[str, float] = {}
 
     def predict(self, dt: float) -> None:
         """Propagate x and P over dt."""
@@ -99,16 +114,30 @@ class Ekf(Module):
                 self.current_seen = True
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
-        self.predict(0.0 if self._t is None else t - self._t)
-        self._t = t
-        for port, topic in self.ports.items():
-            msg = inputs.get(port)
-            if msg is None:
+        samples = []  # (time taken, port order, port, sample) of every sample since the last tick
+        for i, port in enumerate(self.ports):
+            got = inputs.get(port)
+            if isinstance(got, tuple):  # one sample (the block fed directly): used once per stamp
+                if self._last_stamp.get(port) != got[0]:
+                    self._last_stamp[port] = got[0]
+                    samples.append((got[0], i, port, got))
                 continue
-            ts, values, valid = msg
-            if self._used.get(port) == ts:
-                continue
-            self._used[port] = ts
-            self.update(self.sensor_types.get(topic, ""), values, topic, valid, max(0.0, t - ts))
+            for msg in got or ():  # the queued port: every sample since the previous tick
+                samples.append((msg.value[0], i, port, msg.value))
+        samples.sort(key=lambda s: (s[0], s[1]))
+        if self._t is None:
+            self._t = min([t] + [s[0] for s in samples])
+        # in the order they were taken: predict to each sample's time and update there; a sample older
+        # than the filter's time (a latency longer than a tick) is compared with the state carried back
+        for ts, _, port, (_, values, valid) in samples:
+            if ts > self._t:
+                self.predict(ts - self._t)
+                self._t = ts
+            topic = self.ports[port]
+            self.samples_used[port] += 1
+            self.update(self.sensor_types.get(topic, ""), values, topic, valid, max(0.0, self._t - ts))
+        if t > self._t:
+            self.predict(t - self._t)
+            self._t = t
         current = np.array([self.x[12], self.x[13], 0.0]) if self.current_seen else None
         return {"estimate": NavState(self.x[0:3].copy(), self.x[3:6].copy(), self.x[6:12].copy(), t, current)}

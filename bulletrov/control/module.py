@@ -7,6 +7,7 @@ module is testable without the simulator by calling :meth:`Module.step` with fix
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -46,6 +47,7 @@ class ModuleContext:
     vehicle: Any = None  #: bulletrov.vehicle.VehicleModel
     initial: NavState | None = None
     extras: dict[str, Any] = field(default_factory=dict)
+    seed: int = 0  #: the scenario's seed (``simulation.seed``, or the one given to ``reset``)
 
     @property
     def start(self) -> NavState:
@@ -57,15 +59,19 @@ class Module:
     """Base class of every control module (built-in or plug-in).
 
     Class attributes: ``inputs`` and ``outputs`` map port names to their default topics; ``stage``
-    orders modules within a control tick (planners 10, estimators 20, guidance 30, controllers 40).
-    The scenario may rename any topic. :meth:`step` gets ``{port: value or None}`` and returns
-    ``{port: value}`` for the ports it publishes this tick.
+    orders modules within a control tick (planners 10, estimators 20, guidance 30, controllers 40);
+    ``queued`` names the input ports that receive every message published since the module's previous
+    tick (a list of :class:`bulletrov.control.bus.Message`, oldest first, each with ``value``, ``t``
+    and ``stamp``) instead of the latest value. The scenario may rename any topic and queue more ports
+    (``queued: [port, ...]``). :meth:`step` gets ``{port: value or None}`` (queued ports: a list,
+    possibly empty) and returns ``{port: value}`` for the ports it publishes this tick.
     """
 
     type_name: ClassVar[str] = ""
     stage: ClassVar[int] = 50
     inputs: ClassVar[dict[str, str]] = {}
     outputs: ClassVar[dict[str, str]] = {}
+    queued: ClassVar[frozenset[str]] = frozenset()
     #: optional pydantic model of the parameters (unknown keys and bad values then fail at load time)
     Params: ClassVar[type[BaseModel] | None] = None
 
@@ -77,6 +83,22 @@ class Module:
                                                       for k, v in ports.items()):
                 raise TypeError(f"{cls.__name__}.{attr} must map port names to default topic names")
 
+    @classmethod
+    def input_ports(cls, entry: dict[str, Any]) -> dict[str, str]:
+        """Input ports and their default topics for a scenario entry (``inputs`` unless a module's
+        ports depend on its parameters, as the EKF's one per sensor)."""
+        return dict(cls.inputs)
+
+    @classmethod
+    def queued_ports(cls, entry: dict[str, Any]) -> set[str]:
+        """Input ports that are queued by the class (see ``queued``)."""
+        return set(cls.queued)
+
+    @classmethod
+    def check_settings(cls, settings: Any, file: str, key: str, base_dir: Path | None) -> None:
+        """Checks of validated parameters that need more than their model (files, shapes): raise a
+        :class:`~bulletrov.errors.ConfigError` naming ``key``. Nothing by default."""
+
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         self.name = name
         self.params = params  #: the entry's keys besides type, name, rate, inputs and outputs
@@ -86,6 +108,10 @@ class Module:
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         raise NotImplementedError
+
+    def speed_setpoint(self) -> float | None:
+        """The speed [m/s] this module aims at now, for logs and plots (None: it has none)."""
+        return None
 
     def activated(self, t: float, nav: NavState | None) -> None:
         """Called when the thrusters switch to one of this module's topics (``nav``: the true state then);

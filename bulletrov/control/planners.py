@@ -80,6 +80,10 @@ class PathPlanner(Module):
     outputs = {"path": "path"}
     Params = PlannerParams
 
+    @classmethod
+    def check_settings(cls, settings: Any, file: str, key: str, base_dir: Path | None) -> None:
+        check_path_spec(settings.path, file, f"{key}.path", base_dir)
+
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         ini = context.start

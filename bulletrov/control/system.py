@@ -1,9 +1,11 @@
 """The control system of a scenario: modules wired by topic on a bus, stepped at their rates.
 
-Each control tick (a physics step at which some module is due) the simulation publishes the true
-state on ``nav/truth`` (and each sensor's latest delivered sample on ``sensors/NAME``), the due
-modules step in stage order (planners, estimators, guidance, controllers), and the RPM on the
-thruster topic (``control.thrusters``) drives ThrustForces until the next tick. Scheduled switches
+Sensors publish each measurement on ``sensors/NAME`` when it is delivered. Each control tick (a
+physics step at which some module is due) the simulation publishes the true state on ``nav/truth``
+(and the true current on ``env/current``), the due modules step in stage order (planners,
+estimators, guidance, controllers), and the RPM on the thruster topic (``control.thrusters``) drives
+ThrustForces until the next tick. An input port reads the latest message of its topic, or, when the
+port is queued, the list of every message since the module's previous tick. Scheduled switches
 change the thruster topic, or the topic a module input reads, at the first tick at or after their time.
 """
 
@@ -17,13 +19,13 @@ from typing import Any
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from bulletrov.control.bus import Bus
+from bulletrov.control.bus import Bus, Queue
 from bulletrov.control.messages import Guidance
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.errors import BulletrovError, ConfigError
 from bulletrov.fields import KeyProblem, Number, Strict, config_error
 
-COMMON_KEYS = {"type", "name", "rate", "inputs", "outputs"}
+COMMON_KEYS = {"type", "name", "rate", "inputs", "outputs", "queued"}
 
 
 class SwitchConfig(Strict):
@@ -64,20 +66,13 @@ class _Slot:
     period: int
     inputs: dict[str, str]
     outputs: dict[str, str]
+    queued: set[str]  #: input ports that receive every message since the previous tick
 
 
-def _ports(cls: type[Module], entry: dict[str, Any]) -> dict[str, str]:
-    ports = dict(cls.inputs)
-    if cls.type_name == "ekf":
-        ports.update({f"sensor_{i}": t for i, t in enumerate(entry.get("sensors", []))})
-    return ports
-
-
-def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: float, context: ModuleContext
-                  ) -> "ControlSystem":
-    """Instantiate the modules of ``cfg`` (ConfigError naming the entry for anything wrong)."""
+def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: float, context: ModuleContext,
+                  bus: Bus | None = None) -> "ControlSystem":
+    """Instantiate the modules of ``cfg`` on ``bus`` (ConfigError naming the entry for anything wrong)."""
     from bulletrov.control.plugins import load_plugin
-    from bulletrov.control.planners import check_path_spec
     from bulletrov.control.registry import MODULE_TYPES
 
     slots: list[_Slot] = []
@@ -105,7 +100,7 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
         if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
             raise ConfigError(f"{rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
                               label, f"{key}.rate")
-        inputs = _ports(cls, entry)
+        inputs = cls.input_ports(entry)
         outputs = dict(cls.outputs)
         for what, ports in (("inputs", inputs), ("outputs", outputs)):
             given = entry.get(what) or {}
@@ -132,15 +127,23 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
             except ValidationError as e:
                 loc = e.errors()[0]["loc"]
                 raise config_error(e, label, f"{key}.params" if loc and loc[0] in nested else key) from None
-            if kind == "planner":
-                check_path_spec(settings.path, label, f"{key}.path", base_dir)
+            cls.check_settings(settings, label, key, base_dir)
+        queued = set(cls.queued_ports(entry))
+        extra = entry.get("queued", [])
+        if not isinstance(extra, list) or not all(isinstance(p, str) for p in extra):
+            raise ConfigError("expected a list of input port names", label, f"{key}.queued")
+        for j, port in enumerate(extra):
+            if port not in inputs:
+                raise ConfigError(f"{name} has no input port {port!r} (has: {', '.join(inputs) or 'none'})", label,
+                                  f"{key}.queued.{j}")
+            queued.add(port)
         try:
             module = cls(name, params, context)
         except ConfigError:
             raise
         except Exception as e:
             raise ConfigError(f"module {name} cannot start: {type(e).__name__}: {e}", label, key) from None
-        slots.append(_Slot(module, int(round(period)), inputs, outputs))
+        slots.append(_Slot(module, int(round(period)), inputs, outputs, queued))
     published: dict[str, str] = {}
     for i, slot in enumerate(slots):
         for port, topic in slot.outputs.items():
@@ -174,24 +177,22 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
         topic, key = (sw.thrusters, "thrusters") if sw.thrusters is not None else (sw.topic, "topic")
         if topic not in available:
             raise unpublished(str(topic), f"control.switches.{j}.{key}", "the switch names")
-    return ControlSystem(slots, cfg, context.n_thrusters)
+    return ControlSystem(slots, cfg, context.n_thrusters, bus if bus is not None else Bus())
 
 
 class ControlSystem:
     """Modules on a bus with their rates, the thruster topic and the switch schedule."""
 
-    def __init__(self, slots: list[_Slot], cfg: ControlConfig, n_thrusters: int) -> None:
+    def __init__(self, slots: list[_Slot], cfg: ControlConfig, n_thrusters: int, bus: Bus) -> None:
         self.slots = sorted(slots, key=lambda s: s.module.stage)  # stable: scenario order within a stage
-        self.bus = Bus()
+        self.bus = bus
         self.thruster_topic = cfg.thrusters
         self.switches = sorted(cfg.switches, key=lambda s: s.t)
         self.n_thrusters = n_thrusters
-        self.log: list[tuple[float, ...]] = []  #: per tick: t, psi_d, depth_d, speed_d, index, cross-track
-        self.path: np.ndarray | None = None
-        self.switch_log: list[tuple[float, str]] = []
-        #: per tick: t and the position (NED) the module driving the thrusters navigates by, when that is
-        #: not the truth (an estimate): for plots and the navigation error in summary.json
-        self.nav_log: list[tuple[float, float, float, float]] = []
+        self.switch_log: list[tuple[float, str]] = []  #: (t, what) per switch taken
+        #: per module: its queued ports' queues
+        self._queues: dict[str, dict[str, Queue]] = {
+            s.module.name: {port: bus.queue(s.inputs[port]) for port in s.queued} for s in self.slots}
 
     def due(self, k: int) -> bool:
         return any(k % s.period == 0 for s in self.slots)
@@ -213,18 +214,18 @@ class ControlSystem:
         """Let ``module`` read ``port`` from ``topic`` from the next control tick on."""
         slot = next(s for s in self.slots if s.module.name == module)
         slot.inputs[port] = topic
+        queues = self._queues[module]
+        if port in queues:  # a queued port follows its new topic from now on
+            queues[port] = self.bus.queue(topic)
         self.switch_log.append((t, f"{module}.{port} <- {topic}"))
 
-    def tick(self, k: int, t: float, x_ned: np.ndarray, sensor_msgs: dict[str, Any],
-             current_ned: np.ndarray | None = None) -> np.ndarray | None:
+    def tick(self, k: int, t: float, x_ned: np.ndarray, current_ned: np.ndarray | None = None) -> np.ndarray | None:
         """One control tick; returns the RPM on the thruster topic (None while it has none). The true
         current, when given, is published on ``env/current`` (for plots and reference controllers)."""
         bus = self.bus
         bus.publish("nav/truth", NavState.from_state(x_ned, t), t, "simulation")
         if current_ned is not None:
             bus.publish("env/current", np.array(current_ned, dtype=float), t, "simulation")
-        for topic, msg in sensor_msgs.items():
-            bus.publish(topic, msg, t, "sensors")
         while self.switches and self.switches[0].t <= t + 1e-9:
             sw = self.switches.pop(0)
             if sw.thrusters is not None:
@@ -235,7 +236,9 @@ class ControlSystem:
             if k % slot.period:
                 continue
             m = slot.module
-            ins = {port: bus.value(topic, m.name) for port, topic in slot.inputs.items()}
+            queues = self._queues[m.name]
+            ins = {port: (queues[port].drain() if port in queues else bus.value(topic))
+                   for port, topic in slot.inputs.items()}
             try:
                 outs = m.step(t, ins) or {}
             except Exception as e:
@@ -248,59 +251,59 @@ class ControlSystem:
                 bus.publish(slot.outputs[port], value, t, m.name)
         rpm = None
         if self.thruster_topic is not None:
-            val = bus.value(self.thruster_topic, "thrusters")
+            val = bus.value(self.thruster_topic)
             if val is not None:
                 rpm = np.asarray(val, dtype=float)
                 if rpm.shape != (self.n_thrusters,) or not np.all(np.isfinite(rpm)):
                     who = ", ".join(sorted(bus.publishers.get(self.thruster_topic, {"?"})))
                     raise ModuleError(f"module {who} published RPM of shape {rpm.shape} on {self.thruster_topic}"
                                       f" (the vehicle has {self.n_thrusters} thrusters, finite values)", config=True)
-        self._log(t)
         return rpm
+
+    def driver(self) -> _Slot | None:
+        """The slot of the module publishing on the thruster topic (None when none does)."""
+        for slot in self.slots:
+            if self.thruster_topic in slot.outputs.values():
+                return slot
+        return None
 
     def active_guidance(self) -> Guidance | None:
         """The guidance the module driving the thrusters reads (None for DP or plug-ins without one)."""
-        for slot in self.slots:
-            if self.thruster_topic in slot.outputs.values() and "guidance" in slot.inputs:
-                g = self.bus.value(slot.inputs["guidance"])
-                return g if isinstance(g, Guidance) else None
+        slot = self.driver()
+        if slot is not None and "guidance" in slot.inputs:
+            g = self.bus.value(slot.inputs["guidance"])
+            return g if isinstance(g, Guidance) else None
         return None
+
+    def desired_speed(self) -> float | None:
+        """The speed the module driving the thrusters aims at now (None when it declares none)."""
+        slot = self.driver()
+        return None if slot is None else slot.module.speed_setpoint()
 
     def active_path(self) -> np.ndarray | None:
         """Waypoints of the path behind the active guidance (via its path/waypoints input)."""
-        for slot in self.slots:
-            if self.thruster_topic in slot.outputs.values() and "guidance" in slot.inputs:
-                topic = slot.inputs["guidance"]
-                for g in self.slots:
-                    if topic in g.outputs.values():
-                        for port in ("path", "waypoints"):
-                            if port in g.inputs:
-                                v = self.bus.value(g.inputs[port])
-                                if v is not None:
-                                    return v.waypoints if hasattr(v, "waypoints") else v.path
+        slot = self.driver()
+        if slot is None or "guidance" not in slot.inputs:
+            return None
+        topic = slot.inputs["guidance"]
+        for g in self.slots:
+            if topic in g.outputs.values():
+                for port in ("path", "waypoints"):
+                    if port in g.inputs:
+                        v = self.bus.value(g.inputs[port])
+                        if v is not None:
+                            return v.waypoints if hasattr(v, "waypoints") else v.path
         return None
 
-    def _log_navigation(self, t: float) -> None:
-        for slot in self.slots:
-            if self.thruster_topic in slot.outputs.values() and "nav" in slot.inputs:
-                topic = slot.inputs["nav"]
-                nav = self.bus.value(topic)
-                if topic != "nav/truth" and isinstance(nav, NavState):
-                    self.nav_log.append((t, float(nav.p_ned[0]), float(nav.p_ned[1]), float(nav.p_ned[2])))
-                return
-
-    def _log(self, t: float) -> None:
-        self._log_navigation(t)
-        g = self.active_guidance()
-        if g is None:
-            self.log.append((t, math.nan, math.nan, math.nan, math.nan, math.nan))
-        else:
-            speed = next((s.module.desired_speed for s in self.slots  # type: ignore[attr-defined]
-                          if self.thruster_topic in s.outputs.values() and hasattr(s.module, "desired_speed")),
-                         g.speed)
-            self.log.append((t, g.heading, g.depth, speed, float(g.index), g.cross_track))
-        if self.path is None:
-            self.path = self.active_path()
+    def navigation(self) -> NavState | None:
+        """The state the module driving the thrusters navigates by, when that is not the truth (an
+        estimate); None on ``nav/truth``."""
+        slot = self.driver()
+        if slot is None or "nav" not in slot.inputs:
+            return None
+        topic = slot.inputs["nav"]
+        nav = self.bus.value(topic)
+        return nav if topic != "nav/truth" and isinstance(nav, NavState) else None
 
     def graph(self) -> tuple[list[tuple[str, str]], list[tuple[str, str]], set[str]]:
         """(module -> topic edges, topic -> module edges, names in the active loop) for drawing."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from bulletrov.actuators.thrust_forces import ThrustForces
+from bulletrov.sample import SampleLayout
 from bulletrov.thrusters import motor_params
 from bulletrov.vehicle import VehicleModel
 
@@ -14,10 +15,8 @@ class Engine:
 
     ``step(rpm, wrench_body)`` samples the current state and advances one step: ThrustForces turns the
     RPM command into a body wrench, ``wrench_body`` (FRD at the CO) is added, the engine adds the water's
-    forces itself. After a call, :attr:`out` holds the sample at the *start* of that step:
-
-    ``[x_ned (13: p, q wxyz, nu), rpm applied (N), thrust (N) [N], tau_ext (6) [N, N m],
-    accel_ned (3) [m/s^2], alpha_frd (3) [rad/s^2]]`` -- the last two over the step that led here.
+    forces itself. After a call, :attr:`out` holds the sample at the *start* of that step, laid out as
+    :class:`bulletrov.sample.SampleLayout` says (:attr:`views` names its parts).
 
     ``sample(...)`` fills :attr:`out` without advancing; ``state_ned()`` is the current 13-state.
     """
@@ -31,7 +30,9 @@ class Engine:
         self.thrusters = ThrustForces(model, self.current_ned)
         n = model.n_thrusters
         self.n_thrusters = n
-        self.out = np.zeros(13 + 2 * n + 12)
+        self.layout = SampleLayout(n)
+        self.out = self.layout.empty()
+        self.views = self.layout.views(self.out)  #: named views of :attr:`out`
         tc = model.thruster_time_constant if len(model.thruster_time_constant) == n else np.zeros(n)
         self.motor = np.zeros(n)  #: shaft speeds [RPM] (the thrusters start at rest)
         self.motor_lag = motor_params(tc, model.thrusters.max_rpm, self.dt)  #: lag factors (1: none), max RPM
@@ -39,11 +40,7 @@ class Engine:
 
     @property
     def out_columns(self) -> list[str]:
-        n = self.n_thrusters
-        return (["north", "east", "down", "q_w", "q_x", "q_y", "q_z", "u", "v", "w", "p", "q", "r"]
-                + [f"rpm_{i + 1}" for i in range(n)] + [f"thrust_{i + 1}" for i in range(n)]
-                + ["tau_x", "tau_y", "tau_z", "tau_k", "tau_m", "tau_n"]
-                + ["a_north", "a_east", "a_down", "alpha_p", "alpha_q", "alpha_r"])
+        return self.layout.columns
 
     def set_current(self, current_ned: np.ndarray) -> None:
         """The current [m/s NED] from the next step on (written in place: the actuators share the array)."""
@@ -61,14 +58,12 @@ class Engine:
     def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
-                stride: int) -> None:
-        """``n`` steps with constant inputs from global step ``k0``; sample k goes to ``log[k // stride]``
-        when ``k % stride == 0``. Engines override this with a faster loop; the result is the same."""
-        for k in range(k0, k0 + n):
-            out = self.step(rpm, wrench_body)
-            if k % stride == 0:
-                log[k // stride] = out
+    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
+        """``n`` steps with constant inputs; ``rows[i]`` receives the sample at the start of step i
+        (``rows`` is at least (n, layout.size)). Engines override this with a faster loop; the result is
+        the same."""
+        for i in range(n):
+            rows[i] = self.step(rpm, wrench_body)
 
     def close(self) -> None:
         pass

@@ -92,16 +92,17 @@ def contact_wrench_frd(x_enu: np.ndarray, points_enu: np.ndarray, forces_enu: np
 def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, wrench: np.ndarray,
                    hbuf: np.ndarray, tbuf: np.ndarray, current_ned: np.ndarray, rho: float,
                    com_in_link: np.ndarray, q_link_com: np.ndarray, tau_contact: np.ndarray, dt: float,
-                   update: bool, previous: np.ndarray, motor: np.ndarray, lag: np.ndarray, out: np.ndarray) -> tuple:
-    """Sample into ``out`` and return the (force, torque) to apply at the COM, world ENU."""
-    n = rpm.shape[0]
+                   update: bool, previous: np.ndarray, motor: np.ndarray, lag: np.ndarray, out_x: np.ndarray,
+                   out_rpm: np.ndarray, out_thrust: np.ndarray, out_tau: np.ndarray, out_accel: np.ndarray) -> tuple:
+    """Sample into the ``out_*`` views (:class:`bulletrov.sample.SampleViews`) and return the
+    (force, torque) to apply at the COM, world ENU."""
     x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
     x_ned = state_ned_from_enu(x_enu)
-    out[0:13] = x_ned
-    shaft = motor_rpm(rpm, motor, lag, update, out[13:13 + n])  # the sample's RPM slots
-    tau_ext = thrust_wrench(tbuf, x_ned, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
-    out[13 + 2 * n:19 + 2 * n] = tau_ext
-    finite_difference_acceleration(x_ned, previous, dt, update, out[19 + 2 * n:])
+    out_x[:] = x_ned
+    shaft = motor_rpm(rpm, motor, lag, update, out_rpm)  # the sample's RPM slots
+    tau_ext = thrust_wrench(tbuf, x_ned, shaft, current_ned, rho, out_rpm, out_thrust) + wrench
+    out_tau[:] = tau_ext
+    finite_difference_acceleration(x_ned, previous, dt, update, out_accel)
     return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned, tau_contact), x_enu, com_in_link)
 
 
@@ -171,7 +172,7 @@ class BulletEngine(Engine):
         force, torque = _bullet_kernel(pos, orn, v, w, rpm, wrench_body, self._hbuf, self._tbuf,
                                        self.current_ned, self._rho, self.com_in_link, self.q_link_com,
                                        self.tau_contact, self.dt, update, self.previous_velocity, self.motor,
-                                       self.motor_lag, self.out)
+                                       self.motor_lag, *self.views)
         return pos, force, torque
 
     def _after_step(self) -> None:
@@ -235,27 +236,25 @@ class BulletEngine(Engine):
             self._t += self.dt
         return self.out
 
-    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
-                stride: int) -> None:
+    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
         if self.world_bodies:  # contacts possible: the plain loop with contact handling
-            return Engine.advance(self, rpm, wrench_body, n, log, k0, stride)
+            return Engine.advance(self, rpm, wrench_body, n, rows)
         # the body of step() with attribute look-ups hoisted out of the loop
         c, body, frame = self.client, self.body, pb.WORLD_FRAME
         get_pose, get_vel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
         apply_force, apply_torque, step = pb.applyExternalForce, pb.applyExternalTorque, pb.stepSimulation
         args = (rpm, wrench_body, self._hbuf, self._tbuf, self.current_ned, self._rho, self.com_in_link,
                 self.q_link_com, self.tau_contact, self.dt, True, self.previous_velocity, self.motor, self.motor_lag,
-                self.out)
+                *self.views)
         out = self.out
-        for k in range(k0, k0 + n):
+        for i in range(n):
             pos, orn = get_pose(body, physicsClientId=c)
             v, w = get_vel(body, physicsClientId=c)
             force, torque = _bullet_kernel(pos, orn, v, w, *args)
             apply_force(body, -1, force, pos, frame, physicsClientId=c)
             apply_torque(body, -1, torque, frame, physicsClientId=c)
             step(physicsClientId=c)
-            if k % stride == 0:
-                log[k // stride] = out
+            rows[i] = out
         self._t += n * self.dt
 
     def spatial_inertia_co(self) -> np.ndarray:

@@ -65,14 +65,15 @@ def reference_step(p: HydroParams, x: np.ndarray, tau: np.ndarray, current_ned: 
 @kernel
 def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np.ndarray, wrench: np.ndarray,
                       current_ned: np.ndarray, rho: float, dt: float, method: int, advance: bool,
-                      previous: np.ndarray, motor: np.ndarray, lag: np.ndarray, out: np.ndarray) -> None:
-    """Sample (thrusters at state x) into ``out``; if ``advance``, integrate x in place by one step."""
-    n = rpm.shape[0]
-    out[0:13] = x
-    shaft = motor_rpm(rpm, motor, lag, advance, out[13:13 + n])  # the sample's RPM slots
-    tau = thrust_wrench(tbuf, x, shaft, current_ned, rho, out[13:13 + n], out[13 + n:13 + 2 * n]) + wrench
-    out[13 + 2 * n:19 + 2 * n] = tau
-    finite_difference_acceleration(x, previous, dt, advance, out[19 + 2 * n:])
+                      previous: np.ndarray, motor: np.ndarray, lag: np.ndarray, out_x: np.ndarray,
+                      out_rpm: np.ndarray, out_thrust: np.ndarray, out_tau: np.ndarray, out_accel: np.ndarray) -> None:
+    """Sample (thrusters at state x) into the ``out_*`` views (:class:`bulletrov.sample.SampleViews`);
+    if ``advance``, integrate x in place by one step."""
+    out_x[:] = x
+    shaft = motor_rpm(rpm, motor, lag, advance, out_rpm)  # the sample's RPM slots
+    tau = thrust_wrench(tbuf, x, shaft, current_ned, rho, out_rpm, out_thrust) + wrench
+    out_tau[:] = tau
+    finite_difference_acceleration(x, previous, dt, advance, out_accel)
     if advance:
         x[:] = reference_step(unpack_hydro(hbuf), x, tau, current_ned, dt, method)
 
@@ -80,13 +81,15 @@ def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np
 @kernel
 def _reference_advance(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np.ndarray, wrench: np.ndarray,
                        current_ned: np.ndarray, rho: float, dt: float, method: int, previous: np.ndarray,
-                       motor: np.ndarray, lag: np.ndarray, out: np.ndarray, n: int, log: np.ndarray, k0: int,
-                       stride: int) -> None:
-    """``n`` steps of :func:`_reference_kernel` in compiled code, logging every ``stride``-th sample."""
-    for k in range(k0, k0 + n):
-        _reference_kernel(hbuf, tbuf, x, rpm, wrench, current_ned, rho, dt, method, True, previous, motor, lag, out)
-        if k % stride == 0:
-            log[k // stride, :] = out
+                       motor: np.ndarray, lag: np.ndarray, out: np.ndarray, out_x: np.ndarray, out_rpm: np.ndarray,
+                       out_thrust: np.ndarray, out_tau: np.ndarray, out_accel: np.ndarray, n: int,
+                       rows: np.ndarray) -> None:
+    """``n`` steps of :func:`_reference_kernel` in compiled code; ``rows[i]`` gets the sample of step i
+    (``out`` is the sample buffer the ``out_*`` views belong to)."""
+    for i in range(n):
+        _reference_kernel(hbuf, tbuf, x, rpm, wrench, current_ned, rho, dt, method, True, previous, motor, lag,
+                          out_x, out_rpm, out_thrust, out_tau, out_accel)
+        rows[i, :] = out
 
 
 @register("reference")
@@ -117,17 +120,16 @@ class ReferenceEngine(Engine):
     def sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         _reference_kernel(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
                           self.dt, self._method, False, self.previous_velocity, self.motor, self.motor_lag,
-                          self.out)
+                          *self.views)
         return self.out
 
     def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         _reference_kernel(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
                           self.dt, self._method, True, self.previous_velocity, self.motor, self.motor_lag,
-                          self.out)
+                          *self.views)
         return self.out
 
-    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, log: np.ndarray, k0: int,
-                stride: int) -> None:
+    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
         _reference_advance(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
-                           self.dt, self._method, self.previous_velocity, self.motor, self.motor_lag, self.out, n,
-                           log, k0, stride)
+                           self.dt, self._method, self.previous_velocity, self.motor, self.motor_lag, self.out,
+                           *self.views, n, rows)

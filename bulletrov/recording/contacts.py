@@ -1,30 +1,90 @@
-"""contacts.csv: every contact point of the vehicle with the world, and its summary."""
+"""contacts.csv: every contact point of the vehicle with the world (written while the run goes), and
+its summary."""
 
 from __future__ import annotations
 
-import csv
+import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
+
+from bulletrov.observer import Observer, RunEnd
+
+if TYPE_CHECKING:
+    from bulletrov.simulation import Simulation
 
 HEADER = ["t", "other_body", "north", "east", "down", "normal_force"]
+Contact = tuple[float, str, float, float, float, float]
 
 
-def write_contacts(contacts: Sequence[tuple[float, str, float, float, float, float]], path: Path) -> None:
-    """t [s], other body, contact point on it (NED [m]), normal force [N]; one row per contact point."""
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(HEADER)
-        for t, body, n, e, d, fn in contacts:
-            w.writerow([f"{t:.10g}", body, f"{n:.10g}", f"{e:.10g}", f"{d:.10g}", f"{fn:.10g}"])
+def contact_lines(contacts: Sequence[Contact]) -> str:
+    """CSV lines: t [s], other body, contact point on it (NED [m]), normal force [N]."""
+    return "".join(f"{t:.10g},{body},{n:.10g},{e:.10g},{d:.10g},{fn:.10g}\n" for t, body, n, e, d, fn in contacts)
 
 
-def contact_summary(contacts: Sequence[tuple[float, str, float, float, float, float]]) -> dict[str, Any]:
-    """Counts for summary.json: contact points, steps in contact, first contact time, bodies touched."""
-    times = sorted({c[0] for c in contacts})
-    return {
-        "points": len(contacts),
-        "steps_in_contact": len(times),
-        "first_contact_t": times[0] if times else None,
-        "bodies": sorted({c[1] for c in contacts}),
-        "max_normal_force": max((c[5] for c in contacts), default=0.0),
-    }
+def write_contacts(contacts: Sequence[Contact], path: Path) -> None:
+    """contacts.csv of a list of contact points."""
+    Path(path).write_text(",".join(HEADER) + "\n" + contact_lines(contacts))
+
+
+class ContactSummary:
+    """Counts for summary.json, kept as contacts arrive: points, steps in contact, first contact time,
+    bodies touched, the largest normal force."""
+
+    def __init__(self) -> None:
+        self.points = 0
+        self.steps = 0
+        self.first: float | None = None
+        self.bodies: set[str] = set()
+        self.max_force = 0.0
+        self._last_t: float | None = None
+
+    def add(self, contacts: Sequence[Contact]) -> None:
+        for t, body, _, _, _, fn in contacts:
+            self.points += 1
+            if t != self._last_t:
+                self.steps += 1
+                self._last_t = t
+            if self.first is None:
+                self.first = t
+            self.bodies.add(body)
+            self.max_force = max(self.max_force, fn)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"points": self.points, "steps_in_contact": self.steps, "first_contact_t": self.first,
+                "bodies": sorted(self.bodies), "max_normal_force": self.max_force}
+
+
+def contact_summary(contacts: Sequence[Contact]) -> dict[str, Any]:
+    """The summary of a list of contact points."""
+    s = ContactSummary()
+    s.add(sorted(contacts, key=lambda c: c[0]))
+    return s.as_dict()
+
+
+class ContactsWriter(Observer):
+    """Streams contacts.csv (unless ``path`` is None) and keeps its summary (:attr:`summary`)."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = Path(path) if path is not None else None
+        self.summary = ContactSummary()
+        self._f: Any = None
+
+    def on_start(self, sim: "Simulation") -> None:
+        self.summary = ContactSummary()
+        if self.path is not None:
+            self._f = open(self.path, "w")
+            self._f.write(",".join(HEADER) + "\n")
+        self._last = time.perf_counter()
+
+    def on_contacts(self, sim: "Simulation", contacts: list[Contact]) -> None:
+        self.summary.add(contacts)
+        if self._f is not None:
+            self._f.write(contact_lines(contacts))
+            if time.perf_counter() - self._last >= 0.5:
+                self._f.flush()
+                self._last = time.perf_counter()
+
+    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None

@@ -10,12 +10,19 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from bulletrov.arrays import GrowingArray  # noqa: E402
+from bulletrov.observer import Observer, RunEnd, Rows  # noqa: E402
+
+if TYPE_CHECKING:
+    from bulletrov.simulation import Simulation
 
 
 class LiveView:
@@ -69,3 +76,39 @@ class LiveView:
 
     def close(self) -> None:
         plt.close(self._fig)
+
+
+class LiveObserver(Observer):
+    """Feeds a :class:`LiveView` while the run goes: the track (at most ``max_points`` points, thinned
+    as it grows) and the path of the control system."""
+
+    def __init__(self, view: LiveView, max_points: int = 5000) -> None:
+        self.view = view
+        self.max_points = max_points
+
+    def on_start(self, sim: "Simulation") -> None:
+        self._track = GrowingArray(4)  # t, north, east, down
+        self._stride = 1
+
+    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+        steps, data = rows.every(self._stride)
+        self._track.extend(np.column_stack([steps * rows.dt, data[:, 0:3]]))
+        if len(self._track) > self.max_points:
+            kept = self._track.array()[::2]
+            self._track = GrowingArray(4)
+            self._track.extend(kept)
+            self._stride *= 2
+        if self.view.due():
+            self._draw(sim)
+
+    def _draw(self, sim: "Simulation", force: bool = False) -> None:
+        track = self._track.array()
+        path = None
+        if sim.control is not None:
+            path = sim.control.active_path()
+        ok = np.isfinite(track[:, 1])
+        self.view.update(track[ok, 0], track[ok, 1:4], path, force=force)
+
+    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+        if len(self._track):
+            self._draw(sim, force=True)

@@ -1,78 +1,190 @@
-"""The output folder of a run (the files are listed in the README, "Outputs")."""
+"""The output folder of a run (the files are listed in the README, "Outputs"), written while it goes.
+
+:class:`RunFolder` is one observer made of the recorders a scenario asks for: ``scenario.resolved.yaml``
+at the start; ``timeseries.csv``, ``sensors/NAME.csv``, ``contacts.csv``, ``current.csv`` and
+``topics.mcap`` streamed; ``summary.json``, ``path.csv`` and the plots at the end (also after an error or
+an interrupt, with the status saying so). Plots draw a decimated copy of the run (at most
+``PLOT_ROWS`` rows), so they cost the same for a run of a minute or a day.
+"""
 
 from __future__ import annotations
 
 import csv
 import json
-import math
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from bulletrov.recording.contacts import ContactsWriter
+from bulletrov.recording.metrics import ControlFigures
+from bulletrov.recording.sensor_files import SensorFiles
+from bulletrov.recording.timeseries import TimeseriesWriter
 
 import numpy as np
 import yaml
 
 from bulletrov.config import Scenario
+from bulletrov.control.trace import ControlTrace
+from bulletrov.observer import Observer, RunEnd, Rows
+from bulletrov.result import ResultRecorder, RunResult, final_state
+
+if TYPE_CHECKING:
+    from bulletrov.sensors.base import Sensor
+    from bulletrov.simulation import Simulation
+
+PLOT_ROWS = 4000  #: rows the plots draw at most (a screen shows no more)
 
 
-def write_run(out: Path, scenario: Scenario, result, plots: bool,  # type: ignore[no-untyped-def]
-               sensors: list | None = None) -> None:
-    """Write a run's folder: timeseries.csv, summary.json, scenario.resolved.yaml, and what the run
-    produced besides (contacts, sensor CSVs, current.csv, path.csv, plots)."""
-    from bulletrov.recording.timeseries import write_timeseries
+def has_world_bodies(scenario: Scenario) -> bool:
+    w = scenario.world
+    return bool(w.seabed is not None or w.obstacles or w.rocks or w.pipelines)
 
-    out.mkdir(parents=True, exist_ok=True)
-    write_timeseries(result, out / "timeseries.csv")
-    summary = {
-        "scenario": scenario.label,
-        "engine": result.engine,
-        "vehicle": scenario.vehicle.name,
-        "status": "error" if result.error else "ok",
-        "error": result.error,
-        "steps": result.steps,
-        "dt": result.dt,
-        "simulated_time": result.simulated_time,
-        "wall_time": result.wall_time,
-        "real_time_factor": result.real_time_factor if math.isfinite(result.real_time_factor) else None,
-        "steps_per_second": result.steps / result.wall_time if result.wall_time > 0 else None,
-        "rows": int(result.data.shape[0]),
-        "final_state": result.final_state() if result.data.shape[0] else None,
-    }
-    if result.max_lag is not None:
-        summary["realtime"] = {"max_lag": result.max_lag}
-    if scenario.world.seabed is not None or scenario.world.obstacles or scenario.world.rocks \
-            or scenario.world.pipelines:
-        from bulletrov.recording.contacts import contact_summary, write_contacts
 
-        write_contacts(result.contacts, out / "contacts.csv")
-        summary["contacts"] = contact_summary(result.contacts)
-    if sensors:
-        for sensor in sensors:
-            sensor.close()
-            if sensor.type_name == "camera":
-                sensor.write_csv(out / "camera" / f"{sensor.name}.csv")
-            else:
-                (out / "sensors").mkdir(exist_ok=True)
-                sensor.write_csv(out / "sensors" / f"{sensor.name}.csv")
-        summary["sensors"] = {s.name: {"type": s.type_name, "samples": len(s.rows)} for s in sensors}
-    from bulletrov.recording.metrics import control_summary
+class CurrentWriter(Observer):
+    """``current.csv``: t and the current NED at each update (varying currents only)."""
 
-    control = control_summary(result)
-    if control is not None:
-        summary["control"] = control
-    if result.extra.get("current"):
-        np.savetxt(out / "current.csv", np.array(result.extra["current"]), fmt="%.10g", delimiter=",",
-                   header="t,current_north,current_east,current_down", comments="")
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (out / "scenario.resolved.yaml").write_text(yaml.safe_dump(scenario.resolved(), sort_keys=False))
-    path = result.extra.get("path")
-    if path is not None:
-        np.savetxt(out / "path.csv", np.asarray(path), fmt="%.10g", delimiter=",", header="north,east,down",
-                   comments="")
-    if plots and result.data.shape[0] > 1:
-        from bulletrov.recording.plots import plot_control, plot_run
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.stream: Any = None
 
-        plot_run(result, out / "plot.png", title=f"{scenario.label} ({result.engine})")
-        if result.extra.get("control_log") is not None:
-            plot_control(result, out / "control.png", title=f"{scenario.label} ({result.engine})")
+    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+        if self.stream is None:
+            from bulletrov.recording.csvstream import CsvStream
+
+            self.stream = CsvStream(self.path, ["t", "current_north", "current_east", "current_down"])
+        self.stream.append((t, float(current_ned[0]), float(current_ned[1]), float(current_ned[2])))
+
+    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+        if self.stream is not None:
+            self.stream.close()
+            self.stream = None
+
+
+class RunFolder(Observer):
+    """Everything ``bulletrov run --out DIR`` writes, as one observer (see the module docstring).
+    With ``out=None`` nothing is written: :attr:`summary` is all it keeps (batch rows)."""
+
+    def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True) -> None:
+        self.out = Path(out) if out is not None else None
+        self.scenario = scenario
+        control = scenario.config.control is not None
+        self.trace = ControlTrace() if control else None
+        self.figures = ControlFigures(self.trace) if self.trace is not None else None
+        self.timeseries: TimeseriesWriter | None = None
+        self.sensor_files: SensorFiles | None = None
+        self.contacts = ContactsWriter(self.out / "contacts.csv" if self.out else None) \
+            if has_world_bodies(scenario) else None
+        self.current: CurrentWriter | None = None
+        self.topics: Observer | None = None
+        self.plot_data: ResultRecorder | None = None
+        if self.out is not None:
+            self.timeseries = TimeseriesWriter(self.out / "timeseries.csv", self.trace)
+            self.sensor_files = SensorFiles(self.out) if scenario.sensors else None
+            self.current = CurrentWriter(self.out / "current.csv")
+            wanted = scenario.config.output.topics
+            if wanted and control:
+                from bulletrov.recording.topics import TopicObserver
+
+                self.topics = TopicObserver(self.out / "topics.mcap", ["*"] if wanted is True else list(wanted))
+            if plots:
+                self.plot_data = ResultRecorder(max_rows=PLOT_ROWS, contacts=False, trace=self.trace)
+        #: the parts in the order they hear each event (the trace first: the others read it)
+        self.parts: list[Observer] = [p for p in (self.trace, self.figures, self.timeseries, self.sensor_files,
+                                                  self.contacts, self.current, self.topics, self.plot_data)
+                                      if p is not None]
+        self.summary: dict[str, Any] | None = None
+
+    # -- the run ------------------------------------------------------------------------------------
+    def on_start(self, sim: "Simulation") -> None:
+        if self.out is not None:
+            self.out.mkdir(parents=True, exist_ok=True)
+            (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario.resolved(), sort_keys=False))
+        self._last_row: np.ndarray | None = None
+        self._rows = 0
+        for p in self.parts:
+            p.on_start(sim)
+
+    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+        steps, data = rows.every(sim.stride)
+        if len(steps):
+            self._last_row = data[-1].copy()
+            self._rows += len(steps)
+        for p in self.parts:
+            p.on_rows(sim, rows)
+
+    def on_tick(self, sim: "Simulation", t: float) -> None:
+        for p in self.parts:
+            p.on_tick(sim, t)
+
+    def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
+        if self.sensor_files is not None:
+            self.sensor_files.on_sensor(sim, sensor, row)
+
+    def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
+        if self.contacts is not None:
+            self.contacts.on_contacts(sim, contacts)
+
+    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+        if self.current is not None:
+            self.current.on_current(sim, t, current_ned)
+
+    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+        for p in self.parts:
+            try:
+                p.on_end(sim, end)
+            except Exception:
+                if p is not self.plot_data:
+                    raise
+        summary = self._summary(sim, end)
+        self.summary = summary
+        if self.out is None:
+            return
+        (self.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        path = self.trace.path if self.trace is not None else None
+        if path is not None:
+            np.savetxt(self.out / "path.csv", np.asarray(path), fmt="%.10g", delimiter=",", header="north,east,down",
+                       comments="")
+        if self.plot_data is not None and end.status != "reset":
+            result = self.plot_data.result
+            if result is not None and result.data.shape[0] > 1:
+                write_plots(self.out, self.scenario, result)
+
+    # -- summary.json -------------------------------------------------------------------------------
+    def _summary(self, sim: "Simulation", end: RunEnd) -> dict[str, Any]:
+        sim_time = end.steps * sim.dt
+        summary: dict[str, Any] = {
+            "scenario": self.scenario.label,
+            "engine": sim.engine.name,
+            "vehicle": self.scenario.vehicle.name,
+            "status": end.status,
+            "error": end.error,
+            "steps": end.steps,
+            "dt": sim.dt,
+            "simulated_time": sim_time,
+            "wall_time": end.wall_time,
+            "real_time_factor": sim_time / end.wall_time if end.wall_time > 0 else None,
+            "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
+            "rows": self._rows,
+            "final_state": final_state(self._last_row, sim.layout) if self._last_row is not None else None,
+        }
+        if end.max_lag is not None:
+            summary["realtime"] = {"max_lag": end.max_lag}
+        if self.contacts is not None:
+            summary["contacts"] = self.contacts.summary.as_dict()
+        if self.sensor_files is not None:
+            summary["sensors"] = {s.name: {"type": s.type_name, "samples": self.sensor_files.samples.get(s.name, 0)}
+                                  for s in sim.sensors}
+        if self.figures is not None:
+            summary["control"] = self.figures.summary(sim)
+        return summary
+
+
+def write_plots(out: Path, scenario: Scenario, result: RunResult) -> None:
+    """plot.png (and control.png with a control section) of a run."""
+    from bulletrov.recording.plots import plot_control, plot_run
+
+    plot_run(result, out / "plot.png", title=f"{scenario.label} ({result.engine})")
+    if result.control_log is not None:
+        plot_control(result, out / "control.png", title=f"{scenario.label} ({result.engine})")
 
 
 def write_table(path: Path, rows: list[dict], digits: int = 10) -> None:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bulletrov.simulation import RunResult
+from bulletrov.result import RunResult
 
 
 def _figure():  # type: ignore[no-untyped-def]
@@ -41,8 +41,9 @@ def _draw(axes: np.ndarray, r: RunResult, label: str, style: str = "-") -> None:
     for i, name in enumerate(("p", "q", "r")):
         axes[1, 1].plot(t, d[:, 10 + i], style, label=f"{name} {label}".strip())
     axes[1, 1].set(xlabel="t [s]", ylabel="[rad/s]", title="angular velocity (body FRD)")
+    rpm = d[:, r.layout.rpm]
     for i in range(n):
-        axes[1, 2].plot(t, d[:, 13 + i], style, label=f"rpm_{i + 1} {label}".strip())
+        axes[1, 2].plot(t, rpm[:, i], style, label=f"rpm_{i + 1} {label}".strip())
     axes[1, 2].set(xlabel="t [s]", ylabel="[RPM]", title="thruster RPM")
 
 
@@ -81,15 +82,15 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
 
     plt, fig, axes = _figure()
     d, t = result.data, result.times
-    log = result.extra["control_log"]
-    held = hold(log, t) if len(log) else np.full((len(t), 5), np.nan)
-    path = result.extra.get("path")
+    log = result.control_log
+    held = hold(log, t) if log is not None and len(log) else np.full((len(t), 5), np.nan)
+    path = result.path
     ax = axes[0, 0]
     if path is not None:
         ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k--", lw=1, label="path")
         ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k.", ms=3)
     ax.plot(d[:, 1], d[:, 0], label="vehicle")
-    nav = result.extra.get("nav_log")
+    nav = result.nav_log
     if nav is not None and len(nav):
         ax.plot(nav[:, 2], nav[:, 1], ":", lw=1.2, label="navigation estimate")
     ax.set(xlabel="east [m]", ylabel="north [m]", title="trajectory over the path")
@@ -112,8 +113,9 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
     axes[1, 1].plot(t, held[:, 2], "--", label="desired")
     axes[1, 1].set(xlabel="t [s]", ylabel="[m/s]", title="speed")
     axes[1, 1].legend(fontsize=7)
+    rpm = d[:, result.layout.rpm]
     for i in range(result.n_thrusters):
-        axes[1, 2].plot(t, d[:, 13 + i], label=f"rpm_{i + 1}")
+        axes[1, 2].plot(t, rpm[:, i], label=f"rpm_{i + 1}")
     axes[1, 2].set(xlabel="t [s]", ylabel="[RPM]", title="thruster RPM")
     axes[1, 2].legend(fontsize=7)
     for a in axes.flat:

@@ -1,37 +1,48 @@
-"""timeseries.csv: the contract columns first, then extras (DESIGN.md, Contracts)."""
+"""timeseries.csv: the contract columns first, then extras (DESIGN.md, Contracts), written while the
+run goes."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
+from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
 
-from bulletrov.simulation import RunResult
+from bulletrov.control.trace import GUIDANCE_COLUMNS, ControlTrace
+from bulletrov.frames import euler_from_quats
+from bulletrov.observer import Observer, RunEnd, Rows
+from bulletrov.recording.csvfast import format_block
+from bulletrov.result import STATE_NAMES, RunResult
+from bulletrov.sample import SampleLayout
 
-STATE_COLUMNS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
+if TYPE_CHECKING:
+    from bulletrov.simulation import Simulation
+
 WRENCH_COLUMNS = ["tau_X", "tau_Y", "tau_Z", "tau_K", "tau_M", "tau_N"]
 QUAT_COLUMNS = ["q_w", "q_x", "q_y", "q_z"]
-
-
-def timeseries_table(result: RunResult) -> tuple[list[str], np.ndarray]:
-    """(header, rows) of timeseries.csv: t, CO pose NED + zyx Euler [rad], body FRD velocities,
-    rpm_1..N, thrust_1..N [N], then the external body wrench [N, N m] and the attitude quaternion."""
-    n = result.n_thrusters
-    d = result.data
-    header = (["t"] + STATE_COLUMNS + [f"rpm_{i + 1}" for i in range(n)] + [f"thrust_{i + 1}" for i in range(n)]
-              + WRENCH_COLUMNS + QUAT_COLUMNS)
-    cols = [result.times, d[:, 0:3], result.euler(), d[:, 7:13], d[:, 13:13 + 2 * n], d[:, 13 + 2 * n:19 + 2 * n],
-            d[:, 3:7]]
-    log = result.extra.get("control_log")
-    if log is not None and len(log):
-        header += CONTROL_COLUMNS
-        cols.append(hold(log, result.times))
-    table = 0.0 + np.column_stack(cols)  # 0.0 + : no "-0" in the file
-    return header, table
-
-
 #: with a control system: the active guidance (nan while none, e.g. under DP)
-CONTROL_COLUMNS = ["heading_desired", "depth_desired", "speed_desired", "waypoint_index", "cross_track_error"]
+CONTROL_COLUMNS = GUIDANCE_COLUMNS
+FLUSH_PERIOD = 0.5  #: [s] of wall time between flushes to disk (a killed run loses at most this much)
+
+
+def header(n_thrusters: int, control: bool) -> list[str]:
+    """Columns of timeseries.csv: t, CO pose NED + zyx Euler [rad], body FRD velocities, rpm_1..N,
+    thrust_1..N [N], the external body wrench [N, N m], the attitude quaternion (+ guidance columns)."""
+    return (["t"] + STATE_NAMES + [f"rpm_{i + 1}" for i in range(n_thrusters)]
+            + [f"thrust_{i + 1}" for i in range(n_thrusters)] + WRENCH_COLUMNS + QUAT_COLUMNS
+            + (CONTROL_COLUMNS if control else []))
+
+
+def table(times: np.ndarray, data: np.ndarray, layout: SampleLayout, guidance: np.ndarray | None = None
+          ) -> np.ndarray:
+    """The timeseries rows of sample rows ``data`` at ``times`` (``guidance``: (rows, 5) or None)."""
+    cols = [times, data[:, layout.p_ned], euler_from_quats(np.ascontiguousarray(data[:, layout.q_ned_frd])),
+            data[:, layout.nu], data[:, layout.rpm.start:layout.thrust.stop], data[:, layout.tau],
+            data[:, layout.q_ned_frd]]
+    if guidance is not None:
+        cols.append(guidance)
+    return np.column_stack(cols)
 
 
 def hold(log: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -43,14 +54,58 @@ def hold(log: np.ndarray, times: np.ndarray) -> np.ndarray:
     return out
 
 
+class TimeseriesWriter(Observer):
+    """Streams ``timeseries.csv``: every ``output.rate`` row as the loop produces it, flushed to disk at
+    least every :data:`FLUSH_PERIOD` of wall time. With a control system, the guidance columns hold
+    the values of the latest tick (``trace``)."""
+
+    def __init__(self, path: Path, trace: ControlTrace | None = None) -> None:
+        self.path = Path(path)
+        self.trace = trace
+        self._f: BinaryIO | None = None
+        self.rows = 0
+
+    def on_start(self, sim: "Simulation") -> None:
+        self._stride = sim.stride
+        self._layout = sim.layout
+        self._control = sim.control is not None and self.trace is not None
+        self._f = open(self.path, "wb")
+        self._f.write((",".join(header(sim.layout.n_thrusters, self._control)) + "\n").encode())
+        self._last_flush = time.perf_counter()
+        self.rows = 0
+
+    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+        steps, data = rows.every(self._stride)
+        if not len(steps):
+            return
+        guidance = None
+        if self._control:
+            guidance = np.broadcast_to(self.trace.latest, (len(steps), len(CONTROL_COLUMNS)))  # type: ignore[union-attr]
+        assert self._f is not None
+        self._f.write(format_block(table(steps * rows.dt, data, self._layout, guidance)))
+        self.rows += len(steps)
+        now = time.perf_counter()
+        if now - self._last_flush >= FLUSH_PERIOD:
+            self._f.flush()
+            self._last_flush = now
+
+    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+
+
 def write_timeseries(result: RunResult, path: Path) -> None:
-    """Write timeseries.csv (10 significant digits; byte-identical for identical runs)."""
-    header, table = timeseries_table(result)
-    np.savetxt(path, table, fmt="%.10g", delimiter=",", header=",".join(header), comments="")
+    """timeseries.csv of a run kept in memory (the same bytes as the streaming writer)."""
+    layout = result.layout
+    guidance = hold(result.control_log, result.times) if result.control_log is not None else None
+    with open(path, "wb") as f:
+        f.write((",".join(header(layout.n_thrusters, guidance is not None)) + "\n").encode())
+        f.write(format_block(table(result.times, result.data, layout, guidance)))
 
 
 def read_timeseries(path: Path) -> tuple[list[str], np.ndarray]:
     """(header, rows) of a timeseries.csv."""
     with open(path) as f:
-        header = f.readline().strip().split(",")
-    return header, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        head = f.readline().strip().split(",")
+    return head, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)

@@ -6,6 +6,10 @@ schema inferred from the first message, stamped with the simulated time, so that
 controller's RPM and wrench, ``nav/truth`` against ``nav/estimate``, sensor samples. Sensor topics
 carry ``(stamp, values, valid)``: a sample is recorded once, when it is new. A large message that did
 not change since the last one on its topic (a path republished every tick) is recorded once per change.
+
+The file is written while the run goes (a chunk at least every second of wall time) and finished at
+the end, also after an error or an interrupt; a file cut short (the process was killed) still gives
+every message of its complete chunks to :func:`read_topics`.
 """
 
 from __future__ import annotations
@@ -14,12 +18,21 @@ import dataclasses
 import fnmatch
 import json
 import math
+import time
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 from mcap.reader import make_reader
 from mcap.writer import Writer
+
+from bulletrov.observer import Observer, RunEnd
+
+if TYPE_CHECKING:
+    from bulletrov.control.bus import Message
+    from bulletrov.simulation import Simulation
+
+FLUSH_PERIOD = 1.0  #: [s] of wall time between chunks written to disk
 
 #: encoded messages larger than this [bytes] are skipped while unchanged
 UNCHANGED_LIMIT = 512
@@ -83,6 +96,7 @@ class TopicRecorder:
         self._channels: dict[str, int] = {}
         self._last: dict[str, Any] = {}  # per topic: the last sensor stamp or large encoded message
         self.counts: dict[str, int] = {}
+        self._last_flush = time.perf_counter()
 
     def wants(self, topic: str) -> bool:
         return any(fnmatch.fnmatchcase(topic, p) for p in self.patterns)
@@ -125,6 +139,10 @@ class TopicRecorder:
         writer.add_message(channel_id=channel, log_time=ns, publish_time=ns, data=data,
                            sequence=self.counts.get(topic, 0))
         self.counts[topic] = self.counts.get(topic, 0) + 1
+        now = time.perf_counter()
+        if now - self._last_flush >= FLUSH_PERIOD:
+            writer.flush()  # a finished chunk on disk
+            self._last_flush = now
 
     def close(self) -> None:
         """Finish the file (also after a crashed run: what was recorded stays readable)."""
@@ -136,12 +154,63 @@ class TopicRecorder:
             self._stream = None
 
 
+class TopicObserver(Observer):
+    """Records the bus of a run to ``path`` (topics matching ``patterns``)."""
+
+    def __init__(self, path: Path, patterns: list[str]) -> None:
+        self.path = Path(path)
+        self.patterns = list(patterns)
+        self.recorder: TopicRecorder | None = None
+
+    def on_start(self, sim: "Simulation") -> None:
+        self.recorder = TopicRecorder(self.path, self.patterns)
+        rec = self.recorder
+
+        def record(msg: "Message") -> None:
+            rec.record(msg.topic, msg.value, msg.t, msg.publisher)
+
+        self._unsubscribe = sim.bus.subscribe("*", record)
+
+    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+        self._unsubscribe()
+        if self.recorder is not None:
+            self.recorder.close()
+
+
 def read_topics(path: Path, topics: list[str] | None = None) -> dict[str, list[tuple[float, dict[str, Any]]]]:
-    """{topic: [(t [s], message), ...]} of a recorded file."""
+    """{topic: [(t [s], message), ...]} of a recorded file; of a file cut short, every message up to
+    where it breaks off (ValueError when not even its start is MCAP)."""
     out: dict[str, list[tuple[float, dict[str, Any]]]] = {}
+    try:
+        with open(path, "rb") as f:
+            for _, channel, message in make_reader(f).iter_messages(topics=topics):
+                out.setdefault(channel.topic, []).append((message.log_time * 1e-9, json.loads(message.data)))
+        return out
+    except Exception:  # no summary at the end: the file was cut short; read it record by record
+        return _read_truncated(path, topics)
+
+
+def _read_truncated(path: Path, topics: list[str] | None) -> dict[str, list[tuple[float, dict[str, Any]]]]:
+    from mcap.records import Channel, Message as McapMessage
+    from mcap.stream_reader import StreamReader
+
+    out: dict[str, list[tuple[float, dict[str, Any]]]] = {}
+    channels: dict[int, str] = {}
     with open(path, "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(topics=topics):
-            out.setdefault(channel.topic, []).append((message.log_time * 1e-9, json.loads(message.data)))
+        if f.read(8) != b"\x89MCAP0\r\n":
+            raise ValueError("not an MCAP recording")
+        f.seek(0)
+        records = StreamReader(f, record_size_limit=1 << 28).records
+        try:
+            for record in records:
+                if isinstance(record, Channel):
+                    channels[record.id] = record.topic
+                elif isinstance(record, McapMessage):
+                    topic = channels.get(record.channel_id)
+                    if topic is not None and (topics is None or topic in topics):
+                        out.setdefault(topic, []).append((record.log_time * 1e-9, json.loads(record.data)))
+        except Exception:  # where the file breaks off
+            pass
     return out
 
 

@@ -4,7 +4,8 @@ A sensor type is a class with ``type_name``, a pydantic ``Config`` (``sensors.co
 its own keys), its ``outputs`` (name, shape, unit, frame; checked when the class is defined), default
 noise per output, and :meth:`Sensor.truth`. :meth:`Sensor.sample` passes the truth through the noise and
 fault modifiers and keeps both: each row of ``DIR/sensors/NAME.csv`` is
-``t, measured fields..., valid..., true fields...``.
+``t, measured fields..., valid..., true fields...``; the simulation hands each row to its observers
+(which write the CSV while the run goes) and publishes the measurement on ``sensors/NAME``.
 """
 
 from __future__ import annotations
@@ -13,12 +14,12 @@ import math
 import zlib
 from collections import deque
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Callable, ClassVar
 
 import numpy as np
 
 from bulletrov.frames import cross, quat_from_euler, quat_to_rotation
+from bulletrov.sample import SampleLayout
 from bulletrov.modifiers.faults import Dropout, IncreasedVariance, WildPoints
 from bulletrov.modifiers.noise import ConstantBias, GaussianNoise, Quantization, RandomWalkBias
 from bulletrov.sensors.config import MountConfig, NoiseSpec, SensorConfig
@@ -62,17 +63,17 @@ class Truth:
 
     def __init__(self, t: float, sample: np.ndarray, n_thrusters: int,
                  current_ned: np.ndarray | None = None) -> None:
+        layout = SampleLayout(n_thrusters)
         self.t = t
         self.current_ned = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
-        self.x = sample[0:13]
-        self.p_ned = sample[0:3]
-        self.q_ned_frd = sample[3:7]
-        self.r_ned_frd = quat_to_rotation(np.ascontiguousarray(sample[3:7]))
-        self.v_frd = sample[7:10]
-        self.w_frd = sample[10:13]
-        k = 19 + 2 * n_thrusters
-        self.a_ned = sample[k:k + 3]
-        self.alpha_frd = sample[k + 3:k + 6]
+        self.x = sample[layout.x]
+        self.p_ned = sample[layout.p_ned]
+        self.q_ned_frd = sample[layout.q_ned_frd]
+        self.r_ned_frd = quat_to_rotation(np.ascontiguousarray(self.q_ned_frd))
+        self.v_frd = sample[layout.v_frd]
+        self.w_frd = sample[layout.w_frd]
+        self.a_ned = sample[layout.accel_ned]
+        self.alpha_frd = sample[layout.alpha_frd]
 
     def point_ned(self, r_frd: np.ndarray) -> np.ndarray:
         """World NED position of a point fixed in the body at r_frd [m] from the CO."""
@@ -139,7 +140,6 @@ class Sensor:
         self._chains = {o.name: self._field_chain(o, cfg, dt) for o in self.outputs}
         self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
         self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
-        self.rows: list[list[float]] = []
         #: the newest delivered measurement: (time it was taken, {output: value}, valid), for the control
         #: bus; with a latency it arrives that much later
         self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None
@@ -192,8 +192,10 @@ class Sensor:
     def close(self) -> None:
         """Release files or resources (cameras with video writers)."""
 
-    def sample(self, truth: Truth) -> None:
-        """Measure at ``truth.t``: modifiers on the true values, latency, dropout; append a CSV row."""
+    def sample(self, truth: Truth) -> list[float] | None:
+        """Measure at ``truth.t``: modifiers on the true values, latency, dropout. Returns the CSV row of
+        the measurement delivered now (None when none is: latency not yet passed, a dropout), which is
+        then also :attr:`last_delivered`."""
         true, validity = self.truth(truth)
         for o in self.outputs:
             v = true.get(o.name)
@@ -213,9 +215,9 @@ class Sensor:
             self._delay.popleft()
         t_meas, measured, validity = self._delay[0]
         if t_meas > truth.t - self.cfg.latency + 1e-12:
-            return  # nothing old enough yet
+            return None  # nothing old enough yet
         if any(d.drops(truth.t) for d in self._dropouts):
-            return
+            return None
         self.last_delivered = (t_meas, measured, bool(validity.get("valid", True)))
         row = [truth.t]
         for o in self.outputs:
@@ -225,7 +227,7 @@ class Sensor:
             row.extend(np.ravel(validity[key]).astype(float).tolist()[:size])
         for o in self.outputs:
             row.extend(np.ravel(true[o.name]).tolist())
-        self.rows.append(row)
+        return row
 
     # -- output -------------------------------------------------------------------------------------
     def header(self) -> list[str]:
@@ -238,8 +240,3 @@ class Sensor:
         for o in self.outputs:
             cols += o.columns("true_")
         return cols
-
-    def write_csv(self, path: Path) -> None:
-        header = ",".join(self.header())
-        data = np.array(self.rows, dtype=float).reshape(-1, len(self.header()))
-        np.savetxt(path, data, fmt="%.10g", delimiter=",", header=header, comments="")

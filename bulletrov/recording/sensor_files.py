@@ -1,0 +1,43 @@
+"""``DIR/sensors/NAME.csv`` of each navigation sensor, written while the run goes; the camera's frame
+index ``DIR/camera/NAME.csv`` at the end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from bulletrov.observer import Observer, RunEnd
+from bulletrov.recording.csvstream import CsvStream
+
+if TYPE_CHECKING:
+    from bulletrov.sensors.base import Sensor
+    from bulletrov.simulation import Simulation
+
+
+class SensorFiles(Observer):
+    """One CSV per sensor: t, measured outputs, validity, then the truth (``Sensor.header()``)."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+        self._streams: dict[str, CsvStream] = {}
+        self.samples: dict[str, int] = {}  #: delivered samples per sensor
+
+    def on_start(self, sim: "Simulation") -> None:
+        self._streams = {}
+        self.samples = {s.name: 0 for s in sim.sensors}
+        for s in sim.sensors:
+            if s.type_name != "camera":
+                self._streams[s.name] = CsvStream(self.folder / "sensors" / f"{s.name}.csv", s.header())
+
+    def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
+        self._streams[sensor.name].append(row)
+        self.samples[sensor.name] += 1
+
+    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+        for stream in self._streams.values():
+            stream.close()
+        for s in sim.sensors:
+            if s.type_name == "camera":
+                s.close()  # finishes a video
+                self.samples[s.name] = len(s.index)  # type: ignore[attr-defined]
+                s.write_csv(self.folder / "camera" / f"{s.name}.csv")  # type: ignore[attr-defined]
