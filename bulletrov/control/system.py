@@ -50,6 +50,8 @@ class ControlConfig(Strict):
     thrusters: str | None = Field(None, description="topic whose RPM drives the thrusters")
     modules: list[dict[str, Any]] = Field(default_factory=list)
     switches: list[SwitchConfig] = Field(default_factory=list)
+    external: list[str] = Field(default_factory=list, description="topics published from outside the "
+                                "scenario (Simulation.publish, a ROS node): modules may read them")
 
 
 class ModuleError(BulletrovError):
@@ -152,7 +154,7 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                                   f"of them outputs: {{{port}: another/topic}}", label, f"control.modules.{i}.outputs")
             published[topic] = slot.module.name
     # every topic read must be published by a module, the simulation (nav/truth, env/current) or a sensor
-    available = {*published, "nav/truth", "env/current", *context.extras.get("sensor_types", {})}
+    available = {*published, "nav/truth", "env/current", *context.extras.get("sensor_types", {}), *cfg.external}
 
     def unpublished(topic: str, key: str, what: str) -> ConfigError:
         near = ", ".join(sorted(available))

@@ -1,0 +1,243 @@
+"""The step API: stepping equals running, reset, open-loop commands, queued ports, user observers."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from bulletrov import Simulation
+from bulletrov.cli import main
+from bulletrov.observer import Observer
+from bulletrov.result import RunResult
+
+SEABED = {"world": "flat_seabed", "initial": {"position_ned": [0, 0, 18.5]},
+          "simulation": {"duration": 8}, "inputs": {"wrench_body": [0, 0, 300, 0, 0, 5]},
+          "sensors": [{"type": "dvl", "rate": 5}, {"type": "depth", "rate": 10},
+                      {"type": "imu", "rate": 50}]}
+
+
+def folder_files(path):
+    """{relative name: bytes} of a run folder, with the wall-clock figures of summary.json removed
+    (they differ from run to run) and without pictures."""
+    out = {}
+    for f in sorted(path.rglob("*")):
+        if f.is_file() and f.suffix != ".png":
+            data = f.read_bytes()
+            if f.name == "summary.json":
+                s = json.loads(data)
+                for k in ("wall_time", "real_time_factor", "steps_per_second", "scenario"):
+                    s.pop(k, None)
+                data = json.dumps(s, sort_keys=True).encode()
+            out[str(f.relative_to(path))] = data
+    return out
+
+
+def write_scenario(tmp_path, data):
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return str(p)
+
+
+@pytest.mark.parametrize("case", ["demo", "controlled with sensors", "seabed with contacts"])
+def test_stepping_gives_the_bytes_of_bulletrov_run(tmp_path, case):
+    if case == "demo":
+        name, sets = "demo", {"simulation.duration": 20}
+    elif case == "controlled with sensors":
+        name, sets = "lawnmower_ekf", {"simulation.duration": 12}
+    else:
+        name, sets = write_scenario(tmp_path, SEABED), {}
+    cli_sets = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
+    assert main(["run", name, "--out", str(tmp_path / "cli"), "--no-progress", "--no-plots", *cli_sets]) == 0
+    with Simulation.from_file(name, overrides=sets, out=tmp_path / "api", plots=False) as sim:
+        sizes = [1, 7, 250, 3, 1000]  # uneven blocks across sensor and control ticks
+        i = 0
+        while sim.k < sim.steps:
+            sim.step(min(sizes[i % len(sizes)], sim.steps - sim.k))
+            i += 1
+    cli, api = folder_files(tmp_path / "cli"), folder_files(tmp_path / "api")
+    assert cli.keys() == api.keys()
+    for f in cli:
+        assert cli[f] == api[f], f
+    if case == "seabed with contacts":
+        assert len(cli["contacts.csv"].splitlines()) > 10 and "sensors/imu.csv" in cli
+
+
+def test_reset_repeats_and_a_new_seed_changes_the_noise():
+    sc = {"simulation.duration": 10, "sensors": [{"type": "depth", "rate": 10}, {"type": "imu", "rate": 50}]}
+    sim = Simulation.from_file("demo", overrides=sc)
+    sim.step(500)
+    a = sim.result()
+    assert a.steps == 500 and math.isclose(a.times[-1], 5.0)
+    sim.reset()
+    assert sim.t == 0 and np.allclose(sim.state.p_ned, [0, 0, 5])
+    sim.step(500)
+    b = sim.result()
+    assert np.array_equal(a.data, b.data)
+    assert np.array_equal(a.sensor_rows["imu"], b.sensor_rows["imu"])
+    sim.reset(seed=7)
+    sim.step(500)
+    c = sim.result()
+    assert np.array_equal(a.data, c.data)  # the truth does not depend on the seed...
+    assert not np.array_equal(a.sensor_rows["imu"][:, 1:4], c.sensor_rows["imu"][:, 1:4])  # ... the noise does
+    assert np.array_equal(a.sensor_rows["imu"][:, -6:], c.sensor_rows["imu"][:, -6:])  # the true columns
+    sim.close()
+
+
+def test_set_rpm_at_60_s_equals_a_scheduled_input(tmp_path):
+    scheduled = {"inputs.schedule": [{"t": 60, "rpm": [0, 0, 0, 1000, 1000]}], "simulation.duration": 100}
+    with Simulation.from_file("demo", overrides=scheduled, out=tmp_path / "a", plots=False) as sim:
+        sim.run()
+    with Simulation.from_file("demo", overrides={"simulation.duration": 100}, out=tmp_path / "b", plots=False) as sim:
+        sim.step(6000)
+        assert math.isclose(sim.t, 60.0)
+        sim.set_rpm([0, 0, 0, 1000, 1000])
+        sim.step(4000)
+    a, b = (tmp_path / "a" / "timeseries.csv").read_bytes(), (tmp_path / "b" / "timeseries.csv").read_bytes()
+    assert a == b
+    # and the command changed something: yaw rate differs from the constant-RPM run
+    with Simulation.from_file("demo", overrides={"simulation.duration": 100}) as sim:
+        c = sim.run()
+    assert not np.allclose(c.data[-1, 0:3], np.loadtxt(tmp_path / "a" / "timeseries.csv", delimiter=",",
+                                                      skiprows=1)[-1, 1:4])
+
+
+def test_set_wrench_and_state():
+    """A 200 N surge force from rest: after 1 s the surge speed is F / (m + X_udot) to first order."""
+    with Simulation.from_file("demo", overrides={"inputs.rpm": [0, 0, 0, 0, 0]}, engine="reference") as sim:
+        sim.set_wrench([200, 0, 0, 0, 0, 0])
+        sim.step(10)  # 0.1 s
+        u = sim.state.nu[0]
+        m = sim.model.hydro.m_inv  # (M_RB + M_A)^-1
+        assert math.isclose(u, 0.1 * 200 * m[0, 0], rel_tol=0.05)
+        with pytest.raises(ValueError):
+            sim.set_wrench([1, 2, 3])
+
+
+PLUGINS = """
+from bulletrov.control import Module
+
+
+class Counter(Module):
+    inputs = {"imu": "sensors/imu", "nav": "nav/truth"}
+    outputs = {"n": "count/imu"}
+    queued = frozenset({"imu"})
+
+    def __init__(self, name, params, context):
+        super().__init__(name, params, context)
+        self.got = []
+
+    def step(self, t, inputs):
+        self.got.append((t, [(m.t, m.stamp) for m in inputs["imu"]], inputs["nav"].t))
+        return {"n": len(inputs["imu"])}
+
+
+class Echo(Module):
+    inputs = {"cmd": "ext/cmd"}
+    outputs = {"rpm": "rpm/ext"}
+
+    def step(self, t, inputs):
+        return {"rpm": inputs["cmd"]} if inputs["cmd"] is not None else {}
+"""
+
+
+def test_a_queued_port_receives_every_sample_with_its_time(tmp_path):
+    (tmp_path / "mods.py").write_text(PLUGINS)
+    path = write_scenario(tmp_path, {"simulation": {"duration": 3},
+                                     "sensors": [{"type": "imu", "rate": 100, "latency": 0.03}],
+                                     "control": {"modules": [{"type": "mods.py:Counter", "rate": 10}]}})
+    with Simulation.from_file(path) as sim:
+        sim.run()
+        got = sim.control.slots[0].module.got
+    assert len(got) == 30
+    assert [len(m) for _, m, _ in got[:2]] == [0, 8]  # the first sample arrives 30 ms late
+    for t, msgs, _ in got[2:]:
+        assert len(msgs) == 10  # 100 Hz into a 10 Hz module: all ten since the previous tick
+        published = [m[0] for m in msgs]
+        stamps = [m[1] for m in msgs]
+        assert published == sorted(published) and published[-1] == pytest.approx(t)
+        assert all(p - s == pytest.approx(0.03) for p, s in zip(published, stamps))  # taken 30 ms earlier
+        assert len(set(stamps)) == 10
+    # the latest-value port still sees one message
+    assert all(nav_t == pytest.approx(t) for t, _, nav_t in got)
+
+
+def test_a_queued_port_named_in_the_scenario(tmp_path):
+    (tmp_path / "mods.py").write_text(PLUGINS)
+    base = {"simulation": {"duration": 1}, "sensors": [{"type": "depth", "rate": 50}],
+            "control": {"modules": [{"type": "mods.py:Counter", "rate": 10, "inputs": {"imu": "sensors/depth"}}]}}
+    with Simulation.from_file(write_scenario(tmp_path, base)) as sim:
+        sim.run()
+        assert [len(m) for _, m, _ in sim.control.slots[0].module.got][1:] == [5] * 9
+    base["control"]["modules"][0]["queued"] = ["nope"]
+    assert main(["run", write_scenario(tmp_path, base), "--out", str(tmp_path / "o")]) == 2
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_ekf_uses_every_imu_sample():
+    with Simulation.from_file("lawnmower_ekf", overrides={"simulation.duration": 10}) as sim:
+        sim.run()
+        ekf = next(s.module for s in sim.control.slots if s.module.type_name == "ekf")
+        used = dict(zip(ekf.settings.sensors, ekf.samples_used.values()))
+    # every sample delivered up to the last tick at 9.9 s: 50 Hz from 0 to 9.9 s, 5 Hz, 1 Hz
+    assert used["sensors/imu"] == 496 and used["sensors/dvl"] == 50 and used["sensors/usbl"] == 10
+
+
+def test_publish_drives_a_module_from_outside(tmp_path):
+    (tmp_path / "mods.py").write_text(PLUGINS)
+    path = write_scenario(tmp_path, {"simulation": {"duration": 5},
+                                     "control": {"thrusters": "rpm/ext", "modules": [
+                                         {"type": "mods.py:Echo", "rate": 10}]}})
+    from bulletrov.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="ext/cmd"):
+        Simulation.from_file(path)  # nothing publishes ext/cmd: a configuration error ...
+    path = write_scenario(tmp_path, {"simulation": {"duration": 5},
+                                     "control": {"thrusters": "rpm/ext", "external": ["ext/cmd"], "modules": [
+                                         {"type": "mods.py:Echo", "rate": 10}]}})  # ... unless fed from outside
+    with Simulation.from_file(path) as sim:
+        sim.step(100)
+        assert abs(sim.state.nu[0]) < 1e-6  # no command yet: no surge
+        sim.publish("ext/cmd", [0, 0, 0, 1000, 1000])
+        sim.step(300)
+        assert sim.state.nu[0] > 0.1  # the module passed it to the thrusters
+
+
+class Spy(Observer):
+    def __init__(self):
+        self.starts, self.rows, self.steps, self.ticks, self.ends = 0, 0, [], 0, []
+
+    def on_start(self, sim):
+        self.starts += 1
+
+    def on_rows(self, sim, rows):
+        self.rows += len(rows)
+        self.steps.extend(rows.steps.tolist())
+
+    def on_tick(self, sim, t):
+        self.ticks += 1
+
+    def on_end(self, sim, end):
+        self.ends.append(end)
+
+
+def test_a_user_observer_hears_every_step_and_the_end():
+    spy = Spy()
+    with Simulation.from_file("dp_current", overrides={"simulation.duration": 3}, observers=[spy]) as sim:
+        r = sim.run()
+    assert isinstance(r, RunResult) and r.error is None
+    assert spy.starts == 1 and spy.rows == 301 and spy.steps == list(range(301))  # every step and the last sample
+    assert spy.ticks == 30 and len(spy.ends) == 1 and spy.ends[0].status == "ok" and spy.ends[0].steps == 300
+
+
+def test_a_finished_run_cannot_step_until_reset():
+    from bulletrov.simulation import RunEnded
+
+    with Simulation.from_file("demo", overrides={"simulation.duration": 1}) as sim:
+        sim.run()
+        with pytest.raises(RunEnded):
+            sim.step()
+        sim.reset()
+        sim.step(3)
+        assert sim.k == 3
