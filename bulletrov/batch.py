@@ -21,23 +21,24 @@ import numpy as np
 import yaml
 
 from bulletrov.config import load_scenario
-from bulletrov.errors import ConfigError
+from bulletrov.errors import ConfigError, excerpt
 from bulletrov.recording.outputs import write_table
+from bulletrov.yamlio import loads
 
 #: figures of a run's control summary copied into the table
 FIGURES = ("rms_distance_to_path", "max_distance_to_path", "mean_abs_cross_track", "rms_depth_error",
            "rms_heading_error_deg", "closest_to_last_waypoint", "time_at_closest")
 
+#: most seeds one ``--seeds A-B`` may ask for
+MAX_SEEDS = 100_000
+
 
 def parse_vary(text: str) -> tuple[str, list[Any]]:
     """``KEY=[v1, v2, ...]`` (a YAML list) -> (key, values)."""
     if "=" not in text:
-        raise ConfigError(f"--vary expects KEY=[v1, v2, ...], got {text!r}", "command line", "--vary")
+        raise ConfigError(f"--vary expects KEY=[v1, v2, ...], got {excerpt(text)}", "command line", "--vary")
     key, value = text.split("=", 1)
-    try:
-        values = yaml.safe_load(value)
-    except yaml.YAMLError:
-        raise ConfigError(f"not valid YAML: {value!r}", "command line", f"--vary {key}") from None
+    values = loads(value, "command line", f"--vary {key.strip()}")
     if not isinstance(values, list) or not values:
         raise ConfigError("expected a non-empty YAML list of values", "command line", f"--vary {key}")
     return key.strip(), values
@@ -50,14 +51,16 @@ def parse_seeds(text: str | None) -> list[int | None]:
     try:
         if "-" in text:
             a, b = (int(x) for x in text.split("-", 1))
+            if b - a >= MAX_SEEDS:
+                raise ConfigError(f"{b - a + 1} seeds: more than {MAX_SEEDS} runs", "command line", "--seeds")
             seeds = list(range(a, b + 1))
         else:
             seeds = [int(x) for x in text.split(",")]
     except ValueError:
         seeds = []
-    if not seeds:
-        raise ConfigError(f"expected A-B or a comma-separated list of integers, got {text!r}", "command line",
-                          "--seeds")
+    if not seeds or min(seeds) < 0:
+        raise ConfigError(f"expected A-B (A <= B) or a comma-separated list of integers >= 0, got {excerpt(text)}",
+                          "command line", "--seeds")
     return list(seeds)
 
 

@@ -12,16 +12,16 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, BeforeValidator, Field, ValidationError, model_validator
 
-from bulletrov.errors import ConfigError
+from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, Vec6, VecN, \
     config_error, positive_definite
 from bulletrov.resources import data_dir
 from bulletrov.control.system import ControlConfig
 from bulletrov.sensors.config import MountConfig, SensorConfig
 from bulletrov.world.config import WorldConfig
+from bulletrov.yamlio import loads, read_mapping
 
 # --------------------------------------------------------------------------------------------------
 # Vehicle file
@@ -225,7 +225,7 @@ class InputsConfig(Strict):
 def _topics(x: Any) -> bool | list[str]:
     if isinstance(x, bool) or (isinstance(x, list) and all(isinstance(t, str) and t for t in x)):
         return x
-    raise ValueError(f"true, false or a list of topic names / shell patterns, got {x!r}")
+    raise ValueError(f"true, false or a list of topic names / shell patterns, got {excerpt(x)}")
 
 
 class OutputConfig(Strict):
@@ -262,25 +262,8 @@ class ScenarioConfig(Strict):
 
 
 def read_yaml(path: Path) -> dict[str, Any]:
-    """Read a YAML mapping; every failure is a ConfigError naming the file."""
-    if not path.is_file():
-        raise ConfigError("file not found", path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"cannot read: {e}", path) from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
-        problem = getattr(e, "problem", None) or str(e)
-        raise ConfigError(f"YAML syntax error: {where}{problem}", path) from None
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ConfigError(f"expected a mapping of keys at the top level, got {type(data).__name__}", path)
-    return data
+    """Read a YAML mapping (see :mod:`bulletrov.yamlio`); every failure is a ConfigError naming the file."""
+    return read_mapping(path)
 
 
 def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -341,7 +324,7 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
     try:
         cfg = VehicleConfig.model_validate(raw)
     except ValidationError as e:
-        raise config_error(e, file, prefix) from None
+        raise config_error(e, file, prefix, data=raw) from None
     if not Path(cfg.urdf).is_file():
         raise ConfigError(f"URDF not found: {cfg.urdf}", file, f"{prefix + '.' if prefix else ''}urdf")
     return cfg
@@ -352,10 +335,11 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
     path = _resolve_ref(ref, "worlds", relative_to)
     if not path.is_file():
         raise ConfigError(f"world not found: {ref}", scenario_file, "world")
+    raw = read_yaml(path)
     try:
-        world = WorldConfig.model_validate(read_yaml(path))
+        world = WorldConfig.model_validate(raw)
     except ValidationError as e:
-        raise config_error(e, path) from None
+        raise config_error(e, path, data=raw) from None
     if world.seabed is not None and world.seabed.texture:
         tx = Path(world.seabed.texture).expanduser()
         tx = tx if tx.is_absolute() else (path.parent / tx)
@@ -385,13 +369,10 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
 def parse_override(text: str) -> tuple[str, Any]:
     """``KEY=VALUE`` with a dotted key and a YAML value."""
     if "=" not in text:
-        raise ConfigError(f"--set expects KEY=VALUE, got {text!r}", "command line", "--set")
+        raise ConfigError(f"--set expects KEY=VALUE, got {excerpt(text)}", "command line", "--set")
     key, value = text.split("=", 1)
     key = key.strip()
-    try:
-        parsed = yaml.safe_load(value) if value.strip() else ""
-    except yaml.YAMLError:
-        raise ConfigError(f"value is not valid YAML: {value!r}", "command line", key) from None
+    parsed = loads(value, "command line", key) if value.strip() else ""
     return key, parsed
 
 
@@ -497,7 +478,7 @@ def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
     try:
         cfg = ScenarioConfig.model_validate(raw)
     except ValidationError as e:
-        raise config_error(e, label) from None
+        raise config_error(e, label, data=raw) from None
     vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
     world = load_world(cfg.world, folder, label)
     _check_against_vehicle(cfg, vehicle, label)
@@ -529,18 +510,18 @@ def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str
             raise ConfigError("expected a mapping with a 'type'", label, key)
         kind = raw.get("type")
         if kind not in SENSOR_TYPES:
-            raise ConfigError(f"unknown sensor type {kind!r} (known: {', '.join(sorted(SENSOR_TYPES))})", label,
+            raise ConfigError(f"unknown sensor type {excerpt(kind)} (known: {', '.join(sorted(SENSOR_TYPES))})", label,
                               f"{key}.type")
         try:
             sc = SENSOR_TYPES[kind].Config.model_validate(raw)
         except ValidationError as e:
-            raise config_error(e, label, key) from None
+            raise config_error(e, label, key, data=raw) from None
         period = 1.0 / (sc.rate * dt)
         if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
             raise ConfigError(f"{sc.rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
                               label, f"{key}.rate")
         if isinstance(sc.mount, str) and sc.mount not in vehicle.mounts:
-            raise ConfigError(f"vehicle {vehicle.name} has no mount {sc.mount!r} (has: "
+            raise ConfigError(f"vehicle {vehicle.name} has no mount {excerpt(sc.mount)} (has: "
                               f"{', '.join(sorted(vehicle.mounts)) or 'none'})", label, f"{key}.mount")
         name = sc.name or kind
         if sc.name is None and name in names:
@@ -549,7 +530,7 @@ def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str
                 j += 1
             name = f"{kind}_{j}"
         if name in names:
-            raise ConfigError(f"two sensors named {name!r}", label, f"{key}.name")
+            raise ConfigError(f"two sensors named {excerpt(name)}", label, f"{key}.name")
         names.add(name)
         sc.name = name
         out.append(sc)

@@ -3,6 +3,20 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
+
+#: longest excerpt of a value quoted in an error message [characters]
+EXCERPT_CHARS = 60
+#: longest message of a ConfigError [characters]; longer ones are cut (a backstop for quoted values)
+MESSAGE_CHARS = 300
+
+
+def excerpt(value: Any, limit: int = EXCERPT_CHARS, quote: bool = True) -> str:
+    """A value for an error message: its ``repr`` (or ``str`` when ``quote`` is false), cut to
+    ``limit`` characters with an ellipsis, so that no message echoes a whole large value."""
+    text = repr(value) if quote else str(value)
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 class BulletrovError(Exception):
@@ -22,5 +36,5 @@ class ConfigError(BulletrovError):
         super().__init__(str(self))
 
     def __str__(self) -> str:
-        parts = [p for p in (self.file, self.key) if p]
-        return ": ".join(parts + [" ".join(self.message.split())])
+        parts = [p for p in (self.file, self.key and excerpt(self.key, 2 * EXCERPT_CHARS, quote=False)) if p]
+        return ": ".join(parts + [excerpt(self.message, MESSAGE_CHARS, quote=False)])

@@ -3,26 +3,27 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Union
 
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
 
-from bulletrov.errors import ConfigError
+from bulletrov.errors import ConfigError, excerpt
 
 def _number(x: Any) -> float:
     if isinstance(x, bool) or not isinstance(x, (int, float)):
-        raise ValueError(f"expected a number, got {x!r}")
+        raise ValueError(f"expected a number, got {excerpt(x)}")
     if not math.isfinite(float(x)):
-        raise ValueError(f"expected a finite number, got {x!r}")
+        raise ValueError(f"expected a finite number, got {excerpt(x)}")
     return float(x)
 
 
 def _vector(n: int | None) -> Any:
     def check(x: Any) -> list[float]:
         if not isinstance(x, (list, tuple)):
-            raise ValueError(f"expected a list of {n if n else 'some'} numbers, got {x!r}")
+            raise ValueError(f"expected a list of {n if n else 'some'} numbers, got {excerpt(x)}")
         if n is not None and len(x) != n:
             raise ValueError(f"expected {n} numbers, got {len(x)}")
         return [_number(v) for v in x]
@@ -98,12 +99,46 @@ class KeyProblem(ValueError):
         self.message = message
 
 
-def config_error(err: ValidationError, file: Path | str, prefix: str = "") -> ConfigError:
-    """The first error of a pydantic ValidationError as a one-line ConfigError."""
+#: location segments pydantic adds for unions, tagged unions, validator functions and model classes
+_INTERNAL_SEGMENT = re.compile(
+    r"[\[\](),]|^function-|^(?:str|int|float|bool|none|bytes|list|dict|tuple|set|frozenset|any|union|"
+    r"tagged-union|nullable|literal|enum|json-or-python|lax-or-strict|chain|definition-ref|is-instance|"
+    r"model|model-fields|dataclass|typed-dict)$|^[A-Z][A-Za-z0-9_]*$")
+_NO_DATA = object()
+
+
+def user_key_path(loc: tuple[Any, ...] | list[Any], data: Any = _NO_DATA) -> list[str]:
+    """The user's key path of a pydantic error location, without pydantic's own segments.
+
+    Pydantic puts markers for union members (``str``, ``dict[str,any]``, ``MountConfig``), validator
+    functions (``function-after[_check(), NoiseSpec]``) and tags into ``loc``. With the validated
+    input ``data``, a segment is the user's when it is a key (or index) of the data at that point;
+    past the data (a missing key) or without it, segments that look like those markers are dropped.
+    List indices are kept.
+    """
+    out: list[str] = []
+    node = data
+    for seg in loc:
+        if isinstance(node, dict) and seg in node:
+            node = node[seg]
+        elif isinstance(node, (list, tuple)) and isinstance(seg, int) and 0 <= seg < len(node):
+            node = node[seg]
+        elif isinstance(seg, str) and _INTERNAL_SEGMENT.search(seg):
+            continue
+        else:
+            node = _NO_DATA
+        out.append(str(seg))
+    return out
+
+
+def config_error(err: ValidationError, file: Path | str, prefix: str = "", data: Any = _NO_DATA) -> ConfigError:
+    """The first error of a pydantic ValidationError as a one-line ConfigError.
+
+    ``data`` (the validated input) lets the key path follow the user's own keys exactly; see
+    :func:`user_key_path`.
+    """
     e = err.errors()[0]
-    loc = [str(p) for p in e["loc"]]
-    # Drop union-branch markers pydantic inserts (e.g. 'str', 'dict[str,any]', 'function-after[...]').
-    loc = [p for p in loc if not (p.startswith("function-") or p in ("str", "dict[str,any]"))]
+    loc = user_key_path(e["loc"], data)
     msg = e.get("msg", "invalid value")
     ctx_err = (e.get("ctx") or {}).get("error")
     if isinstance(ctx_err, KeyProblem):

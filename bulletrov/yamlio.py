@@ -1,0 +1,191 @@
+"""Reading YAML input safely: scenario, vehicle and world files, ``--set`` and ``--vary`` values.
+
+PyBullet aside, every input file goes through :func:`read_mapping` and every command-line value
+through :func:`loads`. Compared with ``yaml.safe_load``:
+
+- numbers in scientific notation are floats, as YAML 1.2 reads them (``5e-4``, ``1e3``, ``1.0e9``,
+  ``-1.5E+2``); PyYAML's YAML 1.1 resolver reads them as strings;
+- a key given twice in one mapping is an error (naming the key and its line), not "last one wins";
+- an empty file, and a document that is not a mapping, are errors;
+- files larger than :data:`MAX_FILE_BYTES` are refused before they are parsed;
+- documents whose aliases would expand to more than :data:`ALIAS_BUDGET` extra nodes (an "alias
+  bomb"), recursive aliases and nesting deeper than :data:`MAX_DEPTH` are refused after composing
+  the node graph (which stays as small as the text) and before building any Python value.
+
+libyaml's C loader is used where PyYAML has it. Every failure is a one-line
+:class:`~bulletrov.errors.ConfigError`; values appear in messages only as short excerpts.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from bulletrov.errors import ConfigError, excerpt
+
+#: input files larger than this are refused before parsing [bytes] (2 MB)
+MAX_FILE_BYTES = 2 * 1024 * 1024
+#: nodes that aliases may add to a document beyond those written out in it
+ALIAS_BUDGET = 10_000
+#: deepest nesting of mappings and lists accepted
+MAX_DEPTH = 64
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_FLOAT_TAG = "tag:yaml.org,2002:float"
+
+# YAML 1.2 core-schema floats (the exponent's sign optional, a dot optional when there is an exponent),
+# plus YAML 1.1's underscores, base 60 and the .inf/.nan spellings that PyYAML already accepts.
+_FLOAT = re.compile(r"""^(?:
+     [-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""", re.X)
+
+_Base: type = yaml.CSafeLoader if getattr(yaml, "__with_libyaml__", False) else yaml.SafeLoader
+
+
+class Loader(_Base):  # type: ignore[misc, valid-type]
+    """A safe loader (libyaml's when present) that reads YAML 1.2 floats."""
+
+
+Loader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != _FLOAT_TAG]
+    for first, resolvers in _Base.yaml_implicit_resolvers.items()
+}
+Loader.add_implicit_resolver(_FLOAT_TAG, _FLOAT, list("-+0123456789."))
+
+
+def _line(node: Node) -> str:
+    return f"line {node.start_mark.line + 1}" if node.start_mark is not None else "somewhere"
+
+
+def _check_graph(root: Node) -> None:
+    """Refuse duplicate keys, recursive aliases, deep nesting and alias expansion beyond the budget.
+
+    Aliases compose to shared nodes, so the graph is as small as the text; its size and depth with
+    every alias expanded are counted here without expanding anything (each distinct node once).
+    """
+    size: dict[int, int] = {}    # id(node) -> nodes in its subtree, aliases expanded
+    height: dict[int, int] = {}  # id(node) -> levels of its subtree, aliases expanded
+    on_path: set[int] = set()    # the node being walked and its ancestors
+    stack: list[tuple[Node, bool]] = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        key = id(node)
+        if children_done:
+            on_path.discard(key)
+            kids = _children(node)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            height[key] = 1 + max((height[id(k)] for k in kids), default=0)
+            continue
+        if key in size:
+            continue
+        if key in on_path:
+            raise ConfigError(f"{_line(node)}: recursive alias (a node that contains itself)")
+        if isinstance(node, MappingNode):
+            _check_duplicates(node)
+        on_path.add(key)
+        stack.append((node, True))
+        stack.extend((child, False) for child in _children(node) if id(child) not in size)
+    if size[id(root)] - len(size) > ALIAS_BUDGET:
+        raise ConfigError(f"aliases expand the document by more than the alias budget of {ALIAS_BUDGET} "
+                          f"nodes (an alias bomb?)")
+    if height[id(root)] > MAX_DEPTH:
+        raise ConfigError(f"nested deeper than {MAX_DEPTH} levels")
+
+
+def _children(node: Node) -> list[Node]:
+    if isinstance(node, SequenceNode):
+        return list(node.value)
+    if isinstance(node, MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _check_duplicates(node: MappingNode) -> None:
+    seen: set[tuple[str, str]] = set()
+    for key_node, _ in node.value:
+        if not isinstance(key_node, ScalarNode) or key_node.tag == _MERGE_TAG:
+            continue
+        k = (key_node.tag, key_node.value)
+        if k in seen:
+            raise ConfigError(f"{_line(key_node)}: duplicate key {excerpt(key_node.value)}")
+        seen.add(k)
+
+
+def _load(text: str) -> Any:
+    """Parse one YAML document; ConfigError (without file or key) on any problem."""
+    if len(text) > MAX_FILE_BYTES:
+        raise ConfigError(f"larger than the limit of {MAX_FILE_BYTES // (1024 * 1024)} MB")
+    loader = Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_graph(node)
+        return loader.construct_document(node)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e)
+        raise ConfigError(f"YAML syntax error: {where}{excerpt(problem, quote=False)}") from None
+    except RecursionError:
+        raise ConfigError(f"nested deeper than {MAX_DEPTH} levels") from None
+    finally:
+        loader.dispose()
+
+
+def _relabel(err: ConfigError, file: str | Path, key: str | None = None) -> ConfigError:
+    return ConfigError(err.message, file, key)
+
+
+def read_mapping(path: Path) -> dict[str, Any]:
+    """Read a YAML file that holds one mapping (a scenario, vehicle or world file).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file: not found, unreadable, too large, empty, not a mapping, a syntax error, a
+        duplicate key (with its line), an alias expansion beyond the budget.
+    """
+    if not path.is_file():
+        raise ConfigError("file not found", path)
+    try:
+        size = path.stat().st_size
+    except OSError as e:
+        raise ConfigError(f"cannot read: {e.strerror or e}", path) from None
+    if size > MAX_FILE_BYTES:
+        raise ConfigError(f"{size / 1e6:.1f} MB is larger than the limit of "
+                          f"{MAX_FILE_BYTES // (1024 * 1024)} MB for input files", path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"cannot read: {excerpt(str(e), quote=False)}", path) from None
+    try:
+        data = _load(text)
+    except ConfigError as e:
+        raise _relabel(e, path) from None
+    if data is None:
+        raise ConfigError("the file is empty (expected a mapping of keys)", path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"expected a mapping of keys at the top level, got {_kind(data)}", path)
+    return data
+
+
+def loads(text: str, source: str | Path = "command line", key: str | None = None) -> Any:
+    """Parse one YAML value given on the command line (``--set KEY=VALUE``, ``--vary KEY=[...]``)."""
+    try:
+        return _load(text)
+    except ConfigError as e:
+        raise _relabel(e, source, key) from None
+
+
+def _kind(value: Any) -> str:
+    return {list: "a list", str: "a string", int: "a number", float: "a number", bool: "a boolean"}.get(
+        type(value), type(value).__name__)

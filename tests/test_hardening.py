@@ -1,0 +1,196 @@
+"""Hostile and careless input (issue 9): command-line arguments, YAML files and values, error key paths,
+and a plain (non-editable) install of the wheel."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+import pytest
+
+from bulletrov.config import load_scenario, load_scenario_dict
+from bulletrov.errors import ConfigError
+from bulletrov.fields import user_key_path
+from bulletrov.resources import data_dir, shipped_names
+from bulletrov.yamlio import ALIAS_BUDGET, MAX_DEPTH, MAX_FILE_BYTES, loads, read_mapping
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def bulletrov(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "bulletrov", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def assert_bad_input(r: subprocess.CompletedProcess[str], out: Path | None) -> str:
+    """Exit 2, exactly one line on stderr, no traceback, nothing written; returns the line."""
+    lines = r.stderr.splitlines()
+    assert r.returncode == 2, r.stderr
+    assert len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr + r.stdout
+    assert lines[0].startswith("bulletrov: ")
+    if out is not None:
+        assert not out.exists() or not any(out.iterdir())
+    return lines[0]
+
+
+# --------------------------------------------------------------------------------------------------
+# YAML: numbers as YAML 1.2 reads them
+
+@pytest.mark.parametrize("text, value", [("5e-4", 5e-4), ("1e3", 1e3), ("1.0e9", 1e9), ("-1.5E+2", -150.0),
+                                         ("+2E2", 200.0), (".5e1", 5.0), ("1.5", 1.5), ("[1e3, 2e-2]", [1e3, 2e-2])])
+def test_scientific_notation_is_a_float(text, value):
+    got = loads(text)
+    assert got == value and all(isinstance(v, float) for v in (got if isinstance(got, list) else [got]))
+
+
+@pytest.mark.parametrize("text, value", [("3", 3), ("-7", -7), ("1_000", 1000), ("1e", "1e"), ("e3", "e3"),
+                                         ("1.2.3", "1.2.3"), ("1e-3.5", "1e-3.5"), ("'1e3'", "1e3")])
+def test_other_scalars_keep_their_type(text, value):
+    got = loads(text)
+    assert got == value and type(got) is type(value)
+
+
+def test_scientific_notation_in_files_and_set(tmp_path):
+    (tmp_path / "s.yaml").write_text("simulation: {dt: 1e-2, duration: 2E1}\n"
+                                     "sensors:\n  - {type: imu, rate: 1e2, noise: {specific_force: "
+                                     "{density: 0.002, random_walk: 5e-4}}}\n")
+    s = load_scenario(tmp_path / "s.yaml", ["simulation.duration=1e3", "environment.water_density=1.025e3"])
+    assert s.config.simulation.dt == 0.01 and s.config.simulation.duration == 1000.0
+    assert s.config.environment.water_density == 1025.0
+    assert s.sensors[0].rate == 100.0
+
+
+# --------------------------------------------------------------------------------------------------
+# YAML: structure and limits
+
+def _bomb(levels: int = 9) -> str:
+    lines = ["a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    for i in range(1, levels):
+        lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]")
+    return "\n".join(lines) + "\n"
+
+
+def test_duplicate_keys_name_the_key_and_line(tmp_path):
+    f = tmp_path / "d.yaml"
+    f.write_text("vehicle: minerva\nsimulation:\n  dt: 0.01\n  duration: 5\n  dt: 0.02\n")
+    with pytest.raises(ConfigError) as e:
+        read_mapping(f)
+    assert str(e.value) == f"{f}: line 5: duplicate key 'dt'"
+
+
+def test_merge_keys_are_not_duplicates():
+    assert loads("base: &b {x: 1, y: 2}\nc: {<<: *b, x: 3}\n") == {"base": {"x": 1, "y": 2}, "c": {"x": 3, "y": 2}}
+
+
+def test_an_alias_bomb_is_refused_by_the_alias_budget():
+    with pytest.raises(ConfigError) as e:
+        loads(_bomb(), "bomb.yaml")
+    assert f"alias budget of {ALIAS_BUDGET} nodes" in str(e.value)
+    loads(_bomb(levels=3))  # 9^3 nodes: within the budget
+
+
+def test_recursive_alias_and_deep_nesting_are_refused():
+    with pytest.raises(ConfigError, match="recursive alias"):
+        loads("a: &a [1, *a]\n")
+    with pytest.raises(ConfigError, match=f"deeper than {MAX_DEPTH}"):
+        loads("[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1))
+
+
+def test_an_oversized_file_is_refused_before_parsing(tmp_path):
+    f = tmp_path / "big.yaml"
+    f.write_text("a: [" + "1, " * (MAX_FILE_BYTES // 3) + "1]\n")
+    with pytest.raises(ConfigError, match="larger than the limit of 2 MB"):
+        read_mapping(f)
+
+
+def test_messages_quote_only_an_excerpt():
+    with pytest.raises(ConfigError) as e:
+        load_scenario_dict({"simulation": {"duration": "x" * 100_000}})
+    assert len(str(e.value)) < 200 and "simulation.duration" in str(e.value)
+
+
+BAD_FILES = {
+    "empty": ("", "the file is empty"),
+    "only a comment": ("# nothing\n", "the file is empty"),
+    "a list": ("- 1\n- 2\n", "expected a mapping"),
+    "a string": ("hello\n", "expected a mapping"),
+    "duplicate key": ("vehicle: minerva\nvehicle: minerva\n", "line 2: duplicate key 'vehicle'"),
+    "alias bomb": (_bomb(), "alias budget"),
+    "syntax": ("a: [1, 2\n", "YAML syntax error"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_FILES))
+def test_a_bad_scenario_file_is_one_line_and_exit_2(case, tmp_path):
+    text, expected = BAD_FILES[case]
+    (tmp_path / "s.yaml").write_text(text)
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), "--no-progress", cwd=tmp_path), out)
+    assert "s.yaml: " in line and expected in line
+
+
+def test_a_too_large_scenario_file_is_one_line_and_exit_2(tmp_path):
+    (tmp_path / "s.yaml").write_text("# padding\n" * (MAX_FILE_BYTES // 10 + 1))
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)
+    assert "limit of 2 MB" in line
+
+
+def test_a_bad_world_file_names_the_world_file(tmp_path):
+    (tmp_path / "w.yaml").write_text("name: w\nname: w\n")
+    (tmp_path / "s.yaml").write_text("world: w.yaml\nsimulation: {duration: 1}\n")
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)
+    assert "w.yaml: line 2: duplicate key 'name'" in line
+
+
+BAD_VALUES = {
+    "--set duplicate": (["run", "demo", "--set", "environment={gravity: 9.8, gravity: 9.81}"], "duplicate key"),
+    "--set bomb": (["run", "demo", "--set", "inputs.rpm=" + _bomb().replace("\n", ", ").join("{}")],
+                   "alias budget"),
+    "--vary bomb": (["batch", "demo", "--vary", "inputs.rpm=" + _bomb().replace("\n", ", ").join("{}")],
+                    "alias budget"),
+    "--set long value": (["run", "demo", "--set", "simulation.duration=" + "y" * 10_000], "expected a number"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_VALUES))
+def test_a_bad_command_line_value_is_one_line_and_exit_2(case, tmp_path):
+    args, expected = BAD_VALUES[case]
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov(*args, "--out", str(out), cwd=tmp_path), out)
+    assert expected in line and len(line) < 300
+
+
+# --------------------------------------------------------------------------------------------------
+# Clean key paths
+
+@pytest.mark.parametrize("raw, key", [
+    # a dict of validated specs: pydantic adds "dict[str,function-after[_check(), NoiseSpec]]"
+    ({"sensors": [{"type": "imu", "rate": 100, "noise": {"specific_force": {"density": 0.002,
+                                                                              "random_walk": "x"}}}]},
+     "sensors.0.noise.specific_force.random_walk"),
+    # a union member (MountConfig | str): pydantic adds "MountConfig"
+    ({"sensors": [{"type": "camera", "rate": 5, "mount": [1, 2]}]}, "sensors.0.mount"),
+    # a union member (str | dict): pydantic adds "str"
+    ({"vehicle": 5}, "vehicle"),
+    # a list index
+    ({"inputs": {"schedule": [{"t": 0, "rpm": [0, 0, 0, 0, 0]}, {"t": 1, "rpm": "a"}]}}, "inputs.schedule.1.rpm"),
+    # the user's own key that looks like a class name is kept
+    ({"vehicle": {"base": "minerva", "mounts": {"Camera": {"position": [1, 2]}}}}, "vehicle.mounts.Camera.position"),
+])
+def test_error_key_paths_are_the_users(raw, key):
+    with pytest.raises(ConfigError) as e:
+        load_scenario_dict(raw)
+    assert e.value.key == key
+
+
+def test_key_path_without_the_data_drops_pydantic_segments():
+    loc = ("noise", "dict[str,function-after[_check(), NoiseSpec]]", "specific_force", "random_walk")
+    assert user_key_path(loc) == ["noise", "specific_force", "random_walk"]
+    assert user_key_path(("modules", 3, "tagged-union[A,B]", "Gains", "kp")) == ["modules", "3", "kp"]
