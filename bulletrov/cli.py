@@ -22,7 +22,10 @@ EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
+    from bulletrov.cli_args import ArgumentParser, finite_times, positive_int, version
+
+    ap = ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
+    ap.add_argument("--version", action="version", version=f"bulletrov {version()}")
     sub = ap.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser) -> None:
@@ -46,7 +49,7 @@ def _parser() -> argparse.ArgumentParser:
 
     cap = sub.add_parser("capture", help="write camera frames at given simulated times, nothing else")
     cap.add_argument("scenario")
-    cap.add_argument("--at", required=True, help="simulated times [s], comma-separated: --at 5,10.5,30")
+    cap.add_argument("--at", required=True, type=finite_times, help="simulated times [s], comma-separated: --at 5,10.5,30")
     cap.add_argument("--out", type=Path, default=None)
     cap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
@@ -61,7 +64,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="values of one scenario key (repeat for a grid)")
     bat.add_argument("--seeds", default=None, help="A-B or a comma-separated list (sets simulation.seed)")
     bat.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    bat.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    bat.add_argument("--jobs", type=positive_int, default=2, help="worker processes (default 2)")
     bat.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME_batch)")
     bat.add_argument("--keep-runs", action="store_true", help="also write each run's folder DIR/run_NNN/")
     bat.add_argument("--no-progress", action="store_true")
@@ -72,8 +75,8 @@ def _parser() -> argparse.ArgumentParser:
     top.add_argument("--out", type=Path, default=None, help="CSV file (default: next to the recording)")
 
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
-    bench.add_argument("--steps", type=int, default=20000, help="physics steps per timed run")
-    bench.add_argument("--repeats", type=int, default=5, help="timed runs per configuration (median)")
+    bench.add_argument("--steps", type=positive_int, default=20000, help="physics steps per timed run")
+    bench.add_argument("--repeats", type=positive_int, default=5, help="timed runs per configuration (median)")
     bench.add_argument("--long", action="store_true", help="also a one-hour simulated run (slowdown check)")
     return ap
 

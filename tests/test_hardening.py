@@ -39,6 +39,41 @@ def assert_bad_input(r: subprocess.CompletedProcess[str], out: Path | None) -> s
 
 
 # --------------------------------------------------------------------------------------------------
+# Command-line arguments
+
+BAD_ARGUMENTS = {
+    "capture --at nan": (["capture", "demo", "--at", "nan"], "--at"),
+    "capture --at inf": (["capture", "demo", "--at", "inf"], "--at"),
+    "capture --at -1": (["capture", "demo", "--at", "-1"], "--at"),
+    "capture --at 1,x": (["capture", "demo", "--at", "1,x"], "--at"),
+    "bench --steps -5": (["bench", "--steps", "-5"], "--steps"),
+    "bench --steps 0": (["bench", "--steps", "0"], "--steps"),
+    "bench --repeats 0": (["bench", "--repeats", "0"], "--repeats"),
+    "batch --jobs 0": (["batch", "demo", "--jobs", "0"], "--jobs"),
+    "batch --seeds 5-2": (["batch", "demo", "--seeds", "5-2"], "--seeds"),
+    "batch --seeds x": (["batch", "demo", "--seeds", "x"], "--seeds"),
+    "batch --seeds -1": (["batch", "demo", "--seeds", "-1"], "--seeds"),
+    "no command": ([], "command"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_ARGUMENTS))
+def test_a_bad_argument_is_one_line_and_exit_2(case, tmp_path):
+    args, option = BAD_ARGUMENTS[case]
+    out = tmp_path / "out"
+    if args and args[0] != "bench":
+        args = [*args, "--out", str(out)]
+    line = assert_bad_input(bulletrov(*args, cwd=tmp_path), out)
+    assert option in line
+    assert not (tmp_path / "runs").exists()
+
+
+def test_version(tmp_path):
+    r = bulletrov("--version", cwd=tmp_path)
+    assert r.returncode == 0 and r.stdout.split() == ["bulletrov", __import__("bulletrov").__version__]
+
+
+# --------------------------------------------------------------------------------------------------
 # YAML: numbers as YAML 1.2 reads them
 
 @pytest.mark.parametrize("text, value", [("5e-4", 5e-4), ("1e3", 1e3), ("1.0e9", 1e9), ("-1.5E+2", -150.0),

@@ -1,0 +1,75 @@
+"""Checked command-line arguments: argparse ``type=`` functions and a parser whose errors are one line.
+
+A bad argument is bad input: exit code 2 and one line on stderr (``bulletrov: command line: --steps:
+expected a positive integer, got '-5'``), no usage text and no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import sys
+from importlib import metadata
+from typing import NoReturn
+
+from bulletrov.errors import excerpt
+
+EXIT_BAD_INPUT = 2
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """An ArgumentParser that reports a bad command line as one line on stderr and exits with 2.
+
+    Sub-command parsers made with ``add_subparsers().add_parser`` are of the same class.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        # argparse says "argument --steps: ..." (or "argument -o/--out: ..."); name the option alone.
+        m = re.match(r"argument (\S+): (.*)", message, re.S)
+        text = f"{m.group(1)}: {m.group(2)}" if m else message
+        sys.stderr.write(f"bulletrov: command line: {' '.join(text.split())}\n")
+        self.exit(EXIT_BAD_INPUT)
+
+
+def version() -> str:
+    """The installed distribution's version (the package's own when run from a source tree)."""
+    try:
+        return metadata.version("bulletrov")
+    except metadata.PackageNotFoundError:
+        from bulletrov import __version__
+
+        return __version__
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {excerpt(text)}") from None
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (``--steps``, ``--repeats``, ``--jobs``)."""
+    n = _int(text)
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {excerpt(text)}")
+    return n
+
+
+def finite_times(text: str) -> str:
+    """Comma-separated simulated times [s], each finite and >= 0 (``capture --at 5,10.5,30``).
+
+    Returns the text unchanged (the command splits it); only checks it.
+    """
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    if not parts:
+        raise argparse.ArgumentTypeError("expected comma-separated times in seconds, got none")
+    for p in parts:
+        try:
+            t = float(p)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected comma-separated times in seconds, got {excerpt(p)}") from None
+        if not math.isfinite(t) or t < 0:
+            raise argparse.ArgumentTypeError(f"a time must be a finite number of seconds >= 0, got {excerpt(p)}")
+    return text
