@@ -1,4 +1,9 @@
-"""Locations of the data shipped inside the package (urdf, vehicles, worlds, scenarios)."""
+"""Locations of the data shipped with the package (urdf, vehicles, worlds, scenarios).
+
+A wheel (or ``pip install .``) installs them as ``bulletrov/data/<kind>/`` beside the code; an
+editable install or a source checkout has them at the top of the repository (``urdf/``,
+``vehicles/``, ``worlds/``, ``scenarios/``), next to the ``bulletrov/`` folder.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +11,39 @@ from importlib import resources
 from pathlib import Path
 
 _KINDS = ("urdf", "vehicles", "worlds", "scenarios")
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def _from_import_system(kind: str) -> Path | None:
+    """The folder the import system knows for ``bulletrov.data.<kind>`` (a namespace package).
+
+    ``resources.files`` gives a ``MultiplexedPath`` for a namespace package, whose ``str()`` is not a
+    path: take the first of its real folders.
+    """
+    try:
+        root = resources.files(f"bulletrov.data.{kind}")
+    except (ModuleNotFoundError, ValueError, TypeError):
+        return None
+    for c in getattr(root, "_paths", None) or [root]:
+        try:
+            p = Path(c)
+        except TypeError:  # not on the file system (a zip import)
+            continue
+        if p.is_dir():
+            return p
+    return None
 
 
 def data_dir(kind: str) -> Path:
     """Folder of shipped files of one kind (``urdf``, ``vehicles``, ``worlds`` or ``scenarios``)."""
     if kind not in _KINDS:
         raise ValueError(f"unknown data kind {kind!r}")
-    try:
-        return Path(str(resources.files(f"bulletrov.data.{kind}")))
-    except ModuleNotFoundError:  # running from a source tree without installing
-        return Path(__file__).resolve().parent.parent / kind
+    for candidate in (_PACKAGE / "data" / kind, _PACKAGE.parent / kind):
+        if candidate.is_dir():
+            return candidate
+    found = _from_import_system(kind)
+    # The folder of an installed wheel, even if missing, names the problem best in "not found" errors.
+    return found if found is not None else _PACKAGE / "data" / kind
 
 
 def shipped_names(kind: str) -> list[str]:

@@ -229,3 +229,45 @@ def test_key_path_without_the_data_drops_pydantic_segments():
     loc = ("noise", "dict[str,function-after[_check(), NoiseSpec]]", "specific_force", "random_walk")
     assert user_key_path(loc) == ["noise", "specific_force", "random_walk"]
     assert user_key_path(("modules", 3, "tagged-union[A,B]", "Gains", "kp")) == ["modules", "3", "kp"]
+
+
+# --------------------------------------------------------------------------------------------------
+# Shipped files and a plain install
+
+def test_shipped_data_folders_are_real_folders():
+    for kind in ("urdf", "vehicles", "worlds", "scenarios"):
+        d = data_dir(kind)
+        assert d.is_dir() and "MultiplexedPath" not in str(d)
+    assert "demo" in shipped_names("scenarios") and "minerva" in shipped_names("vehicles")
+
+
+@pytest.mark.slow
+def test_the_wheel_installed_plainly_runs_the_demo_by_name(tmp_path):
+    """Build the wheel, install it (without dependencies) into a new venv that sees this interpreter's
+    packages but not the editable install, and run ``bulletrov run demo`` from an empty folder."""
+    pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "wheel", str(ROOT), "-w", str(tmp_path / "wheel"), "--no-deps"], check=True,
+                   capture_output=True, timeout=300)
+    wheel = next((tmp_path / "wheel").glob("bulletrov-*.whl"))
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, with_pip=False)
+    py = env_dir / "bin" / "python"
+    site = Path(subprocess.run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               check=True, capture_output=True, text=True).stdout.strip())
+    # This interpreter's packages as plain path entries: their .pth files (the editable install's
+    # import hook among them) are not run, so only the wheel provides bulletrov.
+    ours = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    (site / "deps.pth").write_text("\n".join(sorted(ours)) + "\n")
+    subprocess.run([*pip, "--python", str(py), "install", "--no-deps", str(wheel)], check=True,
+                   capture_output=True, timeout=300)
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    where = subprocess.run([py, "-c", "import bulletrov; print(bulletrov.__file__)"], cwd=work, env=env,
+                           check=True, capture_output=True, text=True).stdout.strip()
+    assert Path(where).is_relative_to(site), where
+    exe = env_dir / "bin" / "bulletrov"
+    r = subprocess.run([exe, "run", "demo", "--out", "o", "--set", "simulation.duration=2", "--no-plots",
+                        "--no-progress"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (work / "o" / "timeseries.csv").is_file() and (work / "o" / "summary.json").is_file()
