@@ -69,43 +69,50 @@ def _check_graph(root: Node) -> None:
     """Refuse duplicate keys, recursive aliases, deep nesting and alias expansion beyond the budget.
 
     Aliases compose to shared nodes, so the graph is as small as the text; its size and depth with
-    every alias expanded are counted here without expanding anything (each distinct node once).
+    every alias expanded are counted here without expanding anything (each mapping and list once;
+    scalars per occurrence: an alias of a scalar adds one node, as the scalar written out would).
     """
-    size: dict[int, int] = {}    # id(node) -> nodes in its subtree, aliases expanded
-    height: dict[int, int] = {}  # id(node) -> levels of its subtree, aliases expanded
-    on_path: set[int] = set()    # the node being walked and its ancestors
-    stack: list[tuple[Node, bool]] = [(root, False)]
+    size: dict[int, int] = {}    # id(collection) -> nodes in its subtree, aliases expanded
+    height: dict[int, int] = {}  # id(collection) -> levels of its subtree, aliases expanded
+    on_path: set[int] = set()    # the collection being walked and its ancestors
+    written = 0                  # nodes as written out
+    stack: list[tuple[Node, list[Node] | None]] = [(root, None)]
     while stack:
-        node, children_done = stack.pop()
+        node, kids = stack.pop()
         key = id(node)
-        if children_done:
+        if kids is not None:  # second visit: the children are done
             on_path.discard(key)
-            kids = _children(node)
-            size[key] = 1 + sum(size[id(k)] for k in kids)
-            height[key] = 1 + max((height[id(k)] for k in kids), default=0)
+            n, h = 1, 1
+            for k in kids:
+                if isinstance(k, ScalarNode):
+                    n += 1
+                else:
+                    n += size[id(k)]
+                    h = max(h, height[id(k)] + 1)
+            size[key], height[key] = n, h
             continue
         if key in size:
+            continue
+        if isinstance(node, ScalarNode):
+            size[key], height[key] = 1, 1
+            written += 1
             continue
         if key in on_path:
             raise ConfigError(f"{_line(node)}: recursive alias (a node that contains itself)")
         if isinstance(node, MappingNode):
             _check_duplicates(node)
+            kids = [k for pair in node.value for k in pair]
+        else:
+            kids = list(node.value)
+        written += 1 + sum(1 for k in kids if isinstance(k, ScalarNode))
         on_path.add(key)
-        stack.append((node, True))
-        stack.extend((child, False) for child in _children(node) if id(child) not in size)
-    if size[id(root)] - len(size) > ALIAS_BUDGET:
+        stack.append((node, kids))
+        stack.extend((k, None) for k in kids if not isinstance(k, ScalarNode) and id(k) not in size)
+    if size[id(root)] - written > ALIAS_BUDGET:
         raise ConfigError(f"aliases expand the document by more than the alias budget of {ALIAS_BUDGET} "
                           f"nodes (an alias bomb?)")
     if height[id(root)] > MAX_DEPTH:
         raise ConfigError(f"nested deeper than {MAX_DEPTH} levels")
-
-
-def _children(node: Node) -> list[Node]:
-    if isinstance(node, SequenceNode):
-        return list(node.value)
-    if isinstance(node, MappingNode):
-        return [n for pair in node.value for n in pair]
-    return []
 
 
 def _check_duplicates(node: MappingNode) -> None:
