@@ -1,0 +1,273 @@
+"""Hostile and careless input (issue 9): command-line arguments, YAML files and values, error key paths,
+and a plain (non-editable) install of the wheel."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+import pytest
+
+from bulletrov.config import load_scenario, load_scenario_dict
+from bulletrov.errors import ConfigError
+from bulletrov.fields import user_key_path
+from bulletrov.resources import data_dir, shipped_names
+from bulletrov.yamlio import ALIAS_BUDGET, MAX_DEPTH, MAX_FILE_BYTES, loads, read_mapping
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def bulletrov(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "bulletrov", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def assert_bad_input(r: subprocess.CompletedProcess[str], out: Path | None) -> str:
+    """Exit 2, exactly one line on stderr, no traceback, nothing written; returns the line."""
+    lines = r.stderr.splitlines()
+    assert r.returncode == 2, r.stderr
+    assert len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr + r.stdout
+    assert lines[0].startswith("bulletrov: ")
+    if out is not None:
+        assert not out.exists() or not any(out.iterdir())
+    return lines[0]
+
+
+# --------------------------------------------------------------------------------------------------
+# Command-line arguments
+
+BAD_ARGUMENTS = {
+    "capture --at nan": (["capture", "demo", "--at", "nan"], "--at"),
+    "capture --at inf": (["capture", "demo", "--at", "inf"], "--at"),
+    "capture --at -1": (["capture", "demo", "--at", "-1"], "--at"),
+    "capture --at 1,x": (["capture", "demo", "--at", "1,x"], "--at"),
+    "bench --steps -5": (["bench", "--steps", "-5"], "--steps"),
+    "bench --steps 0": (["bench", "--steps", "0"], "--steps"),
+    "bench --repeats 0": (["bench", "--repeats", "0"], "--repeats"),
+    "batch --jobs 0": (["batch", "demo", "--jobs", "0"], "--jobs"),
+    "batch --seeds 5-2": (["batch", "demo", "--seeds", "5-2"], "--seeds"),
+    "batch --seeds x": (["batch", "demo", "--seeds", "x"], "--seeds"),
+    "batch --seeds -1": (["batch", "demo", "--seeds", "-1"], "--seeds"),
+    "no command": ([], "command"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_ARGUMENTS))
+def test_a_bad_argument_is_one_line_and_exit_2(case, tmp_path):
+    args, option = BAD_ARGUMENTS[case]
+    out = tmp_path / "out"
+    if args and args[0] != "bench":
+        args = [*args, "--out", str(out)]
+    line = assert_bad_input(bulletrov(*args, cwd=tmp_path), out)
+    assert option in line
+    assert not (tmp_path / "runs").exists()
+
+
+def test_version(tmp_path):
+    r = bulletrov("--version", cwd=tmp_path)
+    assert r.returncode == 0 and r.stdout.split() == ["bulletrov", __import__("bulletrov").__version__]
+
+
+# --------------------------------------------------------------------------------------------------
+# YAML: numbers as YAML 1.2 reads them
+
+@pytest.mark.parametrize("text, value", [("5e-4", 5e-4), ("1e3", 1e3), ("1.0e9", 1e9), ("-1.5E+2", -150.0),
+                                         ("+2E2", 200.0), (".5e1", 5.0), ("1.5", 1.5), ("[1e3, 2e-2]", [1e3, 2e-2])])
+def test_scientific_notation_is_a_float(text, value):
+    got = loads(text)
+    assert got == value and all(isinstance(v, float) for v in (got if isinstance(got, list) else [got]))
+
+
+@pytest.mark.parametrize("text, value", [("3", 3), ("-7", -7), ("1_000", 1000), ("1e", "1e"), ("e3", "e3"),
+                                         ("1.2.3", "1.2.3"), ("1e-3.5", "1e-3.5"), ("'1e3'", "1e3")])
+def test_other_scalars_keep_their_type(text, value):
+    got = loads(text)
+    assert got == value and type(got) is type(value)
+
+
+def test_scientific_notation_in_files_and_set(tmp_path):
+    (tmp_path / "s.yaml").write_text("simulation: {dt: 1e-2, duration: 2E1}\n"
+                                     "sensors:\n  - {type: imu, rate: 1e2, noise: {specific_force: "
+                                     "{density: 0.002, random_walk: 5e-4}}}\n")
+    s = load_scenario(tmp_path / "s.yaml", ["simulation.duration=1e3", "environment.water_density=1.025e3"])
+    assert s.config.simulation.dt == 0.01 and s.config.simulation.duration == 1000.0
+    assert s.config.environment.water_density == 1025.0
+    assert s.sensors[0].rate == 100.0
+
+
+# --------------------------------------------------------------------------------------------------
+# YAML: structure and limits
+
+def _bomb(levels: int = 9) -> str:
+    lines = ["a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    for i in range(1, levels):
+        lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]")
+    return "\n".join(lines) + "\n"
+
+
+def test_duplicate_keys_name_the_key_and_line(tmp_path):
+    f = tmp_path / "d.yaml"
+    f.write_text("vehicle: minerva\nsimulation:\n  dt: 0.01\n  duration: 5\n  dt: 0.02\n")
+    with pytest.raises(ConfigError) as e:
+        read_mapping(f)
+    assert str(e.value) == f"{f}: line 5: duplicate key 'dt'"
+
+
+def test_merge_keys_are_not_duplicates():
+    assert loads("base: &b {x: 1, y: 2}\nc: {<<: *b, x: 3}\n") == {"base": {"x": 1, "y": 2}, "c": {"x": 3, "y": 2}}
+
+
+def test_an_alias_bomb_is_refused_by_the_alias_budget():
+    with pytest.raises(ConfigError) as e:
+        loads(_bomb(), "bomb.yaml")
+    assert f"alias budget of {ALIAS_BUDGET} nodes" in str(e.value)
+    loads(_bomb(levels=3))  # 9^3 nodes: within the budget
+
+
+def test_recursive_alias_and_deep_nesting_are_refused():
+    with pytest.raises(ConfigError, match="recursive alias"):
+        loads("a: &a [1, *a]\n")
+    with pytest.raises(ConfigError, match=f"deeper than {MAX_DEPTH}"):
+        loads("[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1))
+
+
+def test_an_oversized_file_is_refused_before_parsing(tmp_path):
+    f = tmp_path / "big.yaml"
+    f.write_text("a: [" + "1, " * (MAX_FILE_BYTES // 3) + "1]\n")
+    with pytest.raises(ConfigError, match="larger than the limit of 2 MB"):
+        read_mapping(f)
+
+
+def test_messages_quote_only_an_excerpt():
+    with pytest.raises(ConfigError) as e:
+        load_scenario_dict({"simulation": {"duration": "x" * 100_000}})
+    assert len(str(e.value)) < 200 and "simulation.duration" in str(e.value)
+
+
+BAD_FILES = {
+    "empty": ("", "the file is empty"),
+    "only a comment": ("# nothing\n", "the file is empty"),
+    "a list": ("- 1\n- 2\n", "expected a mapping"),
+    "a string": ("hello\n", "expected a mapping"),
+    "duplicate key": ("vehicle: minerva\nvehicle: minerva\n", "line 2: duplicate key 'vehicle'"),
+    "alias bomb": (_bomb(), "alias budget"),
+    "syntax": ("a: [1, 2\n", "YAML syntax error"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_FILES))
+def test_a_bad_scenario_file_is_one_line_and_exit_2(case, tmp_path):
+    text, expected = BAD_FILES[case]
+    (tmp_path / "s.yaml").write_text(text)
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), "--no-progress", cwd=tmp_path), out)
+    assert "s.yaml: " in line and expected in line
+
+
+def test_a_too_large_scenario_file_is_one_line_and_exit_2(tmp_path):
+    (tmp_path / "s.yaml").write_text("# padding\n" * (MAX_FILE_BYTES // 10 + 1))
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)
+    assert "limit of 2 MB" in line
+
+
+def test_a_bad_world_file_names_the_world_file(tmp_path):
+    (tmp_path / "w.yaml").write_text("name: w\nname: w\n")
+    (tmp_path / "s.yaml").write_text("world: w.yaml\nsimulation: {duration: 1}\n")
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)
+    assert "w.yaml: line 2: duplicate key 'name'" in line
+
+
+BAD_VALUES = {
+    "--set duplicate": (["run", "demo", "--set", "environment={gravity: 9.8, gravity: 9.81}"], "duplicate key"),
+    "--set bomb": (["run", "demo", "--set", "inputs.rpm=" + _bomb().replace("\n", ", ").join("{}")],
+                   "alias budget"),
+    "--vary bomb": (["batch", "demo", "--vary", "inputs.rpm=" + _bomb().replace("\n", ", ").join("{}")],
+                    "alias budget"),
+    "--set long value": (["run", "demo", "--set", "simulation.duration=" + "y" * 10_000], "expected a number"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_VALUES))
+def test_a_bad_command_line_value_is_one_line_and_exit_2(case, tmp_path):
+    args, expected = BAD_VALUES[case]
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov(*args, "--out", str(out), cwd=tmp_path), out)
+    assert expected in line and len(line) < 300
+
+
+# --------------------------------------------------------------------------------------------------
+# Clean key paths
+
+@pytest.mark.parametrize("raw, key", [
+    # a dict of validated specs: pydantic adds "dict[str,function-after[_check(), NoiseSpec]]"
+    ({"sensors": [{"type": "imu", "rate": 100, "noise": {"specific_force": {"density": 0.002,
+                                                                              "random_walk": "x"}}}]},
+     "sensors.0.noise.specific_force.random_walk"),
+    # a union member (MountConfig | str): pydantic adds "MountConfig"
+    ({"sensors": [{"type": "camera", "rate": 5, "mount": [1, 2]}]}, "sensors.0.mount"),
+    # a union member (str | dict): pydantic adds "str"
+    ({"vehicle": 5}, "vehicle"),
+    # a list index
+    ({"inputs": {"schedule": [{"t": 0, "rpm": [0, 0, 0, 0, 0]}, {"t": 1, "rpm": "a"}]}}, "inputs.schedule.1.rpm"),
+    # the user's own key that looks like a class name is kept
+    ({"vehicle": {"base": "minerva", "mounts": {"Camera": {"position": [1, 2]}}}}, "vehicle.mounts.Camera.position"),
+])
+def test_error_key_paths_are_the_users(raw, key):
+    with pytest.raises(ConfigError) as e:
+        load_scenario_dict(raw)
+    assert e.value.key == key
+
+
+def test_key_path_without_the_data_drops_pydantic_segments():
+    loc = ("noise", "dict[str,function-after[_check(), NoiseSpec]]", "specific_force", "random_walk")
+    assert user_key_path(loc) == ["noise", "specific_force", "random_walk"]
+    assert user_key_path(("modules", 3, "tagged-union[A,B]", "Gains", "kp")) == ["modules", "3", "kp"]
+
+
+# --------------------------------------------------------------------------------------------------
+# Shipped files and a plain install
+
+def test_shipped_data_folders_are_real_folders():
+    for kind in ("urdf", "vehicles", "worlds", "scenarios"):
+        d = data_dir(kind)
+        assert d.is_dir() and "MultiplexedPath" not in str(d)
+    assert "demo" in shipped_names("scenarios") and "minerva" in shipped_names("vehicles")
+
+
+@pytest.mark.slow
+def test_the_wheel_installed_plainly_runs_the_demo_by_name(tmp_path):
+    """Build the wheel, install it (without dependencies) into a new venv that sees this interpreter's
+    packages but not the editable install, and run ``bulletrov run demo`` from an empty folder."""
+    pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "wheel", str(ROOT), "-w", str(tmp_path / "wheel"), "--no-deps"], check=True,
+                   capture_output=True, timeout=300)
+    wheel = next((tmp_path / "wheel").glob("bulletrov-*.whl"))
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, with_pip=False)
+    py = env_dir / "bin" / "python"
+    site = Path(subprocess.run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               check=True, capture_output=True, text=True).stdout.strip())
+    # This interpreter's packages as plain path entries: their .pth files (the editable install's
+    # import hook among them) are not run, so only the wheel provides bulletrov.
+    ours = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    (site / "deps.pth").write_text("\n".join(sorted(ours)) + "\n")
+    subprocess.run([*pip, "--python", str(py), "install", "--no-deps", str(wheel)], check=True,
+                   capture_output=True, timeout=300)
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    where = subprocess.run([py, "-c", "import bulletrov; print(bulletrov.__file__)"], cwd=work, env=env,
+                           check=True, capture_output=True, text=True).stdout.strip()
+    assert Path(where).is_relative_to(site), where
+    exe = env_dir / "bin" / "bulletrov"
+    r = subprocess.run([exe, "run", "demo", "--out", "o", "--set", "simulation.duration=2", "--no-plots",
+                        "--no-progress"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (work / "o" / "timeseries.csv").is_file() and (work / "o" / "summary.json").is_file()
