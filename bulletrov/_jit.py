@@ -35,6 +35,34 @@ def _cache_dir() -> str:
     return str(base / "bulletrov" / "numba" / _source_hash())
 
 
+_WARM_MARKER = "warm"  #: written in the cache folder once a run has compiled the core kernels
+
+
+def cache_is_warm() -> bool:
+    """Whether a run has compiled and cached the kernels of this version (always true without JIT)."""
+    return _DISABLED or bool(os.environ.get("NUMBA_CACHE_DIR")) or (Path(_cache_dir()) / _WARM_MARKER).exists()
+
+
+def mark_cache_warm() -> None:
+    """Note that the kernels of this version are cached (after a run)."""
+    if cache_is_warm():
+        return
+    try:
+        folder = Path(_cache_dir())
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / _WARM_MARKER).write_text("the kernels of this version of bulletrov are compiled\n")
+    except OSError:  # a read-only cache: numba falls back too
+        pass
+
+
+def compile_notice() -> str | None:
+    """The one line to show before the first run of this version compiles the kernels (None if warm)."""
+    if cache_is_warm():
+        return None
+    return ("bulletrov: first run of this version: compiling the numerical kernels once (about 15 s; "
+            f"cached in {_cache_dir()})")
+
+
 if _DISABLED:
 
     def kernel(func: F) -> F:

@@ -16,6 +16,7 @@ from typing import Sequence
 import numpy as np
 
 from bulletrov.config import Scenario, load_scenario
+from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
 from bulletrov.result import STATE_NAMES
 
@@ -40,7 +41,7 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a scenario headless")
     common(run)
-    run.add_argument("--engine", choices=["bullet", "reference"], default=None)
+    run.add_argument("--engine", choices=sorted(ENGINES), default=None)
     run.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     run.add_argument("--gui", action="store_true", help="PyBullet GUI (needs a display)")
     run.add_argument("--topics", action="store_true", help="record every bus topic to DIR/topics.mcap")
@@ -98,17 +99,31 @@ def _interrupted(e: KeyboardInterrupt, sim, out: Path | None) -> int:  # type: i
     return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
 
 
+def _notice_compiling() -> None:
+    """One line on stderr before the first run of this version compiles the kernels."""
+    from bulletrov._jit import compile_notice
+
+    notice = compile_notice()
+    if notice:
+        print(notice, file=sys.stderr, flush=True)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     import os
 
     from bulletrov.recording.outputs import RunFolder
     from bulletrov.simulation import Simulation
 
+    if not args.no_plots:
+        from bulletrov.recording import plot_process
+
+        plot_process.prestart()  # loads matplotlib on the other core while the scenario loads
     scenario = load_scenario(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
     if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
     out = _out_dir(args, scenario)
+    _notice_compiling()
     observers: list = [RunFolder(out, scenario, plots=scenario.config.output.plots and not args.no_plots)]
     if not args.no_progress:
         from bulletrov.recording.progress import ProgressBar
@@ -160,6 +175,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, scenario)
+    _notice_compiling()
     results = {}
     for name in ("bullet", "reference"):
         with Simulation(scenario, engine=name, observers=[RunFolder(out / name, scenario, plots=False)]) as sim:

@@ -16,7 +16,7 @@ from pydantic import BaseModel, BeforeValidator, Field, ValidationError, model_v
 
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, Vec6, VecN, \
-    config_error, positive_definite
+    config_error, positive_definite, steps_per_period
 from bulletrov.resources import data_dir
 from bulletrov.control.system import ControlConfig
 from bulletrov.sensors.config import MountConfig, SensorConfig
@@ -247,7 +247,7 @@ class ScenarioConfig(Strict):
 
     vehicle: Union[str, dict[str, Any]] = "minerva"
     world: str = "open_water"
-    engine: Literal["bullet", "reference"] = "bullet"
+    engine: str = Field("bullet", description="an engine of bulletrov.engines.ENGINES")
     environment: EnvironmentConfig = Field(default_factory=EnvironmentConfig)
     initial: InitialConfig = Field(default_factory=InitialConfig)
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
@@ -255,6 +255,14 @@ class ScenarioConfig(Strict):
     output: OutputConfig = Field(default_factory=OutputConfig)
     sensors: list[dict[str, Any]] = Field(default_factory=list, description="sensor entries (type, rate, ...)")
     control: ControlConfig | None = None
+
+    @model_validator(mode="after")
+    def _check_engine(self) -> "ScenarioConfig":
+        from bulletrov.engines import ENGINES
+
+        if self.engine not in ENGINES:
+            raise KeyProblem("engine", f"unknown engine {self.engine!r} (has: {', '.join(sorted(ENGINES))})")
+        return self
 
 
 # --------------------------------------------------------------------------------------------------
@@ -516,10 +524,7 @@ def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str
             sc = SENSOR_TYPES[kind].Config.model_validate(raw)
         except ValidationError as e:
             raise config_error(e, label, key, data=raw) from None
-        period = 1.0 / (sc.rate * dt)
-        if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
-            raise ConfigError(f"{sc.rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
-                              label, f"{key}.rate")
+        steps_per_period(sc.rate, dt, label, f"{key}.rate")
         if isinstance(sc.mount, str) and sc.mount not in vehicle.mounts:
             raise ConfigError(f"vehicle {vehicle.name} has no mount {excerpt(sc.mount)} (has: "
                               f"{', '.join(sorted(vehicle.mounts)) or 'none'})", label, f"{key}.mount")

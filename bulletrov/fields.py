@@ -152,3 +152,13 @@ def config_error(err: ValidationError, file: Path | str, prefix: str = "", data:
         msg = "missing required key"
     key = ".".join(([prefix] if prefix else []) + loc)
     return ConfigError(msg, file, key or None)
+
+
+def steps_per_period(rate: float, dt: float, file: str | Path, key: str) -> int:
+    """Physics steps of ``dt`` per period of ``rate`` [Hz] (sensors, modules, output rows); a
+    ConfigError naming ``key`` unless the rate divides the physics rate into whole steps."""
+    period = 1.0 / (rate * dt)
+    if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
+        raise ConfigError(f"{rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
+                          file, key)
+    return int(round(period))

@@ -100,7 +100,7 @@ class ResultRecorder(Observer):
         self._times = GrowingArray(1)
         self._contacts: list[tuple[float, str, float, float, float, float]] = []
         self._current: list[tuple[float, float, float, float]] = []
-        self._sensors = {s.name: GrowingArray(len(s.header())) for s in sim.sensors if s.type_name != "camera"} \
+        self._sensors = {s.name: GrowingArray(len(s.header())) for s in sim.sensors if s.has_rows} \
             if self.keep_contacts else {}
         if self._own_trace:
             self.trace.on_start(sim)

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from bulletrov._jit import mark_cache_warm
 from bulletrov.config import Scenario, load_scenario
 from bulletrov.control.bus import Bus
 from bulletrov.control.module import NavState
@@ -27,6 +28,7 @@ from bulletrov.current import CurrentModel
 from bulletrov.engines import create_engine
 from bulletrov.engines.base import Engine
 from bulletrov.errors import BulletrovError, ConfigError
+from bulletrov.fields import steps_per_period
 from bulletrov.inputs import InputSchedule
 from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
 from bulletrov.result import ResultRecorder, RunResult, empty_result
@@ -48,15 +50,6 @@ class SimulationDiverged(BulletrovError):
 
 class RunEnded(BulletrovError):
     """The run has ended (an error stopped it, or it was closed): ``reset()`` starts it again."""
-
-
-def steps_per_period(rate: float, dt: float, file: str, key: str) -> int:
-    """Physics steps per period of ``rate`` [Hz]; a ConfigError unless it divides the physics rate."""
-    period = 1.0 / (rate * dt)
-    if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
-        raise ConfigError(f"{rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
-                          file, key)
-    return int(round(period))
 
 
 class Simulation:
@@ -426,6 +419,7 @@ class Simulation:
             raise SimulationDiverged(f"state is not finite at t = {k * self.dt:.6g} s")
         self._rows[0] = out
         self._notify("on_rows", Rows(k, self.dt, self._rows[:1]))
+        mark_cache_warm()
         self._end("ok")
 
     def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:

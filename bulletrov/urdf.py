@@ -9,6 +9,7 @@ import numpy as np
 
 from bulletrov.errors import ConfigError
 from bulletrov.frames import R_FLU_FRD, euler_from_quat, quat_from_euler, quat_to_rotation, rotation_to_quat
+from bulletrov.urdf_geometry import collision_box_corners, hull_extent  # noqa: F401  (re-exported)
 from bulletrov.vehicle import VehicleModel
 
 
@@ -83,37 +84,3 @@ def read_inertial(path: str | Path) -> tuple[np.ndarray, float, np.ndarray]:
     rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
     r = quat_to_rotation(quat_from_euler(rpy[0], rpy[1], rpy[2]))
     return xyz, mass, r @ inertia @ r.T
-
-
-def collision_box_corners(path: str | Path) -> np.ndarray:
-    """(8 k, 3) corners of the root link's <collision> boxes in the FLU link frame [m]."""
-    link = ET.parse(path).getroot().find("link")
-    assert link is not None
-    corners = []
-    for col in link.findall("collision"):
-        box = col.find("geometry/box")
-        if box is None:
-            continue
-        size = np.array([float(v) for v in box.get("size", "0 0 0").split()])
-        origin = col.find("origin")
-        xyz = np.array([float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()])
-        rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
-        r = quat_to_rotation(quat_from_euler(rpy[0], rpy[1], rpy[2]))
-        for sx in (-0.5, 0.5):
-            for sy in (-0.5, 0.5):
-                for sz in (-0.5, 0.5):
-                    corners.append(xyz + r @ (size * np.array([sx, sy, sz])))
-    return np.array(corners)
-
-
-def hull_extent(path: str | Path) -> tuple[float, float]:
-    """(depth of the lowest point below the CO [m], vertical extent [m]) of the root link's collision
-    boxes, body FRD with the vehicle level; (0, 0) when the URDF has none or cannot be read."""
-    try:
-        corners = collision_box_corners(path)
-    except (OSError, ET.ParseError, AssertionError):
-        return 0.0, 0.0
-    if len(corners) == 0:
-        return 0.0, 0.0
-    z_down = -corners[:, 2]  # FLU z is up
-    return float(z_down.max()), float(z_down.max() - z_down.min())

@@ -9,6 +9,7 @@ import numpy as np
 from bulletrov.config import EnvironmentConfig, VehicleConfig
 from bulletrov.hydro import HydroParams, inertia_about_cog, rigid_body_mass
 from bulletrov.thrusters import ADVANCE_MODES, ThrusterParams, unit_axes
+from bulletrov.urdf_geometry import hull_extent
 
 
 @dataclass(frozen=True)
@@ -47,8 +48,6 @@ def build_vehicle_model(vehicle: VehicleConfig, env: EnvironmentConfig) -> Vehic
         buoyancy = float(vehicle.buoyancy)
     else:
         buoyancy = env.water_density * env.gravity * float(vehicle.volume or 0.0)
-    from bulletrov.urdf import hull_extent  # (urdf.py builds on VehicleModel)
-
     bottom, height = hull_extent(vehicle.urdf)  # the free surface: buoyancy by the submerged share
     hydro = HydroParams(
         mass=mass, r_g=r_g, r_b=r_b, inertia_co=inertia_co, m_rb=m_rb, m_a=m_a,

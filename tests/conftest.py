@@ -33,3 +33,11 @@ from hypothesis import settings  # noqa: E402
 # The first call of a kernel compiles it (or loads it from the cache): no per-example deadline.
 settings.register_profile("bulletrov", deadline=None, max_examples=100)
 settings.load_profile("bulletrov")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """Compile (or load) the core kernels once, in this process, before any test: a subprocess test
+    then never meets the first-run compile notice on stderr, whichever tests are selected."""
+    run("bullet", simulation={"duration": 0.02})
+    run("reference", simulation={"duration": 0.02})

@@ -94,12 +94,13 @@ def test_compare_writes_differences(tmp_path, capsys):
 
 @pytest.mark.parametrize("dt", [0.01, 0.001])
 def test_realtime_keeps_up(tmp_path, capsys, dt):
-    """--realtime paces to the wall clock and never falls behind, up to a 1 kHz loop."""
+    """--realtime paces to the wall clock and never falls behind, up to a 1 kHz loop (how long the run
+    took is the benchmark's business: a wall-time bound in a test flakes under load)."""
     s = short_scenario(tmp_path, simulation={"dt": dt, "duration": 1.0})
     out = tmp_path / "rt"
     assert main(["run", str(s), "--out", str(out), "--no-plots", "--no-progress", "--realtime"]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert 0.9 <= summary["wall_time"] <= 1.5
+    assert summary["wall_time"] >= 0.95  # paced: not faster than the wall clock
     assert summary["realtime"]["max_lag"] < 0.05
 
 

@@ -117,3 +117,18 @@ def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, std: np.ndarray, model: 
     x_new[3:6] = wrap_angles(x_new[3:6])
     ikh = np.eye(N_STATES) - k @ hj
     return x_new, ikh @ p @ ikh.T + k @ rm @ k.T
+
+
+#: sensor type -> output field -> (measurement model, is an angle, default std per component); a field is
+#: used only from a sample flagged valid, except the DVL's water track (valid without bottom lock)
+MODELS: dict[str, dict[str, tuple[int, bool, list[float]]]] = {
+    "pose": {"position": (MOUNT_POSITION, False, [0.1] * 3), "euler": (BODY_EULER, True, [0.01] * 3)},
+    "velocity": {"linear": (MOUNT_VELOCITY_BODY, False, [0.02] * 3), "angular": (BODY_RATE, False, [0.005] * 3)},
+    "dvl": {"velocity": (MOUNT_VELOCITY_SENSOR, False, [0.01] * 3),
+            "water_velocity": (MOUNT_WATER_VELOCITY_SENSOR, False, [0.02] * 3)},
+    "depth": {"depth": (MOUNT_DEPTH, False, [0.02])},
+    "heading": {"attitude": (SENSOR_EULER, True, [0.002, 0.002, 0.01])},
+    "usbl": {"position": (MOUNT_POSITION, False, [0.5] * 3)},
+    "imu": {"angular_rate": (SENSOR_RATE, False, [0.002] * 3)},
+}
+WITHOUT_LOCK = {("dvl", "water_velocity")}

@@ -34,19 +34,8 @@ from bulletrov.control import ekf_math as em
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.control.params import EkfParams
 
-#: sensor type -> output field -> (measurement model, is an angle, default std per component); a field is
-#: used only from a sample flagged valid, except the DVL's water track (valid without bottom lock)
-MODELS: dict[str, dict[str, tuple[int, bool, list[float]]]] = {
-    "pose": {"position": (em.MOUNT_POSITION, False, [0.1] * 3), "euler": (em.BODY_EULER, True, [0.01] * 3)},
-    "velocity": {"linear": (em.MOUNT_VELOCITY_BODY, False, [0.02] * 3), "angular": (em.BODY_RATE, False, [0.005] * 3)},
-    "dvl": {"velocity": (em.MOUNT_VELOCITY_SENSOR, False, [0.01] * 3),
-            "water_velocity": (em.MOUNT_WATER_VELOCITY_SENSOR, False, [0.02] * 3)},
-    "depth": {"depth": (em.MOUNT_DEPTH, False, [0.02])},
-    "heading": {"attitude": (em.SENSOR_EULER, True, [0.002, 0.002, 0.01])},
-    "usbl": {"position": (em.MOUNT_POSITION, False, [0.5] * 3)},
-    "imu": {"angular_rate": (em.SENSOR_RATE, False, [0.002] * 3)},
-}
-WITHOUT_LOCK = {("dvl", "water_velocity")}
+MODELS = em.MODELS
+WITHOUT_LOCK = em.WITHOUT_LOCK
 
 
 class Ekf(Module):

@@ -150,7 +150,7 @@ class EkfParams(Strict):
 
     @model_validator(mode="after")
     def _check(self) -> "EkfParams":
-        from bulletrov.control.estimators import MODELS
+        from bulletrov.control.ekf_math import MODELS
 
         for kind, fields in self.measurement_std.items():
             if kind not in MODELS:

@@ -23,7 +23,7 @@ from bulletrov.control.bus import Bus, Queue
 from bulletrov.control.messages import Guidance
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.errors import BulletrovError, ConfigError
-from bulletrov.fields import KeyProblem, Number, Strict, config_error
+from bulletrov.fields import KeyProblem, Number, Strict, config_error, steps_per_period
 
 COMMON_KEYS = {"type", "name", "rate", "inputs", "outputs", "queued"}
 
@@ -98,10 +98,7 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
         rate = entry.get("rate", 10.0)
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or rate <= 0:
             raise ConfigError(f"must be a positive number [Hz], got {rate!r}", label, f"{key}.rate")
-        period = 1.0 / (rate * dt)
-        if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
-            raise ConfigError(f"{rate:g} Hz does not divide the physics rate {1.0 / dt:g} Hz into whole steps",
-                              label, f"{key}.rate")
+        period = steps_per_period(rate, dt, label, f"{key}.rate")
         inputs = cls.input_ports(entry)
         outputs = dict(cls.outputs)
         for what, ports in (("inputs", inputs), ("outputs", outputs)):
@@ -145,7 +142,7 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
             raise
         except Exception as e:
             raise ConfigError(f"module {name} cannot start: {type(e).__name__}: {e}", label, key) from None
-        slots.append(_Slot(module, int(round(period)), inputs, outputs, queued))
+        slots.append(_Slot(module, period, inputs, outputs, queued))
     published: dict[str, str] = {}
     for i, slot in enumerate(slots):
         for port, topic in slot.outputs.items():

@@ -1,27 +1,30 @@
-"""Physics engines behind one interface, selected by name from a registry."""
+"""Physics engines behind one interface (:class:`~bulletrov.engines.base.Engine`), selected by name.
+
+A new engine is one module with an :class:`Engine` subclass and one line in :data:`ENGINES`; the
+scenario's ``engine:`` key and ``--engine`` take their choices from there. Modules load on first use.
+"""
 
 from __future__ import annotations
 
-from typing import Callable
+import importlib
+from typing import TYPE_CHECKING
 
-from bulletrov.engines.base import Engine
+if TYPE_CHECKING:
+    from bulletrov.engines.base import Engine
 
-ENGINES: dict[str, Callable[..., Engine]] = {}
-
-
-def register(name: str) -> Callable[[type], type]:
-    """Class decorator adding an engine to :data:`ENGINES`."""
-
-    def deco(cls: type) -> type:
-        ENGINES[name] = cls
-        return cls
-
-    return deco
+#: engine name -> "module:Class"
+ENGINES: dict[str, str] = {
+    "bullet": "bulletrov.engines.bullet:BulletEngine",
+    "reference": "bulletrov.engines.reference:ReferenceEngine",
+}
 
 
-def create_engine(name: str, **kwargs: object) -> Engine:
+def engine_class(name: str) -> "type[Engine]":
+    """The Engine subclass registered as ``name`` (KeyError for an unknown name)."""
+    module, cls = ENGINES[name].split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def create_engine(name: str, **kwargs: object) -> "Engine":
     """Instantiate a registered engine (``bullet`` or ``reference``)."""
-    # import for registration side effects
-    from bulletrov.engines import bullet, reference  # noqa: F401
-
-    return ENGINES[name](**kwargs)
+    return engine_class(name)(**kwargs)

@@ -19,7 +19,6 @@ from bulletrov._jit import kernel
 from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench
 from bulletrov.actuators.thrust_forces import thrust_wrench
 from bulletrov.engines.base import Engine
-from bulletrov.engines import register
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
 from bulletrov.hydro import matvec
@@ -106,7 +105,6 @@ def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, 
     return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned, tau_contact), x_enu, com_in_link)
 
 
-@register("bullet")
 class BulletEngine(Engine):
     """One vehicle in a PyBullet world (its own physics client), driven by FluidForces and ThrustForces."""
 

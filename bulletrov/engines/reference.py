@@ -12,7 +12,6 @@ import numpy as np
 
 from bulletrov._jit import kernel
 from bulletrov.actuators.thrust_forces import thrust_wrench
-from bulletrov.engines import register
 from bulletrov.engines.base import Engine
 from bulletrov.frames import quat_kinematics, quat_normalize, quat_to_rotation
 from bulletrov.state import finite_difference_acceleration, velocity_ned
@@ -92,7 +91,6 @@ def _reference_advance(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: n
         rows[i, :] = out
 
 
-@register("reference")
 class ReferenceEngine(Engine):
     """Pure NumPy/numba integrator of the full Fossen model."""
 

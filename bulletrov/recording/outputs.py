@@ -25,7 +25,7 @@ import yaml
 from bulletrov.config import Scenario
 from bulletrov.control.trace import ControlTrace
 from bulletrov.observer import Observer, RunEnd, Rows
-from bulletrov.result import ResultRecorder, RunResult, final_state
+from bulletrov.result import ResultRecorder, final_state
 
 if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
@@ -98,6 +98,11 @@ class RunFolder(Observer):
         if self.out is not None:
             self.out.mkdir(parents=True, exist_ok=True)
             (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario.resolved(), sort_keys=False))
+        self._plotter = None
+        if self.plot_data is not None:
+            from bulletrov.recording import plot_process
+
+            self._plotter = plot_process.take()  # imports matplotlib while the run goes
         self._last_row: np.ndarray | None = None
         self._rows = 0
         for p in self.parts:
@@ -143,10 +148,13 @@ class RunFolder(Observer):
         if path is not None:
             np.savetxt(self.out / "path.csv", np.asarray(path), fmt="%.10g", delimiter=",", header="north,east,down",
                        comments="")
-        if self.plot_data is not None and end.status != "reset":
-            result = self.plot_data.result
-            if result is not None and result.data.shape[0] > 1:
-                write_plots(self.out, self.scenario, result)
+        plotter, self._plotter = self._plotter, None
+        if plotter is not None:
+            result = self.plot_data.result if self.plot_data is not None else None
+            if end.status != "reset" and result is not None and result.data.shape[0] > 1:
+                plotter.draw(self.out, self.scenario.label, result)
+            else:
+                plotter.close()
 
     # -- summary.json -------------------------------------------------------------------------------
     def _summary(self, sim: "Simulation", end: RunEnd) -> dict[str, Any]:
@@ -176,15 +184,6 @@ class RunFolder(Observer):
         if self.figures is not None:
             summary["control"] = self.figures.summary(sim)
         return summary
-
-
-def write_plots(out: Path, scenario: Scenario, result: RunResult) -> None:
-    """plot.png (and control.png with a control section) of a run."""
-    from bulletrov.recording.plots import plot_control, plot_run
-
-    plot_run(result, out / "plot.png", title=f"{scenario.label} ({result.engine})")
-    if result.control_log is not None:
-        plot_control(result, out / "control.png", title=f"{scenario.label} ({result.engine})")
 
 
 def write_table(path: Path, rows: list[dict], digits: int = 10) -> None:

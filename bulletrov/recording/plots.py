@@ -10,13 +10,19 @@ from bulletrov.result import RunResult
 
 
 def _figure():  # type: ignore[no-untyped-def]
-    import matplotlib
+    """A 2 x 3 figure on the Agg canvas (no pyplot: no global state, no display)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=(15, 8.5))
+    FigureCanvasAgg(fig)
+    # fixed margins: tight_layout would measure every label first (a sixth of the drawing time)
+    fig.subplots_adjust(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.25, hspace=0.3)
+    return fig, fig.subplots(2, 3)
 
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
-    return plt, fig, axes
+
+def _save(fig, path: Path) -> None:  # type: ignore[no-untyped-def]
+    fig.savefig(path, dpi=90)
 
 
 def _draw(axes: np.ndarray, r: RunResult, label: str, style: str = "-") -> None:
@@ -49,30 +55,26 @@ def _draw(axes: np.ndarray, r: RunResult, label: str, style: str = "-") -> None:
 
 def plot_run(result: RunResult, path: Path, title: str = "") -> None:
     """plot.png of one run."""
-    plt, fig, axes = _figure()
+    fig, axes = _figure()
     _draw(axes, result, "")
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
         if len(ax.lines) > 1 and ax is not axes[0, 0]:
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, loc="upper right")
     fig.suptitle(title or f"{result.engine} engine")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_compare(a: RunResult, b: RunResult, path: Path, title: str = "") -> None:
     """compare.png: both engines overlaid (solid: first, dashed: second)."""
-    plt, fig, axes = _figure()
+    fig, axes = _figure()
     _draw(axes, a, a.engine, "-")
     _draw(axes, b, b.engine, "--")
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=6, ncol=2)
     fig.suptitle(title or f"{a.engine} (solid) vs {b.engine} (dashed)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
@@ -80,7 +82,7 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
     depth and speed against their desired values, RPM per thruster."""
     from bulletrov.recording.timeseries import hold
 
-    plt, fig, axes = _figure()
+    fig, axes = _figure()
     d, t = result.data, result.times
     log = result.control_log
     held = hold(log, t) if log is not None and len(log) else np.full((len(t), 5), np.nan)
@@ -95,7 +97,7 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
         ax.plot(nav[:, 2], nav[:, 1], ":", lw=1.2, label="navigation estimate")
     ax.set(xlabel="east [m]", ylabel="north [m]", title="trajectory over the path")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper right")
     axes[0, 1].plot(t, held[:, 4])
     axes[0, 1].set(xlabel="t [s]", ylabel="[m]", title="cross-track error")
     yaw = np.degrees(np.unwrap(result.euler()[:, 2]))
@@ -103,24 +105,22 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
     axes[0, 2].plot(t, np.degrees(np.unwrap(np.nan_to_num(held[:, 0]))) * np.where(np.isnan(held[:, 0]), np.nan, 1),
                     "--", label="desired")
     axes[0, 2].set(xlabel="t [s]", ylabel="[deg]", title="heading")
-    axes[0, 2].legend(fontsize=7)
+    axes[0, 2].legend(fontsize=7, loc="upper right")
     axes[1, 0].plot(t, d[:, 2], label="depth")
     axes[1, 0].plot(t, held[:, 1], "--", label="desired")
     axes[1, 0].invert_yaxis()
     axes[1, 0].set(xlabel="t [s]", ylabel="[m]", title="depth")
-    axes[1, 0].legend(fontsize=7)
+    axes[1, 0].legend(fontsize=7, loc="upper right")
     axes[1, 1].plot(t, d[:, 7], label="u")
     axes[1, 1].plot(t, held[:, 2], "--", label="desired")
     axes[1, 1].set(xlabel="t [s]", ylabel="[m/s]", title="speed")
-    axes[1, 1].legend(fontsize=7)
+    axes[1, 1].legend(fontsize=7, loc="upper right")
     rpm = d[:, result.layout.rpm]
     for i in range(result.n_thrusters):
         axes[1, 2].plot(t, rpm[:, i], label=f"rpm_{i + 1}")
     axes[1, 2].set(xlabel="t [s]", ylabel="[RPM]", title="thruster RPM")
-    axes[1, 2].legend(fontsize=7)
+    axes[1, 2].legend(fontsize=7, loc="upper right")
     for a in axes.flat:
         a.grid(True, alpha=0.3)
     fig.suptitle(title or "control")
-    fig.tight_layout()
-    fig.savefig(path_png, dpi=90)
-    plt.close(fig)
+    _save(fig, path_png)

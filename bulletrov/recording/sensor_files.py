@@ -20,24 +20,21 @@ class SensorFiles(Observer):
     def __init__(self, folder: Path) -> None:
         self.folder = Path(folder)
         self._streams: dict[str, CsvStream] = {}
-        self.samples: dict[str, int] = {}  #: delivered samples per sensor
+        self.samples: dict[str, int] = {}  #: delivered samples (frames) per sensor, at the end
 
     def on_start(self, sim: "Simulation") -> None:
         self._streams = {}
-        self.samples = {s.name: 0 for s in sim.sensors}
+        self.samples = {}
         for s in sim.sensors:
-            if s.type_name != "camera":
+            if s.has_rows:
                 self._streams[s.name] = CsvStream(self.folder / "sensors" / f"{s.name}.csv", s.header())
 
     def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
         self._streams[sensor.name].append(row)
-        self.samples[sensor.name] += 1
 
     def on_end(self, sim: "Simulation", end: RunEnd) -> None:
         for stream in self._streams.values():
             stream.close()
         for s in sim.sensors:
-            if s.type_name == "camera":
-                s.close()  # finishes a video
-                self.samples[s.name] = len(s.index)  # type: ignore[attr-defined]
-                s.write_csv(self.folder / "camera" / f"{s.name}.csv")  # type: ignore[attr-defined]
+            s.finish(self.folder)  # a camera's index and video
+            self.samples[s.name] = s.count

@@ -14,6 +14,7 @@ import math
 import zlib
 from collections import deque
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable, ClassVar
 
 import numpy as np
@@ -112,6 +113,8 @@ class Sensor:
     default_noise: ClassVar[dict[str, dict[str, Any]]] = {}
     #: outputs that are angles: noise is wrapped back into (-pi, pi]
     angles: ClassVar[tuple[str, ...]] = ()
+    #: the sensor delivers measurement rows (``DIR/sensors/NAME.csv``); a camera writes frames instead
+    has_rows: ClassVar[bool] = True
 
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
@@ -140,6 +143,7 @@ class Sensor:
         self._chains = {o.name: self._field_chain(o, cfg, dt) for o in self.outputs}
         self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
         self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
+        self.count = 0  #: measurements (frames) delivered so far
         #: the newest delivered measurement: (time it was taken, {output: value}, valid), for the control
         #: bus; with a latency it arrives that much later
         self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None
@@ -192,6 +196,11 @@ class Sensor:
     def close(self) -> None:
         """Release files or resources (cameras with video writers)."""
 
+    def finish(self, folder: Path) -> None:
+        """The end of a run whose outputs go to ``folder``: write what the sensor keeps itself (a
+        camera's frame index) and release its resources. Nothing else by default."""
+        self.close()
+
     def sample(self, truth: Truth) -> list[float] | None:
         """Measure at ``truth.t``: modifiers on the true values, latency, dropout. Returns the CSV row of
         the measurement delivered now (None when none is: latency not yet passed, a dropout), which is
@@ -227,6 +236,7 @@ class Sensor:
             row.extend(np.ravel(validity[key]).astype(float).tolist()[:size])
         for o in self.outputs:
             row.extend(np.ravel(true[o.name]).tolist())
+        self.count += 1
         return row
 
     # -- output -------------------------------------------------------------------------------------

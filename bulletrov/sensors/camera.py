@@ -72,6 +72,7 @@ class CameraSensor(Sensor):
     type_name = "camera"
     Config = CameraConfig
     outputs = ()
+    has_rows = False  # frames in DIR/camera/, and their index DIR/camera/NAME.csv
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -133,6 +134,7 @@ class CameraSensor(Sensor):
     def sample(self, truth: Truth) -> None:
         rgb, rng = self.render(truth)
         frame = len(self.index)
+        self.count += 1
         cfg: CameraConfig = self.cfg  # type: ignore[assignment]
         if self.output_dir is None:
             self.frames.append((truth.t, rgb, rng))
@@ -160,6 +162,10 @@ class CameraSensor(Sensor):
         if self._video is not None:
             self._video.release()
             self._video = None
+
+    def finish(self, folder: Path) -> None:
+        self.close()  # finishes a video
+        self.write_csv(folder / "camera" / f"{self.name}.csv")
 
     def write_csv(self, path: Path) -> None:
         """The frame index (t, frame, file) next to the images (``DIR/camera/NAME.csv``)."""

@@ -18,11 +18,3 @@ SENSOR_TYPES: dict[str, type[Sensor]] = {
     for cls in (PoseSensor, VelocitySensor, DepthSensor, ImuSensor, DvlSensor, AltimeterSensor, HeadingSensor,
                 UsblSensor, CameraSensor)
 }
-
-
-def register_sensor(cls: type[Sensor]) -> type[Sensor]:
-    """Add a sensor type (class decorator); its ``type_name`` becomes a scenario ``type:``."""
-    if not cls.type_name or cls.type_name in SENSOR_TYPES:
-        raise ValueError(f"sensor type name {cls.type_name!r} is empty or taken")
-    SENSOR_TYPES[cls.type_name] = cls
-    return cls

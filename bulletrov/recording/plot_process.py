@@ -1,0 +1,115 @@
+"""Plots drawn in a helper process, so that importing matplotlib overlaps the run and the figures
+render on the other core.
+
+The helper is forked when the run starts (it imports matplotlib while the simulation goes), receives
+the run's decimated rows at the end, writes the PNGs and answers; the run waits for that answer, so
+the files exist when the command returns. It ignores Ctrl-C (the run finishes its outputs and then
+asks for the plots) and exits when the run goes away. Where fork is not available the plots are
+drawn in the run's own process.
+"""
+
+from __future__ import annotations
+
+import atexit
+import multiprocessing
+import signal
+from pathlib import Path
+from typing import Any
+
+from bulletrov.result import RunResult
+
+TIMEOUT = 300.0  #: [s] the longest the run waits for its plots
+
+
+def draw(out: Path, label: str, result: RunResult) -> None:
+    """plot.png (and control.png with a control section) of a run."""
+    from bulletrov.recording.plots import plot_control, plot_run
+
+    plot_run(result, out / "plot.png", title=f"{label} ({result.engine})")
+    if result.control_log is not None:
+        plot_control(result, out / "control.png", title=f"{label} ({result.engine})")
+
+
+def _serve(conn: Any, parent_end: Any) -> None:
+    parent_end.close()  # the run's end: when the run dies, recv() then sees the end of the pipe
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole process group
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the run's handler (forked with it)
+    import matplotlib.backends.backend_agg  # noqa: F401  (the slow part, while the run goes)
+    import matplotlib.figure  # noqa: F401
+
+    try:
+        out, label, result = conn.recv()
+    except (EOFError, OSError):
+        return
+    try:
+        draw(out, label, result)
+        conn.send(None)
+    except Exception as e:  # noqa: BLE001 - reported by the run
+        conn.send(f"{type(e).__name__}: {e}")
+
+
+_spare: "PlotProcess | None" = None
+
+
+def prestart() -> None:
+    """Start a helper now, for the next run to take (``bulletrov run`` calls this before it loads the
+    scenario, so matplotlib loads while the scenario and the engine do)."""
+    global _spare
+    if _spare is None:
+        _spare = PlotProcess()
+        atexit.register(_close_spare)
+
+
+def _close_spare() -> None:
+    global _spare
+    if _spare is not None:
+        _spare.close()
+        _spare = None
+
+
+def take() -> "PlotProcess":
+    """The helper started by :func:`prestart`, or a new one."""
+    global _spare
+    helper, _spare = _spare, None
+    return helper if helper is not None else PlotProcess()
+
+
+class PlotProcess:
+    """One helper process that draws one run's plots."""
+
+    def __init__(self) -> None:
+        self._conn: Any = None
+        self._proc: Any = None
+        if "fork" in multiprocessing.get_all_start_methods():
+            ctx = multiprocessing.get_context("fork")
+            self._conn, child = ctx.Pipe()
+            self._proc = ctx.Process(target=_serve, args=(child, self._conn), daemon=True, name="bulletrov-plots")
+            self._proc.start()
+            child.close()
+
+    def draw(self, out: Path, label: str, result: RunResult) -> None:
+        """Write the plots (in the helper when there is one); raises RuntimeError if that failed."""
+        if self._proc is None:
+            draw(out, label, result)
+            return
+        try:
+            self._conn.send((out, label, result))
+            if not self._conn.poll(TIMEOUT):
+                raise RuntimeError(f"the plots took more than {TIMEOUT:g} s")
+            problem = self._conn.recv()
+        except (EOFError, OSError, BrokenPipeError):
+            problem = "the plotting process died"
+        finally:
+            self.close()
+        if problem:
+            raise RuntimeError(problem)
+
+    def close(self) -> None:
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+        if self._proc is not None:
+            self._proc.join(timeout=5)
+            if self._proc.is_alive():
+                self._proc.kill()
+            self._proc = None
