@@ -14,6 +14,8 @@ event (at most 1000 steps), and each block's samples go to the observers.
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
@@ -99,6 +101,7 @@ class Simulation:
         for obs in ([self._recorder] if self._recorder is not None else []) + list(observers):
             self.attach(obs)
         self._rows = np.zeros((BLOCK, self.layout.size))
+        self._signals: Any = _NoSignals()
         self._build_episode(int(cfg.simulation.seed))
 
     @classmethod
@@ -246,7 +249,9 @@ class Simulation:
             raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
         self._start()
         try:
-            self._advance(self.k + n)
+            with _DeferredSignals() as signals:
+                self._signals = signals
+                self._advance(self.k + n)
         except KeyboardInterrupt:
             self._end("interrupted")
             raise
@@ -268,7 +273,9 @@ class Simulation:
         if self._ended is None:
             self._start()
             try:
-                self._advance(self.steps, realtime=realtime)
+                with _DeferredSignals() as signals:
+                    self._signals = signals
+                    self._advance(self.steps, realtime=realtime)
                 self._finish()
             except KeyboardInterrupt:
                 self._end("interrupted")
@@ -399,6 +406,8 @@ class Simulation:
                     contacts.clear()
                 if not np.isfinite(eng.out[0:13]).all():
                     raise SimulationDiverged(f"state is not finite at t <= {self.k * dt:.6g} s")
+                if self._signals.pending:  # Ctrl-C or SIGTERM: stop here, between two blocks
+                    self._signals.deliver()
                 if realtime:  # the wall clock runs from the first step of this call
                     lag = (time.perf_counter() - t0) - (self.k - k_start) * dt
                     if lag < 0.0:
@@ -434,6 +443,47 @@ class Simulation:
                 raise
             except Exception as e:  # one broken observer must not cost the others their files
                 self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
+
+
+class _DeferredSignals:
+    """While the loop runs (in the main thread), SIGINT and a SIGTERM that Python handles are held and
+    delivered between two blocks of steps, so that every observer has heard the same steps when the
+    run stops; outside the loop they act as before."""
+
+    SIGNALS = tuple(s for s in (getattr(signal, "SIGINT", None), getattr(signal, "SIGTERM", None)) if s is not None)
+
+    def __init__(self) -> None:
+        self.pending: list[int] = []
+        self._saved: dict[int, Any] = {}
+
+    def __enter__(self) -> "_DeferredSignals":
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                handler = signal.getsignal(sig)
+                if callable(handler):  # Python handles it (SIGINT by default, SIGTERM in the CLI)
+                    self._saved[sig] = handler
+                    signal.signal(sig, self._hold)
+        return self
+
+    def _hold(self, signum: int, frame: Any) -> None:
+        self.pending.append(signum)
+
+    def deliver(self) -> None:
+        """Restore the handlers and call the held signal's own (it raises KeyboardInterrupt or the like)."""
+        self.__exit__()
+
+    def __exit__(self, exc_type: object = None, *exc: object) -> None:
+        for sig, handler in self._saved.items():
+            signal.signal(sig, handler)
+        saved, self._saved = self._saved, {}
+        if self.pending and exc_type is None:  # held past the last block: deliver it now
+            signum = self.pending.pop(0)
+            self.pending.clear()
+            saved.get(signum, signal.default_int_handler)(signum, None)
+
+
+class _NoSignals:
+    pending: list[int] = []
 
 
 def _override_list(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[str]:

@@ -1,0 +1,203 @@
+"""Loading vehicle, world and scenario files: shipped names or paths, ``base`` chains, overrides,
+validation with the user's key paths, the checks across files."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from bulletrov.config.overrides import apply_overrides
+from bulletrov.config.scenario import Scenario, ScenarioConfig
+from bulletrov.config.vehicle import VehicleConfig
+from bulletrov.errors import ConfigError, excerpt
+from bulletrov.fields import config_error, steps_per_period
+from bulletrov.resources import data_dir
+from bulletrov.sensors.config import SensorConfig
+from bulletrov.world.config import WorldConfig
+from bulletrov.yamlio import read_mapping
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    """Read a YAML mapping (see :mod:`bulletrov.yamlio`); every failure is a ConfigError naming the file."""
+    return read_mapping(path)
+
+
+def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for k, v in override.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _resolve_ref(ref: str, kind: str, relative_to: Path) -> Path:
+    """A shipped name (``minerva``) or a path (relative to ``relative_to``) of a YAML file."""
+    p = Path(ref).expanduser()
+    if p.suffix in (".yaml", ".yml") or "/" in ref or p.is_absolute():
+        return p if p.is_absolute() else (relative_to / p).resolve()
+    return data_dir(kind) / f"{ref}.yaml"
+
+
+def _vehicle_raw(data: dict[str, Any], file: Path, folder: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    """Merge a raw vehicle mapping with its ``base`` chain; make ``urdf`` absolute."""
+    data = dict(data)
+    if isinstance(data.get("urdf"), str):
+        u = Path(data["urdf"]).expanduser()
+        data["urdf"] = str(u if u.is_absolute() else (folder / u).resolve())
+    base = data.get("base")
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ConfigError("expected a vehicle name or path", file, "base")
+    base_path = _resolve_ref(base, "vehicles", folder)
+    if base_path in seen:
+        raise ConfigError(f"circular base chain through {base_path}", file, "base")
+    if not base_path.is_file():
+        raise ConfigError(f"base vehicle not found: {base_path}", file, "base")
+    base_raw = _vehicle_raw(read_yaml(base_path), base_path, base_path.parent, seen + (base_path,))
+    base_raw.pop("base", None)
+    merged = _deep_merge(base_raw, data)
+    return merged
+
+
+def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = None,
+                 file_label: str | Path | None = None) -> VehicleConfig:
+    """Load and validate a vehicle: a shipped name, a path, or an inline mapping (which may use ``base``)."""
+    folder = relative_to or Path.cwd()
+    if isinstance(ref, dict):
+        file: Path | str = file_label or "<inline vehicle>"
+        raw = _vehicle_raw(ref, Path(str(file)), folder, ())
+        prefix = "vehicle" if file_label else ""
+    else:
+        path = _resolve_ref(str(ref), "vehicles", folder)
+        if not path.is_file():
+            raise ConfigError(f"vehicle not found: {ref}", file_label or path, "vehicle" if file_label else None)
+        file = path
+        raw = _vehicle_raw(read_yaml(path), path, path.parent, (path,))
+        prefix = ""
+    try:
+        cfg = VehicleConfig.model_validate(raw)
+    except ValidationError as e:
+        raise config_error(e, file, prefix, data=raw) from None
+    if not Path(cfg.urdf).is_file():
+        raise ConfigError(f"URDF not found: {cfg.urdf}", file, f"{prefix + '.' if prefix else ''}urdf")
+    return cfg
+
+
+def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldConfig:
+    """Load and validate a world (a shipped name or a path); file paths in it become absolute."""
+    path = _resolve_ref(ref, "worlds", relative_to)
+    if not path.is_file():
+        raise ConfigError(f"world not found: {ref}", scenario_file, "world")
+    raw = read_yaml(path)
+    try:
+        world = WorldConfig.model_validate(raw)
+    except ValidationError as e:
+        raise config_error(e, path, data=raw) from None
+    if world.seabed is not None and world.seabed.texture:
+        tx = Path(world.seabed.texture).expanduser()
+        tx = tx if tx.is_absolute() else (path.parent / tx)
+        if not tx.is_file():
+            tx = data_dir("worlds") / world.seabed.texture  # the shipped textures
+        if not tx.is_file():
+            raise ConfigError(f"texture not found: {world.seabed.texture}", path, "seabed.texture")
+        world.seabed.texture = str(tx.resolve())
+    if world.seabed is not None and world.seabed.heightmap:
+        hm = Path(world.seabed.heightmap).expanduser()
+        world.seabed.heightmap = str(hm if hm.is_absolute() else (path.parent / hm).resolve())
+        from bulletrov.world.seabed import load_heightmap
+
+        try:
+            load_heightmap(world.seabed)
+        except ValueError as e:
+            raise ConfigError(str(e), path, "seabed.heightmap") from None
+    for i, ob in enumerate(world.obstacles):
+        if ob.type == "mesh":
+            m = Path(ob.file).expanduser()
+            ob.file = str(m if m.is_absolute() else (path.parent / m).resolve())
+            if not Path(ob.file).is_file():
+                raise ConfigError(f"mesh not found: {ob.file}", path, f"obstacles.{i}.file")
+    return world
+
+
+def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
+                       overrides: list[str] | None = None) -> Scenario:
+    """Validate a raw scenario mapping (``file`` labels errors and anchors relative paths)."""
+    label: Path | str = file if file is not None else "<scenario>"
+    folder = file.parent if file is not None else Path.cwd()
+    raw = apply_overrides(raw, overrides or [], label)
+    try:
+        cfg = ScenarioConfig.model_validate(raw)
+    except ValidationError as e:
+        raise config_error(e, label, data=raw) from None
+    vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
+    world = load_world(cfg.world, folder, label)
+    _check_against_vehicle(cfg, vehicle, label)
+    sensors = _load_sensors(cfg, vehicle, label)
+    return Scenario(cfg, vehicle, world, file, sensors)
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Load a scenario file (a path, or the name of a shipped scenario) with ``--set`` overrides."""
+    p = Path(path)
+    if not p.is_file() and not p.suffix and "/" not in str(path):
+        shipped = data_dir("scenarios") / f"{path}.yaml"
+        if shipped.is_file():
+            p = shipped
+    p = p.resolve() if p.is_file() else p
+    return load_scenario_dict(read_yaml(p), p, overrides)
+
+
+def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> list[SensorConfig]:
+    """Validate each ``sensors:`` entry with its type's model; name unnamed ones after their type."""
+    from bulletrov.sensors.registry import SENSOR_TYPES
+
+    out: list[SensorConfig] = []
+    names: set[str] = set()
+    dt = cfg.simulation.dt
+    for i, raw in enumerate(cfg.sensors):
+        key = f"sensors.{i}"
+        if not isinstance(raw, dict):
+            raise ConfigError("expected a mapping with a 'type'", label, key)
+        kind = raw.get("type")
+        if kind not in SENSOR_TYPES:
+            raise ConfigError(f"unknown sensor type {excerpt(kind)} (known: {', '.join(sorted(SENSOR_TYPES))})", label,
+                              f"{key}.type")
+        try:
+            sc = SENSOR_TYPES[kind].Config.model_validate(raw)
+        except ValidationError as e:
+            raise config_error(e, label, key, data=raw) from None
+        steps_per_period(sc.rate, dt, label, f"{key}.rate")
+        if isinstance(sc.mount, str) and sc.mount not in vehicle.mounts:
+            raise ConfigError(f"vehicle {vehicle.name} has no mount {excerpt(sc.mount)} (has: "
+                              f"{', '.join(sorted(vehicle.mounts)) or 'none'})", label, f"{key}.mount")
+        name = sc.name or kind
+        if sc.name is None and name in names:
+            j = 2
+            while f"{kind}_{j}" in names:
+                j += 1
+            name = f"{kind}_{j}"
+        if name in names:
+            raise ConfigError(f"two sensors named {excerpt(name)}", label, f"{key}.name")
+        names.add(name)
+        sc.name = name
+        out.append(sc)
+    return out
+
+
+def _check_against_vehicle(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> None:
+    if cfg.output.topics and cfg.control is None:
+        raise ConfigError("topics are recorded from the control bus: the scenario has no control section",
+                          label, "output.topics")
+    n = vehicle.thrusters.count
+    if cfg.inputs.rpm is not None and len(cfg.inputs.rpm) != n:
+        raise ConfigError(f"{len(cfg.inputs.rpm)} values for {n} thrusters of {vehicle.name}", label, "inputs.rpm")
+    for i, e in enumerate(cfg.inputs.schedule):
+        if e.rpm is not None and len(e.rpm) != n:
+            raise ConfigError(f"{len(e.rpm)} values for {n} thrusters of {vehicle.name}", label,
+                              f"inputs.schedule.{i}.rpm")

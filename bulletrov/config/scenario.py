@@ -1,0 +1,183 @@
+"""The scenario file: its sections as typed, strict models, and the loaded :class:`Scenario`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BeforeValidator, Field, model_validator
+
+from bulletrov.config.vehicle import VehicleConfig
+from bulletrov.control.system import ControlConfig
+from bulletrov.errors import excerpt
+from bulletrov.fields import KeyProblem, Number, Strict, Vec3, Vec6, VecN
+from bulletrov.sensors.config import SensorConfig
+from bulletrov.world.config import WorldConfig
+
+
+class GaussMarkovConfig(Strict):
+    """A slowly varying part of the current (first-order Gauss-Markov per horizontal component)."""
+
+    std: Number = Field(description="stationary standard deviation per component [m/s]")
+    time_constant: Number = Field(description="correlation time T [s]")
+
+    @model_validator(mode="after")
+    def _check(self) -> "GaussMarkovConfig":
+        if self.std < 0:
+            raise KeyProblem("std", "must not be negative")
+        if self.time_constant <= 0:
+            raise KeyProblem("time_constant", "must be positive")
+        return self
+
+
+class CurrentConfig(Strict):
+    """A current varying with depth and time (``bulletrov.current``)."""
+
+    profile: list[Vec3] | None = Field(None, description="rows [depth, north, east] (m, m/s), depths increasing")
+    variation: GaussMarkovConfig | None = None
+    update_period: Number = Field(0.1, description="the engines hold the current this long [s]")
+
+    @model_validator(mode="after")
+    def _check(self) -> "CurrentConfig":
+        if self.profile is not None:
+            depths = [row[0] for row in self.profile]
+            if not depths or any(b <= a for a, b in zip(depths, depths[1:])):
+                raise KeyProblem("profile", "rows [depth, north, east] with depths increasing")
+        if self.update_period <= 0:
+            raise KeyProblem("update_period", "must be positive")
+        return self
+
+
+class EnvironmentConfig(Strict):
+    water_density: Number = 1025.0
+    gravity: Number = 9.81
+    current_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    current: CurrentConfig | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> "EnvironmentConfig":
+        if self.water_density <= 0:
+            raise KeyProblem("water_density", "must be positive")
+        if self.gravity < 0:
+            raise KeyProblem("gravity", "must not be negative")
+        if self.current is not None and self.current.profile is not None and any(self.current_ned):
+            raise KeyProblem("current_ned", "give either current_ned or current.profile")
+        return self
+
+
+class InitialConfig(Strict):
+    position_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 5.0])
+    euler_deg: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    velocity_body: Vec6 = Field(default_factory=lambda: [0.0] * 6)
+
+
+class SimulationConfig(Strict):
+    dt: Number = 0.01
+    duration: Number = 30.0
+    seed: int = 0
+    integrator: Literal["euler", "rk4"] = Field("euler", description="reference engine only")
+
+    @model_validator(mode="after")
+    def _check(self) -> "SimulationConfig":
+        if self.dt <= 0:
+            raise KeyProblem("dt", f"must be positive, got {self.dt}")
+        if self.duration <= 0:
+            raise KeyProblem("duration", f"must be positive, got {self.duration}")
+        if self.duration / self.dt > 1e9:
+            raise KeyProblem("duration", "more than 1e9 steps")
+        return self
+
+
+class ScheduleEntry(Strict):
+    t: Number
+    rpm: VecN | None = None
+    wrench_body: Vec6 | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> "ScheduleEntry":
+        if self.rpm is None and self.wrench_body is None:
+            raise KeyProblem("rpm", "a schedule entry needs 'rpm' and/or 'wrench_body'")
+        return self
+
+
+class InputsConfig(Strict):
+    rpm: VecN | None = None
+    wrench_body: Vec6 | None = None
+    schedule: list[ScheduleEntry] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _check(self) -> "InputsConfig":
+        ts = [e.t for e in self.schedule]
+        if any(b <= a for a, b in zip(ts, ts[1:])):
+            raise KeyProblem("schedule", "entries must have strictly increasing t")
+        if ts and ts[0] < 0:
+            raise KeyProblem("schedule", "t must not be negative")
+        return self
+
+
+def _topics(x: Any) -> bool | list[str]:
+    if isinstance(x, bool) or (isinstance(x, list) and all(isinstance(t, str) and t for t in x)):
+        return x
+    raise ValueError(f"true, false or a list of topic names / shell patterns, got {excerpt(x)}")
+
+
+class OutputConfig(Strict):
+    rate: Number | None = Field(None, description="rows per simulated second; default: every physics step")
+    plots: bool = True
+    topics: Annotated[Union[bool, list[str]], BeforeValidator(_topics)] = Field(
+        False, description="record the control bus to topics.mcap: true for every topic, or a list of names / "
+                           "shell patterns")
+
+    @model_validator(mode="after")
+    def _check(self) -> "OutputConfig":
+        if self.rate is not None and self.rate <= 0:
+            raise KeyProblem("rate", "must be positive")
+        return self
+
+
+class ScenarioConfig(Strict):
+    """A scenario file."""
+
+    vehicle: Union[str, dict[str, Any]] = "minerva"
+    world: str = "open_water"
+    engine: str = Field("bullet", description="an engine of bulletrov.engines.ENGINES")
+    environment: EnvironmentConfig = Field(default_factory=EnvironmentConfig)
+    initial: InitialConfig = Field(default_factory=InitialConfig)
+    simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+    inputs: InputsConfig = Field(default_factory=InputsConfig)
+    output: OutputConfig = Field(default_factory=OutputConfig)
+    sensors: list[dict[str, Any]] = Field(default_factory=list, description="sensor entries (type, rate, ...)")
+    control: ControlConfig | None = None
+
+    @model_validator(mode="after")
+    def _check_engine(self) -> "ScenarioConfig":
+        from bulletrov.engines import ENGINES
+
+        if self.engine not in ENGINES:
+            raise KeyProblem("engine", f"unknown engine {self.engine!r} (has: {', '.join(sorted(ENGINES))})")
+        return self
+
+
+class Scenario:
+    """A loaded scenario: the validated file plus its resolved vehicle and world."""
+
+    def __init__(self, config: ScenarioConfig, vehicle: VehicleConfig, world: WorldConfig,
+                 file: Path | None, sensors: list[SensorConfig] | None = None) -> None:
+        self.config = config
+        self.vehicle = vehicle
+        self.world = world
+        self.file = file
+        self.sensors = sensors or []  #: validated sensor entries, each with its final name
+
+    @property
+    def label(self) -> str:
+        return str(self.file) if self.file else "<scenario>"
+
+    def resolved(self) -> dict[str, Any]:
+        """The scenario with everything resolved (vehicle and world inline, defaults filled in)."""
+        d = self.config.model_dump(mode="json")
+        d["vehicle"] = self.vehicle.model_dump(mode="json", exclude_none=True)
+        d["vehicle"].pop("base", None)
+        d["world"] = self.world.model_dump(mode="json")
+        d["sensors"] = [c.model_dump(mode="json", exclude_none=True) for c in self.sensors]
+        return d
