@@ -4,7 +4,7 @@ All three run in the same process, interleaved, ``repeats`` times each; medians 
 Bullet and reference figures are whole :meth:`Simulation.run` loops (ThrustForces, FluidForces, the
 ENU->NED state modifier and the in-memory log); the bare loop makes the same PyBullet calls per step
 (two state reads, one force, one torque, one step) and nothing else. Writing timeseries.csv is timed
-separately (it happens once, after the loop).
+separately (streamed while a command runs).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import numpy as np
 from bulletrov._pybullet import pb
 
 from bulletrov.config import load_scenario, load_scenario_dict
+from bulletrov.observer import Observer, Rows
 from bulletrov.simulation import Simulation
 from bulletrov.urdf import urdf_text
 
@@ -65,8 +66,19 @@ def bare_pybullet_loop(steps: int) -> float:
         pb.disconnect(c)
 
 
-def engine_loop(engine: str, steps: int):  # type: ignore[no-untyped-def]
-    with Simulation(_scenario(steps), engine=engine) as sim:
+class WallClock(Observer):
+    """The wall clock after every block of steps (``ticks``: (step, seconds since the start))."""
+
+    def on_start(self, sim: Simulation) -> None:
+        self.ticks: list[tuple[int, float]] = []
+        self._t0 = time.perf_counter()
+
+    def on_rows(self, sim: Simulation, rows: Rows) -> None:
+        self.ticks.append((rows.k0 + len(rows), time.perf_counter() - self._t0))
+
+
+def engine_loop(engine: str, steps: int, clock: WallClock | None = None):  # type: ignore[no-untyped-def]
+    with Simulation(_scenario(steps), engine=engine, observers=[clock] if clock else []) as sim:
         return sim.run()
 
 
@@ -126,8 +138,10 @@ def run_benchmark(steps: int = 20000, repeats: int = 5, long_run: bool = False) 
         n = int(3600 / DT)
         ratios, firsts, lasts, walls = [], [], [], []
         for _ in range(3):
-            r = engine_loop("bullet", n)
-            per_chunk = np.diff(np.array([0.0] + r.extra["ticks"])) / 1000  # wall clock every 1000 steps
+            clock = WallClock()
+            r = engine_loop("bullet", n, clock)
+            steps_at, wall_at = np.array(clock.ticks).T
+            per_chunk = np.diff(np.concatenate([[0.0], wall_at])) / np.diff(np.concatenate([[0], steps_at]))
             tenth = max(1, len(per_chunk) // 10)
             first, last = float(np.median(per_chunk[:tenth])), float(np.median(per_chunk[-tenth:]))
             ratios.append(last / first)

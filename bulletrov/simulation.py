@@ -383,7 +383,7 @@ class Simulation:
                     m = min(m, min(s.steps_to_next(k) for s in self.sensors))
                 if control is not None:
                     if control.due(k):
-                        x = eng.sample(rpm, wrench)[0:13].copy()
+                        x = eng.sample(rpm, wrench)[self.layout.x].copy()
                         rpm_control = control.tick(k, k * dt, x, eng.current_ned)
                         if rpm_control is not None:
                             self._rpm_control = rpm_control
@@ -404,7 +404,7 @@ class Simulation:
                         for fn in contact_hooks:
                             fn(self, named)
                     contacts.clear()
-                if not np.isfinite(eng.out[0:13]).all():
+                if not np.isfinite(eng.views.x).all():
                     raise SimulationDiverged(f"state is not finite at t <= {self.k * dt:.6g} s")
                 if self._signals.pending:  # Ctrl-C or SIGTERM: stop here, between two blocks
                     self._signals.deliver()
@@ -424,7 +424,7 @@ class Simulation:
         if self.sensors:
             self._sample_sensors(k, rpm, wrench)
         out = self.engine.sample(rpm, wrench)
-        if not np.isfinite(out[0:13]).all():
+        if not np.isfinite(self.engine.views.x).all():
             raise SimulationDiverged(f"state is not finite at t = {k * self.dt:.6g} s")
         self._rows[0] = out
         self._notify("on_rows", Rows(k, self.dt, self._rows[:1]))

@@ -10,8 +10,6 @@ import numpy as np
 from bulletrov.errors import ConfigError
 from bulletrov.frames import R_FLU_FRD, euler_from_quat, quat_from_euler, quat_to_rotation, rotation_to_quat
 from bulletrov.urdf_geometry import collision_box_corners, hull_extent  # noqa: F401  (re-exported)
-
-__all__ = ["collision_box_corners", "hull_extent", "inertial_flu", "urdf_text", "read_inertial"]
 from bulletrov.vehicle import VehicleModel
 
 
