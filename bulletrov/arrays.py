@@ -31,6 +31,11 @@ class GrowingArray:
 
     def extend(self, block: np.ndarray) -> None:
         block = np.asarray(block, dtype=float).reshape(-1, self.width)
+        if self._n + block.shape[0] <= self._buf.shape[0]:  # fits: copy into the open chunk
+            self._buf[self._n:self._n + block.shape[0]] = block
+            self._n += block.shape[0]
+            self._rows += block.shape[0]
+            return
         if self._n:
             self._chunks.append(self._buf[:self._n].copy())
             self._n = 0

@@ -23,16 +23,29 @@ class InputSchedule:
         wrench = np.array(cfg.wrench_body if cfg.wrench_body is not None else [0.0] * 6, dtype=float)
         #: step -> (rpm or None, wrench or None): what each entry sets
         self._entries: dict[int, tuple[np.ndarray | None, np.ndarray | None]] = {0: (rpm, wrench)}
-        self._resolve()
         for e in cfg.schedule:
-            self.set(int(np.ceil(e.t / dt - 1e-9)), None if e.rpm is None else np.array(e.rpm, dtype=float),
-                     None if e.wrench_body is None else np.array(e.wrench_body, dtype=float))
+            self._merge(int(np.ceil(e.t / dt - 1e-9)), None if e.rpm is None else np.array(e.rpm, dtype=float),
+                        None if e.wrench_body is None else np.array(e.wrench_body, dtype=float))
+        self._resolve()
 
-    def set(self, step: int, rpm: np.ndarray | None = None, wrench: np.ndarray | None = None) -> None:
-        """From physics step ``step`` on, ``rpm`` and/or ``wrench`` (None: keep the value in force)."""
+    def _merge(self, step: int, rpm: np.ndarray | None, wrench: np.ndarray | None) -> None:
         old_rpm, old_wrench = self._entries.get(step, (None, None))
         self._entries[step] = (old_rpm if rpm is None else np.array(rpm, dtype=float),
                                old_wrench if wrench is None else np.array(wrench, dtype=float))
+
+    def set(self, step: int, rpm: np.ndarray | None = None, wrench: np.ndarray | None = None) -> None:
+        """From physics step ``step`` on, ``rpm`` and/or ``wrench`` (None: keep the value in force).
+
+        At or after the last entry (a command while the simulation runs, past its schedule) this takes
+        constant time and forgets the segments before ``step``, which the simulation has passed."""
+        if step >= self._starts[-1]:
+            _, r0, w0 = self._segments[-1]
+            seg = (step, r0 if rpm is None else np.array(rpm, dtype=float),
+                   w0 if wrench is None else np.array(wrench, dtype=float))
+            self._entries = {step: (seg[1], seg[2])}
+            self._segments, self._starts = [seg], [step]
+            return
+        self._merge(step, rpm, wrench)
         self._resolve()
 
     def _resolve(self) -> None:

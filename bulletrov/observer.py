@@ -54,7 +54,9 @@ class Rows:
         return self.steps * self.dt
 
     def every(self, stride: int) -> tuple[np.ndarray, np.ndarray]:
-        """(steps, rows) of the samples whose step is a multiple of ``stride``."""
+        """(steps, rows) of the samples whose step is a multiple of ``stride`` (rows: a view for 1)."""
+        if stride == 1:
+            return self.steps, self.data
         first = (-self.k0) % stride
         idx = np.arange(first, self.data.shape[0], stride)
         return self.k0 + idx, self.data[idx]

@@ -127,6 +127,8 @@ class Simulation:
     # -- observers ----------------------------------------------------------------------------------
     def attach(self, observer: Observer) -> Observer:
         """Add an observer (before the first step of a run: it hears the whole run)."""
+        if getattr(self, "_started", False) and self._ended is None:
+            raise RuntimeError("attach observers before the first step (or after reset())")
         self.observers.append(observer)
         self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in HOOKS}
         return observer
@@ -174,8 +176,8 @@ class Simulation:
 
     def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
         """Ray casts for sensors: world bodies on Bullet, the seabed function elsewhere."""
-        if hasattr(self.engine, "raycast_ned"):
-            return self.engine.raycast_ned(origins, dirs, max_range)  # type: ignore[attr-defined]
+        if self.engine.casts_rays:
+            return self.engine.raycast_ned(origins, dirs, max_range)
         return np.array([self.seabed.raycast(o, d, max_range) for o, d in zip(origins, dirs)])
 
     def _build_sensors(self, seed: int) -> list[Sensor]:
@@ -191,8 +193,8 @@ class Simulation:
                 sensor = SENSOR_TYPES[sc.type](sc, str(sc.name), ctx, self.dt)
             except ValueError as e:
                 raise ConfigError(f"{e} (engine: {self.engine_name})", self.scenario.label, f"sensors.{i}.type") from None
-            if self.output_dir is not None and hasattr(sensor, "output_dir"):
-                sensor.output_dir = self.output_dir / "camera"  # type: ignore[attr-defined]
+            if self.output_dir is not None:
+                sensor.output_dir = self.output_dir / "camera"  # where a camera writes its frames
             sensors.append(sensor)
         return sensors
 
@@ -236,20 +238,24 @@ class Simulation:
         int) reseeds every random stream; None keeps the current seed. Observers of a run already started
         hear its end (status ``reset``) and start again with the next step. Returns :attr:`state`."""
         if self._started and self._ended is None:
-            self._end("reset")
+            if self.done:  # stepped to the end: the run ends as `bulletrov run` ends it
+                self.close_run()
+            else:
+                self._end("reset")
         self._build_episode(self.seed if seed is None else int(seed))
         return self.state
 
-    def step(self, n: int = 1) -> NavState:
-        """Advance ``n`` physics steps (sensors, modules, switches and observers as in a run); returns
-        :attr:`state`. An error inside ends the run (observers keep what it did) and is raised."""
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps (sensors, modules, switches and observers as in a run). An error
+        inside ends the run (observers keep what it did) and is raised. Ctrl-C within a call of more
+        than one step is held until the block of steps in progress is done (a second one acts at once)."""
         if n < 0:
             raise ValueError(f"step: n must be >= 0, got {n}")
         if self._ended is not None:
             raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
         self._start()
         try:
-            with _DeferredSignals() as signals:
+            with (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
                 self._signals = signals
                 self._advance(self.k + n)
         except KeyboardInterrupt:
@@ -261,7 +267,6 @@ class Simulation:
         except Exception as e:
             self._end("error", f"{type(e).__name__}: {e}")
             raise
-        return self.state
 
     def run(self, realtime: bool = False) -> RunResult:
         """The rest of the scenario, then the end of the run (what ``bulletrov run`` does).
@@ -276,7 +281,7 @@ class Simulation:
                 with _DeferredSignals() as signals:
                     self._signals = signals
                     self._advance(self.steps, realtime=realtime)
-                self._finish()
+                    self._finish()
             except KeyboardInterrupt:
                 self._end("interrupted")
                 raise
@@ -287,24 +292,28 @@ class Simulation:
         return self.result()
 
     def result(self) -> RunResult:
-        """The run in memory (rows only with ``keep=True``); ends the run if it has not ended."""
+        """The run in memory (rows only with ``keep=True``); ends the run if it has not ended (a run
+        not started has no rows)."""
         if self._ended is None:
             self.close_run()
-        end = self._ended
-        assert end is not None
+        end = self._ended or RunEnd("ok", self.k, self.t, self._wall)
         if self._recorder is not None and self._recorder.result is not None:
             return self._recorder.result
         return empty_result(self, end)
 
     def close_run(self) -> None:
-        """End the run where it is: the sample at :attr:`t` is the last row; observers finish."""
-        if self._ended is None:
-            if not self._started:
-                self._start()
+        """End the run where it is: the sample at :attr:`t` is the last row; observers finish. A run
+        that has not taken a step has nothing to finish (its observers never started)."""
+        if self._ended is None and self._started:
             try:
                 self._finish()
+            except KeyboardInterrupt:
+                self._end("interrupted")
+                raise
             except BulletrovError as e:
                 self._end("error", str(e), bool(getattr(e, "config", False)))
+            except Exception as e:
+                self._end("error", f"{type(e).__name__}: {e}")
 
     def close(self) -> None:
         """Finish the outputs (the run ends at :attr:`t`) and release the engine."""
@@ -329,8 +338,9 @@ class Simulation:
     def _start(self) -> None:
         if not self._started:
             self._started = True
-            rpm, wrench = self.inputs.at_step(0)
-            self.engine.sample(rpm, wrench)  # compile / load the kernels before the clock runs
+            rpm, wrench = self.inputs.at_step(self.k)
+            self.engine.advance(rpm, wrench, 0, self._rows)  # compile / load the kernels before the clock
+            self.engine.sample(rpm, wrench)
             self._notify("on_start")
 
     def _inputs(self, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -361,7 +371,7 @@ class Simulation:
     def _advance(self, target: int, realtime: bool = False) -> None:
         """Step until ``k == target``."""
         eng, dt, control = self.engine, self.dt, self.control
-        block = max(1, int(round(0.01 / dt))) if realtime else BLOCK
+        block = min(BLOCK, max(1, int(round(0.01 / dt)))) if realtime else BLOCK
         varying, upd = self.current.varies, self._current_steps
         rows = self._rows
         rows_hooks, contact_hooks = self._hooks["on_rows"], self._hooks["on_contacts"]
@@ -396,10 +406,10 @@ class Simulation:
                     block_rows = Rows(k, dt, rows[:m])
                     for fn in rows_hooks:
                         fn(self, block_rows)
-                contacts = getattr(eng, "contacts", None)
+                contacts = eng.contacts
                 if contacts:
                     if contact_hooks:
-                        name = eng.contact_body_name  # type: ignore[attr-defined]
+                        name = eng.contact_body_name
                         named = [(t, name(b), n, e, d, f) for (t, b, n, e, d, f) in contacts]
                         for fn in contact_hooks:
                             fn(self, named)
@@ -467,6 +477,8 @@ class _DeferredSignals:
 
     def _hold(self, signum: int, frame: Any) -> None:
         self.pending.append(signum)
+        if len(self.pending) > 1:  # a second one: the loop is stuck somewhere, act now
+            self.deliver()
 
     def deliver(self) -> None:
         """Restore the handlers and call the held signal's own (it raises KeyboardInterrupt or the like)."""
@@ -483,22 +495,35 @@ class _DeferredSignals:
 
 
 class _NoSignals:
+    """The signals as they are (a single step, or outside the loop)."""
+
     pending: list[int] = []
 
+    def __enter__(self) -> "_NoSignals":
+        return self
 
-def _override_list(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[str]:
-    """``{"a.b": 1}`` or ``["a.b=1"]`` as ``--set`` strings (values dumped as flow YAML)."""
+    def __exit__(self, *exc: object) -> None:
+        pass
+
+
+def _override_list(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[Any]:
+    """``{"a.b": 1}`` as (key, plain Python value) pairs, ``["a.b=1"]`` as ``--set`` text."""
     if overrides is None:
         return []
     if isinstance(overrides, Mapping):
-        import yaml
-
-        out = []
-        for key, value in overrides.items():
-            text = yaml.safe_dump(value, default_flow_style=True, width=10**9).strip()
-            out.append(f"{key}={text.removesuffix('...').strip()}")
-        return out
+        return [(str(key), _plain(value)) for key, value in overrides.items()]
     return [str(o) for o in overrides]
+
+
+def _plain(value: Any) -> Any:
+    """NumPy scalars and arrays (a sweep's values) as the Python values a scenario file would give."""
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
 
 
 def run_scenario(scenario: Scenario, engine: str | None = None, **kwargs: object) -> RunResult:

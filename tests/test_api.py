@@ -241,3 +241,53 @@ def test_a_finished_run_cannot_step_until_reset():
         sim.reset()
         sim.step(3)
         assert sim.k == 3
+
+
+def test_closing_after_reset_keeps_the_finished_run(tmp_path):
+    with Simulation.from_file("demo", overrides={"simulation.duration": 2}, out=tmp_path / "o", plots=False) as sim:
+        sim.run()
+        rows = (tmp_path / "o" / "timeseries.csv").read_bytes().count(b"\n")
+        sim.reset()  # nothing stepped after this: closing must not start (and empty) a new run
+    assert rows == 202 and (tmp_path / "o" / "timeseries.csv").read_bytes().count(b"\n") == rows
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["steps"] == 200
+
+
+def test_stepping_to_the_end_then_reset_ends_the_run_as_a_run_does(tmp_path):
+    with Simulation.from_file("demo", overrides={"simulation.duration": 1}, out=tmp_path / "o", plots=False) as sim:
+        sim.step(100)
+        sim.reset()  # the run is done: it ends as `bulletrov run` ends it (the last row, status ok)
+        summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+        assert summary["status"] == "ok" and summary["rows"] == 101 and summary["seed"] == 0
+
+
+def test_commands_every_step_cost_constant_memory():
+    with Simulation.from_file("demo", overrides={"simulation.duration": 100}, engine="reference") as sim:
+        for i in range(3000):
+            sim.set_rpm([0, 0, 0, 700 + i % 5, 1000])
+            sim.step()
+        assert len(sim.inputs.segments) == 1  # the passed segments are forgotten
+        assert sim.inputs.at_step(sim.k)[0][3] == 700 + 2999 % 5
+
+
+def test_a_rewired_queued_port_leaves_its_old_topic(tmp_path):
+    (tmp_path / "mods.py").write_text(PLUGINS)
+    path = write_scenario(tmp_path, {"simulation": {"duration": 1},
+                                     "sensors": [{"type": "imu", "rate": 100}, {"type": "depth", "rate": 50}],
+                                     "control": {"modules": [{"type": "mods.py:Counter", "rate": 10}],
+                                                 "switches": [{"t": 0.5, "module": "Counter", "input": "imu",
+                                                               "topic": "sensors/depth"}]}})
+    with Simulation.from_file(path) as sim:
+        sim.run()
+        got = [len(m) for _, m, _ in sim.control.slots[0].module.got]
+        subscribers = {t: len(s) for t, s in sim.bus._subscribers.items()}
+    assert got[2:5] == [10, 10, 10] and got[6:] == [5, 5, 5, 5]  # IMU at 100 Hz, then depth at 50 Hz
+    assert subscribers.get("sensors/imu", 0) == 0 and subscribers["sensors/depth"] == 1
+
+
+def test_a_queued_port_must_be_an_input():
+    from bulletrov.control import Module
+
+    with pytest.raises(TypeError, match="queued"):
+        class Bad(Module):  # noqa: F841
+            inputs = {"imu": "sensors/imu"}
+            queued = frozenset({"imu_typo"})

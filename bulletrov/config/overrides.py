@@ -54,12 +54,13 @@ def _model_has_path(model: type[BaseModel], parts: list[str]) -> bool:
     return _annotation_has_path(field.annotation, parts[1:])
 
 
-def apply_overrides(raw: dict[str, Any], overrides: list[str], file: Path | str) -> dict[str, Any]:
+def apply_overrides(raw: dict[str, Any], overrides: list[str | tuple[str, Any]], file: Path | str) -> dict[str, Any]:
     """Set dotted keys (``initial.velocity_body=[0,0,0.2,0,0,0]``, list items by index:
-    ``control.modules.3.lookahead=4``) in a raw scenario mapping."""
+    ``control.modules.3.lookahead=4``) in a raw scenario mapping; an override is ``KEY=VALUE`` text (a
+    YAML value) or a ``(key, value)`` pair of Python values (the step API's ``overrides=``)."""
     out = copy.deepcopy(raw)
     for text in overrides:
-        key, value = parse_override(text)
+        key, value = (text[0].strip(), text[1]) if isinstance(text, tuple) else parse_override(text)
         parts = key.split(".")
         if not all(parts) or not _model_has_path(ScenarioConfig, parts):
             raise ConfigError("no such scenario key (from --set)", file, key)

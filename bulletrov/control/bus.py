@@ -32,6 +32,7 @@ class Queue:
     def __init__(self, topic: str, maxlen: int | None = None) -> None:
         self.topic = topic
         self._items: deque[Message] = deque(maxlen=maxlen)
+        self.unsubscribe: Callable[[], None] = lambda: None  #: set by :meth:`Bus.queue`
 
     def __call__(self, msg: Message) -> None:
         self._items.append(msg)
@@ -80,7 +81,7 @@ class Bus:
     def queue(self, topic: str, maxlen: int | None = None) -> Queue:
         """A :class:`Queue` subscribed to ``topic`` (``maxlen``: keep only the newest that many)."""
         q = Queue(topic, maxlen)
-        self.subscribe(topic, q)
+        q.unsubscribe = self.subscribe(topic, q)
         return q
 
     def latest(self, topic: str) -> Message | None:

@@ -82,6 +82,8 @@ class Module:
             if not isinstance(ports, dict) or not all(isinstance(k, str) and isinstance(v, str)
                                                       for k, v in ports.items()):
                 raise TypeError(f"{cls.__name__}.{attr} must map port names to default topic names")
+        if not isinstance(cls.queued, (set, frozenset)) or not set(cls.queued) <= set(cls.inputs):
+            raise TypeError(f"{cls.__name__}.queued must be a set of its input ports ({', '.join(cls.inputs)})")
 
     @classmethod
     def input_ports(cls, entry: dict[str, Any]) -> dict[str, str]:

@@ -215,6 +215,7 @@ class ControlSystem:
         slot.inputs[port] = topic
         queues = self._queues[module]
         if port in queues:  # a queued port follows its new topic from now on
+            queues[port].unsubscribe()
             queues[port] = self.bus.queue(topic)
         self.switch_log.append((t, f"{module}.{port} <- {topic}"))
 

@@ -22,6 +22,7 @@ class Engine:
     """
 
     name = "engine"
+    casts_rays = False  #: :meth:`raycast_ned` sees the world's bodies (else sensors use the seabed function)
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float) -> None:
         self.model = model
@@ -37,6 +38,9 @@ class Engine:
         self.motor = np.zeros(n)  #: shaft speeds [RPM] (the thrusters start at rest)
         self.motor_lag = motor_params(tc, model.thrusters.max_rpm, self.dt)  #: lag factors (1: none), max RPM
         self.previous_velocity = np.zeros(6)  #: velocity_ned() of the previous step (accelerations)
+        #: (t, other body id, contact point on the other body NED [m], normal force [N]) of the steps
+        #: taken since the simulation last collected them (engines without collisions: none)
+        self.contacts: list[tuple[float, int, float, float, float, float]] = []
 
     @property
     def out_columns(self) -> list[str]:
@@ -64,6 +68,14 @@ class Engine:
         the same."""
         for i in range(n):
             rows[i] = self.step(rpm, wrench_body)
+
+    def contact_body_name(self, body_id: int) -> str:
+        """The world body a contact is with, by name."""
+        return f"body_{body_id}"
+
+    def raycast_ned(self, origins_ned: np.ndarray, directions_ned: np.ndarray, max_range: float) -> np.ndarray:
+        """Ranges [m] along unit NED rays to the first world body (only where :attr:`casts_rays`)."""
+        raise NotImplementedError(f"the {self.name} engine casts no rays")
 
     def close(self) -> None:
         pass

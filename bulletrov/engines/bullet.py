@@ -109,6 +109,7 @@ class BulletEngine(Engine):
     """One vehicle in a PyBullet world (its own physics client), driven by FluidForces and ThrustForces."""
 
     name = "bullet"
+    casts_rays = True
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float, gui: bool = False,
                  world: WorldConfig | None = None, seabed: Seabed | None = None, **_: object) -> None:
@@ -137,14 +138,13 @@ class BulletEngine(Engine):
         self.q_link_com = quat_from_xyzw(np.array(info[4], dtype=float))  # inertial-frame axes in the link
         self.world_bodies: dict[int, str] = build_world(c, world, self.seabed) if world is not None else {}
         self.tau_contact = np.zeros(6)  #: contact wrench of the last step, FRD at the CO
-        #: (t, other body id, contact point on the other body NED [m], normal force [N]) per contact point
-        self.contacts: list[tuple[float, int, float, float, float, float]] = []
         self._t = 0.0
 
     # -- state --------------------------------------------------------------------------------------
     def reset(self, x_ned: np.ndarray, t: float = 0.0) -> None:
         self._t = t
         self.tau_contact[:] = 0.0
+        self.contacts.clear()
         self.motor[:] = 0.0
         x_enu = state_enu_from_ned(np.asarray(x_ned, dtype=float))
         pos, orn, v, w = com_state_from_co(x_enu, self.com_in_link, self.q_link_com)

@@ -133,12 +133,20 @@ class RunFolder(Observer):
             self.current.on_current(sim, t, current_ned)
 
     def on_end(self, sim: "Simulation", end: RunEnd) -> None:
-        for p in self.parts:
+        failed: list[Exception] = []
+        for p in self.parts:  # every part finishes its file, whatever another one did
             try:
                 p.on_end(sim, end)
-            except Exception:
-                if p is not self.plot_data:
-                    raise
+            except Exception as e:  # noqa: BLE001 - raised below, after the summary
+                failed.append(e)
+        try:
+            self._write_end(sim, end)
+        except Exception as e:  # noqa: BLE001
+            failed.append(e)
+        if failed:
+            raise failed[0]
+
+    def _write_end(self, sim: "Simulation", end: RunEnd) -> None:
         summary = self._summary(sim, end)
         self.summary = summary
         if self.out is None:
@@ -165,6 +173,7 @@ class RunFolder(Observer):
             "vehicle": self.scenario.vehicle.name,
             "status": end.status,
             "error": end.error,
+            "seed": sim.seed,
             "steps": end.steps,
             "dt": sim.dt,
             "simulated_time": sim_time,

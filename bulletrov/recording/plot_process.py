@@ -80,6 +80,7 @@ class PlotProcess:
     def __init__(self) -> None:
         self._conn: Any = None
         self._proc: Any = None
+        self._used = False
         if "fork" in multiprocessing.get_all_start_methods():
             ctx = multiprocessing.get_context("fork")
             self._conn, child = ctx.Pipe()
@@ -92,6 +93,7 @@ class PlotProcess:
         if self._proc is None:
             draw(out, label, result)
             return
+        self._used = True
         try:
             self._conn.send((out, label, result))
             if not self._conn.poll(TIMEOUT):
@@ -105,11 +107,13 @@ class PlotProcess:
             raise RuntimeError(problem)
 
     def close(self) -> None:
+        """End the helper (at once when it was not asked to draw)."""
         if self._conn is not None:
             self._conn.close()
             self._conn = None
         if self._proc is not None:
-            self._proc.join(timeout=5)
+            self._proc.join(timeout=0.0 if not self._used else 5.0)
             if self._proc.is_alive():
                 self._proc.kill()
+                self._proc.join()
             self._proc = None

@@ -71,6 +71,7 @@ class TimeseriesWriter(Observer):
         self._control = sim.control is not None and self.trace is not None
         self._f = open(self.path, "wb")
         self._f.write((",".join(header(sim.layout.n_thrusters, self._control)) + "\n").encode())
+        format_block(np.zeros((1, 1)))  # compile / load the writer before the run's clock starts
         self._last_flush = time.perf_counter()
         self.rows = 0
 

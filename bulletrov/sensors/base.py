@@ -10,6 +10,7 @@ fault modifiers and keeps both: each row of ``DIR/sensors/NAME.csv`` is
 
 from __future__ import annotations
 
+import functools
 import math
 import zlib
 from collections import deque
@@ -59,12 +60,17 @@ class Output:
         return [f"{prefix}{self.name}_{i + 1}" for i in range(self.size)]
 
 
+@functools.lru_cache(maxsize=8)
+def _layout(n_thrusters: int) -> SampleLayout:
+    return SampleLayout(n_thrusters)
+
+
 class Truth:
     """The true vehicle state at one instant, as the sensors see it (NED/FRD, SI)."""
 
     def __init__(self, t: float, sample: np.ndarray, n_thrusters: int,
                  current_ned: np.ndarray | None = None) -> None:
-        layout = SampleLayout(n_thrusters)
+        layout = _layout(n_thrusters)
         self.t = t
         self.current_ned = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
         self.x = sample[layout.x]
@@ -144,6 +150,7 @@ class Sensor:
         self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
         self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
         self.count = 0  #: measurements (frames) delivered so far
+        self.output_dir: Path | None = None  #: where a sensor that writes files (a camera) puts them
         #: the newest delivered measurement: (time it was taken, {output: value}, valid), for the control
         #: bus; with a latency it arrives that much later
         self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None

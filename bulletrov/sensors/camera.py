@@ -86,7 +86,6 @@ class CameraSensor(Sensor):
                                                         physicsClientId=self.client)
         self._rays = camera_rays(cfg.width, cfg.height, cfg.fov_deg).astype(np.float32)
         self._ray_len = np.linalg.norm(self._rays, axis=-1)
-        self.output_dir: Path | None = None
         self.frames: list[tuple[float, np.ndarray, np.ndarray]] = []  #: (t, rgb, range) without output_dir
         self.index: list[tuple[float, int, str]] = []
         self._video: Any = None
