@@ -9,6 +9,10 @@ __all__ = ["Scenario", "Simulation", "Observer", "load_scenario", "load_scenario
            "BulletrovError", "ConfigError", "__version__"]
 
 
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | {"Simulation", "Observer"})
+
+
 def __getattr__(name: str) -> object:
     """``Simulation`` and ``Observer`` on first use (the engines load only when a simulation is made)."""
     if name == "Simulation":

@@ -22,8 +22,11 @@ JIT_ENABLED = not _DISABLED
 
 
 def _source_hash() -> str:
+    """The sources and where they are installed: numba's cache index is keyed by the files' paths
+    too, so each install location gets its own cache folder (and its own first-run notice)."""
     h = hashlib.sha1()
     root = Path(__file__).resolve().parent
+    h.update(str(root).encode())
     for p in sorted(root.rglob("*.py")):
         h.update(p.relative_to(root).as_posix().encode())
         h.update(p.read_bytes())

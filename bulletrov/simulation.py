@@ -91,7 +91,8 @@ class Simulation:
         self.seabed = Seabed.from_config(scenario.world.seabed)
         self.engine: Engine = create_engine(
             self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
-            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed)
+            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed,
+            actuators=[cls(params, self.model, scenario.vehicle.mounts) for cls, params in scenario.actuators])
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         self.observers: list[Observer] = []

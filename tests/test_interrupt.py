@@ -37,7 +37,7 @@ def wait_for_rows(proc: subprocess.Popen, path: Path, rows: int, timeout: float 
 def test_a_signal_ends_the_run_and_keeps_its_outputs(tmp_path, sig, code, word):
     out = tmp_path / "o"
     p = start(out, "lawnmower_current_los_b", "--topics")
-    wait_for_rows(p, out / "timeseries.csv", 20000)  # 200 s simulated
+    wait_for_rows(p, out / "timeseries.csv", 2000)  # 200 s simulated (rows at 10 Hz)
     p.send_signal(sig)
     _, err = p.communicate(timeout=120)
     assert p.returncode == code
@@ -57,7 +57,7 @@ def test_a_signal_ends_the_run_and_keeps_its_outputs(tmp_path, sig, code, word):
 def test_kill_9_leaves_a_readable_log_and_recording(tmp_path):
     out = tmp_path / "o"
     p = start(out, "lawnmower_current_los_b", "--topics")
-    wait_for_rows(p, out / "timeseries.csv", 5000)
+    wait_for_rows(p, out / "timeseries.csv", 2000)
     time.sleep(1.5)
     before = complete_rows(out / "timeseries.csv")  # what was on disk a second and more before the kill
     time.sleep(1.2)

@@ -139,7 +139,38 @@ def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
     world = load_world(cfg.world, folder, label)
     _check_against_vehicle(cfg, vehicle, label)
     sensors = _load_sensors(cfg, vehicle, label)
-    return Scenario(cfg, vehicle, world, file, sensors)
+    actuators = _load_actuators(cfg, label, folder)
+    return Scenario(cfg, vehicle, world, file, sensors, actuators)
+
+
+def _load_actuators(cfg: ScenarioConfig, label: Path | str, folder: Path) -> list[tuple[type, dict[str, Any]]]:
+    """(class, parameters) of each ``actuators:`` entry: a built-in type or a FILE.py:Class plug-in,
+    its parameters checked by the class's ``Params``."""
+    from bulletrov.actuators.base import Actuator
+    from bulletrov.actuators.registry import ACTUATOR_TYPES as known
+    from bulletrov.control.plugins import load_plugin
+
+    out: list[tuple[type, dict[str, Any]]] = []
+    for i, entry in enumerate(cfg.actuators):
+        key = f"actuators.{i}"
+        kind = entry.get("type") if isinstance(entry, dict) else None
+        if not isinstance(kind, str):
+            raise ConfigError("expected a mapping with a 'type'", label, f"{key}.type")
+        if kind in known:
+            cls: type = known[kind]
+        elif ":" in kind:
+            cls = load_plugin(kind, folder, str(label), f"{key}.type", base=Actuator)
+        else:
+            raise ConfigError(f"unknown actuator type {excerpt(kind)} (built in: {', '.join(sorted(known))}; "
+                              "or FILE.py:Class)", label, f"{key}.type")
+        params = {k: v for k, v in entry.items() if k != "type"}
+        if getattr(cls, "Params", None) is not None:
+            try:
+                cls.Params.model_validate(params)  # type: ignore[attr-defined]
+            except ValidationError as e:
+                raise config_error(e, label, key, data=params) from None
+        out.append((cls, params))
+    return out
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
@@ -149,6 +180,9 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         shipped = data_dir("scenarios") / f"{path}.yaml"
         if shipped.is_file():
             p = shipped
+        else:
+            names = sorted(q.stem for q in data_dir("scenarios").glob("*.yaml"))
+            raise ConfigError(f"no such file, nor a shipped scenario (shipped: {', '.join(names)})", str(path))
     p = p.resolve() if p.is_file() else p
     return load_scenario_dict(read_yaml(p), p, overrides)
 

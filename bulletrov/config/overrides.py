@@ -63,14 +63,14 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str | tuple[str, Any]],
         key, value = (text[0].strip(), text[1]) if isinstance(text, tuple) else parse_override(text)
         parts = key.split(".")
         if not all(parts) or not _model_has_path(ScenarioConfig, parts):
-            raise ConfigError("no such scenario key (from --set)", file, key)
+            raise ConfigError("no such scenario key (from an override)", file, key)
         node: Any = out
         for i, p in enumerate(parts):
             last = i == len(parts) - 1
             if isinstance(node, list):
                 idx = int(p)
                 if idx >= len(node):
-                    raise ConfigError(f"index {idx} out of range: the list has {len(node)} entries (from --set)",
+                    raise ConfigError(f"index {idx} out of range: the list has {len(node)} entries (from an override)",
                                       file, ".".join(parts[:i + 1]))
                 if last:
                     node[idx] = value
@@ -85,7 +85,7 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str | tuple[str, Any]],
                     nxt = parts[i + 1]
                     if not isinstance(node.get(p), (dict, list)) or (isinstance(node.get(p), list) and not nxt.isdigit()):
                         if nxt.isdigit():
-                            raise ConfigError("no such list entry in the scenario (from --set)", file,
+                            raise ConfigError("no such list entry in the scenario (from an override)", file,
                                               ".".join(parts[:i + 2]))
                         node[p] = {}
                     node = node[p]

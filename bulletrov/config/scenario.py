@@ -147,6 +147,8 @@ class ScenarioConfig(Strict):
     inputs: InputsConfig = Field(default_factory=InputsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
     sensors: list[dict[str, Any]] = Field(default_factory=list, description="sensor entries (type, rate, ...)")
+    actuators: list[dict[str, Any]] = Field(default_factory=list, description="force models besides the "
+                                            "thrusters and the water: {type: tether, ...} or FILE.py:Class")
     control: ControlConfig | None = None
 
     @model_validator(mode="after")
@@ -162,12 +164,15 @@ class Scenario:
     """A loaded scenario: the validated file plus its resolved vehicle and world."""
 
     def __init__(self, config: ScenarioConfig, vehicle: VehicleConfig, world: WorldConfig,
-                 file: Path | None, sensors: list[SensorConfig] | None = None) -> None:
+                 file: Path | None, sensors: list[SensorConfig] | None = None,
+                 actuators: list[tuple[type, dict[str, Any]]] | None = None) -> None:
         self.config = config
         self.vehicle = vehicle
         self.world = world
         self.file = file
         self.sensors = sensors or []  #: validated sensor entries, each with its final name
+        #: (Actuator class, its parameters) per ``actuators:`` entry, checked
+        self.actuators = actuators or []
 
     @property
     def label(self) -> str:

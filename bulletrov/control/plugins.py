@@ -11,8 +11,9 @@ from bulletrov.control.module import Module
 from bulletrov.errors import ConfigError
 
 
-def load_plugin(spec: str, base_dir: Path | None, file: str, key: str) -> type[Module]:
-    """The Module subclass named by ``spec``; a ConfigError (one line) for every way it can fail."""
+def load_plugin(spec: str, base_dir: Path | None, file: str, key: str, base: type = Module) -> type:
+    """The subclass of ``base`` (a control Module by default) named by ``spec``; a ConfigError (one
+    line) for every way it can fail."""
     if ":" not in spec:
         raise ConfigError(f"expected FILE.py:Class or package.module:Class, got {spec!r}", file, key)
     where, cls_name = spec.rsplit(":", 1)
@@ -37,6 +38,6 @@ def load_plugin(spec: str, base_dir: Path | None, file: str, key: str) -> type[M
     cls = getattr(module, cls_name, None)
     if cls is None:
         raise ConfigError(f"plug-in {spec!r}: no class {cls_name!r} in {where}", file, key)
-    if not (isinstance(cls, type) and issubclass(cls, Module)):
-        raise ConfigError(f"plug-in {spec!r} is not a subclass of bulletrov.control.Module", file, key)
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        raise ConfigError(f"plug-in {spec!r} is not a subclass of {base.__module__}.{base.__name__}", file, key)
     return cls

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
+from bulletrov.actuators.base import Actuator
 from bulletrov.actuators.thrust_forces import ThrustForces
 from bulletrov.sample import SampleLayout
 from bulletrov.thrusters import motor_params
@@ -24,8 +27,12 @@ class Engine:
     name = "engine"
     casts_rays = False  #: :meth:`raycast_ned` sees the world's bodies (else sensors use the seabed function)
 
-    def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float) -> None:
+    def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float,
+                 actuators: Sequence[Actuator] = ()) -> None:
         self.model = model
+        #: force models besides the thrusters and the water (a tether, ...): their wrench is added to
+        #: the external wrench each step, before the added-mass solve
+        self.actuators: list[Actuator] = list(actuators)
         self.dt = float(dt)
         self.current_ned = np.asarray(current_ned, dtype=float)
         self.thrusters = ThrustForces(model, self.current_ned)
@@ -56,18 +63,45 @@ class Engine:
     def state_ned(self) -> np.ndarray:
         raise NotImplementedError
 
+    def external_wrench(self, wrench_body: np.ndarray) -> np.ndarray:
+        """``wrench_body`` plus the wrench of every extra actuator at the current state (FRD at the CO)."""
+        if not self.actuators:
+            return wrench_body
+        x = self.state_ned()
+        total = np.array(wrench_body, dtype=float)
+        for a in self.actuators:
+            total += a.wrench(x, self.current_ned)
+        return total
+
     def sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        """Fill :attr:`out` with the sample at the current state (nothing advances)."""
+        return self._sample(rpm, self.external_wrench(wrench_body))
 
     def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        """Sample, then advance one step; returns :attr:`out`."""
+        return self._step(rpm, self.external_wrench(wrench_body))
 
     def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
         """``n`` steps with constant inputs; ``rows[i]`` receives the sample at the start of step i
-        (``rows`` is at least (n, layout.size)). Engines override this with a faster loop; the result is
-        the same."""
+        (``rows`` is at least (n, layout.size)). With extra actuators, step by step (their wrench follows
+        the state); otherwise the engine's own fast loop."""
+        if self.actuators:
+            for i in range(n):
+                rows[i] = self.step(rpm, wrench_body)
+        else:
+            self._advance(rpm, wrench_body, n, rows)
+
+    # -- what an engine implements (``wrench_body`` already holds the extra actuators' part) ----------
+    def _sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
+        """The engine's loop of ``n`` steps (a faster one may override this; the result is the same)."""
         for i in range(n):
-            rows[i] = self.step(rpm, wrench_body)
+            rows[i] = self._step(rpm, wrench_body)
 
     def contact_body_name(self, body_id: int) -> str:
         """The world body a contact is with, by name."""

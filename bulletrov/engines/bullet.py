@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from typing import Sequence
 
 import numpy as np
 from bulletrov._pybullet import pb
@@ -18,6 +19,7 @@ from bulletrov._pybullet import pb
 from bulletrov._jit import kernel
 from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench
 from bulletrov.actuators.thrust_forces import thrust_wrench
+from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
@@ -112,8 +114,9 @@ class BulletEngine(Engine):
     casts_rays = True
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float, gui: bool = False,
-                 world: WorldConfig | None = None, seabed: Seabed | None = None, **_: object) -> None:
-        super().__init__(model, current_ned, dt)
+                 world: WorldConfig | None = None, seabed: Seabed | None = None,
+                 actuators: Sequence[Actuator] = (), **_: object) -> None:
+        super().__init__(model, current_ned, dt, actuators)
         self.seabed = seabed if seabed is not None else Seabed("none")
         self.fluid = FluidForces(model, self.current_ned)
         self._hbuf = self.fluid.params
@@ -218,11 +221,11 @@ class BulletEngine(Engine):
     def contact_body_name(self, body_id: int) -> str:
         return self.world_bodies.get(body_id, f"body_{body_id}")
 
-    def sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+    def _sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         self._prepare(rpm, wrench_body, False)
         return self.out
 
-    def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+    def _step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         pos, force, torque = self._prepare(rpm, wrench_body, True)
         c = self.client
         pb.applyExternalForce(self.body, -1, force, pos, pb.WORLD_FRAME, physicsClientId=c)
@@ -234,9 +237,9 @@ class BulletEngine(Engine):
             self._t += self.dt
         return self.out
 
-    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
+    def _advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
         if self.world_bodies:  # contacts possible: the plain loop with contact handling
-            return Engine.advance(self, rpm, wrench_body, n, rows)
+            return Engine._advance(self, rpm, wrench_body, n, rows)
         # the body of step() with attribute look-ups hoisted out of the loop
         c, body, frame = self.client, self.body, pb.WORLD_FRAME
         get_pose, get_vel = pb.getBasePositionAndOrientation, pb.getBaseVelocity

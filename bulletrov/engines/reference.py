@@ -8,10 +8,13 @@ with the thruster wrench held over the step. No collisions.
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
 from bulletrov._jit import kernel
 from bulletrov.actuators.thrust_forces import thrust_wrench
+from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine
 from bulletrov.frames import quat_kinematics, quat_normalize, quat_to_rotation
 from bulletrov.state import finite_difference_acceleration, velocity_ned
@@ -97,8 +100,8 @@ class ReferenceEngine(Engine):
     name = "reference"
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float, integrator: str = "euler",
-                 **_: object) -> None:
-        super().__init__(model, current_ned, dt)
+                 actuators: Sequence[Actuator] = (), **_: object) -> None:
+        super().__init__(model, current_ned, dt, actuators)
         self._hbuf = pack_hydro(model.hydro)
         self._tbuf = self.thrusters.params
         self._rho = model.water_density
@@ -115,19 +118,19 @@ class ReferenceEngine(Engine):
     def state_ned(self) -> np.ndarray:
         return self._x.copy()
 
-    def sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+    def _sample(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         _reference_kernel(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
                           self.dt, self._method, False, self.previous_velocity, self.motor, self.motor_lag,
                           *self.views)
         return self.out
 
-    def step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+    def _step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
         _reference_kernel(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
                           self.dt, self._method, True, self.previous_velocity, self.motor, self.motor_lag,
                           *self.views)
         return self.out
 
-    def advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
+    def _advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
         _reference_advance(self._hbuf, self._tbuf, self._x, rpm, wrench_body, self.current_ned, self._rho,
                            self.dt, self._method, self.previous_velocity, self.motor, self.motor_lag, self.out,
                            *self.views, n, rows)

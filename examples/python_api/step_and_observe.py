@@ -37,7 +37,8 @@ def main() -> None:
         print(f"t = {sim.t:g} s, heading {np.degrees(sim.state.yaw):.1f} deg, u = {sim.state.nu[0]:.3f} m/s")
         sim.set_wrench([0, 0, -30, 0, 0, 0])    # and 30 N upwards on top
         result = sim.run()                      # the rest of the scenario, as `bulletrov run` does
-    print(f"{len(log.depth)} steps observed, depth {log.depth[0]:.2f} -> {log.depth[-1]:.2f} m; "
+    print(f"{len(log.depth)} samples observed (every step and the last instant), depth {log.depth[0]:.2f} -> "
+          f"{log.depth[-1]:.2f} m; "
           f"{result.data.shape[0]} rows kept in memory")
     print(f"outputs: {sorted(p.name for p in out.iterdir())}")
 
