@@ -14,11 +14,12 @@ event (at most 1000 steps), and each block's samples go to the observers.
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -255,19 +256,9 @@ class Simulation:
         if self._ended is not None:
             raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
         self._start()
-        try:
-            with (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
-                self._signals = signals
-                self._advance(self.k + n)
-        except KeyboardInterrupt:
-            self._end("interrupted")
-            raise
-        except BulletrovError as e:
-            self._end("error", str(e), bool(getattr(e, "config", False)))
-            raise
-        except Exception as e:
-            self._end("error", f"{type(e).__name__}: {e}")
-            raise
+        with self._ending_on_failure(reraise=True), (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
+            self._signals = signals
+            self._advance(self.k + n)
 
     def run(self, realtime: bool = False) -> RunResult:
         """The rest of the scenario, then the end of the run (what ``bulletrov run`` does).
@@ -278,18 +269,10 @@ class Simulation:
         """
         if self._ended is None:
             self._start()
-            try:
-                with _DeferredSignals() as signals:
-                    self._signals = signals
-                    self._advance(self.steps, realtime=realtime)
-                    self._finish()
-            except KeyboardInterrupt:
-                self._end("interrupted")
-                raise
-            except BulletrovError as e:
-                self._end("error", str(e), bool(getattr(e, "config", False)))
-            except Exception as e:  # keep the log written so far; the caller reports the bug
-                self._end("error", f"{type(e).__name__}: {e}")
+            with self._ending_on_failure(reraise=False), _DeferredSignals() as signals:
+                self._signals = signals
+                self._advance(self.steps, realtime=realtime)
+                self._finish()
         return self.result()
 
     def result(self) -> RunResult:
@@ -306,15 +289,26 @@ class Simulation:
         """End the run where it is: the sample at :attr:`t` is the last row; observers finish. A run
         that has not taken a step has nothing to finish (its observers never started)."""
         if self._ended is None and self._started:
-            try:
+            with self._ending_on_failure(reraise=False):
                 self._finish()
-            except KeyboardInterrupt:
-                self._end("interrupted")
+
+    @contextlib.contextmanager
+    def _ending_on_failure(self, reraise: bool) -> Iterator[None]:
+        """A failure inside ends the run (the outputs keep what it did, the end says why); Ctrl-C is
+        raised again, errors only with ``reraise``."""
+        try:
+            yield
+        except KeyboardInterrupt:
+            self._end("interrupted")
+            raise
+        except BulletrovError as e:
+            self._end("error", str(e), bool(getattr(e, "config", False)))
+            if reraise:
                 raise
-            except BulletrovError as e:
-                self._end("error", str(e), bool(getattr(e, "config", False)))
-            except Exception as e:
-                self._end("error", f"{type(e).__name__}: {e}")
+        except Exception as e:  # keep the log written so far; the caller reports the bug
+            self._end("error", f"{type(e).__name__}: {e}")
+            if reraise:
+                raise
 
     def close(self) -> None:
         """Finish the outputs (the run ends at :attr:`t`) and release the engine."""
