@@ -48,7 +48,37 @@ BLOCK = 1000  #: most steps the engine takes in one go (observers hear of them a
 
 
 class SimulationDiverged(BulletrovError):
-    """The state became non-finite."""
+    """The state left physical bounds (non-finite, or beyond :data:`LIMITS`)."""
+
+
+#: a state beyond these is not a vehicle in water any more: the run stops there
+LIMITS = {"speed": 50.0, "rate": 50.0, "distance": 1e5}  # [m/s], [rad/s], [m] from the origin
+
+
+def first_unphysical(x: np.ndarray) -> tuple[int, str] | None:
+    """(row, cause) of the first of the 13-states ``x`` (rows, 13) that is non-finite or beyond
+    :data:`LIMITS`; None when all are physical. Checks the last row first (the common case costs one)."""
+    def bad(rows: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            return (~np.isfinite(rows).all(axis=1) | (np.abs(rows[:, 0:3]) > LIMITS["distance"]).any(axis=1)
+                    | (np.abs(rows[:, 7:10]) > LIMITS["speed"]).any(axis=1)
+                    | (np.abs(rows[:, 10:13]) > LIMITS["rate"]).any(axis=1))
+
+    if not bad(x[-1:]).any() and not bad(x[:1]).any():
+        return None
+    flags = bad(x)
+    if not flags.any():
+        return None
+    i = int(np.argmax(flags))
+    row = x[i]
+    if not np.isfinite(row).all():
+        return i, "the state is not finite"
+    speed, rate, dist = np.abs(row[7:10]).max(), np.abs(row[10:13]).max(), np.abs(row[0:3]).max()
+    if speed > LIMITS["speed"]:
+        return i, f"a speed of {speed:.3g} m/s (limit {LIMITS['speed']:g} m/s)"
+    if rate > LIMITS["rate"]:
+        return i, f"a turn rate of {rate:.3g} rad/s (limit {LIMITS['rate']:g} rad/s)"
+    return i, f"{dist:.3g} m from the origin (limit {LIMITS['distance']:g} m)"
 
 
 class RunEnded(BulletrovError):
@@ -396,6 +426,15 @@ class Simulation:
                         self._notify("on_tick", k * dt)
                     m = min(m, control.steps_to_next(k))
                 eng.advance(rpm, wrench, m, rows)
+                problem = first_unphysical(rows[:m, 0:13])
+                if problem is not None:  # keep the steps before it, then stop
+                    m = problem[0]
+                    if m and rows_hooks:
+                        block_rows = Rows(k, dt, rows[:m])
+                        for fn in rows_hooks:
+                            fn(self, block_rows)
+                    self.k = k + m
+                    raise SimulationDiverged(f"diverged at t = {self.k * dt:.6g} s: {problem[1]}")
                 self.k = k + m
                 if rows_hooks:
                     block_rows = Rows(k, dt, rows[:m])
@@ -409,8 +448,6 @@ class Simulation:
                         for fn in contact_hooks:
                             fn(self, named)
                     contacts.clear()
-                if not np.isfinite(eng.views.x).all():
-                    raise SimulationDiverged(f"state is not finite at t <= {self.k * dt:.6g} s")
                 if self._signals.pending:  # Ctrl-C or SIGTERM: stop here, between two blocks
                     self._signals.deliver()
                 if realtime:  # the wall clock runs from the first step of this call
@@ -429,8 +466,9 @@ class Simulation:
         if self.sensors:
             self._sample_sensors(k, rpm, wrench)
         out = self.engine.sample(rpm, wrench)
-        if not np.isfinite(self.engine.views.x).all():
-            raise SimulationDiverged(f"state is not finite at t = {k * self.dt:.6g} s")
+        problem = first_unphysical(self.engine.views.x.reshape(1, -1))
+        if problem is not None:
+            raise SimulationDiverged(f"diverged at t = {k * self.dt:.6g} s: {problem[1]}")
         self._rows[0] = out
         self._notify("on_rows", Rows(k, self.dt, self._rows[:1]))
         mark_cache_warm()
