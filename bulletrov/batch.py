@@ -105,12 +105,15 @@ def _run_one(scenario: str, overrides: list[str], run_dir: str | None) -> dict[s
 
 
 def run_batch(scenario: str, overrides: list[str], varies: list[tuple[str, list[Any]]], seeds: list[int | None],
-              out: Path, jobs: int = 2, keep_runs: bool = False, progress: bool = True) -> list[dict[str, Any]]:
+              out: Path, jobs: int = 2, keep_runs: bool = False, progress: bool = True,
+              overwrite: bool = False) -> list[dict[str, Any]]:
     """Validate every run, execute them on ``jobs`` processes, write batch.csv / batch.json; the rows."""
     runs = plan(varies, seeds)
     for r in runs:  # every combination must load before anything runs or is written
         load_scenario(scenario, [*overrides, *r["overrides"]])
-    out.mkdir(parents=True, exist_ok=True)
+    from bulletrov.recording import folder as run_folder
+
+    run_folder.prepare(out, overwrite=overwrite)  # checked, emptied and locked before any run
     rows: list[dict[str, Any] | None] = [None] * len(runs)
     ctx = multiprocessing.get_context("fork")
     bar = None
@@ -139,6 +142,7 @@ def run_batch(scenario: str, overrides: list[str], varies: list[tuple[str, list[
                                                 "vary": {k: v for k, v in varies}, "runs": len(done),
                                                 "failed": sum(r["status"] != "ok" for r in done),
                                                 "figures": statistics(done)}, indent=2) + "\n")
+    run_folder.release(out)
     return done
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from bulletrov.config import Scenario, load_scenario
 from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
+from bulletrov.recording import folder
 from bulletrov.result import STATE_NAMES
 
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
@@ -38,6 +39,8 @@ def _parser() -> argparse.ArgumentParser:
                        help="override a scenario key by dotted path with a YAML value (repeatable)")
         p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
+        p.add_argument("--overwrite", action="store_true",
+                       help="replace an --out folder that holds files of something other than a bulletrov run")
 
     run = sub.add_parser("run", help="run a scenario headless")
     common(run)
@@ -54,6 +57,7 @@ def _parser() -> argparse.ArgumentParser:
     cap.add_argument("scenario")
     cap.add_argument("--at", required=True, type=finite_times, help="simulated times [s], comma-separated: --at 5,10.5,30")
     cap.add_argument("--out", type=Path, default=None)
+    cap.add_argument("--overwrite", action="store_true", help="replace a non-run --out folder")
     cap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
     graph = sub.add_parser("graph", help="draw the module/topic graph of a scenario (PNG)")
@@ -69,6 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     bat.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     bat.add_argument("--jobs", type=positive_int, default=2, help="worker processes (default 2)")
     bat.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME_batch)")
+    bat.add_argument("--overwrite", action="store_true", help="replace a non-run --out folder")
     bat.add_argument("--keep-runs", action="store_true", help="also write each run's folder DIR/run_NNN/")
     bat.add_argument("--no-progress", action="store_true")
 
@@ -123,8 +128,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
     out = _out_dir(args, scenario)
-    _notice_compiling()
-    observers: list = [RunFolder(out, scenario, plots=scenario.config.output.plots and not args.no_plots)]
+    observers: list = [RunFolder(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
+                                 overwrite=args.overwrite)]
     if not args.no_progress:
         from bulletrov.recording.progress import ProgressBar
 
@@ -138,6 +143,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
     with Simulation(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
                     keep=False) as sim:
+        folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
+        _notice_compiling()
         try:
             result = sim.run(realtime=args.realtime)
         except KeyboardInterrupt as e:
@@ -175,10 +182,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, scenario)
-    _notice_compiling()
     results = {}
     for name in ("bullet", "reference"):
         with Simulation(scenario, engine=name, observers=[RunFolder(out / name, scenario, plots=False)]) as sim:
+            if name == "bullet":
+                folder.prepare(out, overwrite=args.overwrite)
+                _notice_compiling()
             try:
                 results[name] = sim.run()
             except KeyboardInterrupt as e:
@@ -190,6 +199,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     np.savetxt(out / "compare.csv", np.column_stack([t, diff]), fmt="%.10g", delimiter=",", header=header,
                comments="")
     (out / "compare.json").write_text(json.dumps({"largest_error_bullet_minus_reference": worst}, indent=2) + "\n")
+    folder.release(out)
     if plots:
         from bulletrov.recording.plots import plot_compare
 
@@ -233,6 +243,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
     scenario.config.simulation.duration = max(times[-1], dt)
     out = _out_dir(args, scenario)
     with Simulation(scenario, output_dir=out, keep=False) as sim:
+        folder.prepare(out, overwrite=args.overwrite, marker=False)
         steps = sorted({int(round(t / dt)) for t in times})
         for cam in sim.sensors:
             cam.capture_steps = steps  # type: ignore[attr-defined]
@@ -247,6 +258,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
         print(f"bulletrov: run stopped: {result.error}", file=sys.stderr)
         return EXIT_BUG
     n = sum(len(c.index) for c in sim.sensors)  # type: ignore[attr-defined]
+    folder.release(out)
     print(f"{n} frames at t = {', '.join(f'{t:g}' for t in times)} s -> {out / 'camera'}")
     return EXIT_OK
 
@@ -305,7 +317,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     out = Path(args.out) if args.out is not None else Path("runs") / f"{_out_dir(args, scenario).name}_batch"
     rows = run_batch(args.scenario, args.overrides, varies, seeds, out, jobs=args.jobs, keep_runs=args.keep_runs,
-                     progress=not args.no_progress)
+                     progress=not args.no_progress, overwrite=args.overwrite)
     shown = [f for f in FIGURES[:3] + ("closest_to_last_waypoint",) if any(r.get(f) is not None for r in rows)] \
         or [f for f in ("final_north", "final_east", "final_down") if any(r.get(f) is not None for r in rows)]
     keys = [k for k, _ in varies] + (["seed"] if seeds != [None] else [])

@@ -63,8 +63,9 @@ class RunFolder(Observer):
     """Everything ``bulletrov run --out DIR`` writes, as one observer (see the module docstring).
     With ``out=None`` nothing is written: :attr:`summary` is all it keeps (batch rows)."""
 
-    def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True) -> None:
+    def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True, overwrite: bool = False) -> None:
         self.out = Path(out) if out is not None else None
+        self.overwrite = overwrite  #: replace a non-empty folder that is not a bulletrov run
         self.scenario = scenario
         control = scenario.config.control is not None
         self.trace = ControlTrace() if control else None
@@ -96,7 +97,9 @@ class RunFolder(Observer):
     # -- the run ------------------------------------------------------------------------------------
     def on_start(self, sim: "Simulation") -> None:
         if self.out is not None:
-            self.out.mkdir(parents=True, exist_ok=True)
+            from bulletrov.recording import folder
+
+            folder.prepare(self.out, overwrite=self.overwrite)  # empty, locked (a second run is refused)
             (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario.resolved(), sort_keys=False))
         self._plotter = None
         if self.plot_data is not None:
@@ -143,6 +146,10 @@ class RunFolder(Observer):
             self._write_end(sim, end)
         except Exception as e:  # noqa: BLE001
             failed.append(e)
+        if self.out is not None:
+            from bulletrov.recording import folder
+
+            folder.release(self.out)
         if failed:
             raise failed[0]
 

@@ -1,0 +1,63 @@
+"""Output folders are checked before anything runs, replaced whole, and never shared by two runs."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from bulletrov.cli import main
+
+ONE = ["--set", "simulation.duration=1", "--no-plots", "--no-progress"]
+
+
+def one_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_an_out_that_is_a_file_is_refused(tmp_path, capsys):
+    (tmp_path / "f").write_text("x")
+    assert main(["run", "demo", "--out", str(tmp_path / "f"), *ONE]) == 2
+    assert "is a file, not a folder" in one_line(capsys) and (tmp_path / "f").read_text() == "x"
+
+
+def test_a_folder_of_other_files_is_refused_unless_overwrite(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    assert main(["run", "demo", "--out", str(out), *ONE]) == 2
+    assert "--overwrite" in one_line(capsys) and (out / "notes.txt").exists()
+    assert main(["run", "demo", "--out", str(out), "--overwrite", *ONE]) == 0
+    assert not (out / "notes.txt").exists() and (out / "timeseries.csv").exists()
+
+
+def test_a_run_replaces_an_earlier_run_whole(tmp_path):
+    out = tmp_path / "o"
+    assert main(["run", "seabed_sensors", "--out", str(out), *ONE]) == 0
+    assert (out / "sensors").is_dir() and (out / "contacts.csv").exists()
+    assert main(["run", "demo", "--out", str(out), *ONE]) == 0  # no stale sensors/ or contacts.csv
+    assert sorted(p.name for p in out.iterdir()) == [".bulletrov-run", "scenario.resolved.yaml", "summary.json",
+                                                     "timeseries.csv"]
+
+
+def test_a_folder_in_use_by_a_running_run_is_refused(tmp_path):
+    out = tmp_path / "o"
+    assert main(["run", "demo", "--out", str(out), *ONE]) == 0
+    (out / ".bulletrov-lock").write_text(f"{os.getpid()}\n")  # a living writer: this test's process
+    p = subprocess.run([sys.executable, "-m", "bulletrov", "run", "demo", "--out", str(out), *ONE],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "being written by another bulletrov run" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and (out / "timeseries.csv").exists()
+    (out / ".bulletrov-lock").write_text("999999999\n")  # a stale lock (its run was killed): ignored
+    assert main(["run", "demo", "--out", str(out), *ONE]) == 0
+
+
+@pytest.mark.parametrize("command", [["compare", "demo"], ["capture", "seabed_camera", "--at", "0.5"],
+                                     ["batch", "demo", "--seeds", "0-1", "--jobs", "1"]])
+def test_every_command_checks_its_folder(tmp_path, capsys, command):
+    (tmp_path / "f").write_text("x")
+    extra = ["--set", "simulation.duration=1"]
+    assert main([*command, "--out", str(tmp_path / "f"), *extra]) == 2
+    assert "is a file, not a folder" in one_line(capsys)
