@@ -149,9 +149,9 @@ class ResultRecorder(Observer):
             sensor_rows={name: rows.array() for name, rows in self._sensors.items()})
 
 
-def empty_result(sim: "Simulation", end: RunEnd, extra: dict[str, Any] | None = None) -> RunResult:
+def empty_result(sim: "Simulation", end: RunEnd) -> RunResult:
     """A RunResult without rows (a run that kept nothing in memory)."""
     return RunResult(engine=sim.engine.name, columns=sim.layout.columns, times=np.zeros(0),
                      data=np.zeros((0, sim.layout.size)), steps=end.steps, dt=sim.dt, wall_time=end.wall_time,
                      n_thrusters=sim.layout.n_thrusters, status=end.status, error=end.error,
-                     error_is_config=end.error_is_config, max_lag=end.max_lag, **(extra or {}))
+                     error_is_config=end.error_is_config, max_lag=end.max_lag)

@@ -21,11 +21,6 @@ def contact_lines(contacts: Sequence[Contact]) -> str:
     return "".join(f"{t:.10g},{body},{n:.10g},{e:.10g},{d:.10g},{fn:.10g}\n" for t, body, n, e, d, fn in contacts)
 
 
-def write_contacts(contacts: Sequence[Contact], path: Path) -> None:
-    """contacts.csv of a list of contact points."""
-    Path(path).write_text(",".join(HEADER) + "\n" + contact_lines(contacts))
-
-
 class ContactSummary:
     """Counts for summary.json, kept as contacts arrive: points, steps in contact, first contact time,
     bodies touched, the largest normal force."""
@@ -52,13 +47,6 @@ class ContactSummary:
     def as_dict(self) -> dict[str, Any]:
         return {"points": self.points, "steps_in_contact": self.steps, "first_contact_t": self.first,
                 "bodies": sorted(self.bodies), "max_normal_force": self.max_force}
-
-
-def contact_summary(contacts: Sequence[Contact]) -> dict[str, Any]:
-    """The summary of a list of contact points."""
-    s = ContactSummary()
-    s.add(sorted(contacts, key=lambda c: c[0]))
-    return s.as_dict()
 
 
 class ContactsWriter(Observer):
