@@ -392,6 +392,10 @@ BAD = {
     "wrong rpm length": ("bad.py:X", "from bulletrov.control import Module\nclass X(Module):\n"
                          "    outputs = {'rpm': 'rpm/x'}\n    def step(self, t, inputs):\n        return {'rpm': [1, 2]}\n",
                          2, "shape (2,)"),
+    "non-finite rpm": ("bad.py:X", "from bulletrov.control import Module\nclass X(Module):\n"
+                       "    outputs = {'rpm': 'rpm/x'}\n    def step(self, t, inputs):\n"
+                       "        return {'rpm': [0, 0, 0, float('nan') if t > 0.15 else 500, 500]}\n",
+                       1, "module mine published a non-finite RPM at t = 0.2 s"),
     "parameter model": ("bad.py:X", "from bulletrov.control import Module\nfrom bulletrov.fields import Number, Strict\n"
                         "class P(Strict):\n    gain: Number\nclass X(Module):\n    Params = P\n"
                         "    outputs = {'rpm': 'rpm/x'}\n", 2, "control.modules.0.gain: missing required key"),

@@ -253,11 +253,17 @@ class ControlSystem:
         if self.thruster_topic is not None:
             val = bus.value(self.thruster_topic)
             if val is not None:
-                rpm = np.asarray(val, dtype=float)
-                if rpm.shape != (self.n_thrusters,) or not np.all(np.isfinite(rpm)):
-                    who = ", ".join(sorted(bus.publishers.get(self.thruster_topic, {"?"})))
-                    raise ModuleError(f"module {who} published RPM of shape {rpm.shape} on {self.thruster_topic}"
-                                      f" (the vehicle has {self.n_thrusters} thrusters, finite values)", config=True)
+                try:
+                    rpm = np.asarray(val, dtype=float)
+                except (TypeError, ValueError):
+                    rpm = np.full(0, np.nan)
+                who = bus.latest(self.thruster_topic).publisher  # type: ignore[union-attr]
+                if rpm.shape != (self.n_thrusters,):  # a broken contract: bad input
+                    raise ModuleError(f"module {who} published RPM of shape {rpm.shape} on {self.thruster_topic} "
+                                      f"(the vehicle has {self.n_thrusters} thrusters)", config=True)
+                if not np.all(np.isfinite(rpm)):  # a module that failed while running
+                    raise ModuleError(f"module {who} published a non-finite RPM at t = {t:g} s on "
+                                      f"{self.thruster_topic}: {np.array2string(rpm, precision=4)}")
         return rpm
 
     def driver(self) -> _Slot | None:
