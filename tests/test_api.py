@@ -316,3 +316,31 @@ def test_a_diverging_run_stops_at_its_first_unphysical_step(tmp_path, engine, ca
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
     assert len(ts) == first and np.isfinite(ts).all()
     assert json.loads((out / "summary.json").read_text())["status"] == "error"
+
+
+def test_a_module_that_blocks_is_stopped_by_the_watchdog(tmp_path):
+    (tmp_path / "slow.py").write_text(
+        "import time\n"
+        "from bulletrov.control import Module\n"
+        "class Slow(Module):\n"
+        "    outputs = {'rpm': 'rpm/x'}\n"
+        "    def step(self, t, inputs):\n"
+        "        if t > 0.45:\n"
+        "            try:\n"
+        "                time.sleep(600)  # blocks (and swallows ordinary exceptions)\n"
+        "            except Exception:\n"
+        "                pass\n"
+        "        return {'rpm': [0, 0, 0, 500, 500]}\n")
+    path = write_scenario(tmp_path, {"simulation": {"duration": 5}, "control": {
+        "thrusters": "rpm/x", "tick_timeout": 1.0, "modules": [{"type": "slow.py:Slow", "name": "slow", "rate": 10}]}})
+    out = tmp_path / "o"
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "bulletrov", "run", path, "--out", str(out), "--no-progress",
+                        "--no-plots"], capture_output=True, text=True, timeout=120)
+    err = p.stderr.strip().splitlines()
+    assert p.returncode == 1 and len(err) == 1
+    assert "module slow took more than 1 s of wall time for its tick at t = 0.5 s" in err[0]
+    ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    assert ts[-1, 0] == pytest.approx(0.49)  # the log up to the tick that hung

@@ -12,6 +12,8 @@ change the thruster topic, or the topic a module input reads, at the first tick 
 from __future__ import annotations
 
 import math
+import signal
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -52,6 +54,55 @@ class ControlConfig(Strict):
     switches: list[SwitchConfig] = Field(default_factory=list)
     external: list[str] = Field(default_factory=list, description="topics published from outside the "
                                 "scenario (Simulation.publish, a ROS node): modules may read them")
+    tick_timeout: Number = Field(10.0, description="the longest one module's tick may take [s of wall time]; "
+                                 "0: no limit")
+
+    @model_validator(mode="after")
+    def _check_timeout(self) -> "ControlConfig":
+        if self.tick_timeout < 0:
+            raise KeyProblem("tick_timeout", "must not be negative (0: no limit)")
+        return self
+
+
+class TickTimeout(BaseException):
+    """A module's tick ran past ``control.tick_timeout`` (raised by the watchdog's alarm; a
+    BaseException so that a module's own ``except Exception`` cannot swallow it)."""
+
+
+class Watchdog:
+    """Wall-clock limit on each module tick (SIGALRM; only in the main thread of a system that has it,
+    elsewhere no limit). The alarm's handler is installed for one control tick at a time."""
+
+    def __init__(self, timeout: float) -> None:
+        self.timeout = float(timeout)
+        self.enabled = (self.timeout > 0 and hasattr(signal, "setitimer")
+                        and threading.current_thread() is threading.main_thread())
+        self._previous: Any = None
+
+    @staticmethod
+    def _fire(signum: int, frame: Any) -> None:
+        raise TickTimeout()
+
+    def __enter__(self) -> "Watchdog":
+        if self.enabled and threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGALRM, self._fire)
+        else:
+            self._previous = None
+        return self
+
+    def arm(self) -> None:
+        if self._previous is not None:
+            signal.setitimer(signal.ITIMER_REAL, self.timeout)
+
+    def disarm(self) -> None:
+        if self._previous is not None:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+            signal.signal(signal.SIGALRM, self._previous)
+            self._previous = None
 
 
 class ModuleError(BulletrovError):
@@ -189,6 +240,7 @@ class ControlSystem:
         self.switches = sorted(cfg.switches, key=lambda s: s.t)
         self.n_thrusters = n_thrusters
         self.switch_log: list[tuple[float, str]] = []  #: (t, what) per switch taken
+        self.watchdog = Watchdog(float(cfg.tick_timeout))
         #: per module: its queued ports' queues
         self._queues: dict[str, dict[str, Queue]] = {
             s.module.name: {port: bus.queue(s.inputs[port]) for port in s.queued} for s in self.slots}
@@ -232,23 +284,11 @@ class ControlSystem:
                 self.set_thrusters(sw.thrusters, t)
             else:
                 self.rewire(str(sw.module), str(sw.input), str(sw.topic), t)
-        for slot in self.slots:
-            if k % slot.period:
-                continue
-            m = slot.module
-            queues = self._queues[m.name]
-            ins = {port: (queues[port].drain() if port in queues else bus.value(topic))
-                   for port, topic in slot.inputs.items()}
-            try:
-                outs = m.step(t, ins) or {}
-            except Exception as e:
-                raise ModuleError(f"module {m.name} raised {type(e).__name__}: {e}") from None
-            if not isinstance(outs, dict):
-                raise ModuleError(f"module {m.name}: step() must return a dict of port: value", config=True)
-            for port, value in outs.items():
-                if port not in slot.outputs:
-                    raise ModuleError(f"module {m.name} published on undeclared port {port!r}", config=True)
-                bus.publish(slot.outputs[port], value, t, m.name)
+        with self.watchdog as dog:
+            for slot in self.slots:
+                if k % slot.period:
+                    continue
+                self._step_module(slot, t, dog)
         rpm = None
         if self.thruster_topic is not None:
             val = bus.value(self.thruster_topic)
@@ -265,6 +305,30 @@ class ControlSystem:
                     raise ModuleError(f"module {who} published a non-finite RPM at t = {t:g} s on "
                                       f"{self.thruster_topic}: {np.array2string(rpm, precision=4)}")
         return rpm
+
+    def _step_module(self, slot: _Slot, t: float, dog: Watchdog) -> None:
+        """One module's tick: its inputs from the bus, its outputs onto it, within the time limit."""
+        m, bus = slot.module, self.bus
+        queues = self._queues[m.name]
+        ins = {port: (queues[port].drain() if port in queues else bus.value(topic))
+               for port, topic in slot.inputs.items()}
+        try:
+            dog.arm()
+            try:
+                outs = m.step(t, ins) or {}
+            finally:
+                dog.disarm()
+        except TickTimeout:
+            raise ModuleError(f"module {m.name} took more than {dog.timeout:g} s of wall time for its tick at "
+                              f"t = {t:g} s (control.tick_timeout)") from None
+        except Exception as e:
+            raise ModuleError(f"module {m.name} raised {type(e).__name__}: {e}") from None
+        if not isinstance(outs, dict):
+            raise ModuleError(f"module {m.name}: step() must return a dict of port: value", config=True)
+        for port, value in outs.items():
+            if port not in slot.outputs:
+                raise ModuleError(f"module {m.name} published on undeclared port {port!r}", config=True)
+            bus.publish(slot.outputs[port], value, t, m.name)
 
     def driver(self) -> _Slot | None:
         """The slot of the module publishing on the thruster topic (None when none does)."""
