@@ -477,6 +477,8 @@ class Simulation:
     def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:
         if self._ended is not None:
             return
+        if self.control is not None:
+            self.control.close()
         self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
                              error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None)
         for fn in self._hooks["on_end"]:

@@ -341,6 +341,6 @@ def test_a_module_that_blocks_is_stopped_by_the_watchdog(tmp_path):
                         "--no-plots"], capture_output=True, text=True, timeout=120)
     err = p.stderr.strip().splitlines()
     assert p.returncode == 1 and len(err) == 1
-    assert "module slow took more than 1 s of wall time for its tick at t = 0.5 s" in err[0]
+    assert "module slow did not finish its tick at t = 0.5 s within 1 s of wall time" in err[0]
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     assert ts[-1, 0] == pytest.approx(0.49)  # the log up to the tick that hung

@@ -70,39 +70,38 @@ class TickTimeout(BaseException):
 
 
 class Watchdog:
-    """Wall-clock limit on each module tick (SIGALRM; only in the main thread of a system that has it,
-    elsewhere no limit). The alarm's handler is installed for one control tick at a time."""
+    """Wall-clock limit on each control tick (SIGALRM; only in the main thread of a system that has
+    it, elsewhere no limit). The alarm's handler is installed at the first tick and put back by
+    :meth:`stop` (the end of the run); each tick arms and disarms the timer (one system call each)."""
 
     def __init__(self, timeout: float) -> None:
         self.timeout = float(timeout)
-        self.enabled = (self.timeout > 0 and hasattr(signal, "setitimer")
-                        and threading.current_thread() is threading.main_thread())
+        self.enabled = self.timeout > 0 and hasattr(signal, "setitimer")
         self._previous: Any = None
+        self._installed = False
 
     @staticmethod
     def _fire(signum: int, frame: Any) -> None:
         raise TickTimeout()
 
     def __enter__(self) -> "Watchdog":
-        if self.enabled and threading.current_thread() is threading.main_thread():
+        if self.enabled and not self._installed and threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGALRM, self._fire)
-        else:
-            self._previous = None
+            self._installed = True
+        if self._installed:
+            signal.setitimer(signal.ITIMER_REAL, self.timeout)
         return self
 
-    def arm(self) -> None:
-        if self._previous is not None:
-            signal.setitimer(signal.ITIMER_REAL, self.timeout)
-
-    def disarm(self) -> None:
-        if self._previous is not None:
+    def __exit__(self, *exc: object) -> None:
+        if self._installed:
             signal.setitimer(signal.ITIMER_REAL, 0.0)
 
-    def __exit__(self, *exc: object) -> None:
-        if self._previous is not None:
+    def stop(self) -> None:
+        """Put the previous SIGALRM handler back."""
+        if self._installed:
             signal.setitimer(signal.ITIMER_REAL, 0.0)
             signal.signal(signal.SIGALRM, self._previous)
-            self._previous = None
+            self._installed = False
 
 
 class ModuleError(BulletrovError):
@@ -313,14 +312,10 @@ class ControlSystem:
         ins = {port: (queues[port].drain() if port in queues else bus.value(topic))
                for port, topic in slot.inputs.items()}
         try:
-            dog.arm()
-            try:
-                outs = m.step(t, ins) or {}
-            finally:
-                dog.disarm()
+            outs = m.step(t, ins) or {}
         except TickTimeout:
-            raise ModuleError(f"module {m.name} took more than {dog.timeout:g} s of wall time for its tick at "
-                              f"t = {t:g} s (control.tick_timeout)") from None
+            raise ModuleError(f"module {m.name} did not finish its tick at t = {t:g} s within {dog.timeout:g} s "
+                              "of wall time (control.tick_timeout)") from None
         except Exception as e:
             raise ModuleError(f"module {m.name} raised {type(e).__name__}: {e}") from None
         if not isinstance(outs, dict):
@@ -329,6 +324,10 @@ class ControlSystem:
             if port not in slot.outputs:
                 raise ModuleError(f"module {m.name} published on undeclared port {port!r}", config=True)
             bus.publish(slot.outputs[port], value, t, m.name)
+
+    def close(self) -> None:
+        """The run ended: the watchdog's alarm handler goes."""
+        self.watchdog.stop()
 
     def driver(self) -> _Slot | None:
         """The slot of the module publishing on the thruster topic (None when none does)."""
