@@ -37,7 +37,7 @@ from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
 from bulletrov.result import ResultRecorder, RunResult, empty_result
 from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
-from bulletrov.state import make_state
+from bulletrov.state import first_unphysical_row, make_state
 from bulletrov.vehicle import VehicleModel, build_vehicle_model
 from bulletrov.world.seabed import Seabed
 
@@ -57,19 +57,10 @@ LIMITS = {"speed": 50.0, "rate": 50.0, "distance": 1e5}  # [m/s], [rad/s], [m] f
 
 def first_unphysical(x: np.ndarray) -> tuple[int, str] | None:
     """(row, cause) of the first of the 13-states ``x`` (rows, 13) that is non-finite or beyond
-    :data:`LIMITS`; None when all are physical. Checks the last row first (the common case costs one)."""
-    def bad(rows: np.ndarray) -> np.ndarray:
-        with np.errstate(invalid="ignore"):
-            return (~np.isfinite(rows).all(axis=1) | (np.abs(rows[:, 0:3]) > LIMITS["distance"]).any(axis=1)
-                    | (np.abs(rows[:, 7:10]) > LIMITS["speed"]).any(axis=1)
-                    | (np.abs(rows[:, 10:13]) > LIMITS["rate"]).any(axis=1))
-
-    if not bad(x[-1:]).any() and not bad(x[:1]).any():
+    :data:`LIMITS`; None when all are physical (a compiled scan: well under a microsecond a block)."""
+    i = first_unphysical_row(x, LIMITS["distance"], LIMITS["speed"], LIMITS["rate"])
+    if i < 0:
         return None
-    flags = bad(x)
-    if not flags.any():
-        return None
-    i = int(np.argmax(flags))
     row = x[i]
     if not np.isfinite(row).all():
         return i, "the state is not finite"

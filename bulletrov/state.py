@@ -6,6 +6,8 @@ state; engines that work in ENU / FLU (Bullet) hold the same layout in those fra
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from bulletrov._jit import kernel
@@ -49,3 +51,19 @@ def finite_difference_acceleration(x_ned: np.ndarray, previous: np.ndarray, dt: 
         out[i] = (now[i] - previous[i]) / dt
     if update:
         previous[:] = now
+
+
+@kernel
+def first_unphysical_row(x: np.ndarray, max_distance: float, max_speed: float, max_rate: float) -> int:
+    """Index of the first of the 13-states ``x`` (rows, 13) that is non-finite or has a position
+    component beyond ``max_distance`` [m], a velocity component beyond ``max_speed`` [m/s] or a rate
+    beyond ``max_rate`` [rad/s]; -1 when every row is physical."""
+    for i in range(x.shape[0]):
+        for j in range(13):
+            v = x[i, j]
+            if not math.isfinite(v):
+                return i
+            a = abs(v)
+            if (j < 3 and a > max_distance) or (7 <= j < 10 and a > max_speed) or (j >= 10 and a > max_rate):
+                return i
+    return -1
