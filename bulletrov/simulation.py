@@ -117,6 +117,7 @@ class Simulation:
             actuators=[cls(params, self.model, scenario.vehicle.mounts) for cls, params in scenario.actuators])
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
+        self._check_start_above_seabed()
         self.observers: list[Observer] = []
         self._hooks: dict[str, list[Any]] = {h: [] for h in HOOKS}
         self.observer_errors: list[str] = []  #: observers that failed to finish (their files may be short)
@@ -126,6 +127,17 @@ class Simulation:
         self._rows = np.zeros((BLOCK, self.layout.size))
         self._signals: Any = _NoSignals()
         self._build_episode(int(cfg.simulation.seed))
+
+    def _check_start_above_seabed(self, tolerance: float = 0.01) -> None:
+        """A ConfigError naming ``initial.position_ned`` when the hull starts inside the seabed (its
+        lowest point, level, deeper than the bottom below the CO by more than ``tolerance`` [m])."""
+        north, east, down = (float(v) for v in self.scenario.config.initial.position_ned)
+        bottom = float(np.asarray(self.seabed.depth_at(north, east)))
+        lowest = down + float(self.model.hydro.hull_bottom)
+        if np.isfinite(bottom) and lowest > bottom + tolerance:
+            raise ConfigError(f"the vehicle starts {lowest - bottom:.2f} m inside the seabed (the bottom is at "
+                              f"{bottom:.2f} m there, the hull reaches {lowest:.2f} m)", self.scenario.label,
+                              "initial.position_ned")
 
     @classmethod
     def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,

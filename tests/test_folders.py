@@ -61,3 +61,15 @@ def test_every_command_checks_its_folder(tmp_path, capsys, command):
     extra = ["--set", "simulation.duration=1"]
     assert main([*command, "--out", str(tmp_path / "f"), *extra]) == 2
     assert "is a file, not a folder" in one_line(capsys)
+
+
+@pytest.mark.parametrize("engine", ["bullet", "reference"])
+def test_a_start_inside_the_seabed_is_refused(tmp_path, capsys, engine):
+    """flat_seabed is 20 m deep and Minerva's skids reach 0.40 m below its CO: a start at 21.4 m is
+    1.8 m inside, one at 19.6 m just touches (allowed)."""
+    out = tmp_path / "o"
+    args = ["run", "demo", "--set", "world=flat_seabed", "--engine", engine, "--out", str(out), *ONE]
+    assert main([*args, "--set", "initial.position_ned=[0, 0, 21.4]"]) == 2
+    line = one_line(capsys)
+    assert "initial.position_ned: the vehicle starts 1.80 m inside the seabed" in line and not out.exists()
+    assert main([*args, "--set", "initial.position_ned=[0, 0, 19.6]"]) == 0
