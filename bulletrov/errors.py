@@ -22,6 +22,8 @@ def excerpt(value: Any, limit: int = EXCERPT_CHARS, quote: bool = True) -> str:
 class BulletrovError(Exception):
     """Base class of bulletrov's own errors."""
 
+    config: bool = False  #: the error is bad input (exit 2) rather than a run that failed (exit 1)
+
 
 class ConfigError(BulletrovError):
     """Bad input: a file that cannot be read, or a key with a wrong value.

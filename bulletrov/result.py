@@ -83,13 +83,13 @@ class ResultRecorder(Observer):
     ``output.rate`` by default), contacts, the control trace and the current. Memory grows with the run
     (about 37 floats a row) unless ``max_rows`` is given: then every other row is dropped (and the
     stride doubled) whenever more are kept, so a plot of any run costs the same (long runs stream to
-    files: ``bulletrov.recording``). ``contacts=False`` keeps no contact points and sensor rows."""
+    files: ``bulletrov.recording``). ``details=False`` keeps no contact points and sensor rows."""
 
-    def __init__(self, stride: int | None = None, max_rows: int | None = None, contacts: bool = True,
+    def __init__(self, stride: int | None = None, max_rows: int | None = None, details: bool = True,
                  trace: ControlTrace | None = None) -> None:
         self.stride = stride
         self.max_rows = max_rows
-        self.keep_contacts = contacts
+        self.details = details  #: keep contact points and sensor rows too
         self.result: RunResult | None = None
         self.trace = trace if trace is not None else ControlTrace()
         self._own_trace = trace is None
@@ -101,7 +101,7 @@ class ResultRecorder(Observer):
         self._contacts: list[tuple[float, str, float, float, float, float]] = []
         self._current: list[tuple[float, float, float, float]] = []
         self._sensors = {s.name: GrowingArray(len(s.header())) for s in sim.sensors if s.has_rows} \
-            if self.keep_contacts else {}
+            if self.details else {}
         if self._own_trace:
             self.trace.on_start(sim)
         self.result = None
@@ -123,7 +123,7 @@ class ResultRecorder(Observer):
             self.trace.on_tick(sim, t)
 
     def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
-        if self.keep_contacts:
+        if self.details:
             self._contacts.extend(contacts)
 
     def on_sensor(self, sim: "Simulation", sensor: Any, row: list[float]) -> None:

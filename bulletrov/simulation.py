@@ -119,6 +119,7 @@ class Simulation:
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         self._check_start_above_seabed()
         self.observers: list[Observer] = []
+        self._started, self._ended = False, None  # (set for each run by _build_episode)
         self._hooks: dict[str, list[Any]] = {h: [] for h in HOOKS}
         self.observer_errors: list[str] = []  #: observers that failed to finish (their files may be short)
         self._recorder = ResultRecorder() if keep else None
@@ -162,7 +163,7 @@ class Simulation:
     # -- observers ----------------------------------------------------------------------------------
     def attach(self, observer: Observer) -> Observer:
         """Add an observer (before the first step of a run: it hears the whole run)."""
-        if getattr(self, "_started", False) and self._ended is None:
+        if self._started and self._ended is None:
             raise RuntimeError("attach observers before the first step (or after reset())")
         self.observers.append(observer)
         self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in HOOKS}
@@ -335,7 +336,7 @@ class Simulation:
             self._end("interrupted")
             raise
         except BulletrovError as e:
-            self._end("error", str(e), bool(getattr(e, "config", False)))
+            self._end("error", str(e), e.config)
             if reraise:
                 raise
         except Exception as e:  # keep the log written so far; the caller reports the bug

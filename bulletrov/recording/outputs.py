@@ -87,7 +87,7 @@ class RunFolder(Observer):
 
                 self.topics = TopicObserver(self.out / "topics.mcap", ["*"] if wanted is True else list(wanted))
             if plots:
-                self.plot_data = ResultRecorder(max_rows=PLOT_ROWS, contacts=False, trace=self.trace)
+                self.plot_data = ResultRecorder(max_rows=PLOT_ROWS, details=False, trace=self.trace)
         #: the parts in the order they hear each event (the trace first: the others read it)
         self.parts: list[Observer] = [p for p in (self.trace, self.figures, self.timeseries, self.sensor_files,
                                                   self.contacts, self.current, self.topics, self.plot_data)
