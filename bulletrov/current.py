@@ -72,6 +72,15 @@ class CurrentModel:
         """Whether the current changes with time or depth (else the engines keep ``constant_ned``)."""
         return self.profile is not None or self.variation is not None
 
+    def max_speed(self) -> float:
+        """A bound of the current's speed [m/s]: the fastest profile row or the constant, plus four
+        standard deviations of each varying component."""
+        if self.profile is not None:
+            base = float(np.hypot(self.profile[:, 1], self.profile[:, 2]).max())
+        else:
+            base = float(np.linalg.norm(self.constant_ned))
+        return base + (4.0 * math.sqrt(2.0) * self.variation.std if self.variation is not None else 0.0)
+
     def at(self, t: float, depth: float) -> np.ndarray:
         """The current [m/s NED] for the update period starting at t [s]; calls advance in time."""
         c = profile_current(self.profile, depth) if self.profile is not None else self.constant_ned.copy()

@@ -37,6 +37,7 @@ from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
 from bulletrov.result import ResultRecorder, RunResult, empty_result
 from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
+from bulletrov.stability import STEP_MARGIN, is_stable, stable_step
 from bulletrov.state import first_unphysical_row, make_state
 from bulletrov.vehicle import VehicleModel, build_vehicle_model
 from bulletrov.world.seabed import Seabed
@@ -110,6 +111,7 @@ class Simulation:
             self.stride = steps_per_period(cfg.output.rate, self.dt, scenario.label, "output.rate")
         self.engine_name = engine or cfg.engine
         self.output_dir = output_dir
+        self._check_step_is_stable()
         self.seabed = Seabed.from_config(scenario.world.seabed)
         self.engine: Engine = create_engine(
             self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
@@ -117,7 +119,12 @@ class Simulation:
             actuators=[cls(params, self.model, scenario.vehicle.mounts) for cls, params in scenario.actuators])
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
-        self._check_start_above_seabed()
+        try:
+            self._check_start_above_seabed()
+            self._check_start_clear_of_bodies()
+        except ConfigError:
+            self.engine.close()
+            raise
         self.observers: list[Observer] = []
         self._started, self._ended = False, None  # (set for each run by _build_episode)
         self._hooks: dict[str, list[Any]] = {h: [] for h in HOOKS}
@@ -129,6 +136,21 @@ class Simulation:
         self._signals: Any = _NoSignals()
         self._build_episode(int(cfg.simulation.seed))
 
+    def _check_step_is_stable(self) -> None:
+        """A ConfigError naming ``simulation.dt`` when it exceeds the stable step of the vehicle and the
+        integrator (:mod:`bulletrov.stability`, with :data:`STEP_MARGIN` for what the linear model leaves out)."""
+        cfg = self.scenario.config
+        integrator = cfg.simulation.integrator if self.engine_name == "reference" else "euler"
+        current = CurrentModel.from_config(cfg.environment, 0).max_speed()
+        hydro, thrusters, rho = self.model.hydro, self.model.thrusters, self.model.water_density
+        if is_stable(hydro, thrusters, rho, self.dt / STEP_MARGIN, current, integrator):
+            return
+        limit = stable_step(hydro, thrusters, rho, current, integrator)
+        raise ConfigError(f"{self.dt:g} s is beyond the stable step of vehicle {self.model.name} with the "
+                          f"{integrator} integrator: at most {STEP_MARGIN * limit.dt:.3g} s ({STEP_MARGIN:.0%} of "
+                          f"{limit.dt:.3g} s, where its {limit.dof} mode starts to grow)", self.scenario.label,
+                          "simulation.dt")
+
     def _check_start_above_seabed(self, tolerance: float = 0.01) -> None:
         """A ConfigError naming ``initial.position_ned`` when the hull starts inside the seabed (its
         lowest point, level, deeper than the bottom below the CO by more than ``tolerance`` [m])."""
@@ -138,6 +160,18 @@ class Simulation:
         if np.isfinite(bottom) and lowest > bottom + tolerance:
             raise ConfigError(f"the vehicle starts {lowest - bottom:.2f} m inside the seabed (the bottom is at "
                               f"{bottom:.2f} m there, the hull reaches {lowest:.2f} m)", self.scenario.label,
+                              "initial.position_ned")
+
+    def _check_start_clear_of_bodies(self, tolerance: float = 0.01) -> None:
+        """A ConfigError naming ``initial.position_ned`` when the hull starts inside a world body (an
+        obstacle, a rock, the pipeline) by more than ``tolerance`` [m]; engines without collision
+        geometry see none. The seabed has its own check above."""
+        self.engine.reset(self.x0)
+        inside = [(name, depth) for name, depth in self.engine.overlaps() if name != "seabed" and depth > tolerance]
+        if inside:
+            name, depth = inside[0]
+            others = f" (and {len(inside) - 1} more)" if len(inside) > 1 else ""
+            raise ConfigError(f"the vehicle starts {depth:.2f} m inside {name}{others}", self.scenario.label,
                               "initial.position_ned")
 
     @classmethod

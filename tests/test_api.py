@@ -295,24 +295,26 @@ def test_a_queued_port_must_be_an_input():
 
 @pytest.mark.parametrize("engine", ["bullet", "reference"])
 def test_a_diverging_run_stops_at_its_first_unphysical_step(tmp_path, engine, capsys):
-    """dt = 1 s is far beyond Minerva's stable step: the run stops at the first sample whose speed
-    exceeds 50 m/s (found here by stepping the engine alone), exit 1, the rows before it kept, no NaN."""
+    """A 2 MN surge force drives Minerva past 50 m/s (its terminal speed: 83 m/s) within a few hundredths of a second: the run stops at
+    the first sample beyond it (found here by stepping the engine alone), exit 1, the rows before it kept,
+    no NaN."""
     from bulletrov.config import load_scenario
 
-    sc = load_scenario("demo", ["simulation.dt=1.0", f"engine={engine}"])
+    push, fine = "inputs.wrench_body=[2.0e+6, 0, 0, 0, 0, 0]", "simulation.dt=0.001"
+    sc = load_scenario("demo", [push, fine, f"engine={engine}"])
     with Simulation(sc, keep=False) as sim:  # the same physics without the loop's checks
         eng, first = sim.engine, None
-        for k in range(120):
-            x = eng.step(np.array([0, 0, 0, 700, 1000.0]), np.zeros(6))[0:13]
+        for k in range(1000):
+            x = eng.step(np.array([0, 0, 0, 700, 1000.0]), np.array([2.0e6, 0, 0, 0, 0, 0]))[0:13]
             if np.abs(x[7:10]).max() > 50 or not np.isfinite(x).all():
                 first = k
                 break
-    assert first is not None
+    assert first is not None and 2 < first < 100
     out = tmp_path / "o"
-    assert main(["run", "demo", "--set", "simulation.dt=1.0", "--engine", engine, "--out", str(out),
+    assert main(["run", "demo", "--set", push, "--set", fine, "--engine", engine, "--out", str(out),
                  "--no-progress", "--no-plots"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"diverged at t = {first:g} s: a speed of" in err[0]
+    assert len(err) == 1 and f"diverged at t = {first * 0.001:g} s: a speed of" in err[0]
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
     assert len(ts) == first and np.isfinite(ts).all()
     assert json.loads((out / "summary.json").read_text())["status"] == "error"

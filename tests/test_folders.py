@@ -73,3 +73,16 @@ def test_a_start_inside_the_seabed_is_refused(tmp_path, capsys, engine):
     line = one_line(capsys)
     assert "initial.position_ned: the vehicle starts 1.80 m inside the seabed" in line and not out.exists()
     assert main([*args, "--set", "initial.position_ned=[0, 0, 19.6]"]) == 0
+
+
+def test_a_start_inside_an_obstacle_is_refused(tmp_path, capsys):
+    """A 4 m high block whose top is at 10 m; Minerva's hull reaches 0.40 m below its CO: a start at
+    9.7 m is 0.10 m inside (Bullet's penetration depth), one at 9.55 m is 5 cm clear."""
+    (tmp_path / "w.yaml").write_text("name: blocks\nobstacles:\n"
+                                     "  - {type: box, name: block, position_ned: [0, 0, 12], size: [20, 20, 4]}\n")
+    out = tmp_path / "o"
+    args = ["run", "demo", "--set", f"world={tmp_path / 'w.yaml'}", "--out", str(out), *ONE]
+    assert main([*args, "--set", "initial.position_ned=[0, 0, 9.7]"]) == 2
+    line = one_line(capsys)
+    assert "initial.position_ned: the vehicle starts 0.10 m inside block" in line and not out.exists()
+    assert main([*args, "--set", "initial.position_ned=[0, 0, 9.55]"]) == 0

@@ -3,6 +3,7 @@ and a plain (non-editable) install of the wheel."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -200,6 +201,58 @@ def test_a_bad_command_line_value_is_one_line_and_exit_2(case, tmp_path):
     out = tmp_path / "out"
     line = assert_bad_input(bulletrov(*args, "--out", str(out), cwd=tmp_path), out)
     assert expected in line and len(line) < 300
+
+
+# --------------------------------------------------------------------------------------------------
+# Runs that must not start, or must stop: subprocess cases of the issue's other items. Each prepares
+# tmp_path (files, a folder to run into) and gives the arguments after ``run``, the exit code and what
+# the one stderr line says.
+
+BLOCK_WORLD = "name: blocks\nobstacles:\n  - {type: box, name: block, position_ned: [0, 0, 12], size: [20, 20, 4]}\n"
+NOISE = "{imu: {type: imu, rate: 100, noise: {specific_force: {density: 0.002, random_walk: -1}}}}"
+RUN_CASES = {
+    "out is a file": ({"out": "x"}, [], 2, "is a file, not a folder"),
+    "out under a file": ({"f": "x"}, ["--out", "f/sub"], 2, "f/sub"),
+    "out holds other files": ({"out/notes.txt": "mine"}, [], 2, "--overwrite"),
+    "start under the seabed": ({}, ["--set", "world=flat_seabed", "--set", "initial.position_ned=[0, 0, 21.4]"],
+                               2, "initial.position_ned: the vehicle starts 1.80 m inside the seabed"),
+    "start inside an obstacle": ({"w.yaml": BLOCK_WORLD},
+                                 ["--set", "world={tmp}/w.yaml", "--set", "initial.position_ned=[0, 0, 10.1]"],
+                                 2, "initial.position_ned: the vehicle starts 0.50 m inside block"),
+    "dt beyond the stable step": ({}, ["--set", "simulation.dt=1.0"], 2,
+                                  "simulation.dt: 1 s is beyond the stable step of vehicle minerva"),
+    "dt beyond on the reference engine": ({}, ["--engine", "reference", "--set", "simulation.dt=0.6"], 2,
+                                          "at most 0.511 s"),
+    "a noise key path": ({}, ["--set", "sensors=" + NOISE.replace("imu: {type", "{type").join("[]")[1:-1]
+                              .replace("{{", "[{").replace("}}}}", "}}}]")], 2,
+                         "sensors.0.noise.specific_force.random_walk"),
+    "an infinite force": ({}, ["--set", "inputs.wrench_body=[1.0e+300, 0, 0, 0, 0, 0]"], 1,
+                          "diverged at t = 0.01 s"),
+}
+
+
+@pytest.mark.parametrize("case", list(RUN_CASES))
+def test_a_run_that_must_not_go_on_is_one_line(case, tmp_path):
+    files, args, code, expected = RUN_CASES[case]
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    out = tmp_path / "out"
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    if "--out" not in args:
+        args = [*args, "--out", str(out)]
+    before = sorted(p.name for p in out.iterdir()) if out.is_dir() else None
+    r = bulletrov("run", "demo", *args, "--set", "simulation.duration=2", "--no-progress", cwd=tmp_path)
+    lines = r.stderr.splitlines()
+    assert r.returncode == code and len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr + r.stdout and lines[0].startswith("bulletrov: ")
+    assert expected in lines[0]
+    if code == 2:  # nothing written (a folder of the user's stays as it was)
+        assert (sorted(p.name for p in out.iterdir()) if out.is_dir() else None) == before
+    else:  # the log up to the stop, without the unphysical row
+        rows = (out / "timeseries.csv").read_text().splitlines()[1:]
+        assert [r.split(",")[0] for r in rows] == ["0"]  # t = 0 was physical, t = 0.01 s was not
+        assert json.loads((out / "summary.json").read_text())["status"] == "error"
 
 
 # --------------------------------------------------------------------------------------------------

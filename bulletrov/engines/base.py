@@ -107,6 +107,11 @@ class Engine:
         """The world body a contact is with, by name."""
         return f"body_{body_id}"
 
+    def overlaps(self) -> list[tuple[str, float]]:
+        """World bodies the vehicle overlaps at its present pose, each with the depth [m] it is inside
+        (only engines with collision geometry; the others see no bodies)."""
+        return []
+
     def raycast_ned(self, origins_ned: np.ndarray, directions_ned: np.ndarray, max_range: float) -> np.ndarray:
         """Ranges [m] along unit NED rays to the first world body (only where :attr:`casts_rays`)."""
         raise NotImplementedError(f"the {self.name} engine casts no rays")

@@ -218,6 +218,15 @@ class BulletEngine(Engine):
             todo = again
         return ranges
 
+    def overlaps(self) -> list[tuple[str, float]]:
+        found = []
+        for body, name in self.world_bodies.items():
+            pts = pb.getClosestPoints(bodyA=self.body, bodyB=body, distance=0.0, physicsClientId=self.client)
+            depth = max((-p[8] for p in pts), default=0.0)
+            if depth > 0.0:
+                found.append((name, float(depth)))
+        return sorted(found, key=lambda item: -item[1])
+
     def contact_body_name(self, body_id: int) -> str:
         return self.world_bodies.get(body_id, f"body_{body_id}")
 
