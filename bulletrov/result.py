@@ -64,8 +64,13 @@ class RunResult:
         return self.data[:, self.columns.index(name)]
 
     def euler(self) -> np.ndarray:
-        """(rows, 3) roll, pitch, yaw [rad] (zyx, FRD in NED)."""
-        return euler_from_quats(np.ascontiguousarray(self.data[:, self.layout.q_ned_frd]))
+        """(rows, 3) roll, pitch, yaw [rad] (zyx, FRD in NED); computed once (a helper process that
+        receives the result then needs no compiled kernel)."""
+        cached = self.__dict__.get("_euler")
+        if cached is None or len(cached) != len(self.data):
+            cached = euler_from_quats(np.ascontiguousarray(self.data[:, self.layout.q_ned_frd]))
+            self.__dict__["_euler"] = cached
+        return cached
 
     def final_state(self) -> dict[str, float]:
         return final_state(self.data[-1], self.layout)

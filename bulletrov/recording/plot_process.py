@@ -30,12 +30,28 @@ def draw(out: Path, label: str, result: RunResult) -> None:
         plot_control(result, out / "control.png", title=f"{label} ({result.engine})")
 
 
+def _warm_up() -> None:
+    """Import matplotlib and draw a small throw-away figure: loads the fonts and the caches that the
+    first real figure would otherwise pay for, off the run's path."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(3, 2))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="x")
+    ax.set(title="warm-up", xlabel="t [s]", ylabel="[m]")
+    ax.legend(fontsize=7)
+    fig.savefig(io.BytesIO(), format="png", dpi=20)
+
+
 def _serve(conn: Any, parent_end: Any) -> None:
     parent_end.close()  # the run's end: when the run dies, recv() then sees the end of the pipe
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole process group
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the run's handler (forked with it)
-    import matplotlib.backends.backend_agg  # noqa: F401  (the slow part, while the run goes)
-    import matplotlib.figure  # noqa: F401
+    _warm_up()  # the slow part, while the run goes
 
     try:
         out, label, result = conn.recv()
@@ -94,6 +110,7 @@ class PlotProcess:
             draw(out, label, result)
             return
         self._used = True
+        result.euler()  # computed here, where the kernels are loaded (the helper never loads numba)
         try:
             self._conn.send((out, label, result))
             if not self._conn.poll(TIMEOUT):
