@@ -66,6 +66,31 @@ def compile_notice() -> str | None:
             f"cached in {_cache_dir()})")
 
 
+def watch_compiles(on_start: Callable[[], None], on_end: Callable[[], None]) -> Callable[[], None]:
+    """Call ``on_start`` / ``on_end`` around every compilation (or cache load) of a kernel, outermost
+    only; returns the function that stops watching. Without JIT nothing compiles."""
+    if _DISABLED:
+        return lambda: None
+    from numba.core import event
+
+    class _Listener(event.Listener):
+        depth = 0
+
+        def on_start(self, ev: Any) -> None:
+            self.depth += 1
+            if self.depth == 1:
+                on_start()
+
+        def on_end(self, ev: Any) -> None:
+            self.depth -= 1
+            if self.depth == 0:
+                on_end()
+
+    listener = _Listener()
+    event.register("numba:compile", listener)
+    return lambda: event.unregister("numba:compile", listener)
+
+
 if _DISABLED:
 
     def kernel(func: F) -> F:

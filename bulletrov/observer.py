@@ -9,6 +9,7 @@ on_start        the first step of a run (or of a run after ``reset()``) is about
 on_rows         a block of consecutive samples, one per physics step (:class:`Rows`)
 on_tick         the control modules have stepped (the bus holds their outputs)
 on_sensor       a sensor delivered a measurement (its CSV row: t, measured, valid, true)
+on_frame        a camera took an image (t, RGB, range)
 on_contacts     contact points of the steps just taken
 on_current      the current changed (varying currents, per update period)
 on_end          the run ended (:class:`RunEnd`: ok, error, interrupted, reset)
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
     from bulletrov.simulation import Simulation
 
-HOOKS = ("on_start", "on_rows", "on_tick", "on_sensor", "on_contacts", "on_current", "on_end")
+HOOKS = ("on_start", "on_rows", "on_tick", "on_sensor", "on_frame", "on_contacts", "on_current", "on_end")
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,9 @@ class Observer:
 
     def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
         """``sensor`` delivered a measurement; ``row`` is its CSV row (``sensor.header()``)."""
+
+    def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
+        """A camera ``sensor`` took an image: (t [s], RGB uint8 (h, w, 3), range [m] (h, w))."""
 
     def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         """(t, other body, contact point NED [m] on it, normal force [N]) per contact point."""

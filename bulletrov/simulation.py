@@ -418,6 +418,9 @@ class Simulation:
         truth = Truth(t, self.engine.sample(rpm, wrench).copy(), self.model.n_thrusters, self.engine.current_ned)
         for sensor in due:
             row = sensor.sample(truth)
+            frame = sensor.take_frame()
+            if frame is not None and self._hooks["on_frame"]:
+                self._notify("on_frame", sensor, frame)
             if row is not None:
                 msg = sensor.last_delivered
                 assert msg is not None

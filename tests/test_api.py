@@ -2,6 +2,7 @@
 
 import json
 import math
+import time
 
 import numpy as np
 import pytest
@@ -346,3 +347,26 @@ def test_a_module_that_blocks_is_stopped_by_the_watchdog(tmp_path):
     assert "module slow did not finish its tick at t = 0.5 s within 1 s of wall time" in err[0]
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     assert ts[-1, 0] == pytest.approx(0.49)  # the log up to the tick that hung
+
+
+def test_the_watchdog_does_not_count_compilation(tmp_path):
+    """A module whose first tick compiles a kernel (as the EKF's does on the first run after install)
+    takes longer than a 50 ms limit to compile it: the clock stops while numba compiles."""
+    (tmp_path / "jitty.py").write_text(
+        "import numba\n"
+        "from bulletrov.control import Module\n"
+        "@numba.njit(cache=False)\n"
+        "def gain(x):\n"
+        "    s = 0.0\n"
+        "    for i in range(10):\n"
+        "        s += x * i\n"
+        "    return s\n"
+        "class Jitty(Module):\n"
+        "    outputs = {'rpm': 'rpm/x'}\n"
+        "    def step(self, t, inputs):\n"
+        "        return {'rpm': [0, 0, 0, gain(1.0), 500]}\n")
+    path = write_scenario(tmp_path, {"simulation": {"duration": 1}, "control": {
+        "thrusters": "rpm/x", "tick_timeout": 0.05, "modules": [{"type": "jitty.py:Jitty", "name": "j", "rate": 10}]}})
+    t0 = time.perf_counter()
+    assert main(["run", path, "--out", str(tmp_path / "o"), "--no-progress", "--no-plots"]) == 0
+    assert time.perf_counter() - t0 > 0.05  # (the compilation alone takes longer than the limit)

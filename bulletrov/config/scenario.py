@@ -11,6 +11,7 @@ from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.control.system import ControlConfig
 from bulletrov.errors import excerpt
 from bulletrov.fields import KeyProblem, Number, Strict, Vec3, Vec6, VecN
+from bulletrov.ros.config import RosConfig
 from bulletrov.sensors.config import SensorConfig
 from bulletrov.world.config import WorldConfig
 
@@ -127,6 +128,8 @@ class OutputConfig(Strict):
     topics: Annotated[Union[bool, list[str]], BeforeValidator(_topics)] = Field(
         False, description="record the control bus to topics.mcap: true for every topic, or a list of names / "
                            "shell patterns")
+    bag: Literal["none", "ros1", "ros2"] = Field("none", description="record the ROS topics of the run: "
+                                                 "ros1: run.bag, ros2: rosbag2/ (MCAP)")
 
     @model_validator(mode="after")
     def _check(self) -> "OutputConfig":
@@ -150,6 +153,14 @@ class ScenarioConfig(Strict):
     actuators: list[dict[str, Any]] = Field(default_factory=list, description="force models besides the "
                                             "thrusters and the water: {type: tether, ...} or FILE.py:Class")
     control: ControlConfig | None = None
+    ros: RosConfig = Field(default_factory=RosConfig, description="the ROS bridge (bulletrov ros, bags)")
+
+    @model_validator(mode="after")
+    def _ros_feeds_the_bus(self) -> "ScenarioConfig":
+        """Bus topics fed from ROS are published from outside the control system."""
+        if self.control is not None and self.ros.subscribe:
+            self.control.external = sorted({*self.control.external, *self.ros.subscribe})
+        return self
 
     @model_validator(mode="after")
     def _check_engine(self) -> "ScenarioConfig":

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
+from bulletrov._jit import watch_compiles
 from bulletrov.control.bus import Bus, Queue
 from bulletrov.control.messages import Guidance
 from bulletrov.control.module import Module, ModuleContext, NavState
@@ -72,35 +73,53 @@ class TickTimeout(BaseException):
 class Watchdog:
     """Wall-clock limit on each control tick (SIGALRM; only in the main thread of a system that has
     it, elsewhere no limit). The alarm's handler is installed at the first tick and put back by
-    :meth:`stop` (the end of the run); each tick arms and disarms the timer (one system call each)."""
+    :meth:`stop` (the end of the run); each tick arms and disarms the timer (one system call each).
+    The clock stops while numerical kernels compile or load (a module's first tick after install
+    compiles its kernels, which may take longer than the limit)."""
 
     def __init__(self, timeout: float) -> None:
         self.timeout = float(timeout)
         self.enabled = self.timeout > 0 and hasattr(signal, "setitimer")
         self._previous: Any = None
         self._installed = False
+        self._armed = False
+        self._paused_left = 0.0
+        self._unwatch: Any = None
 
     @staticmethod
     def _fire(signum: int, frame: Any) -> None:
         raise TickTimeout()
 
+    def _pause(self) -> None:
+        if self._armed:
+            self._paused_left = signal.setitimer(signal.ITIMER_REAL, 0.0)[0]
+
+    def _resume(self) -> None:
+        if self._armed and self._paused_left > 0.0:
+            signal.setitimer(signal.ITIMER_REAL, self._paused_left)
+
     def __enter__(self) -> "Watchdog":
         if self.enabled and not self._installed and threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGALRM, self._fire)
+            self._unwatch = watch_compiles(self._pause, self._resume)
             self._installed = True
         if self._installed:
             signal.setitimer(signal.ITIMER_REAL, self.timeout)
+            self._armed = True
         return self
 
     def __exit__(self, *exc: object) -> None:
         if self._installed:
+            self._armed = False
             signal.setitimer(signal.ITIMER_REAL, 0.0)
 
     def stop(self) -> None:
         """Put the previous SIGALRM handler back."""
         if self._installed:
+            self._armed = False
             signal.setitimer(signal.ITIMER_REAL, 0.0)
             signal.signal(signal.SIGALRM, self._previous)
+            self._unwatch()
             self._installed = False
 
 

@@ -77,6 +77,7 @@ class RunFolder(Observer):
         self.current: CurrentWriter | None = None
         self.topics: Observer | None = None
         self.plot_data: ResultRecorder | None = None
+        self.bag: Observer | None = None
         if self.out is not None:
             self.timeseries = TimeseriesWriter(self.out / "timeseries.csv", self.trace)
             self.sensor_files = SensorFiles(self.out) if scenario.sensors else None
@@ -86,11 +87,15 @@ class RunFolder(Observer):
                 from bulletrov.recording.topics import TopicObserver
 
                 self.topics = TopicObserver(self.out / "topics.mcap", ["*"] if wanted is True else list(wanted))
+            if scenario.config.output.bag != "none":
+                from bulletrov.ros.bag import BagRecorder
+
+                self.bag = BagRecorder(self.out, scenario.config.ros, scenario.config.output.bag)
             if plots:
                 self.plot_data = ResultRecorder(max_rows=PLOT_ROWS, details=False, trace=self.trace)
         #: the parts in the order they hear each event (the trace first: the others read it)
         self.parts: list[Observer] = [p for p in (self.trace, self.figures, self.timeseries, self.sensor_files,
-                                                  self.contacts, self.current, self.topics, self.plot_data)
+                                                  self.contacts, self.current, self.topics, self.bag, self.plot_data)
                                       if p is not None]
         self.summary: dict[str, Any] | None = None
 
@@ -126,14 +131,24 @@ class RunFolder(Observer):
     def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
         if self.sensor_files is not None:
             self.sensor_files.on_sensor(sim, sensor, row)
+        if self.bag is not None:
+            self.bag.on_sensor(sim, sensor, row)
+
+    def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
+        if self.bag is not None:
+            self.bag.on_frame(sim, sensor, frame)
 
     def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         if self.contacts is not None:
             self.contacts.on_contacts(sim, contacts)
+        if self.bag is not None:
+            self.bag.on_contacts(sim, contacts)
 
     def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
         if self.current is not None:
             self.current.on_current(sim, t, current_ned)
+        if self.bag is not None:
+            self.bag.on_current(sim, t, current_ned)
 
     def on_end(self, sim: "Simulation", end: RunEnd) -> None:
         failed: list[Exception] = []

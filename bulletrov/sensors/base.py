@@ -167,6 +167,19 @@ class Sensor:
             return cfg.noise[field]
         return NoiseSpec.model_validate(self.default_noise.get(field, {}))
 
+    def noise_variance(self, field: str) -> np.ndarray:
+        """Per-component variance of the white noise configured on ``field`` (std^2, or density^2 rate),
+        as a ROS covariance reports it; biases and random walks are not in it."""
+        out = next(o for o in self.outputs if o.name == field)
+        spec = self._noise_spec(self.cfg, field)
+        std = spec.density * math.sqrt(self.cfg.rate) if spec.density is not None else spec.std
+        return np.broadcast_to(np.asarray(std, dtype=float) ** 2, out.shape).astype(float)
+
+    def take_frame(self) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """An image taken by the last :meth:`sample` (t, RGB uint8 (h, w, 3), range [m]), once; None for
+        sensors that take no images."""
+        return None
+
     def _field_chain(self, out: Output, cfg: SensorConfig, dt: float) -> list[Callable[..., np.ndarray]]:
         spec = self._noise_spec(cfg, out.name)
         std = spec.density * math.sqrt(cfg.rate) if spec.density is not None else spec.std

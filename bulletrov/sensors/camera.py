@@ -90,6 +90,7 @@ class CameraSensor(Sensor):
         self.index: list[tuple[float, int, str]] = []
         self._video: Any = None
         self.capture_steps: list[int] | None = None  #: set by ``bulletrov capture``: sample only here
+        self._new_frame: tuple[float, np.ndarray, np.ndarray] | None = None
 
     # -- scheduling (capture mode samples at given steps only) --------------------------------------
     def due(self, k: int) -> bool:
@@ -130,8 +131,13 @@ class CameraSensor(Sensor):
                          cfg.lamps.range, exposure=gain)
         return img, np.where(hit, axial * self._ray_len, math.inf)
 
+    def take_frame(self) -> tuple[float, np.ndarray, np.ndarray] | None:
+        frame, self._new_frame = self._new_frame, None
+        return frame
+
     def sample(self, truth: Truth) -> None:
         rgb, rng = self.render(truth)
+        self._new_frame = (truth.t, rgb, rng)
         frame = len(self.index)
         self.count += 1
         cfg: CameraConfig = self.cfg  # type: ignore[assignment]

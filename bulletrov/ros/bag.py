@@ -1,0 +1,100 @@
+"""ROS bags of a run, written with rosbags while it goes (no ROS needed): ``DIR/run.bag`` (ROS 1, no
+compression: Debian's ``rosbag play`` rejects rosbags' LZ4) or ``DIR/rosbag2/`` (ROS 2, MCAP storage,
+``metadata.yaml``). The topics, types and stamps are the live node's (:mod:`bulletrov.ros.topics`),
+without /clock (``rosbag play --clock`` makes one).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+from bulletrov.errors import ConfigError
+from bulletrov.ros import convert as cv
+from bulletrov.ros.config import RosConfig
+from bulletrov.ros.messages import RosbagsBuilder, ros1_typestore, ros2_typestore
+from bulletrov.ros.topics import RosTopics
+
+
+@functools.cache
+def ros1_definitions() -> dict[str, dict[str, str]]:
+    """The ROS 1 (Noetic) message definitions of the types a run writes, as genpy spells them (taken
+    from Debian's ROS packages): rosbags' own text omits the comments, which `rosbag check` counts as
+    a change of definition."""
+    return json.loads((Path(__file__).parent / "ros1_msgdefs.json").read_text())
+
+
+def _require_rosbags() -> None:
+    try:
+        import rosbags  # noqa: F401
+    except ImportError:
+        raise ConfigError("ROS bags need the rosbags library: pip install 'bulletrov[ros]'", "command line",
+                          "output.bag") from None
+
+
+class BagRecorder(RosTopics):
+    """Writes every ROS message of the run into a ROS 1 or ROS 2 bag in ``folder``."""
+
+    def __init__(self, folder: Path, ros: RosConfig, kind: str = "ros1") -> None:
+        _require_rosbags()
+        super().__init__(ros)
+        self.kind = kind
+        self.path = folder / ("run.bag" if kind == "ros1" else "rosbag2")
+        self.store = ros1_typestore() if kind == "ros1" else ros2_typestore()
+        self.builder = RosbagsBuilder(self.store)
+        self._writer: Any = None
+        self._connections: dict[str, Any] = {}
+        self.count = 0
+
+    def on_start(self, sim: Any) -> None:
+        if self._writer is None:
+            if self.path.exists():  # a reset() run writes anew
+                shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            if self.kind == "ros1":
+                from rosbags.rosbag1 import Writer
+
+                self._writer = Writer(self.path)
+            else:
+                from rosbags.rosbag2 import StoragePlugin, Writer
+
+                self._writer = Writer(self.path, version=8, storage_plugin=StoragePlugin.MCAP)
+            self._writer.open()
+        super().on_start(sim)
+
+    def _connection(self, topic: str, type_name: str, latching: bool = False) -> Any:
+        conn = self._connections.get(topic)
+        if conn is None:
+            msgtype = RosbagsBuilder.full_name(type_name)
+            if self.kind == "ros1":  # genpy's full text, so that `rosbag check` sees no migration
+                known = ros1_definitions().get(type_name)
+                conn = self._writer.add_connection(topic, msgtype, typestore=self.store,
+                                                   msgdef=known["full_text"] if known else None,
+                                                   md5sum=known["md5sum"] if known else None,
+                                                   latching=1 if latching else None)
+            else:
+                conn = self._writer.add_connection(topic, msgtype, typestore=self.store)
+            self._connections[topic] = conn
+        return conn
+
+    def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float, latching: bool = False) -> None:
+        if self._writer is None:
+            return
+        conn = self._connection(topic, type_name, latching)
+        msg = self.builder.build(type_name, fields)
+        msgtype = RosbagsBuilder.full_name(type_name)
+        data = self.store.serialize_ros1(msg, msgtype) if self.kind == "ros1" else self.store.serialize_cdr(msg, msgtype)
+        self._writer.write(conn, int(round(t * 1e9)), data)
+        self.count += 1
+
+    def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
+        self.emit(topic, type_name, fields, 0.0, latching=True)
+
+    def on_end(self, sim: Any, end: Any) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+            self._connections.clear()

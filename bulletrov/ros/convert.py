@@ -1,0 +1,199 @@
+"""Simulation data as ROS message fields (pure: no ROS import; plain nested dicts of ROS field names).
+
+Frames follow REP-103/105 as MAVROS does for ArduSub: the world frame ``odom`` is ENU, the body frame
+``NAME/base_link`` is FLU; the NED and FRD frames of the simulator are published beside them as static
+transforms ``odom_ned`` (child of ``odom``) and ``NAME/base_link_frd`` (child of ``NAME/base_link``).
+A sensor's measurements are in its own frame ``NAME/SENSOR_link``: the sensor's axes (x forward, z down,
+as mounted) turned to x forward, y left, z up, the ROS convention for sensor frames.
+
+Every builder returns ``(type_name, fields)``: ``type_name`` like ``nav_msgs/Odometry``; ``fields`` a
+dict that :mod:`bulletrov.ros.messages` turns into a rospy or a rosbags message. Stamps are simulated
+seconds (float); the message layer splits them into secs/nsecs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from bulletrov.frames import quat_enu_flu_from_ned_frd, quat_multiply, rotation_to_quat
+
+Fields = dict[str, Any]
+SQRT_HALF = math.sqrt(0.5)
+#: (w, x, y, z) of NED in ENU, and of FRD in FLU (a half turn about x)
+Q_ENU_NED = np.array([0.0, SQRT_HALF, SQRT_HALF, 0.0])
+Q_FLU_FRD = np.array([0.0, 1.0, 0.0, 0.0])
+#: sensor axes (FRD-like) -> ROS sensor axes (FLU-like), as a rotation matrix
+R_FLU_FRD = np.diag([1.0, -1.0, -1.0])
+
+
+def ned_to_enu(v: np.ndarray) -> list[float]:
+    return [float(v[1]), float(v[0]), -float(v[2])]
+
+
+def frd_to_flu(v: np.ndarray) -> list[float]:
+    return [float(v[0]), -float(v[1]), -float(v[2])]
+
+
+def header(stamp: float, frame_id: str) -> Fields:
+    return {"stamp": float(stamp), "frame_id": frame_id}
+
+
+def xyz(v: Any) -> Fields:
+    return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
+
+
+def quaternion(q_wxyz: np.ndarray) -> Fields:
+    return {"x": float(q_wxyz[1]), "y": float(q_wxyz[2]), "z": float(q_wxyz[3]), "w": float(q_wxyz[0])}
+
+
+def diagonal_covariance(variances: Any, size: int = 3) -> list[float]:
+    """Row-major size x size covariance with ``variances`` on the diagonal (-1 in the first element
+    means unknown, as sensor_msgs says; NaN variances become -1)."""
+    v = np.broadcast_to(np.asarray(variances, dtype=float), (size,))
+    m = np.zeros((size, size))
+    np.fill_diagonal(m, v)
+    if not np.all(np.isfinite(v)):
+        m[:] = 0.0
+        m[0, 0] = -1.0
+    return m.ravel().tolist()
+
+
+def sensor_rotation_flu(r_body_sensor: np.ndarray) -> np.ndarray:
+    """(w x y z) of the ROS sensor frame in base_link: R_flu_frd R_body_sensor R_frd_flu."""
+    return rotation_to_quat(np.ascontiguousarray(R_FLU_FRD @ r_body_sensor @ R_FLU_FRD))
+
+
+# -- state ---------------------------------------------------------------------------------------------
+def odometry(t: float, x: np.ndarray, name: str, pose_var: float = 0.0, twist_var: float = 0.0) -> tuple[str, Fields]:
+    """nav_msgs/Odometry of the 13-state ``x`` (p NED, q NED/FRD, nu FRD): pose in ``odom`` (ENU),
+    twist in ``NAME/base_link`` (FLU)."""
+    q_enu_flu = quat_enu_flu_from_ned_frd(np.ascontiguousarray(x[3:7]))
+    return "nav_msgs/Odometry", {
+        "header": header(t, "odom"), "child_frame_id": f"{name}/base_link",
+        "pose": {"pose": {"position": xyz(ned_to_enu(x[0:3])), "orientation": quaternion(q_enu_flu)},
+                 "covariance": diagonal_covariance(pose_var, 6)},
+        "twist": {"twist": {"linear": xyz(frd_to_flu(x[7:10])), "angular": xyz(frd_to_flu(x[10:13]))},
+                  "covariance": diagonal_covariance(twist_var, 6)},
+    }
+
+
+def transform(t: float, parent: str, child: str, translation: Any, q_wxyz: np.ndarray) -> Fields:
+    """geometry_msgs/TransformStamped fields."""
+    return {"header": header(t, parent), "child_frame_id": child,
+            "transform": {"translation": xyz(translation), "rotation": quaternion(q_wxyz)}}
+
+
+def body_transform(t: float, x: np.ndarray, name: str) -> Fields:
+    """odom -> NAME/base_link of the 13-state ``x``."""
+    return transform(t, "odom", f"{name}/base_link", ned_to_enu(x[0:3]),
+                     quat_enu_flu_from_ned_frd(np.ascontiguousarray(x[3:7])))
+
+
+def static_transforms(name: str, mounts: dict[str, tuple[np.ndarray, np.ndarray]]) -> list[Fields]:
+    """The NED/FRD frames beside the ROS ones, and each sensor's frame in base_link (mount position FRD
+    [m], rotation body <- sensor)."""
+    out = [transform(0.0, "odom", "odom_ned", [0, 0, 0], Q_ENU_NED),
+           transform(0.0, f"{name}/base_link", f"{name}/base_link_frd", [0, 0, 0], Q_FLU_FRD)]
+    for sensor, (position, r_body_sensor) in mounts.items():
+        out.append(transform(0.0, f"{name}/base_link", f"{name}/{sensor}_link", frd_to_flu(position),
+                             sensor_rotation_flu(np.asarray(r_body_sensor, dtype=float))))
+    return out
+
+
+def clock(t: float) -> tuple[str, Fields]:
+    return "rosgraph_msgs/Clock", {"clock": float(t)}
+
+
+# -- sensors -------------------------------------------------------------------------------------------
+def imu(t: float, frame: str, specific_force: np.ndarray, angular_rate: np.ndarray, accel_var: Any,
+        gyro_var: Any) -> tuple[str, Fields]:
+    """sensor_msgs/Imu without orientation (covariance[0] = -1): specific force and rate in the
+    sensor frame turned to FLU."""
+    return "sensor_msgs/Imu", {
+        "header": header(t, frame), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+        "orientation_covariance": [-1.0] + [0.0] * 8,
+        "angular_velocity": xyz(frd_to_flu(angular_rate)), "angular_velocity_covariance": diagonal_covariance(gyro_var),
+        "linear_acceleration": xyz(frd_to_flu(specific_force)),
+        "linear_acceleration_covariance": diagonal_covariance(accel_var),
+    }
+
+
+def heading(t: float, frame: str, euler_ned_frd: np.ndarray, var: Any) -> tuple[str, Fields]:
+    """sensor_msgs/Imu with the orientation only (an AHRS): the sensor frame in ENU, rates unknown."""
+    from bulletrov.frames import quat_from_euler
+
+    q_ned_s = quat_from_euler(float(euler_ned_frd[0]), float(euler_ned_frd[1]), float(euler_ned_frd[2]))
+    q = quat_multiply(quat_multiply(Q_ENU_NED, q_ned_s), Q_FLU_FRD)
+    return "sensor_msgs/Imu", {
+        "header": header(t, frame), "orientation": quaternion(q), "orientation_covariance": diagonal_covariance(var),
+        "angular_velocity": xyz([0, 0, 0]), "angular_velocity_covariance": [-1.0] + [0.0] * 8,
+        "linear_acceleration": xyz([0, 0, 0]), "linear_acceleration_covariance": [-1.0] + [0.0] * 8,
+    }
+
+
+def fluid_pressure(t: float, frame: str, pressure_pa: float, var: float) -> tuple[str, Fields]:
+    return "sensor_msgs/FluidPressure", {"header": header(t, frame), "fluid_pressure": float(pressure_pa),
+                                         "variance": float(var)}
+
+
+def range_msg(t: float, frame: str, value: float, min_range: float, max_range: float,
+              fov_rad: float = 0.05) -> tuple[str, Fields]:
+    """sensor_msgs/Range (ULTRASOUND) of a depth below the vehicle or an altitude (NaN: +inf, no return)."""
+    return "sensor_msgs/Range", {"header": header(t, frame), "radiation_type": 0, "field_of_view": float(fov_rad),
+                                 "min_range": float(min_range), "max_range": float(max_range),
+                                 "range": float(value) if math.isfinite(value) else math.inf}
+
+
+def twist_with_covariance(t: float, frame: str, velocity_sensor: np.ndarray, var: Any) -> tuple[str, Fields]:
+    """geometry_msgs/TwistWithCovarianceStamped of a DVL's bottom-track velocity in its frame (FLU axes)."""
+    v = np.asarray(var, dtype=float) * np.ones(3)
+    cov = np.zeros((6, 6))
+    cov[:3, :3] = np.diag(v)
+    cov[3:, 3:] = np.diag([-1.0, -1.0, -1.0])  # no angular part
+    return "geometry_msgs/TwistWithCovarianceStamped", {
+        "header": header(t, frame),
+        "twist": {"twist": {"linear": xyz(frd_to_flu(velocity_sensor)), "angular": xyz([0, 0, 0])},
+                  "covariance": cov.ravel().tolist()}}
+
+
+def point(t: float, frame: str, p_enu: Any) -> tuple[str, Fields]:
+    return "geometry_msgs/PointStamped", {"header": header(t, frame), "point": xyz(p_enu)}
+
+
+def vector3(t: float, frame: str, v: Any) -> tuple[str, Fields]:
+    return "geometry_msgs/Vector3Stamped", {"header": header(t, frame), "vector": xyz(v)}
+
+
+def wrench(t: float, frame: str, force: Any, torque: Any) -> tuple[str, Fields]:
+    return "geometry_msgs/WrenchStamped", {"header": header(t, frame), "wrench": {"force": xyz(force),
+                                                                                     "torque": xyz(torque)}}
+
+
+def float_array(values: Any) -> tuple[str, Fields]:
+    """std_msgs/Float64MultiArray of a flat list (one dimension, labelled)."""
+    data = [float(v) for v in np.ravel(values)]
+    return "std_msgs/Float64MultiArray", {
+        "layout": {"dim": [{"label": "values", "size": len(data), "stride": len(data)}], "data_offset": 0},
+        "data": data}
+
+
+def image(t: float, frame: str, rgb: np.ndarray) -> tuple[str, Fields]:
+    """sensor_msgs/Image (rgb8) of an (h, w, 3) uint8 array."""
+    h, w = int(rgb.shape[0]), int(rgb.shape[1])
+    return "sensor_msgs/Image", {"header": header(t, frame), "height": h, "width": w, "encoding": "rgb8",
+                                 "is_bigendian": 0, "step": 3 * w,
+                                 "data": np.ascontiguousarray(rgb, dtype=np.uint8).tobytes()}
+
+
+def camera_info(t: float, frame: str, width: int, height: int, fov_y_deg: float) -> tuple[str, Fields]:
+    """sensor_msgs/CameraInfo of a pinhole camera with square pixels and a vertical field of view."""
+    f = 0.5 * height / math.tan(math.radians(fov_y_deg) / 2.0)
+    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+    return "sensor_msgs/CameraInfo", {
+        "header": header(t, frame), "height": int(height), "width": int(width), "distortion_model": "plumb_bob",
+        "D": [0.0] * 5, "K": [f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0], "R": [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
+        "P": [f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0], "binning_x": 0, "binning_y": 0,
+        "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0, "do_rectify": False}}

@@ -1,0 +1,158 @@
+"""Message objects from the field dicts of :mod:`bulletrov.ros.convert`: rospy (genpy) classes for the
+live node, rosbags dataclasses for bags written without ROS.
+
+Field names are matched exactly, then case-insensitively (ROS 2's CameraInfo spells ``K`` as ``k``);
+stamps are float seconds, split here into seconds and nanoseconds; a ``seq`` of a ROS 1 header is left 0
+(rospy overwrites it anyway).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+from bulletrov.ros.convert import Fields
+
+
+def split_stamp(t: float) -> tuple[int, int]:
+    """(seconds, nanoseconds) of a time [s] >= 0, rounded to the nanosecond."""
+    ns = int(round(float(t) * 1e9))
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def _lookup(fields: Fields, name: str) -> Any:
+    if name in fields:
+        return fields[name]
+    low = {k.lower(): v for k, v in fields.items()}
+    return low.get(name.lower(), None)
+
+
+# -- rospy -----------------------------------------------------------------------------------------------
+class RospyBuilder:
+    """rospy messages: ``build("nav_msgs/Odometry", fields)``."""
+
+    def __init__(self) -> None:
+        self._classes: dict[str, type] = {}
+        import genpy
+
+        self._time = genpy.Time
+
+    def message_class(self, type_name: str) -> type:
+        cls = self._classes.get(type_name)
+        if cls is None:
+            package, name = type_name.split("/")
+            cls = getattr(importlib.import_module(f"{package}.msg"), name)
+            self._classes[type_name] = cls
+        return cls
+
+    def build(self, type_name: str, fields: Fields) -> Any:
+        cls = self.message_class(type_name)
+        msg = cls()
+        for slot, slot_type in zip(cls.__slots__, cls._slot_types):
+            value = _lookup(fields, slot)
+            if value is None:
+                continue
+            setattr(msg, slot, self._value(slot_type, value))
+        return msg
+
+    def _value(self, slot_type: str, value: Any) -> Any:
+        base = slot_type.split("[")[0]
+        if base in ("time", "duration"):
+            return self._time(*split_stamp(value))
+        if "/" in base or base == "Header":
+            base = "std_msgs/Header" if base == "Header" else base
+            if slot_type.endswith("]"):
+                return [self.build(base, v) for v in value]
+            return self.build(base, value)
+        if slot_type.endswith("]") and base != "uint8":
+            return list(value)
+        return value
+
+
+# -- rosbags ---------------------------------------------------------------------------------------------
+def ros1_typestore() -> Any:
+    """The ROS 1 (Noetic) type store of rosbags, with tf2_msgs/TFMessage added."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS1_NOETIC)
+    if "tf2_msgs/msg/TFMessage" not in store.fielddefs:
+        store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
+    return store
+
+
+def ros2_typestore() -> Any:
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_HUMBLE)
+
+
+_NUMPY_TYPES = {"float64": np.float64, "float32": np.float32, "uint8": np.uint8, "int8": np.int8,
+                "uint16": np.uint16, "int16": np.int16, "uint32": np.uint32, "int32": np.int32,
+                "uint64": np.uint64, "int64": np.int64}
+
+
+class RosbagsBuilder:
+    """rosbags messages of a type store: ``build("nav_msgs/Odometry", fields)``."""
+
+    def __init__(self, store: Any) -> None:
+        from rosbags.typesys.store import Nodetype
+
+        self.store = store
+        self._nodetype = Nodetype
+        self._factories: dict[str, Callable[[Fields], Any]] = {}
+
+    @staticmethod
+    def full_name(type_name: str) -> str:
+        package, name = type_name.split("/")[0], type_name.split("/")[-1]
+        return f"{package}/msg/{name}"
+
+    def build(self, type_name: str, fields: Fields) -> Any:
+        return self._build(self.full_name(type_name), fields)
+
+    def _build(self, full: str, fields: Fields) -> Any:
+        cls = self.store.types[full]
+        if full == "builtin_interfaces/msg/Time":
+            sec, nsec = split_stamp(fields if isinstance(fields, (int, float)) else 0.0)
+            return cls(sec=sec, nanosec=nsec)
+        kwargs = {}
+        for name, (node, detail) in self.store.fielddefs[full][1]:
+            kwargs[name] = self._value(node, detail, _lookup(fields, name) if isinstance(fields, dict) else None)
+        return cls(**kwargs)
+
+    def _value(self, node: Any, detail: Any, value: Any) -> Any:
+        nt = self._nodetype
+        if node == nt.BASE:
+            kind = detail[0]
+            if kind == "string":
+                return "" if value is None else str(value)
+            if kind == "bool":
+                return bool(value)
+            if value is None:
+                return 0.0 if kind.startswith("float") else 0
+            return float(value) if kind.startswith("float") else int(value)
+        if node == nt.NAME:
+            return self._build(detail, value if value is not None else {})
+        (inner_node, inner), length = detail
+        if inner_node == nt.BASE:
+            dtype = _NUMPY_TYPES.get(inner[0])
+            if dtype is not None:
+                if value is None:
+                    return np.zeros(length, dtype=dtype)
+                if isinstance(value, (bytes, bytearray)):
+                    return np.frombuffer(value, dtype=np.uint8).copy()
+                return np.asarray(value, dtype=dtype)
+            return [self._value(inner_node, inner, v) for v in (value or [])]
+        return [self._value(inner_node, inner, v) for v in (value or [])]
+
+
+def stamp_of(fields: Fields) -> float:
+    """The header stamp of a message's fields (the clock of a Clock), else NaN."""
+    h = fields.get("header")
+    if isinstance(h, dict):
+        return float(h["stamp"])
+    if "clock" in fields:
+        return float(fields["clock"])
+    return math.nan

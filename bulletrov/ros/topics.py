@@ -1,0 +1,201 @@
+"""What a run says on ROS topics: one observer that turns the simulation's events into ROS messages
+(the topic table of docs/ros.md) and hands them to an emitter: the live node publishes them, the bag
+recorder writes them. Both therefore carry the same topics, types and stamps.
+
+=================================  ========================================  ========================
+topic                              type                                      when
+=================================  ========================================  ========================
+/clock                             rosgraph_msgs/Clock                       live only, every step
+NS/odom                            nav_msgs/Odometry (odom ENU, base_link)   ``ros.rate``
+/tf                                tf2_msgs/TFMessage odom -> NS/base_link   ``ros.rate``
+/tf_static                         tf2_msgs/TFMessage (NED/FRD, sensors)     once, latched
+NS/thrusters/rpm_applied           std_msgs/Float64MultiArray                ``ros.rate``
+NS/sensors/NAME                    by sensor type (see ``SENSOR_TOPICS``)    as delivered
+NS/contacts                        geometry_msgs/PointStamped (odom)         per contact point
+NS/current                         geometry_msgs/Vector3Stamped (odom ENU)   when it changes
+bus topics in ``ros.publish``      by value (see :func:`bus_message`)        as published
+=================================  ========================================  ========================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from bulletrov.control.module import NavState
+from bulletrov.fields import steps_per_period
+from bulletrov.frames import quat_from_euler
+from bulletrov.observer import Observer, Rows
+from bulletrov.ros import convert as cv
+from bulletrov.ros.config import RosConfig
+
+if TYPE_CHECKING:
+    from bulletrov.sensors.base import Sensor
+    from bulletrov.simulation import Simulation
+
+
+def nav_state_odometry(state: NavState, name: str, frame: str = "odom") -> tuple[str, cv.Fields]:
+    """nav_msgs/Odometry of a NavState (an estimate, the truth)."""
+    x = np.concatenate([state.p_ned, quat_from_euler(*(float(a) for a in state.euler)), state.nu])
+    type_name, fields = cv.odometry(state.t, x, name)
+    fields["header"]["frame_id"] = frame
+    return type_name, fields
+
+
+def bus_message(value: Any, t: float, name: str) -> tuple[str, cv.Fields]:
+    """A bus value as a ROS message: NavState -> nav_msgs/Odometry, a number -> std_msgs/Float64, numbers
+    (an array, a list, a dataclass of numbers) -> std_msgs/Float64MultiArray (a dataclass's field names as
+    the dimension labels), a path (waypoints) -> nav_msgs/Path, anything else -> std_msgs/String."""
+    if isinstance(value, NavState):
+        return nav_state_odometry(value, name)
+    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
+        return "std_msgs/Float64", {"data": float(value)}
+    waypoints = getattr(value, "waypoints", None)
+    if waypoints is not None:
+        poses = [{"header": cv.header(t, "odom"), "pose": {"position": cv.xyz(cv.ned_to_enu(w)),
+                                                             "orientation": cv.quaternion([1.0, 0, 0, 0])}}
+                 for w in np.asarray(waypoints, dtype=float)]
+        return "nav_msgs/Path", {"header": cv.header(t, "odom"), "poses": poses}
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        items = [(f.name, getattr(value, f.name)) for f in dataclasses.fields(value)]
+        numbers = [(k, float(v)) for k, v in items if isinstance(v, (int, float, np.floating, np.integer))]
+        if numbers:
+            return "std_msgs/Float64MultiArray", {
+                "layout": {"dim": [{"label": k, "size": 1, "stride": 1} for k, _ in numbers], "data_offset": 0},
+                "data": [v for _, v in numbers]}
+    try:
+        arr = np.asarray(value, dtype=float)
+        return cv.float_array(arr)
+    except (TypeError, ValueError):
+        return "std_msgs/String", {"data": str(value)[:10000]}
+
+
+class RosTopics(Observer):
+    """Turns a run into ROS messages; subclasses implement :meth:`emit` (and may add the clock)."""
+
+    live = False  #: the live node also publishes /clock
+
+    def __init__(self, ros: RosConfig) -> None:
+        self.ros = ros
+        self.name = ros.vehicle
+        self.stride = 1
+
+    # -- to implement ---------------------------------------------------------------------------------
+    def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
+        """Send one message (``t``: its stamp, simulated seconds)."""
+        raise NotImplementedError
+
+    def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
+        """A latched message (the static transforms)."""
+        self.emit(topic, type_name, fields, 0.0)
+
+    # -- observer hooks -------------------------------------------------------------------------------
+    def on_start(self, sim: "Simulation") -> None:
+        self.stride = steps_per_period(float(self.ros.rate), sim.dt, sim.scenario.label, "ros.rate")
+        mounts = {s.name: (s.mount_position, s.r_body_sensor) for s in sim.sensors}
+        statics = cv.static_transforms(self.name, mounts)
+        for s in sim.sensors:
+            if s.type_name == "camera":
+                statics.append(cv.transform(0.0, f"{self.name}/{s.name}_link", f"{self.name}/{s.name}_optical",
+                                            [0, 0, 0], np.array([0.5, -0.5, 0.5, -0.5])))
+        self.emit_static("/tf_static", "tf2_msgs/TFMessage", {"transforms": statics})
+        for bus_topic, ros_topic in self.ros.publish.items():  # (each run, after reset() too, has a new bus)
+            sim.bus.subscribe(bus_topic, lambda m, topic=ros_topic: self._bus(topic, m.value, m.t))
+
+    def _bus(self, topic: str, value: Any, t: float) -> None:
+        type_name, fields = bus_message(value, t, self.name)
+        self.emit(topic, type_name, fields, t)
+
+    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+        lay = sim.layout
+        if self.live:
+            for k, row in zip(*rows.every(1)):
+                self.emit("/clock", *cv.clock(k * rows.dt), k * rows.dt)
+        steps, data = rows.every(self.stride)
+        odom, rpm = self.ros.topic("odom"), self.ros.topic("thrusters/rpm_applied")
+        for k, row in zip(steps, data):
+            t = float(k * rows.dt)
+            x = row[lay.x]
+            self.emit(odom, *cv.odometry(t, x, self.name), t)
+            self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
+            self.emit(rpm, *cv.float_array(row[lay.rpm]), t)
+
+    def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
+        msg = sensor.last_delivered
+        if msg is None:
+            return
+        t, values, valid = msg
+        for topic, type_name, fields in sensor_messages(sensor, float(t), values, valid, self.name,
+                                                        self.ros.topic(f"sensors/{sensor.name}"), sim):
+            self.emit(topic, type_name, fields, float(t))
+
+    def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
+        t, rgb, _ = frame
+        base, frame_id = self.ros.topic(f"sensors/{sensor.name}"), f"{self.name}/{sensor.name}_optical"
+        cfg = sensor.cfg
+        self.emit(f"{base}/image_raw", *cv.image(t, frame_id, rgb), t)
+        self.emit(f"{base}/camera_info", *cv.camera_info(t, frame_id, int(cfg.width), int(cfg.height),  # type: ignore[attr-defined]
+                                                         float(cfg.fov_deg)), t)  # type: ignore[attr-defined]
+
+    def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
+        topic = self.ros.topic("contacts")
+        for t, _body, n, e, d, _force in contacts:
+            self.emit(topic, *cv.point(t, "odom", [e, n, -d]), t)
+
+    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+        self.emit(self.ros.topic("current"), *cv.vector3(t, "odom", cv.ned_to_enu(current_ned)), t)
+
+
+def _var(sensor: "Sensor", field: str) -> np.ndarray:
+    try:
+        return sensor.noise_variance(field)
+    except (StopIteration, AttributeError):
+        return np.array([math.nan])
+
+
+def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], valid: bool, name: str,
+                    topic: str, sim: "Simulation") -> list[tuple[str, str, cv.Fields]]:
+    """The ROS messages of one delivered measurement: [(topic, type, fields)]."""
+    frame = f"{name}/{sensor.name}_link"
+    kind = sensor.type_name
+    if kind == "imu":
+        return [(topic, *cv.imu(t, frame, values["specific_force"], values["angular_rate"],
+                                _var(sensor, "specific_force"), _var(sensor, "angular_rate")))]
+    if kind == "depth":
+        return [(topic, *cv.fluid_pressure(t, frame, float(values["pressure"][0]), float(_var(sensor, "pressure")[0]))),
+                (f"{topic}/depth", "std_msgs/Float64", {"data": float(values["depth"][0])})]
+    if kind == "dvl":
+        cfg = sensor.cfg
+        return [(topic, *cv.twist_with_covariance(t, frame, values["velocity"], _var(sensor, "velocity"))),
+                (f"{topic}/altitude", *cv.range_msg(t, frame, float(values["altitude"][0]),
+                                                    float(getattr(cfg, "min_range", 0.0)),
+                                                    float(getattr(cfg, "max_range", 100.0))))]
+    if kind == "altimeter":
+        cfg = sensor.cfg
+        return [(topic, *cv.range_msg(t, frame, float(values["altitude"][0]), float(getattr(cfg, "min_range", 0.0)),
+                                      float(getattr(cfg, "max_range", 100.0))))]
+    if kind == "heading":
+        return [(topic, *cv.heading(t, frame, values["attitude"], _var(sensor, "attitude")))]
+    if kind == "usbl":
+        var = _var(sensor, "position")
+        p = cv.ned_to_enu(values["position"])
+        cov = np.zeros((6, 6))
+        cov[:3, :3] = np.diag(np.broadcast_to(var, (3,)))[[1, 0, 2]][:, [1, 0, 2]]
+        cov[3:, 3:] = np.diag([-1.0, -1.0, -1.0])
+        return [(topic, "geometry_msgs/PoseWithCovarianceStamped", {
+            "header": cv.header(t, "odom"),
+            "pose": {"pose": {"position": cv.xyz(p), "orientation": cv.quaternion([1.0, 0, 0, 0])},
+                     "covariance": cov.ravel().tolist()}})]
+    if kind == "pose":
+        q = np.asarray(values["orientation"], dtype=float)
+        x = np.concatenate([values["position"], q, np.zeros(6)])
+        type_name, fields = cv.odometry(t, x, name)
+        return [(topic, "geometry_msgs/PoseStamped", {"header": fields["header"], "pose": fields["pose"]["pose"]})]
+    if kind == "velocity":
+        return [(topic, *cv.twist_with_covariance(t, frame, values["linear"], _var(sensor, "linear")))]
+    # a plug-in sensor: its outputs as one flat array, in declared order
+    flat = np.concatenate([np.ravel(values[o.name]) for o in sensor.outputs]) if sensor.outputs else np.zeros(0)
+    return [(topic, *cv.float_array(flat))]
