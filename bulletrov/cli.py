@@ -50,6 +50,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--topics", action="store_true", help="record every bus topic to DIR/topics.mcap")
     run.add_argument("--live", action="store_true", help="redraw DIR/live.png (track over the path) every second")
 
+    ros = sub.add_parser("ros", help="run a scenario as a ROS 1 node (topics, tf, /clock; commands from ROS)")
+    common(ros)
+    ros.add_argument("--ns", default=None, help="namespace of the vehicle's topics (default /rov: ros.namespace)")
+    ros.add_argument("--sync", action="store_true",
+                     help="lockstep: step each ros.sync_period only after an external command for it")
+    ros.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
+    ros.add_argument("--wait", action="store_true", help="start only when the first command has arrived")
+    ros.add_argument("--bag", choices=["ros1", "ros2"], default=None, help="also record DIR/run.bag or DIR/rosbag2/")
+
     cmp_ = sub.add_parser("compare", help="run both engines on a scenario and compare them")
     common(cmp_)
 
@@ -347,7 +356,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
-                    "topics": cmd_topics, "batch": cmd_batch,
+                    "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros,
                     "bench": cmd_bench}
         return commands[args.command](args)
     except ConfigError as e:
@@ -362,6 +371,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _cmd_ros(args: argparse.Namespace) -> int:
+    from bulletrov.ros.command import cmd_ros
+
+    return cmd_ros(args)
 
 
 def _main_thread() -> bool:

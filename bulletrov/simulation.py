@@ -360,6 +360,12 @@ class Simulation:
             with self._ending_on_failure(reraise=False):
                 self._finish()
 
+    def fail(self, error: str) -> None:
+        """End the run with an error found outside the loop (a driver that gave up, e.g. an external
+        controller that stopped answering): status ``error``, observers finish, the log is kept."""
+        if self._ended is None:
+            self._end("error", error)
+
     @contextlib.contextmanager
     def _ending_on_failure(self, reraise: bool) -> Iterator[None]:
         """A failure inside ends the run (the outputs keep what it did, the end says why); Ctrl-C is

@@ -1,0 +1,230 @@
+"""The simulation as a ROS 1 node (``bulletrov ros``): the run's topics published live (with /clock),
+thruster commands and mapped bus topics subscribed, optional lockstep with an external controller.
+
+Commands arrive on rospy's threads and are applied by the loop between two periods of simulated time
+(``ros.sync_period``), so a command takes effect at a period boundary: with ``--sync`` the loop
+publishes the odometry at the boundary and steps the period only after a command for it arrived
+(deterministic for a controller that answers each odometry message), without it the loop runs as
+fast as it can (or paced to the wall clock with ``--realtime``) and applies what has arrived.
+A command older than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from bulletrov.errors import BulletrovError, ConfigError
+from bulletrov.fields import steps_per_period
+from bulletrov.ros import convert as cv
+from bulletrov.ros.config import RosConfig
+from bulletrov.ros.messages import RospyBuilder
+from bulletrov.ros.rosenv import import_rospy
+from bulletrov.ros.topics import RosTopics
+
+if TYPE_CHECKING:
+    from bulletrov.simulation import Simulation
+
+
+class CommandTimeout(BulletrovError):
+    """--sync: no command arrived within the wall-time limit."""
+
+
+def ros_to_bus(msg: Any, type_name: str) -> Any:
+    """A ROS message as a bus value: Float64MultiArray -> array, Float64 -> float, String -> str,
+    WrenchStamped (base_link FLU) -> body wrench FRD (6,), Odometry -> NavState (NED/FRD)."""
+    from bulletrov.control.module import NavState
+    from bulletrov.frames import euler_from_quat, quat_ned_frd_from_enu_flu
+
+    if type_name == "std_msgs/Float64MultiArray":
+        return np.asarray(msg.data, dtype=float)
+    if type_name in ("std_msgs/Float64", "std_msgs/Float32", "std_msgs/String"):
+        return msg.data
+    if type_name == "geometry_msgs/WrenchStamped":
+        f, m = msg.wrench.force, msg.wrench.torque
+        return np.array([f.x, -f.y, -f.z, m.x, -m.y, -m.z])
+    if type_name == "nav_msgs/Odometry":
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        v, w = msg.twist.twist.linear, msg.twist.twist.angular
+        q_ned = quat_ned_frd_from_enu_flu(np.array([q.w, q.x, q.y, q.z]))
+        return NavState(np.array([p.y, p.x, -p.z]), euler_from_quat(q_ned), np.array([v.x, -v.y, -v.z, w.x, -w.y, -w.z]),
+                        msg.header.stamp.to_sec())
+    raise BulletrovError(f"cannot put a {type_name} message on the bus")
+
+
+class RosNode(RosTopics):
+    """The live bridge: publishes what :class:`RosTopics` produces, takes commands from ROS."""
+
+    live = True
+
+    def __init__(self, ros: RosConfig, n_thrusters: int) -> None:
+        super().__init__(ros)
+        self.rospy = import_rospy()
+        self.builder = RospyBuilder()
+        self.n_thrusters = n_thrusters
+        self._publishers: dict[str, Any] = {}
+        self._cond = threading.Condition()
+        self._inbox: deque[tuple[str, Any]] = deque()
+        self.commands = 0  #: commands received (rpm, wrench or a subscribed bus topic)
+        self.rejected: list[str] = []
+        self.last_command_t: float | None = None
+        self._stopped = False
+        self.sync = False  #: lockstep: the odometry goes out at the period boundaries only
+
+    # -- ROS graph --------------------------------------------------------------------------------------
+    def connect(self, name: str = "bulletrov") -> None:
+        """Register with the ROS master (a ConfigError when none answers at ROS_MASTER_URI)."""
+        import rosgraph
+
+        rospy = self.rospy
+        if not rosgraph.is_master_online():
+            raise ConfigError(f"no ROS master at {rosgraph.get_master_uri()} (start roscore, or set "
+                              "ROS_MASTER_URI)", "command line", "ROS_MASTER_URI")
+        rospy.init_node(name, anonymous=False, disable_signals=True)
+        rospy.set_param("/use_sim_time", True)
+        from geometry_msgs.msg import WrenchStamped
+        from std_msgs.msg import Float64MultiArray
+
+        rospy.Subscriber(self.ros.topic("thrusters/rpm"), Float64MultiArray, self._on_rpm, queue_size=100)
+        rospy.Subscriber(self.ros.topic("wrench"), WrenchStamped, self._on_wrench, queue_size=100)
+        for bus_topic, ros_topic in self.ros.subscribe.items():
+            rospy.Subscriber(ros_topic, rospy.AnyMsg, self._on_any, callback_args=bus_topic, queue_size=100)
+
+    def command_topics(self) -> list[str]:
+        return [self.ros.topic("thrusters/rpm"), self.ros.topic("wrench"), *self.ros.subscribe.values()]
+
+    def _put(self, item: tuple[str, Any]) -> None:
+        with self._cond:
+            self._inbox.append(item)
+            self.commands += 1
+            self._cond.notify_all()
+
+    def _on_rpm(self, msg: Any) -> None:
+        rpm = np.asarray(msg.data, dtype=float)
+        if rpm.shape != (self.n_thrusters,) or not np.all(np.isfinite(rpm)):
+            self.rejected.append(f"{self.ros.topic('thrusters/rpm')}: expected {self.n_thrusters} finite values")
+            return
+        self._put(("rpm", rpm))
+
+    def _on_wrench(self, msg: Any) -> None:
+        w = ros_to_bus(msg, "geometry_msgs/WrenchStamped")
+        if np.all(np.isfinite(w)):
+            self._put(("wrench", w))
+
+    def _on_any(self, raw: Any, bus_topic: str) -> None:
+        type_name = raw._connection_header["type"]
+        cls = self.builder.message_class(type_name)
+        msg = cls()
+        msg.deserialize(raw._buff)
+        try:
+            self._put(("bus:" + bus_topic, ros_to_bus(msg, type_name)))
+        except BulletrovError as e:
+            self.rejected.append(f"{bus_topic}: {e}")
+
+    # -- emitting -----------------------------------------------------------------------------------------
+    def _publisher(self, topic: str, type_name: str, latch: bool = False) -> Any:
+        pub = self._publishers.get(topic)
+        if pub is None:
+            pub = self.rospy.Publisher(topic, self.builder.message_class(type_name), queue_size=1000, latch=latch)
+            self._publishers[topic] = pub
+        return pub
+
+    def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
+        self._publisher(topic, type_name).publish(self.builder.build(type_name, fields))
+
+    def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
+        self._publisher(topic, type_name, latch=True).publish(self.builder.build(type_name, fields))
+
+    def on_rows(self, sim: "Simulation", rows: Any) -> None:
+        if not self.sync:
+            super().on_rows(sim, rows)
+            return
+        for k in rows.steps:  # lockstep: the clock of every step; the odometry at the boundaries
+            self.emit("/clock", *cv.clock(k * rows.dt), k * rows.dt)
+
+    def publish_boundary(self, sim: "Simulation") -> None:
+        """The clock and the odometry at the present step (before the command for the next period)."""
+        t, x = sim.t, sim.engine.state_ned()
+        self.emit("/clock", *cv.clock(t), t)
+        self.emit(self.ros.topic("odom"), *cv.odometry(t, x, self.name), t)
+        self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
+
+    # -- commands -----------------------------------------------------------------------------------------
+    def apply(self, sim: "Simulation") -> None:
+        """Put the commands that arrived into the simulation; stop the thrusters after the timeout."""
+        while True:
+            with self._cond:
+                if not self._inbox:
+                    break
+                kind, value = self._inbox.popleft()
+            if kind == "rpm":
+                sim.set_rpm(value)
+            elif kind == "wrench":
+                sim.set_wrench(value)
+            else:
+                sim.publish(kind[4:], value)
+            self.last_command_t = sim.t
+            self._stopped = False
+        timeout = float(self.ros.command_timeout)
+        if timeout > 0 and not self._stopped and self.last_command_t is not None \
+                and sim.t - self.last_command_t >= timeout - 1e-9:
+            sim.set_rpm(np.zeros(self.n_thrusters))
+            sim.set_wrench(np.zeros(6))
+            self._stopped = True
+
+    def wait_for_command(self, seen: int, timeout: float, what: str) -> None:
+        with self._cond:
+            if not self._cond.wait_for(lambda: self.commands > seen, timeout=timeout):
+                raise CommandTimeout(f"{what}: no command on {' or '.join(self.command_topics())} within "
+                                     f"{timeout:g} s of wall time")
+
+    def wait_for_subscribers(self, topic: str, timeout: float) -> bool:
+        pub = self._publisher(topic, "nav_msgs/Odometry")
+        end = time.monotonic() + timeout
+        while pub.get_num_connections() == 0 and time.monotonic() < end:
+            time.sleep(0.01)
+        return pub.get_num_connections() > 0
+
+    def shutdown(self) -> None:
+        for pub in self._publishers.values():
+            pub.unregister()
+        self.rospy.signal_shutdown("bulletrov: the run ended")
+
+
+def run_node(sim: "Simulation", node: RosNode, sync: bool = False, realtime: bool = False,
+             wait: bool = False) -> None:
+    """Drive ``sim`` to its end as a ROS node (the simulation's own errors end the run and are raised)."""
+    ros = node.ros
+    period = steps_per_period(1.0 / float(ros.sync_period), sim.dt, sim.scenario.label, "ros.sync_period")
+    sim.step(0)  # the run starts: static transforms out, kernels loaded
+    if sync and not node.wait_for_subscribers(ros.topic("odom"), float(ros.sync_timeout)):
+        sim.fail(f"--sync: nothing subscribed to {ros.topic('odom')} within {float(ros.sync_timeout):g} s")
+        raise CommandTimeout(sim.result().error or "")
+    if wait:
+        node.publish_boundary(sim)
+        try:
+            node.wait_for_command(0, float(ros.sync_timeout), "--wait")
+        except CommandTimeout as e:
+            sim.fail(str(e))
+            raise
+    wall0, t0 = time.perf_counter(), sim.t
+    while not sim.done:
+        if sync:
+            seen = node.commands
+            node.publish_boundary(sim)
+            try:
+                node.wait_for_command(seen, float(ros.sync_timeout), f"--sync at t = {sim.t:g} s")
+            except CommandTimeout as e:
+                sim.fail(str(e))
+                raise
+        node.apply(sim)
+        sim.step(min(period, sim.steps - sim.k))
+        if realtime:
+            lag = (time.perf_counter() - wall0) - (sim.t - t0)
+            if lag < 0:
+                time.sleep(-lag)
+    sim.close_run()

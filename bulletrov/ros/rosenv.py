@@ -1,0 +1,51 @@
+"""Finding ROS 1 (rospy) for the live bridge.
+
+ROS 1 comes from Debian's packages (``python3-rospy`` and friends, see docs/ros.md), installed for the
+system's Python 3 in ``/usr/lib/python3/dist-packages``. A virtual environment of the same Python
+version does not see them; then that folder is appended to ``sys.path`` (after the environment's own
+packages, so pip's numpy stays in front). ``BULLETROV_SYSTEM_ROS=0`` turns that off.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from types import ModuleType
+
+from bulletrov.errors import ConfigError
+
+SYSTEM_PACKAGES = Path("/usr/lib/python3/dist-packages")
+APT_LINE = ("apt-get install -y --no-install-recommends python3-roslaunch python3-rospy python3-rostopic "
+            "python3-rosbag python3-std-msgs python3-geometry-msgs python3-nav-msgs python3-sensor-msgs "
+            "python3-tf2-msgs python3-rosgraph-msgs")
+
+
+def import_rospy() -> ModuleType:
+    """rospy, or a ConfigError saying what to install."""
+    try:
+        import rospy
+
+        return rospy
+    except ImportError:
+        pass
+    use_system = os.environ.get("BULLETROV_SYSTEM_ROS", "1") not in ("0", "")
+    if use_system and (SYSTEM_PACKAGES / "rospy").is_dir() and sys.version_info[:2] == _system_python():
+        sys.path.append(str(SYSTEM_PACKAGES))
+        try:
+            import rospy
+
+            return rospy
+        except ImportError:
+            pass
+    raise ConfigError(f"needs ROS 1 (rospy): on Debian, {APT_LINE}; then pip install 'bulletrov[ros]'",
+                      "command line", "ros")
+
+
+def _system_python() -> tuple[int, int]:
+    """The version of the Python Debian's packages are built for (that of /usr/bin/python3)."""
+    for p in sorted(Path("/usr/lib").glob("python3.*")):
+        if (p / "lib-dynload").is_dir():
+            major, minor = p.name[len("python"):].split(".")[:2]
+            return int(major), int(minor)
+    return (0, 0)

@@ -1,0 +1,220 @@
+"""The ROS bridge with the real thing (issue 10): a roscore (rosmaster) started here on a free port of
+127.0.0.1 and stopped by its PID, `bulletrov ros` as a node, rostopic and a rospy controller on the other
+side. Skipped, with the reason, where Debian's ROS 1 is not installed (.ci/run installs it)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+import xmlrpc.client
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytestmark = pytest.mark.skipif(shutil.which("rosmaster") is None or not Path("/usr/lib/python3/dist-packages/rospy").is_dir(),
+                                reason="Debian's ROS 1 is not installed (apt line in docs/ros.md)")
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def ros_env(tmp_path_factory):
+    """A rosmaster on 127.0.0.1 and the environment that points at it; stopped by its PID."""
+    port = free_port()
+    home = tmp_path_factory.mktemp("roshome")
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1", ROS_HOME=str(home),
+               ROS_LOG_DIR=str(home / "log"), PYTHONUNBUFFERED="1")
+    master = subprocess.Popen(["rosmaster", "--core", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)
+    proxy = xmlrpc.client.ServerProxy(env["ROS_MASTER_URI"])
+    for _ in range(200):
+        try:
+            proxy.getPid("/test")
+            break
+        except OSError:
+            time.sleep(0.05)
+    else:
+        master.kill()
+        pytest.fail("rosmaster did not start")
+    yield env
+    master.send_signal(signal.SIGTERM)  # (it ignores SIGINT when started in the background)
+    try:
+        master.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        master.kill()
+        master.wait()
+
+
+def node(env, *args, cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "bulletrov", "ros", *args, "--no-plots"], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finish(p: subprocess.Popen, timeout: float = 120) -> tuple[int, str, str]:
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+    return p.returncode, out, err
+
+
+CONTROLLER = textwrap.dedent('''
+    """A depth-and-heading PD on /rov/odom, answering each odometry message with a body wrench."""
+    import math, sys
+    from bulletrov.ros.rosenv import import_rospy
+    rospy = import_rospy()
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+
+    DEPTH, YAW_NED = 7.0, math.radians(30.0)
+    rospy.init_node("pd_controller")
+    pub = rospy.Publisher("/rov/wrench", WrenchStamped, queue_size=10)
+
+    def on_odom(m):
+        p, q, v = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist
+        yaw_enu = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y ** 2 + q.z ** 2))
+        w = WrenchStamped()
+        w.header.stamp = m.header.stamp
+        w.header.frame_id = "rov/base_link"
+        w.wrench.force.z = 400.0 * (-DEPTH - p.z) - 800.0 * v.linear.z          # up (FLU)
+        err = math.remainder((math.pi / 2 - YAW_NED) - yaw_enu, 2 * math.pi)
+        w.wrench.torque.z = 100.0 * err - 150.0 * v.angular.z
+        pub.publish(w)
+
+    rospy.Subscriber("/rov/odom", Odometry, on_odom, queue_size=10)
+    rospy.spin()
+''')
+
+
+def test_without_ros_it_says_what_to_install(tmp_path):
+    env = dict(os.environ, BULLETROV_SYSTEM_ROS="0")
+    r = subprocess.run([sys.executable, "-m", "bulletrov", "ros", "demo", "--out", str(tmp_path / "o")], env=env,
+                       capture_output=True, text=True, timeout=60)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "needs ROS 1 (rospy)" in lines[0] and "apt-get install" in lines[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_every_topic_type_is_echoed(ros_env, tmp_path):
+    """`rostopic echo -n 1` of one topic of each message type, while the node runs paced to the wall clock
+    (the altimeter, heading and velocity sensors share types with the DVL's altitude, the IMU and the DVL)."""
+    sensors = [{"type": t, "rate": 10} for t in ("imu", "depth", "dvl", "altimeter", "heading", "usbl", "velocity")]
+    sensors.append({"type": "camera", "rate": 2, "width": 64, "height": 48, "png": False})
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+        "vehicle": "minerva", "world": "flat_seabed", "simulation": {"dt": 0.01, "duration": 8},
+        "initial": {"position_ned": [0, 0, 15]}, "inputs": {"rpm": [0, 0, 0, 500, 500]}, "sensors": sensors,
+        "environment": {"current": {"profile": [[0, 0.1, 0], [30, 0.0, 0]]}}}))
+    p = node(ros_env, str(tmp_path / "s.yaml"), "--realtime", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    expect = {"/clock": "clock", "/rov/odom": "child_frame_id: \"rov/base_link\"", "/tf": "transforms",
+              "/tf_static": "geometry_msgs/TransformStamped, length: 11", "/rov/thrusters/rpm_applied": "data", "/rov/sensors/imu": "linear_acceleration",
+              "/rov/sensors/depth": "fluid_pressure", "/rov/sensors/depth/depth": "data", "/rov/sensors/dvl": "twist",
+              "/rov/sensors/dvl/altitude": "max_range", "/rov/sensors/usbl": "covariance",
+              "/rov/sensors/camera/image_raw": "encoding: \"rgb8\"", "/rov/sensors/camera/camera_info": "plumb_bob",
+              "/rov/current": "vector"}
+    echos = {t: subprocess.Popen(["rostopic", "echo", "-n", "1", "--noarr", t], env=ros_env, stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True) for t in expect}
+    got = {t: finish(e, timeout=60) for t, e in echos.items()}
+    code, out, err = finish(p)
+    assert code == 0, err
+    for topic, word in expect.items():
+        assert got[topic][0] == 0 and word in got[topic][1], (topic, got[topic])
+
+
+@pytest.fixture()
+def controller(ros_env, tmp_path):
+    (tmp_path / "pd.py").write_text(CONTROLLER)
+    c = subprocess.Popen([sys.executable, str(tmp_path / "pd.py")], env=ros_env, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    yield c
+    c.send_signal(signal.SIGINT)
+    try:
+        c.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        c.kill()
+        c.wait()
+
+
+def test_an_external_controller_closes_the_loop_in_lockstep(ros_env, tmp_path, controller):
+    """A rospy PD (depth 7 m, heading 30 deg) drives the vehicle through NS/wrench under --sync; two runs
+    give the same bytes."""
+    args = ["demo", "--sync", "--set", "inputs.rpm=[0, 0, 0, 0, 0]", "--set", "simulation.duration=60"]
+    outs = []
+    for i in range(2):
+        out = tmp_path / f"o{i}"
+        code, stdout, err = finish(node(ros_env, *args, "--out", str(out), cwd=tmp_path))
+        assert code == 0, err
+        outs.append(out)
+    ts = np.loadtxt(outs[0] / "timeseries.csv", delimiter=",", skiprows=1)
+    late = ts[:, 0] >= 40.0
+    assert np.abs(ts[late, 3] - 7.0).max() < 0.1  # depth held within 0.1 m
+    assert np.degrees(np.abs(ts[late, 6] - math.radians(30.0))).max() < 2.0
+    assert (outs[0] / "timeseries.csv").read_bytes() == (outs[1] / "timeseries.csv").read_bytes()
+    summary = json.loads((outs[0] / "summary.json").read_text())
+    assert summary["status"] == "ok"
+
+
+def test_an_open_loop_rostopic_command_moves_it_as_bulletrov_run_does(ros_env, tmp_path):
+    from bulletrov.cli import main
+
+    assert main(["run", "demo", "--out", str(tmp_path / "ref"), "--set", "simulation.duration=60", "--no-plots",
+                 "--no-progress"]) == 0
+    p = node(ros_env, "demo", "--wait", "--set", "inputs.rpm=[0, 0, 0, 0, 0]", "--set", "ros.command_timeout=0",
+             "--set", "simulation.duration=60", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    time.sleep(1.0)
+    pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
+                            "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    code, out, err = finish(p)
+    finish(pub)
+    assert code == 0, err
+    a = np.loadtxt(tmp_path / "ref" / "timeseries.csv", delimiter=",", skiprows=1)
+    b = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
+    assert a.shape == b.shape and a[-1, 0] == 60.0
+    assert np.abs(a[:, 1:4] - b[:, 1:4]).max() < 1e-3
+
+
+def test_the_thrusters_stop_after_the_command_timeout(ros_env, tmp_path):
+    p = node(ros_env, "demo", "--wait", "--set", "inputs.rpm=[0, 0, 0, 0, 0]", "--set", "ros.command_timeout=1.5",
+             "--set", "simulation.duration=4", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    time.sleep(1.0)
+    pub = subprocess.Popen(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
+                            "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    code, out, err = finish(p)
+    finish(pub)
+    assert code == 0, err
+    ts = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
+    rpm4 = ts[:, 16]
+    assert (rpm4[ts[:, 0] < 1.5 - 1e-9] == 700).all() and (rpm4[ts[:, 0] >= 1.5 + 1e-9] == 0).all()
+
+
+def test_sync_without_a_controller_stops_naming_the_topic(ros_env, tmp_path):
+    """Someone subscribes to the odometry but nobody commands: exit 1 after ros.sync_timeout, log kept."""
+    echo = subprocess.Popen(["rostopic", "echo", "/rov/odom"], env=ros_env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        code, out, err = finish(node(ros_env, "demo", "--sync", "--set", "ros.sync_timeout=2", "--out",
+                                     str(tmp_path / "o"), cwd=tmp_path))
+    finally:
+        echo.send_signal(signal.SIGINT)
+        finish(echo)
+    lines = err.strip().splitlines()
+    assert code == 1 and len(lines) == 1 and "/rov/thrusters/rpm or /rov/wrench" in lines[0]
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "error"
