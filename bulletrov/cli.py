@@ -15,14 +15,15 @@ from typing import Sequence
 
 import numpy as np
 
-from bulletrov.config import Scenario, load_scenario
+from bulletrov.config import load_scenario
 from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
 from bulletrov.recording import folder
 from bulletrov.result import STATE_NAMES
 
-EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
-EXIT_SIGINT, EXIT_SIGTERM = 130, 143  #: 128 + the signal number, as shells report it
+from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
+                                  interrupted as _interrupted, notice_compiling as _notice_compiling,
+                                  out_dir as _out_dir)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -96,30 +97,6 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=positive_int, default=5, help="timed runs per configuration (median)")
     bench.add_argument("--long", action="store_true", help="also a one-hour simulated run (slowdown check)")
     return ap
-
-
-def _out_dir(args: argparse.Namespace, scenario: Scenario) -> Path:
-    if args.out is not None:
-        return Path(args.out)
-    stem = scenario.file.stem if scenario.file else "scenario"
-    return Path("runs") / stem
-
-
-def _interrupted(e: KeyboardInterrupt, sim, out: Path | None) -> int:  # type: ignore[no-untyped-def]
-    """One line on stderr and the exit code of an interrupted run (its outputs are finished)."""
-    what = "terminated" if isinstance(e, Terminated) else "interrupted"
-    where = f"; outputs so far in {out}" if out is not None else ""
-    print(f"bulletrov: {what} at t = {sim.t:g} s{where}", file=sys.stderr)
-    return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
-
-
-def _notice_compiling() -> None:
-    """One line on stderr before the first run of this version compiles the kernels."""
-    from bulletrov._jit import compile_notice
-
-    notice = compile_notice()
-    if notice:
-        print(notice, file=sys.stderr, flush=True)
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -9,7 +9,7 @@ from bulletrov.errors import BulletrovError
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
-    from bulletrov.cli import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, _interrupted, _notice_compiling, _out_dir
+    from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir
     from bulletrov.config import load_scenario
     from bulletrov.recording import folder
     from bulletrov.recording.outputs import RunFolder
@@ -24,7 +24,7 @@ def cmd_ros(args: argparse.Namespace) -> int:
     if args.bag is not None:
         sets.append(f"output.bag={args.bag}")
     scenario = load_scenario(args.scenario, sets)
-    out = _out_dir(args, scenario)
+    out = out_dir(args, scenario)
     node = RosNode(scenario.config.ros, n_thrusters=0)
     node.sync = bool(args.sync)
     observers = [RunFolder(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
@@ -33,11 +33,11 @@ def cmd_ros(args: argparse.Namespace) -> int:
         node.n_thrusters = sim.model.n_thrusters
         node.connect(name="bulletrov_" + scenario.config.ros.vehicle)
         folder.prepare(out, overwrite=args.overwrite)
-        _notice_compiling()
+        notice_compiling()
         try:
             run_node(sim, node, sync=args.sync, realtime=args.realtime, wait=args.wait)
         except KeyboardInterrupt as e:
-            return _interrupted(e, sim, out)
+            return interrupted(e, sim, out)
         except BulletrovError:
             pass  # the run ended with it; reported below from the result
         finally:

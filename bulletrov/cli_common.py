@@ -1,0 +1,41 @@
+"""What the commands share: exit codes, the default output folder, the lines an interrupted or a
+first (compiling) run prints."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from bulletrov.errors import Terminated
+
+if TYPE_CHECKING:
+    from bulletrov.config import Scenario
+
+EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143  #: 128 + the signal number, as shells report it
+
+
+def out_dir(args: argparse.Namespace, scenario: "Scenario") -> Path:
+    if args.out is not None:
+        return Path(args.out)
+    stem = scenario.file.stem if scenario.file else "scenario"
+    return Path("runs") / stem
+
+
+def interrupted(e: KeyboardInterrupt, sim, out: Path | None) -> int:  # type: ignore[no-untyped-def]
+    """One line on stderr and the exit code of an interrupted run (its outputs are finished)."""
+    what = "terminated" if isinstance(e, Terminated) else "interrupted"
+    where = f"; outputs so far in {out}" if out is not None else ""
+    print(f"bulletrov: {what} at t = {sim.t:g} s{where}", file=sys.stderr)
+    return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
+
+
+def notice_compiling() -> None:
+    """One line on stderr before the first run of this version compiles the kernels."""
+    from bulletrov._jit import compile_notice
+
+    notice = compile_notice()
+    if notice:
+        print(notice, file=sys.stderr, flush=True)
