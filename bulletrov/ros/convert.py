@@ -13,6 +13,7 @@ seconds (float); the message layer splits them into secs/nsecs.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -49,16 +50,22 @@ def quaternion(q_wxyz: np.ndarray) -> Fields:
     return {"x": float(q_wxyz[1]), "y": float(q_wxyz[2]), "z": float(q_wxyz[3]), "w": float(q_wxyz[0])}
 
 
-def diagonal_covariance(variances: Any, size: int = 3) -> list[float]:
+def diagonal_covariance(variances: Any, size: int = 3) -> tuple[float, ...]:
     """Row-major size x size covariance with ``variances`` on the diagonal (-1 in the first element
     means unknown, as sensor_msgs says; NaN variances become -1)."""
     v = np.broadcast_to(np.asarray(variances, dtype=float), (size,))
+    return _diagonal(tuple(float(x) for x in v))
+
+
+@functools.lru_cache(maxsize=256)
+def _diagonal(v: tuple[float, ...]) -> tuple[float, ...]:
+    size = len(v)
     m = np.zeros((size, size))
     np.fill_diagonal(m, v)
-    if not np.all(np.isfinite(v)):
+    if not all(math.isfinite(x) for x in v):
         m[:] = 0.0
         m[0, 0] = -1.0
-    return m.ravel().tolist()
+    return tuple(m.ravel().tolist())
 
 
 def sensor_rotation_flu(r_body_sensor: np.ndarray) -> np.ndarray:

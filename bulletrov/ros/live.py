@@ -67,6 +67,7 @@ class RosNode(RosTopics):
         self.builder = RospyBuilder()
         self.n_thrusters = n_thrusters
         self._publishers: dict[str, Any] = {}
+        self._below: dict[str, list[Any]] = {}  #: per topic: the publishers on it and below it
         self._cond = threading.Condition()
         self._inbox: deque[tuple[str, Any]] = deque()
         self.commands = 0  #: commands received (rpm, wrench or a subscribed bus topic)
@@ -131,7 +132,17 @@ class RosNode(RosTopics):
         if pub is None:
             pub = self.rospy.Publisher(topic, self.builder.message_class(type_name), queue_size=1000, latch=latch)
             self._publishers[topic] = pub
+            self._below.clear()
         return pub
+
+    def wants(self, topic: str) -> bool:
+        """A topic not published yet is wanted (its first message makes the publisher); then only while
+        a subscriber is connected to it or to a topic below it."""
+        pubs = self._below.get(topic)
+        if pubs is None:
+            pubs = self._below[topic] = [p for name, p in self._publishers.items()
+                                         if name == topic or name.startswith(topic + "/")]
+        return not pubs or any(p.get_num_connections() > 0 for p in pubs)
 
     def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
         self._publisher(topic, type_name).publish(self.builder.build(type_name, fields))
@@ -143,7 +154,7 @@ class RosNode(RosTopics):
         if not self.sync:
             super().on_rows(sim, rows)
             return
-        for k in rows.steps:  # lockstep: the clock of every step; the odometry at the boundaries
+        for k in rows.every(self.stride)[0]:  # lockstep: the clock; the odometry at the boundaries
             self.emit("/clock", *cv.clock(k * rows.dt), k * rows.dt)
 
     def publish_boundary(self, sim: "Simulation") -> None:

@@ -32,12 +32,14 @@ def _lookup(fields: Fields, name: str) -> Any:
 
 # -- rospy -----------------------------------------------------------------------------------------------
 class RospyBuilder:
-    """rospy messages: ``build("nav_msgs/Odometry", fields)``."""
+    """rospy messages: ``build("nav_msgs/Odometry", fields)``. Each type's slots are looked at once and
+    kept as a plan of (slot, converter)."""
 
     def __init__(self) -> None:
-        self._classes: dict[str, type] = {}
         import genpy
 
+        self._classes: dict[str, type] = {}
+        self._plans: dict[str, list[tuple[str, Callable[[Any], Any] | None]]] = {}
         self._time = genpy.Time
 
     def message_class(self, type_name: str) -> type:
@@ -48,28 +50,35 @@ class RospyBuilder:
             self._classes[type_name] = cls
         return cls
 
-    def build(self, type_name: str, fields: Fields) -> Any:
-        cls = self.message_class(type_name)
-        msg = cls()
-        for slot, slot_type in zip(cls.__slots__, cls._slot_types):
-            value = _lookup(fields, slot)
-            if value is None:
-                continue
-            setattr(msg, slot, self._value(slot_type, value))
-        return msg
+    def _plan(self, type_name: str) -> list[tuple[str, Callable[[Any], Any] | None]]:
+        plan = self._plans.get(type_name)
+        if plan is None:
+            cls = self.message_class(type_name)
+            plan = [(slot, self._converter(slot_type)) for slot, slot_type in zip(cls.__slots__, cls._slot_types)]
+            self._plans[type_name] = plan
+        return plan
 
-    def _value(self, slot_type: str, value: Any) -> Any:
+    def _converter(self, slot_type: str) -> Callable[[Any], Any] | None:
         base = slot_type.split("[")[0]
         if base in ("time", "duration"):
-            return self._time(*split_stamp(value))
+            return lambda v: self._time(*split_stamp(v))
         if "/" in base or base == "Header":
-            base = "std_msgs/Header" if base == "Header" else base
+            sub = "std_msgs/Header" if base == "Header" else base
             if slot_type.endswith("]"):
-                return [self.build(base, v) for v in value]
-            return self.build(base, value)
+                return lambda v: [self.build(sub, x) for x in v]
+            return lambda v: self.build(sub, v)
         if slot_type.endswith("]") and base != "uint8":
-            return list(value)
-        return value
+            return list
+        return None
+
+    def build(self, type_name: str, fields: Fields) -> Any:
+        get = fields.get
+        kwargs = {}
+        for slot, convert in self._plan(type_name):
+            value = get(slot)
+            if value is not None:
+                kwargs[slot] = value if convert is None else convert(value)
+        return self.message_class(type_name)(**kwargs)
 
 
 # -- rosbags ---------------------------------------------------------------------------------------------

@@ -92,9 +92,15 @@ class RosTopics(Observer):
         """A latched message (the static transforms)."""
         self.emit(topic, type_name, fields, 0.0)
 
+    def wants(self, topic: str) -> bool:
+        """Whether messages on ``topic`` (or on topics below it) go anywhere: the live node builds
+        nothing for a topic nobody subscribes to, as ROS nodes do; a bag wants everything."""
+        return True
+
     # -- observer hooks -------------------------------------------------------------------------------
     def on_start(self, sim: "Simulation") -> None:
         self.stride = steps_per_period(float(self.ros.rate), sim.dt, sim.scenario.label, "ros.rate")
+        self._variances: dict[tuple[str, str], np.ndarray] = {}
         mounts = {s.name: (s.mount_position, s.r_body_sensor) for s in sim.sensors}
         statics = cv.static_transforms(self.name, mounts)
         for s in sim.sensors:
@@ -105,36 +111,54 @@ class RosTopics(Observer):
         for bus_topic, ros_topic in self.ros.publish.items():  # (each run, after reset() too, has a new bus)
             sim.bus.subscribe(bus_topic, lambda m, topic=ros_topic: self._bus(topic, m.value, m.t))
 
+    def _variance(self, sensor: "Sensor", field: str) -> np.ndarray:
+        key = (sensor.name, field)
+        v = self._variances.get(key)
+        if v is None:
+            v = self._variances[key] = noise_variance(sensor, field)
+        return v
+
     def _bus(self, topic: str, value: Any, t: float) -> None:
+        if not self.wants(topic):
+            return
         type_name, fields = bus_message(value, t, self.name)
         self.emit(topic, type_name, fields, t)
 
     def on_rows(self, sim: "Simulation", rows: Rows) -> None:
         lay = sim.layout
-        if self.live:
-            for k, row in zip(*rows.every(1)):
-                self.emit("/clock", *cv.clock(k * rows.dt), k * rows.dt)
         steps, data = rows.every(self.stride)
         odom, rpm = self.ros.topic("odom"), self.ros.topic("thrusters/rpm_applied")
+        clock = self.live and self.wants("/clock")
+        want_odom, want_tf, want_rpm = self.wants(odom), self.wants("/tf"), self.wants(rpm)
         for k, row in zip(steps, data):
             t = float(k * rows.dt)
+            if clock:  # the clock at the odometry's rate
+                self.emit("/clock", *cv.clock(t), t)
             x = row[lay.x]
-            self.emit(odom, *cv.odometry(t, x, self.name), t)
-            self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
-            self.emit(rpm, *cv.float_array(row[lay.rpm]), t)
+            if want_odom:
+                self.emit(odom, *cv.odometry(t, x, self.name), t)
+            if want_tf:
+                self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
+            if want_rpm:
+                self.emit(rpm, *cv.float_array(row[lay.rpm]), t)
 
     def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
         msg = sensor.last_delivered
         if msg is None:
             return
         t, values, valid = msg
-        for topic, type_name, fields in sensor_messages(sensor, float(t), values, valid, self.name,
-                                                        self.ros.topic(f"sensors/{sensor.name}"), sim):
+        base = self.ros.topic(f"sensors/{sensor.name}")
+        if not self.wants(base):
+            return
+        for topic, type_name, fields in sensor_messages(sensor, float(t), values, valid, self.name, base,
+                                                        self._variance):
             self.emit(topic, type_name, fields, float(t))
 
     def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
         t, rgb, _ = frame
         base, frame_id = self.ros.topic(f"sensors/{sensor.name}"), f"{self.name}/{sensor.name}_optical"
+        if not self.wants(base):
+            return
         cfg = sensor.cfg
         self.emit(f"{base}/image_raw", *cv.image(t, frame_id, rgb), t)
         self.emit(f"{base}/camera_info", *cv.camera_info(t, frame_id, int(cfg.width), int(cfg.height),  # type: ignore[attr-defined]
@@ -142,6 +166,8 @@ class RosTopics(Observer):
 
     def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         topic = self.ros.topic("contacts")
+        if not self.wants(topic):
+            return
         for t, _body, n, e, d, _force in contacts:
             self.emit(topic, *cv.point(t, "odom", [e, n, -d]), t)
 
@@ -149,7 +175,8 @@ class RosTopics(Observer):
         self.emit(self.ros.topic("current"), *cv.vector3(t, "odom", cv.ned_to_enu(current_ned)), t)
 
 
-def _var(sensor: "Sensor", field: str) -> np.ndarray:
+def noise_variance(sensor: "Sensor", field: str) -> np.ndarray:
+    """The configured white-noise variance of a sensor field (NaN: unknown)."""
     try:
         return sensor.noise_variance(field)
     except (StopIteration, AttributeError):
@@ -157,8 +184,9 @@ def _var(sensor: "Sensor", field: str) -> np.ndarray:
 
 
 def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], valid: bool, name: str,
-                    topic: str, sim: "Simulation") -> list[tuple[str, str, cv.Fields]]:
-    """The ROS messages of one delivered measurement: [(topic, type, fields)]."""
+                    topic: str, _var: Any = noise_variance) -> list[tuple[str, str, cv.Fields]]:
+    """The ROS messages of one delivered measurement: [(topic, type, fields)]; ``_var(sensor, field)``
+    gives the noise variances for the covariances."""
     frame = f"{name}/{sensor.name}_link"
     kind = sensor.type_name
     if kind == "imu":
