@@ -1,0 +1,273 @@
+"""``ScenarioEnv``: a scenario as a Gymnasium environment, on the step API of :class:`~bulletrov.Simulation`.
+
+Each ``step(action)`` holds the action for one control period (``action_period``, a whole number of
+physics steps): the RPM it stands for goes to :meth:`Simulation.set_rpm`, then :meth:`Simulation.step`
+takes the period's physics steps (sensors, remaining modules, the current as in a run). The agent is
+the thrusters' only driver: modules that drive them (with an ``rpm`` output port, or publishing on the
+thruster topic or a switch's) are dropped from the scenario, with the switches of the thrusters and of
+the dropped modules, and the open-loop RPM of ``inputs`` (its wrench stays, as a disturbance). Planners,
+guidance, estimators and plug-ins without an ``rpm`` port keep running on the bus (``env.sim.bus``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from bulletrov.config import Scenario, load_scenario
+from bulletrov.control.allocation import ThrustAllocator
+from bulletrov.control.module import NavState
+from bulletrov.frames import quat_to_rotation
+from bulletrov.gym.tasks import TASKS, Task
+from bulletrov.sensors.base import Sensor
+from bulletrov.sensors.camera import CameraSensor
+from bulletrov.simulation import Simulation, SimulationDiverged, _override_list
+
+ACTIONS = ("rpm", "wrench")
+OBSERVATIONS = ("state", "sensors")
+
+
+class ScenarioEnv(gymnasium.Env, EzPickle):
+    """A bulletrov scenario as a Gymnasium environment.
+
+    Parameters
+    ----------
+    scenario
+        A scenario file or the name of a shipped scenario (``"dp_current"``).
+    task
+        What the agent is asked to do: a :class:`~bulletrov.gym.tasks.Task` instance, or the name of a
+        shipped task (``station_keeping``, ``path_following``, ``depth_hold``, ``none``), built with
+        ``task_kwargs``.
+    overrides
+        Dotted scenario keys, as :meth:`Simulation.from_file` takes them (``{"simulation.duration": 60}``).
+    action
+        ``"rpm"``: one value per thruster in [-1, 1], times the vehicle's ``max_rpm``. ``"wrench"``: a
+        body wrench X Y Z K M N (FRD at the CO) in [-1, 1], times :attr:`wrench_scale` (the most each
+        axis can get from the thrusters at rest [N, N m]; 0 for an axis they cannot reach), turned into
+        RPM by the controllers' :class:`ThrustAllocator` at the water-relative velocity, once per period.
+        Values outside [-1, 1] are clipped.
+    action_period
+        Seconds of simulated time each action is held (a whole number of physics steps; 0.1 s: 10 Hz).
+    observation
+        ``"state"``: the task's observation (a float32 Box: the 12 true navigation states and the
+        task's features, :mod:`bulletrov.gym.tasks`). ``"sensors"``: a Dict of the scenario's sensors,
+        the newest measurement of each (per sensor a Dict of its outputs, ``valid`` and ``age`` [s]
+        since it was taken; zeros before the first), a camera as a uint8 image (height, width, 3).
+    engine
+        Engine name overriding the scenario's (``bullet`` or ``reference``).
+
+    The episode is truncated at the scenario's duration (the last period is shortened to end there) and
+    terminated when the task says so or the state diverges (``info["diverged"]`` says why).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, scenario: str | Path = "dp_current", task: str | Task = "station_keeping", *,
+                 task_kwargs: Mapping[str, Any] | None = None,
+                 overrides: Mapping[str, Any] | Sequence[str] | None = None, action: str = "rpm",
+                 action_period: float = 0.1, observation: str = "state", engine: str | None = None,
+                 render_mode: str | None = None) -> None:
+        EzPickle.__init__(self, scenario, task, task_kwargs=task_kwargs, overrides=overrides, action=action,
+                          action_period=action_period, observation=observation, engine=engine,
+                          render_mode=render_mode)
+        if action not in ACTIONS:
+            raise ValueError(f"action: expected one of {', '.join(ACTIONS)}, got {action!r}")
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation: expected one of {', '.join(OBSERVATIONS)}, got {observation!r}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode: this environment renders nothing (a camera is an observation), "
+                             f"got {render_mode!r}")
+        if engine is not None and engine not in ("bullet", "reference"):
+            raise ValueError(f"engine: expected bullet or reference, got {engine!r}")
+        self.task: Task = _make_task(task, task_kwargs)
+        self.action_mode, self.observation_mode = action, observation
+        #: the scenario as loaded (with the controllers the environment drops)
+        sets = _override_list(overrides)
+        self.scenario: Scenario = load_scenario(scenario, sets)
+        self.period = _period_steps(action_period, float(self.scenario.config.simulation.dt))  #: physics steps
+        self.action_period = self.period * float(self.scenario.config.simulation.dt)  #: [s]
+        driven = load_scenario(scenario, sets + agent_overrides(self.scenario))
+        self.sim = Simulation(driven, engine=engine, keep=False)  #: what runs
+        tp = self.sim.model.thrusters
+        self.max_rpm = np.asarray(tp.max_rpm, dtype=float)  #: [RPM] per thruster: action 1 in rpm mode
+        self.wrench_scale = np.zeros(6)  #: [N, N m] per body axis: action 1 in wrench mode
+        self._allocator: ThrustAllocator | None = None
+        if action == "rpm":
+            self.action_space = spaces.Box(-1.0, 1.0, (self.sim.model.n_thrusters,), np.float32)
+        else:
+            self._allocator = ThrustAllocator(tp, self.sim.model.water_density)
+            lo, hi = self._allocator.thrust_limits(np.zeros(6))
+            self.wrench_scale = np.abs(tp.allocation) @ np.maximum(-lo, hi)
+            self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        self._sensors: list[Sensor] = []
+        self._images: dict[str, np.ndarray] = {}
+        try:
+            self.task.setup(self)
+        except ValueError:
+            self.sim.close()
+            raise
+        if observation == "state":
+            self.observation_space = self.task.observation_space()
+        else:
+            if not self.sim.sensors:
+                self.sim.close()
+                raise ValueError(f"observation: 'sensors', but scenario {self.scenario.label} has no sensors")
+            self.observation_space = _sensor_space(self.sim.sensors)
+
+    # -- gymnasium API ------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        """Back to the scenario's initial state. ``seed`` reseeds every random stream of the simulation
+        (:meth:`Simulation.reset`): the same seed gives the same episode for the same actions. Without
+        one the next seed is drawn from the environment's generator."""
+        super().reset(seed=seed)
+        sim_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
+        self.sim.reset(seed=sim_seed)
+        self._images = {}
+        if self._allocator is not None:  # its thrusters-off memory starts empty
+            self._allocator = ThrustAllocator(self.sim.model.thrusters, self.sim.model.water_density)
+        self.task.reset(self)
+        nav = self.sim.state
+        return self._observe(nav), {"t": self.sim.t, "seed": sim_seed, **self.task.info(nav)}
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Hold ``action`` for one control period; returns (observation, reward, terminated, truncated, info)."""
+        sim = self.sim
+        a = np.asarray(action, dtype=float)
+        if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
+            raise ValueError(f"action: expected {self.action_space.shape[0]} finite values in [-1, 1], got "
+                             f"shape {a.shape}")
+        a = np.clip(a, -1.0, 1.0)
+        sim.set_rpm(self._rpm(a))
+        info: dict[str, Any] = {}
+        try:
+            sim.step(min(self.period, sim.steps - sim.k))
+        except SimulationDiverged as e:
+            info["diverged"] = str(e)
+        nav = sim.state
+        terminated = bool("diverged" in info or self.task.terminated(nav))
+        truncated = bool(not terminated and sim.k >= sim.steps)
+        info.update(t=sim.t, **self.task.info(nav))
+        return self._observe(nav), float(self.task.reward(nav, a)), terminated, truncated, info
+
+    def close(self) -> None:
+        """Release the simulation (its PyBullet client)."""
+        sim = getattr(self, "sim", None)
+        if sim is not None:
+            sim.close()
+            self.sim = None  # type: ignore[assignment]
+
+    # -- glue ---------------------------------------------------------------------------------------
+    def _rpm(self, a: np.ndarray) -> np.ndarray:
+        """RPM per thruster for a normalised action."""
+        if self._allocator is None:
+            return a * self.max_rpm
+        x = self.sim.engine.state_ned()
+        nu_r = np.array(x[7:13], dtype=float)
+        nu_r[0:3] -= quat_to_rotation(np.ascontiguousarray(x[3:7])).T @ self.sim.engine.current_ned
+        return self._allocator.rpm(a * self.wrench_scale, nu_r)
+
+    def _observe(self, nav: NavState) -> Any:
+        if self.observation_mode == "state":
+            return self.task.observation(nav)
+        return self.sensor_observation()
+
+    def sensor_observation(self) -> dict[str, Any]:
+        """The newest measurement of every sensor of the scenario, as ``observation="sensors"`` gives it."""
+        out: dict[str, Any] = {}
+        t = self.sim.t
+        for s in self.sim.sensors:
+            if isinstance(s, CameraSensor):
+                if s.frames:  # the newest frame; older ones are let go (memory stays flat)
+                    self._images[s.name] = s.frames[-1][1]
+                    s.frames.clear()
+                space = self.observation_space[s.name]
+                img = self._images.get(s.name)
+                out[s.name] = np.zeros(space.shape, np.uint8) if img is None else img.copy()
+                continue
+            last = s.last_delivered
+            fields: dict[str, np.ndarray] = {}
+            for o in s.outputs:
+                v = np.zeros(o.shape) if last is None else last[1][o.name]
+                fields[o.name] = np.array(v, dtype=np.float32).reshape(o.shape)
+            fields["valid"] = np.array([0.0 if last is None else float(last[2])], np.float32)
+            fields["age"] = np.array([0.0 if last is None else max(0.0, t - last[0])], np.float32)
+            out[s.name] = fields
+        return out
+
+
+def agent_overrides(scenario: Scenario) -> list[tuple[str, Any]]:
+    """Overrides that make the agent the thrusters' only driver: the modules that drive them (an ``rpm``
+    output port, or publishing on the thruster topic or a switch's) dropped, with the thruster switches
+    and the switches of dropped modules, and the open-loop RPM (``inputs.rpm`` and the schedule's)."""
+    cfg = scenario.config
+    sets: list[tuple[str, Any]] = []
+    if cfg.control is not None:
+        from bulletrov.control.plugins import load_plugin
+        from bulletrov.control.registry import MODULE_TYPES
+
+        base_dir = scenario.file.parent if scenario.file else None
+        driving = {cfg.control.thrusters} | {sw.thrusters for sw in cfg.control.switches}
+        kept, dropped = [], set()
+        for i, entry in enumerate(cfg.control.modules):
+            kind = entry["type"]
+            cls = MODULE_TYPES.get(kind) or load_plugin(kind, base_dir, scenario.label, f"control.modules.{i}.type")
+            name = str(entry.get("name") or (kind if kind in MODULE_TYPES else kind.rsplit(":", 1)[1]))
+            outputs = {**cls.outputs, **(entry.get("outputs") or {})}
+            if "rpm" in outputs or driving & set(outputs.values()):
+                dropped.add(name)
+            else:
+                kept.append(entry)
+        switches = [sw.model_dump(exclude_none=True) for sw in cfg.control.switches
+                    if sw.thrusters is None and sw.module not in dropped]
+        sets += [("control.thrusters", None), ("control.modules", kept), ("control.switches", switches)]
+    schedule = [{k: v for k, v in e.model_dump(exclude_none=True).items() if k != "rpm"} for e in cfg.inputs.schedule]
+    sets += [("inputs.rpm", None), ("inputs.schedule", [e for e in schedule if len(e) > 1])]
+    return sets
+
+
+def _period_steps(action_period: Any, dt: float) -> int:
+    """Physics steps of one control period; ValueError naming ``action_period`` unless a whole number."""
+    if isinstance(action_period, bool) or not isinstance(action_period, (int, float)) or \
+            not math.isfinite(action_period) or action_period <= 0:
+        raise ValueError(f"action_period: expected a positive number of seconds, got {action_period!r}")
+    n = int(round(action_period / dt))
+    if n < 1 or abs(n * dt - action_period) > 1e-9 * max(1.0, action_period):
+        raise ValueError(f"action_period: {action_period:g} s is not a whole number of physics steps "
+                         f"(simulation.dt = {dt:g} s)")
+    return n
+
+
+def _make_task(task: str | Task, kwargs: Mapping[str, Any] | None) -> Task:
+    if isinstance(task, Task):
+        if kwargs:
+            raise ValueError("task_kwargs: only with a task given by name")
+        return task
+    if isinstance(task, type) and issubclass(task, Task):
+        return task(**(kwargs or {}))
+    if not isinstance(task, str) or task not in TASKS:
+        raise ValueError(f"task: expected a Task or one of {', '.join(TASKS)}, got {task!r}")
+    try:
+        return TASKS[task](**(kwargs or {}))
+    except TypeError as e:
+        raise ValueError(f"task_kwargs: {e}") from None
+
+
+def _sensor_space(sensors: list[Sensor]) -> spaces.Dict:
+    """The Dict space of ``observation="sensors"``."""
+    entries: dict[str, spaces.Space] = {}
+    for s in sensors:
+        if isinstance(s, CameraSensor):
+            cfg = s.cfg
+            entries[s.name] = spaces.Box(0, 255, (int(cfg.height), int(cfg.width), 3), np.uint8)  # type: ignore[attr-defined]
+            continue
+        fields: dict[str, spaces.Space] = {o.name: spaces.Box(-np.inf, np.inf, o.shape, np.float32) for o in s.outputs}
+        fields["valid"] = spaces.Box(0.0, 1.0, (1,), np.float32)
+        fields["age"] = spaces.Box(0.0, np.inf, (1,), np.float32)
+        entries[s.name] = spaces.Dict(fields)
+    return spaces.Dict(entries)
