@@ -1,16 +1,18 @@
 """Step rate of the Gymnasium environment against stepping the simulation directly, in one process.
 
 ``bulletrov/StationKeeping-v0`` (``dp_current``: dt = 0.01 s, a 10 Hz action period, so 10 physics
-steps per env step), one episode of 3000 env steps (300 s simulated) per repeat, pre-drawn random
-actions; medians of interleaved repeats, the process pinned to one core. Prints:
+steps per env step), 1000 env steps (100 s simulated) per repeat, pre-drawn random actions; the best
+and the median of interleaved repeats (the best is the figure on a loaded machine: other processes
+only ever add time), the process pinned to one core. Prints:
 
 - env steps/s through ``gymnasium.make`` (its order and passive-checker wrappers), and of the bare env;
 - the same physics steps driven directly: ``sim.set_rpm(rpm); sim.step(10)`` per period on the env's
-  own simulation, and ``sim.step(30000)`` in one call, and the shipped scenario run as a user would
-  (``Simulation.from_file("dp_current")``, its DP module ticking at 10 Hz), with the env's ratio to each;
+  own simulation, and ``sim.step(10000)`` in one call, and the shipped scenario run as a user would
+  (``Simulation.from_file("dp_current")``, its DP module ticking at 10 Hz), with the env's ratio to each
+  (best to best, median to median);
 - the wrench action (the thrust allocator once per period) and the DP module as the policy.
 
-    python benchmarks/gym_env.py [--repeats 5] [--cpu 0]
+    python benchmarks/gym_env.py [--repeats 15] [--cpu 0]
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import bulletrov.gym  # noqa: F401  (registers the environments)
 from bulletrov import Simulation
 from bulletrov.gym import DPPolicy
 
-PERIODS = 3000  # one episode of dp_current: 300 s at 10 Hz
+PERIODS = 1000  # 100 s of dp_current at 10 Hz per repeat
 
 
 def timed(fn: Callable[[], None]) -> float:
@@ -39,7 +41,7 @@ def timed(fn: Callable[[], None]) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--cpu", type=int, default=0, help="the core to pin the process to (-1: no pinning)")
     args = ap.parse_args()
     if args.cpu >= 0 and hasattr(os, "sched_setaffinity"):
@@ -82,7 +84,7 @@ def main() -> None:
         shipped.step(10 * PERIODS)
 
     cases = {"env (gymnasium.make)": episode(env, actions), "env (unwrapped)": episode(bare, actions),
-             "direct: set_rpm + step(10) per period": direct_periods, "direct: step(30000) in one call": direct_one_call,
+             "direct: set_rpm + step(10) per period": direct_periods, f"direct: step({10 * PERIODS}) in one call": direct_one_call,
              "shipped dp_current with its DP module": shipped_run, "env, wrench action": episode(wenv, wrenches),
              "env, DPPolicy as the policy": dp_episode}
     for fn in cases.values():  # warm
@@ -91,14 +93,19 @@ def main() -> None:
     for _ in range(args.repeats):
         for k, fn in cases.items():
             times[k].append(timed(fn))
+    best = {k: min(v) for k, v in times.items()}
     med = {k: statistics.median(v) for k, v in times.items()}
-    env_t = med["env (gymnasium.make)"]
+    ref = "env (gymnasium.make)"
     pinned = f"pinned to core {args.cpu}" if args.cpu >= 0 else "not pinned"
-    print(f"bulletrov gym benchmark: {PERIODS} periods of 10 physics steps (dt 0.01 s, 10 Hz actions), medians of "
-          f"{args.repeats} interleaved repeats, {pinned}")
-    for k, t in med.items():
-        ratio = f"  env / this {env_t / t:.2f}x" if k.startswith(("direct", "shipped")) else ""
-        print(f"  {k:<40} {t * 1e6 / PERIODS:7.1f} us/period  {PERIODS / t:8.0f} periods/s{ratio}")
+    print(f"bulletrov gym benchmark: {PERIODS} periods of 10 physics steps (dt 0.01 s, 10 Hz actions), best and "
+          f"median of {args.repeats} interleaved repeats, {pinned}")
+    print(f"  {'':<40} {'best us/period':>14} {'steps/s':>8} {'median':>8} {'steps/s':>8}")
+    for k in times:
+        ratio = ""
+        if k.startswith(("direct", "shipped")):
+            ratio = f"  env / this: best {best[ref] / best[k]:.2f}x, median {med[ref] / med[k]:.2f}x"
+        print(f"  {k:<40} {best[k] * 1e6 / PERIODS:14.1f} {PERIODS / best[k]:8.0f} {med[k] * 1e6 / PERIODS:8.1f} "
+              f"{PERIODS / med[k]:8.0f}{ratio}")
     for e in (env, wenv):
         e.close()
     shipped.close()

@@ -239,3 +239,17 @@ def test_bulletrov_imports_without_gymnasium_and_bulletrov_gym_says_what_to_inst
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "bulletrov.gym needs gymnasium: pip install 'bulletrov[gym]'"
+
+
+def test_the_example_of_docs_gymnasium_runs(capsys):
+    """The first code block of docs/gymnasium.md, as a user copies it."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "gymnasium.md").read_text()
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        exec(compile(code, "docs/gymnasium.md", "exec"), {})
+    random_line, dp_line = capsys.readouterr().out.strip().splitlines()
+    assert random_line.startswith("random: return") and dp_line.startswith("DP:     return")
+    assert float(dp_line.split()[3]) < 0.25  # m from the setpoint at the end
