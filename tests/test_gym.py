@@ -52,6 +52,25 @@ def test_sensor_observation_has_each_sensor_and_the_camera_image():
     assert obs["front"].dtype == np.uint8 and obs["front"].std() > 1  # the seabed is in view
     assert len(env.unwrapped.sim.sensors[0].frames) == 0  # frames are let go once seen
     env.close()
+    state = ScenarioEnv("seabed_camera", overrides=SENSORS)  # also when the camera is not observed
+    state.reset(seed=0)
+    for _ in range(10):
+        state.step(np.zeros(5, np.float32))
+    assert state.sim.sensors[0].count == 5 and len(state.sim.sensors[0].frames) == 0  # 5 Hz in 1 s: t = 0, ..., 0.8
+    state.close()
+
+
+def test_an_environment_pickles_as_its_arguments():
+    import pickle
+
+    env = ScenarioEnv("dp_current", task="depth_hold", task_kwargs={"depth": 6.0}, action="wrench")
+    copy = pickle.loads(pickle.dumps(env))
+    assert copy.task.depth == 6.0 and copy.action_mode == "wrench" and copy.sim is not env.sim
+    assert np.array_equal(env.reset(seed=1)[0], copy.reset(seed=1)[0])
+    a = np.full(6, 0.5, np.float32)
+    assert np.array_equal(env.step(a)[0], copy.step(a)[0])
+    env.close()
+    copy.close()
 
 
 def test_two_resets_with_the_same_seed_give_the_same_episode():

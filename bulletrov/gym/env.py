@@ -105,8 +105,8 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
             lo, hi = self._allocator.thrust_limits(np.zeros(6))
             self.wrench_scale = np.abs(tp.allocation) @ np.maximum(-lo, hi)
             self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
-        self._sensors: list[Sensor] = []
-        self._images: dict[str, np.ndarray] = {}
+        self._cameras = [s for s in self.sim.sensors if isinstance(s, CameraSensor)]
+        self._images: dict[str, np.ndarray] = {}  #: the newest frame of each camera
         try:
             self.task.setup(self)
         except ValueError:
@@ -129,6 +129,7 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
         sim_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
         self.sim.reset(seed=sim_seed)
         self._images = {}
+        self._cameras = [s for s in self.sim.sensors if isinstance(s, CameraSensor)]  # built anew
         if self._allocator is not None:  # its thrusters-off memory starts empty
             self._allocator = ThrustAllocator(self.sim.model.thrusters, self.sim.model.water_density)
         self.task.reset(self)
@@ -139,16 +140,20 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
         """Hold ``action`` for one control period; returns (observation, reward, terminated, truncated, info)."""
         sim = self.sim
         a = np.asarray(action, dtype=float)
-        if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
+        if a.shape != self.action_space.shape or not np.isfinite(a).all():
             raise ValueError(f"action: expected {self.action_space.shape[0]} finite values in [-1, 1], got "
-                             f"shape {a.shape}")
-        a = np.clip(a, -1.0, 1.0)
+                             f"{np.array2string(a, precision=3)}")
+        a = a.clip(-1.0, 1.0)
         sim.set_rpm(self._rpm(a))
         info: dict[str, Any] = {}
         try:
             sim.step(min(self.period, sim.steps - sim.k))
         except SimulationDiverged as e:
             info["diverged"] = str(e)
+        for cam in self._cameras:  # the newest frame is kept, older ones let go (memory stays flat)
+            if cam.frames:
+                self._images[cam.name] = cam.frames[-1][1]
+                cam.frames.clear()
         nav = sim.state
         terminated = bool("diverged" in info or self.task.terminated(nav))
         truncated = bool(not terminated and sim.k >= sim.steps)
@@ -183,12 +188,9 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
         t = self.sim.t
         for s in self.sim.sensors:
             if isinstance(s, CameraSensor):
-                if s.frames:  # the newest frame; older ones are let go (memory stays flat)
-                    self._images[s.name] = s.frames[-1][1]
-                    s.frames.clear()
-                space = self.observation_space[s.name]
                 img = self._images.get(s.name)
-                out[s.name] = np.zeros(space.shape, np.uint8) if img is None else img.copy()
+                shape = self.observation_space[s.name].shape
+                out[s.name] = np.zeros(shape, np.uint8) if img is None else img.copy()
                 continue
             last = s.last_delivered
             fields: dict[str, np.ndarray] = {}

@@ -13,14 +13,14 @@ from bulletrov.frames import wrap_angle
 
 def effort(action: np.ndarray) -> float:
     """Mean square of a normalised action (0 at rest, 1 at full command on every channel)."""
-    a = np.asarray(action, dtype=float)
-    return float(np.mean(a * a)) if a.size else 0.0
+    a = np.asarray(action, dtype=float).ravel()
+    return float(a @ a) / a.size if a.size else 0.0
 
 
 def pose_error(p_ned: np.ndarray, yaw: float, setpoint_ned: np.ndarray, heading: float) -> np.ndarray:
     """(north, east, down [m], heading [rad]) error of a pose from a setpoint; heading wrapped to (-pi, pi]."""
-    e = np.asarray(p_ned, dtype=float) - np.asarray(setpoint_ned, dtype=float)
-    return np.array([e[0], e[1], e[2], wrap_angle(float(yaw) - float(heading))])
+    return np.array([p_ned[0] - setpoint_ned[0], p_ned[1] - setpoint_ned[1], p_ned[2] - setpoint_ned[2],
+                     wrap_angle(float(yaw) - float(heading))], dtype=float)
 
 
 def station_keeping_reward(error: np.ndarray, effort_: float, w_heading: float = 1.0, w_effort: float = 0.1) -> float:

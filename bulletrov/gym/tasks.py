@@ -127,7 +127,7 @@ class StationKeeping(Task):
 
     def info(self, nav: NavState) -> dict[str, Any]:
         e = self.error(nav)
-        return {"distance": float(np.linalg.norm(e[:3])), "heading_error": float(e[3])}
+        return {"distance": math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2), "heading_error": float(e[3])}
 
 
 class DepthHold(Task):
