@@ -158,8 +158,9 @@ def test_the_agent_is_the_only_driver_of_the_thrusters():
     env.step(np.zeros(5, np.float32))
     assert env.sim.bus.value("path") is not None  # the planner still publishes
     env.close()
-    demo = ScenarioEnv("demo")  # open loop: thrusters 4 and 5 at 700 and 1000 RPM
-    demo.reset(seed=0)
+    demo = ScenarioEnv("demo", overrides={"inputs.schedule": [{"t": 0.55, "rpm": [0, 0, 0, 1500, 1500]},
+                                                               {"t": 1.0, "wrench_body": [0, 0, 0, 0, 0, 0]}]})
+    demo.reset(seed=0)  # open loop: thrusters 4 and 5 at 700 and 1000 RPM, then full ahead from 0.55 s (mid-period)
     for _ in range(20):
         demo.step(np.zeros(5, np.float32))
     assert np.hypot(*demo.sim.state.nu[0:2]) < 1e-3
