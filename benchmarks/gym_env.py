@@ -90,9 +90,10 @@ def main() -> None:
     for fn in cases.values():  # warm
         fn()
     times: dict[str, list[float]] = {k: [] for k in cases}
-    for _ in range(args.repeats):
-        for k, fn in cases.items():
-            times[k].append(timed(fn))
+    order = list(cases)
+    for r in range(args.repeats):  # interleaved, each case in every position of the round in turn
+        for k in order[r % len(order):] + order[:r % len(order)]:
+            times[k].append(timed(cases[k]))
     best = {k: min(v) for k, v in times.items()}
     med = {k: statistics.median(v) for k, v in times.items()}
     ref = "env (gymnasium.make)"
