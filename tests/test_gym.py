@@ -227,6 +227,9 @@ def test_path_following_observes_the_scenarios_path():
 @pytest.mark.parametrize("kwargs, error, says", [
     ({"scenario": "no_such_scenario"}, ConfigError, "no such file, nor a shipped scenario"),
     ({"overrides": {"simulation.nope": 1}}, ConfigError, "simulation.nope"),
+    ({"overrides": 5}, ValueError, "overrides: expected a mapping of dotted keys"),
+    ({"scenario": 3}, ValueError, "scenario: expected a scenario file"),
+    ({"task": "depth_hold", "task_kwargs": {"max_error": -1}}, ValueError, "task_kwargs: max_error must be > 0"),
     ({"action": "torque"}, ValueError, "action: expected one of rpm, wrench, got 'torque'"),
     ({"action_period": 0.015}, ValueError, "action_period: 0.015 s is not a whole number of physics steps"),
     ({"action_period": -1}, ValueError, "action_period: expected a positive number"),

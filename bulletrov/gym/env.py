@@ -85,6 +85,12 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
                              f"got {render_mode!r}")
         if engine is not None and engine not in ("bullet", "reference"):
             raise ValueError(f"engine: expected bullet or reference, got {engine!r}")
+        if not isinstance(scenario, (str, Path)):
+            raise ValueError(f"scenario: expected a scenario file or a shipped scenario's name, got {scenario!r}")
+        if overrides is not None and not (isinstance(overrides, Mapping) or (
+                isinstance(overrides, Sequence) and not isinstance(overrides, str)
+                and all(isinstance(o, str) for o in overrides))):
+            raise ValueError(f"overrides: expected a mapping of dotted keys or a list of 'KEY=VALUE', got {overrides!r}")
         self.task: Task = _make_task(task, task_kwargs)
         self.action_mode, self.observation_mode = action, observation
         #: the scenario as loaded (with the controllers the environment drops)
