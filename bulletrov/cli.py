@@ -27,7 +27,7 @@ from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT
 
 
 def _parser() -> argparse.ArgumentParser:
-    from bulletrov.cli_args import ArgumentParser, finite_times, positive_int, version
+    from bulletrov.cli_args import ArgumentParser, finite_time, finite_times, positive_int, version
 
     ap = ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
     ap.add_argument("--version", action="version", version=f"bulletrov {version()}")
@@ -59,6 +59,14 @@ def _parser() -> argparse.ArgumentParser:
     ros.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     ros.add_argument("--wait", action="store_true", help="start only when the first command has arrived")
     ros.add_argument("--bag", choices=["ros1", "ros2"], default=None, help="also record DIR/run.bag or DIR/rosbag2/")
+
+    ctl = sub.add_parser("control", help="run only a scenario's control modules as a ROS 1 node on live topics")
+    ctl.add_argument("scenario")
+    ctl.add_argument("--ns", default=None, help="namespace of the vehicle's topics (default /rov)")
+    ctl.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    ctl.add_argument("--duration", type=finite_time, default=None, help="stop after this much ROS time [s]")
+    ctl.add_argument("--idle", type=finite_time, default=10.0,
+                     help="stop after this long without odometry [s of wall time] (default 10)")
 
     cmp_ = sub.add_parser("compare", help="run both engines on a scenario and compare them")
     common(cmp_)
@@ -333,7 +341,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
-                    "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros,
+                    "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
                     "bench": cmd_bench}
         return commands[args.command](args)
     except ConfigError as e:
@@ -354,6 +362,12 @@ def _cmd_ros(args: argparse.Namespace) -> int:
     from bulletrov.ros.command import cmd_ros
 
     return cmd_ros(args)
+
+
+def _cmd_control(args: argparse.Namespace) -> int:
+    from bulletrov.ros.control_node import cmd_control
+
+    return cmd_control(args)
 
 
 def _main_thread() -> bool:

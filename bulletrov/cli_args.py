@@ -73,3 +73,14 @@ def finite_times(text: str) -> str:
         if not math.isfinite(t) or t < 0:
             raise argparse.ArgumentTypeError(f"a time must be a finite number of seconds >= 0, got {excerpt(p)}")
     return text
+
+
+def finite_time(text: str) -> float:
+    """One finite time [s] >= 0 (``control --duration``, ``--idle``)."""
+    try:
+        t = float(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a time in seconds, got {excerpt(text)}") from None
+    if not math.isfinite(t) or t < 0:
+        raise argparse.ArgumentTypeError(f"a time must be a finite number of seconds >= 0, got {excerpt(text)}")
+    return t

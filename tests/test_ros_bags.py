@@ -40,7 +40,7 @@ def test_a_ros1_bag_holds_the_odometry_of_the_timeseries(tmp_path):
     by_t = {round(r[0], 6): r for r in ts}
     for stamp, m in odom[::10]:
         t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-        assert stamp == round(t * 1e9) and m.child_frame_id == "rov/base_link" and m.header.frame_id == "odom"
+        assert stamp == max(1, round(t * 1e9)) and m.child_frame_id == "rov/base_link" and m.header.frame_id == "odom"
         row = by_t[round(t, 6)]
         p = m.pose.pose.position  # ENU = (east, north, -down)
         assert (p.x, p.y, p.z) == pytest.approx((row[2], row[1], -row[3]), abs=1e-9)

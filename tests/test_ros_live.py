@@ -218,3 +218,33 @@ def test_sync_without_a_controller_stops_naming_the_topic(ros_env, tmp_path):
     lines = err.strip().splitlines()
     assert code == 1 and len(lines) == 1 and "/rov/thrusters/rpm or /rov/wrench" in lines[0]
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "error"
+
+
+def test_bulletrov_control_on_a_played_bag_publishes_the_rpm_of_the_run(ros_env, tmp_path):
+    """The DP module of dp_current, alone as a ROS node, fed the odometry of a recorded run by
+    `rosbag play`, commands the RPM the in-process run applied at each of its ticks."""
+    from bulletrov.cli import main
+
+    ref = tmp_path / "ref"
+    assert main(["run", "dp_current", "--out", str(ref), "--set", "simulation.duration=20", "--set",
+                 "output.bag=ros1", "--no-plots", "--no-progress"]) == 0
+    ctl = subprocess.Popen([sys.executable, "-m", "bulletrov", "control", "dp_current", "--duration", "19.9",
+                            "--idle", "5"], env=ros_env, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    assert "bulletrov control:" in ctl.stderr.readline()  # (subscribed)
+    echo = subprocess.Popen(["rostopic", "echo", "-p", "/rov/thrusters/rpm"], env=ros_env, stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+    time.sleep(1.5)
+    play = subprocess.run(["rosbag", "play", "-q", "-d", "2", "-r", "4", str(ref / "run.bag")], env=ros_env,
+                          capture_output=True, text=True, timeout=120)
+    assert play.returncode == 0, play.stderr
+    code, _, err = finish(ctl, timeout=60)
+    assert code == 0, err
+    echo.send_signal(signal.SIGINT)
+    lines = finish(echo, timeout=20)[1].strip().splitlines()
+    header = lines[0].split(",")
+    cols = [header.index(f"field.data{i}") for i in range(5)]
+    got = np.array([[float(line.split(",")[c]) for c in cols] for line in lines[1:]])
+    ts = np.loadtxt(ref / "timeseries.csv", delimiter=",", skiprows=1)
+    want = ts[:200, 13:18]  # the RPM applied from each tick (t = 0, 0.1, ..., 19.9 s)
+    assert got.shape == want.shape
+    assert np.abs(got - want).max() < 1e-6 * max(1.0, np.abs(want).max())

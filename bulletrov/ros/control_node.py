@@ -1,0 +1,169 @@
+"""``bulletrov control SCENARIO``: the scenario's control modules alone, as a ROS 1 node on live topics
+(no physics): the thesis' step from the simulator to the vehicle, with the same module classes.
+
+It subscribes to ``NS/odom`` (the vehicle's navigation, as ``nav/truth``) and to the scenario's sensor
+topics (``NS/sensors/NAME``, as ``sensors/NAME``), ticks the modules on the odometry's time stamps (a
+tick at every stamp on a module's period: with ``rosbag play`` of a recorded run the modules tick
+exactly where they ticked in the run), and publishes the RPM of the thruster topic on
+``NS/thrusters/rpm``, plus the ``ros.publish`` entries. It ends after ``--duration`` of ROS time, or
+``--idle`` seconds of wall time without odometry, or on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import queue
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from bulletrov.errors import ConfigError
+
+
+def sensor_specs(scenario: Any, dt: float) -> list[Any]:
+    """Sensor objects of the scenario for their names, types and mounts (no engine: cameras left out)."""
+    from bulletrov.sensors.base import SensorContext
+    from bulletrov.sensors.registry import SENSOR_TYPES
+
+    cfg = scenario.config
+    ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density, seed=0,
+                        raycast=lambda o, d, r: np.full(len(o), math.nan), engine=None, mounts=scenario.vehicle.mounts)
+    out = []
+    for sc in scenario.sensors:
+        try:
+            out.append(SENSOR_TYPES[sc.type](sc, str(sc.name), ctx, dt))
+        except ValueError:  # a camera needs the engine
+            continue
+    return out
+
+
+def sensor_value(kind: str, msg: Any, rho_g: float) -> tuple[float, dict[str, np.ndarray], bool] | None:
+    """A ROS sensor message as the bus message of a bulletrov sensor: (t, {output: value}, valid)."""
+    from bulletrov.frames import euler_from_quat, quat_multiply
+    from bulletrov.ros.convert import Q_ENU_NED, Q_FLU_FRD
+    from bulletrov.sensors.depth import ATMOSPHERE
+
+    t = msg.header.stamp.to_sec()
+    flu = lambda v: np.array([v.x, -v.y, -v.z])  # noqa: E731 - FLU <-> FRD is its own inverse
+    if kind == "imu":
+        return t, {"specific_force": flu(msg.linear_acceleration), "angular_rate": flu(msg.angular_velocity)}, True
+    if kind == "depth":
+        p = float(msg.fluid_pressure)
+        return t, {"depth": np.array([(p - ATMOSPHERE) / rho_g]), "pressure": np.array([p])}, True
+    if kind == "dvl":
+        v = flu(msg.twist.twist.linear)
+        return t, {"velocity": v, "water_velocity": np.full(3, math.nan), "altitude": np.array([math.nan]),
+                   "range": np.full(4, math.nan)}, bool(np.all(np.isfinite(v)))
+    if kind == "heading":
+        q = msg.orientation
+        q_enu_s = np.array([q.w, q.x, q.y, q.z])
+        q_ned_frd = quat_multiply(quat_multiply(np.array([0.0, -Q_ENU_NED[1], -Q_ENU_NED[2], 0.0]), q_enu_s),
+                                  Q_FLU_FRD)
+        return t, {"attitude": euler_from_quat(q_ned_frd)}, True
+    if kind == "usbl":
+        p = msg.pose.pose.position
+        pos = np.array([p.y, p.x, -p.z])
+        return t, {"position": pos, "range": np.array([float(np.linalg.norm(pos))])}, True
+    if kind == "altimeter":
+        return t, {"altitude": np.array([msg.range])}, math.isfinite(msg.range)
+    return None
+
+
+def odometry_state(msg: Any) -> np.ndarray:
+    """The 13-state (p NED, q NED/FRD, nu FRD) of a nav_msgs/Odometry (pose ENU, twist FLU)."""
+    from bulletrov.frames import quat_ned_frd_from_enu_flu
+
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    return np.concatenate([[p.y, p.x, -p.z], quat_ned_frd_from_enu_flu(np.array([q.w, q.x, q.y, q.z])),
+                           [v.x, -v.y, -v.z, w.x, -w.y, -w.z]])
+
+
+def cmd_control(args: argparse.Namespace) -> int:
+    from bulletrov.cli_common import EXIT_OK
+    from bulletrov.config import load_scenario
+    from bulletrov.control.bus import Bus
+    from bulletrov.control.module import ModuleContext, NavState
+    from bulletrov.control.system import build_control
+    from bulletrov.ros.live import RosNode
+    from bulletrov.ros.rosenv import import_rospy
+    from bulletrov.state import make_state
+    from bulletrov.vehicle import build_vehicle_model
+
+    rospy = import_rospy()
+    sets = list(args.overrides) + ([f"ros.namespace={args.ns}"] if args.ns else [])
+    scenario = load_scenario(args.scenario, sets)
+    cfg = scenario.config
+    if cfg.control is None:
+        raise ConfigError("has no control section: nothing to run", scenario.label, "control")
+    dt = float(cfg.simulation.dt)
+    model = build_vehicle_model(scenario.vehicle, cfg.environment)
+    sensors = sensor_specs(scenario, dt)
+    ini = cfg.initial
+    x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
+    bus = Bus()
+    base_dir = scenario.file.parent if scenario.file else None
+    ctx = ModuleContext(dt=dt, n_thrusters=model.n_thrusters, vehicle=model, initial=NavState.from_state(x0),
+                        seed=int(cfg.simulation.seed),
+                        extras={"base_dir": base_dir,
+                                "sensor_types": {f"sensors/{s.name}": s.type_name for s in sensors},
+                                "sensor_mounts": {f"sensors/{s.name}": (s.mount_position, s.r_body_sensor)
+                                                  for s in sensors}})
+    control = build_control(cfg.control, scenario.label, base_dir, dt, ctx, bus)
+    node = RosNode(cfg.ros, model.n_thrusters)
+    node.connect(name="bulletrov_control_" + cfg.ros.vehicle)
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import Float64MultiArray
+
+    inbox: queue.Queue = queue.Queue()
+    rospy.Subscriber(cfg.ros.topic("odom"), Odometry, lambda m: inbox.put(("odom", m)), queue_size=1000)
+    types = {"imu": "sensor_msgs/Imu", "depth": "sensor_msgs/FluidPressure", "heading": "sensor_msgs/Imu",
+             "dvl": "geometry_msgs/TwistWithCovarianceStamped", "usbl": "geometry_msgs/PoseWithCovarianceStamped",
+             "altimeter": "sensor_msgs/Range"}
+    for s in sensors:
+        if s.type_name in types:
+            cls = node.builder.message_class(types[s.type_name])
+            rospy.Subscriber(cfg.ros.topic(f"sensors/{s.name}"), cls,
+                             lambda m, s=s: inbox.put((s, m)), queue_size=1000)
+    rpm_pub = rospy.Publisher(cfg.ros.topic("thrusters/rpm"), Float64MultiArray, queue_size=1000)
+    for bus_topic, ros_topic in cfg.ros.publish.items():
+        bus.subscribe(bus_topic, lambda m, topic=ros_topic: node._bus(topic, m.value, m.t))
+    period = min(s.period for s in control.slots) if control.slots else 1
+    rho_g = float(cfg.environment.water_density * cfg.environment.gravity)
+    ticks, last_wall = 0, time.monotonic()
+    print(f"bulletrov control: {len(control.slots)} modules of {scenario.label} on {cfg.ros.topic('odom')}, "
+          f"RPM to {cfg.ros.topic('thrusters/rpm')}", file=sys.stderr, flush=True)
+    try:
+        while True:
+            try:
+                what, msg = inbox.get(timeout=0.1)
+            except queue.Empty:
+                if time.monotonic() - last_wall > args.idle and ticks:
+                    break
+                continue
+            last_wall = time.monotonic()
+            if what != "odom":
+                value = sensor_value(what.type_name, msg, rho_g)
+                if value is not None:
+                    bus.publish(f"sensors/{what.name}", value, value[0], what.name, stamp=value[0])
+                continue
+            t = msg.header.stamp.to_sec()
+            k = int(round(t / dt))
+            if abs(k * dt - t) > 1e-6 or k % period:
+                continue
+            rpm = control.tick(k, t, odometry_state(msg))
+            ticks += 1
+            if rpm is not None:
+                rpm_pub.publish(Float64MultiArray(data=[float(v) for v in rpm]))
+            if args.duration is not None and t >= args.duration - 1e-9:
+                break
+    except KeyboardInterrupt:
+        pass
+    finally:
+        control.close()
+        rospy.signal_shutdown("bulletrov control: done")
+    print(f"bulletrov control: {ticks} ticks", file=sys.stderr)
+    return EXIT_OK
