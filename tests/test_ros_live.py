@@ -233,6 +233,8 @@ def test_bulletrov_control_on_a_played_bag_publishes_the_rpm_of_the_run(ros_env,
     assert "bulletrov control:" in ctl.stderr.readline()  # (subscribed)
     echo = subprocess.Popen(["rostopic", "echo", "-p", "/rov/thrusters/rpm"], env=ros_env, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
+    odom = subprocess.Popen(["rostopic", "echo", "-p", "/rov/odom"], env=ros_env, stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
     time.sleep(1.5)
     play = subprocess.run(["rosbag", "play", "-q", "-d", "2", "-r", "4", str(ref / "run.bag")], env=ros_env,
                           capture_output=True, text=True, timeout=120)
@@ -248,3 +250,19 @@ def test_bulletrov_control_on_a_played_bag_publishes_the_rpm_of_the_run(ros_env,
     want = ts[:200, 13:18]  # the RPM applied from each tick (t = 0, 0.1, ..., 19.9 s)
     assert got.shape == want.shape
     assert np.abs(got - want).max() < 1e-6 * max(1.0, np.abs(want).max())
+    # and the played odometry is the run's timeseries (50 Hz in the bag, every fifth row at 10 Hz)
+    odom.send_signal(signal.SIGINT)
+    lines = finish(odom, timeout=20)[1].strip().splitlines()
+    header = lines[0].split(",")
+    cols = [header.index(f"field.{c}") for c in ("header.stamp", "pose.pose.position.x", "pose.pose.position.y",
+                                                    "pose.pose.position.z")]
+    played = np.array([[float(line.split(",")[c]) for c in cols] for line in lines[1:]])
+    rows = {int(round(t * 10)): r for t, r in zip(ts[:, 0], ts)}  # (rostopic's Python echo drops some)
+    matched = 0
+    for stamp_ns, e, n, u in played:
+        k = stamp_ns * 1e-8
+        if abs(k - round(k)) < 1e-6 and int(round(k)) in rows:
+            r = rows[int(round(k))]
+            assert (e, n, -u) == pytest.approx((r[2], r[1], r[3]), abs=1e-9)
+            matched += 1
+    assert matched >= 10
