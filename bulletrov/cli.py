@@ -23,10 +23,12 @@ from bulletrov.result import STATE_NAMES
 
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143  #: 128 + the signal number, as shells report it
+MAX_ROWS_PRINTED = 100  #: a batch prints its table up to this many runs (batch.csv has them all)
 
 
 def _parser() -> argparse.ArgumentParser:
-    from bulletrov.cli_args import ArgumentParser, finite_times, positive_int, version
+    from bulletrov.batch.design import DESIGNS
+    from bulletrov.cli_args import ArgumentParser, finite_times, nonnegative_int, positive_int, version
 
     ap = ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
     ap.add_argument("--version", action="version", version=f"bulletrov {version()}")
@@ -65,16 +67,25 @@ def _parser() -> argparse.ArgumentParser:
     graph.add_argument("--out", type=Path, default=None, help="PNG file (default: runs/NAME/graph.png)")
     graph.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
-    bat = sub.add_parser("batch", help="run a scenario over a grid of overrides and seeds, in parallel")
+    bat = sub.add_parser("batch", help="run a scenario over a design of overrides and seeds, on Dask")
     bat.add_argument("scenario")
-    bat.add_argument("--vary", action="append", default=[], metavar="KEY=[V1, V2, ...]",
-                     help="values of one scenario key (repeat for a grid)")
+    bat.add_argument("--vary", action="append", default=[], metavar="KEY=[V1, V2, ...] | KEY=uniform(A,B)",
+                     help="values of one scenario key (repeat for a grid), or a range to sample: "
+                          "uniform(a, b) or normal(mu, sigma) with --samples")
+    bat.add_argument("--samples", type=positive_int, default=None, help="points drawn from the --vary ranges")
+    bat.add_argument("--design", choices=DESIGNS, default=None, help="how --samples are drawn (default lhs)")
+    bat.add_argument("--design-seed", type=nonnegative_int, default=0, help="seed of the sampling (default 0)")
     bat.add_argument("--seeds", default=None, help="A-B or a comma-separated list (sets simulation.seed)")
     bat.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    bat.add_argument("--jobs", type=positive_int, default=2, help="worker processes (default 2)")
+    bat.add_argument("--jobs", type=positive_int, default=None,
+                     help="worker processes of the embedded Dask cluster (default 2)")
+    bat.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                     help="run on an existing Dask cluster instead of an embedded one")
     bat.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME_batch)")
     bat.add_argument("--overwrite", action="store_true", help="replace a non-run --out folder")
+    bat.add_argument("--resume", action="store_true", help="run only the runs missing from --out's batch.csv")
     bat.add_argument("--keep-runs", action="store_true", help="also write each run's folder DIR/run_NNN/")
+    bat.add_argument("--no-plots", action="store_true", help="no report plots")
     bat.add_argument("--no-progress", action="store_true")
 
     top = sub.add_parser("topics", help="list the topics of a recorded topics.mcap, or export one as CSV")
@@ -310,24 +321,46 @@ def cmd_topics(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-    from bulletrov.batch import FIGURES, parse_seeds, parse_vary, run_batch
+    from bulletrov.batch import Design, parse_seeds, parse_vary, run_batch
+    from bulletrov.batch.dask_exec import check_address
+    from bulletrov.batch.table import figures_of, number
 
+    where = "command line"
+    if args.scheduler is not None:
+        check_address(args.scheduler)
+        if args.jobs is not None:
+            raise ConfigError("sets the workers of the embedded cluster; with --scheduler the cluster has its own",
+                              where, "--jobs")
+    if args.design is not None and args.samples is None:
+        raise ConfigError("--design chooses how --samples are drawn: give --samples N", where, "--design")
+    if args.resume and args.overwrite:
+        raise ConfigError("--resume keeps the folder's rows, --overwrite replaces it: give one", where, "--resume")
     scenario = load_scenario(args.scenario, args.overrides)
-    varies = [parse_vary(v) for v in args.vary]
-    seeds = parse_seeds(args.seeds)
+    design = Design(tuple(parse_vary(v) for v in args.vary), tuple(parse_seeds(args.seeds)), args.samples,
+                    args.design or "lhs", args.design_seed)
     out = Path(args.out) if args.out is not None else Path("runs") / f"{_out_dir(args, scenario).name}_batch"
-    rows = run_batch(args.scenario, args.overrides, varies, seeds, out, jobs=args.jobs, keep_runs=args.keep_runs,
-                     progress=not args.no_progress, overwrite=args.overwrite)
-    shown = [f for f in FIGURES[:3] + ("closest_to_last_waypoint",) if any(r.get(f) is not None for r in rows)] \
-        or [f for f in ("final_north", "final_east", "final_down") if any(r.get(f) is not None for r in rows)]
-    keys = [k for k, _ in varies] + (["seed"] if seeds != [None] else [])
-    print("  ".join(["run", *keys, "status", *shown]))
-    for r in rows:
-        cells = [str(r["run"]), *(str(r.get(k)) for k in keys), r["status"]]
-        cells += [f"{r[f]:.3f}" if isinstance(r.get(f), float) else "-" for f in shown]
-        print("  ".join(cells))
+    if args.resume and not out.is_dir():
+        raise ConfigError(f"{out} does not exist: nothing to resume", where, "--resume")
+    res = run_batch(args.scenario, args.overrides, design, out, jobs=args.jobs or 2, scheduler=args.scheduler,
+                    keep_runs=args.keep_runs, progress=not args.no_progress, overwrite=args.overwrite,
+                    resume=args.resume, plots=not args.no_plots)
+    rows = res.rows
     failed = [r for r in rows if r["status"] != "ok"]
-    print(f"{len(rows)} runs, {len(failed)} failed -> {out}/batch.csv")
+    if res.interrupted is not None:
+        what = "terminated" if isinstance(res.interrupted, Terminated) else "interrupted"
+        print(f"bulletrov: {what}: {len(rows)} of {res.planned} runs finished ({len(failed)} failed) in "
+              f"{out}/batch.csv; --resume runs the other {res.planned - len(rows)}", file=sys.stderr)
+        return EXIT_SIGTERM if isinstance(res.interrupted, Terminated) else EXIT_SIGINT
+    shown = figures_of(rows)[:4]
+    keys = [v.key for v in design.varies] + (["seed"] if design.seeds != (None,) else [])
+    if len(rows) <= MAX_ROWS_PRINTED:
+        print("  ".join(["run", *keys, "status", *shown]))
+        for r in rows:
+            cells = [str(r["run"]), *(str(r.get(k)) for k in keys), r["status"]]
+            cells += [f"{number(r.get(f)):.3f}" if number(r.get(f)) is not None else "-" for f in shown]
+            print("  ".join(cells))
+    resumed = f" ({res.ran} run now, the others resumed)" if args.resume else ""
+    print(f"{len(rows)} runs{resumed}, {len(failed)} failed -> {out}/batch.csv, {out}/batch.json")
     return EXIT_BUG if failed else EXIT_OK
 
 

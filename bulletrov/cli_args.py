@@ -57,6 +57,14 @@ def positive_int(text: str) -> int:
     return n
 
 
+def nonnegative_int(text: str) -> int:
+    """An integer >= 0 (``--design-seed``)."""
+    n = _int(text)
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {excerpt(text)}")
+    return n
+
+
 def finite_times(text: str) -> str:
     """Comma-separated simulated times [s], each finite and >= 0 (``capture --at 5,10.5,30``).
 

@@ -21,7 +21,10 @@ def test_batch_over_currents_and_seeds(tmp_path, capsys):
     calm, cross = float(rows[0]["mean_abs_cross_track"]), float(rows[2]["mean_abs_cross_track"])
     assert cross > calm
     stats = json.loads((out / "batch.json").read_text())
-    assert stats["runs"] == 4 and stats["failed"] == 0 and "rms_distance_to_path" in stats["figures"]
+    assert stats["status"] == "done" and stats["counts"] == {"planned": 4, "finished": 4, "ok": 4, "failed": 0,
+                                                             "missing": 0}
+    assert "rms_distance_to_path" in stats["statistics"] and stats["design"]["design"] == "grid"
+    assert (out / "batch_rms_distance_to_path.png").is_file()  # the report's plots
     assert (out / "run_002" / "summary.json").is_file()  # --keep-runs
     resolved = yaml.safe_load((out / "run_003" / "scenario.resolved.yaml").read_text())
     assert resolved["environment"]["current_ned"] == [0.1, 0, 0] and resolved["simulation"]["seed"] == 4

@@ -74,6 +74,22 @@ def prepare(folder: Path, overwrite: bool = False, key: str = "--out", marker: b
         raise ConfigError(f"cannot write in {folder}: {e.strerror}", where, key) from None
 
 
+def reopen(folder: Path, key: str = "--out") -> None:
+    """Lock an existing run folder to go on writing it, keeping its contents (``batch --resume``):
+    refused when it is not a bulletrov run folder or a living process holds its lock."""
+    folder = Path(folder)
+    where = "command line"
+    if not (folder / MARKER).is_file():
+        raise ConfigError(f"{folder} is not a bulletrov run folder: nothing to resume", where, key)
+    pid = _locked_by(folder)
+    if pid is not None:
+        raise ConfigError(f"{folder} is being written by another bulletrov run (process {pid})", where, key)
+    try:
+        (folder / LOCK).write_text(f"{os.getpid()}\n")
+    except OSError as e:
+        raise ConfigError(f"cannot write in {folder}: {e.strerror}", where, key) from None
+
+
 def release(folder: Path) -> None:
     """Remove this process's lock from ``folder``."""
     lock = Path(folder) / LOCK

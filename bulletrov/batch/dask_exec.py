@@ -1,0 +1,121 @@
+"""The Dask glue of a sweep: a client (an existing scheduler, or an embedded local cluster) and the
+loop that submits the runs and hands each finished one on as it arrives.
+
+Resilience is Dask's: a task whose worker dies is re-run on another (up to the scheduler's
+``distributed.scheduler.allowed-failures``, 3 by default; a run that kills every worker it lands on
+ends as ``KilledWorker`` in its row). A run that fails by itself does not raise (see
+:mod:`bulletrov.batch.task`), so it is never retried.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import socket
+import uuid
+from typing import TYPE_CHECKING, Any, Iterator
+
+from bulletrov.batch.task import RunSpec, TaskResult, run_task
+from bulletrov.errors import ConfigError, excerpt
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+#: how long to wait for an existing scheduler to answer [s]
+CONNECT_TIMEOUT = 10.0
+#: Dask retries of a task that raised (a task raises only when something outside the run failed)
+TASK_RETRIES = 1
+
+_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+def check_address(text: str) -> str:
+    """A scheduler address ``tcp://HOST:PORT`` (or ``tls://``); ConfigError naming --scheduler."""
+    m = _ADDRESS.match(text.strip())
+    if not m or not 0 < int(m.group(3)) < 65536:
+        raise ConfigError(f"expected tcp://HOST:PORT, got {excerpt(text)}", "command line", "--scheduler")
+    return text.strip()
+
+
+def _quiet() -> None:
+    """Dask's own log lines (a lost worker, a closing connection) are not the sweep's output."""
+    for name in ("distributed", "tornado", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def connect(scheduler: str | None, jobs: int) -> "Client":
+    """A client of the scheduler at ``scheduler``, or of a new local cluster of ``jobs`` worker
+    processes with one thread each (closing the client closes that cluster)."""
+    from distributed import Client, LocalCluster
+
+    _quiet()
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0",
+                               silence_logs=logging.CRITICAL)
+        client = Client(cluster, set_as_default=False)
+        client._bulletrov_cluster = cluster  # type: ignore[attr-defined]
+        return client
+    address = check_address(scheduler)
+    m = _ADDRESS.match(address)
+    assert m is not None
+    if m.group(1) == "tcp":  # a quick refusal beats waiting for the client's timeout
+        host = m.group(2).strip("[]")
+        try:
+            socket.create_connection((host, int(m.group(3))), timeout=CONNECT_TIMEOUT).close()
+        except OSError as e:
+            raise ConfigError(f"no Dask scheduler answers at {address}: {e.strerror or e}", "command line",
+                              "--scheduler") from None
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except (OSError, TimeoutError) as e:
+        raise ConfigError(f"cannot connect to the Dask scheduler at {address}: {e}", "command line",
+                          "--scheduler") from None
+
+
+def close(client: "Client") -> None:
+    """Close the client (and the embedded cluster, if it made one)."""
+    cluster = getattr(client, "_bulletrov_cluster", None)
+    try:
+        client.close(timeout=10)
+    finally:
+        if cluster is not None:
+            cluster.close(timeout=10)
+
+
+def threads(client: "Client") -> int:
+    """The worker threads the cluster has now."""
+    try:
+        return sum(client.nthreads().values())
+    except Exception:  # the scheduler is going away: no count rather than a crash
+        return 0
+
+
+def run_all(client: "Client", specs: list[tuple[Any, RunSpec]]) -> Iterator[tuple[Any, TaskResult]]:
+    """Submit every (tag, spec) and yield (tag, result) as each run finishes, in any order.
+
+    A task Dask could not complete (its workers kept dying, or it raised outside the run) comes back
+    as an error row. Closing the generator early (Ctrl-C) cancels the runs still pending.
+    """
+    from distributed import as_completed
+
+    token = uuid.uuid4().hex[:8]
+    futures = {}
+    for tag, spec in specs:
+        fut = client.submit(run_task, spec, key=f"bulletrov-run-{token}-{len(futures)}", pure=False,
+                            retries=TASK_RETRIES)
+        futures[fut] = tag
+    try:
+        for fut in as_completed(futures, loop=client.loop):
+            tag = futures.pop(fut)
+            if fut.status == "finished":
+                result = fut.result()
+            else:
+                exc = fut.exception()
+                result = TaskResult({"status": "error", "error": f"lost: {type(exc).__name__}: {exc}"})
+            fut.release()
+            yield tag, result
+    finally:
+        if futures:
+            client.cancel(list(futures), force=True)
+

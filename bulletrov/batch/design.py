@@ -1,0 +1,221 @@
+"""Designs of a sweep (pure): which runs a batch makes, and the stable key of each run.
+
+A ``--vary`` is either a list of values (``KEY=[v1, v2, ...]``, a grid axis) or a distribution
+(``KEY=uniform(a, b)``, ``KEY=normal(mu, sigma)``, sampled ``--samples N`` times, randomly or by Latin
+hypercube). The runs are the cartesian product of the grid axes, the sample points and the seeds.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import re
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+
+from bulletrov.errors import ConfigError, excerpt
+from bulletrov.yamlio import loads
+
+#: most seeds one ``--seeds A-B`` may ask for
+MAX_SEEDS = 100_000
+#: most runs one sweep may plan
+MAX_RUNS = 1_000_000
+#: the sampling designs of ``--design``
+DESIGNS = ("random", "lhs")
+
+_DISTRIBUTION = re.compile(r"^\s*(uniform|normal)\s*\((.*)\)\s*$", re.S)
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A range to sample one scenario key from: ``uniform(a, b)`` (a < b) or ``normal(mu, sigma)``."""
+
+    kind: Literal["uniform", "normal"]
+    a: float  #: lower bound (uniform) or mean (normal)
+    b: float  #: upper bound (uniform) or standard deviation (normal)
+
+    def from_unit(self, u: np.ndarray) -> np.ndarray:
+        """Map points of the open unit interval onto the distribution (inverse CDF)."""
+        if self.kind == "uniform":
+            return self.a + (self.b - self.a) * u
+        from scipy.stats import norm
+
+        return norm.ppf(u, loc=self.a, scale=self.b)
+
+    def describe(self) -> str:
+        return f"{self.kind}({self.a:g}, {self.b:g})"
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One ``--vary``: a key and either its grid values or the distribution it is sampled from."""
+
+    key: str
+    values: list[Any] | None = None
+    distribution: Distribution | None = None
+
+
+def _parse_distribution(key: str, kind: str, args: str) -> Distribution:
+    where = f"--vary {key}"
+    try:
+        nums = [float(x) for x in args.split(",")]
+    except ValueError:
+        nums = []
+    if len(nums) != 2 or not all(math.isfinite(x) for x in nums):
+        name = "a, b" if kind == "uniform" else "mu, sigma"
+        raise ConfigError(f"expected {kind}({name}) with two finite numbers, got {excerpt(f'{kind}({args})')}",
+                          "command line", where)
+    a, b = nums
+    if kind == "uniform" and not a < b:
+        raise ConfigError(f"uniform(a, b) needs a < b, got uniform({a:g}, {b:g})", "command line", where)
+    if kind == "normal" and not b > 0:
+        raise ConfigError(f"normal(mu, sigma) needs sigma > 0, got normal({a:g}, {b:g})", "command line", where)
+    return Distribution(kind, a, b)  # type: ignore[arg-type]
+
+
+def parse_vary(text: str) -> Vary:
+    """``KEY=[v1, v2, ...]`` (a YAML list), ``KEY=uniform(a, b)`` or ``KEY=normal(mu, sigma)``."""
+    if "=" not in text or not text.split("=", 1)[0].strip():
+        raise ConfigError(f"expected KEY=[v1, v2, ...], KEY=uniform(a, b) or KEY=normal(mu, sigma), got "
+                          f"{excerpt(text)}", "command line", "--vary")
+    key, value = (s.strip() for s in text.split("=", 1))
+    m = _DISTRIBUTION.match(value)
+    if m:
+        return Vary(key, distribution=_parse_distribution(key, m.group(1), m.group(2)))
+    values = loads(value, "command line", f"--vary {key}")
+    if not isinstance(values, list) or not values:
+        raise ConfigError("expected a non-empty YAML list of values, uniform(a, b) or normal(mu, sigma)",
+                          "command line", f"--vary {key}")
+    return Vary(key, values=values)
+
+
+def parse_seeds(text: str | None) -> list[int | None]:
+    """``0-9`` or ``1,5,7`` -> seeds; None keeps the scenario's seed."""
+    if text is None:
+        return [None]
+    try:
+        if "-" in text:
+            a, b = (int(x) for x in text.split("-", 1))
+            if b - a >= MAX_SEEDS:
+                raise ConfigError(f"{b - a + 1} seeds: more than {MAX_SEEDS} runs", "command line", "--seeds")
+            seeds = list(range(a, b + 1))
+        else:
+            seeds = [int(x) for x in text.split(",")]
+    except ValueError:
+        seeds = []
+    if not seeds or min(seeds) < 0:
+        raise ConfigError(f"expected A-B (A <= B) or a comma-separated list of integers >= 0, got {excerpt(text)}",
+                          "command line", "--seeds")
+    return list(seeds)
+
+
+def unit_samples(design: str, samples: int, dims: int, seed: int) -> np.ndarray:
+    """``samples`` x ``dims`` points in the open unit cube: independent uniform (``random``) or a Latin
+    hypercube (``lhs``: each axis cut into ``samples`` equal strata, exactly one point in each)."""
+    if design == "random":
+        rng = np.random.default_rng(seed)
+        u = rng.random((samples, dims))
+        return np.clip(u, np.finfo(float).tiny, None)  # never exactly 0: normal(...) maps it to -inf
+    if design == "lhs":
+        from scipy.stats import qmc
+
+        return qmc.LatinHypercube(d=dims, rng=np.random.default_rng(seed)).random(samples)
+    raise ValueError(f"unknown design {design!r}")
+
+
+def dump(value: Any) -> str:
+    """A value as the one-line YAML text of an override (and of its cell in batch.csv)."""
+    return yaml.safe_dump(value, default_flow_style=True, width=10**6).strip().removesuffix("...").strip()
+
+
+def run_key(overrides: list[str]) -> str:
+    """A stable key of a run: a hash of its overrides (the varied values and the seed), 12 hex digits."""
+    return hashlib.sha256(json.dumps(overrides).encode()).hexdigest()[:12]
+
+
+@dataclass(frozen=True)
+class Design:
+    """What a sweep varies: grid axes and sampled ranges (``--vary``), ``samples`` points drawn by
+    ``design`` from ``seed``, and the seeds of ``--seeds`` (None: the scenario's own)."""
+
+    varies: tuple[Vary, ...]
+    seeds: tuple[int | None, ...] = (None,)
+    samples: int | None = None
+    design: str = "lhs"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        sampled = [v.key for v in self.varies if v.distribution is not None]
+        keys = [v.key for v in self.varies]
+        dup = next((k for k in keys if keys.count(k) > 1), None)
+        if dup is not None:
+            raise ConfigError("the same key is varied twice", "command line", f"--vary {dup}")
+        if sampled and self.samples is None:
+            raise ConfigError(f"{sampled[0]} is sampled from a range: give the number of runs with --samples N",
+                              "command line", "--samples")
+        if self.samples is not None and not sampled:
+            raise ConfigError("--samples needs a --vary KEY=uniform(a, b) or KEY=normal(mu, sigma) to sample",
+                              "command line", "--samples")
+        if self.design not in DESIGNS:
+            raise ConfigError(f"expected one of {', '.join(DESIGNS)}, got {excerpt(self.design)}", "command line",
+                              "--design")
+        if self.size > MAX_RUNS:
+            raise ConfigError(f"{self.size} runs: more than {MAX_RUNS}", "command line", "--vary")
+
+    @property
+    def size(self) -> int:
+        """The number of runs."""
+        grid = math.prod(len(v.values) for v in self.varies if v.values is not None)
+        return grid * (self.samples or 1) * len(self.seeds)
+
+    def points(self) -> list[dict[str, Any]]:
+        """The values of every run but the seed: {key: value} in ``--vary`` order."""
+        grid = [v for v in self.varies if v.values is not None]
+        ranged = [v for v in self.varies if v.distribution is not None]
+        drawn: list[dict[str, Any]] = [{}]
+        if ranged:
+            u = unit_samples(self.design, self.samples or 0, len(ranged), self.seed)
+            cols = [v.distribution.from_unit(u[:, j]) for j, v in enumerate(ranged)]  # type: ignore[union-attr]
+            drawn = [{v.key: float(cols[j][i]) for j, v in enumerate(ranged)} for i in range(len(u))]
+        out = []
+        for combo in itertools.product(*[v.values for v in grid]):  # type: ignore[misc]
+            for d in drawn:
+                values = {**dict(zip([v.key for v in grid], combo)), **d}
+                out.append({v.key: values[v.key] for v in self.varies})
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        """The design as JSON for batch.json (what ``--resume`` checks it continues)."""
+        return {"vary": {v.key: v.values if v.values is not None else v.distribution.describe()  # type: ignore[union-attr]
+                         for v in self.varies},
+                "seeds": list(self.seeds), "samples": self.samples,
+                "design": self.design if self.samples else "grid",
+                "design_seed": self.seed if self.samples else None, "runs": self.size}
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run of a sweep: its index, varied values, seed, overrides and stable key."""
+
+    index: int
+    values: dict[str, Any]
+    seed: int | None
+    overrides: tuple[str, ...]
+    key: str
+
+
+def plan(design: Design) -> list[PlannedRun]:
+    """Every run of the design, in a fixed order (grid, then samples, then seeds)."""
+    runs = []
+    for values in design.points():
+        for seed in design.seeds:
+            overrides = [f"{k}={dump(v)}" for k, v in values.items()]
+            if seed is not None:
+                overrides.append(f"simulation.seed={seed}")
+            runs.append(PlannedRun(len(runs), values, seed, tuple(overrides), run_key(overrides)))
+    return runs

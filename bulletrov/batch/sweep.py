@@ -1,0 +1,156 @@
+"""A sweep from start to end: validate every run, open the folder (or reopen it to resume), run the
+missing runs on Dask, stream their rows into batch.csv, and write the report.
+
+Files in the folder: ``batch.csv`` (one row per finished run, appended as it finishes; in run order
+once the sweep is complete), ``batch.json`` (the sweep and its status from the start; counts and
+statistics at the end or on an interrupt), ``batch_FIGURE.png`` (the report plots), and with
+``keep_runs`` each run's own folder ``run_NNN/``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from bulletrov.batch import report
+from bulletrov.batch.design import Design, PlannedRun, dump, plan
+from bulletrov.batch.table import RowStream, columns, read_rows, rewrite_in_order
+from bulletrov.batch.task import RunSpec, TaskResult, write_folder
+from bulletrov.errors import ConfigError
+from bulletrov.recording import folder as run_folder
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep did: every finished row (this call's and a resumed one's, as in batch.csv), the
+    runs planned, the runs this call made, and the interrupt that stopped it (None: complete)."""
+
+    rows: list[dict[str, Any]]
+    planned: int
+    ran: int
+    interrupted: KeyboardInterrupt | None = None
+
+
+def _validated(scenario: str, overrides: list[str], runs: list[PlannedRun]) -> tuple[dict[str, Any], Path]:
+    """The scenario's raw content and file; every run loads (ConfigError otherwise, before anything)."""
+    from bulletrov.config import load_scenario
+    from bulletrov.config.loading import load_scenario_dict, read_yaml
+
+    file = load_scenario(scenario, overrides).file
+    assert file is not None
+    raw = read_yaml(file)
+    for r in runs:
+        load_scenario_dict(raw, file, [*overrides, *r.overrides])
+    return raw, file
+
+
+def _resumable(out: Path, sweep: dict[str, Any], header: list[str], runs: list[PlannedRun]) -> list[dict[str, str]]:
+    """The rows an earlier call of the same sweep finished in ``out`` (ConfigError if it is another)."""
+    where = ("command line", "--resume")
+    try:
+        before = json.loads((out / "batch.json").read_text())
+    except (OSError, ValueError):
+        raise ConfigError(f"{out} holds no batch.json of a sweep to resume", *where) from None
+    theirs = {k: before.get(k) for k in sweep}
+    if theirs != sweep:
+        what = next(k for k in sweep if theirs[k] != sweep[k])
+        raise ConfigError(f"{out} holds another sweep (its {what} differs): resume it with the same arguments",
+                          *where)
+    if not (out / "batch.csv").is_file():
+        return []
+    have, rows = read_rows(out / "batch.csv")
+    if have and have != header:
+        raise ConfigError(f"{out / 'batch.csv'} has other columns than this sweep", *where)
+    keys = {r.key for r in runs}
+    if any(r.get("key") not in keys for r in rows):
+        raise ConfigError(f"{out / 'batch.csv'} holds runs that are not in this sweep", *where)
+    seen: set[str] = set()
+    return [r for r in rows if not (r["key"] in seen or seen.add(r["key"]))]  # type: ignore[func-returns-value]
+
+
+def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jobs: int = 2,
+              scheduler: str | None = None, keep_runs: bool = False, progress: bool = True,
+              overwrite: bool = False, resume: bool = False, plots: bool = True) -> SweepOutcome:
+    """Run the sweep (see the module docstring). Bad input is a ConfigError before anything is
+    submitted or written; an interrupt (Ctrl-C, SIGTERM) ends it with the finished rows kept."""
+    import bulletrov
+    from bulletrov.batch import dask_exec
+
+    out = Path(out)
+    runs = plan(design)
+    raw, file = _validated(scenario, overrides, runs)
+    varied = [v.key for v in design.varies]
+    header = columns(varied)
+    sweep = {"scenario": scenario if not Path(scenario).is_file() else str(file), "overrides": list(overrides),
+             "design": design.describe()}
+    done = _resumable(out, sweep, header, runs) if resume else []
+    client = dask_exec.connect(scheduler, jobs)  # an unreachable scheduler is bad input: before any file
+    try:
+        run_folder.reopen(out) if resume else run_folder.prepare(out, overwrite=overwrite)
+    except BaseException:
+        dask_exec.close(client)
+        raise
+    try:
+        try:
+            report.write_json(out / "batch.json", report.summary(sweep, done, "running"))
+            finished = {r["key"] for r in done}
+            todo = [r for r in runs if r.key not in finished]
+            specs = [(r, RunSpec(raw, str(file), (*overrides, *r.overrides), keep_runs, bulletrov.__version__))
+                     for r in todo]
+            interrupted = _stream(client, specs, out, header, total=len(runs), done=len(done), progress=progress,
+                                  keep=keep_runs)
+        finally:
+            dask_exec.close(client)
+        _, rows = read_rows(out / "batch.csv")
+        complete = interrupted is None and len(rows) == len(runs)
+        if complete:
+            rewrite_in_order(out / "batch.csv", header, rows)
+            rows.sort(key=lambda r: int(r["run"]))
+        report.write_json(out / "batch.json", report.summary(sweep, rows, "done" if complete else "interrupted"))
+        if complete and plots:
+            report.plot_report(out, rows, varied, title=Path(scenario).stem)
+    finally:
+        run_folder.release(out)
+    return SweepOutcome(rows, len(runs), len(todo), interrupted)
+
+
+def _stream(client: Any, specs: list[tuple[PlannedRun, RunSpec]], out: Path, header: list[str], total: int,
+            done: int, progress: bool, keep: bool) -> KeyboardInterrupt | None:
+    """Run the specs, appending each finished row to batch.csv; the interrupt that stopped it, if any."""
+    from bulletrov.batch import dask_exec
+
+    stream = RowStream(out / "batch.csv", header)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, initial=done, unit="run", leave=False, dynamic_ncols=True)
+    failed, pending = 0, len(specs)
+    gen = dask_exec.run_all(client, specs)
+    try:
+        for r, result in gen:
+            _record(stream, r, result, out, keep)
+            pending -= 1
+            failed += result.row.get("status") != "ok"
+            if bar is not None:
+                bar.set_postfix_str(f"failed {failed}, running {min(pending, dask_exec.threads(client))}",
+                                    refresh=False)
+                bar.update(1)
+        return None
+    except KeyboardInterrupt as e:
+        return e
+    finally:
+        gen.close()
+        stream.close()
+        if bar is not None:
+            bar.close()
+
+
+def _record(stream: RowStream, r: PlannedRun, result: TaskResult, out: Path, keep: bool) -> None:
+    """One finished run: its folder (``keep``) first, then its row (the row says the run is done)."""
+    if keep and result.files is not None:
+        write_folder(result.files, out / f"run_{r.index:03d}")
+    stream.append({"run": r.index, "key": r.key, **{k: dump(v) for k, v in r.values.items()}, "seed": r.seed,
+                   **result.row})
