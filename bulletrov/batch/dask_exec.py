@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import re
 import socket
+import sys
 import uuid
 from typing import TYPE_CHECKING, Any, Iterator
 
@@ -45,14 +46,22 @@ def _quiet() -> None:
 
 def connect(scheduler: str | None, jobs: int) -> "Client":
     """A client of the scheduler at ``scheduler``, or of a new local cluster of ``jobs`` worker
-    processes with one thread each (closing the client closes that cluster)."""
+    processes with one thread each (closing the client closes that cluster). On Linux the local
+    workers are forked from this process (Dask's ``distributed.worker.multiprocessing-method``, set
+    in this process's Dask config), so they start with bulletrov already imported."""
     from distributed import Client, LocalCluster
 
     _quiet()
     if scheduler is None:
+        if sys.platform == "linux":  # workers forked from here start in 0.2 s, spawned ones in 3 s or more
+            import dask
+
+            import bulletrov.batch.worker  # noqa: F401  (the run's modules, inherited by the forked workers)
+
+            dask.config.set({"distributed.worker.multiprocessing-method": "fork"})
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address="127.0.0.1:0",
-                               silence_logs=logging.CRITICAL)
+                               dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL,
+                               preload=["bulletrov.batch.worker"])  # a terminal's Ctrl-C is the client's
         client = Client(cluster, set_as_default=False)
         client._bulletrov_cluster = cluster  # type: ignore[attr-defined]
         return client
