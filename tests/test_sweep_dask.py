@@ -180,3 +180,25 @@ def test_ctrl_c_keeps_the_finished_rows_and_resume_runs_the_rest(two_workers, em
     assert main([*SWEEP, "--scheduler", two_workers.address, "--out", str(out), "--resume"]) == 0
     assert f"({16 - len(kept)} run now" in capsys.readouterr().out
     assert figures(rows_of(out)) == embedded  # every run once, in run order
+
+
+def test_a_run_that_kills_every_worker_it_lands_on_is_reported_not_retried_forever(tmp_path, capsys):
+    """Dask re-runs a task whose worker died (allowed-failures, 3 by default), then gives up: the run's
+    row says it was lost, the other runs finish, exit 1."""
+    (tmp_path / "crash.py").write_text(
+        "import os\n"
+        "from bulletrov.control import Module\n"
+        "class X(Module):\n"
+        "    outputs = {'rpm': 'rpm/x'}\n"
+        "    def step(self, t, inputs):\n"
+        "        if self.params.get('crash') and t > 0.5:\n"
+        "            os._exit(3)  # the worker process dies with the run\n"
+        "        return {'rpm': [0, 0, 0, 500, 500]}\n")
+    (tmp_path / "s.yaml").write_text("simulation: {duration: 1}\ncontrol:\n  thrusters: rpm/x\n"
+                                     "  modules: [{type: crash.py:X, rate: 10, crash: false}]\n")
+    out = tmp_path / "b"
+    assert main(["batch", str(tmp_path / "s.yaml"), "--vary", "control.modules.0.crash=[false, true, false]",
+                 "--out", str(out), "--no-progress", "--no-plots"]) == 1
+    rows = rows_of(out)
+    assert [r["status"] for r in rows] == ["ok", "error", "ok"]
+    assert rows[1]["error"].startswith("lost: KilledWorker"), rows[1]["error"]

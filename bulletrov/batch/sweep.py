@@ -135,7 +135,7 @@ def _stream(client: Any, specs: list[tuple[PlannedRun, RunSpec]], out: Path, hea
             pending -= 1
             failed += result.row.get("status") != "ok"
             if bar is not None:
-                bar.set_postfix_str(f"failed {failed}, running {min(pending, dask_exec.threads(client))}",
+                bar.set_postfix_str(f"{failed} failed, {min(pending, dask_exec.threads(client))} running",
                                     refresh=False)
                 bar.update(1)
         return None
