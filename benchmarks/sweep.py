@@ -74,7 +74,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     work = specs(args.runs, args.duration)
-    clients = {n: dask_exec.connect(None, n) for n in (1, 2)}
+    conns = {n: dask_exec.connect(None, n) for n in (1, 2)}
+    clients = {n: c.client for n, c in conns.items()}
     rates: dict[int, list[float]] = {1: [], 2: []}
     try:
         for n, c in clients.items():  # warm: every worker imports bulletrov and runs once
@@ -84,8 +85,8 @@ def main() -> None:
             for n, c in clients.items():
                 rates[n].append(throughput(c, work))
     finally:
-        for c in clients.values():
-            dask_exec.close(c)
+        for c in conns.values():
+            c.close()
     med = {n: statistics.median(v) for n, v in rates.items()}
     print(f"{args.runs} runs of dp_current, {args.duration:g} s simulated each, medians of {args.repeats}:")
     for n in (1, 2):

@@ -343,7 +343,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         raise ConfigError(f"{out} does not exist: nothing to resume", where, "--resume")
     res = run_batch(args.scenario, args.overrides, design, out, jobs=args.jobs or 2, scheduler=args.scheduler,
                     keep_runs=args.keep_runs, progress=not args.no_progress, overwrite=args.overwrite,
-                    resume=args.resume, plots=not args.no_plots)
+                    resume=args.resume, plots=not args.no_plots, notice=_notice_compiling)
     rows = res.rows
     failed = [r for r in rows if r["status"] != "ok"]
     if res.interrupted is not None:

@@ -65,7 +65,7 @@ class Cluster:
                 os.kill(p.pid, signal.SIGTERM)
         for p in [*self.workers, self.scheduler]:
             try:
-                p.wait(timeout=15)
+                p.wait(timeout=5)  # a worker may wait on a closing scheduler: no need to be patient
             except subprocess.TimeoutExpired:
                 os.kill(p.pid, signal.SIGKILL)
                 p.wait()

@@ -14,13 +14,14 @@ import re
 import socket
 import sys
 import uuid
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Iterator
 
 from bulletrov.batch.task import RunSpec, TaskResult, run_task
 from bulletrov.errors import ConfigError, excerpt
 
 if TYPE_CHECKING:
-    from distributed import Client
+    from distributed import Client, LocalCluster
 
 #: how long to wait for an existing scheduler to answer [s]
 CONNECT_TIMEOUT = 10.0
@@ -44,11 +45,27 @@ def _quiet() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
-def connect(scheduler: str | None, jobs: int) -> "Client":
+@dataclass
+class Connection:
+    """A client, and the local cluster it was made for (None: an existing scheduler's)."""
+
+    client: "Client"
+    cluster: "LocalCluster | None" = None
+
+    def close(self) -> None:
+        """Close the client, and the local cluster if there is one."""
+        try:
+            self.client.close(timeout=10)
+        finally:
+            if self.cluster is not None:
+                self.cluster.close(timeout=10)
+
+
+def connect(scheduler: str | None, jobs: int) -> Connection:
     """A client of the scheduler at ``scheduler``, or of a new local cluster of ``jobs`` worker
-    processes with one thread each (closing the client closes that cluster). On Linux the local
-    workers are forked from this process (Dask's ``distributed.worker.multiprocessing-method``, set
-    in this process's Dask config), so they start with bulletrov already imported."""
+    processes with one thread each. On Linux the local workers are forked from this process (Dask's
+    ``distributed.worker.multiprocessing-method``, set in this process's Dask config), so they start
+    with bulletrov already imported."""
     from distributed import Client, LocalCluster
 
     _quiet()
@@ -62,9 +79,7 @@ def connect(scheduler: str | None, jobs: int) -> "Client":
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL,
                                preload=["bulletrov.batch.worker"])  # a terminal's Ctrl-C is the client's
-        client = Client(cluster, set_as_default=False)
-        client._bulletrov_cluster = cluster  # type: ignore[attr-defined]
-        return client
+        return Connection(Client(cluster, set_as_default=False), cluster)
     address = check_address(scheduler)
     m = _ADDRESS.match(address)
     assert m is not None
@@ -76,20 +91,10 @@ def connect(scheduler: str | None, jobs: int) -> "Client":
             raise ConfigError(f"no Dask scheduler answers at {address}: {e.strerror or e}", "command line",
                               "--scheduler") from None
     try:
-        return Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        return Connection(Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False))
     except (OSError, TimeoutError) as e:
         raise ConfigError(f"cannot connect to the Dask scheduler at {address}: {e}", "command line",
                           "--scheduler") from None
-
-
-def close(client: "Client") -> None:
-    """Close the client (and the embedded cluster, if it made one)."""
-    cluster = getattr(client, "_bulletrov_cluster", None)
-    try:
-        client.close(timeout=10)
-    finally:
-        if cluster is not None:
-            cluster.close(timeout=10)
 
 
 def threads(client: "Client") -> int:

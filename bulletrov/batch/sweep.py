@@ -10,9 +10,10 @@ statistics at the end or on an interrupt), ``batch_FIGURE.png`` (the report plot
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from bulletrov.batch import report
 from bulletrov.batch.design import Design, PlannedRun, dump, plan
@@ -20,6 +21,9 @@ from bulletrov.batch.table import RowStream, columns, read_rows, rewrite_in_orde
 from bulletrov.batch.task import RunSpec, TaskResult, write_folder
 from bulletrov.errors import ConfigError
 from bulletrov.recording import folder as run_folder
+
+#: simulated seconds of the run that compiles the kernels on a cold cache
+WARM_UP_S = 1.0
 
 
 @dataclass
@@ -66,15 +70,36 @@ def _resumable(out: Path, sweep: dict[str, Any], header: list[str], runs: list[P
     keys = {r.key for r in runs}
     if any(r.get("key") not in keys for r in rows):
         raise ConfigError(f"{out / 'batch.csv'} holds runs that are not in this sweep", *where)
-    seen: set[str] = set()
-    return [r for r in rows if not (r["key"] in seen or seen.add(r["key"]))]  # type: ignore[func-returns-value]
+    first: dict[str, dict[str, str]] = {}
+    for r in rows:  # a key twice (never written so, but a hand-edited file): its first row
+        first.setdefault(r["key"], r)
+    return list(first.values())
+
+
+def _open(out: Path, resume: bool, overwrite: bool) -> None:
+    run_folder.reopen(out) if resume else run_folder.prepare(out, overwrite=overwrite)
+
+
+def _warm_kernels(raw: dict[str, Any], file: Path, overrides: list[str], notice: Callable[[], None] | None) -> None:
+    """On a cold kernel cache, compile the kernels once here, in a short run of the first planned
+    scenario, before the local workers are forked (they inherit them instead of each compiling)."""
+    from bulletrov._jit import cache_is_warm
+    from bulletrov.batch.task import run_task
+
+    if cache_is_warm() or sys.platform != "linux":
+        return
+    if notice is not None:
+        notice()
+    run_task(RunSpec(raw, str(file), (*overrides, f"simulation.duration={WARM_UP_S:g}")))
 
 
 def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jobs: int = 2,
               scheduler: str | None = None, keep_runs: bool = False, progress: bool = True,
-              overwrite: bool = False, resume: bool = False, plots: bool = True) -> SweepOutcome:
+              overwrite: bool = False, resume: bool = False, plots: bool = True,
+              notice: Callable[[], None] | None = None) -> SweepOutcome:
     """Run the sweep (see the module docstring). Bad input is a ConfigError before anything is
-    submitted or written; an interrupt (Ctrl-C, SIGTERM) ends it with the finished rows kept."""
+    submitted or written; an interrupt (Ctrl-C, SIGTERM) ends it with the finished rows kept.
+    ``notice`` is called before the kernels of a new version are compiled (once, on a cold cache)."""
     import bulletrov
     from bulletrov.batch import dask_exec
 
@@ -86,12 +111,21 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
     sweep = {"scenario": scenario if not Path(scenario).is_file() else str(file), "overrides": list(overrides),
              "design": design.describe()}
     done = _resumable(out, sweep, header, runs) if resume else []
-    client = dask_exec.connect(scheduler, jobs)  # an unreachable scheduler is bad input: before any file
-    try:
-        run_folder.reopen(out) if resume else run_folder.prepare(out, overwrite=overwrite)
-    except BaseException:
-        dask_exec.close(client)
-        raise
+    if scheduler is not None:
+        conn = dask_exec.connect(scheduler, jobs)  # an unreachable scheduler is bad input: before any file
+        try:
+            _open(out, resume, overwrite)
+        except BaseException:
+            conn.close()
+            raise
+    else:
+        _open(out, resume, overwrite)
+        try:
+            _warm_kernels(raw, file, [*overrides, *runs[0].overrides], notice)
+            conn = dask_exec.connect(None, jobs)
+        except BaseException:
+            run_folder.release(out)
+            raise
     try:
         try:
             report.write_json(out / "batch.json", report.summary(sweep, done, "running"))
@@ -99,10 +133,10 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
             todo = [r for r in runs if r.key not in finished]
             specs = [(r, RunSpec(raw, str(file), (*overrides, *r.overrides), keep_runs, bulletrov.__version__))
                      for r in todo]
-            interrupted = _stream(client, specs, out, header, total=len(runs), done=len(done), progress=progress,
-                                  keep=keep_runs)
+            interrupted = _stream(conn.client, specs, out, header, total=len(runs), done=len(done),
+                                  progress=progress, keep=keep_runs)
         finally:
-            dask_exec.close(client)
+            conn.close()
         _, rows = read_rows(out / "batch.csv")
         complete = interrupted is None and len(rows) == len(runs)
         if complete:
