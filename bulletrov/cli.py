@@ -72,16 +72,16 @@ def _parser() -> argparse.ArgumentParser:
     bat.add_argument("--vary", action="append", default=[], metavar="KEY=[V1, V2, ...] | KEY=uniform(A,B)",
                      help="values of one scenario key (repeat for a grid), or a range to sample: "
                           "uniform(a, b) or normal(mu, sigma) with --samples")
-    bat.add_argument("--samples", type=positive_int, default=None, help="points drawn from the --vary ranges")
+    bat.add_argument("--samples", type=positive_int, default=None, metavar="N", help="points drawn from the --vary ranges")
     bat.add_argument("--design", choices=DESIGNS, default=None, help="how --samples are drawn (default lhs)")
-    bat.add_argument("--design-seed", type=nonnegative_int, default=0, help="seed of the sampling (default 0)")
-    bat.add_argument("--seeds", default=None, help="A-B or a comma-separated list (sets simulation.seed)")
+    bat.add_argument("--design-seed", type=nonnegative_int, default=0, metavar="S", help="seed of the sampling (default 0)")
+    bat.add_argument("--seeds", default=None, metavar="A-B", help="A-B or a comma-separated list (sets simulation.seed)")
     bat.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    bat.add_argument("--jobs", type=positive_int, default=None,
+    bat.add_argument("--jobs", type=positive_int, default=None, metavar="N",
                      help="worker processes of the embedded Dask cluster (default 2)")
     bat.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                      help="run on an existing Dask cluster instead of an embedded one")
-    bat.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME_batch)")
+    bat.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/NAME_batch)")
     bat.add_argument("--overwrite", action="store_true", help="replace a non-run --out folder")
     bat.add_argument("--resume", action="store_true", help="run only the runs missing from --out's batch.csv")
     bat.add_argument("--keep-runs", action="store_true", help="also write each run's folder DIR/run_NNN/")
