@@ -50,7 +50,8 @@ class RunResult:
 
     @property
     def layout(self) -> SampleLayout:
-        return SampleLayout(self.n_thrusters)
+        first = self.columns[SampleLayout(self.n_thrusters).rpm.start] if self.n_thrusters else ""
+        return SampleLayout(self.n_thrusters, first.rsplit("_", 1)[0] or "rpm")
 
     @property
     def simulated_time(self) -> float:

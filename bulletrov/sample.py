@@ -4,7 +4,7 @@ Every engine fills a row of :attr:`SampleLayout.size` floats per physics step, a
 step, in this order (NED/FRD, SI)::
 
     x (13: CO position NED [m], attitude quaternion w x y z, nu = u v w [m/s] p q r [rad/s])
-    rpm (N: applied shaft speeds [RPM])      thrust (N: [N])
+    rpm (N: applied shaft speeds [RPM], or applied normalised commands)      thrust (N: [N])
     tau (6: external body wrench FRD at the CO: thrusters + wrench_body [N, N m])
     accel_ned (3: CO acceleration [m/s^2])   alpha_frd (3: angular acceleration [rad/s^2])
 
@@ -39,6 +39,9 @@ class SampleLayout:
     """Where each quantity sits in the sample row of a vehicle with ``n_thrusters`` thrusters."""
 
     n_thrusters: int
+    #: what the thruster slots hold, as the columns name it: ``rpm`` (K_T model, shaft speed [RPM]) or
+    #: ``command`` (command model, normalised command)
+    command_name: str = "rpm"
 
     # -- the 13-state -------------------------------------------------------------------------------
     x = slice(0, state.SIZE)
@@ -86,7 +89,7 @@ class SampleLayout:
     def columns(self) -> list[str]:
         n = self.n_thrusters
         return (["north", "east", "down", "q_w", "q_x", "q_y", "q_z", "u", "v", "w", "p", "q", "r"]
-                + [f"rpm_{i + 1}" for i in range(n)] + [f"thrust_{i + 1}" for i in range(n)]
+                + [f"{self.command_name}_{i + 1}" for i in range(n)] + [f"thrust_{i + 1}" for i in range(n)]
                 + ["tau_x", "tau_y", "tau_z", "tau_k", "tau_m", "tau_n"]
                 + ["a_north", "a_east", "a_down", "alpha_p", "alpha_q", "alpha_r"])
 

@@ -103,7 +103,7 @@ class Simulation:
         cfg = scenario.config
         self.scenario = scenario
         self.model: VehicleModel = build_vehicle_model(scenario.vehicle, cfg.environment)
-        self.layout = SampleLayout(self.model.n_thrusters)
+        self.layout = SampleLayout(self.model.n_thrusters, self.model.command_name)
         self.dt = float(cfg.simulation.dt)
         self.steps = int(round(cfg.simulation.duration / self.dt))  #: steps of the scenario's duration
         self.stride = 1  #: physics steps per output row (``output.rate``)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bulletrov.hydro import HydroParams
-from bulletrov.thrusters import ThrusterParams
+from bulletrov.thrusters import MODEL_KT, ThrusterParams, command_span
 
 DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 #: the share of the estimate a scenario may use: the couplings left out (Coriolis, Munk) lowered the
@@ -59,7 +59,12 @@ def restoring_stiffness(p: HydroParams) -> np.ndarray:
 
 def max_thrust_wrench(tp: ThrusterParams, water_density: float) -> np.ndarray:
     """(6,) the largest body force/moment per degree of freedom, every thruster at full RPM at rest
-    (K_T(0) in the better direction, with its loss factor)."""
+    (K_T(0) in the better direction, with its loss factor); for the command model, the largest steady
+    thrust of the curve over the command range in the better direction."""
+    if tp.model != MODEL_KT:
+        spans = [command_span(tp, i) for i in range(tp.allocation.shape[1])]
+        best = np.array([max(-sp[1], sp[3]) for sp in spans])
+        return np.abs(tp.allocation) @ np.maximum(best, 0.0)
     n = tp.max_rpm / 60.0
     base = water_density * tp.diameter ** 4 * n * n
     thrust = np.maximum(tp.kt_forward[-1] * tp.loss_forward, tp.kt_reverse[-1] * tp.loss_reverse) * base

@@ -1,8 +1,17 @@
-"""Thruster model (pure functions): K_T(J), thrust with loss factors, allocation, RPM <-> thrust.
+"""Thruster models (pure functions): K_T(J) or a command curve, loss factors, allocation, inversion.
 
-Per thruster (thesis eq. 4.5-4.8): ``F = K_T(J) rho D^4 |n| n theta`` with n in rev/s and the advance
-ratio ``J = V_a / (n D)``; K_T from the forward (n > 0) or reverse (n < 0) cubic, theta the thrust-loss
-factor of that direction. Body wrench at the CO in FRD: ``tau = T f``.
+Two thrust models (``thrusters.model`` of the vehicle file):
+
+- ``kt`` (thesis eq. 4.5-4.8): the command is the shaft speed [RPM]; ``F = K_T(J) rho D^4 |n| n theta``
+  with n in rev/s and the advance ratio ``J = V_a / (n D)``; K_T from the forward (n > 0) or reverse
+  (n < 0) cubic, theta the thrust-loss factor of that direction; optionally a first-order shaft lag.
+- ``command``: the command c is normalised to [-1, 1] (ArduSub's PWM = 1500 + 400 c microseconds);
+  the steady thrust is a curve F(c) (a polynomial in c, or a table interpolated linearly), times theta;
+  optionally the thrust follows the steady thrust through a transfer function K(s) of unit DC gain,
+  discretised exactly (zero-order hold at the physics step) and run as a state-space update.
+
+Body wrench at the CO in FRD: ``tau = T f``; T may follow from the thruster geometry as the columns
+``[d_i; r_i x d_i]`` (:func:`geometry_allocation`).
 """
 
 from __future__ import annotations
@@ -25,6 +34,19 @@ ADVANCE_AXIAL = 1  #: V_a = water-relative inflow along each thruster's axis at 
 ADVANCE_NONE = 2  #: V_a = 0 (bollard-pull K_T(0))
 ADVANCE_MODES = {"surge": ADVANCE_SURGE, "axial": ADVANCE_AXIAL, "none": ADVANCE_NONE}
 
+#: Thrust models (``thrusters.model`` in the vehicle file).
+MODEL_KT = 0  #: command = shaft speed [RPM], thrust by K_T(J)
+MODEL_COMMAND = 1  #: command = normalised c in [-1, 1], thrust by a curve F(c) and transfer-function dynamics
+THRUST_MODELS = {"kt": MODEL_KT, "command": MODEL_COMMAND}
+
+#: Command curves of the ``command`` model.
+CURVE_POLYNOMIAL = 0  #: curve = coefficients of F(c) [N], highest power first
+CURVE_TABLE = 1  #: curve = [c_1..c_m, F_1..F_m], c increasing; linear between points, held beyond the ends
+
+#: ArduSub's PWM convention: c = (PWM - neutral) / range, PWM in microseconds.
+PWM_NEUTRAL_US = 1500.0
+PWM_RANGE_US = 400.0
+
 
 class ThrusterParams(NamedTuple):
     """Numerical thruster set of one vehicle (N thrusters)."""
@@ -37,7 +59,131 @@ class ThrusterParams(NamedTuple):
     allocation: np.ndarray  #: (6, N) T: body wrench per unit thrust
     axis: np.ndarray  #: (6, N) allocation columns scaled to a unit force direction
     advance: int  #: one of ADVANCE_SURGE, ADVANCE_AXIAL, ADVANCE_NONE
-    max_rpm: np.ndarray  #: (N,) RPM saturation
+    max_rpm: np.ndarray  #: (N,) RPM saturation (``kt`` model)
+    model: int = MODEL_KT  #: MODEL_KT or MODEL_COMMAND
+    curve_kind: int = CURVE_POLYNOMIAL  #: CURVE_POLYNOMIAL or CURVE_TABLE (``command`` model)
+    curve: np.ndarray = np.zeros(0)  #: the command curve (see CURVE_*); empty for ``kt``
+    #: (N,) command saturation in the model's unit: max_rpm [RPM] (``kt``), |c| limit (``command``)
+    command_limit: np.ndarray = np.zeros(0)
+
+
+def geometry_allocation(positions: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """(6, N) allocation T with columns [d_i; r_i x d_i] from thruster positions r_i [m] (N, 3) and
+    thrust directions d_i (N, 3, normalised here), both body FRD at the CO."""
+    r = np.asarray(positions, dtype=float)
+    d = np.asarray(directions, dtype=float)
+    d = d / np.linalg.norm(d, axis=1)[:, None]
+    return np.vstack([d.T, np.cross(r, d).T])
+
+
+def pwm_to_command(pwm_us: np.ndarray) -> np.ndarray:
+    """Normalised command c from ArduSub PWM [us]: c = (PWM - 1500) / 400."""
+    return (np.asarray(pwm_us, dtype=float) - PWM_NEUTRAL_US) / PWM_RANGE_US
+
+
+@kernel
+def curve_thrust(kind: int, curve: np.ndarray, c: float) -> float:
+    """Steady thrust [N] of the command curve at normalised command ``c`` (before the loss factor)."""
+    if kind == CURVE_POLYNOMIAL:
+        f = 0.0
+        for a in curve:
+            f = f * c + a
+        return f
+    m = curve.shape[0] // 2
+    if c <= curve[0]:
+        return curve[m]
+    if c >= curve[m - 1]:
+        return curve[2 * m - 1]
+    j = 1
+    while curve[j] < c:
+        j += 1
+    w = (c - curve[j - 1]) / (curve[j] - curve[j - 1])
+    return curve[m + j - 1] + w * (curve[m + j] - curve[m + j - 1])
+
+
+@kernel
+def state_space_step(dyn: np.ndarray, x: np.ndarray, u: float, update: bool) -> float:
+    """Output y = C x + D u of a single-input single-output discrete state-space system of order k;
+    with ``update`` the state (k,) moves to A x + B u. ``dyn`` = [k, A (k x k, row-major), B (k), C (k), D]
+    (:func:`discrete_dynamics`)."""
+    k = int(dyn[0])
+    a = dyn[1:1 + k * k]
+    b = dyn[1 + k * k:1 + k * k + k]
+    c = dyn[1 + k * k + k:1 + k * k + 2 * k]
+    y = dyn[1 + k * k + 2 * k] * u
+    for j in range(k):
+        y += c[j] * x[j]
+    if update:
+        nxt = np.empty(k)
+        for r in range(k):
+            s = b[r] * u
+            for j in range(k):
+                s += a[r * k + j] * x[j]
+            nxt[r] = s
+        x[:] = nxt
+    return y
+
+
+def discrete_dynamics(numerator: np.ndarray | None, denominator: np.ndarray | None, dt: float) -> np.ndarray:
+    """[k, A, B, C, D] for :func:`state_space_step`: K(s) = numerator / denominator (highest power of
+    s first) discretised exactly at step ``dt`` [s] under a zero-order hold; [0, 1] without dynamics."""
+    if numerator is None or denominator is None or len(denominator) <= 1:
+        gain = 1.0 if numerator is None or denominator is None else float(numerator[-1]) / float(denominator[-1])
+        return np.array([0.0, gain])
+    from scipy.signal import cont2discrete, tf2ss
+
+    a, b, c, d = tf2ss(np.asarray(numerator, dtype=float), np.asarray(denominator, dtype=float))
+    ad, bd, cd, dd, _ = cont2discrete((a, b, c, d), dt, method="zoh")
+    k = ad.shape[0]
+    return np.concatenate([[float(k)], ad.ravel(), bd.ravel(), cd.ravel(), dd.ravel()]).astype(float)
+
+
+@kernel
+def command_thrust(command: np.ndarray, state: np.ndarray, dyn: np.ndarray, tp: ThrusterParams, update: bool,
+                   out_command: np.ndarray, out_thrust: np.ndarray) -> None:
+    """``command`` model: saturated command and thrust [N] per thruster into ``out_command`` /
+    ``out_thrust``. The steady thrust is F(c) theta; with dynamics (``dyn`` of order k > 0) the thrust
+    is the output of K(s) driven by it, the state of thruster i in ``state[i k:(i + 1) k]``."""
+    k = int(dyn[0])
+    for i in range(command.shape[0]):
+        lim = tp.command_limit[i]
+        c = min(lim, max(-lim, command[i]))
+        out_command[i] = c
+        f = curve_thrust(tp.curve_kind, tp.curve, c)
+        f *= tp.loss_forward[i] if c > 0.0 else tp.loss_reverse[i]
+        out_thrust[i] = state_space_step(dyn, state[i * k:(i + 1) * k], f, update) if k > 0 else dyn[1] * f
+
+
+def command_span(tp: ThrusterParams, i: int, samples: int = 4001) -> tuple[float, float, float, float]:
+    """(c at the most negative thrust, that thrust [N], c at the most positive thrust, that thrust [N]) of
+    thruster ``i`` of a ``command`` model over its command range, loss factors included (steady)."""
+    lim = float(tp.command_limit[i])
+    cs = np.linspace(-lim, lim, samples)
+    f = np.array([curve_thrust(tp.curve_kind, tp.curve, float(c)) for c in cs])
+    f = np.where(cs > 0.0, f * tp.loss_forward[i], f * tp.loss_reverse[i])
+    lo, hi = int(np.argmin(f)), int(np.argmax(f))
+    return float(cs[lo]), float(f[lo]), float(cs[hi]), float(f[hi])
+
+
+def command_for_thrust(thrust: float, tp: ThrusterParams, i: int) -> float:
+    """Normalised command of the smallest magnitude whose steady thrust is ``thrust`` [N] (thruster ``i``
+    of a ``command`` model), by bisection between 0 and the command of the largest thrust in that
+    direction; a thrust beyond reach gives that command."""
+    if thrust == 0.0:
+        return 0.0
+    c_lo, f_lo, c_hi, f_hi = command_span(tp, i)
+    end, f_end = (c_hi, f_hi) if thrust > 0.0 else (c_lo, f_lo)
+    if abs(thrust) >= abs(f_end):
+        return end
+    theta = float(tp.loss_forward[i] if thrust > 0.0 else tp.loss_reverse[i])
+    a, b = 0.0, end  # |F| rises from 0 at a to |f_end| at b (the curve's sign follows the command)
+    for _ in range(80):
+        mid = 0.5 * (a + b)
+        if abs(curve_thrust(tp.curve_kind, tp.curve, mid) * theta) < abs(thrust):
+            a = mid
+        else:
+            b = mid
+    return 0.5 * (a + b)
 
 
 @kernel
@@ -157,9 +303,11 @@ def allocate(allocation: np.ndarray, thrust: np.ndarray) -> np.ndarray:
 def pack_thrusters(tp: ThrusterParams) -> np.ndarray:
     """ThrusterParams -> one contiguous float64 array (see :func:`unpack_thrusters`)."""
     n = tp.allocation.shape[1]
+    limit = tp.command_limit if len(tp.command_limit) == n else tp.max_rpm
     return np.concatenate([
-        [float(n), float(tp.advance)], tp.diameter, tp.kt_forward, tp.kt_reverse, tp.loss_forward,
-        tp.loss_reverse, np.ravel(tp.allocation), np.ravel(tp.axis), tp.max_rpm,
+        [float(n), float(tp.advance), float(tp.model), float(tp.curve_kind), float(len(tp.curve))], tp.diameter,
+        tp.kt_forward, tp.kt_reverse, tp.loss_forward, tp.loss_reverse, np.ravel(tp.allocation), np.ravel(tp.axis),
+        tp.max_rpm, tp.curve, limit,
     ]).astype(float)
 
 
@@ -167,7 +315,8 @@ def pack_thrusters(tp: ThrusterParams) -> np.ndarray:
 def unpack_thrusters(buf: np.ndarray) -> ThrusterParams:
     """Flat array of :func:`pack_thrusters` -> ThrusterParams of views (no copies)."""
     n = int(buf[0])
-    o = 2
+    m = int(buf[4])
+    o = 5
     diameter = buf[o:o + n]
     o += n
     kt_f = buf[o:o + 4]
@@ -180,7 +329,12 @@ def unpack_thrusters(buf: np.ndarray) -> ThrusterParams:
     o += 6 * n
     axis = buf[o:o + 6 * n].reshape((6, n))
     o += 6 * n
-    return ThrusterParams(diameter, kt_f, kt_r, loss_f, loss_r, alloc, axis, int(buf[1]), buf[o:o + n])
+    max_rpm = buf[o:o + n]
+    o += n
+    curve = buf[o:o + m]
+    o += m
+    return ThrusterParams(diameter, kt_f, kt_r, loss_f, loss_r, alloc, axis, int(buf[1]), max_rpm, int(buf[2]),
+                          int(buf[3]), curve, buf[o:o + n])
 
 
 @kernel

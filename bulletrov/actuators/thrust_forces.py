@@ -1,4 +1,5 @@
-"""ThrustForces: commanded RPM per thruster -> thrust per thruster -> body wrench (FRD at the CO)."""
+"""ThrustForces: command per thruster (RPM or normalised command) -> thrust per thruster -> body wrench
+(FRD at the CO)."""
 
 from __future__ import annotations
 
@@ -7,8 +8,8 @@ import numpy as np
 from bulletrov._jit import kernel
 from bulletrov.frames import quat_to_rotation
 from bulletrov.hydro import current_body
-from bulletrov.thrusters import advance_velocities, allocate, pack_thrusters, saturate_rpm, thrust_from_rps, \
-    unpack_thrusters
+from bulletrov.thrusters import MODEL_KT, advance_velocities, allocate, command_thrust, motor_rpm, pack_thrusters, \
+    saturate_rpm, thrust_from_rps, unpack_thrusters
 from bulletrov.vehicle import VehicleModel
 
 
@@ -29,8 +30,28 @@ def thrust_wrench(tbuf: np.ndarray, x_ned: np.ndarray, rpm_command: np.ndarray, 
     return allocate(tp.allocation, thrust)
 
 
+@kernel
+def thruster_step(tbuf: np.ndarray, dyn: np.ndarray, state: np.ndarray, command: np.ndarray, x_ned: np.ndarray,
+                  current_ned: np.ndarray, water_density: float, update: bool, out_command: np.ndarray,
+                  out_thrust: np.ndarray) -> np.ndarray:
+    """Body wrench [N, N m] of the thrusters over the coming step, for either thrust model.
+
+    ``kt``: ``dyn`` is :func:`bulletrov.thrusters.motor_params`, ``state`` the shaft speeds [RPM];
+    ``out_command`` gets the applied shaft speeds. ``command``: ``dyn`` is
+    :func:`bulletrov.thrusters.discrete_dynamics`, ``state`` the transfer-function states (N k);
+    ``out_command`` gets the saturated command. With ``update`` the state advances one step.
+    """
+    if tbuf[2] == MODEL_KT:
+        shaft = motor_rpm(command, state, dyn, update, out_command)
+        return thrust_wrench(tbuf, x_ned, shaft, current_ned, water_density, out_command, out_thrust)
+    tp = unpack_thrusters(tbuf)
+    command_thrust(command, state, dyn, tp, update, out_command, out_thrust)
+    return allocate(tp.allocation, out_thrust)
+
+
 class ThrustForces:
-    """The thrusters of one vehicle: RPM saturated at max_rpm, thrust by K_T(J) and theta, tau = T f."""
+    """The thrusters of one vehicle: the command saturated, thrust by K_T(J) (RPM) or by the command curve,
+    tau = T f."""
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray) -> None:
         self.params = pack_thrusters(model.thrusters)
@@ -39,9 +60,15 @@ class ThrustForces:
         self.count = model.n_thrusters
 
     def wrench(self, x_ned: np.ndarray, rpm_command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(body wrench, applied RPM, thrust per thruster [N]) at state ``x_ned``."""
+        """(body wrench, applied command, thrust per thruster [N]) at state ``x_ned``; steady thrust (no
+        motor lag or thruster dynamics)."""
         rpm = np.zeros(self.count)
         thrust = np.zeros(self.count)
-        tau = thrust_wrench(self.params, np.asarray(x_ned, dtype=float), np.asarray(rpm_command, dtype=float),
-                            self.current_ned, self.water_density, rpm, thrust)
+        cmd = np.asarray(rpm_command, dtype=float)
+        if self.params[2] == MODEL_KT:
+            tau = thrust_wrench(self.params, np.asarray(x_ned, dtype=float), cmd, self.current_ned,
+                                self.water_density, rpm, thrust)
+        else:
+            tau = thruster_step(self.params, np.array([0.0, 1.0]), np.zeros(0), cmd, np.asarray(x_ned, dtype=float),
+                                self.current_ned, self.water_density, False, rpm, thrust)
         return tau, rpm, thrust

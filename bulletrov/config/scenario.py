@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BeforeValidator, Field, model_validator
+from pydantic import AliasChoices, BeforeValidator, Field, model_validator
 
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.control.system import ControlConfig
@@ -88,9 +88,14 @@ class SimulationConfig(Strict):
         return self
 
 
+#: ``inputs.rpm`` may be written ``inputs.command``: the thruster command in the vehicle's unit (RPM for
+#: the K_T model, the normalised command for the command model)
+_COMMAND_KEY = AliasChoices("rpm", "command")
+
+
 class ScheduleEntry(Strict):
     t: Number
-    rpm: VecN | None = None
+    rpm: VecN | None = Field(None, validation_alias=_COMMAND_KEY)
     wrench_body: Vec6 | None = None
 
     @model_validator(mode="after")
@@ -101,7 +106,8 @@ class ScheduleEntry(Strict):
 
 
 class InputsConfig(Strict):
-    rpm: VecN | None = None
+    rpm: VecN | None = Field(None, validation_alias=_COMMAND_KEY,
+                             description="thruster commands: RPM (K_T model) or normalised (command model)")
     wrench_body: Vec6 | None = None
     schedule: list[ScheduleEntry] = Field(default_factory=list)
 

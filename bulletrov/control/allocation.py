@@ -6,14 +6,17 @@
    scaled by the largest alpha in [0, 1] that keeps f_N + alpha f_r inside every thruster's range.
    Thrusters with a share below ``min_thrust`` are switched off (back on above twice that) and the
    wrench solved again without them.
-3. RPM per thruster that gives that thrust at the current advance velocity (inverting K_T(J)).
+3. The command per thruster that gives that thrust: RPM at the current advance velocity (inverting
+   K_T(J)), or for the ``command`` model the normalised command on the rising branch of the curve F(c)
+   (steady thrust; the thruster dynamics are left to the feedback loop).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from bulletrov.thrusters import ThrusterParams, advance_velocities, rpm_for_thrust, thrust_from_rps
+from bulletrov.thrusters import MODEL_KT, ThrusterParams, advance_velocities, command_for_thrust, command_span, \
+    rpm_for_thrust, thrust_from_rps
 
 
 #: row weights X Y Z K M N of the re-allocation without the switched-off thrusters: the fewer thrusters
@@ -37,9 +40,15 @@ class ThrustAllocator:
         self.min_thrust = float(min_thrust)
         self._pinv_of: dict[tuple[bool, ...], np.ndarray] = {}
         self._off = np.zeros(thrusters.allocation.shape[1], dtype=bool)  #: switched off at the last call
+        self._command_limits: tuple[np.ndarray, np.ndarray] | None = None
+        if thrusters.model != MODEL_KT:  # steady thrust range of the command curve (velocity-independent)
+            spans = [command_span(thrusters, i) for i in range(thrusters.allocation.shape[1])]
+            self._command_limits = (np.minimum([sp[1] for sp in spans], 0.0), np.maximum([sp[3] for sp in spans], 0.0))
 
     def thrust_limits(self, nu_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(most negative, most positive) thrust [N] per thruster at max RPM and this velocity."""
+        """(most negative, most positive) thrust [N] per thruster at full command and this velocity."""
+        if self._command_limits is not None:
+            return self._command_limits
         va = advance_velocities(self.tp.advance, self.tp.axis, np.asarray(nu_r, dtype=float))
         n_max = self.tp.max_rpm / 60.0
         hi = thrust_from_rps(n_max, va, self.tp, self.rho)
@@ -66,8 +75,11 @@ class ThrustAllocator:
         return f
 
     def rpm(self, tau: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
-        """RPM per thruster for a desired wrench at the water-relative body velocity nu_r."""
+        """Command per thruster for a desired wrench at the water-relative body velocity nu_r: RPM (K_T
+        model) or normalised command (command model)."""
         f = self.thrusts(tau, nu_r)
+        if self.tp.model != MODEL_KT:
+            return np.array([command_for_thrust(float(fi), self.tp, i) for i, fi in enumerate(f)])
         va = advance_velocities(self.tp.advance, self.tp.axis, np.asarray(nu_r, dtype=float))
         out = np.zeros(len(f))
         for i, fi in enumerate(f):

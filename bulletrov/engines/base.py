@@ -9,7 +9,7 @@ import numpy as np
 from bulletrov.actuators.base import Actuator
 from bulletrov.actuators.thrust_forces import ThrustForces
 from bulletrov.sample import SampleLayout
-from bulletrov.thrusters import motor_params
+from bulletrov.thrusters import MODEL_KT, discrete_dynamics, motor_params
 from bulletrov.vehicle import VehicleModel
 
 
@@ -38,12 +38,17 @@ class Engine:
         self.thrusters = ThrustForces(model, self.current_ned)
         n = model.n_thrusters
         self.n_thrusters = n
-        self.layout = SampleLayout(n)
+        self.layout = SampleLayout(n, model.command_name)
         self.out = self.layout.empty()
         self.views = self.layout.views(self.out)  #: named views of :attr:`out`
-        tc = model.thruster_time_constant if len(model.thruster_time_constant) == n else np.zeros(n)
-        self.motor = np.zeros(n)  #: shaft speeds [RPM] (the thrusters start at rest)
-        self.motor_lag = motor_params(tc, model.thrusters.max_rpm, self.dt)  #: lag factors (1: none), max RPM
+        if model.thrusters.model == MODEL_KT:
+            tc = model.thruster_time_constant if len(model.thruster_time_constant) == n else np.zeros(n)
+            self.motor = np.zeros(n)  #: shaft speeds [RPM] (the thrusters start at rest)
+            self.motor_lag = motor_params(tc, model.thrusters.max_rpm, self.dt)  #: lag factors (1: none), max RPM
+        else:  # the thruster dynamics K(s), exactly discretised at dt; N states of order k
+            num, den = model.thruster_dynamics if model.thruster_dynamics is not None else (None, None)
+            self.motor_lag = discrete_dynamics(num, den, self.dt)
+            self.motor = np.zeros(n * int(self.motor_lag[0]))
         self.previous_velocity = np.zeros(6)  #: velocity_ned() of the previous step (accelerations)
         #: (t, other body id, contact point on the other body NED [m], normal force [N]) of the steps
         #: taken since the simulation last collected them (engines without collisions: none)

@@ -18,13 +18,12 @@ from bulletrov._pybullet import pb
 
 from bulletrov._jit import kernel
 from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench
-from bulletrov.actuators.thrust_forces import thrust_wrench
+from bulletrov.actuators.thrust_forces import thruster_step
 from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
 from bulletrov.hydro import matvec
-from bulletrov.thrusters import motor_rpm
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.modifiers.ned import state_enu_from_ned, state_ned_from_enu
 from bulletrov.urdf import urdf_text
@@ -100,8 +99,8 @@ def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, 
     x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
     x_ned = state_ned_from_enu(x_enu)
     out_x[:] = x_ned
-    shaft = motor_rpm(rpm, motor, lag, update, out_rpm)  # the sample's RPM slots
-    tau_ext = thrust_wrench(tbuf, x_ned, shaft, current_ned, rho, out_rpm, out_thrust) + wrench
+    # the sample's command slots get the applied command (shaft RPM, or the saturated normalised command)
+    tau_ext = thruster_step(tbuf, lag, motor, rpm, x_ned, current_ned, rho, update, out_rpm, out_thrust) + wrench
     out_tau[:] = tau_ext
     finite_difference_acceleration(x_ned, previous, dt, update, out_accel)
     return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned, tau_contact), x_enu, com_in_link)

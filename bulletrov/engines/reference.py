@@ -13,13 +13,12 @@ from typing import Sequence
 import numpy as np
 
 from bulletrov._jit import kernel
-from bulletrov.actuators.thrust_forces import thrust_wrench
+from bulletrov.actuators.thrust_forces import thruster_step
 from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine
 from bulletrov.frames import quat_kinematics, quat_normalize, quat_to_rotation
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.hydro import HydroParams, body_acceleration, current_body, matvec, pack_hydro, unpack_hydro
-from bulletrov.thrusters import motor_rpm
 from bulletrov.vehicle import VehicleModel
 
 EULER = 0
@@ -72,8 +71,8 @@ def _reference_kernel(hbuf: np.ndarray, tbuf: np.ndarray, x: np.ndarray, rpm: np
     """Sample (thrusters at state x) into the ``out_*`` views (:class:`bulletrov.sample.SampleViews`);
     if ``advance``, integrate x in place by one step."""
     out_x[:] = x
-    shaft = motor_rpm(rpm, motor, lag, advance, out_rpm)  # the sample's RPM slots
-    tau = thrust_wrench(tbuf, x, shaft, current_ned, rho, out_rpm, out_thrust) + wrench
+    # the sample's command slots get the applied command (shaft RPM, or the saturated normalised command)
+    tau = thruster_step(tbuf, lag, motor, rpm, x, current_ned, rho, advance, out_rpm, out_thrust) + wrench
     out_tau[:] = tau
     finite_difference_acceleration(x, previous, dt, advance, out_accel)
     if advance:

@@ -26,10 +26,11 @@ CONTROL_COLUMNS = GUIDANCE_COLUMNS
 FLUSH_PERIOD = 0.5  #: [s] of wall time between flushes to disk (a killed run loses at most this much)
 
 
-def header(n_thrusters: int, control: bool) -> list[str]:
-    """Columns of timeseries.csv: t, CO pose NED + zyx Euler [rad], body FRD velocities, rpm_1..N,
-    thrust_1..N [N], the external body wrench [N, N m], the attitude quaternion (+ guidance columns)."""
-    return (["t"] + STATE_NAMES + [f"rpm_{i + 1}" for i in range(n_thrusters)]
+def header(n_thrusters: int, control: bool, command_name: str = "rpm") -> list[str]:
+    """Columns of timeseries.csv: t, CO pose NED + zyx Euler [rad], body FRD velocities, rpm_1..N (or
+    command_1..N for a command-model vehicle), thrust_1..N [N], the external body wrench [N, N m], the
+    attitude quaternion (+ guidance columns)."""
+    return (["t"] + STATE_NAMES + [f"{command_name}_{i + 1}" for i in range(n_thrusters)]
             + [f"thrust_{i + 1}" for i in range(n_thrusters)] + WRENCH_COLUMNS + QUAT_COLUMNS
             + (CONTROL_COLUMNS if control else []))
 
@@ -70,7 +71,7 @@ class TimeseriesWriter(Observer):
         self._layout = sim.layout
         self._control = sim.control is not None and self.trace is not None
         self._f = open(self.path, "wb")
-        self._f.write((",".join(header(sim.layout.n_thrusters, self._control)) + "\n").encode())
+        self._f.write((",".join(header(sim.layout.n_thrusters, self._control, sim.layout.command_name)) + "\n").encode())
         format_block(np.zeros((1, 1)))  # compile / load the writer before the run's clock starts
         self._last_flush = time.perf_counter()
         self.rows = 0
@@ -101,7 +102,7 @@ def write_timeseries(result: RunResult, path: Path) -> None:
     layout = result.layout
     guidance = hold(result.control_log, result.times) if result.control_log is not None else None
     with open(path, "wb") as f:
-        f.write((",".join(header(layout.n_thrusters, guidance is not None)) + "\n").encode())
+        f.write((",".join(header(layout.n_thrusters, guidance is not None, layout.command_name)) + "\n").encode())
         f.write(format_block(table(result.times, result.data, layout, guidance)))
 
 
