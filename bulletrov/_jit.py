@@ -72,6 +72,10 @@ if _DISABLED:
         """Return ``func`` unchanged (JIT disabled)."""
         return func
 
+    def inline_kernel(func: F) -> F:
+        """Return ``func`` unchanged (JIT disabled)."""
+        return func
+
 else:
     import numba
 
@@ -81,3 +85,8 @@ else:
     def kernel(func: F) -> F:
         """Compile ``func`` in nopython mode, cached on disk, without fast-math (results stay IEEE)."""
         return numba.njit(cache=True, fastmath=False, nogil=True)(func)  # type: ignore[return-value]
+
+    def inline_kernel(func: F) -> F:
+        """:func:`kernel`, inlined into the kernels that call it (numba IR level): a small dispatcher in
+        the per-step path costs no call (about 90 ns per call of a function with ten array arguments)."""
+        return numba.njit(cache=True, fastmath=False, nogil=True, inline="always")(func)  # type: ignore[return-value]

@@ -139,7 +139,7 @@ def discrete_dynamics(numerator: np.ndarray | None, denominator: np.ndarray | No
 
 
 @kernel
-def command_thrust(command: np.ndarray, state: np.ndarray, dyn: np.ndarray, tp: ThrusterParams, update: bool,
+def command_thrust(command: np.ndarray, state: np.ndarray, dyn: np.ndarray, tp: CommandView, update: bool,
                    out_command: np.ndarray, out_thrust: np.ndarray) -> None:
     """``command`` model: saturated command and thrust [N] per thruster into ``out_command`` /
     ``out_thrust``. The steady thrust is F(c) theta; with dynamics (``dyn`` of order k > 0) the thrust
@@ -300,23 +300,55 @@ def allocate(allocation: np.ndarray, thrust: np.ndarray) -> np.ndarray:
     return tau
 
 
+class KtView(NamedTuple):
+    """What the per-step kernels read of a ``kt`` thruster set: the first nine fields of
+    :class:`ThrusterParams`, views into the packed buffer (a smaller tuple is cheaper to pass)."""
+
+    diameter: np.ndarray
+    kt_forward: np.ndarray
+    kt_reverse: np.ndarray
+    loss_forward: np.ndarray
+    loss_reverse: np.ndarray
+    allocation: np.ndarray
+    axis: np.ndarray
+    advance: int
+    max_rpm: np.ndarray
+
+
+class CommandView(NamedTuple):
+    """What the per-step kernels read of a ``command`` thruster set (views into the packed buffer)."""
+
+    curve_kind: int
+    curve: np.ndarray
+    command_limit: np.ndarray
+    loss_forward: np.ndarray
+    loss_reverse: np.ndarray
+    allocation: np.ndarray
+
+
 def pack_thrusters(tp: ThrusterParams) -> np.ndarray:
-    """ThrusterParams -> one contiguous float64 array (see :func:`unpack_thrusters`)."""
+    """ThrusterParams -> one contiguous float64 array: [N, advance, model], the ``kt`` part (see
+    :func:`unpack_thrusters`), then [curve kind, curve length m, curve (m), command limit (N)]
+    (:func:`unpack_command`)."""
     n = tp.allocation.shape[1]
     limit = tp.command_limit if len(tp.command_limit) == n else tp.max_rpm
     return np.concatenate([
-        [float(n), float(tp.advance), float(tp.model), float(tp.curve_kind), float(len(tp.curve))], tp.diameter,
-        tp.kt_forward, tp.kt_reverse, tp.loss_forward, tp.loss_reverse, np.ravel(tp.allocation), np.ravel(tp.axis),
-        tp.max_rpm, tp.curve, limit,
+        [float(n), float(tp.advance), float(tp.model)], tp.diameter, tp.kt_forward, tp.kt_reverse, tp.loss_forward,
+        tp.loss_reverse, np.ravel(tp.allocation), np.ravel(tp.axis), tp.max_rpm,
+        [float(tp.curve_kind), float(len(tp.curve))], tp.curve, limit,
     ]).astype(float)
 
 
+#: the header of :func:`pack_thrusters` (N, advance, model); ``buf[PACKED_MODEL]`` is the thrust model
+PACKED_HEADER = 3
+PACKED_MODEL = 2
+
+
 @kernel
-def unpack_thrusters(buf: np.ndarray) -> ThrusterParams:
-    """Flat array of :func:`pack_thrusters` -> ThrusterParams of views (no copies)."""
+def unpack_thrusters(buf: np.ndarray) -> KtView:
+    """Flat array of :func:`pack_thrusters` -> the ``kt`` fields as views (no copies)."""
     n = int(buf[0])
-    m = int(buf[4])
-    o = 5
+    o = PACKED_HEADER
     diameter = buf[o:o + n]
     o += n
     kt_f = buf[o:o + 4]
@@ -329,12 +361,19 @@ def unpack_thrusters(buf: np.ndarray) -> ThrusterParams:
     o += 6 * n
     axis = buf[o:o + 6 * n].reshape((6, n))
     o += 6 * n
-    max_rpm = buf[o:o + n]
-    o += n
-    curve = buf[o:o + m]
-    o += m
-    return ThrusterParams(diameter, kt_f, kt_r, loss_f, loss_r, alloc, axis, int(buf[1]), max_rpm, int(buf[2]),
-                          int(buf[3]), curve, buf[o:o + n])
+    return KtView(diameter, kt_f, kt_r, loss_f, loss_r, alloc, axis, int(buf[1]), buf[o:o + n])
+
+
+@kernel
+def unpack_command(buf: np.ndarray) -> CommandView:
+    """Flat array of :func:`pack_thrusters` -> the ``command`` fields as views (no copies)."""
+    n = int(buf[0])
+    o = PACKED_HEADER + 8 + 16 * n  # past the kt part: diameter, 2 cubics, 2 losses, 2 (6, N), max_rpm
+    m = int(buf[o + 1])
+    loss = PACKED_HEADER + n + 8
+    alloc = buf[loss + 2 * n:loss + 8 * n].reshape((6, n))
+    return CommandView(int(buf[o]), buf[o + 2:o + 2 + m], buf[o + 2 + m:o + 2 + m + n], buf[loss:loss + n],
+                       buf[loss + n:loss + 2 * n], alloc)
 
 
 @kernel

@@ -273,3 +273,15 @@ def test_kt_model_needs_its_keys(tmp_path, capsys):
     assert main(["run", str(s), "--out", str(tmp_path / "out"), "--no-plots", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "thrusters.kt_forward: missing required key (thruster model 'kt')" in err[0]
+
+
+def test_pack_unpack_command_round_trip():
+    tp = model("bluerov2_heavy_benchmark").thrusters
+    buf = th.pack_thrusters(tp)
+    assert buf[th.PACKED_MODEL] == th.MODEL_COMMAND
+    cv = th.unpack_command(buf)
+    for f in th.CommandView._fields:
+        assert np.array_equal(getattr(cv, f), getattr(tp, f)), f
+    kv = th.unpack_thrusters(buf)
+    for f in th.KtView._fields:
+        assert np.array_equal(getattr(kv, f), getattr(tp, f)), f

@@ -45,13 +45,13 @@
       <material name="foam"/>
     </visual>
     <visual name="crossbar_fwd">
-      <origin xyz="0.2 0 -0.01" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.55 0.1"/></geometry>
+      <origin xyz="0.2 0 -0.12" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.55 0.06"/></geometry>
       <material name="frame"/>
     </visual>
     <visual name="crossbar_aft">
-      <origin xyz="-0.2 0 -0.01" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.55 0.1"/></geometry>
+      <origin xyz="-0.2 0 -0.12" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.55 0.06"/></geometry>
       <material name="frame"/>
     </visual>
     <visual name="skid_port">
@@ -201,12 +201,12 @@
       <geometry><box size="0.12 0.12 0.09"/></geometry>
     </collision>
     <collision name="crossbar_fwd">
-      <origin xyz="0.2 0 -0.01" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.55 0.1"/></geometry>
+      <origin xyz="0.2 0 -0.12" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.55 0.06"/></geometry>
     </collision>
     <collision name="crossbar_aft">
-      <origin xyz="-0.2 0 -0.01" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.55 0.1"/></geometry>
+      <origin xyz="-0.2 0 -0.12" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.55 0.06"/></geometry>
     </collision>
     <collision name="skid_port">
       <origin xyz="0 0.2 -0.185" rpy="0 0 0"/>

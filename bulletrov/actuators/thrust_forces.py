@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from bulletrov._jit import kernel
+from bulletrov._jit import inline_kernel, kernel
 from bulletrov.frames import quat_to_rotation
 from bulletrov.hydro import current_body
-from bulletrov.thrusters import MODEL_KT, advance_velocities, allocate, command_thrust, motor_rpm, pack_thrusters, \
-    saturate_rpm, thrust_from_rps, unpack_thrusters
+from bulletrov.thrusters import MODEL_KT, PACKED_MODEL, advance_velocities, allocate, command_thrust, motor_rpm, \
+    pack_thrusters, saturate_rpm, thrust_from_rps, unpack_command, unpack_thrusters
 from bulletrov.vehicle import VehicleModel
 
 
@@ -30,7 +30,7 @@ def thrust_wrench(tbuf: np.ndarray, x_ned: np.ndarray, rpm_command: np.ndarray, 
     return allocate(tp.allocation, thrust)
 
 
-@kernel
+@inline_kernel
 def thruster_step(tbuf: np.ndarray, dyn: np.ndarray, state: np.ndarray, command: np.ndarray, x_ned: np.ndarray,
                   current_ned: np.ndarray, water_density: float, update: bool, out_command: np.ndarray,
                   out_thrust: np.ndarray) -> np.ndarray:
@@ -41,12 +41,12 @@ def thruster_step(tbuf: np.ndarray, dyn: np.ndarray, state: np.ndarray, command:
     :func:`bulletrov.thrusters.discrete_dynamics`, ``state`` the transfer-function states (N k);
     ``out_command`` gets the saturated command. With ``update`` the state advances one step.
     """
-    if tbuf[2] == MODEL_KT:
+    if tbuf[PACKED_MODEL] == MODEL_KT:
         shaft = motor_rpm(command, state, dyn, update, out_command)
         return thrust_wrench(tbuf, x_ned, shaft, current_ned, water_density, out_command, out_thrust)
-    tp = unpack_thrusters(tbuf)
-    command_thrust(command, state, dyn, tp, update, out_command, out_thrust)
-    return allocate(tp.allocation, out_thrust)
+    cv = unpack_command(tbuf)
+    command_thrust(command, state, dyn, cv, update, out_command, out_thrust)
+    return allocate(cv.allocation, out_thrust)
 
 
 class ThrustForces:
@@ -65,7 +65,7 @@ class ThrustForces:
         rpm = np.zeros(self.count)
         thrust = np.zeros(self.count)
         cmd = np.asarray(rpm_command, dtype=float)
-        if self.params[2] == MODEL_KT:
+        if self.params[PACKED_MODEL] == MODEL_KT:
             tau = thrust_wrench(self.params, np.asarray(x_ned, dtype=float), cmd, self.current_ned,
                                 self.water_density, rpm, thrust)
         else:

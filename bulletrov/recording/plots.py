@@ -48,9 +48,17 @@ def _draw(axes: np.ndarray, r: RunResult, label: str, style: str = "-") -> None:
         axes[1, 1].plot(t, d[:, 10 + i], style, label=f"{name} {label}".strip())
     axes[1, 1].set(xlabel="t [s]", ylabel="[rad/s]", title="angular velocity (body FRD)")
     rpm = d[:, r.layout.rpm]
+    cmd = r.layout.command_name
     for i in range(n):
-        axes[1, 2].plot(t, rpm[:, i], style, label=f"rpm_{i + 1} {label}".strip())
-    axes[1, 2].set(xlabel="t [s]", ylabel="[RPM]", title="thruster RPM")
+        axes[1, 2].plot(t, rpm[:, i], style, label=f"{cmd}_{i + 1} {label}".strip())
+    axes[1, 2].set(xlabel="t [s]", **_command_axis(cmd))
+
+
+def _command_axis(command_name: str) -> dict[str, str]:
+    """Axis label and title of the thruster-command panel (RPM, or the normalised command)."""
+    if command_name == "rpm":
+        return {"ylabel": "[RPM]", "title": "thruster RPM"}
+    return {"ylabel": "[-]", "title": "thruster command (normalised)"}
 
 
 def plot_run(result: RunResult, path: Path, title: str = "") -> None:
@@ -116,9 +124,10 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
     axes[1, 1].set(xlabel="t [s]", ylabel="[m/s]", title="speed")
     axes[1, 1].legend(fontsize=7, loc="upper right")
     rpm = d[:, result.layout.rpm]
+    cmd = result.layout.command_name
     for i in range(result.n_thrusters):
-        axes[1, 2].plot(t, rpm[:, i], label=f"rpm_{i + 1}")
-    axes[1, 2].set(xlabel="t [s]", ylabel="[RPM]", title="thruster RPM")
+        axes[1, 2].plot(t, rpm[:, i], label=f"{cmd}_{i + 1}")
+    axes[1, 2].set(xlabel="t [s]", **_command_axis(cmd))
     axes[1, 2].legend(fontsize=7, loc="upper right")
     for a in axes.flat:
         a.grid(True, alpha=0.3)
