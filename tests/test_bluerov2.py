@@ -285,3 +285,17 @@ def test_pack_unpack_command_round_trip():
     kv = th.unpack_thrusters(buf)
     for f in th.KtView._fields:
         assert np.array_equal(getattr(kv, f), getattr(tp, f)), f
+
+
+def test_inputs_command_is_inputs_rpm():
+    """``inputs.command`` (and a schedule entry's ``command``) is the same key as ``rpm``; both at once
+    are a one-line error."""
+    from bulletrov.config import load_scenario_dict
+
+    sc = load_scenario_dict({"vehicle": "bluerov2_heavy_benchmark",
+                             "inputs": {"command": [0.5] * 8, "schedule": [{"t": 1.0, "command": [0.1] * 8}]}})
+    assert sc.config.inputs.rpm == [0.5] * 8 and sc.config.inputs.schedule[0].rpm == [0.1] * 8
+    with pytest.raises(ConfigError, match="inputs.command: give 'rpm' or 'command'"):
+        load_scenario_dict({"vehicle": "bluerov2_heavy", "inputs": {"rpm": [0] * 8, "command": [0] * 8}})
+    with pytest.raises(ConfigError, match="inputs.command: 3 values for 8 thrusters"):
+        load_scenario_dict({"vehicle": "bluerov2_heavy", "inputs": {"command": [0] * 3}})

@@ -137,7 +137,7 @@ def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
         raise config_error(e, label, data=raw) from None
     vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
     world = load_world(cfg.world, folder, label)
-    _check_against_vehicle(cfg, vehicle, label)
+    _check_against_vehicle(cfg, vehicle, label, raw)
     sensors = _load_sensors(cfg, vehicle, label)
     actuators = _load_actuators(cfg, label, folder)
     return Scenario(cfg, vehicle, world, file, sensors, actuators)
@@ -224,14 +224,24 @@ def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str
     return out
 
 
-def _check_against_vehicle(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> None:
+def _command_key(entry: Any) -> str:
+    """The name the user gave the thruster command in an inputs mapping: ``command`` or ``rpm``."""
+    return "command" if isinstance(entry, dict) and "command" in entry else "rpm"
+
+
+def _check_against_vehicle(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str,
+                           raw: dict[str, Any] | None = None) -> None:
     if cfg.output.topics and cfg.control is None:
         raise ConfigError("topics are recorded from the control bus: the scenario has no control section",
                           label, "output.topics")
     n = vehicle.thrusters.count
+    raw_inputs = (raw or {}).get("inputs")
     if cfg.inputs.rpm is not None and len(cfg.inputs.rpm) != n:
-        raise ConfigError(f"{len(cfg.inputs.rpm)} values for {n} thrusters of {vehicle.name}", label, "inputs.rpm")
+        raise ConfigError(f"{len(cfg.inputs.rpm)} values for {n} thrusters of {vehicle.name}", label,
+                          f"inputs.{_command_key(raw_inputs)}")
+    raw_schedule = raw_inputs.get("schedule") if isinstance(raw_inputs, dict) else None
     for i, e in enumerate(cfg.inputs.schedule):
         if e.rpm is not None and len(e.rpm) != n:
+            entry = raw_schedule[i] if isinstance(raw_schedule, list) and i < len(raw_schedule) else None
             raise ConfigError(f"{len(e.rpm)} values for {n} thrusters of {vehicle.name}", label,
-                              f"inputs.schedule.{i}.rpm")
+                              f"inputs.schedule.{i}.{_command_key(entry)}")

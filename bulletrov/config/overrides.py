@@ -6,7 +6,7 @@ import copy
 from pathlib import Path
 from typing import Any, Union
 
-from pydantic import BaseModel
+from pydantic import AliasChoices, BaseModel
 
 from bulletrov.config.scenario import ScenarioConfig
 from bulletrov.errors import ConfigError, excerpt
@@ -49,6 +49,9 @@ def _annotation_has_path(ann: Any, parts: list[str]) -> bool:
 
 def _model_has_path(model: type[BaseModel], parts: list[str]) -> bool:
     field = model.model_fields.get(parts[0])
+    if field is None:  # a key with alternative names (``inputs.command`` for ``inputs.rpm``)
+        field = next((f for f in model.model_fields.values() if isinstance(f.validation_alias, AliasChoices)
+                      and parts[0] in f.validation_alias.choices), None)
     if field is None:
         return False
     return _annotation_has_path(field.annotation, parts[1:])

@@ -93,10 +93,18 @@ class SimulationConfig(Strict):
 _COMMAND_KEY = AliasChoices("rpm", "command")
 
 
+def _one_command_key(data: Any) -> Any:
+    """Refuse ``rpm`` and ``command`` together (they are one key)."""
+    if isinstance(data, dict) and "rpm" in data and "command" in data:
+        raise KeyProblem("command", "give 'rpm' or 'command' (the same key: the thruster command), not both")
+    return data
+
+
 class ScheduleEntry(Strict):
     t: Number
     rpm: VecN | None = Field(None, validation_alias=_COMMAND_KEY)
     wrench_body: Vec6 | None = None
+    _one_key = model_validator(mode="before")(_one_command_key)
 
     @model_validator(mode="after")
     def _check(self) -> "ScheduleEntry":
@@ -109,6 +117,7 @@ class InputsConfig(Strict):
     rpm: VecN | None = Field(None, validation_alias=_COMMAND_KEY,
                              description="thruster commands: RPM (K_T model) or normalised (command model)")
     wrench_body: Vec6 | None = None
+    _one_key = model_validator(mode="before")(_one_command_key)
     schedule: list[ScheduleEntry] = Field(default_factory=list)
 
     @model_validator(mode="after")
