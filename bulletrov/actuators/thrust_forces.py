@@ -44,6 +44,13 @@ def thruster_step(tbuf: np.ndarray, dyn: np.ndarray, state: np.ndarray, command:
     if tbuf[PACKED_MODEL] == MODEL_KT:
         shaft = motor_rpm(command, state, dyn, update, out_command)
         return thrust_wrench(tbuf, x_ned, shaft, current_ned, water_density, out_command, out_thrust)
+    return command_wrench(tbuf, dyn, state, command, update, out_command, out_thrust)
+
+
+@kernel
+def command_wrench(tbuf: np.ndarray, dyn: np.ndarray, state: np.ndarray, command: np.ndarray, update: bool,
+                   out_command: np.ndarray, out_thrust: np.ndarray) -> np.ndarray:
+    """Body wrench [N, N m] of a ``command``-model thruster set (see :func:`thruster_step`)."""
     cv = unpack_command(tbuf)
     command_thrust(command, state, dyn, cv, update, out_command, out_thrust)
     return allocate(cv.allocation, out_thrust)
