@@ -165,21 +165,29 @@ def command_span(tp: ThrusterParams, i: int, samples: int = 4001) -> tuple[float
     return float(cs[lo]), float(f[lo]), float(cs[hi]), float(f[hi])
 
 
-def command_for_thrust(thrust: float, tp: ThrusterParams, i: int) -> float:
+def command_for_thrust(thrust: float, tp: ThrusterParams, i: int,
+                       span: tuple[float, float, float, float] | None = None) -> float:
     """Normalised command of the smallest magnitude whose steady thrust is ``thrust`` [N] (thruster ``i``
     of a ``command`` model), by bisection between 0 and the command of the largest thrust in that
-    direction; a thrust beyond reach gives that command."""
+    direction; a thrust beyond reach gives that command. ``span``: :func:`command_span` of the thruster
+    (computed when not given; pass it when inverting often)."""
     if thrust == 0.0:
         return 0.0
-    c_lo, f_lo, c_hi, f_hi = command_span(tp, i)
+    c_lo, f_lo, c_hi, f_hi = span if span is not None else command_span(tp, i)
     end, f_end = (c_hi, f_hi) if thrust > 0.0 else (c_lo, f_lo)
+    theta = float(tp.loss_forward[i] if thrust > 0.0 else tp.loss_reverse[i])
+    return _invert_curve(float(thrust), tp.curve_kind, tp.curve, theta, end, f_end)
+
+
+@kernel
+def _invert_curve(thrust: float, kind: int, curve: np.ndarray, theta: float, end: float, f_end: float) -> float:
+    """The command in [0, end] where |F(c) theta| first reaches |thrust| (``end`` if it never does)."""
     if abs(thrust) >= abs(f_end):
         return end
-    theta = float(tp.loss_forward[i] if thrust > 0.0 else tp.loss_reverse[i])
     a, b = 0.0, end  # |F| rises from 0 at a to |f_end| at b (the curve's sign follows the command)
     for _ in range(80):
         mid = 0.5 * (a + b)
-        if abs(curve_thrust(tp.curve_kind, tp.curve, mid) * theta) < abs(thrust):
+        if abs(curve_thrust(kind, curve, mid) * theta) < abs(thrust):
             a = mid
         else:
             b = mid

@@ -299,3 +299,17 @@ def test_inputs_command_is_inputs_rpm():
         load_scenario_dict({"vehicle": "bluerov2_heavy", "inputs": {"rpm": [0] * 8, "command": [0] * 8}})
     with pytest.raises(ConfigError, match="inputs.command: 3 values for 8 thrusters"):
         load_scenario_dict({"vehicle": "bluerov2_heavy", "inputs": {"command": [0] * 3}})
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_dp_holds_the_benchmark_vehicle_against_current(engine):
+    """The DP controller through the allocator's inverse of the command curve (shipped
+    bluerov2_dp_current, explicit pole-placed gains): 0.1 m/s of current, the start position held
+    within 0.15 m while the integrators charge and within 1 cm after 30 s."""
+    sc = load_scenario("bluerov2_dp_current", ["simulation.duration=60"])
+    r = run_scenario(sc, engine=engine)
+    assert r.error is None, r.error
+    err = np.linalg.norm(r.data[:, 0:3] - [0.0, 0.0, 5.0], axis=1)
+    assert err.max() < 0.15 and err[r.times > 30].max() < 0.01, (err.max(), err[r.times > 30].max())
+    c = r.data[:, r.layout.rpm]
+    assert np.all(np.abs(c) <= 1.0) and np.abs(c[-1]).max() > 0.01  # normalised commands, holding

@@ -41,9 +41,11 @@ class ThrustAllocator:
         self._pinv_of: dict[tuple[bool, ...], np.ndarray] = {}
         self._off = np.zeros(thrusters.allocation.shape[1], dtype=bool)  #: switched off at the last call
         self._command_limits: tuple[np.ndarray, np.ndarray] | None = None
+        self._spans: list[tuple[float, float, float, float]] = []
         if thrusters.model != MODEL_KT:  # steady thrust range of the command curve (velocity-independent)
-            spans = [command_span(thrusters, i) for i in range(thrusters.allocation.shape[1])]
-            self._command_limits = (np.minimum([sp[1] for sp in spans], 0.0), np.maximum([sp[3] for sp in spans], 0.0))
+            self._spans = [command_span(thrusters, i) for i in range(thrusters.allocation.shape[1])]
+            self._command_limits = (np.minimum([sp[1] for sp in self._spans], 0.0),
+                                    np.maximum([sp[3] for sp in self._spans], 0.0))
 
     def thrust_limits(self, nu_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(most negative, most positive) thrust [N] per thruster at full command and this velocity."""
@@ -79,7 +81,7 @@ class ThrustAllocator:
         model) or normalised command (command model)."""
         f = self.thrusts(tau, nu_r)
         if self.tp.model != MODEL_KT:
-            return np.array([command_for_thrust(float(fi), self.tp, i) for i, fi in enumerate(f)])
+            return np.array([command_for_thrust(float(fi), self.tp, i, self._spans[i]) for i, fi in enumerate(f)])
         va = advance_velocities(self.tp.advance, self.tp.axis, np.asarray(nu_r, dtype=float))
         out = np.zeros(len(f))
         for i, fi in enumerate(f):
