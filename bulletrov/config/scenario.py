@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BeforeValidator, Field, model_validator
+from pydantic import AliasChoices, BeforeValidator, Field, model_validator
 
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.control.system import ControlConfig
@@ -89,10 +89,23 @@ class SimulationConfig(Strict):
         return self
 
 
+#: ``inputs.rpm`` may be written ``inputs.command``: the thruster command in the vehicle's unit (RPM for
+#: the K_T model, the normalised command for the command model)
+_COMMAND_KEY = AliasChoices("rpm", "command")
+
+
+def _one_command_key(data: Any) -> Any:
+    """Refuse ``rpm`` and ``command`` together (they are one key)."""
+    if isinstance(data, dict) and "rpm" in data and "command" in data:
+        raise KeyProblem("command", "give 'rpm' or 'command' (the same key: the thruster command), not both")
+    return data
+
+
 class ScheduleEntry(Strict):
     t: Number
-    rpm: VecN | None = None
+    rpm: VecN | None = Field(None, validation_alias=_COMMAND_KEY)
     wrench_body: Vec6 | None = None
+    _one_key = model_validator(mode="before")(_one_command_key)
 
     @model_validator(mode="after")
     def _check(self) -> "ScheduleEntry":
@@ -102,8 +115,10 @@ class ScheduleEntry(Strict):
 
 
 class InputsConfig(Strict):
-    rpm: VecN | None = None
+    rpm: VecN | None = Field(None, validation_alias=_COMMAND_KEY,
+                             description="thruster commands: RPM (K_T model) or normalised (command model)")
     wrench_body: Vec6 | None = None
+    _one_key = model_validator(mode="before")(_one_command_key)
     schedule: list[ScheduleEntry] = Field(default_factory=list)
 
     @model_validator(mode="after")
