@@ -48,24 +48,22 @@ def matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     return y
 
 
-@kernel
+def _skew_np(a: np.ndarray) -> np.ndarray:
+    """S(a) (NumPy, for the set-up math below; :func:`bulletrov.frames.skew` is the compiled one)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
 def rigid_body_mass(mass: float, r_g: np.ndarray, inertia_co: np.ndarray) -> np.ndarray:
-    """M_RB = [[m I, -m S(r_g)], [m S(r_g), I_co]] (eq. D.1), I_co the inertia about the CO."""
-    m_rb = np.zeros((6, 6))
-    s = mass * skew(r_g)
-    for i in range(3):
-        m_rb[i, i] = mass
-        for j in range(3):
-            m_rb[i, 3 + j] = -s[i, j]
-            m_rb[3 + i, j] = s[i, j]
-            m_rb[3 + i, 3 + j] = inertia_co[i, j]
-    return m_rb
+    """M_RB = [[m I, -m S(r_g)], [m S(r_g), I_co]] (eq. D.1), I_co the inertia about the CO. Plain NumPy:
+    it is set-up math, called from Python (a first run then compiles nothing for it)."""
+    s = float(mass) * _skew_np(np.asarray(r_g, dtype=float))
+    return np.block([[float(mass) * np.eye(3), -s], [s, np.asarray(inertia_co, dtype=float)]])
 
 
-@kernel
 def inertia_about_cog(mass: float, r_g: np.ndarray, inertia_co: np.ndarray) -> np.ndarray:
-    """Inertia about the COG from the inertia about the CO (parallel-axis theorem)."""
-    return inertia_co + mass * (skew(r_g) @ skew(r_g))
+    """Inertia about the COG from the inertia about the CO (parallel-axis theorem); plain NumPy."""
+    s = _skew_np(np.asarray(r_g, dtype=float))
+    return np.asarray(inertia_co, dtype=float) + float(mass) * (s @ s)
 
 
 @kernel

@@ -200,9 +200,9 @@ def kt_cubic(coeffs: np.ndarray, j: float) -> float:
     return ((coeffs[0] * j + coeffs[1]) * j + coeffs[2]) * j + coeffs[3]
 
 
-@kernel
 def unit_axes(allocation: np.ndarray) -> np.ndarray:
-    """Allocation columns scaled so that their force part is a unit vector ([d; r x d] per thruster)."""
+    """Allocation columns scaled so that their force part is a unit vector ([d; r x d] per thruster);
+    set-up math in plain NumPy."""
     axis = allocation.copy()
     for i in range(allocation.shape[1]):
         n = math.sqrt(allocation[0, i] ** 2 + allocation[1, i] ** 2 + allocation[2, i] ** 2)

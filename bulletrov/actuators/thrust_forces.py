@@ -42,9 +42,18 @@ def thruster_step(tbuf: np.ndarray, dyn: np.ndarray, state: np.ndarray, command:
     ``out_command`` gets the saturated command. With ``update`` the state advances one step.
     """
     if tbuf[PACKED_MODEL] == MODEL_KT:
-        shaft = motor_rpm(command, state, dyn, update, out_command)
-        return thrust_wrench(tbuf, x_ned, shaft, current_ned, water_density, out_command, out_thrust)
+        return kt_thruster_step(tbuf, dyn, state, command, x_ned, current_ned, water_density, update, out_command,
+                                out_thrust)
     return command_wrench(tbuf, dyn, state, command, update, out_command, out_thrust)
+
+
+@inline_kernel
+def kt_thruster_step(tbuf: np.ndarray, lag: np.ndarray, shaft: np.ndarray, rpm: np.ndarray, x_ned: np.ndarray,
+                     current_ned: np.ndarray, water_density: float, update: bool, out_rpm: np.ndarray,
+                     out_thrust: np.ndarray) -> np.ndarray:
+    """:func:`thruster_step` of a K_T thruster set: the shaft-speed lag, then thrust by K_T(J)."""
+    applied = motor_rpm(rpm, shaft, lag, update, out_rpm)
+    return thrust_wrench(tbuf, x_ned, applied, current_ned, water_density, out_rpm, out_thrust)
 
 
 @kernel

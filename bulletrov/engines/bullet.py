@@ -16,9 +16,10 @@ from typing import Sequence
 import numpy as np
 from bulletrov._pybullet import pb
 
-from bulletrov._jit import kernel
+from bulletrov._jit import inline_kernel, kernel
 from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench
-from bulletrov.actuators.thrust_forces import thruster_step
+from bulletrov.actuators.thrust_forces import command_wrench, kt_thruster_step
+from bulletrov.thrusters import MODEL_KT
 from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
@@ -88,6 +89,26 @@ def contact_wrench_frd(x_enu: np.ndarray, points_enu: np.ndarray, forces_enu: np
     return out
 
 
+@inline_kernel
+def _bullet_state(pos: tuple, orn: tuple, v: tuple, w: tuple, com_in_link: np.ndarray, q_link_com: np.ndarray,
+                  out_x: np.ndarray) -> tuple:
+    """(x ENU/FLU, x NED/FRD) of the CO from Bullet's COM state; the NED state into the sample."""
+    x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
+    x_ned = state_ned_from_enu(x_enu)
+    out_x[:] = x_ned
+    return x_enu, x_ned
+
+
+@inline_kernel
+def _bullet_wrench(hbuf: np.ndarray, x_enu: np.ndarray, x_ned: np.ndarray, tau_ext: np.ndarray,
+                   current_ned: np.ndarray, tau_contact: np.ndarray, com_in_link: np.ndarray, previous: np.ndarray,
+                   dt: float, update: bool, out_tau: np.ndarray, out_accel: np.ndarray) -> tuple:
+    """The rest of the sample, and the (force, torque) to apply at the COM, world ENU."""
+    out_tau[:] = tau_ext
+    finite_difference_acceleration(x_ned, previous, dt, update, out_accel)
+    return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned, tau_contact), x_enu, com_in_link)
+
+
 @kernel
 def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, wrench: np.ndarray,
                    hbuf: np.ndarray, tbuf: np.ndarray, current_ned: np.ndarray, rho: float,
@@ -95,15 +116,26 @@ def _bullet_kernel(pos: tuple, orn: tuple, v: tuple, w: tuple, rpm: np.ndarray, 
                    update: bool, previous: np.ndarray, motor: np.ndarray, lag: np.ndarray, out_x: np.ndarray,
                    out_rpm: np.ndarray, out_thrust: np.ndarray, out_tau: np.ndarray, out_accel: np.ndarray) -> tuple:
     """Sample into the ``out_*`` views (:class:`bulletrov.sample.SampleViews`) and return the
-    (force, torque) to apply at the COM, world ENU."""
-    x_enu = co_state_enu(pos, orn, v, w, com_in_link, q_link_com)
-    x_ned = state_ned_from_enu(x_enu)
-    out_x[:] = x_ned
-    # the sample's command slots get the applied command (shaft RPM, or the saturated normalised command)
-    tau_ext = thruster_step(tbuf, lag, motor, rpm, x_ned, current_ned, rho, update, out_rpm, out_thrust) + wrench
-    out_tau[:] = tau_ext
-    finite_difference_acceleration(x_ned, previous, dt, update, out_accel)
-    return world_wrench(applied_wrench(hbuf, x_ned, tau_ext, current_ned, tau_contact), x_enu, com_in_link)
+    (force, torque) to apply at the COM, world ENU: a vehicle with K_T thrusters (shaft RPM commands)."""
+    x_enu, x_ned = _bullet_state(pos, orn, v, w, com_in_link, q_link_com, out_x)
+    tau_ext = kt_thruster_step(tbuf, lag, motor, rpm, x_ned, current_ned, rho, update, out_rpm, out_thrust) + wrench
+    return _bullet_wrench(hbuf, x_enu, x_ned, tau_ext, current_ned, tau_contact, com_in_link, previous, dt, update,
+                          out_tau, out_accel)
+
+
+@kernel
+def _bullet_kernel_command(pos: tuple, orn: tuple, v: tuple, w: tuple, command: np.ndarray, wrench: np.ndarray,
+                           hbuf: np.ndarray, tbuf: np.ndarray, current_ned: np.ndarray, rho: float,
+                           com_in_link: np.ndarray, q_link_com: np.ndarray, tau_contact: np.ndarray, dt: float,
+                           update: bool, previous: np.ndarray, state: np.ndarray, dyn: np.ndarray, out_x: np.ndarray,
+                           out_command: np.ndarray, out_thrust: np.ndarray, out_tau: np.ndarray,
+                           out_accel: np.ndarray) -> tuple:
+    """:func:`_bullet_kernel` for a vehicle with command-model thrusters (a separate kernel, so that a
+    K_T vehicle's first run does not compile the command model)."""
+    x_enu, x_ned = _bullet_state(pos, orn, v, w, com_in_link, q_link_com, out_x)
+    tau_ext = command_wrench(tbuf, dyn, state, command, update, out_command, out_thrust) + wrench
+    return _bullet_wrench(hbuf, x_enu, x_ned, tau_ext, current_ned, tau_contact, com_in_link, previous, dt, update,
+                          out_tau, out_accel)
 
 
 class BulletEngine(Engine):
@@ -120,6 +152,8 @@ class BulletEngine(Engine):
         self.fluid = FluidForces(model, self.current_ned)
         self._hbuf = self.fluid.params
         self._tbuf = self.thrusters.params
+        #: the compiled step of this vehicle's thrust model (only that one compiles on a first run)
+        self._kernel = _bullet_kernel if model.thrusters.model == MODEL_KT else _bullet_kernel_command
         self._rho = model.water_density
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         c = self.client
@@ -169,7 +203,7 @@ class BulletEngine(Engine):
         c = self.client
         pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
         v, w = pb.getBaseVelocity(self.body, physicsClientId=c)
-        force, torque = _bullet_kernel(pos, orn, v, w, rpm, wrench_body, self._hbuf, self._tbuf,
+        force, torque = self._kernel(pos, orn, v, w, rpm, wrench_body, self._hbuf, self._tbuf,
                                        self.current_ned, self._rho, self.com_in_link, self.q_link_com,
                                        self.tau_contact, self.dt, update, self.previous_velocity, self.motor,
                                        self.motor_lag, *self.views)
@@ -255,11 +289,11 @@ class BulletEngine(Engine):
         args = (rpm, wrench_body, self._hbuf, self._tbuf, self.current_ned, self._rho, self.com_in_link,
                 self.q_link_com, self.tau_contact, self.dt, True, self.previous_velocity, self.motor, self.motor_lag,
                 *self.views)
-        out = self.out
+        out, kernel_fn = self.out, self._kernel
         for i in range(n):
             pos, orn = get_pose(body, physicsClientId=c)
             v, w = get_vel(body, physicsClientId=c)
-            force, torque = _bullet_kernel(pos, orn, v, w, *args)
+            force, torque = kernel_fn(pos, orn, v, w, *args)
             apply_force(body, -1, force, pos, frame, physicsClientId=c)
             apply_torque(body, -1, torque, frame, physicsClientId=c)
             step(physicsClientId=c)
