@@ -366,6 +366,12 @@ class Simulation:
         if self._ended is None:
             self._end("error", error)
 
+    def interrupt(self) -> None:
+        """End the run as interrupted (a driver that caught Ctrl-C or SIGTERM between two calls of
+        :meth:`step`): status ``interrupted``, observers finish."""
+        if self._ended is None and self._started:
+            self._end("interrupted")
+
     @contextlib.contextmanager
     def _ending_on_failure(self, reraise: bool) -> Iterator[None]:
         """A failure inside ends the run (the outputs keep what it did, the end says why); Ctrl-C is

@@ -266,3 +266,16 @@ def test_bulletrov_control_on_a_played_bag_publishes_the_rpm_of_the_run(ros_env,
             assert (e, n, -u) == pytest.approx((r[2], r[1], r[3]), abs=1e-9)
             matched += 1
     assert matched >= 10
+
+
+def test_ctrl_c_ends_the_node_as_an_interrupted_run(ros_env, tmp_path):
+    """SIGINT while the node paces itself to the wall clock (between two steps): exit 130, one line,
+    the outputs finished with status interrupted."""
+    p = node(ros_env, "demo", "--realtime", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    time.sleep(6)
+    p.send_signal(signal.SIGINT)
+    code, out, err = finish(p, timeout=60)
+    lines = err.strip().splitlines()
+    assert code == 130 and len(lines) == 1 and "interrupted at t =" in lines[0]
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["simulated_time"] > 1.0

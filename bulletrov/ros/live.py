@@ -68,6 +68,7 @@ class RosNode(RosTopics):
         self.n_thrusters = n_thrusters
         self._publishers: dict[str, Any] = {}
         self._below: dict[str, list[Any]] = {}  #: per topic: the publishers on it and below it
+        self._closed = False
         self._cond = threading.Condition()
         self._inbox: deque[tuple[str, Any]] = deque()
         self.commands = 0  #: commands received (rpm, wrench or a subscribed bus topic)
@@ -138,6 +139,8 @@ class RosNode(RosTopics):
     def wants(self, topic: str) -> bool:
         """A topic not published yet is wanted (its first message makes the publisher); then only while
         a subscriber is connected to it or to a topic below it."""
+        if self._closed:
+            return False
         pubs = self._below.get(topic)
         if pubs is None:
             pubs = self._below[topic] = [p for name, p in self._publishers.items()
@@ -145,6 +148,8 @@ class RosNode(RosTopics):
         return not pubs or any(p.get_num_connections() > 0 for p in pubs)
 
     def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
+        if self._closed:
+            return
         self._publisher(topic, type_name).publish(self.builder.build(type_name, fields))
 
     def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
@@ -201,6 +206,7 @@ class RosNode(RosTopics):
         return pub.get_num_connections() > 0
 
     def shutdown(self) -> None:
+        self._closed = True
         for pub in self._publishers.values():
             pub.unregister()
         self.rospy.signal_shutdown("bulletrov: the run ended")
@@ -222,6 +228,16 @@ def run_node(sim: "Simulation", node: RosNode, sync: bool = False, realtime: boo
         except CommandTimeout as e:
             sim.fail(str(e))
             raise
+    try:
+        _loop(sim, node, period, sync, realtime)
+    except KeyboardInterrupt:  # (between two steps: in a wait or the pacing)
+        sim.interrupt()
+        raise
+    sim.close_run()
+
+
+def _loop(sim: "Simulation", node: RosNode, period: int, sync: bool, realtime: bool) -> None:
+    ros = node.ros
     wall0, t0 = time.perf_counter(), sim.t
     while not sim.done:
         if sync:
@@ -238,4 +254,3 @@ def run_node(sim: "Simulation", node: RosNode, sync: bool = False, realtime: boo
             lag = (time.perf_counter() - wall0) - (sim.t - t0)
             if lag < 0:
                 time.sleep(-lag)
-    sim.close_run()
