@@ -48,9 +48,8 @@ def matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     return y
 
 
-def _skew_np(a: np.ndarray) -> np.ndarray:
-    """S(a) (NumPy, for the set-up math below; :func:`bulletrov.frames.skew` is the compiled one)."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+#: :func:`bulletrov.frames.skew` as plain Python, for the set-up math below (no compile on a first run)
+_skew_np = getattr(skew, "py_func", skew)
 
 
 def rigid_body_mass(mass: float, r_g: np.ndarray, inertia_co: np.ndarray) -> np.ndarray:

@@ -170,19 +170,26 @@ def test_an_external_controller_closes_the_loop_in_lockstep(ros_env, tmp_path, c
     assert summary["status"] == "ok"
 
 
+def commanded_once(ros_env, tmp_path, sets: list[str]) -> tuple[int, str]:
+    """`bulletrov ros demo --wait` (no RPM of its own) into tmp_path/o, given [0, 0, 0, 700, 1000] once by
+    `rostopic pub -1 --latch`; (exit code, stderr)."""
+    args = [a for s in ["inputs.rpm=[0, 0, 0, 0, 0]", *sets] for a in ("--set", s)]
+    p = node(ros_env, "demo", "--wait", *args, "--out", str(tmp_path / "o"), cwd=tmp_path)
+    time.sleep(1.0)
+    pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
+                            "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    code, _, err = finish(p)
+    finish(pub)
+    return code, err
+
+
 def test_an_open_loop_rostopic_command_moves_it_as_bulletrov_run_does(ros_env, tmp_path):
     from bulletrov.cli import main
 
     assert main(["run", "demo", "--out", str(tmp_path / "ref"), "--set", "simulation.duration=60", "--no-plots",
                  "--no-progress"]) == 0
-    p = node(ros_env, "demo", "--wait", "--set", "inputs.rpm=[0, 0, 0, 0, 0]", "--set", "ros.command_timeout=0",
-             "--set", "simulation.duration=60", "--out", str(tmp_path / "o"), cwd=tmp_path)
-    time.sleep(1.0)
-    pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
-                            "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
-    code, out, err = finish(p)
-    finish(pub)
+    code, err = commanded_once(ros_env, tmp_path, ["ros.command_timeout=0", "simulation.duration=60"])
     assert code == 0, err
     a = np.loadtxt(tmp_path / "ref" / "timeseries.csv", delimiter=",", skiprows=1)
     b = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
@@ -191,14 +198,7 @@ def test_an_open_loop_rostopic_command_moves_it_as_bulletrov_run_does(ros_env, t
 
 
 def test_the_thrusters_stop_after_the_command_timeout(ros_env, tmp_path):
-    p = node(ros_env, "demo", "--wait", "--set", "inputs.rpm=[0, 0, 0, 0, 0]", "--set", "ros.command_timeout=1.5",
-             "--set", "simulation.duration=4", "--out", str(tmp_path / "o"), cwd=tmp_path)
-    time.sleep(1.0)
-    pub = subprocess.Popen(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
-                            "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
-    code, out, err = finish(p)
-    finish(pub)
+    code, err = commanded_once(ros_env, tmp_path, ["ros.command_timeout=1.5", "simulation.duration=4"])
     assert code == 0, err
     ts = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
     rpm4 = ts[:, 16]

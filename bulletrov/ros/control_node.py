@@ -72,22 +72,13 @@ def sensor_value(kind: str, msg: Any, rho_g: float) -> tuple[float, dict[str, np
     return None
 
 
-def odometry_state(msg: Any) -> np.ndarray:
-    """The 13-state (p NED, q NED/FRD, nu FRD) of a nav_msgs/Odometry (pose ENU, twist FLU)."""
-    from bulletrov.frames import quat_ned_frd_from_enu_flu
-
-    p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    v, w = msg.twist.twist.linear, msg.twist.twist.angular
-    return np.concatenate([[p.y, p.x, -p.z], quat_ned_frd_from_enu_flu(np.array([q.w, q.x, q.y, q.z])),
-                           [v.x, -v.y, -v.z, w.x, -w.y, -w.z]])
-
-
 def cmd_control(args: argparse.Namespace) -> int:
     from bulletrov.cli_common import EXIT_OK
     from bulletrov.config import load_scenario
     from bulletrov.control.bus import Bus
     from bulletrov.control.module import ModuleContext, NavState
     from bulletrov.control.system import build_control
+    from bulletrov.ros.convert import state_from_odometry
     from bulletrov.ros.live import RosNode
     from bulletrov.ros.rosenv import import_rospy
     from bulletrov.state import make_state
@@ -154,7 +145,7 @@ def cmd_control(args: argparse.Namespace) -> int:
             k = int(round(t / dt))
             if abs(k * dt - t) > 1e-6 or k % period:
                 continue
-            rpm = control.tick(k, t, odometry_state(msg))
+            rpm = control.tick(k, t, state_from_odometry(msg))
             ticks += 1
             if rpm is not None:
                 rpm_pub.publish(Float64MultiArray(data=[float(v) for v in rpm]))

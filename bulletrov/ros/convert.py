@@ -19,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from bulletrov.frames import quat_enu_flu_from_ned_frd, quat_multiply, rotation_to_quat
+from bulletrov.frames import (quat_enu_flu_from_ned_frd, quat_from_euler, quat_multiply, quat_ned_frd_from_enu_flu,
+                              rotation_to_quat)
 
 Fields = dict[str, Any]
 SQRT_HALF = math.sqrt(0.5)
@@ -87,6 +88,14 @@ def odometry(t: float, x: np.ndarray, name: str, pose_var: float = 0.0, twist_va
     }
 
 
+def state_from_odometry(msg: Any) -> np.ndarray:
+    """The 13-state (p NED, q NED/FRD, nu FRD) of a nav_msgs/Odometry object (pose ENU, twist FLU)."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    return np.concatenate([[p.y, p.x, -p.z], quat_ned_frd_from_enu_flu(np.array([q.w, q.x, q.y, q.z])),
+                           [v.x, -v.y, -v.z, w.x, -w.y, -w.z]])
+
+
 def transform(t: float, parent: str, child: str, translation: Any, q_wxyz: np.ndarray) -> Fields:
     """geometry_msgs/TransformStamped fields."""
     return {"header": header(t, parent), "child_frame_id": child,
@@ -130,8 +139,6 @@ def imu(t: float, frame: str, specific_force: np.ndarray, angular_rate: np.ndarr
 
 def heading(t: float, frame: str, euler_ned_frd: np.ndarray, var: Any) -> tuple[str, Fields]:
     """sensor_msgs/Imu with the orientation only (an AHRS): the sensor frame in ENU, rates unknown."""
-    from bulletrov.frames import quat_from_euler
-
     q_ned_s = quat_from_euler(float(euler_ned_frd[0]), float(euler_ned_frd[1]), float(euler_ned_frd[2]))
     q = quat_multiply(quat_multiply(Q_ENU_NED, q_ned_s), Q_FLU_FRD)
     return "sensor_msgs/Imu", {

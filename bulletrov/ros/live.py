@@ -38,7 +38,6 @@ def ros_to_bus(msg: Any, type_name: str) -> Any:
     """A ROS message as a bus value: Float64MultiArray -> array, Float64 -> float, String -> str,
     WrenchStamped (base_link FLU) -> body wrench FRD (6,), Odometry -> NavState (NED/FRD)."""
     from bulletrov.control.module import NavState
-    from bulletrov.frames import euler_from_quat, quat_ned_frd_from_enu_flu
 
     if type_name == "std_msgs/Float64MultiArray":
         return np.asarray(msg.data, dtype=float)
@@ -48,11 +47,7 @@ def ros_to_bus(msg: Any, type_name: str) -> Any:
         f, m = msg.wrench.force, msg.wrench.torque
         return np.array([f.x, -f.y, -f.z, m.x, -m.y, -m.z])
     if type_name == "nav_msgs/Odometry":
-        p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        v, w = msg.twist.twist.linear, msg.twist.twist.angular
-        q_ned = quat_ned_frd_from_enu_flu(np.array([q.w, q.x, q.y, q.z]))
-        return NavState(np.array([p.y, p.x, -p.z]), euler_from_quat(q_ned), np.array([v.x, -v.y, -v.z, w.x, -w.y, -w.z]),
-                        msg.header.stamp.to_sec())
+        return NavState.from_state(cv.state_from_odometry(msg), msg.header.stamp.to_sec())
     raise BulletrovError(f"cannot put a {type_name} message on the bus")
 
 

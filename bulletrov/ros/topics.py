@@ -184,20 +184,20 @@ def noise_variance(sensor: "Sensor", field: str) -> np.ndarray:
 
 
 def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], valid: bool, name: str,
-                    topic: str, _var: Any = noise_variance) -> list[tuple[str, str, cv.Fields]]:
-    """The ROS messages of one delivered measurement: [(topic, type, fields)]; ``_var(sensor, field)``
+                    topic: str, variance: Any = noise_variance) -> list[tuple[str, str, cv.Fields]]:
+    """The ROS messages of one delivered measurement: [(topic, type, fields)]; ``variance(sensor, field)``
     gives the noise variances for the covariances."""
     frame = f"{name}/{sensor.name}_link"
     kind = sensor.type_name
     if kind == "imu":
         return [(topic, *cv.imu(t, frame, values["specific_force"], values["angular_rate"],
-                                _var(sensor, "specific_force"), _var(sensor, "angular_rate")))]
+                                variance(sensor, "specific_force"), variance(sensor, "angular_rate")))]
     if kind == "depth":
-        return [(topic, *cv.fluid_pressure(t, frame, float(values["pressure"][0]), float(_var(sensor, "pressure")[0]))),
+        return [(topic, *cv.fluid_pressure(t, frame, float(values["pressure"][0]), float(variance(sensor, "pressure")[0]))),
                 (f"{topic}/depth", "std_msgs/Float64", {"data": float(values["depth"][0])})]
     if kind == "dvl":
         cfg = sensor.cfg
-        return [(topic, *cv.twist_with_covariance(t, frame, values["velocity"], _var(sensor, "velocity"))),
+        return [(topic, *cv.twist_with_covariance(t, frame, values["velocity"], variance(sensor, "velocity"))),
                 (f"{topic}/altitude", *cv.range_msg(t, frame, float(values["altitude"][0]),
                                                     float(getattr(cfg, "min_range", 0.0)),
                                                     float(getattr(cfg, "max_range", 100.0))))]
@@ -206,9 +206,9 @@ def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], v
         return [(topic, *cv.range_msg(t, frame, float(values["altitude"][0]), float(getattr(cfg, "min_range", 0.0)),
                                       float(getattr(cfg, "max_range", 100.0))))]
     if kind == "heading":
-        return [(topic, *cv.heading(t, frame, values["attitude"], _var(sensor, "attitude")))]
+        return [(topic, *cv.heading(t, frame, values["attitude"], variance(sensor, "attitude")))]
     if kind == "usbl":
-        var = _var(sensor, "position")
+        var = variance(sensor, "position")
         p = cv.ned_to_enu(values["position"])
         cov = np.zeros((6, 6))
         cov[:3, :3] = np.diag(np.broadcast_to(var, (3,)))[[1, 0, 2]][:, [1, 0, 2]]
@@ -223,7 +223,7 @@ def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], v
         type_name, fields = cv.odometry(t, x, name)
         return [(topic, "geometry_msgs/PoseStamped", {"header": fields["header"], "pose": fields["pose"]["pose"]})]
     if kind == "velocity":
-        return [(topic, *cv.twist_with_covariance(t, frame, values["linear"], _var(sensor, "linear")))]
+        return [(topic, *cv.twist_with_covariance(t, frame, values["linear"], variance(sensor, "linear")))]
     # a plug-in sensor: its outputs as one flat array, in declared order
     flat = np.concatenate([np.ravel(values[o.name]) for o in sensor.outputs]) if sensor.outputs else np.zeros(0)
     return [(topic, *cv.float_array(flat))]
