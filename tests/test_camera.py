@@ -13,7 +13,7 @@ from conftest import scenario
 NEUTRAL = {"base": "minerva", "buoyancy": 460 * 9.81, "cob": [0, 0, -0.12]}
 
 
-def frame_at_altitude(altitude, water="coastal", exposure="auto", lamps=0.0, width=160, height=120):
+def frame_at_altitude(altitude, water="coastal", exposure="auto", lamps=0.0, width=160, height=120, renderer="auto"):
     """A frame looking straight down at the default seabed from ``altitude`` [m] above it."""
     probe = scenario(world="seabed")
     n, e = 60.0, 40.0
@@ -21,7 +21,7 @@ def frame_at_altitude(altitude, water="coastal", exposure="auto", lamps=0.0, wid
     s = scenario(world="seabed", vehicle=NEUTRAL, initial={"position_ned": [n, e, depth]},
                  simulation={"duration": 0.01},
                  sensors=[{"type": "camera", "rate": 100, "width": width, "height": height, "water": water,
-                           "exposure": exposure, "lamps": {"power": lamps},
+                           "exposure": exposure, "lamps": {"power": lamps}, "renderer": renderer,
                            "mount": {"position": [0.0, 0.0, 0.45], "euler_deg": [0, -90, 0]}}])
     with Simulation(s, engine="bullet") as sim:
         cam = sim.sensors[0]
@@ -41,17 +41,19 @@ def test_frame_is_not_blank_and_has_the_configured_size():
     assert np.all(np.isfinite(rng)) and 2.0 < np.median(rng) < 5.0  # the seabed fills the view
 
 
-def test_haze_grows_with_distance():
-    c = [contrast(frame_at_altitude(a)[0]) for a in (1.5, 4.0, 8.0)]
+@pytest.mark.parametrize("renderer", ["auto", "tiny"])
+def test_haze_grows_with_distance(renderer):
+    c = [contrast(frame_at_altitude(a, renderer=renderer)[0]) for a in (1.5, 4.0, 8.0)]
     assert c[0] > c[1] > c[2]
     assert c[2] < 0.7 * c[0]
 
 
-@pytest.mark.parametrize("water", ["clear_ocean", "coastal"])
-def test_red_fades_first(water):
-    near = frame_at_altitude(1.5, water=water, lamps=1.0)[0].reshape(-1, 3).mean(axis=0)
-    far = frame_at_altitude(8.0, water=water, lamps=1.0)[0].reshape(-1, 3).mean(axis=0)
+@pytest.mark.parametrize("water,renderer", [("clear_ocean", "auto"), ("coastal", "auto"), ("coastal", "tiny")])
+def test_red_fades_first(water, renderer):
+    near = frame_at_altitude(1.5, water=water, lamps=1.0, renderer=renderer)[0].reshape(-1, 3).mean(axis=0)
+    far = frame_at_altitude(8.0, water=water, lamps=1.0, renderer=renderer)[0].reshape(-1, 3).mean(axis=0)
     assert far[0] / far[1] < near[0] / near[1]
+    assert far[0] / far[2] < near[0] / near[2]  # red fades faster than blue too
 
 
 def test_turbid_water_is_hazier_than_clear():

@@ -172,7 +172,11 @@ class BulletEngine(Engine):
         info = pb.getDynamicsInfo(self.body, -1, physicsClientId=c)
         self.com_in_link = np.array(info[3], dtype=float)  # COM in the FLU link frame
         self.q_link_com = quat_from_xyzw(np.array(info[4], dtype=float))  # inertial-frame axes in the link
-        self.world_bodies: dict[int, str] = build_world(c, world, self.seabed) if world is not None else {}
+        #: acoustic reflectivity of the world's bodies (sonars), {body id: 0..1}
+        self.reflectivity: dict[int, float] = {}
+        self.world_bodies: dict[int, str] = build_world(c, world, self.seabed, self.reflectivity) \
+            if world is not None else {}
+        self.world = world  #: the world description the bodies were built from (renderers draw it)
         self.tau_contact = np.zeros(6)  #: contact wrench of the last step, FRD at the CO
         self._t = 0.0
 

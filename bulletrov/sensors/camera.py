@@ -1,15 +1,23 @@
-"""Camera: off-screen frames of the Bullet world (TinyRenderer, no display or GPU) with the underwater
-appearance of :mod:`bulletrov.sensors.underwater`, written as PNG files and/or an MP4 video.
+"""Camera: off-screen frames of the Bullet world with the underwater appearance of
+:mod:`bulletrov.sensors.underwater`, written as PNG files and/or an MP4 video.
+
+``renderer: auto`` (the default) draws with the rasteriser of :mod:`bulletrov.render.gl` (moderngl on a
+headless EGL context, the model in its shaders) where a context can be created, else with PyBullet's
+TinyRenderer (one line on stderr says so); ``gl`` or ``tiny`` force one.
 
 The camera looks along its x axis (image right = y, image down = z) at the mount pose. Frames go to
 ``DIR/camera/NAME_000123.png`` (and ``NAME_depth_000123.png``, range in mm as 16-bit PNG, with
-``depth_image: true``), ``DIR/camera/NAME.mp4`` with ``video: true``, and ``DIR/camera/NAME.csv``
-lists t, frame and file per frame. Without an output folder the frames are kept in ``self.frames``.
+``depth_image: true``; ``NAME_seg_000123.png``, body id + 1 per pixel as 16-bit PNG, 0 where only water
+is seen, with ``segmentation: true``, and ``NAME_bodies.csv`` naming the ids), ``DIR/camera/NAME.mp4``
+with ``video: true``, and ``DIR/camera/NAME.csv`` lists t, frame and file per frame. Without an output
+folder the frames are kept in ``self.frames``. ``type: depth_camera`` is the same camera writing the
+range image only (an RGB-D camera: both), with ``depth_noise`` if configured.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import Any, Literal, Union
 
@@ -21,7 +29,10 @@ from bulletrov.fields import KeyProblem, Number, Strict
 from bulletrov.frames import ned_to_enu
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
-from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, linear_depth, underwater
+from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, expose, linear_depth, shading_terms, \
+    underwater
+
+Renderer = Literal["auto", "gl", "tiny"]
 
 
 class LampConfig(Strict):
@@ -29,6 +40,13 @@ class LampConfig(Strict):
 
     power: Number = 0.6
     range: Number = 4.0
+
+
+class DepthNoise(Strict):
+    """Noise of the range image: Gaussian, std = ``std`` + ``proportional`` * range [m]."""
+
+    std: Number = Field(0.0, ge=0)
+    proportional: Number = Field(0.0, ge=0)
 
 
 class CameraConfig(SensorConfig):
@@ -44,6 +62,9 @@ class CameraConfig(SensorConfig):
     png: bool = True
     video: bool = False
     depth_image: bool = False
+    segmentation: bool = Field(False, description="write the body id per pixel (16-bit PNG, id + 1)")
+    depth_noise: DepthNoise | None = None
+    renderer: Renderer = "auto"
 
     @model_validator(mode="after")
     def _check(self) -> "CameraConfig":
@@ -84,6 +105,12 @@ class CameraSensor(Sensor):
         self.water = cfg.water_type()
         self.projection = pb.computeProjectionMatrixFOV(cfg.fov_deg, cfg.width / cfg.height, cfg.near, cfg.far,
                                                         physicsClientId=self.client)
+        # TinyRenderer samples each pixel at its corner: half a pixel more in x and y puts its samples
+        # at the pixel centres (where camera_rays and the GL renderer have them)
+        tiny = list(self.projection)
+        tiny[8] += 1.0 / cfg.width
+        tiny[9] += 1.0 / cfg.height
+        self._tiny_projection = tiny
         self._rays = camera_rays(cfg.width, cfg.height, cfg.fov_deg).astype(np.float32)
         self._ray_len = np.linalg.norm(self._rays, axis=-1)
         self.frames: list[tuple[float, np.ndarray, np.ndarray]] = []  #: (t, rgb, range) without output_dir
@@ -91,6 +118,14 @@ class CameraSensor(Sensor):
         self._video: Any = None
         self.capture_steps: list[int] | None = None  #: set by ``bulletrov capture``: sample only here
         self._new_frame: tuple[float, np.ndarray, np.ndarray] | None = None
+        #: body id per pixel of the last frame (-1: water), with ``segmentation: true``
+        self.last_segmentation: np.ndarray | None = None
+        self._gl: Any = None
+        self.renderer = "tiny"  #: what draws the frames: "gl" or "tiny"
+        if cfg.renderer != "tiny":
+            self._gl = open_gl(eng, cfg.width, cfg.height, self.name, required=cfg.renderer == "gl")
+            if self._gl is not None:
+                self.renderer = "gl"
 
     # -- scheduling (capture mode samples at given steps only) --------------------------------------
     def due(self, k: int) -> bool:
@@ -118,18 +153,38 @@ class CameraSensor(Sensor):
         target = ned_to_enu(p + r_cam[:, 0])
         up = ned_to_enu(-r_cam[:, 2])
         view = pb.computeViewMatrix(eye.tolist(), target.tolist(), up.tolist(), physicsClientId=self.client)
-        _, _, rgba, depth_buf, _ = pb.getCameraImage(
-            cfg.width, cfg.height, view, self.projection, renderer=pb.ER_TINY_RENDERER, shadow=0,
+        gain = None if cfg.exposure == "auto" else float(cfg.exposure)
+        if self._gl is not None:
+            terms = shading_terms(self.water, float(p[2]), cfg.lamps.power, cfg.lamps.range)
+            rgba, ids = self._gl.camera(view, self.projection, eye, terms, want_ids=cfg.segmentation)
+            img = expose(rgba, gain)
+            rng = rgba[..., 3]
+            self.last_segmentation = None if ids is None else ids.copy()
+            return img, np.where(rng > 0.0, rng, math.inf)
+        _, _, rgba, depth_buf, seg = pb.getCameraImage(
+            cfg.width, cfg.height, view, self._tiny_projection, renderer=pb.ER_TINY_RENDERER, shadow=0,
             lightDirection=[0.2, 0.1, 1.0], lightAmbientCoeff=0.55, lightDiffuseCoeff=0.55,
-            lightSpecularCoeff=0.0, flags=pb.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
+            lightSpecularCoeff=0.0, flags=0 if cfg.segmentation else pb.ER_NO_SEGMENTATION_MASK,
+            physicsClientId=self.client)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)
         zbuf = np.asarray(depth_buf, dtype=np.float32).reshape(cfg.height, cfg.width)
         hit = zbuf < 1.0 - 1e-6
         axial = linear_depth(zbuf, np.float32(cfg.near), np.float32(cfg.far))
-        gain = None if cfg.exposure == "auto" else float(cfg.exposure)
         img = underwater(rgb, axial, hit, self._rays, r_cam, float(p[2]), self.water, cfg.lamps.power,
                          cfg.lamps.range, exposure=gain)
+        if cfg.segmentation:
+            mask = np.asarray(seg, dtype=np.int64).reshape(cfg.height, cfg.width)
+            self.last_segmentation = np.where(mask >= 0, mask & ((1 << 24) - 1), -1).astype(np.int32)
         return img, np.where(hit, axial * self._ray_len, math.inf)
+
+    def measured_range(self, rng: np.ndarray) -> np.ndarray:
+        """The range image with ``depth_noise`` (the sensor's random stream), inf kept where no hit."""
+        noise = getattr(self.cfg, "depth_noise", None)
+        if noise is None or (noise.std == 0 and noise.proportional == 0):
+            return rng
+        finite = np.isfinite(rng)
+        sigma = noise.std + noise.proportional * np.where(finite, rng, 0.0)
+        return np.where(finite, np.maximum(rng + sigma * self.rng.standard_normal(rng.shape), 0.0), rng)
 
     def take_frame(self) -> tuple[float, np.ndarray, np.ndarray] | None:
         frame, self._new_frame = self._new_frame, None
@@ -137,6 +192,7 @@ class CameraSensor(Sensor):
 
     def sample(self, truth: Truth) -> None:
         rgb, rng = self.render(truth)
+        rng = self.measured_range(rng)
         self._new_frame = (truth.t, rgb, rng)
         frame = len(self.index)
         self.count += 1
@@ -155,6 +211,9 @@ class CameraSensor(Sensor):
         if cfg.depth_image:
             mm = np.clip(np.where(np.isfinite(rng), rng * 1000.0, 65535), 0, 65535).astype(np.uint16)
             cv2.imwrite(str(self.output_dir / f"{self.name}_depth_{frame:06d}.png"), mm)
+        if cfg.segmentation and self.last_segmentation is not None:
+            ids = np.clip(self.last_segmentation + 1, 0, 65535).astype(np.uint16)
+            cv2.imwrite(str(self.output_dir / f"{self.name}_seg_{frame:06d}.png"), ids)
         if cfg.video:
             if self._video is None:
                 fourcc = cv2.VideoWriter_fourcc(*"mp4v")
@@ -167,6 +226,9 @@ class CameraSensor(Sensor):
         if self._video is not None:
             self._video.release()
             self._video = None
+        if self._gl is not None:
+            self._gl.release()
+            self._gl = None
 
     def finish(self, folder: Path) -> None:
         self.close()  # finishes a video
@@ -180,3 +242,46 @@ class CameraSensor(Sensor):
             f.write("t,frame,file\n")
             for t, i, name in self.index:
                 f.write(f"{t:.10g},{i},{name}\n")
+        if getattr(self.cfg, "segmentation", False):
+            names = body_names(self.ctx.engine)
+            with open(folder / f"{self.name}_bodies.csv", "w") as f:
+                f.write("id,value,name\n")
+                for body, name in sorted(names.items()):
+                    f.write(f"{body},{body + 1},{name}\n")
+
+
+class DepthCameraConfig(CameraConfig):
+    rate: Number = 10.0
+    png: bool = False
+    depth_image: bool = True
+
+
+class DepthCameraSensor(CameraSensor):
+    """A camera for its range image (``NAME_depth_000123.png``, range in mm): RGB-D with ``png: true``."""
+
+    type_name = "depth_camera"
+    Config = DepthCameraConfig
+
+
+def body_names(engine: Any) -> dict[int, str]:
+    """{body id: name} of the bodies in a Bullet world: the world's, and the vehicle."""
+    names = dict(getattr(engine, "world_bodies", {}) or {})
+    if getattr(engine, "body", None) is not None:
+        names[int(engine.body)] = "vehicle"
+    return names
+
+
+def open_gl(engine: Any, width: int, height: int, name: str, required: bool) -> Any:
+    """A :class:`~bulletrov.render.gl.GLRenderer` of the engine's world, or None after one line on
+    stderr when no GL context can be had (ValueError if ``required``)."""
+    from bulletrov.render.gl import GLRenderer, GLUnavailable, create_context
+    from bulletrov.render.scene import scene_of_engine
+
+    try:
+        ctx = create_context()
+    except GLUnavailable as e:
+        if required:
+            raise ValueError(f"renderer: gl, but no OpenGL context: {e}") from None
+        print(f"bulletrov: {name}: no OpenGL context ({e}); rendering with TinyRenderer", file=sys.stderr)
+        return None
+    return GLRenderer(scene_of_engine(engine), width, height, ctx)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from bulletrov.sensors.altimeter import AltimeterSensor
 from bulletrov.sensors.base import Sensor
-from bulletrov.sensors.camera import CameraSensor
+from bulletrov.sensors.camera import CameraSensor, DepthCameraSensor
 from bulletrov.sensors.depth import DepthSensor
 from bulletrov.sensors.dvl import DvlSensor
 from bulletrov.sensors.heading import HeadingSensor
@@ -16,5 +16,5 @@ from bulletrov.sensors.velocity import VelocitySensor
 SENSOR_TYPES: dict[str, type[Sensor]] = {
     cls.type_name: cls
     for cls in (PoseSensor, VelocitySensor, DepthSensor, ImuSensor, DvlSensor, AltimeterSensor, HeadingSensor,
-                UsblSensor, CameraSensor)
+                UsblSensor, CameraSensor, DepthCameraSensor)
 }

@@ -87,14 +87,37 @@ def _underwater_pixels(rgba: np.ndarray, axial: np.ndarray, hit: np.ndarray, ray
     return out
 
 
+def shading_terms(water: WaterType, camera_depth: float, lamp_power: float, lamp_range: float,
+                  sun: float = 1.0) -> dict[str, np.ndarray | float]:
+    """The model's coefficients for a camera at ``camera_depth`` [m]: c, kd, b (1/m), b_inf (the
+    veiling light at the camera's depth), sun, lamp_power, lamp_range and ``background``, the colour of
+    a ray that meets nothing (what a shader needs)."""
+    c = np.asarray(water.attenuation, dtype=np.float64)
+    kd = np.asarray(water.diffuse, dtype=np.float64)
+    b = np.asarray(water.scattering, dtype=np.float64)
+    b_inf = np.asarray(water.veiling, dtype=np.float64) * sun * np.exp(-kd * max(camera_depth, 0.0))
+    r_max = 2.0 * lamp_range
+    background = b_inf + 0.05 * lamp_power * b * (1.0 - np.exp(-2.0 * c * r_max)) / (2.0 * c)
+    return {"c": c, "kd": kd, "b": b, "b_inf": b_inf, "sun": float(sun), "lamp_power": float(lamp_power),
+            "lamp_range": float(lamp_range), "background": background}
+
+
+def auto_gain(radiance: np.ndarray) -> float:
+    """Auto exposure of a linear image (h, w, 3 or more channels; the first 3 are RGB): mean brightness
+    0.35 unless that would clip the brightest 2%, gain within 1..100, from every 4th pixel."""
+    sub = radiance[::4, ::4, :3]
+    gain = min(0.35 / max(float(sub.mean()), 1e-6), 0.95 / max(float(np.percentile(sub, 98)), 1e-6))
+    return float(np.clip(gain, 1.0, 100.0))
+
+
 def underwater(rgba: np.ndarray, axial_distance: np.ndarray, hit: np.ndarray, rays: np.ndarray,
                r_ned_cam: np.ndarray, camera_depth: float, water: WaterType, lamp_power: float,
                lamp_range: float, sun: float = 1.0, exposure: float | None = None) -> np.ndarray:
     """Underwater appearance (uint8 (h, w, 3)) of a rendered image ``rgba`` (uint8 (h, w, 3 or 4)).
 
     ``axial_distance`` is the linear depth along the optical axis [m], ``rays`` from
-    :func:`camera_rays`. ``exposure``: a fixed gain, or None for auto exposure (mean brightness 0.35,
-    gain within 1..100, the brightest 2% unclipped), as a camera would.
+    :func:`camera_rays`. ``exposure``: a fixed gain, or None for auto exposure (:func:`auto_gain`),
+    as a camera would.
     """
     kd = np.asarray(water.diffuse, dtype=np.float64)
     b_inf = np.asarray(water.veiling, dtype=np.float64) * sun * np.exp(-kd * max(camera_depth, 0.0))
@@ -102,12 +125,27 @@ def underwater(rgba: np.ndarray, axial_distance: np.ndarray, hit: np.ndarray, ra
                              float(camera_depth), np.asarray(water.attenuation, dtype=np.float64), kd, b_inf,
                              np.asarray(water.scattering, dtype=np.float64), float(sun), float(lamp_power),
                              float(lamp_range))
-    gain = exposure
-    if gain is None:  # mean brightness 0.35 unless that would clip the brightest 2% of the image
-        sub = out[::4, ::4]
-        gain = min(0.35 / max(float(sub.mean()), 1e-6), 0.95 / max(float(np.percentile(sub, 98)), 1e-6))
-        gain = float(np.clip(gain, 1.0, 100.0))
+    gain = exposure if exposure is not None else auto_gain(out)
     return _to_uint8(out, np.float32(gain))
+
+
+def expose(radiance: np.ndarray, exposure: float | None = None) -> np.ndarray:
+    """uint8 (h, w, 3) of a linear float32 image (h, w, 4: RGB and one channel ignored), with a fixed
+    gain or auto exposure (None)."""
+    gain = exposure if exposure is not None else auto_gain(radiance)
+    return _rgb_to_uint8(radiance, np.float32(gain))
+
+
+@kernel
+def _rgb_to_uint8(img: np.ndarray, gain: np.float32) -> np.ndarray:
+    h, w, _ = img.shape
+    out = np.empty((h, w, 3), dtype=np.uint8)
+    for i in range(h):
+        for j in range(w):
+            for k in range(3):
+                v = img[i, j, k] * gain
+                out[i, j, k] = np.uint8(255.0 * min(max(v, 0.0), 1.0) + 0.5)
+    return out
 
 
 @kernel

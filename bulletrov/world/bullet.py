@@ -120,16 +120,21 @@ def _shape(client: int, kind: str, color: list[float], **dims: object) -> tuple[
                                  physicsClientId=client))
 
 
-def build_world(client: int, world: WorldConfig, seabed: Seabed) -> dict[int, str]:
-    """Create every static body of ``world``; returns {body id: name} (for contact logs)."""
+def build_world(client: int, world: WorldConfig, seabed: Seabed,
+                reflectivity: dict[int, float] | None = None) -> dict[int, str]:
+    """Create every static body of ``world``; returns {body id: name} (for contact logs) and fills
+    ``reflectivity`` (when given) with {body id: acoustic reflectivity}."""
     names: dict[int, str] = {}
+    refl = reflectivity if reflectivity is not None else {}
     if world.seabed is not None:
         sc = world.seabed
         body = build_seabed(client, seabed, sc.color, sc.texture, sc.texture_size, sc.visual_spacing)
         if body is not None:
             names[body] = "seabed"
+            refl[body] = float(sc.reflectivity)
     for i, ob in enumerate(world.obstacles):
-        dims = ob.model_dump(exclude={"type", "position_ned", "euler_deg", "on_seabed", "color", "name"})
+        dims = ob.model_dump(exclude={"type", "position_ned", "euler_deg", "on_seabed", "color", "name",
+                                      "reflectivity"})
         p = np.array(ob.position_ned, dtype=float)
         if ob.on_seabed:
             half = {"box": lambda: 0.5 * ob.size[2], "sphere": lambda: ob.radius,  # type: ignore[union-attr]
@@ -137,7 +142,9 @@ def build_world(client: int, world: WorldConfig, seabed: Seabed) -> dict[int, st
             p[2] = float(seabed.depth_at(p[0], p[1])) - half
         pos, orn = _pose_enu(p, np.radians(ob.euler_deg))
         col, vis = _shape(client, ob.type, ob.color, **dims)
-        names[_static(client, col, vis, pos, orn)] = ob.name or f"{ob.type}_{i}"
+        body = _static(client, col, vis, pos, orn)
+        names[body] = ob.name or f"{ob.type}_{i}"
+        refl[body] = float(ob.reflectivity)
     if world.rocks is not None and world.rocks.count > 0:
         rc = world.rocks
         rng = np.random.default_rng(rc.seed)
@@ -158,7 +165,9 @@ def build_world(client: int, world: WorldConfig, seabed: Seabed) -> dict[int, st
                 col, vis = _shape(client, "box", color, size=size)
                 pos, orn = _pose_enu(np.array([n, e, d]), np.radians([rng.uniform(-20, 20), rng.uniform(-20, 20),
                                                                         rng.uniform(-180, 180)]))
-            names[_static(client, col, vis, pos, orn)] = f"rock_{i}"
+            body = _static(client, col, vis, pos, orn)
+            names[body] = f"rock_{i}"
+            refl[body] = float(rc.reflectivity)
     for k, pipe in enumerate(world.pipelines):
         r = 0.5 * pipe.diameter
         pts = []
@@ -178,5 +187,7 @@ def build_world(client: int, world: WorldConfig, seabed: Seabed) -> dict[int, st
             pos = tuple(ned_to_enu(0.5 * (a + b)))
             orn = tuple(quat_to_xyzw(quat_enu_flu_from_ned_frd(q_ned)))
             col, vis = _shape(client, "cylinder", pipe.color, radius=r, length=length + pipe.diameter)
-            names[_static(client, col, vis, pos, orn)] = f"{pipe.name}_{k}" if len(world.pipelines) > 1 else pipe.name
+            body = _static(client, col, vis, pos, orn)
+            names[body] = f"{pipe.name}_{k}" if len(world.pipelines) > 1 else pipe.name
+            refl[body] = float(pipe.reflectivity)
     return names

@@ -32,8 +32,9 @@ class SeabedConfig(Strict):
     color: Color = Field(default_factory=lambda: [1.0, 1.0, 1.0])
     texture: str | None = Field("sand.png", description="image tiled over the bottom (camera detail); null: none")
     texture_size: Number = Field(4.0, description="metres covered by one tile of the texture")
-    visual_spacing: Number | None = Field(None, description="grid spacing of the rendered terrain [m] "
+    visual_spacing: Number | None = Field(None, description="grid spacing of the terrain TinyRenderer draws [m] "
                                           "(default: coarse enough for about 70 x 70 vertices)")
+    reflectivity: Number = Field(0.3, ge=0, le=1, description="acoustic (Lambertian) reflectivity for sonars")
 
     @model_validator(mode="after")
     def _check(self) -> "SeabedConfig":
@@ -64,6 +65,7 @@ class _Placed(Strict):
     on_seabed: bool = Field(False, description="rest the object on the seabed at its north/east")
     color: Color = Field(default_factory=lambda: [0.45, 0.45, 0.45])
     name: str | None = None
+    reflectivity: Number = Field(0.9, ge=0, le=1, description="acoustic (Lambertian) reflectivity for sonars")
 
     @model_validator(mode="after")
     def _check_placed(self) -> "_Placed":
@@ -122,6 +124,7 @@ class RocksConfig(Strict):
     radius: VecN = Field(default_factory=lambda: [0.3, 1.2], description="[min, max] [m]")
     area_ne: list[VecN] = Field(description="[[north_min, east_min], [north_max, east_max]]")
     color: Color = Field(default_factory=lambda: [0.36, 0.34, 0.31])
+    reflectivity: Number = Field(0.6, ge=0, le=1, description="acoustic (Lambertian) reflectivity for sonars")
 
     @model_validator(mode="after")
     def _check(self) -> "RocksConfig":
@@ -139,6 +142,7 @@ class PipelineConfig(Strict):
     diameter: Number = 0.5
     color: Color = Field(default_factory=lambda: [0.75, 0.42, 0.12])
     name: str = "pipeline"
+    reflectivity: Number = Field(0.9, ge=0, le=1, description="acoustic (Lambertian) reflectivity for sonars")
 
     @model_validator(mode="after")
     def _check(self) -> "PipelineConfig":
