@@ -264,7 +264,7 @@ class Simulation:
             except ValueError as e:
                 raise ConfigError(f"{e} (engine: {self.engine_name})", self.scenario.label, f"sensors.{i}.type") from None
             if self.output_dir is not None:
-                sensor.output_dir = self.output_dir / "camera"  # where a camera writes its frames
+                sensor.output_dir = self.output_dir / sensor.files_folder  # camera frames, sonar images
             sensors.append(sensor)
         return sensors
 
@@ -438,6 +438,10 @@ class Simulation:
                 assert msg is not None
                 self.bus.publish(f"sensors/{sensor.name}", msg, t, sensor.name, stamp=msg[0])
                 self._notify("on_sensor", sensor, row)
+            elif not sensor.has_rows:
+                image = sensor.take_message()  # a sonar's image
+                if image is not None:
+                    self.bus.publish(f"sensors/{sensor.name}", image, t, sensor.name, stamp=image[0])
 
     def _update_current(self, k: int) -> None:
         """Set the current for the next update period from the model at the vehicle's depth."""

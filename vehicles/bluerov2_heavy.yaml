@@ -64,3 +64,4 @@ mounts:
   depth: {position: [-0.17, 0.05, -0.02], euler_deg: [0, 0, 0]}    # Bar30 in the rear end cap
   heading: {position: [0.0, 0.0, -0.02], euler_deg: [0, 0, 0]}
   usbl: {position: [-0.15, 0.0, -0.19], euler_deg: [0, 0, 0]}      # acoustic locator on top
+  sonar: {position: [0.26, 0.0, 0.08], euler_deg: [0, -10, 0]}     # forward-looking multibeam on the front frame

@@ -41,3 +41,4 @@ mounts:
   depth: {position: [-0.3, 0.2, 0.2], euler_deg: [0, 0, 0]}
   heading: {position: [0.0, 0.0, 0.0], euler_deg: [0, 0, 0]}
   usbl: {position: [-0.4, 0.0, -0.40], euler_deg: [0, 0, 0]}
+  sonar: {position: [0.78, 0.0, 0.2], euler_deg: [0, -10, 0]}      # forward-looking multibeam, under the bow

@@ -121,6 +121,8 @@ class Sensor:
     angles: ClassVar[tuple[str, ...]] = ()
     #: the sensor delivers measurement rows (``DIR/sensors/NAME.csv``); a camera writes frames instead
     has_rows: ClassVar[bool] = True
+    #: where a sensor that writes files (camera frames, sonar images) puts them, in the run's folder
+    files_folder: ClassVar[str] = "camera"
 
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
@@ -178,6 +180,11 @@ class Sensor:
     def take_frame(self) -> tuple[float, np.ndarray, np.ndarray] | None:
         """An image taken by the last :meth:`sample` (t, RGB uint8 (h, w, 3), range [m]), once; None for
         sensors that take no images."""
+        return None
+
+    def take_message(self) -> tuple[float, dict[str, Any], bool] | None:
+        """A message for the bus from a sensor without rows (a sonar's image), once after the
+        :meth:`sample` that made it; None for the others (their rows go on the bus)."""
         return None
 
     def _field_chain(self, out: Output, cfg: SensorConfig, dt: float) -> list[Callable[..., np.ndarray]]:
