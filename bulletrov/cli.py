@@ -235,7 +235,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
     if not times or times[0] < 0:
         raise ConfigError("give at least one time >= 0", "command line", "--at")
     scenario = load_scenario(args.scenario, args.overrides)
-    cams = [c for c in scenario.sensors if c.type == "camera"]
+    cams = [c for c in scenario.sensors if c.type in ("camera", "depth_camera")]
     if not cams:
         from bulletrov.sensors.camera import CameraConfig
 

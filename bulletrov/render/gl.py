@@ -14,7 +14,7 @@ The image is drawn upside down (the projection's y negated), so that rows read b
 
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -34,14 +34,20 @@ uniform mat4 model;
 in vec3 in_pos;
 in vec3 in_normal;
 in vec2 in_uv;
+in vec4 in_color;   // rgb, textured (1) or not (0)
+in vec2 in_extra;   // acoustic reflectivity, body id
 out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
+out vec4 v_color;
+flat out vec2 v_extra;
 void main() {
     vec4 w = model * vec4(in_pos, 1.0);
     v_world = w.xyz;
     v_normal = mat3(model) * in_normal;
     v_uv = in_uv;
+    v_color = in_color;
+    v_extra = in_extra;
     gl_Position = proj * view * w;
 }
 """
@@ -49,9 +55,7 @@ void main() {
 _CAMERA_FRAGMENT = """
 #version 330
 uniform vec3 eye;
-uniform vec4 color;
 uniform sampler2D tex;
-uniform bool textured;
 uniform vec3 light_dir;
 uniform float ambient;
 uniform float diffuse;
@@ -62,17 +66,18 @@ uniform vec3 b;
 uniform float sun;
 uniform float lamp_power;
 uniform float lamp_range;
-uniform int body;
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
+in vec4 v_color;
+flat in vec2 v_extra;
 layout(location = 0) out vec4 out_radiance;   // rgb radiance before exposure, a: range [m]
 layout(location = 1) out int out_body;         // body id + 1 (0: water)
 void main() {
     vec3 n = normalize(v_normal);
     float r = length(v_world - eye);
-    vec3 albedo = color.rgb;
-    if (textured) albedo *= texture(tex, v_uv).rgb;
+    vec3 albedo = v_color.rgb;
+    if (v_color.a > 0.5) albedo *= texture(tex, v_uv).rgb;
     vec3 J = albedo * (ambient + diffuse * max(dot(n, light_dir), 0.0));
     float z = max(-v_world.z, 0.0);
     float lamp = lamp_power / (1.0 + (r / lamp_range) * (r / lamp_range));
@@ -81,23 +86,22 @@ void main() {
     vec3 irr = sun * exp(-kd * z) + lamp * trans;
     vec3 back = 0.05 * lamp_power * b * (vec3(1.0) - exp(-2.0 * c * r_lamp)) / (2.0 * c);
     out_radiance = vec4(J * irr * trans + b_inf * (vec3(1.0) - trans) + back, r);
-    out_body = body + 1;
+    out_body = int(v_extra.y + 0.5) + 1;
 }
 """
 
 _GEOMETRY_FRAGMENT = """
 #version 330
 uniform vec3 eye;
-uniform float reflectivity;
-uniform int body;
 in vec3 v_world;
 in vec3 v_normal;
+flat in vec2 v_extra;
 layout(location = 0) out vec4 out_geometry;   // range [m], cos(incidence), reflectivity, body id + 1
 void main() {
     vec3 d = v_world - eye;
     float r = length(d);
     float cosi = abs(dot(normalize(v_normal), d / r));
-    out_geometry = vec4(r, cosi, reflectivity, float(body + 1));
+    out_geometry = vec4(r, cosi, v_extra.x, v_extra.y + 1.0);
 }
 """
 
@@ -145,8 +149,39 @@ def _flip_y(proj: Any) -> np.ndarray:
     return p
 
 
+#: side of the square cells [m] that static parts are merged by (one draw call per cell and texture)
+CELL = 32.0
+
+
+@dataclass
+class _Batch:
+    """Parts drawn by one call: static ones merged per cell in world coordinates, moving ones per link."""
+
+    body: int  #: the link's body (moving batches), -1 for static ones
+    link: int
+    texture: str | None
+    meshes: list[np.ndarray] = field(default_factory=list)  #: (n, 14) vertex rows
+    indices: list[np.ndarray] = field(default_factory=list)
+    count: int = 0
+
+
+def _rows(part: Part, transform: np.ndarray) -> np.ndarray:
+    """(n, 14) float32 vertex rows of a part with ``transform`` applied: x y z, normal, u v, colour and
+    textured flag, reflectivity, body id."""
+    m = part.mesh
+    v = m.vertices @ transform[:3, :3].T + transform[:3, 3]
+    n = m.normals @ transform[:3, :3].T
+    extra = np.tile([part.rgba[0], part.rgba[1], part.rgba[2], 1.0 if part.texture else 0.0, part.reflectivity,
+                     float(part.body)], (len(v), 1))
+    return np.hstack([v, n, m.uvs, extra]).astype(np.float32)
+
+
 class GLRenderer:
-    """Draws one :class:`Scene` into off-screen images of one size (see the module docstring)."""
+    """Draws one :class:`Scene` into off-screen images of one size (see the module docstring).
+
+    llvmpipe spends about as long on a draw call as on a few hundred triangles, so the static parts
+    are merged in world coordinates per cell of :data:`CELL` metres (and texture), each cell drawn
+    when its bounding sphere meets the view; each moving link is one draw with its pose."""
 
     def __init__(self, scene: Scene, width: int, height: int, ctx: Any = None) -> None:
         import moderngl
@@ -161,22 +196,43 @@ class GLRenderer:
         self._background_prog = ctx.program(vertex_shader=_BACKGROUND_VERTEX, fragment_shader=_BACKGROUND_FRAGMENT)
         self._background = ctx.vertex_array(self._background_prog, [])
         self._textures: dict[str, Any] = {}
-        self._buffers: list[Any] = []
-        self._parts: list[tuple[Part, Any, Any, Any]] = []  # (part, camera vao, geometry vao, texture)
+        batches: dict[tuple, _Batch] = {}
         for part in scene.parts:
-            vbo = ctx.buffer(part.mesh.interleaved().tobytes())
-            ibo = ctx.buffer(part.mesh.indices.tobytes())
-            self._buffers += [vbo, ibo]
-            cam = ctx.vertex_array(self._camera_prog, [(vbo, "3f 3f 2f", "in_pos", "in_normal", "in_uv")],
+            if part.static:
+                world = scene.pose(part)
+                c = world[:3, :3] @ part.bounds[0] + world[:3, 3]
+                key: tuple = ("static", int(c[0] // CELL), int(c[1] // CELL), part.texture)
+                rows = _rows(part, world)
+                batch = batches.setdefault(key, _Batch(-1, -1, part.texture))
+            else:
+                key = ("link", part.body, part.link, part.texture)
+                rows = _rows(part, part.local)
+                batch = batches.setdefault(key, _Batch(part.body, part.link, part.texture))
+            batch.meshes.append(rows)
+            batch.indices.append(part.mesh.indices + batch.count)
+            batch.count += len(rows)
+        self._batches: list[tuple[_Batch, Any, Any, Any]] = []
+        centres, radii = [], []
+        fmt = ("3f 3f 2f 4f 2f", "in_pos", "in_normal", "in_uv", "in_color", "in_extra")
+        for batch in batches.values():
+            verts = np.vstack(batch.meshes)
+            vbo = ctx.buffer(np.ascontiguousarray(verts).tobytes())
+            ibo = ctx.buffer(np.ascontiguousarray(np.vstack(batch.indices), dtype=np.uint32).tobytes())
+            cam = ctx.vertex_array(self._camera_prog, [(vbo, *fmt)], index_buffer=ibo, index_element_size=4)
+            geo = ctx.vertex_array(self._geometry_prog, [(vbo, "3f 3f 8x 16x 2f", "in_pos", "in_normal", "in_extra")],
                                    index_buffer=ibo, index_element_size=4)
-            geo = ctx.vertex_array(self._geometry_prog, [(vbo, "3f 3f 8x", "in_pos", "in_normal")],
-                                   index_buffer=ibo, index_element_size=4)
-            self._parts.append((part, cam, geo, self._texture(part.texture) if part.texture else None))
-        self._static_models: dict[int, bytes] = {}
-        self._worlds: list[np.ndarray] = [np.eye(4)] * len(self._parts)  # model matrices of the last frame
-        self._radii = np.array([p.bounds[1] for p, _, _, _ in self._parts], dtype=float)
-        self._centres: np.ndarray | None = None
-        self._dynamic = [i for i, (p, _, _, _) in enumerate(self._parts) if not p.static]
+            lo, hi = verts[:, :3].min(axis=0), verts[:, :3].max(axis=0)
+            centre = 0.5 * (lo + hi)
+            centres.append(centre.astype(float))
+            radii.append(float(np.linalg.norm(verts[:, :3] - centre, axis=1).max()))
+            tex = self._texture(batch.texture) if batch.texture else None
+            self._batches.append((batch, cam, geo, tex))
+            batch.meshes, batch.indices = [], []
+        self._local_centres = np.array(centres).reshape(-1, 3)
+        self._centres = self._local_centres.copy()
+        self._radii = np.array(radii, dtype=float)
+        self._moving = [i for i, (b, _, _, _) in enumerate(self._batches) if b.body >= 0]
+        self._identity = np.eye(4, dtype=np.float32).tobytes()
         size = (self.width, self.height)
         self._radiance = ctx.texture(size, 4, dtype="f4")
         self._body = ctx.texture(size, 1, dtype="i4")
@@ -194,42 +250,25 @@ class GLRenderer:
                 img = np.asarray(im.convert("RGB"))[::-1]  # GL's rows run from the bottom
             tex = self.ctx.texture((img.shape[1], img.shape[0]), 3, np.ascontiguousarray(img).tobytes())
             tex.build_mipmaps()
-            tex.filter = (self.mgl.LINEAR_MIPMAP_LINEAR, self.mgl.LINEAR)
+            tex.filter = (self.mgl.LINEAR_MIPMAP_NEAREST, self.mgl.LINEAR)
             self._textures[path] = tex
         return tex
 
     def _models(self) -> list[bytes]:
-        """Column-major model matrices of every part now (static ones computed once)."""
-        out = []
-        dynamic: dict[tuple[int, int], np.ndarray] = {}
-        for i, (part, _, _, _) in enumerate(self._parts):
-            m = self._static_models.get(i)
-            if m is None:
-                key = (part.body, part.link)
-                if not part.static and key in dynamic:
-                    world = dynamic[key] @ part.local
-                else:
-                    world = self.scene.pose(part)
-                    if not part.static:
-                        dynamic[key] = world @ np.linalg.inv(part.local)
-                m = np.ascontiguousarray(world.T, dtype=np.float32).tobytes()
-                self._worlds[i] = world
-                if part.static:
-                    self._static_models[i] = m
-            out.append(m)
+        """Column-major model matrices of every batch now (identity for the static ones)."""
+        out = [self._identity] * len(self._batches)
+        for i in self._moving:
+            b = self._batches[i][0]
+            world = self.scene.link_pose(b.body, b.link)
+            out[i] = np.ascontiguousarray(world.T, dtype=np.float32).tobytes()
+            self._centres[i] = world[:3, :3] @ self._local_centres[i] + world[:3, 3]
         return out
 
     def _visible(self, view: Any, proj: Any) -> np.ndarray:
-        """Which parts' bounding spheres meet the view frustum (planes of the view-projection matrix)."""
+        """Which batches' bounding spheres meet the view frustum (planes of the view-projection matrix)."""
         vp = (np.asarray(proj, dtype=float).reshape(4, 4).T @ np.asarray(view, dtype=float).reshape(4, 4).T)
         planes = np.array([vp[3] + vp[0], vp[3] - vp[0], vp[3] + vp[1], vp[3] - vp[1], vp[3] + vp[2], vp[3] - vp[2]])
         planes /= np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
-        if self._centres is None:
-            self._centres = np.array([w[:3, :3] @ p.bounds[0] + w[:3, 3] for (p, _, _, _), w in
-                                      zip(self._parts, self._worlds)]).reshape(-1, 3)
-        for i in self._dynamic:
-            w = self._worlds[i]
-            self._centres[i] = w[:3, :3] @ self._parts[i][0].bounds[0] + w[:3, 3]
         dist = self._centres @ planes[:, :3].T + planes[:, 3]
         return np.all(dist >= -self._radii[:, None], axis=1)
 
@@ -263,13 +302,10 @@ class GLRenderer:
         prog["ambient"].value = AMBIENT
         prog["diffuse"].value = DIFFUSE
         prog["tex"].value = 0
-        for (part, vao, _, tex), m in zip(self._parts, models):
+        for (_, vao, _, tex), m in zip(self._batches, models):
             if m is None:
                 continue
             prog["model"].write(m)
-            prog["color"].value = tuple(float(v) for v in part.rgba)
-            prog["body"].value = int(part.body)
-            prog["textured"].value = tex is not None
             if tex is not None:
                 tex.use(0)
             vao.render()
@@ -288,12 +324,10 @@ class GLRenderer:
         reflectivity, body id + 1 (0: nothing). The array is reused by the next call."""
         prog = self._geometry_prog
         models = self._begin(prog, view, proj, eye_enu)
-        for (part, _, vao, _), m in zip(self._parts, models):
+        for (_, _, vao, _), m in zip(self._batches, models):
             if m is None:
                 continue
             prog["model"].write(m)
-            prog["reflectivity"].value = float(part.reflectivity)
-            prog["body"].value = int(part.body)
             vao.render()
         self._fbo.read_into(self._rgba, components=4, attachment=0, dtype="f4")
         return self._rgba

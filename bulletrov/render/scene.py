@@ -50,25 +50,26 @@ class Scene:
 
     client: int
     parts: list[Part] = field(default_factory=list)
-    #: the inertial frame of each moving body's base in its link frame: Bullet reports the base pose
-    #: of the centre of mass, the visual shapes are placed relative to the link frame
+    #: the link frame of each body's base in its inertial frame: Bullet reports the base pose of the
+    #: centre of mass, the visual shapes are placed relative to the link frame
     _inertial: dict[int, np.ndarray] = field(default_factory=dict)
+
+    def link_pose(self, body: int, link: int) -> np.ndarray:
+        """(4, 4) pose of a body's link frame (the base for -1) in world ENU now."""
+        c = self.client
+        if link < 0:
+            pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
+            inertial = self._inertial.get(body)
+            if inertial is None:
+                info = pb.getDynamicsInfo(body, -1, physicsClientId=c)
+                inertial = self._inertial[body] = np.linalg.inv(transform(info[3], info[4]))
+            return transform(pos, orn) @ inertial
+        st = pb.getLinkState(body, link, physicsClientId=c)
+        return transform(st[4], st[5])  # the link frame (URDF), not the inertial frame
 
     def pose(self, part: Part) -> np.ndarray:
         """(4, 4) model matrix of ``part`` in world ENU now."""
-        c = self.client
-        if part.link < 0:
-            pos, orn = pb.getBasePositionAndOrientation(part.body, physicsClientId=c)
-            world = transform(pos, orn)
-            inertial = self._inertial.get(part.body)
-            if inertial is None:
-                info = pb.getDynamicsInfo(part.body, -1, physicsClientId=c)
-                inertial = self._inertial[part.body] = transform(info[3], info[4])
-            world = world @ np.linalg.inv(inertial)
-        else:
-            st = pb.getLinkState(part.body, part.link, physicsClientId=c)
-            world = transform(st[4], st[5])  # the link frame (URDF), not the inertial frame
-        return world @ part.local
+        return self.link_pose(part.body, part.link) @ part.local
 
 
 def transform(pos: Any, orn_xyzw: Any) -> np.ndarray:
@@ -102,7 +103,7 @@ def _mesh_of(geom: int, dims: tuple, filename: bytes, scale_warned: list[str]) -
 
 def terrain(seabed: Seabed, texture_size: float = 1.0) -> list[Mesh]:
     """The seabed in world ENU at the full resolution of its heightmap (a flat bottom: 20 x 20 tiles),
-    in tiles of 8 x 8 cells."""
+    in tiles of 16 x 16 cells."""
     if seabed.kind == "none":
         return []
     (n0, e0), (n1, e1) = seabed.bounds_ne
@@ -116,7 +117,7 @@ def terrain(seabed: Seabed, texture_size: float = 1.0) -> list[Mesh]:
         north, east = np.linspace(n1, n0, 21), np.linspace(e0, e1, 21)
         depth = np.full((21, 21), seabed.flat_depth)
     nn, ee = np.meshgrid(north, east, indexing="ij")
-    return meshes.tiles(len(north), len(east), ee, nn, -depth, texture_size, tile=8 if seabed.kind == "heightmap" else 4)
+    return meshes.tiles(len(north), len(east), ee, nn, -depth, texture_size, tile=16 if seabed.kind == "heightmap" else 4)
 
 
 def build_scene(client: int, seabed: Seabed | None = None, seabed_body: int | None = None,

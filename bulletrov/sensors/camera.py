@@ -29,6 +29,7 @@ from bulletrov.fields import KeyProblem, Number, Strict
 from bulletrov.frames import ned_to_enu
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
+from bulletrov.sensors.writer import FileWriter
 from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, expose, linear_depth, shading_terms, \
     underwater
 
@@ -120,6 +121,7 @@ class CameraSensor(Sensor):
         self._new_frame: tuple[float, np.ndarray, np.ndarray] | None = None
         #: body id per pixel of the last frame (-1: water), with ``segmentation: true``
         self.last_segmentation: np.ndarray | None = None
+        self._writer = FileWriter()
         self._gl: Any = None
         self.renderer = "tiny"  #: what draws the frames: "gl" or "tiny"
         if cfg.renderer != "tiny":
@@ -201,28 +203,37 @@ class CameraSensor(Sensor):
             self.frames.append((truth.t, rgb, rng))
             self.index.append((truth.t, frame, ""))
             return
+        self.output_dir.mkdir(parents=True, exist_ok=True)
+        folder = self.output_dir
+        name = f"{self.name}_{frame:06d}.png"
+        seg = self.last_segmentation if cfg.segmentation else None
+        self._writer.submit(lambda: self._write(folder, frame, name, rgb, rng, seg))
+        self.index.append((truth.t, frame, name if cfg.png else ""))
+
+    def _write(self, folder: Path, frame: int, name: str, rgb: np.ndarray, rng: np.ndarray,
+               seg: np.ndarray | None) -> None:
+        """Encode one frame's files (on the writer's thread)."""
         import cv2
 
-        self.output_dir.mkdir(parents=True, exist_ok=True)
+        cfg: CameraConfig = self.cfg  # type: ignore[assignment]
         bgr = np.ascontiguousarray(rgb[..., ::-1])
-        name = f"{self.name}_{frame:06d}.png"
         if cfg.png:
-            cv2.imwrite(str(self.output_dir / name), bgr)
+            cv2.imwrite(str(folder / name), bgr)
         if cfg.depth_image:
             mm = np.clip(np.where(np.isfinite(rng), rng * 1000.0, 65535), 0, 65535).astype(np.uint16)
-            cv2.imwrite(str(self.output_dir / f"{self.name}_depth_{frame:06d}.png"), mm)
-        if cfg.segmentation and self.last_segmentation is not None:
-            ids = np.clip(self.last_segmentation + 1, 0, 65535).astype(np.uint16)
-            cv2.imwrite(str(self.output_dir / f"{self.name}_seg_{frame:06d}.png"), ids)
+            cv2.imwrite(str(folder / f"{self.name}_depth_{frame:06d}.png"), mm)
+        if seg is not None:
+            ids = np.clip(seg + 1, 0, 65535).astype(np.uint16)
+            cv2.imwrite(str(folder / f"{self.name}_seg_{frame:06d}.png"), ids)
         if cfg.video:
             if self._video is None:
                 fourcc = cv2.VideoWriter_fourcc(*"mp4v")
-                self._video = cv2.VideoWriter(str(self.output_dir / f"{self.name}.mp4"), fourcc,
+                self._video = cv2.VideoWriter(str(folder / f"{self.name}.mp4"), fourcc,
                                               float(cfg.rate), (cfg.width, cfg.height))
             self._video.write(bgr)
-        self.index.append((truth.t, frame, name if cfg.png else ""))
 
     def close(self) -> None:
+        self._writer.close()  # the frames still being written
         if self._video is not None:
             self._video.release()
             self._video = None

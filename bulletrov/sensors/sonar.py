@@ -24,6 +24,7 @@ from bulletrov.frames import ned_to_enu
 from bulletrov.sensors.acoustics import beam_pattern, echo_image, fan_maps, to_display
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
+from bulletrov.sensors.writer import FileWriter
 
 #: units like these (fields of view [deg], range [m], bins, beams, -3 dB beam width [deg], absorption [dB/m])
 PRESETS: dict[str, dict[str, Any]] = {
@@ -129,6 +130,7 @@ class SonarSensor(Sensor):
         self._message: tuple[float, dict[str, np.ndarray], bool] | None = None
         self.index: list[tuple[float, int, str, str]] = []
         self.images: list[tuple[float, np.ndarray]] = []  #: (t, intensity) without output_dir
+        self._writer = FileWriter()
         self._gl: Any = None
         self.renderer = "tiny"
         if cfg.renderer != "tiny":
@@ -221,22 +223,27 @@ class SonarSensor(Sensor):
             self.images.append((truth.t, img))
             self.index.append((truth.t, frame, "", ""))
             return
-        import cv2
-
         self.output_dir.mkdir(parents=True, exist_ok=True)
         png = f"{self.name}_{frame:06d}.png" if cfg.png else ""
         npy = f"{self.name}_{frame:06d}.npy" if cfg.npy else ""
-        if png:
-            cv2.imwrite(str(self.output_dir / png), self.fan_image(img))
-        if npy:
-            np.save(self.output_dir / npy, img)
+        self._writer.submit(lambda: self._write(self.output_dir, png, npy, img))  # type: ignore[arg-type]
         self.index.append((truth.t, frame, png, npy))
+
+    def _write(self, folder: Path, png: str, npy: str, img: np.ndarray) -> None:
+        """Write one ping's files (on the writer's thread)."""
+        import cv2
+
+        if png:
+            cv2.imwrite(str(folder / png), self.fan_image(img))
+        if npy:
+            np.save(folder / npy, img)
 
     def take_message(self) -> tuple[float, dict[str, np.ndarray], bool] | None:
         msg, self._message = self._message, None
         return msg
 
     def close(self) -> None:
+        self._writer.close()
         if self._gl is not None:
             self._gl.release()
             self._gl = None
