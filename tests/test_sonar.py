@@ -154,3 +154,20 @@ def test_bad_sonar_configuration_is_one_line_exit_2(tmp_path, capsys, entry, key
     assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "s.yaml" in err and f"sensors.0.{key}" in err, err
+
+
+def test_gym_sensor_observation_carries_the_sonar_image():
+    gym = pytest.importorskip("gymnasium")
+    import bulletrov.gym  # noqa: F401  (registers the environments)
+
+    sonar = {"type": "sonar", "name": "fls", "rate": 5, "range_bins": 40, "beams": 24}
+    env = gym.make("bulletrov/ScenarioEnv-v0", scenario="seabed_camera", observation="sensors",
+                   overrides={"sensors": [sonar]})
+    try:
+        assert env.observation_space["fls"].shape == (40, 24)
+        obs, _ = env.reset(seed=0)
+        for _ in range(2):
+            obs, *_ = env.step(np.zeros(5, np.float32))
+        assert obs["fls"].dtype == np.float32 and obs["fls"].shape == (40, 24) and obs["fls"].max() > 0
+    finally:
+        env.close()

@@ -142,7 +142,7 @@ def test_world_and_sensor_bad_input(tmp_path, capsys, case, where, what):
     world = {"name": "w", "seabed": {"type": "heightmap", "heightmap": "nothere.png", "resolution": 1.0}}
     sc = {"simulation": {"duration": 1}}
     if case == "sensor_type":
-        sc["sensors"] = [{"type": "sonar", "rate": 5}]
+        sc["sensors"] = [{"type": "lidar", "rate": 5}]
     elif case == "negative_rate":
         sc["sensors"] = [{"type": "dvl", "rate": -5}]
     else:

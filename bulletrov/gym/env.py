@@ -27,6 +27,7 @@ from bulletrov.frames import quat_to_rotation
 from bulletrov.gym.tasks import TASKS, Task
 from bulletrov.sensors.base import Sensor
 from bulletrov.sensors.camera import CameraSensor
+from bulletrov.sensors.sonar import SonarSensor
 from bulletrov.simulation import Simulation, SimulationDiverged, _override_list
 
 ACTIONS = ("rpm", "wrench")
@@ -199,6 +200,10 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
                 out[s.name] = np.zeros(shape, np.uint8) if img is None else img.copy()
                 continue
             last = s.last_delivered
+            if isinstance(s, SonarSensor):  # the newest intensity image (range_bins, beams)
+                out[s.name] = np.zeros((s.bins, s.n_beams), np.float32) if last is None else \
+                    np.array(last[1]["intensity"], dtype=np.float32)
+                continue
             fields: dict[str, np.ndarray] = {}
             for o in s.outputs:
                 v = np.zeros(o.shape) if last is None else last[1][o.name]
@@ -273,6 +278,9 @@ def _sensor_space(sensors: list[Sensor]) -> spaces.Dict:
         if isinstance(s, CameraSensor):
             cfg = s.cfg
             entries[s.name] = spaces.Box(0, 255, (int(cfg.height), int(cfg.width), 3), np.uint8)  # type: ignore[attr-defined]
+            continue
+        if isinstance(s, SonarSensor):
+            entries[s.name] = spaces.Box(0.0, np.inf, (s.bins, s.n_beams), np.float32)
             continue
         fields: dict[str, spaces.Space] = {o.name: spaces.Box(-np.inf, np.inf, o.shape, np.float32) for o in s.outputs}
         fields["valid"] = spaces.Box(0.0, 1.0, (1,), np.float32)

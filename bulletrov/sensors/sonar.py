@@ -129,7 +129,6 @@ class SonarSensor(Sensor):
         self._no_noise = np.zeros((self.height, self.width), dtype=np.float32)
         self._message: tuple[float, dict[str, np.ndarray], bool] | None = None
         self.index: list[tuple[float, int, str, str]] = []
-        self.images: list[tuple[float, np.ndarray]] = []  #: (t, intensity) without output_dir
         self._writer = FileWriter()
         self._gl: Any = None
         self.renderer = "tiny"
@@ -219,8 +218,7 @@ class SonarSensor(Sensor):
         frame = len(self.index)
         self._message = (truth.t, {"intensity": img, "range": self.ranges, "bearing": self.bearings}, True)
         self.last_delivered = self._message
-        if self.output_dir is None:
-            self.images.append((truth.t, img))
+        if self.output_dir is None:  # the newest image is ``last_delivered`` (and on the bus)
             self.index.append((truth.t, frame, "", ""))
             return
         self.output_dir.mkdir(parents=True, exist_ok=True)
