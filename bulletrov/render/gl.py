@@ -237,7 +237,8 @@ class GLRenderer:
         self._radiance = ctx.texture(size, 4, dtype="f4")
         self._body = ctx.texture(size, 1, dtype="i4")
         self._depth = ctx.depth_renderbuffer(size)
-        self._fbo = ctx.framebuffer(color_attachments=[self._radiance, self._body], depth_attachment=self._depth)
+        self._fbo_ids = ctx.framebuffer(color_attachments=[self._radiance, self._body], depth_attachment=self._depth)
+        self._fbo = ctx.framebuffer(color_attachments=[self._radiance], depth_attachment=self._depth)
         self._rgba = np.empty((self.height, self.width, 4), dtype=np.float32)
         self._ids = np.empty((self.height, self.width), dtype=np.int32)
 
@@ -272,10 +273,10 @@ class GLRenderer:
         dist = self._centres @ planes[:, :3].T + planes[:, 3]
         return np.all(dist >= -self._radii[:, None], axis=1)
 
-    def _begin(self, prog: Any, view: Any, proj: Any, eye: np.ndarray) -> list[bytes]:
-        self._fbo.use()
+    def _begin(self, prog: Any, view: Any, proj: Any, eye: np.ndarray, fbo: Any) -> list[bytes]:
+        fbo.use()
         self.ctx.viewport = (0, 0, self.width, self.height)
-        self._fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(self.mgl.DEPTH_TEST)
         self.ctx.disable(self.mgl.CULL_FACE)
         self.ctx.depth_func = "<"
@@ -293,7 +294,8 @@ class GLRenderer:
         exposure and range [m] (0 where nothing), body id per pixel (-1: water) or None); the arrays are
         reused by the next call."""
         prog = self._camera_prog
-        models = self._begin(prog, view, proj, eye_enu)
+        fbo = self._fbo_ids if want_ids else self._fbo  # the body ids only when asked for
+        models = self._begin(prog, view, proj, eye_enu, fbo)
         for key in ("c", "kd", "b_inf", "b"):
             prog[key].value = tuple(float(v) for v in water[key])
         for key in ("sun", "lamp_power", "lamp_range"):
@@ -312,10 +314,10 @@ class GLRenderer:
         self.ctx.depth_func = "<="
         self._background_prog["water"].value = tuple(float(v) for v in water["background"])
         self._background.render(vertices=3)
-        self._fbo.read_into(self._rgba, components=4, attachment=0, dtype="f4")
+        fbo.read_into(self._rgba, components=4, attachment=0, dtype="f4")
         ids = None
         if want_ids:
-            self._fbo.read_into(self._ids, components=1, attachment=1, dtype="i4")
+            fbo.read_into(self._ids, components=1, attachment=1, dtype="i4")
             ids = self._ids - 1
         return self._rgba, ids
 
@@ -323,7 +325,7 @@ class GLRenderer:
         """Draw the geometry pass: float32 (h, w, 4) range [m] (0 where nothing), cos(incidence),
         reflectivity, body id + 1 (0: nothing). The array is reused by the next call."""
         prog = self._geometry_prog
-        models = self._begin(prog, view, proj, eye_enu)
+        models = self._begin(prog, view, proj, eye_enu, self._fbo)
         for (_, _, vao, _), m in zip(self._batches, models):
             if m is None:
                 continue

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 #: segments around a sphere or cylinder (and half as many rings on a sphere)
-ROUND_SEGMENTS = 16
+ROUND_SEGMENTS = 12
 
 
 @dataclass(frozen=True)

@@ -203,7 +203,8 @@ class CameraSensor(Sensor):
             self.frames.append((truth.t, rgb, rng))
             self.index.append((truth.t, frame, ""))
             return
-        self.output_dir.mkdir(parents=True, exist_ok=True)
+        if frame == 0 or not self.output_dir.is_dir():
+            self.output_dir.mkdir(parents=True, exist_ok=True)
         folder = self.output_dir
         name = f"{self.name}_{frame:06d}.png"
         seg = self.last_segmentation if cfg.segmentation else None
