@@ -78,7 +78,8 @@ class RunEnded(BulletrovError):
 
 
 class Simulation:
-    """A scenario on one engine, stepped from outside or run to its end.
+    """A scenario on one engine, stepped from outside or run to its end (several vehicles in one
+    world: :class:`bulletrov.fleet.Fleet`).
 
     Parameters
     ----------
@@ -98,6 +99,9 @@ class Simulation:
         scenario's output rate). Long runs from the command line stream to files instead.
     """
 
+    #: the names of every vehicle in the world when this is one of several (:mod:`bulletrov.fleet`)
+    vehicle_names: tuple[str, ...] = ()
+
     def __init__(self, scenario: Scenario, engine: str | None = None, gui: bool = False,
                  output_dir: Path | None = None, observers: Iterable[Observer] = (), keep: bool = True) -> None:
         cfg = scenario.config
@@ -113,10 +117,7 @@ class Simulation:
         self.output_dir = output_dir
         self._check_step_is_stable()
         self.seabed = Seabed.from_config(scenario.world.seabed)
-        self.engine: Engine = create_engine(
-            self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
-            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed,
-            actuators=[cls(params, self.model, scenario.vehicle.mounts) for cls, params in scenario.actuators])
+        self.engine: Engine = self._create_engine(gui)
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         try:
@@ -135,6 +136,15 @@ class Simulation:
         self._rows = np.zeros((BLOCK, self.layout.size))
         self._signals: Any = _NoSignals()
         self._build_episode(int(cfg.simulation.seed))
+
+    def _create_engine(self, gui: bool, **kwargs: Any) -> Engine:
+        """The engine of this vehicle (``kwargs``: e.g. the scene it shares with others)."""
+        scenario, cfg = self.scenario, self.scenario.config
+        return create_engine(
+            self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
+            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed,
+            actuators=[cls(params, self.model, scenario.vehicle.mounts) for cls, params in scenario.actuators],
+            **kwargs)
 
     def _check_step_is_stable(self) -> None:
         """A ConfigError naming ``simulation.dt`` when it exceeds the stable step of the vehicle and the
@@ -213,11 +223,11 @@ class Simulation:
         cfg = self.scenario.config
         self.seed = seed
         self.k = 0  #: physics steps taken
-        self.bus = Bus()
+        self.bus = self._new_bus()
         self.inputs = InputSchedule(cfg.inputs, self.model.n_thrusters, self.dt)
         self.engine.reset(self.x0)
         self.engine.set_current(np.array(cfg.environment.current_ned, dtype=float))
-        self.current = CurrentModel.from_config(cfg.environment, seed)
+        self.current = CurrentModel.from_config(cfg.environment, self._water_seed(seed))
         self._current_steps = max(1, int(round(self.current.update_period / self.dt)))
         self.sensors: list[Sensor] = self._build_sensors(seed)
         self.control: ControlSystem | None = self._build_control(seed)
@@ -227,6 +237,14 @@ class Simulation:
         self._wall = 0.0
         self._max_lag = 0.0
         self._paced = False  #: some steps were paced to the wall clock
+
+    def _new_bus(self) -> Bus:
+        """The bus of a new episode."""
+        return Bus()
+
+    def _water_seed(self, seed: int) -> int:
+        """The seed of the current's random variation (the water's, shared by every vehicle in it)."""
+        return seed
 
     def _build_control(self, seed: int) -> "ControlSystem | None":
         cfg = self.scenario.config.control
@@ -238,7 +256,7 @@ class Simulation:
         base_dir = self.scenario.file.parent if self.scenario.file else None
         ctx = ModuleContext(dt=self.dt, n_thrusters=self.model.n_thrusters, vehicle=self.model,
                             initial=NavState.from_state(self.x0), seed=seed,
-                            extras={"base_dir": base_dir,
+                            extras={"base_dir": base_dir, "vehicles": self.vehicle_names,
                                     "sensor_types": {f"sensors/{s.name}": s.type_name for s in self.sensors},
                                     "sensor_mounts": {f"sensors/{s.name}": (s.mount_position, s.r_body_sensor)
                                                       for s in self.sensors}})
@@ -446,13 +464,57 @@ class Simulation:
         self.engine.set_current(c)
         self._notify("on_current", t, c)
 
+    def _before_block(self, k: int, m: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """The events of step ``k`` (current update, due sensors, a control tick) and the inputs they
+        leave; ``m`` cut to the steps until the next event (the block of constant input)."""
+        rpm, wrench = self._inputs(k)
+        m = min(m, self.inputs.steps_to_change(k))
+        if self.current.varies:
+            upd = self._current_steps
+            if k % upd == 0:
+                self._update_current(k)
+            m = min(m, upd - k % upd)
+        if self.sensors:
+            self._sample_sensors(k, rpm, wrench)
+            m = min(m, min(s.steps_to_next(k) for s in self.sensors))
+        control = self.control
+        if control is not None:
+            if control.due(k):
+                eng = self.engine
+                x = eng.sample(rpm, wrench)[self.layout.x].copy()
+                rpm_control = control.tick(k, k * self.dt, x, eng.current_ned)
+                if rpm_control is not None:
+                    self._rpm_control = rpm_control
+                    rpm = rpm_control
+                self._notify("on_tick", k * self.dt)
+            m = min(m, control.steps_to_next(k))
+        return rpm, wrench, m
+
+    def _after_block(self, k: int, m: int, rows: np.ndarray) -> None:
+        """The ``m`` steps from ``k`` are taken (samples in ``rows``): observers hear them and the
+        contacts of the block."""
+        rows_hooks = self._hooks["on_rows"]
+        self.k = k + m
+        if rows_hooks and m:
+            block_rows = Rows(k, self.dt, rows[:m])
+            for fn in rows_hooks:
+                fn(self, block_rows)
+        eng = self.engine
+        contacts = eng.contacts
+        if contacts:
+            contact_hooks = self._hooks["on_contacts"]
+            if contact_hooks:
+                name = eng.contact_body_name
+                named = [(t, name(b), n, e, d, f) for (t, b, n, e, d, f) in contacts]
+                for fn in contact_hooks:
+                    fn(self, named)
+            contacts.clear()
+
     def _advance(self, target: int, realtime: bool = False) -> None:
         """Step until ``k == target``."""
-        eng, dt, control = self.engine, self.dt, self.control
+        eng, dt = self.engine, self.dt
         block = min(BLOCK, max(1, int(round(0.01 / dt)))) if realtime else BLOCK
-        varying, upd = self.current.varies, self._current_steps
         rows = self._rows
-        rows_hooks, contact_hooks = self._hooks["on_rows"], self._hooks["on_contacts"]
         self._paced = self._paced or realtime
         k_start = self.k
         t0 = time.perf_counter()
@@ -460,47 +522,13 @@ class Simulation:
         try:
             while self.k < target:
                 k = self.k
-                rpm, wrench = self._inputs(k)
-                m = min(block - k % block, self.inputs.steps_to_change(k), target - k)
-                if varying:
-                    if k % upd == 0:
-                        self._update_current(k)
-                    m = min(m, upd - k % upd)
-                if self.sensors:
-                    self._sample_sensors(k, rpm, wrench)
-                    m = min(m, min(s.steps_to_next(k) for s in self.sensors))
-                if control is not None:
-                    if control.due(k):
-                        x = eng.sample(rpm, wrench)[self.layout.x].copy()
-                        rpm_control = control.tick(k, k * dt, x, eng.current_ned)
-                        if rpm_control is not None:
-                            self._rpm_control = rpm_control
-                            rpm = rpm_control
-                        self._notify("on_tick", k * dt)
-                    m = min(m, control.steps_to_next(k))
+                rpm, wrench, m = self._before_block(k, min(block - k % block, target - k))
                 eng.advance(rpm, wrench, m, rows)
                 problem = first_unphysical(rows[:m, 0:13])
                 if problem is not None:  # keep the steps before it, then stop
-                    m = problem[0]
-                    if m and rows_hooks:
-                        block_rows = Rows(k, dt, rows[:m])
-                        for fn in rows_hooks:
-                            fn(self, block_rows)
-                    self.k = k + m
+                    self._after_block(k, problem[0], rows)
                     raise SimulationDiverged(f"diverged at t = {self.k * dt:.6g} s: {problem[1]}")
-                self.k = k + m
-                if rows_hooks:
-                    block_rows = Rows(k, dt, rows[:m])
-                    for fn in rows_hooks:
-                        fn(self, block_rows)
-                contacts = eng.contacts
-                if contacts:
-                    if contact_hooks:
-                        name = eng.contact_body_name
-                        named = [(t, name(b), n, e, d, f) for (t, b, n, e, d, f) in contacts]
-                        for fn in contact_hooks:
-                            fn(self, named)
-                    contacts.clear()
+                self._after_block(k, m, rows)
                 if self._signals.pending:  # Ctrl-C or SIGTERM: stop here, between two blocks
                     self._signals.deliver()
                 if realtime:  # the wall clock runs from the first step of this call

@@ -5,14 +5,16 @@ the dotted key (``scenarios/x.yaml: initial.position_ned: expected 3 numbers, go
 are errors. Relative paths resolve against the folder of the file that names them.
 """
 
-from bulletrov.config.loading import load_scenario, load_scenario_dict, load_vehicle, load_world, read_yaml
+from bulletrov.config.fleet import FleetScenario
+from bulletrov.config.loading import (load_any, load_any_dict, load_scenario, load_scenario_dict, load_vehicle,
+                                      load_world, read_yaml)
 from bulletrov.config.overrides import apply_overrides, parse_override
 from bulletrov.config.scenario import (CurrentConfig, EnvironmentConfig, GaussMarkovConfig, InitialConfig,
                                        InputsConfig, OutputConfig, Scenario, ScenarioConfig, ScheduleEntry,
                                        SimulationConfig)
 from bulletrov.config.vehicle import ThrustersConfig, VehicleConfig
 
-__all__ = ["CurrentConfig", "EnvironmentConfig", "GaussMarkovConfig", "InitialConfig", "InputsConfig", "OutputConfig",
+__all__ = ["CurrentConfig", "EnvironmentConfig", "FleetScenario", "GaussMarkovConfig", "InitialConfig", "InputsConfig", "OutputConfig",
            "Scenario", "ScenarioConfig", "ScheduleEntry", "SimulationConfig", "ThrustersConfig", "VehicleConfig",
-           "apply_overrides", "load_scenario", "load_scenario_dict", "load_vehicle", "load_world", "parse_override",
+           "apply_overrides", "load_any", "load_any_dict", "load_scenario", "load_scenario_dict", "load_vehicle", "load_world", "parse_override",
            "read_yaml"]

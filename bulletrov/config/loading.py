@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import copy
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
@@ -18,6 +18,9 @@ from bulletrov.resources import data_dir
 from bulletrov.sensors.config import SensorConfig
 from bulletrov.world.config import WorldConfig
 from bulletrov.yamlio import read_mapping
+
+if TYPE_CHECKING:
+    from bulletrov.config.fleet import FleetScenario
 
 
 def read_yaml(path: Path) -> dict[str, Any]:
@@ -128,6 +131,19 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
 def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
                        overrides: list[str] | None = None) -> Scenario:
     """Validate a raw scenario mapping (``file`` labels errors and anchors relative paths)."""
+    scenario = _load_dict(raw, file, overrides, several=False)
+    assert isinstance(scenario, Scenario)
+    return scenario
+
+
+def load_any_dict(raw: dict[str, Any], file: Path | None = None,
+                  overrides: list[str] | None = None) -> "Scenario | FleetScenario":
+    """:func:`load_scenario_dict`, or a :class:`FleetScenario` for a scenario of several vehicles."""
+    return _load_dict(raw, file, overrides, several=True)
+
+
+def _load_dict(raw: dict[str, Any], file: Path | None, overrides: list[str] | None,
+               several: bool) -> "Scenario | FleetScenario":
     label: Path | str = file if file is not None else "<scenario>"
     folder = file.parent if file is not None else Path.cwd()
     raw = apply_overrides(raw, overrides or [], label)
@@ -135,6 +151,13 @@ def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
         cfg = ScenarioConfig.model_validate(raw)
     except ValidationError as e:
         raise config_error(e, label, data=raw) from None
+    if cfg.vehicles is not None:
+        if not several:
+            raise ConfigError("a scenario of several vehicles: this command takes one (bulletrov run and "
+                              "bulletrov.Fleet run several)", label, "vehicles")
+        from bulletrov.config.fleet import load_fleet
+
+        return load_fleet(raw, cfg, file)
     vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
     world = load_world(cfg.world, folder, label)
     _check_against_vehicle(cfg, vehicle, label, raw)
@@ -175,6 +198,18 @@ def _load_actuators(cfg: ScenarioConfig, label: Path | str, folder: Path) -> lis
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Load a scenario file (a path, or the name of a shipped scenario) with ``--set`` overrides."""
+    p = _scenario_path(path)
+    return load_scenario_dict(read_yaml(p), p, overrides)
+
+
+def load_any(path: str | Path, overrides: list[str] | None = None) -> "Scenario | FleetScenario":
+    """:func:`load_scenario`, or a :class:`FleetScenario` for a file with ``vehicles:``."""
+    p = _scenario_path(path)
+    return load_any_dict(read_yaml(p), p, overrides)
+
+
+def _scenario_path(path: str | Path) -> Path:
+    """A scenario file's path (a shipped scenario by its name)."""
     p = Path(path)
     if not p.is_file() and not p.suffix and "/" not in str(path):
         shipped = data_dir("scenarios") / f"{path}.yaml"
@@ -183,8 +218,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         else:
             names = sorted(q.stem for q in data_dir("scenarios").glob("*.yaml"))
             raise ConfigError(f"no such file, nor a shipped scenario (shipped: {', '.join(names)})", str(path))
-    p = p.resolve() if p.is_file() else p
-    return load_scenario_dict(read_yaml(p), p, overrides)
+    return p.resolve() if p.is_file() else p
 
 
 def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> list[SensorConfig]:

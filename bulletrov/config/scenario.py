@@ -169,6 +169,21 @@ class ScenarioConfig(Strict):
                                             "thrusters and the water: {type: tether, ...} or FILE.py:Class")
     control: ControlConfig | None = None
     ros: RosConfig = Field(default_factory=RosConfig, description="the ROS bridge (bulletrov ros, bags)")
+    vehicles: list[dict[str, Any]] | None = Field(
+        None, description="several vehicles in one world: entries {name, vehicle, initial, inputs, sensors, "
+                          "actuators, control} (bulletrov.config.fleet); the sections of one vehicle then go there")
+
+    @model_validator(mode="after")
+    def _one_or_several(self) -> "ScenarioConfig":
+        if self.vehicles is not None:
+            from bulletrov.config.fleet import VEHICLE_KEYS
+
+            given = [k for k in VEHICLE_KEYS if k in self.model_fields_set]
+            if given:
+                raise KeyProblem(given[0], "with 'vehicles:' this goes into each vehicle's entry")
+            if not self.vehicles:
+                raise KeyProblem("vehicles", "lists at least one vehicle")
+        return self
 
     @model_validator(mode="after")
     def _ros_feeds_the_bus(self) -> "ScenarioConfig":

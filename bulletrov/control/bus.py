@@ -95,3 +95,54 @@ class Bus:
     @property
     def topics(self) -> list[str]:
         return sorted(self._latest)
+
+
+class BusView:
+    """The bus as one vehicle of several sees it (ROS-style names): a relative topic (``nav/truth``)
+    is the vehicle's own (``rov1/nav/truth`` on the shared bus), an absolute one (``/rov2/nav/truth``)
+    is read as it stands, so a module can follow another vehicle. Same interface as :class:`Bus`."""
+
+    def __init__(self, bus: Bus, namespace: str) -> None:
+        self.shared = bus
+        self.namespace = namespace
+        self._prefix = f"{namespace}/"
+
+    def resolve(self, topic: str) -> str:
+        """The topic's name on the shared bus."""
+        return topic[1:] if topic.startswith("/") else self._prefix + topic
+
+    def publish(self, topic: str, value: Any, t: float, publisher: str = "", stamp: float | None = None) -> None:
+        self.shared.publish(self.resolve(topic), value, t, publisher, stamp)
+
+    def subscribe(self, topic: str, callback: Subscriber) -> Callable[[], None]:
+        """As :meth:`Bus.subscribe`; ``"*"`` is every topic of this vehicle."""
+        if topic != "*":
+            return self.shared.subscribe(self.resolve(topic), callback)
+        prefix = self._prefix
+
+        def own(msg: Message) -> None:
+            if msg.topic.startswith(prefix):
+                callback(msg)
+
+        return self.shared.subscribe("*", own)
+
+    def queue(self, topic: str, maxlen: int | None = None) -> Queue:
+        return self.shared.queue(self.resolve(topic), maxlen)
+
+    def latest(self, topic: str) -> Message | None:
+        return self.shared.latest(self.resolve(topic))
+
+    def value(self, topic: str) -> Any:
+        return self.shared.value(self.resolve(topic))
+
+    @property
+    def publishers(self) -> dict[str, set[str]]:
+        """Publishers of this vehicle's topics, by relative name."""
+        n = len(self._prefix)
+        return {t[n:]: who for t, who in self.shared.publishers.items() if t.startswith(self._prefix)}
+
+    @property
+    def topics(self) -> list[str]:
+        """This vehicle's topics, by relative name."""
+        n = len(self._prefix)
+        return [t[n:] for t in self.shared.topics if t.startswith(self._prefix)]

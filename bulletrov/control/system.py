@@ -222,14 +222,19 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
     # every topic read must be published by a module, the simulation (nav/truth, env/current) or a sensor
     available = {*published, "nav/truth", "env/current", *context.extras.get("sensor_types", {}), *cfg.external}
 
+    vehicles = context.extras.get("vehicles", ())  # with several vehicles: /NAME/... is another one's topic
+
     def unpublished(topic: str, key: str, what: str) -> ConfigError:
+        if topic.startswith("/"):
+            return ConfigError(f"{what} {topic!r}: no vehicle named {topic[1:].split('/')[0]!r} (vehicles: "
+                               f"{', '.join(vehicles) or 'this scenario has one, its topics are relative'})", label, key)
         near = ", ".join(sorted(available))
         return ConfigError(f"{what} {topic!r}, which nothing publishes (published: {near})", label, key)
 
     for i, (entry, slot) in enumerate(zip(cfg.modules, slots)):
         given = entry.get("inputs") or {}
         for port, topic in slot.inputs.items():
-            if topic not in available:
+            if topic not in available and not (topic.startswith("/") and topic[1:].split("/")[0] in vehicles):
                 key = f"control.modules.{i}.inputs.{port}" if port in given else (
                     f"control.modules.{i}.sensors" if port.startswith("sensor_") else f"control.modules.{i}")
                 raise unpublished(topic, key, f"{slot.module.name} reads {port} from")
@@ -259,6 +264,9 @@ class ControlSystem:
         self.n_thrusters = n_thrusters
         self.switch_log: list[tuple[float, str]] = []  #: (t, what) per switch taken
         self.watchdog = Watchdog(float(cfg.tick_timeout))
+        #: each tick publishes the true state on nav/truth (off where the simulation publishes it itself,
+        #: as with several vehicles, whose truths all go out before any of them ticks)
+        self.publishes_truth = True
         #: per module: its queued ports' queues
         self._queues: dict[str, dict[str, Queue]] = {
             s.module.name: {port: bus.queue(s.inputs[port]) for port in s.queued} for s in self.slots}
@@ -293,7 +301,8 @@ class ControlSystem:
         """One control tick; returns the RPM on the thruster topic (None while it has none). The true
         current, when given, is published on ``env/current`` (for plots and reference controllers)."""
         bus = self.bus
-        bus.publish("nav/truth", NavState.from_state(x_ned, t), t, "simulation")
+        if self.publishes_truth:
+            bus.publish("nav/truth", NavState.from_state(x_ned, t), t, "simulation")
         if current_ned is not None:
             bus.publish("env/current", np.array(current_ned, dtype=float), t, "simulation")
         while self.switches and self.switches[0].t <= t + 1e-9:

@@ -13,6 +13,33 @@ from bulletrov.thrusters import MODEL_KT, discrete_dynamics, motor_params
 from bulletrov.vehicle import VehicleModel
 
 
+class SharedWorld:
+    """The world several vehicles share, one engine per vehicle: :meth:`advance` steps them together.
+
+    Engines whose vehicles cannot touch (no collision geometry) step one after another over a block,
+    which is the same; an engine with collisions overrides this with a loop in lockstep (every vehicle's
+    forces, one physics step of the world, every vehicle's contacts).
+    """
+
+    def __init__(self, dt: float, **_: object) -> None:
+        self.dt = float(dt)
+        self.engines: list[Engine] = []
+        self.names: dict[int, str] = {}  #: body id -> name, of the world's bodies and the vehicles'
+
+    def add(self, engine: "Engine", name: str) -> None:
+        """``engine`` (built on this world) is the vehicle ``name`` from now on."""
+        self.engines.append(engine)
+
+    def advance(self, inputs: Sequence[tuple[np.ndarray, np.ndarray]], n: int, rows: Sequence[np.ndarray]) -> None:
+        """``n`` steps of every engine (in the order added) with constant (rpm, wrench) ``inputs[i]``;
+        ``rows[i][j]`` receives engine i's sample at the start of step j."""
+        for engine, (rpm, wrench), out in zip(self.engines, inputs, rows):
+            engine.advance(rpm, wrench, n, out)
+
+    def close(self) -> None:
+        pass
+
+
 class Engine:
     """One vehicle in one world, stepped at a fixed ``dt``.
 
@@ -26,6 +53,7 @@ class Engine:
 
     name = "engine"
     casts_rays = False  #: :meth:`raycast_ned` sees the world's bodies (else sensors use the seabed function)
+    World: type[SharedWorld] = SharedWorld  #: what several vehicles of this engine share (``scene=``)
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float,
                  actuators: Sequence[Actuator] = ()) -> None:

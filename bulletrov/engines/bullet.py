@@ -21,7 +21,7 @@ from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench
 from bulletrov.actuators.thrust_forces import command_wrench, kt_thruster_step
 from bulletrov.thrusters import MODEL_KT
 from bulletrov.actuators.base import Actuator
-from bulletrov.engines.base import Engine
+from bulletrov.engines.base import Engine, SharedWorld
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
 from bulletrov.hydro import matvec
@@ -138,28 +138,71 @@ def _bullet_kernel_command(pos: tuple, orn: tuple, v: tuple, w: tuple, command: 
                           out_tau, out_accel)
 
 
+class BulletScene(SharedWorld):
+    """One PyBullet world (a physics client, DIRECT or GUI) with the static bodies of a world description;
+    the vehicles' engines are built on it (``BulletEngine(scene=...)``) and stepped together in lockstep:
+    every vehicle's forces, one ``stepSimulation``, every vehicle's contacts (with the world and with
+    each other)."""
+
+    def __init__(self, dt: float, world: WorldConfig | None = None, seabed: Seabed | None = None,
+                 gui: bool = False, **_: object) -> None:
+        super().__init__(dt)
+        self.seabed = seabed if seabed is not None else Seabed("none")
+        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        c = self.client
+        pb.setGravity(0.0, 0.0, 0.0, physicsClientId=c)
+        pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=0, deterministicOverlappingPairs=1,
+                                     physicsClientId=c)
+        self.names = build_world(c, world, self.seabed) if world is not None else {}
+
+    def add(self, engine: Engine, name: str) -> None:
+        super().add(engine, name)
+        assert isinstance(engine, BulletEngine)
+        self.names[engine.body] = name
+        for e in self.engines:  # every vehicle sees the others as bodies (contacts, rays, overlaps)
+            assert isinstance(e, BulletEngine)
+            e.world_bodies = {b: n for b, n in self.names.items() if b != e.body}
+
+    def advance(self, inputs: Sequence[tuple[np.ndarray, np.ndarray]], n: int, rows: Sequence[np.ndarray]) -> None:
+        engines = self.engines
+        c, step = self.client, pb.stepSimulation
+        wrenches = [(rpm, wrench) for rpm, wrench in inputs]
+        for i in range(n):
+            for e, (rpm, wrench) in zip(engines, wrenches):
+                e._push(rpm, e.external_wrench(wrench))  # type: ignore[attr-defined]
+            step(physicsClientId=c)
+            for e, out in zip(engines, rows):
+                e._after_step()  # type: ignore[attr-defined]
+                out[i] = e.out
+
+    def close(self) -> None:
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None  # type: ignore[assignment]
+
+
 class BulletEngine(Engine):
-    """One vehicle in a PyBullet world (its own physics client), driven by FluidForces and ThrustForces."""
+    """One vehicle in a PyBullet world, driven by FluidForces and ThrustForces: a world of its own, or a
+    :class:`BulletScene` shared with other vehicles (``scene``; the scene then steps it)."""
 
     name = "bullet"
     casts_rays = True
+    World = BulletScene
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float, gui: bool = False,
                  world: WorldConfig | None = None, seabed: Seabed | None = None,
-                 actuators: Sequence[Actuator] = (), **_: object) -> None:
+                 actuators: Sequence[Actuator] = (), scene: BulletScene | None = None, **_: object) -> None:
         super().__init__(model, current_ned, dt, actuators)
-        self.seabed = seabed if seabed is not None else Seabed("none")
         self.fluid = FluidForces(model, self.current_ned)
         self._hbuf = self.fluid.params
         self._tbuf = self.thrusters.params
         #: the compiled step of this vehicle's thrust model (only that one compiles on a first run)
         self._kernel = _bullet_kernel if model.thrusters.model == MODEL_KT else _bullet_kernel_command
         self._rho = model.water_density
-        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
-        c = self.client
-        pb.setGravity(0.0, 0.0, 0.0, physicsClientId=c)
-        pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=0, deterministicOverlappingPairs=1,
-                                     physicsClientId=c)
+        self._own_scene = scene is None
+        self.scene = scene if scene is not None else BulletScene(self.dt, world, seabed, gui)
+        self.seabed = self.scene.seabed
+        self.client = c = self.scene.client
         fd, path = tempfile.mkstemp(suffix=".urdf", prefix=f"bulletrov_{model.name}_")
         try:
             with os.fdopen(fd, "w") as f:
@@ -172,7 +215,8 @@ class BulletEngine(Engine):
         info = pb.getDynamicsInfo(self.body, -1, physicsClientId=c)
         self.com_in_link = np.array(info[3], dtype=float)  # COM in the FLU link frame
         self.q_link_com = quat_from_xyzw(np.array(info[4], dtype=float))  # inertial-frame axes in the link
-        self.world_bodies: dict[int, str] = build_world(c, world, self.seabed) if world is not None else {}
+        #: the bodies besides this vehicle, by name: the world's, and the other vehicles' in a shared scene
+        self.world_bodies: dict[int, str] = dict(self.scene.names)
         self.tau_contact = np.zeros(6)  #: contact wrench of the last step, FRD at the CO
         self._t = 0.0
 
@@ -267,12 +311,18 @@ class BulletEngine(Engine):
         self._prepare(rpm, wrench_body, False)
         return self.out
 
-    def _step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+    def _push(self, rpm: np.ndarray, wrench_body: np.ndarray) -> None:
+        """Sample into :attr:`out` and apply this step's forces (the world is stepped by whoever owns it)."""
         pos, force, torque = self._prepare(rpm, wrench_body, True)
         c = self.client
         pb.applyExternalForce(self.body, -1, force, pos, pb.WORLD_FRAME, physicsClientId=c)
         pb.applyExternalTorque(self.body, -1, torque, pb.WORLD_FRAME, physicsClientId=c)
-        pb.stepSimulation(physicsClientId=c)
+
+    def _step(self, rpm: np.ndarray, wrench_body: np.ndarray) -> np.ndarray:
+        if not self._own_scene:
+            raise RuntimeError("a vehicle of a shared scene is stepped by the scene")
+        self._push(rpm, wrench_body)
+        pb.stepSimulation(physicsClientId=self.client)
         if self.world_bodies:
             self._after_step()
         else:
@@ -280,6 +330,8 @@ class BulletEngine(Engine):
         return self.out
 
     def _advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
+        if not self._own_scene:
+            raise RuntimeError("a vehicle of a shared scene is stepped by the scene")
         if self.world_bodies:  # contacts possible: the plain loop with contact handling
             return Engine._advance(self, rpm, wrench_body, n, rows)
         # the body of step() with attribute look-ups hoisted out of the loop
@@ -317,6 +369,7 @@ class BulletEngine(Engine):
         return m
 
     def close(self) -> None:
-        if self.client is not None and pb.isConnected(self.client):
-            pb.disconnect(self.client)
+        """Disconnect the world when it is this vehicle's own (a shared scene is closed by its owner)."""
+        if self._own_scene:
+            self.scene.close()
         self.client = None  # type: ignore[assignment]

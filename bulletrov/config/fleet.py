@@ -1,0 +1,106 @@
+"""Scenarios of several vehicles in one world (``vehicles:``): each entry is the part of a scenario that
+belongs to one vehicle; the rest (world, engine, environment, simulation, output) is shared.
+
+Each entry is loaded as the single-vehicle scenario it would be on its own (the shared sections plus its
+own), so every check of a vehicle, its sensors and its control applies unchanged; errors name the key
+within ``vehicles.I``.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from pathlib import Path
+from typing import Any
+
+from bulletrov.config.scenario import Scenario, ScenarioConfig
+from bulletrov.errors import ConfigError, excerpt
+from bulletrov.world.config import WorldConfig
+
+#: the sections of one vehicle (in a ``vehicles:`` entry; besides its ``name``)
+VEHICLE_KEYS = ("vehicle", "initial", "inputs", "sensors", "actuators", "control")
+#: the sections every vehicle shares
+SHARED_KEYS = ("world", "engine", "environment", "simulation", "output")
+#: a vehicle's name: its output folder and its bus / ROS namespace
+NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+class FleetScenario:
+    """A loaded scenario of several vehicles: the shared sections and one :class:`Scenario` per vehicle
+    (in the order listed), each as it would run alone."""
+
+    def __init__(self, config: ScenarioConfig, members: list[tuple[str, Scenario]], file: Path | None) -> None:
+        self.config = config
+        self.members = members
+        self.file = file
+
+    @property
+    def label(self) -> str:
+        return str(self.file) if self.file else "<scenario>"
+
+    @property
+    def names(self) -> list[str]:
+        return [name for name, _ in self.members]
+
+    @property
+    def world(self) -> WorldConfig:
+        return self.members[0][1].world
+
+    def resolved(self) -> dict[str, Any]:
+        """The scenario with everything resolved: the shared sections, then each vehicle's."""
+        first = self.members[0][1].resolved()
+        d: dict[str, Any] = {k: first[k] for k in ("world", "engine", "environment", "simulation")}
+        d["output"] = self.config.output.model_dump(mode="json")
+        d["vehicles"] = []
+        for name, member in self.members:
+            r = member.resolved()
+            d["vehicles"].append({"name": name, **{k: r[k] for k in VEHICLE_KEYS if k in r}})
+        return d
+
+
+def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None) -> FleetScenario:
+    """The vehicles of a validated scenario with ``vehicles:`` (``raw``: the file with its overrides)."""
+    from bulletrov.config.loading import load_scenario_dict
+
+    label = file if file is not None else "<scenario>"
+    entries = raw["vehicles"]
+    members: list[tuple[str, Scenario]] = []
+    for i, entry in enumerate(entries):
+        key = f"vehicles.{i}"
+        if not isinstance(entry, dict):
+            raise ConfigError("expected a mapping with a 'name' and the vehicle's sections", label, key)
+        name = entry.get("name")
+        if not isinstance(name, str) or not NAME.match(name):
+            raise ConfigError(f"a vehicle needs a name of letters, digits and _ (starting with a letter), got "
+                              f"{excerpt(name)}", label, f"{key}.name")
+        if name in (n for n, _ in members):
+            raise ConfigError(f"two vehicles named {name!r}", label, f"{key}.name")
+        unknown = [k for k in entry if k != "name" and k not in VEHICLE_KEYS]
+        if unknown:
+            raise ConfigError(f"not a key of a vehicle's entry (has: name, {', '.join(VEHICLE_KEYS)})", label,
+                              f"{key}.{unknown[0]}")
+        member_raw = {k: copy.deepcopy(raw[k]) for k in SHARED_KEYS if k in raw}
+        member_raw.update({k: copy.deepcopy(entry[k]) for k in VEHICLE_KEYS if k in entry})
+        output = dict(member_raw.get("output") or {})
+        output.pop("topics", None)  # the whole bus is recorded once, by the fleet
+        output.pop("bag", None)
+        member_raw["output"] = output
+        try:
+            member = load_scenario_dict(member_raw, file)
+        except ConfigError as e:
+            raise within(e, key, label) from None
+        members.append((name, member))
+    if cfg.output.bag != "none":
+        raise ConfigError("ROS bags of several vehicles are not recorded yet (record one vehicle, or the topics: "
+                          "output.topics)", label, "output.bag")
+    if cfg.output.topics and all(m.config.control is None for _, m in members):
+        raise ConfigError("topics are recorded from the control bus: no vehicle has a control section", label,
+                          "output.topics")
+    return FleetScenario(cfg, members, file)
+
+
+def within(error: ConfigError, prefix: str, label: Path | str) -> ConfigError:
+    """``error`` about a vehicle's section of this file, with its key under the vehicle's entry."""
+    if error.file == str(label) and error.key and error.key.split(".")[0] in VEHICLE_KEYS:
+        return ConfigError(error.message, error.file, f"{prefix}.{error.key}")
+    return error
