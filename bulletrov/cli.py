@@ -15,7 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
-from bulletrov.config import load_scenario
+from bulletrov.config import FleetScenario, load_any, load_scenario
 from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
 from bulletrov.recording import folder
@@ -129,7 +129,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         from bulletrov.recording import plot_process
 
         plot_process.prestart()  # loads matplotlib on the other core while the scenario loads
-    scenario = load_scenario(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
+    scenario = load_any(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
+    if isinstance(scenario, FleetScenario):
+        return _run_fleet(args, scenario)
     if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
@@ -169,6 +171,47 @@ def cmd_run(args: argparse.Namespace) -> int:
         msg += f"; largest lag behind the wall clock {result.max_lag * 1e3:.2f} ms"
     print(msg)
     return EXIT_BUG if sim.observer_errors else EXIT_OK
+
+
+def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
+    """``bulletrov run`` of a scenario of several vehicles (``vehicles:``)."""
+    from bulletrov.fleet import Fleet
+    from bulletrov.recording.fleet_folder import fleet_folders
+
+    for flag in ("gui", "live"):
+        if getattr(args, flag):
+            raise ConfigError("not for several vehicles yet", "command line", f"--{flag}")
+    out = _out_dir(args, scenario)
+    top, members = fleet_folders(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
+                                 overwrite=args.overwrite)
+    per_vehicle: dict[str, list] = {name: [folder_] for name, folder_ in members.items()}
+    if not args.no_progress:
+        from bulletrov.recording.progress import ProgressBar
+
+        per_vehicle[scenario.names[0]].append(ProgressBar())
+    with Fleet(scenario, engine=args.engine, output_dir=out, observers=[top], vehicle_observers=per_vehicle,
+               keep=False) as fleet:
+        folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
+        _notice_compiling()
+        try:
+            fleet.run(realtime=args.realtime)
+        except KeyboardInterrupt as e:
+            return _interrupted(e, fleet, out)
+    for problem in fleet.observer_errors:
+        print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
+    end = fleet.end
+    assert end is not None
+    if end.error:
+        print(f"bulletrov: run stopped: {end.error} (log so far in {out})", file=sys.stderr)
+        return EXIT_BAD_INPUT if end.error_is_config else EXIT_BUG
+    sim_time = end.steps * fleet.dt
+    factor = sim_time / end.wall_time if end.wall_time > 0 else float("inf")
+    msg = (f"{fleet.engine_name}: {len(fleet.vehicles)} vehicles ({', '.join(fleet.names)}), {end.steps} steps, "
+           f"{sim_time:g} s simulated in {end.wall_time:.2f} s ({factor:.0f}x real time) -> {out}")
+    if end.max_lag is not None:
+        msg += f"; largest lag behind the wall clock {end.max_lag * 1e3:.2f} ms"
+    print(msg)
+    return EXIT_BUG if fleet.observer_errors else EXIT_OK
 
 
 def compare_results(a, b) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  # type: ignore[no-untyped-def]

@@ -19,7 +19,7 @@ import signal
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -342,7 +342,7 @@ class Simulation:
         if self._ended is not None:
             raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
         self._start()
-        with self._ending_on_failure(reraise=True), (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
+        with ending_on_failure(self._end, reraise=True), (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
             self._signals = signals
             self._advance(self.k + n)
 
@@ -355,7 +355,7 @@ class Simulation:
         """
         if self._ended is None:
             self._start()
-            with self._ending_on_failure(reraise=False), _DeferredSignals() as signals:
+            with ending_on_failure(self._end, reraise=False), _DeferredSignals() as signals:
                 self._signals = signals
                 self._advance(self.steps, realtime=realtime)
                 self._finish()
@@ -375,7 +375,7 @@ class Simulation:
         """End the run where it is: the sample at :attr:`t` is the last row; observers finish. A run
         that has not taken a step has nothing to finish (its observers never started)."""
         if self._ended is None and self._started:
-            with self._ending_on_failure(reraise=False):
+            with ending_on_failure(self._end, reraise=False):
                 self._finish()
 
     def fail(self, error: str) -> None:
@@ -389,24 +389,6 @@ class Simulation:
         :meth:`step`): status ``interrupted``, observers finish."""
         if self._ended is None and self._started:
             self._end("interrupted")
-
-    @contextlib.contextmanager
-    def _ending_on_failure(self, reraise: bool) -> Iterator[None]:
-        """A failure inside ends the run (the outputs keep what it did, the end says why); Ctrl-C is
-        raised again, errors only with ``reraise``."""
-        try:
-            yield
-        except KeyboardInterrupt:
-            self._end("interrupted")
-            raise
-        except BulletrovError as e:
-            self._end("error", str(e), e.config)
-            if reraise:
-                raise
-        except Exception as e:  # keep the log written so far; the caller reports the bug
-            self._end("error", f"{type(e).__name__}: {e}")
-            if reraise:
-                raise
 
     def close(self) -> None:
         """Finish the outputs (the run ends at :attr:`t`) and release the engine."""
@@ -541,7 +523,13 @@ class Simulation:
             self._wall = wall0 + time.perf_counter() - t0
 
     def _finish(self) -> None:
-        """The last row: sensors at step k and the sample at k (no step taken), then the end."""
+        """The last row (:meth:`_finish_row`), then the end."""
+        self._finish_row()
+        mark_cache_warm()
+        self._end("ok")
+
+    def _finish_row(self) -> None:
+        """The last row: sensors at step k and the sample at k (no step taken)."""
         k = self.k
         rpm, wrench = self._inputs(k)
         if self.sensors:
@@ -552,8 +540,6 @@ class Simulation:
             raise SimulationDiverged(f"diverged at t = {k * self.dt:.6g} s: {problem[1]}")
         self._rows[0] = out
         self._notify("on_rows", Rows(k, self.dt, self._rows[:1]))
-        mark_cache_warm()
-        self._end("ok")
 
     def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:
         if self._ended is not None:
@@ -569,6 +555,25 @@ class Simulation:
                 raise
             except Exception as e:  # one broken observer must not cost the others their files
                 self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
+
+
+@contextlib.contextmanager
+def ending_on_failure(end: Callable[..., None], reraise: bool) -> Iterator[None]:
+    """A failure inside ends the run (``end(status, error, error_is_config)``: the outputs keep what it
+    did, the end says why); Ctrl-C is raised again, errors only with ``reraise``."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        end("interrupted")
+        raise
+    except BulletrovError as e:
+        end("error", str(e), e.config)
+        if reraise:
+            raise
+    except Exception as e:  # keep the log written so far; the caller reports the bug
+        end("error", f"{type(e).__name__}: {e}")
+        if reraise:
+            raise
 
 
 class _DeferredSignals:

@@ -3,14 +3,18 @@
 import pytest
 
 from bulletrov.cli import main
-from bulletrov.resources import shipped_names
+from bulletrov.resources import data_dir, shipped_names
+from bulletrov.yamlio import read_mapping
 
 
 @pytest.mark.parametrize("name", shipped_names("scenarios"))
 def test_shipped_scenario_runs(name, tmp_path):
     assert main(["run", name, "--out", str(tmp_path / name), "--no-plots", "--no-progress",
                  "--set", "simulation.duration=2"]) == 0
-    assert (tmp_path / name / "timeseries.csv").is_file()
+    out = tmp_path / name
+    several = read_mapping(data_dir("scenarios") / f"{name}.yaml").get("vehicles")
+    for folder in ([out / v["name"] for v in several] if several else [out]):  # several vehicles: one folder each
+        assert (folder / "timeseries.csv").is_file()
 
 
 def test_sensor_and_control_runs_are_byte_identical(tmp_path):

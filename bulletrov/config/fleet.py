@@ -11,14 +11,12 @@ from __future__ import annotations
 import copy
 import re
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from bulletrov.config.scenario import Scenario, ScenarioConfig
+from bulletrov.config.scenario import VEHICLE_KEYS, Scenario, ScenarioConfig
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.world.config import WorldConfig
 
-#: the sections of one vehicle (in a ``vehicles:`` entry; besides its ``name``)
-VEHICLE_KEYS = ("vehicle", "initial", "inputs", "sensors", "actuators", "control")
 #: the sections every vehicle shares
 SHARED_KEYS = ("world", "engine", "environment", "simulation", "output")
 #: a vehicle's name: its output folder and its bus / ROS namespace
@@ -58,10 +56,10 @@ class FleetScenario:
         return d
 
 
-def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None) -> FleetScenario:
-    """The vehicles of a validated scenario with ``vehicles:`` (``raw``: the file with its overrides)."""
-    from bulletrov.config.loading import load_scenario_dict
-
+def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
+               load_member: Callable[[dict[str, Any]], Scenario]) -> FleetScenario:
+    """The vehicles of a validated scenario with ``vehicles:`` (``raw``: the file with its overrides;
+    ``load_member`` loads one vehicle's part as a single-vehicle scenario of the same file)."""
     label = file if file is not None else "<scenario>"
     entries = raw["vehicles"]
     members: list[tuple[str, Scenario]] = []
@@ -86,7 +84,7 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None) -> F
         output.pop("bag", None)
         member_raw["output"] = output
         try:
-            member = load_scenario_dict(member_raw, file)
+            member = load_member(member_raw)
         except ConfigError as e:
             raise within(e, key, label) from None
         members.append((name, member))

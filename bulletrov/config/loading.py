@@ -157,7 +157,7 @@ def _load_dict(raw: dict[str, Any], file: Path | None, overrides: list[str] | No
                               "bulletrov.Fleet run several)", label, "vehicles")
         from bulletrov.config.fleet import load_fleet
 
-        return load_fleet(raw, cfg, file)
+        return load_fleet(raw, cfg, file, lambda member: load_scenario_dict(member, file))
     vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
     world = load_world(cfg.world, folder, label)
     _check_against_vehicle(cfg, vehicle, label, raw)

@@ -153,6 +153,10 @@ class OutputConfig(Strict):
         return self
 
 
+#: the sections of one vehicle: with several vehicles (``vehicles:``) they go into each one's entry
+VEHICLE_KEYS = ("vehicle", "initial", "inputs", "sensors", "actuators", "control")
+
+
 class ScenarioConfig(Strict):
     """A scenario file."""
 
@@ -176,8 +180,6 @@ class ScenarioConfig(Strict):
     @model_validator(mode="after")
     def _one_or_several(self) -> "ScenarioConfig":
         if self.vehicles is not None:
-            from bulletrov.config.fleet import VEHICLE_KEYS
-
             given = [k for k in VEHICLE_KEYS if k in self.model_fields_set]
             if given:
                 raise KeyProblem(given[0], "with 'vehicles:' this goes into each vehicle's entry")

@@ -88,6 +88,11 @@ class DpController(_RpmController):
             self.heading = nav.yaw
             self.integral = np.zeros(4)
 
+    def velocity_reference(self, nav: Any) -> np.ndarray:
+        """The velocity (u, v, w, r) the damping term brings the vehicle to: at rest (a moving setpoint,
+        as :class:`~bulletrov.control.formation.FollowController`'s, gives its own)."""
+        return np.zeros(4)
+
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         nav = inputs.get("nav")
         if nav is None:
@@ -99,7 +104,7 @@ class DpController(_RpmController):
         self.integral = np.clip(self.integral + e * dt, -bound, bound)
         c, s = math.cos(psi), math.sin(psi)
         rt = np.array([[c, s, 0.0, 0.0], [-s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-        nu4 = nav.nu[[0, 1, 2, 5]]
+        nu4 = nav.nu[[0, 1, 2, 5]] - self.velocity_reference(nav)
         pc = -rt @ (self.kp * e) - self.kd * nu4 - rt @ (self.ki * self.integral)
         tau = np.array([pc[0], pc[1], pc[2], 0.0, 0.0, pc[3]])
         return {"rpm": self.to_rpm(tau, nav), "tau": tau}

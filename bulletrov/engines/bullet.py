@@ -164,16 +164,49 @@ class BulletScene(SharedWorld):
             e.world_bodies = {b: n for b, n in self.names.items() if b != e.body}
 
     def advance(self, inputs: Sequence[tuple[np.ndarray, np.ndarray]], n: int, rows: Sequence[np.ndarray]) -> None:
-        engines = self.engines
-        c, step = self.client, pb.stepSimulation
-        wrenches = [(rpm, wrench) for rpm, wrench in inputs]
+        engines: list[BulletEngine] = self.engines  # type: ignore[assignment]
+        c, step, all_contacts = self.client, pb.stepSimulation, pb.getContactPoints
+        if any(e.actuators for e in engines):  # extra force models follow the state: step by step
+            for i in range(n):
+                for e, (rpm, wrench) in zip(engines, inputs):
+                    e._push(rpm, e.external_wrench(wrench))
+                step(physicsClientId=c)
+                for e, out in zip(engines, rows):
+                    e._after_step()
+                    out[i] = e.out
+            return
+        # the bodies of _push and _after_step with the look-ups hoisted out of the loop
+        get_pose, get_vel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
+        apply_force, apply_torque, frame = pb.applyExternalForce, pb.applyExternalTorque, pb.WORLD_FRAME
+        plans = [(e.body, e._kernel, (rpm, wrench, e._hbuf, e._tbuf, e.current_ned, e._rho, e.com_in_link,
+                                      e.q_link_com, e.tau_contact, e.dt, True, e.previous_velocity, e.motor,
+                                      e.motor_lag, *e.views), e.out, out)
+                 for e, (rpm, wrench), out in zip(engines, inputs, rows)]
+        by_body = {e.body: e for e in engines}
+        touching: list[BulletEngine] = []  # engines whose contact wrench of the last step is not zero
+        t0 = engines[0]._t if engines else 0.0
         for i in range(n):
-            for e, (rpm, wrench) in zip(engines, wrenches):
-                e._push(rpm, e.external_wrench(wrench))  # type: ignore[attr-defined]
+            for body, kernel_fn, args, sample, out in plans:
+                pos, orn = get_pose(body, physicsClientId=c)
+                v, w = get_vel(body, physicsClientId=c)
+                force, torque = kernel_fn(pos, orn, v, w, *args)
+                apply_force(body, -1, force, pos, frame, physicsClientId=c)
+                apply_torque(body, -1, torque, frame, physicsClientId=c)
+                out[i] = sample
             step(physicsClientId=c)
-            for e, out in zip(engines, rows):
-                e._after_step()  # type: ignore[attr-defined]
-                out[i] = e.out
+            pts = all_contacts(physicsClientId=c)
+            if pts or touching:
+                t = t0 + (i + 1) * self.dt
+                involved = {by_body[b] for p in pts for b in (p[1], p[2]) if b in by_body}
+                for e in touching:
+                    if e not in involved:
+                        e.tau_contact[:] = 0.0
+                touching = list(involved)
+                for e in touching:
+                    e._t = t - e.dt
+                    e._after_step()
+        for e in engines:
+            e._t = t0 + n * self.dt
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):
@@ -331,7 +364,9 @@ class BulletEngine(Engine):
 
     def _advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
         if not self._own_scene:
-            raise RuntimeError("a vehicle of a shared scene is stepped by the scene")
+            if n:
+                raise RuntimeError("a vehicle of a shared scene is stepped by the scene")
+            return
         if self.world_bodies:  # contacts possible: the plain loop with contact handling
             return Engine._advance(self, rpm, wrench_body, n, rows)
         # the body of step() with attribute look-ups hoisted out of the loop

@@ -1,0 +1,408 @@
+"""Several vehicles in one world: a :class:`Fleet` steps them together.
+
+Each vehicle is a :class:`FleetVehicle`: what a single-vehicle :class:`~bulletrov.simulation.Simulation`
+has (its sensors, control system, inputs, observers and output folder), with its engine on the world
+the fleet owns, where the vehicles collide with each other and with the world's bodies, and its
+sensors see the others. The bus is shared and namespaced per vehicle, as ROS names are: a vehicle's
+modules publish and read ``nav/truth`` as ``NAME/nav/truth``; a module reads another vehicle's topic by
+its absolute name (``/rov1/nav/truth``).
+
+Within a physics step k, in this order: the events of every vehicle in the order listed (current,
+sensors; when some control system is due, first every vehicle's truth on ``NAME/nav/truth``, then the
+due modules of each vehicle), then the world advances every vehicle in lockstep, in blocks of constant
+input up to the next event of any vehicle. The first vehicle draws its random streams from the
+scenario's seed (a fleet of one is the single-vehicle run, byte for byte), the others from the seed and
+their place in the list; the current's variation is the water's, one for all.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from bulletrov._jit import mark_cache_warm
+from bulletrov.config import FleetScenario, load_any
+from bulletrov.config.fleet import within
+from bulletrov.control.bus import Bus, BusView
+from bulletrov.control.module import NavState
+from bulletrov.engines import engine_class
+from bulletrov.errors import ConfigError
+from bulletrov.observer import Observer, Rows, RunEnd, overrides
+from bulletrov.result import RunResult
+from bulletrov.simulation import BLOCK, RunEnded, Simulation, SimulationDiverged, _DeferredSignals, _NoSignals, \
+    _override_list, ending_on_failure, first_unphysical
+from bulletrov.world.seabed import Seabed
+
+#: the hooks a fleet's own observers hear (a vehicle's observers hear all of :data:`bulletrov.observer.HOOKS`):
+#: ``on_rows(fleet, {name: Rows})`` with every vehicle's samples of a block, ``on_contacts(fleet, [FleetContact])``
+FLEET_HOOKS = ("on_start", "on_rows", "on_contacts", "on_end")
+#: a contact in a fleet: (t [s], vehicle, other body, contact point on the other body NED [m], normal force [N])
+FleetContact = tuple[float, str, str, float, float, float, float]
+
+
+def vehicle_seed(seed: int, index: int) -> int:
+    """The seed of vehicle ``index`` (0: the scenario's own; the others independent streams)."""
+    if index == 0:
+        return int(seed)
+    return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(1)[0])
+
+
+class FleetVehicle(Simulation):
+    """One vehicle of a :class:`Fleet`: its state, inputs (:meth:`set_rpm`, :meth:`set_wrench`), bus
+    view (:meth:`publish`), sensors, control and observers; stepped, reset and closed by the fleet."""
+
+    def __init__(self, fleet: "Fleet", name: str, index: int, scenario: Any, output_dir: Path | None,
+                 observers: Iterable[Observer], keep: bool) -> None:
+        self.fleet = fleet
+        self.name = name  #: the vehicle's name: its namespace on the bus and its output folder
+        self.index = index
+        self.vehicle_names = tuple(fleet.scenario.names)
+        super().__init__(scenario, engine=fleet.engine_name, output_dir=output_dir, observers=observers, keep=keep)
+
+    def _create_engine(self, gui: bool, **kwargs: Any) -> Any:
+        engine = super()._create_engine(gui, scene=self.fleet.world)
+        self.fleet.world.add(engine, self.name)
+        return engine
+
+    def _new_bus(self) -> Any:
+        return BusView(self.fleet.bus, self.name)
+
+    def _water_seed(self, seed: int) -> int:
+        return self.fleet.seed
+
+    def _build_episode(self, seed: int) -> None:
+        super()._build_episode(vehicle_seed(seed, self.index))
+
+    def _build_control(self, seed: int) -> Any:
+        control = super()._build_control(seed)
+        if control is not None:
+            control.publishes_truth = False  # the fleet publishes every vehicle's truth before any tick
+        return control
+
+    def _stepped_by_fleet(self, *args: object, **kwargs: object) -> Any:
+        raise RuntimeError(f"vehicle {self.name} is stepped with its fleet: Fleet.step(), run() and reset()")
+
+    step = run = reset = _stepped_by_fleet  # type: ignore[assignment]
+
+    def close(self) -> None:
+        """Release the vehicle's sensors and engine (the fleet closes the world)."""
+        for s in getattr(self, "sensors", []):
+            s.close()
+        self.engine.close()
+
+
+class Fleet:
+    """Several vehicles in one world (a scenario with ``vehicles:``), stepped from outside or run to the end.
+
+    The step API of :class:`~bulletrov.simulation.Simulation` for all of them (:meth:`step`, :meth:`run`,
+    :meth:`reset`, :meth:`close`, :attr:`t`, :meth:`publish` on absolute topics) and, per vehicle by name,
+    ``fleet["rov1"]`` (:class:`FleetVehicle`: ``state``, ``set_rpm``, ``set_wrench``, ``publish``, ``attach``).
+
+    Parameters
+    ----------
+    scenario
+        A loaded scenario of several vehicles (:func:`bulletrov.config.load_any`), or see :meth:`from_file`.
+    engine, gui, keep
+        As for :class:`~bulletrov.simulation.Simulation` (the engine of every vehicle).
+    output_dir
+        Folder under which each vehicle's sensors write what they write themselves (``DIR/NAME/``).
+    observers
+        Observers of the fleet (they hear :data:`FLEET_HOOKS`: the start, every contact with both bodies
+        named, the end).
+    vehicle_observers
+        Observers per vehicle name (they hear that vehicle's run, as a single vehicle's observers do).
+    """
+
+    def __init__(self, scenario: FleetScenario, engine: str | None = None, gui: bool = False,
+                 output_dir: Path | None = None, observers: Iterable[Observer] = (),
+                 vehicle_observers: Mapping[str, Iterable[Observer]] | None = None, keep: bool = True) -> None:
+        cfg = scenario.config
+        self.scenario = scenario
+        self.dt = float(cfg.simulation.dt)
+        self.steps = int(round(cfg.simulation.duration / self.dt))  #: steps of the scenario's duration
+        self.engine_name = engine or cfg.engine
+        self.seed = int(cfg.simulation.seed)
+        self.k = 0
+        self._started, self._ended = False, None
+        self.seabed = Seabed.from_config(scenario.world.seabed)
+        self.world = engine_class(self.engine_name).World(dt=self.dt, world=scenario.world, seabed=self.seabed,
+                                                          gui=gui)
+        self.bus = Bus()  #: the shared bus (every vehicle's topics under its name)
+        self.vehicles: dict[str, FleetVehicle] = {}
+        per_vehicle = vehicle_observers or {}
+        try:
+            for i, (name, member) in enumerate(scenario.members):
+                try:
+                    self.vehicles[name] = FleetVehicle(
+                        self, name, i, member, output_dir / name if output_dir is not None else None,
+                        per_vehicle.get(name, ()), keep)
+                except ConfigError as e:
+                    raise within(e, f"vehicles.{i}", scenario.label) from None
+        except BaseException:
+            self._release()
+            raise
+        self.observers: list[Observer] = []
+        self._hooks: dict[str, list[Any]] = {h: [] for h in FLEET_HOOKS}
+        self.observer_errors: list[str] = []  #: observers that failed to finish (their files may be short)
+        for obs in observers:
+            self.attach(obs)
+        self._rows = [np.zeros((BLOCK, v.layout.size)) for v in self.vehicles.values()]
+        self._signals: Any = _NoSignals()
+        self._new_episode()
+
+    @classmethod
+    def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
+                  out: str | Path | None = None, engine: str | None = None, plots: bool = True,
+                  **kwargs: Any) -> "Fleet":
+        """Load a scenario of several vehicles (a file or a shipped scenario's name) with overrides, as
+        ``bulletrov run``; with ``out`` the run writes the folder ``bulletrov run --out`` writes."""
+        scenario = load_any(path, _override_list(overrides))
+        if not isinstance(scenario, FleetScenario):
+            raise ConfigError("lists one vehicle (no 'vehicles:'): use bulletrov.Simulation", scenario.label)
+        observers = list(kwargs.pop("observers", ()))
+        vehicle_observers = {name: list(obs) for name, obs in kwargs.pop("vehicle_observers", {}).items()}
+        if out is not None:
+            from bulletrov.recording.fleet_folder import fleet_folders
+
+            folder, members = fleet_folders(Path(out), scenario, plots=plots and scenario.config.output.plots)
+            observers.insert(0, folder)
+            for name, obs in members.items():
+                vehicle_observers.setdefault(name, []).insert(0, obs)
+        return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
+                   vehicle_observers=vehicle_observers, **kwargs)
+
+    # -- vehicles and observers ---------------------------------------------------------------------
+    def __getitem__(self, name: str) -> FleetVehicle:
+        """The vehicle ``name`` (KeyError naming the vehicles there are)."""
+        try:
+            return self.vehicles[name]
+        except KeyError:
+            raise KeyError(f"no vehicle named {name!r} (vehicles: {', '.join(self.vehicles)})") from None
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.vehicles)
+
+    def attach(self, observer: Observer) -> Observer:
+        """Add an observer of the fleet (before the first step of a run)."""
+        if self._started and self._ended is None:
+            raise RuntimeError("attach observers before the first step (or after reset())")
+        self.observers.append(observer)
+        self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in FLEET_HOOKS}
+        return observer
+
+    def _notify(self, hook: str, *args: Any) -> None:
+        for fn in self._hooks[hook]:
+            fn(self, *args)
+
+    # -- the step API -------------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self.k * self.dt
+
+    @property
+    def done(self) -> bool:
+        return self._ended is not None or self.k >= self.steps
+
+    def states(self) -> dict[str, NavState]:
+        """The true state of every vehicle, by name."""
+        return {name: v.state for name, v in self.vehicles.items()}
+
+    def publish(self, topic: str, value: Any) -> None:
+        """Put a message on the shared bus (a vehicle's topic by its full name: ``rov1/setpoint``)."""
+        self.bus.publish(topic.lstrip("/"), value, self.t, "api")
+
+    def step(self, n: int = 1) -> None:
+        """Advance every vehicle ``n`` physics steps (as :meth:`Simulation.step`)."""
+        if n < 0:
+            raise ValueError(f"step: n must be >= 0, got {n}")
+        if self._ended is not None:
+            raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
+        self._start()
+        with ending_on_failure(self._end, reraise=True), (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
+            self._signals = signals
+            self._advance(self.k + n)
+
+    def run(self, realtime: bool = False) -> dict[str, RunResult]:
+        """The rest of the scenario, then the end of the run; each vehicle's result by name."""
+        if self._ended is None:
+            self._start()
+            with ending_on_failure(self._end, reraise=False), _DeferredSignals() as signals:
+                self._signals = signals
+                self._advance(self.steps, realtime=realtime)
+                self._finish()
+        return self.results()
+
+    def results(self) -> dict[str, RunResult]:
+        """Each vehicle's run in memory, by name (ends the run if it has not ended)."""
+        if self._ended is None:
+            self.close_run()
+        return {name: v.result() for name, v in self.vehicles.items()}
+
+    @property
+    def end(self) -> RunEnd | None:
+        """How the run ended (None while it goes)."""
+        return self._ended
+
+    def reset(self, seed: int | None = None) -> None:
+        """Every vehicle back to its initial state (see :meth:`Simulation.reset`); ``seed`` reseeds all."""
+        if self._started and self._ended is None:
+            if self.done:
+                self.close_run()
+            else:
+                self._end("reset")
+        if seed is not None:
+            self.seed = int(seed)
+        self._new_episode()
+
+    def close_run(self) -> None:
+        """End the run where it is (as :meth:`Simulation.close_run`)."""
+        if self._ended is None and self._started:
+            with ending_on_failure(self._end, reraise=False):
+                self._finish()
+
+    def fail(self, error: str) -> None:
+        """End the run with an error found outside the loop (status ``error``)."""
+        if self._ended is None:
+            self._end("error", error)
+
+    def interrupt(self) -> None:
+        """End the run as interrupted (a driver that caught Ctrl-C or SIGTERM between steps)."""
+        if self._ended is None and self._started:
+            self._end("interrupted")
+
+    def close(self) -> None:
+        """Finish the outputs (the run ends at :attr:`t`) and release the world."""
+        try:
+            if self._ended is None:
+                self.close_run()
+        finally:
+            self._release()
+
+    def _release(self) -> None:
+        for v in self.vehicles.values():
+            v.close()
+        self.world.close()
+
+    def __enter__(self) -> "Fleet":
+        return self
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if exc_type is not None and self._ended is None and self._started:
+            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
+            self._end(status, None if status == "interrupted" else f"{type(exc).__name__}: {exc}")
+        self.close()
+
+    # -- the loop -----------------------------------------------------------------------------------
+    def _new_episode(self) -> None:
+        self.k = 0
+        self.bus = Bus()
+        for v in self.vehicles.values():
+            v._build_episode(self.seed)
+        self._started = False
+        self._ended: RunEnd | None = None
+        self._wall, self._max_lag, self._paced = 0.0, 0.0, False
+
+    def _start(self) -> None:
+        if not self._started:
+            self._started = True
+            self._notify("on_start")  # the fleet's folder first: the vehicles' folders go inside it
+            for v in self.vehicles.values():
+                v._start()
+
+    def _publish_truths(self, k: int) -> None:
+        """Every vehicle's truth on NAME/nav/truth, when some control system ticks at step k."""
+        members = self.vehicles.values()
+        if not any(v.control is not None and v.control.due(k) for v in members):
+            return
+        t = k * self.dt
+        for v in members:
+            v.bus.publish("nav/truth", NavState.from_state(v.engine.state_ned(), t), t, "simulation")
+
+    def _advance(self, target: int, realtime: bool = False) -> None:
+        """Step every vehicle until ``k == target``."""
+        members = list(self.vehicles.values())
+        dt, world, rows = self.dt, self.world, self._rows
+        block = min(BLOCK, max(1, int(round(0.01 / dt)))) if realtime else BLOCK
+        self._paced = self._paced or realtime
+        k_start, t0, wall0 = self.k, time.perf_counter(), self._wall
+        try:
+            while self.k < target:
+                k = self.k
+                m = min(block - k % block, target - k)
+                self._publish_truths(k)
+                inputs = []
+                for v in members:
+                    rpm, wrench, m = v._before_block(k, m)
+                    inputs.append((rpm, wrench))
+                world.advance(inputs, m, rows)
+                problems = [(first_unphysical(r[:m, 0:13]), v) for r, v in zip(rows, members)]
+                bad = [(p, v) for p, v in problems if p is not None]
+                taken = min((p[0] for p, _ in bad), default=m)
+                self._contacts()
+                for v, r in zip(members, rows):
+                    v._after_block(k, taken, r)
+                self.k = k + taken
+                if self._hooks["on_rows"] and taken:
+                    self._notify("on_rows", {v.name: Rows(k, dt, r[:taken]) for v, r in zip(members, rows)})
+                if bad:
+                    (_, cause), v = min(bad, key=lambda item: item[0][0])
+                    raise SimulationDiverged(f"vehicle {v.name} diverged at t = {self.t:.6g} s: {cause}")
+                if self._signals.pending:  # Ctrl-C or SIGTERM: stop here, between two blocks
+                    self._signals.deliver()
+                if realtime:
+                    lag = (time.perf_counter() - t0) - (self.k - k_start) * dt
+                    if lag < 0.0:
+                        time.sleep(-lag)
+                    elif lag > self._max_lag:
+                        self._max_lag = lag
+        finally:
+            self._wall = wall0 + time.perf_counter() - t0
+            for v in members:
+                v._wall = self._wall
+
+    def _contacts(self) -> None:
+        """The fleet's observers hear the contacts of the block with both bodies named (a contact between
+        two vehicles once, from the one listed first)."""
+        if not self._hooks["on_contacts"]:
+            return
+        order = {name: i for i, name in enumerate(self.vehicles)}
+        found: list[FleetContact] = []
+        for i, (name, v) in enumerate(self.vehicles.items()):
+            label = v.engine.contact_body_name
+            for t, b, n, e, d, f in v.engine.contacts:
+                other = label(b)
+                if order.get(other, len(order)) < i:
+                    continue
+                found.append((t, name, other, n, e, d, f))
+        if found:
+            found.sort(key=lambda c: c[0])
+            self._notify("on_contacts", found)
+
+    def _finish(self) -> None:
+        """The last row of every vehicle at step k, then the end of the run."""
+        for v in self.vehicles.values():
+            v._finish_row()
+        mark_cache_warm()
+        self._end("ok")
+
+    def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:
+        if self._ended is not None:
+            return
+        for v in self.vehicles.values():
+            v._wall = self._wall
+            v._end(status, error, error_is_config)
+            self.observer_errors.extend(f"{v.name}: {problem}" for problem in v.observer_errors)
+        self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
+                             error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None)
+        for fn in self._hooks["on_end"]:
+            try:
+                fn(self, self._ended)
+            except KeyboardInterrupt:
+                raise
+            except Exception as e:  # one broken observer must not cost the others their files
+                self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")

@@ -1,0 +1,149 @@
+"""The output folder of a run of several vehicles: ``DIR/NAME/`` per vehicle (what ``bulletrov run``
+writes for one vehicle: timeseries, sensors, control figures, its own summary and plots) and, at the
+top, ``scenario.resolved.yaml``, ``contacts.csv`` (both bodies named), ``topics.mcap`` (the whole
+bus) and ``summary.json`` with an entry per vehicle."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import yaml
+
+from bulletrov.config import FleetScenario
+from bulletrov.observer import Observer, Rows, RunEnd
+from bulletrov.recording.outputs import RunFolder
+
+if TYPE_CHECKING:
+    from bulletrov.fleet import Fleet, FleetContact
+
+HEADER = ["t", "body_a", "body_b", "north", "east", "down", "normal_force"]
+
+
+def fleet_folders(out: Path, scenario: FleetScenario, plots: bool = True,
+                  overwrite: bool = False) -> tuple["FleetFolder", dict[str, RunFolder]]:
+    """The fleet's observer for ``out`` and a :class:`RunFolder` per vehicle for ``out/NAME``."""
+    members = {name: RunFolder(out / name, member, plots=plots) for name, member in scenario.members}
+    return FleetFolder(out, scenario, members, overwrite), members
+
+
+class ContactPairs:
+    """Counts of contacts per pair of bodies (summary.json)."""
+
+    def __init__(self) -> None:
+        self.pairs: dict[tuple[str, str], dict[str, Any]] = {}
+
+    def add(self, contacts: list["FleetContact"]) -> None:
+        for t, a, b, _, _, _, fn in contacts:
+            entry = self.pairs.setdefault((a, b), {"points": 0, "first_contact_t": t, "max_normal_force": 0.0})
+            entry["points"] += 1
+            entry["max_normal_force"] = max(entry["max_normal_force"], fn)
+
+    def as_list(self) -> list[dict[str, Any]]:
+        return [{"body_a": a, "body_b": b, **v} for (a, b), v in self.pairs.items()]
+
+
+class Separations:
+    """The closest approach of every pair of vehicles (distance between their COs [m], and when), at
+    the output rate."""
+
+    def __init__(self, stride: int) -> None:
+        self.stride = stride
+        self.closest: dict[tuple[str, str], tuple[float, float]] = {}
+
+    def add(self, rows: dict[str, "Rows"]) -> None:
+        names = list(rows)
+        picked = {name: r.every(self.stride) for name, r in rows.items()}
+        for i, a in enumerate(names):
+            steps, pa = picked[a]
+            if not len(steps):
+                return
+            for b in names[i + 1:]:
+                d = np.linalg.norm(pa[:, 0:3] - picked[b][1][:, 0:3], axis=1)
+                j = int(np.argmin(d))
+                best = self.closest.get((a, b))
+                if best is None or d[j] < best[0]:
+                    self.closest[(a, b)] = (float(d[j]), float(steps[j] * rows[a].dt))
+
+    def as_list(self) -> list[dict[str, Any]]:
+        return [{"vehicle_a": a, "vehicle_b": b, "min_distance": d, "t": t} for (a, b), (d, t) in self.closest.items()]
+
+
+class FleetFolder(Observer):
+    """The top of a fleet's run folder (see the module docstring); the vehicles' folders are theirs."""
+
+    def __init__(self, out: Path, scenario: FleetScenario, members: dict[str, RunFolder],
+                 overwrite: bool = False) -> None:
+        self.out = Path(out)
+        self.scenario = scenario
+        self.members = members
+        self.overwrite = overwrite
+        self.pairs = ContactPairs()
+        self.topics: Observer | None = None
+        wanted = scenario.config.output.topics
+        if wanted:
+            from bulletrov.recording.topics import TopicObserver
+
+            self.topics = TopicObserver(self.out / "topics.mcap", ["*"] if wanted is True else list(wanted))
+        self._f: Any = None
+        self.summary: dict[str, Any] | None = None
+
+    def on_start(self, fleet: "Fleet") -> None:  # type: ignore[override]
+        from bulletrov.recording import folder
+
+        folder.prepare(self.out, overwrite=self.overwrite)
+        (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario.resolved(), sort_keys=False))
+        self.pairs = ContactPairs()
+        first = next(iter(fleet.vehicles.values()))
+        self.separations = Separations(first.stride)
+        self._f = open(self.out / "contacts.csv", "w")
+        self._f.write(",".join(HEADER) + "\n")
+        self._last = time.perf_counter()
+        if self.topics is not None:
+            self.topics.on_start(fleet)  # type: ignore[arg-type]
+
+    def on_rows(self, fleet: "Fleet", rows: dict[str, Rows]) -> None:  # type: ignore[override]
+        self.separations.add(rows)
+
+    def on_contacts(self, fleet: "Fleet", contacts: list["FleetContact"]) -> None:  # type: ignore[override]
+        self.pairs.add(contacts)
+        self._f.write("".join(f"{t:.10g},{a},{b},{n:.10g},{e:.10g},{d:.10g},{fn:.10g}\n"
+                              for t, a, b, n, e, d, fn in contacts))
+        if time.perf_counter() - self._last >= 0.5:
+            self._f.flush()
+            self._last = time.perf_counter()
+
+    def on_end(self, fleet: "Fleet", end: RunEnd) -> None:  # type: ignore[override]
+        from bulletrov.recording import folder
+
+        try:
+            if self._f is not None:
+                self._f.close()
+                self._f = None
+            if self.topics is not None:
+                self.topics.on_end(fleet, end)  # type: ignore[arg-type]
+            sim_time = end.steps * fleet.dt
+            self.summary = {
+                "scenario": self.scenario.label,
+                "engine": fleet.engine_name,
+                "status": end.status,
+                "error": end.error,
+                "seed": fleet.seed,
+                "steps": end.steps,
+                "dt": fleet.dt,
+                "simulated_time": sim_time,
+                "wall_time": end.wall_time,
+                "real_time_factor": sim_time / end.wall_time if end.wall_time > 0 else None,
+                "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
+                "vehicles": {name: m.summary for name, m in self.members.items()},
+                "contacts": self.pairs.as_list(),
+                "closest_approach": self.separations.as_list(),
+            }
+            if end.max_lag is not None:
+                self.summary["realtime"] = {"max_lag": end.max_lag}
+            (self.out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+        finally:
+            folder.release(self.out)

@@ -1,0 +1,244 @@
+"""Several vehicles in one world (``vehicles:``): one physics world, namespaced bus, outputs per vehicle."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from bulletrov.cli import main
+from bulletrov.config import FleetScenario, load_any_dict
+from bulletrov.errors import ConfigError
+from bulletrov.fleet import Fleet
+from bulletrov.resources import data_dir
+from bulletrov.simulation import Simulation
+
+SCENARIOS = data_dir("scenarios")
+
+
+def fleet_of(*entries: dict, **shared: object) -> FleetScenario:
+    raw = {"simulation": {"dt": 0.01, "duration": 10.0, "seed": 0}, "output": {"rate": 10}, **shared,
+           "vehicles": [copy.deepcopy(e) for e in entries]}
+    s = load_any_dict(raw)
+    assert isinstance(s, FleetScenario)
+    return s
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return {name: data[name] for name in data.dtype.names}
+
+
+def run_cli(*args: str) -> int:
+    return main(["run", *args, "--no-progress", "--no-plots"])
+
+
+# -- a fleet of one is the single-vehicle run ------------------------------------------------------------
+@pytest.mark.parametrize("name", ["demo", "lawnmower_ekf"])
+def test_a_fleet_of_one_writes_what_the_single_vehicle_run_writes(tmp_path, name):
+    """Same physics, same sensor noise, same control through the namespaced bus: byte-identical logs."""
+    raw = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    raw.setdefault("simulation", {})["duration"] = 20.0
+    entry = {"name": "rov1", **{k: raw.pop(k) for k in ("vehicle", "initial", "inputs", "sensors", "control")
+                                if k in raw}}
+    single, fleet = tmp_path / "single.yaml", tmp_path / "fleet.yaml"
+    single.write_text(yaml.safe_dump({**raw, **{k: v for k, v in entry.items() if k != "name"}}))
+    fleet.write_text(yaml.safe_dump({**raw, "vehicles": [entry]}))
+    assert run_cli(str(single), "--out", str(tmp_path / "a")) == 0
+    assert run_cli(str(fleet), "--out", str(tmp_path / "b")) == 0
+    a, b = tmp_path / "a", tmp_path / "b" / "rov1"
+    files = sorted(p.relative_to(a) for p in a.rglob("*.csv"))
+    assert Path("timeseries.csv") in files
+    for f in files:
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f
+
+
+# -- two vehicles driven into each other ---------------------------------------------------------------
+def test_two_vehicles_driven_into_each_other_collide_and_log_it(tmp_path):
+    out = tmp_path / "run"
+    assert run_cli(str(SCENARIOS / "two_rovs_collide.yaml"), "--out", str(out), "--set",
+                   "simulation.duration=20") == 0
+    a, b = read_csv(out / "rov1" / "timeseries.csv"), read_csv(out / "rov2" / "timeseries.csv")
+    assert len(a["t"]) == len(b["t"]) == 201  # both logs complete: 20 s at 10 Hz and the last row
+    # Minerva's hull is about 1.5 m long (URDF collision boxes): head-on, the COs stay at least that far apart
+    gap = b["north"] - a["north"]
+    assert gap.min() > 1.2, gap.min()
+    assert gap[0] == pytest.approx(12.0) and gap[-1] < 2.5  # they did meet
+    contacts = (out / "contacts.csv").read_text().splitlines()
+    assert contacts[0] == "t,body_a,body_b,north,east,down,normal_force"
+    pairs = {tuple(line.split(",")[1:3]) for line in contacts[1:]}
+    assert pairs == {("rov1", "rov2")}
+    first = float(contacts[1].split(",")[0])
+    k = int(round(first * 10))
+    assert gap[k - 1] < 2.0  # contact when the hulls meet, not before
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["vehicles"]) == {"rov1", "rov2"} and summary["status"] == "ok"
+    assert summary["contacts"][0]["body_a"] == "rov1" and summary["contacts"][0]["body_b"] == "rov2"
+    assert summary["closest_approach"][0]["min_distance"] == pytest.approx(gap.min(), abs=0.01)
+    assert (out / "rov1" / "summary.json").is_file() and (out / "rov2" / "timeseries.csv").is_file()
+
+
+def test_the_collision_conserves_momentum_along_the_line():
+    """Two equal vehicles head-on at equal thrust: the contact forces are equal and opposite, so the
+    pair's centre stays where it was through the impact (the 12 m gap closes about north = 6 m).
+    Pushing on afterwards, Bullet's sequential-impulse solver (not symmetric between the bodies) lets
+    the pair creep about 1 cm/s towards one side, which side set by the order of the bodies: listed the
+    other way round, the creep is mirrored exactly."""
+    centres = []
+    for order in (1, -1):
+        raw = yaml.safe_load((SCENARIOS / "two_rovs_collide.yaml").read_text())
+        raw["vehicles"] = raw["vehicles"][::order]
+        with Fleet(load_any_dict(raw)) as fleet:
+            fleet.step(1050)  # 1 s past the first contact at t = 9.35 s
+            n1, n2 = fleet["rov1"].state.p_ned[0], fleet["rov2"].state.p_ned[0]
+            assert n2 - n1 < 2.5
+            assert 0.5 * (n1 + n2) == pytest.approx(6.0, abs=0.01)
+            fleet.step(1000)
+            centres.append(0.5 * (fleet["rov1"].state.p_ned[0] + fleet["rov2"].state.p_ned[0]))
+    assert 0.5 * (centres[0] + centres[1]) == pytest.approx(6.0, abs=1e-6)
+
+
+# -- a leader and a follower ---------------------------------------------------------------------------
+def test_a_follower_keeps_its_distance_to_the_leader(tmp_path):
+    """rov2 keeps station 6 m behind and 2 m to starboard of rov1 (sqrt(40) = 6.32 m) while rov1 runs a
+    lawn mower: within 1 m of that distance once settled, turns included, and on the station point
+    within 0.5 m median."""
+    out = tmp_path / "lf"
+    assert run_cli(str(SCENARIOS / "leader_follower.yaml"), "--out", str(out), "--set",
+                   "simulation.duration=150") == 0
+    a, b = read_csv(out / "rov1" / "timeseries.csv"), read_csv(out / "rov2" / "timeseries.csv")
+    dist = np.hypot(b["north"] - a["north"], b["east"] - a["east"])
+    settled = a["t"] > 20
+    assert np.abs(dist[settled] - np.sqrt(40.0)).max() < 1.0
+    c, s = np.cos(a["yaw"]), np.sin(a["yaw"])
+    station_n = a["north"] - 6 * c - 2 * s
+    station_e = a["east"] - 6 * s + 2 * c
+    err = np.hypot(b["north"] - station_n, b["east"] - station_e)
+    assert np.median(err[settled]) < 0.5
+    assert np.abs(b["down"][settled] - 5.0).max() < 0.2
+    # the leader moved on its path meanwhile
+    assert a["north"].max() > 35
+
+
+# -- the step API by vehicle name ----------------------------------------------------------------------
+def test_vehicles_are_addressed_by_name_in_the_step_api():
+    s = fleet_of({"name": "a", "initial": {"position_ned": [0, 0, 5]}},
+                 {"name": "b", "initial": {"position_ned": [0, 20, 5]}})
+    with Fleet(s, keep=True) as fleet:
+        fleet["b"].set_rpm([0, 0, 0, 1000, 1000])
+        fleet.step(500)
+        states = fleet.states()
+        assert states["a"].p_ned[0] == pytest.approx(0.0, abs=1e-6)  # at rest, neutral trim aside
+        assert states["b"].p_ned[0] > 0.5  # pushed forward
+        assert fleet.t == pytest.approx(5.0)
+        fleet["a"].publish("note", 1.0)
+        assert fleet.bus.value("a/note") == 1.0
+        with pytest.raises(RuntimeError, match="stepped with its fleet"):
+            fleet["a"].step(1)
+        with pytest.raises(KeyError, match="vehicles: a, b"):
+            fleet["c"]
+        first = fleet.states()["b"].p_ned.copy()
+        fleet.reset()
+        assert fleet.t == 0.0 and fleet["b"].state.p_ned[0] == pytest.approx(0.0)
+        fleet["b"].set_rpm([0, 0, 0, 1000, 1000])
+        fleet.step(500)
+        assert np.array_equal(fleet.states()["b"].p_ned, first)  # the same again after reset
+        results = fleet.run()
+    assert set(results) == {"a", "b"} and results["b"].data.shape[0] == 101
+
+
+def test_each_vehicle_draws_its_own_noise_and_the_first_the_scenario_seed():
+    imu = {"type": "imu", "rate": 100}  # its default noise
+    s = fleet_of({"name": "a", "sensors": [imu]}, {"name": "b", "initial": {"position_ned": [0, 20, 5]},
+                                                   "sensors": [imu]}, simulation={"duration": 1.0})
+    seen: dict[str, list] = {"a": [], "b": []}
+    with Fleet(s) as fleet:
+        for name in seen:
+            fleet.bus.subscribe(f"{name}/sensors/imu", lambda m, name=name: seen[name].append(m.value))
+        fleet.step(50)
+    def forces(values: list) -> np.ndarray:  # (t, {specific_force, angular_rate}, valid) per sample
+        return np.array([v[1]["specific_force"] for v in values])
+
+    a, b = forces(seen["a"]), forces(seen["b"])
+    assert len(a) == len(b) == 51  # 50 steps at 100 Hz and the sample at the end
+    assert np.abs(a - b).min() > 0.0 and not np.allclose(a, b)  # independent streams
+    single = load_any_dict({"simulation": {"duration": 1.0, "seed": 0}, "sensors": [imu]})
+    got: list = []
+    with Simulation(single) as sim:
+        sim.bus.subscribe("sensors/imu", lambda m: got.append(m.value))
+        sim.step(50)
+    assert np.array_equal(forces(got), a)
+
+
+def test_a_camera_sees_the_other_vehicle():
+    """rov2's camera looks straight ahead at rov1 5 m in front: the middle of its range image is the
+    front of rov1's hull (CO to CO 5 m, minus about half a hull length of each)."""
+    cam = {"type": "camera", "rate": 10, "width": 64, "height": 48, "fov_deg": 40,
+           "mount": {"position": [0.8, 0.0, 0.0], "euler_deg": [0, 0, 0]}}
+    s = fleet_of({"name": "rov1", "initial": {"position_ned": [5, 0, 5]}},
+                 {"name": "rov2", "initial": {"position_ned": [0, 0, 5]}, "sensors": [cam]},
+                 simulation={"duration": 0.2})
+    frames = []
+    with Fleet(s) as fleet:
+        fleet["rov2"].sensors[0].take_frame  # the camera is there
+        fleet.bus.subscribe("rov2/sensors/camera", lambda m: None)
+
+        class Grab:
+            def on_frame(self, sim, sensor, frame):
+                frames.append(frame)
+
+        from bulletrov.observer import Observer
+
+        fleet["rov2"].attach(type("G", (Grab, Observer), {})())
+        fleet.step(2)
+    assert frames
+    _, rgb, rng = frames[0]
+    centre = float(np.nanmedian(rng[20:28, 28:36]))
+    assert 2.5 < centre < 4.8  # rov1's hull, not open water (which is far or empty)
+    assert np.nanmedian(rng[:4, :]) > centre + 2 or not np.isfinite(rng[:4, :]).any()
+
+
+# -- bad input ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("raw, key, words", [
+    ({"vehicle": "minerva", "vehicles": [{"name": "a"}]}, "vehicle", "each vehicle's entry"),
+    ({"vehicles": []}, "vehicles", "at least one"),
+    ({"vehicles": [{"name": "a"}, {"name": "a"}]}, "vehicles.1.name", "two vehicles named"),
+    ({"vehicles": [{"name": "1x"}]}, "vehicles.0.name", "letters"),
+    ({"vehicles": [{"name": "a", "speed": 2}]}, "vehicles.0.speed", "not a key"),
+    ({"vehicles": [{"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 0]}}]},
+     "vehicles.1.initial.position_ned", "3"),
+    ({"vehicles": [{"name": "a"}, {"name": "b", "inputs": {"rpm": [1, 2]}}]}, "vehicles.1.inputs.rpm", "5 thrusters"),
+    ({"output": {"bag": "ros1"}, "vehicles": [{"name": "a"}]}, "output.bag", "not recorded yet"),
+])
+def test_bad_fleet_input_names_the_key(raw, key, words):
+    with pytest.raises(ConfigError) as e:
+        load_any_dict(raw)
+    assert e.value.key == key and words in e.value.message
+
+
+def test_following_a_vehicle_that_is_not_there_names_the_key():
+    s = fleet_of({"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 20, 5]}, "control": {
+        "thrusters": "rpm/follow", "modules": [{"type": "follow", "leader": "ghost"}]}})
+    with pytest.raises(ConfigError) as e:
+        Fleet(s)
+    assert e.value.key == "vehicles.1.control.modules.0" and "no vehicle named 'ghost' (vehicles: a, b)" in e.value.message
+
+
+def test_a_vehicle_starting_inside_another_is_refused(tmp_path, capsys):
+    f = tmp_path / "overlap.yaml"
+    f.write_text(yaml.safe_dump({"vehicles": [{"name": "a", "initial": {"position_ned": [0, 0, 5]}},
+                                              {"name": "b", "initial": {"position_ned": [0.5, 0, 5]}}]}))
+    assert run_cli(str(f), "--out", str(tmp_path / "o")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "vehicles.1.initial.position_ned" in err[0] and "inside a" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_single_vehicle_command_refuses_a_fleet_in_one_line(tmp_path, capsys):
+    assert main(["compare", str(SCENARIOS / "two_rovs_collide.yaml"), "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "vehicles" in err[0]
