@@ -91,3 +91,23 @@ def test_memory_stays_flat_with_the_simulated_duration(tmp_path):
     """10 minutes and 2 hours simulated at 100 Hz rows: the same peak memory within 50 MB."""
     short, long = peak_rss_mb(tmp_path, 600.0), peak_rss_mb(tmp_path, 7200.0)
     assert long - short < 50.0, (short, long)
+
+
+def test_ctrl_c_ends_a_run_of_several_vehicles_and_keeps_every_folder(tmp_path):
+    out = tmp_path / "o"
+    p = start(out, "two_rovs_lawnmowers", "--topics")
+    wait_for_rows(p, out / "rov2" / "timeseries.csv", 1000)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("bulletrov: interrupted at t = ") and "Traceback" not in err
+    top = json.loads((out / "summary.json").read_text())
+    assert top["status"] == "interrupted" and set(top["vehicles"]) == {"rov1", "rov2"}
+    for name in ("rov1", "rov2"):
+        summary = top["vehicles"][name]
+        assert summary["status"] == "interrupted" and summary["steps"] == top["steps"]
+        ts = np.loadtxt(out / name / "timeseries.csv", delimiter=",", skiprows=1)
+        assert len(ts) == summary["rows"] and np.allclose(np.diff(ts[:, 0]), 0.1)
+    listing = subprocess.run([sys.executable, "-m", "bulletrov", "topics", str(out)], capture_output=True, text=True)
+    assert listing.returncode == 0 and "rov1/guidance/los_b" in listing.stdout and "rov2/nav/truth" in listing.stdout
