@@ -83,9 +83,10 @@ class FleetVehicle(Simulation):
         return control
 
     def _stepped_by_fleet(self, *args: object, **kwargs: object) -> Any:
-        raise RuntimeError(f"vehicle {self.name} is stepped with its fleet: Fleet.step(), run() and reset()")
+        raise RuntimeError(f"vehicle {self.name} is stepped with its fleet: Fleet.step(), run(), reset(), "
+                           "close_run(), fail() and interrupt()")
 
-    step = run = reset = _stepped_by_fleet  # type: ignore[assignment]
+    step = run = reset = close_run = fail = interrupt = _stepped_by_fleet  # type: ignore[assignment]
 
     def close(self) -> None:
         """Release the vehicle's sensors and engine (the fleet closes the world)."""
