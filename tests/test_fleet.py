@@ -82,6 +82,14 @@ def test_two_vehicles_driven_into_each_other_collide_and_log_it(tmp_path):
     assert (out / "rov1" / "summary.json").is_file() and (out / "rov2" / "timeseries.csv").is_file()
 
 
+def test_a_run_of_several_vehicles_draws_them_together(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", str(SCENARIOS / "two_rovs_collide.yaml"), "--out", str(out), "--no-progress",
+                 "--set", "simulation.duration=3"]) == 0
+    for png in ("fleet.png", "rov1/plot.png", "rov2/plot.png"):
+        assert (out / png).stat().st_size > 10000, png
+
+
 def test_the_collision_conserves_momentum_along_the_line():
     """Two equal vehicles head-on at equal thrust: the contact forces are equal and opposite, so the
     pair's centre stays where it was through the impact (the 12 m gap closes about north = 6 m).

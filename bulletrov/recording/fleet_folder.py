@@ -27,7 +27,7 @@ def fleet_folders(out: Path, scenario: FleetScenario, plots: bool = True,
                   overwrite: bool = False) -> tuple["FleetFolder", dict[str, RunFolder]]:
     """The fleet's observer for ``out`` and a :class:`RunFolder` per vehicle for ``out/NAME``."""
     members = {name: RunFolder(out / name, member, plots=plots) for name, member in scenario.members}
-    return FleetFolder(out, scenario, members, overwrite), members
+    return FleetFolder(out, scenario, members, overwrite, plots), members
 
 
 class ContactPairs:
@@ -76,7 +76,7 @@ class FleetFolder(Observer):
     """The top of a fleet's run folder (see the module docstring); the vehicles' folders are theirs."""
 
     def __init__(self, out: Path, scenario: FleetScenario, members: dict[str, RunFolder],
-                 overwrite: bool = False) -> None:
+                 overwrite: bool = False, plots: bool = True) -> None:
         self.out = Path(out)
         self.scenario = scenario
         self.members = members
@@ -90,6 +90,7 @@ class FleetFolder(Observer):
             self.topics = TopicObserver(self.out / "topics.mcap", ["*"] if wanted is True else list(wanted))
         self._f: Any = None
         self.summary: dict[str, Any] | None = None
+        self.plots = plots
 
     def on_start(self, fleet: "Fleet") -> None:  # type: ignore[override]
         from bulletrov.recording import folder
@@ -104,6 +105,11 @@ class FleetFolder(Observer):
         self._last = time.perf_counter()
         if self.topics is not None:
             self.topics.on_start(fleet)  # type: ignore[arg-type]
+        self._plotter = None
+        if self.plots:
+            from bulletrov.recording import plot_process
+
+            self._plotter = plot_process.take()  # matplotlib loads while the run goes
 
     def on_rows(self, fleet: "Fleet", rows: dict[str, Rows]) -> None:  # type: ignore[override]
         self.separations.add(rows)
@@ -145,5 +151,18 @@ class FleetFolder(Observer):
             if end.max_lag is not None:
                 self.summary["realtime"] = {"max_lag": end.max_lag}
             (self.out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+            self._draw(end)
         finally:
             folder.release(self.out)
+
+    def _draw(self, end: RunEnd) -> None:
+        """fleet.png from the vehicles' decimated rows (what their own plots draw)."""
+        plotter, self._plotter = self._plotter, None
+        if plotter is None:
+            return
+        results = {name: m.plot_data.result for name, m in self.members.items()
+                   if m.plot_data is not None and m.plot_data.result is not None}
+        if end.status != "reset" and results and all(r.data.shape[0] > 1 for r in results.values()):
+            plotter.draw(self.out, self.scenario.label, results)
+        else:
+            plotter.close()

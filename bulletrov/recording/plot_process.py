@@ -30,6 +30,13 @@ def draw(out: Path, label: str, result: RunResult) -> None:
         plot_control(result, out / "control.png", title=f"{label} ({result.engine})")
 
 
+def draw_fleet(out: Path, label: str, results: dict[str, RunResult]) -> None:
+    """fleet.png: every vehicle of a run together."""
+    from bulletrov.recording.plots import plot_fleet
+
+    plot_fleet(results, out / "fleet.png", title=label)
+
+
 def _warm_up() -> None:
     """Import matplotlib and draw a small throw-away figure: loads the fonts and the caches that the
     first real figure would otherwise pay for, off the run's path."""
@@ -58,7 +65,10 @@ def _serve(conn: Any, parent_end: Any) -> None:
     except (EOFError, OSError):
         return
     try:
-        draw(out, label, result)
+        if isinstance(result, dict):  # several vehicles: their overview
+            draw_fleet(out, label, result)
+        else:
+            draw(out, label, result)
         conn.send(None)
     except Exception as e:  # noqa: BLE001 - reported by the run
         conn.send(f"{type(e).__name__}: {e}")
@@ -104,13 +114,15 @@ class PlotProcess:
             self._proc.start()
             child.close()
 
-    def draw(self, out: Path, label: str, result: RunResult) -> None:
-        """Write the plots (in the helper when there is one); raises RuntimeError if that failed."""
+    def draw(self, out: Path, label: str, result: RunResult | dict[str, RunResult]) -> None:
+        """Write the plots of a run, or the overview of several vehicles' runs (a dict by name), in the
+        helper when there is one; raises RuntimeError if that failed."""
         if self._proc is None:
-            draw(out, label, result)
+            draw_fleet(out, label, result) if isinstance(result, dict) else draw(out, label, result)
             return
         self._used = True
-        result.euler()  # computed here, where the kernels are loaded (the helper never loads numba)
+        for r in (result.values() if isinstance(result, dict) else [result]):
+            r.euler()  # computed here, where the kernels are loaded (the helper never loads numba)
         try:
             self._conn.send((out, label, result))
             if not self._conn.poll(TIMEOUT):

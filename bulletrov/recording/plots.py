@@ -133,3 +133,43 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
         a.grid(True, alpha=0.3)
     fig.suptitle(title or "control")
     _save(fig, path_png)
+
+
+def plot_fleet(results: dict[str, RunResult], path: Path, title: str = "") -> None:
+    """Several vehicles of one run: their north-east tracks together, depth, speed over ground, and the
+    horizontal distance between every pair (the vehicles' decimated rows, on common times)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(15, 8.5))
+    FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.22, hspace=0.3)
+    track, depth, speed, gap = fig.subplots(2, 2).ravel()
+    for name, r in results.items():
+        d = r.data
+        line, = track.plot(d[:, 1], d[:, 0], label=name)
+        track.plot(d[:1, 1], d[:1, 0], "o", color=line.get_color())
+        depth.plot(r.times, d[:, 2], label=name)
+        speed.plot(r.times, np.hypot(d[:, 7], d[:, 8]), label=name)
+    names = list(results)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            ra, rb = results[a], results[b]
+            t = ra.times
+            if len(t) < 2 or len(rb.times) < 2:
+                continue
+            nb = np.interp(t, rb.times, rb.data[:, 0])
+            eb = np.interp(t, rb.times, rb.data[:, 1])
+            gap.plot(t, np.hypot(ra.data[:, 0] - nb, ra.data[:, 1] - eb), label=f"{a} - {b}")
+    track.set(xlabel="east [m]", ylabel="north [m]", title="tracks (north-east; o: start)")
+    track.set_aspect("equal", adjustable="datalim")
+    depth.set(xlabel="t [s]", ylabel="down [m]", title="depth")
+    depth.invert_yaxis()
+    speed.set(xlabel="t [s]", ylabel="[m/s]", title="speed over ground, hypot(u, v)")
+    gap.set(xlabel="t [s]", ylabel="[m]", title="horizontal distance between vehicles (CO to CO)")
+    for ax in (track, depth, speed, gap):
+        ax.grid(alpha=0.3)
+        if ax.lines:
+            ax.legend(fontsize=8)
+    fig.suptitle(title)
+    _save(fig, path)
