@@ -301,15 +301,18 @@ def test_inputs_command_is_inputs_rpm():
         load_scenario_dict({"vehicle": "bluerov2_heavy", "inputs": {"command": [0] * 3}})
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_dp_holds_the_benchmark_vehicle_against_current(engine):
-    """The DP controller through the allocator's inverse of the command curve (shipped
-    bluerov2_dp_current, explicit pole-placed gains): 0.1 m/s of current, the start position held
-    within 0.15 m while the integrators charge and within 1 cm after 30 s."""
-    sc = load_scenario("bluerov2_dp_current", ["simulation.duration=60"])
+@pytest.mark.parametrize("engine, vehicle", [("bullet", "bluerov2_heavy_benchmark"),
+                                             ("reference", "bluerov2_heavy_benchmark"), ("bullet", "bluerov2_heavy")])
+def test_dp_holds_the_bluerov2_against_current_with_derived_gains(engine, vehicle):
+    """Issue 13: station keeping against 0.1 m/s of current within 0.1 m, with the gains the DP derives
+    from the vehicle file (shipped bluerov2_dp_current gives none), on both thrust models; once the
+    integrators have taken the drag (2.8 N = 13.7 x 0.1 + 141 x 0.1^2), within 1 cm after 30 s."""
+    sc = load_scenario("bluerov2_dp_current", ["simulation.duration=60", f"vehicle={vehicle}"])
     r = run_scenario(sc, engine=engine)
     assert r.error is None, r.error
     err = np.linalg.norm(r.data[:, 0:3] - [0.0, 0.0, 5.0], axis=1)
-    assert err.max() < 0.15 and err[r.times > 30].max() < 0.01, (err.max(), err[r.times > 30].max())
+    assert err.max() < 0.1 and err[r.times > 30].max() < 0.01, (err.max(), err[r.times > 30].max())
+    assert np.degrees(np.abs(r.euler()[:, 2])).max() < 1.0
     c = r.data[:, r.layout.rpm]
-    assert np.all(np.abs(c) <= 1.0) and np.abs(c[-1]).max() > 0.01  # normalised commands, holding
+    limit = 1.0 if vehicle.endswith("benchmark") else 3533
+    assert np.all(np.abs(c) <= limit) and np.abs(c[-1]).max() > 0.01 * limit  # holding, within range

@@ -1,5 +1,9 @@
 """Controllers: DP PID (eq. 4.24) and the path controller (eq. 4.26-4.30), both turning desired
-body forces into RPM through the thruster model (:class:`~bulletrov.control.allocation.ThrustAllocator`)."""
+body forces into RPM through the thruster model (:class:`~bulletrov.control.allocation.ThrustAllocator`).
+
+Gains a scenario leaves out are derived from the vehicle model by pole placement
+(:mod:`bulletrov.control.tuning`); :attr:`Module.settings` then holds the gains actually used.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +12,19 @@ from typing import Any
 
 import numpy as np
 
+from bulletrov.control import tuning
 from bulletrov.control.allocation import ThrustAllocator
 from bulletrov.control.module import Module, ModuleContext
 from bulletrov.control.params import DpParams, PathControllerParams
 from bulletrov.frames import wrap_angle
+
+
+#: significant digits of derived gains (so that the resolved scenario shows the values used, readably)
+GAIN_DIGITS = 4
+
+
+def _rounded(x: float) -> float:
+    return float(f"{float(x):.{GAIN_DIGITS}g}")
 
 
 class Pid:
@@ -38,10 +51,25 @@ class _RpmController(Module):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         vehicle = context.vehicle
-        min_thrust = getattr(self.settings, "min_thrust", 1.0)
+        min_thrust = self.settings.min_thrust
+        if min_thrust is None:
+            min_thrust = tuning.allocator_threshold(vehicle) if vehicle is not None else 0.0
+            self.settings = self.settings.model_copy(update={"min_thrust": min_thrust})
         self.allocator = ThrustAllocator(vehicle.thrusters, vehicle.water_density, min_thrust) \
             if vehicle is not None else None
         self._last_t: float | None = None
+
+    def _design(self) -> tuple[tuning.Design, float]:
+        """The ``design`` section as the tuning's position design and the heading step [rad]."""
+        d = self.settings.design
+        return (tuning.Design(float(d.damping_ratio), float(d.integral_ratio), float(d.thrust_share),
+                              float(d.position_step)), math.radians(d.heading_step_deg))
+
+    def _need_vehicle(self) -> Any:
+        vehicle = self.context.vehicle
+        if vehicle is None:
+            raise ValueError("gains left out are derived from the vehicle model, and there is none: give every gain")
+        return vehicle
 
     def _dt(self, t: float) -> float:
         dt = self.context.dt if self._last_t is None else t - self._last_t
@@ -74,6 +102,15 @@ class DpController(_RpmController):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         g, sp = self.settings.gains, self.settings.setpoint
+        keys = ("kp", "kd", "ki", "integral_limit")
+        if any(getattr(g, k) is None for k in keys):  # derived from the vehicle; given keys win
+            pos, heading_step = self._design()
+            d = self.settings.design
+            derived = tuning.dp_gains(self._need_vehicle(), pos, heading_step, float(d.integral_share),
+                                      float(d.speed), context.rate)
+            g = g.model_copy(update={k: [_rounded(x) for x in getattr(derived, k)] for k in keys
+                                     if getattr(g, k) is None})
+            self.settings = self.settings.model_copy(update={"gains": g})
         self.kp, self.kd, self.ki = (np.array(v, dtype=float) for v in (g.kp, g.kd, g.ki))
         self.limit = np.array(g.integral_limit, dtype=float)
         ini = context.start
@@ -105,8 +142,14 @@ class DpController(_RpmController):
         return {"rpm": self.to_rpm(tau, nav), "tau": tau}
 
 
+#: [m/s] the speed the path controller's speed loop is designed at when neither ``design.cruise_speed``
+#: nor ``speed`` is given: the LOS guidance's default speed
+DEFAULT_CRUISE_SPEED = 0.5
+
+
 class PathController(_RpmController):
-    """Heading PID (eq. 4.26), depth PI (4.27), speed PI (4.28) with the speed reduced linearly to 0 at
+    """Heading PID (eq. 4.26), depth PI (4.27) with a derivative on the depth rate (``kd``; 0 gives the
+    thesis' PI), speed PI (4.28) with the speed reduced linearly to 0 at
     90 deg heading error (4.29), plus the steady-state surge damping D(u_d) u_d as feed-forward.
 
     The heading integrator only runs within +-``band_deg`` (10 deg) of the setpoint: a 90 deg turn at a
@@ -121,9 +164,27 @@ class PathController(_RpmController):
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        h, d, sp = self.settings.gains.heading, self.settings.gains.depth, self.settings.gains.speed
+        gains = self.settings.gains
+        groups = {"heading": ("kp", "ki", "kd", "limit"), "depth": ("kp", "ki", "kd", "limit"),
+                  "speed": ("kp", "ki", "limit")}
+        if any(getattr(getattr(gains, grp), k) is None for grp, keys in groups.items() for k in keys):
+            pos, heading_step = self._design()
+            d = self.settings.design
+            cruise = d.cruise_speed if d.cruise_speed is not None else (
+                self.settings.speed if self.settings.speed else DEFAULT_CRUISE_SPEED)
+            derived = tuning.path_gains(self._need_vehicle(), pos, heading_step, float(d.integral_share),
+                                        float(cruise), float(d.speed), context.rate)
+            update = {}
+            for grp, keys in groups.items():
+                have, got = getattr(gains, grp), getattr(derived, grp)
+                fill = {k: _rounded(got.integral_limit if k == "limit" else getattr(got, k))
+                        for k in keys if getattr(have, k) is None}
+                update[grp] = have.model_copy(update=fill)
+            gains = gains.model_copy(update=update)
+            self.settings = self.settings.model_copy(update={"gains": gains})
+        h, d_, sp = gains.heading, gains.depth, gains.speed
         self.heading = Pid(h.kp, h.ki, h.kd, h.limit, math.radians(h.band_deg))
-        self.depth = Pid(d.kp, d.ki, 0.0, d.limit)
+        self.depth = Pid(d_.kp, d_.ki, d_.kd, d_.limit)
         self.speed = Pid(sp.kp, sp.ki, 0.0, sp.limit)
         self.max_speed = self.settings.speed
         v = context.vehicle
@@ -145,7 +206,10 @@ class PathController(_RpmController):
         u_d = max(0.0, top * (1.0 - abs(e_psi) / (math.pi / 2)))  # eq. 4.29
         self.desired_speed = u_d
         n = self.heading(e_psi, float(nav.nu[5]), dt)
-        z = self.depth(float(nav.p_ned[2]) - g.depth, 0.0, dt)
+        roll, pitch = float(nav.euler[0]), float(nav.euler[1])
+        z_rate = (-math.sin(pitch) * nav.nu[0] + math.cos(pitch) * math.sin(roll) * nav.nu[1]
+                  + math.cos(pitch) * math.cos(roll) * nav.nu[2])  # d(depth)/dt
+        z = self.depth(float(nav.p_ned[2]) - g.depth, float(z_rate), dt)
         x = self.speed(float(nav.nu[0]) - u_d, 0.0, dt) + self._d_lin * u_d + self._d_quad * u_d * abs(u_d)
         tau = np.array([x, 0.0, z, 0.0, 0.0, n])
         return {"rpm": self.to_rpm(tau, nav), "tau": tau}

@@ -48,6 +48,7 @@ class ModuleContext:
     initial: NavState | None = None
     extras: dict[str, Any] = field(default_factory=dict)
     seed: int = 0  #: the scenario's seed (``simulation.seed``, or the one given to ``reset``)
+    rate: float | None = None  #: this module's tick rate [Hz] (set per module by the control system)
 
     @property
     def start(self) -> NavState:

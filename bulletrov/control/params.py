@@ -75,12 +75,31 @@ class LosBParams(LosAParams):
 
 
 class DpGains(Strict):
-    """Per axis north, east, down, heading."""
+    """Per axis north, east, down, heading. A key left out is derived from the vehicle model
+    (:mod:`bulletrov.control.tuning`, by the ``design`` section); a key given wins."""
 
-    kp: Vec4 = [120.0, 120.0, 200.0, 60.0]
-    kd: Vec4 = [450.0, 450.0, 500.0, 120.0]
-    ki: Vec4 = [6.0, 6.0, 10.0, 3.0]
-    integral_limit: Vec4 = [60.0, 60.0, 80.0, 15.0]  #: |ki int e| bound [N, N m]
+    kp: Vec4 | None = None  #: [N/m, N/m, N/m, N m/rad]
+    kd: Vec4 | None = None  #: [N s/m, ..., N m s/rad] (on the body velocities u, v, w, r)
+    ki: Vec4 | None = None  #: [N/(m s), ..., N m/(rad s)]
+    integral_limit: Vec4 | None = None  #: |ki int e| bound [N, N m]
+
+
+class Design(Strict):
+    """What the derived gains are placed for (pole placement on the linearised model of each axis)."""
+
+    #: zeta of the dominant pole pair: 1, critically damped (a setpoint is approached without overshoot
+    #: from the PD pair; the integrator's zero adds a little)
+    damping_ratio: Positive = 1.0
+    integral_ratio: Annotated[Number, Field(gt=0, le=1)] = 0.1  #: w_i / w_n: the integral pole a decade below
+    #: share of an axis' thrust that a design step may ask for: the rest is left for the disturbance
+    #: (current drag, buoyancy), the other axes that share the thrusters and the derivative term
+    thrust_share: Annotated[Number, Field(gt=0, le=1)] = 0.5
+    position_step: Positive = 1.0  #: design step of a position or depth error [m]
+    heading_step_deg: Positive = 45.0  #: design step of a heading error [deg]
+    integral_share: Annotated[Number, Field(gt=0, le=1)] = 0.3  #: |ki int e| bound as a share of the thrust
+    #: [m/s] speed at which the quadratic damping is linearised (slope d_l + 2 d_q speed); 0: at rest,
+    #: the least damping the vehicle has, so motion or current only add to the designed damping
+    speed: NonNegative = 0.0
 
 
 class DpSetpoint(Strict):
@@ -98,29 +117,35 @@ class DpSetpoint(Strict):
 
 class DpParams(Strict):
     gains: DpGains = Field(default_factory=DpGains)
+    design: Design = Field(default_factory=Design)
     setpoint: DpSetpoint = Field(default_factory=DpSetpoint)
-    min_thrust: NonNegative = 1.0  #: [N] smaller thruster shares are switched off and re-allocated
+    #: [N] smaller thruster shares are switched off and re-allocated; default: derived from the thrusters
+    #: (:func:`bulletrov.control.tuning.min_thrust`)
+    min_thrust: NonNegative | None = None
 
 
 
 class HeadingGains(Strict):
-    kp: NonNegative = 60.0  #: [N m / rad]
-    ki: NonNegative = 2.0
-    kd: NonNegative = 110.0  #: [N m s / rad]
-    limit: NonNegative = 20.0  #: |ki int e| bound [N m]
+    """A key left out is derived from the vehicle model (the controller's ``design``)."""
+
+    kp: NonNegative | None = None  #: [N m / rad]
+    ki: NonNegative | None = None  #: [N m / (rad s)]
+    kd: NonNegative | None = None  #: [N m s / rad]
+    limit: NonNegative | None = None  #: |ki int e| bound [N m]
     band_deg: Positive = 10.0  #: integrate only within this heading error [deg]
 
 
 class DepthGains(Strict):
-    kp: NonNegative = 250.0  #: [N / m]
-    ki: NonNegative = 12.0
-    limit: NonNegative = 80.0  #: [N]
+    kp: NonNegative | None = None  #: [N / m]
+    ki: NonNegative | None = None  #: [N / (m s)]
+    kd: NonNegative | None = None  #: [N s / m] on the heave velocity w (0: the thesis' PI, eq. 4.27)
+    limit: NonNegative | None = None  #: [N]
 
 
 class SpeedGains(Strict):
-    kp: NonNegative = 350.0  #: [N s / m]
-    ki: NonNegative = 30.0
-    limit: NonNegative = 60.0  #: [N]
+    kp: NonNegative | None = None  #: [N s / m]
+    ki: NonNegative | None = None  #: [N / m]
+    limit: NonNegative | None = None  #: [N]
 
 
 class PathGains(Strict):
@@ -129,10 +154,18 @@ class PathGains(Strict):
     speed: SpeedGains = Field(default_factory=SpeedGains)
 
 
+class PathDesign(Design):
+    #: [m/s] cruise speed at which the speed loop's damping is linearised; default: ``speed`` of the
+    #: controller when given, else 0.5 (the LOS guidance's default speed)
+    cruise_speed: Positive | None = None
+
+
 class PathControllerParams(Strict):
     gains: PathGains = Field(default_factory=PathGains)
+    design: PathDesign = Field(default_factory=PathDesign)
     speed: NonNegative | None = None  #: cap on the guidance's speed [m/s]
-    min_thrust: NonNegative = 1.0  #: [N] smaller thruster shares are switched off and re-allocated
+    #: [N] smaller thruster shares are switched off and re-allocated; default: derived from the thrusters
+    min_thrust: NonNegative | None = None
 
 
 class ProcessNoise(Strict):

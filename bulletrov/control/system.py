@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import signal
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -206,7 +206,7 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                                   f"{key}.queued.{j}")
             queued.add(port)
         try:
-            module = cls(name, params, context)
+            module = cls(name, params, replace(context, rate=float(rate)))
         except ConfigError:
             raise
         except Exception as e:
@@ -252,6 +252,7 @@ class ControlSystem:
     """Modules on a bus with their rates, the thruster topic and the switch schedule."""
 
     def __init__(self, slots: list[_Slot], cfg: ControlConfig, n_thrusters: int, bus: Bus) -> None:
+        self.modules = [s.module for s in slots]  #: in the scenario's order
         self.slots = sorted(slots, key=lambda s: s.module.stage)  # stable: scenario order within a stage
         self.bus = bus
         self.thruster_topic = cfg.thrusters
@@ -262,6 +263,18 @@ class ControlSystem:
         #: per module: its queued ports' queues
         self._queues: dict[str, dict[str, Queue]] = {
             s.module.name: {port: bus.queue(s.inputs[port]) for port in s.queued} for s in self.slots}
+
+    def resolved_entries(self, entries: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        """The scenario's module entries with each module's validated parameters as it runs with them
+        (defaults filled in, derived gains included), for ``scenario.resolved.yaml``."""
+        out = []
+        for entry, module in zip(entries, self.modules):
+            if module.settings is None or not hasattr(module.settings, "model_dump"):
+                out.append(dict(entry))
+                continue
+            common = {k: v for k, v in entry.items() if k in COMMON_KEYS}
+            out.append({**common, **module.settings.model_dump(mode="json")})
+        return out
 
     def due(self, k: int) -> bool:
         return any(k % s.period == 0 for s in self.slots)

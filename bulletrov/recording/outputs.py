@@ -105,7 +105,10 @@ class RunFolder(Observer):
             from bulletrov.recording import folder
 
             folder.prepare(self.out, overwrite=self.overwrite)  # empty, locked (a second run is refused)
-            (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario.resolved(), sort_keys=False))
+            resolved = self.scenario.resolved()
+            if sim.control is not None and resolved.get("control"):  # the gains the controllers derived
+                resolved["control"]["modules"] = sim.control.resolved_entries(resolved["control"]["modules"])
+            (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
         self._plotter = None
         if self.plot_data is not None:
             from bulletrov.recording import plot_process
