@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 from scipy.signal import residue
 
 from bulletrov import thrusters as th
@@ -14,6 +15,7 @@ from bulletrov.actuators.thrust_forces import ThrustForces
 from bulletrov.cli import main
 from bulletrov.config import EnvironmentConfig, load_scenario, load_vehicle
 from bulletrov.control.allocation import ThrustAllocator
+from bulletrov.control.paths import distance_to_path
 from bulletrov.errors import ConfigError
 from bulletrov.resources import data_dir
 from bulletrov.simulation import run_scenario
@@ -316,3 +318,32 @@ def test_dp_holds_the_bluerov2_against_current_with_derived_gains(engine, vehicl
     c = r.data[:, r.layout.rpm]
     limit = 1.0 if vehicle.endswith("benchmark") else 3533
     assert np.all(np.abs(c) <= limit) and np.abs(c[-1]).max() > 0.01 * limit  # holding, within range
+
+
+def _rms_to_path(scenario, sets=()):
+    r = run_scenario(load_scenario(scenario, list(sets)))
+    assert r.error is None, r.error
+    reach = np.linalg.norm(r.data[:, 0:2] - r.path[-1, :2], axis=1)
+    end = int(np.argmin(reach))
+    d = distance_to_path(r.data[:end:10, 0:2], r.path[:, :2])
+    return float(np.sqrt(np.mean(d ** 2))), float(reach.min()), r
+
+
+def test_lawn_mower_los_b_with_derived_gains(tmp_path):
+    """Issue 13: the BlueROV2 on a 20 m x 5 m lawn mower across a 0.1 m/s current (shipped
+    bluerov2_lawnmower_los_b, no gains given). LOS A (no sideslip compensation) keeps an offset of about
+    lookahead x tan(asin(c / U)) = 2.5 m x 0.2 = 0.5 m on each leg; LOS B stays within 0.25 m RMS of
+    the path, at most half LOS A's, reaches the last waypoint and holds depth and attitude (the
+    derived roll and pitch hold keeps the Munk moment, (Z_wdot - X_udot) u^2 = 3.1 N m/rad at 0.5 m/s
+    against 1.3 N m/rad of metacentric stiffness, from pitching the vehicle up)."""
+    rms_b, reach_b, r = _rms_to_path("bluerov2_lawnmower_los_b")
+    a = yaml.safe_load((data_dir("scenarios") / "bluerov2_lawnmower_los_b.yaml").read_text())
+    mods = a["control"]["modules"]
+    mods[1] = {**mods[1], "type": "los_a"}
+    mods.insert(1, {"type": "waypoint_publisher", "rate": 10, "acceptance_radius": 1.0})
+    mods[-1]["inputs"] = {"guidance": "guidance/los_a"}
+    (tmp_path / "a.yaml").write_text(yaml.safe_dump(a))
+    rms_a, _, _ = _rms_to_path(tmp_path / "a.yaml")
+    assert rms_a > 0.35 and rms_b < 0.25 and rms_b <= 0.5 * rms_a, (rms_a, rms_b)
+    assert reach_b < 1.0
+    assert np.abs(r.data[:, 2] - 5.0).max() < 0.05 and np.degrees(np.abs(r.euler()[:, 0:2])).max() < 3.0

@@ -59,6 +59,28 @@ class _RpmController(Module):
             if vehicle is not None else None
         self._last_t: float | None = None
 
+    def _attitude(self) -> None:
+        """Roll and pitch hold (:attr:`roll`, :attr:`pitch`): given gains win, the rest derived."""
+        a = self.settings.attitude
+        keys = ("kp", "kd", "ki", "limit")
+        if any(getattr(a, k) is None for k in keys):
+            d = self.settings.design
+            design = tuning.Design(float(d.damping_ratio), float(d.integral_ratio), float(d.thrust_share),
+                                   math.radians(d.attitude_step_deg))
+            roll, pitch = tuning.attitude_gains(self._need_vehicle(), design, float(d.integral_share),
+                                                float(d.speed), self.context.rate)
+            pick = {"kp": "kp", "kd": "kd", "ki": "ki", "limit": "integral_limit"}
+            a = a.model_copy(update={k: [_rounded(getattr(roll, pick[k])), _rounded(getattr(pitch, pick[k]))]
+                                     for k in keys if getattr(a, k) is None})
+            self.settings = self.settings.model_copy(update={"attitude": a})
+        self.roll = Pid(a.kp[0], a.ki[0], a.kd[0], a.limit[0])
+        self.pitch = Pid(a.kp[1], a.ki[1], a.kd[1], a.limit[1])
+
+    def level(self, nav: Any, dt: float) -> tuple[float, float]:
+        """Roll and pitch moments [N m] holding the vehicle level."""
+        return (self.roll(float(nav.euler[0]), float(nav.nu[3]), dt),
+                self.pitch(float(nav.euler[1]), float(nav.nu[4]), dt))
+
     def _design(self) -> tuple[tuning.Design, float]:
         """The ``design`` section as the tuning's position design and the heading step [rad]."""
         d = self.settings.design
@@ -113,6 +135,7 @@ class DpController(_RpmController):
             self.settings = self.settings.model_copy(update={"gains": g})
         self.kp, self.kd, self.ki = (np.array(v, dtype=float) for v in (g.kp, g.kd, g.ki))
         self.limit = np.array(g.integral_limit, dtype=float)
+        self._attitude()
         ini = context.start
         self.position = np.array(sp.position_ned if sp.position_ned is not None else ini.p_ned, dtype=float)
         self.heading = math.radians(sp.heading_deg) if sp.heading_deg is not None else ini.yaw
@@ -138,7 +161,8 @@ class DpController(_RpmController):
         rt = np.array([[c, s, 0.0, 0.0], [-s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
         nu4 = nav.nu[[0, 1, 2, 5]]
         pc = -rt @ (self.kp * e) - self.kd * nu4 - rt @ (self.ki * self.integral)
-        tau = np.array([pc[0], pc[1], pc[2], 0.0, 0.0, pc[3]])
+        k, m = self.level(nav, dt)
+        tau = np.array([pc[0], pc[1], pc[2], k, m, pc[3]])
         return {"rpm": self.to_rpm(tau, nav), "tau": tau}
 
 
@@ -186,6 +210,7 @@ class PathController(_RpmController):
         self.heading = Pid(h.kp, h.ki, h.kd, h.limit, math.radians(h.band_deg))
         self.depth = Pid(d_.kp, d_.ki, d_.kd, d_.limit)
         self.speed = Pid(sp.kp, sp.ki, 0.0, sp.limit)
+        self._attitude()
         self.max_speed = self.settings.speed
         v = context.vehicle
         self._d_lin = float(v.hydro.d_lin[0, 0]) if v is not None else 0.0
@@ -211,5 +236,6 @@ class PathController(_RpmController):
                   + math.cos(pitch) * math.cos(roll) * nav.nu[2])  # d(depth)/dt
         z = self.depth(float(nav.p_ned[2]) - g.depth, float(z_rate), dt)
         x = self.speed(float(nav.nu[0]) - u_d, 0.0, dt) + self._d_lin * u_d + self._d_quad * u_d * abs(u_d)
-        tau = np.array([x, 0.0, z, 0.0, 0.0, n])
+        k, m = self.level(nav, dt)
+        tau = np.array([x, 0.0, z, k, m, n])
         return {"rpm": self.to_rpm(tau, nav), "tau": tau}

@@ -17,6 +17,7 @@ from bulletrov.fields import KeyProblem, Number, Strict, Vec3, _vector
 Positive = Annotated[Number, Field(gt=0)]
 NonNegative = Annotated[Number, Field(ge=0)]
 Vec4 = Annotated[list[float], _vector(4)]
+Vec2 = Annotated[list[float], _vector(2)]
 
 class PathSpec(Strict):
     """``path:`` of a planner: the shape and its keys (unused keys of other shapes are allowed)."""
@@ -84,6 +85,16 @@ class DpGains(Strict):
     integral_limit: Vec4 | None = None  #: |ki int e| bound [N, N m]
 
 
+class AttitudeGains(Strict):
+    """Roll and pitch held level (setpoint 0), per axis roll, pitch; a key left out is derived from the
+    vehicle model (0 about an axis the thrusters cannot turn, such as Minerva's pitch)."""
+
+    kp: Vec2 | None = None  #: [N m/rad]
+    kd: Vec2 | None = None  #: [N m s/rad] on the body rates p, q
+    ki: Vec2 | None = None  #: [N m/(rad s)]
+    limit: Vec2 | None = None  #: |ki int e| bound [N m]
+
+
 class Design(Strict):
     """What the derived gains are placed for (pole placement on the linearised model of each axis)."""
 
@@ -96,6 +107,7 @@ class Design(Strict):
     thrust_share: Annotated[Number, Field(gt=0, le=1)] = 0.5
     position_step: Positive = 1.0  #: design step of a position or depth error [m]
     heading_step_deg: Positive = 45.0  #: design step of a heading error [deg]
+    attitude_step_deg: Positive = 10.0  #: design step of a roll or pitch error [deg]
     integral_share: Annotated[Number, Field(gt=0, le=1)] = 0.3  #: |ki int e| bound as a share of the thrust
     #: [m/s] speed at which the quadratic damping is linearised (slope d_l + 2 d_q speed); 0: at rest,
     #: the least damping the vehicle has, so motion or current only add to the designed damping
@@ -117,6 +129,7 @@ class DpSetpoint(Strict):
 
 class DpParams(Strict):
     gains: DpGains = Field(default_factory=DpGains)
+    attitude: AttitudeGains = Field(default_factory=AttitudeGains)
     design: Design = Field(default_factory=Design)
     setpoint: DpSetpoint = Field(default_factory=DpSetpoint)
     #: [N] smaller thruster shares are switched off and re-allocated; default: derived from the thrusters
@@ -162,6 +175,7 @@ class PathDesign(Design):
 
 class PathControllerParams(Strict):
     gains: PathGains = Field(default_factory=PathGains)
+    attitude: AttitudeGains = Field(default_factory=AttitudeGains)
     design: PathDesign = Field(default_factory=PathDesign)
     speed: NonNegative | None = None  #: cap on the guidance's speed [m/s]
     #: [N] smaller thruster shares are switched off and re-allocated; default: derived from the thrusters

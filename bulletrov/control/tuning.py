@@ -284,3 +284,18 @@ def path_gains(vehicle: "VehicleModel", design: Design, heading_step: float, int
     w_c, w_i = 2.0 * design.damping_ratio * w_n, design.integral_ratio * w_n
     kp, ki = place_pi_speed(cruise, w_c, w_i)
     return PathDesignGains(heading, depth, PidGains(kp, 0.0, ki, w_c, integral_share * surge.force))
+
+
+def attitude_gains(vehicle: "VehicleModel", design: Design, integral_share: float, speed: float = 0.0,
+                   control_rate: float | None = None) -> tuple[PidGains, PidGains]:
+    """Roll and pitch PIDs holding the vehicle level (``design.step`` the attitude step [rad]), placed on
+    the axes with their restoring stiffness k: kp = m w_n^2 (1 + 2 zeta r) - k, so a vehicle whose
+    metacentric height already gives the bandwidth gets kp = 0 and only damping. All zero about an
+    axis the thrusters cannot turn alone."""
+    axes = vehicle_axes(vehicle, speed)
+    cap = min(design.max_bandwidth, bandwidth_cap(vehicle, control_rate))
+    att = Design(design.damping_ratio, design.integral_ratio, design.thrust_share, design.step, cap)
+    out = []
+    for axis in (axes[3], axes[4]):
+        out.append(design_pid(axis, att, integral_share) if axis.force > 0.0 else PidGains(0.0, 0.0, 0.0, 0.0, 0.0))
+    return out[0], out[1]
