@@ -79,7 +79,12 @@ class ThrustAllocator:
     def rpm(self, tau: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
         """Command per thruster for a desired wrench at the water-relative body velocity nu_r: RPM (K_T
         model) or normalised command (command model)."""
-        f = self.thrusts(tau, nu_r)
+        return self.commands(self.thrusts(tau, nu_r), nu_r)
+
+    def commands(self, f: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+        """Command per thruster for a thrust per thruster [N] at the water-relative body velocity nu_r:
+        RPM (K_T model, within +-max_rpm) or normalised command (command model), steady."""
+        f = np.asarray(f, dtype=float)
         if self.tp.model != MODEL_KT:
             return np.array([command_for_thrust(float(fi), self.tp, i, self._spans[i]) for i, fi in enumerate(f)])
         va = advance_velocities(self.tp.advance, self.tp.axis, np.asarray(nu_r, dtype=float))

@@ -182,6 +182,58 @@ class PathControllerParams(Strict):
     min_thrust: NonNegative | None = None
 
 
+class PilotStep(Strict):
+    """From ``t`` on, these sticks (each in [-1, 1]; a stick not named is centred)."""
+
+    t: NonNegative
+    forward: Annotated[Number, Field(ge=-1, le=1)] = 0.0
+    lateral: Annotated[Number, Field(ge=-1, le=1)] = 0.0
+    throttle: Annotated[Number, Field(ge=-1, le=1)] = 0.0
+    yaw: Annotated[Number, Field(ge=-1, le=1)] = 0.0
+
+
+class PilotParams(Strict):
+    schedule: list[PilotStep] = Field(default_factory=list)  #: sticks over time (centred before the first)
+
+
+class HoldGains(Strict):
+    """A key left out is derived from the vehicle model (the module's ``design``)."""
+
+    kp: NonNegative | None = None
+    kd: NonNegative | None = None
+    ki: NonNegative | None = None
+    limit: NonNegative | None = None  #: |ki int e| bound [N or N m]
+
+
+class ArduSubGains(Strict):
+    depth: HoldGains = Field(default_factory=HoldGains)  #: [N/m, N s/m, N/(m s)]
+    heading: HoldGains = Field(default_factory=HoldGains)  #: [N m/rad, N m s/rad, N m/(rad s)]
+    roll: HoldGains = Field(default_factory=HoldGains)
+    pitch: HoldGains = Field(default_factory=HoldGains)
+
+
+class ArduSubParams(Strict):
+    #: manual: sticks straight to the mixer; stabilize: level roll and pitch, heading hold while the yaw
+    #: stick is centred; alt_hold: stabilize plus depth hold while the throttle stick is centred
+    mode: Literal["manual", "stabilize", "alt_hold"] = "alt_hold"
+    #: per thruster (roll, pitch, yaw, throttle, forward, lateral) factors; default: ArduSub's
+    #: vectored_6dof frame (the BlueROV2 Heavy, 8 thrusters)
+    factors: list[Annotated[list[float], _vector(6)]] | None = None
+    #: per thruster +1 / -1 (ArduSub's MOT_n_DIRECTION); default: the sign that makes each thruster push
+    #: the way its factors say, from the vehicle's allocation matrix
+    directions: list[Literal[-1, 1]] | None = None
+    #: the mixer's output is a share of each thruster's thrust, turned into the command through the
+    #: vehicle's thrust model (ArduSub's thrust linearisation); false: the output is the command itself
+    #: (PWM = 1500 + 400 c us; for an RPM vehicle c x max RPM)
+    linearise_thrust: bool = True
+    deadzone: Annotated[Number, Field(ge=0, lt=1)] = 0.05  #: a stick within +-this counts as centred
+    yaw_rate_deg: Positive = 45.0  #: [deg/s] yaw rate at full yaw stick
+    gains: ArduSubGains = Field(default_factory=ArduSubGains)
+    design: Design = Field(default_factory=Design)
+    #: depth from this depth sensor topic (e.g. sensors/depth; the depth of its mount), else from ``nav``
+    depth_sensor: str | None = None
+
+
 class ProcessNoise(Strict):
     linear: Positive = 0.05  #: white acceleration driving u, v, w [m/s^2 / sqrt(Hz)]
     angular: Positive = 0.02  #: white angular acceleration driving p, q, r [rad/s^2 / sqrt(Hz)]

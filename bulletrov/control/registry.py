@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from bulletrov.control.ardusub import ArduSub, Pilot
 from bulletrov.control.controllers import DpController, PathController
 from bulletrov.control.estimators import Ekf
 from bulletrov.control.guidance import LosA, LosB
@@ -9,5 +10,6 @@ from bulletrov.control.module import Module
 from bulletrov.control.planners import PathPlanner, WaypointPublisher
 
 MODULE_TYPES: dict[str, type[Module]] = {
-    cls.type_name: cls for cls in (PathPlanner, WaypointPublisher, LosA, LosB, DpController, PathController, Ekf)
+    cls.type_name: cls for cls in (PathPlanner, WaypointPublisher, LosA, LosB, DpController, PathController, Ekf,
+                                           Pilot, ArduSub)
 }
