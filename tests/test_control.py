@@ -469,7 +469,7 @@ def test_sideslip_compensation_halves_the_lawn_mower_error_in_a_cross_current():
 def test_sideslip_compensation_does_not_hurt_on_a_curved_path():
     """Thesis scenarios 1 and 2 (sine, no current): Minerva skids outwards in every bend (~0.15 m/s at
     r = 0.05 rad/s), which a sideslip estimate must not take for current. LOS B predicts the skid with
-    the sway model and follows the sine at least as well as LOS A (measured: 0.24 against 0.44 m RMS)."""
+    the sway model and follows the sine at least as well as LOS A (measured: 0.23 against 0.39 m RMS)."""
     rms_a, _ = rms_distance_to_path("thesis_scenario_2")
     rms_b, reach_b = rms_distance_to_path("thesis_scenario_1")
     assert rms_b <= rms_a and reach_b < 2.0
