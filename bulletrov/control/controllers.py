@@ -1,5 +1,9 @@
 """Controllers: DP PID (eq. 4.24) and the path controller (eq. 4.26-4.30), both turning desired
-body forces into RPM through the thruster model (:class:`~bulletrov.control.allocation.ThrustAllocator`)."""
+body forces into RPM through the thruster model (:class:`~bulletrov.control.allocation.ThrustAllocator`).
+
+Gains a scenario leaves out are derived from the vehicle model by pole placement
+(:mod:`bulletrov.control.tuning`); :attr:`Module.settings` then holds the gains actually used.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +12,19 @@ from typing import Any
 
 import numpy as np
 
+from bulletrov.control import tuning
 from bulletrov.control.allocation import ThrustAllocator
 from bulletrov.control.module import Module, ModuleContext
 from bulletrov.control.params import DpParams, PathControllerParams
 from bulletrov.frames import wrap_angle
+
+
+#: significant digits of derived gains (so that the resolved scenario shows the values used, readably)
+GAIN_DIGITS = 4
+
+
+def _rounded(x: float) -> float:
+    return float(f"{float(x):.{GAIN_DIGITS}g}")
 
 
 class Pid:
@@ -38,10 +51,47 @@ class _RpmController(Module):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         vehicle = context.vehicle
-        min_thrust = getattr(self.settings, "min_thrust", 1.0)
+        min_thrust = self.settings.min_thrust
+        if min_thrust is None:
+            min_thrust = tuning.allocator_threshold(vehicle) if vehicle is not None else 0.0
+            self.settings = self.settings.model_copy(update={"min_thrust": min_thrust})
         self.allocator = ThrustAllocator(vehicle.thrusters, vehicle.water_density, min_thrust) \
             if vehicle is not None else None
         self._last_t: float | None = None
+
+    def _attitude(self) -> None:
+        """Roll and pitch hold (:attr:`roll`, :attr:`pitch`): given gains win, the rest derived."""
+        a = self.settings.attitude
+        keys = ("kp", "kd", "ki", "limit")
+        if any(getattr(a, k) is None for k in keys):
+            d = self.settings.design
+            design = tuning.Design(float(d.damping_ratio), float(d.integral_ratio), float(d.thrust_share),
+                                   math.radians(d.attitude_step_deg))
+            roll, pitch = tuning.attitude_gains(self._need_vehicle(), design, float(d.integral_share),
+                                                float(d.speed), self.context.rate)
+            pick = {"kp": "kp", "kd": "kd", "ki": "ki", "limit": "integral_limit"}
+            a = a.model_copy(update={k: [_rounded(getattr(roll, pick[k])), _rounded(getattr(pitch, pick[k]))]
+                                     for k in keys if getattr(a, k) is None})
+            self.settings = self.settings.model_copy(update={"attitude": a})
+        self.roll = Pid(a.kp[0], a.ki[0], a.kd[0], a.limit[0])
+        self.pitch = Pid(a.kp[1], a.ki[1], a.kd[1], a.limit[1])
+
+    def level(self, nav: Any, dt: float) -> tuple[float, float]:
+        """Roll and pitch moments [N m] holding the vehicle level."""
+        return (self.roll(float(nav.euler[0]), float(nav.nu[3]), dt),
+                self.pitch(float(nav.euler[1]), float(nav.nu[4]), dt))
+
+    def _design(self) -> tuple[tuning.Design, float]:
+        """The ``design`` section as the tuning's position design and the heading step [rad]."""
+        d = self.settings.design
+        return (tuning.Design(float(d.damping_ratio), float(d.integral_ratio), float(d.thrust_share),
+                              float(d.position_step)), math.radians(d.heading_step_deg))
+
+    def _need_vehicle(self) -> Any:
+        vehicle = self.context.vehicle
+        if vehicle is None:
+            raise ValueError("gains left out are derived from the vehicle model, and there is none: give every gain")
+        return vehicle
 
     def _dt(self, t: float) -> float:
         dt = self.context.dt if self._last_t is None else t - self._last_t
@@ -74,8 +124,18 @@ class DpController(_RpmController):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         g, sp = self.settings.gains, self.settings.setpoint
+        keys = ("kp", "kd", "ki", "integral_limit")
+        if any(getattr(g, k) is None for k in keys):  # derived from the vehicle; given keys win
+            pos, heading_step = self._design()
+            d = self.settings.design
+            derived = tuning.dp_gains(self._need_vehicle(), pos, heading_step, float(d.integral_share),
+                                      float(d.speed), context.rate)
+            g = g.model_copy(update={k: [_rounded(x) for x in getattr(derived, k)] for k in keys
+                                     if getattr(g, k) is None})
+            self.settings = self.settings.model_copy(update={"gains": g})
         self.kp, self.kd, self.ki = (np.array(v, dtype=float) for v in (g.kp, g.kd, g.ki))
         self.limit = np.array(g.integral_limit, dtype=float)
+        self._attitude()
         ini = context.start
         self.position = np.array(sp.position_ned if sp.position_ned is not None else ini.p_ned, dtype=float)
         self.heading = math.radians(sp.heading_deg) if sp.heading_deg is not None else ini.yaw
@@ -106,12 +166,19 @@ class DpController(_RpmController):
         rt = np.array([[c, s, 0.0, 0.0], [-s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
         nu4 = nav.nu[[0, 1, 2, 5]] - self.velocity_reference(nav)
         pc = -rt @ (self.kp * e) - self.kd * nu4 - rt @ (self.ki * self.integral)
-        tau = np.array([pc[0], pc[1], pc[2], 0.0, 0.0, pc[3]])
+        k, m = self.level(nav, dt)
+        tau = np.array([pc[0], pc[1], pc[2], k, m, pc[3]])
         return {"rpm": self.to_rpm(tau, nav), "tau": tau}
 
 
+#: [m/s] the speed the path controller's speed loop is designed at when neither ``design.cruise_speed``
+#: nor ``speed`` is given: the LOS guidance's default speed
+DEFAULT_CRUISE_SPEED = 0.5
+
+
 class PathController(_RpmController):
-    """Heading PID (eq. 4.26), depth PI (4.27), speed PI (4.28) with the speed reduced linearly to 0 at
+    """Heading PID (eq. 4.26), depth PI (4.27) with a derivative on the depth rate (``kd``; 0 gives the
+    thesis' PI), speed PI (4.28) with the speed reduced linearly to 0 at
     90 deg heading error (4.29), plus the steady-state surge damping D(u_d) u_d as feed-forward.
 
     The heading integrator only runs within +-``band_deg`` (10 deg) of the setpoint: a 90 deg turn at a
@@ -126,10 +193,29 @@ class PathController(_RpmController):
 
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
-        h, d, sp = self.settings.gains.heading, self.settings.gains.depth, self.settings.gains.speed
+        gains = self.settings.gains
+        groups = {"heading": ("kp", "ki", "kd", "limit"), "depth": ("kp", "ki", "kd", "limit"),
+                  "speed": ("kp", "ki", "limit")}
+        if any(getattr(getattr(gains, grp), k) is None for grp, keys in groups.items() for k in keys):
+            pos, heading_step = self._design()
+            d = self.settings.design
+            cruise = d.cruise_speed if d.cruise_speed is not None else (
+                self.settings.speed if self.settings.speed else DEFAULT_CRUISE_SPEED)
+            derived = tuning.path_gains(self._need_vehicle(), pos, heading_step, float(d.integral_share),
+                                        float(cruise), float(d.speed), context.rate)
+            update = {}
+            for grp, keys in groups.items():
+                have, got = getattr(gains, grp), getattr(derived, grp)
+                fill = {k: _rounded(got.integral_limit if k == "limit" else getattr(got, k))
+                        for k in keys if getattr(have, k) is None}
+                update[grp] = have.model_copy(update=fill)
+            gains = gains.model_copy(update=update)
+            self.settings = self.settings.model_copy(update={"gains": gains})
+        h, d_, sp = gains.heading, gains.depth, gains.speed
         self.heading = Pid(h.kp, h.ki, h.kd, h.limit, math.radians(h.band_deg))
-        self.depth = Pid(d.kp, d.ki, 0.0, d.limit)
+        self.depth = Pid(d_.kp, d_.ki, d_.kd, d_.limit)
         self.speed = Pid(sp.kp, sp.ki, 0.0, sp.limit)
+        self._attitude()
         self.max_speed = self.settings.speed
         v = context.vehicle
         self._d_lin = float(v.hydro.d_lin[0, 0]) if v is not None else 0.0
@@ -150,7 +236,11 @@ class PathController(_RpmController):
         u_d = max(0.0, top * (1.0 - abs(e_psi) / (math.pi / 2)))  # eq. 4.29
         self.desired_speed = u_d
         n = self.heading(e_psi, float(nav.nu[5]), dt)
-        z = self.depth(float(nav.p_ned[2]) - g.depth, 0.0, dt)
+        roll, pitch = float(nav.euler[0]), float(nav.euler[1])
+        z_rate = (-math.sin(pitch) * nav.nu[0] + math.cos(pitch) * math.sin(roll) * nav.nu[1]
+                  + math.cos(pitch) * math.cos(roll) * nav.nu[2])  # d(depth)/dt
+        z = self.depth(float(nav.p_ned[2]) - g.depth, float(z_rate), dt)
         x = self.speed(float(nav.nu[0]) - u_d, 0.0, dt) + self._d_lin * u_d + self._d_quad * u_d * abs(u_d)
-        tau = np.array([x, 0.0, z, 0.0, 0.0, n])
+        k, m = self.level(nav, dt)
+        tau = np.array([x, 0.0, z, k, m, n])
         return {"rpm": self.to_rpm(tau, nav), "tau": tau}

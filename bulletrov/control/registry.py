@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from bulletrov.control.ardusub import ArduSub, Pilot
 from bulletrov.control.controllers import DpController, PathController
 from bulletrov.control.estimators import Ekf
 from bulletrov.control.formation import FollowController
@@ -11,5 +12,5 @@ from bulletrov.control.planners import PathPlanner, WaypointPublisher
 
 MODULE_TYPES: dict[str, type[Module]] = {
     cls.type_name: cls for cls in (PathPlanner, WaypointPublisher, LosA, LosB, DpController, PathController, Ekf,
-                                  FollowController)
+                                  FollowController, Pilot, ArduSub)
 }
