@@ -119,6 +119,9 @@ def test_a_follower_keeps_its_distance_to_the_leader(tmp_path):
     assert run_cli(str(SCENARIOS / "leader_follower.yaml"), "--out", str(out), "--set",
                    "simulation.duration=150") == 0
     a, b = read_csv(out / "rov1" / "timeseries.csv"), read_csv(out / "rov2" / "timeseries.csv")
+    resolved = yaml.safe_load((out / "scenario.resolved.yaml").read_text())
+    follow = resolved["vehicles"][1]["control"]["modules"][0]
+    assert follow["type"] == "follow" and len(follow["gains"]["kp"]) == 4  # the gains it derived, shown
     dist = np.hypot(b["north"] - a["north"], b["east"] - a["east"])
     settled = a["t"] > 20
     assert np.abs(dist[settled] - np.sqrt(40.0)).max() < 1.0
@@ -130,6 +133,21 @@ def test_a_follower_keeps_its_distance_to_the_leader(tmp_path):
     assert np.abs(b["down"][settled] - 5.0).max() < 0.2
     # the leader moved on its path meanwhile
     assert a["north"].max() > 35
+
+
+def test_two_different_vehicles_run_crossing_lawn_mowers_each_on_its_own_gains(tmp_path):
+    """A Minerva and a BlueROV2 Heavy, each with LOS B and the path controller with gains derived from
+    its own vehicle, on crossing surveys 2 m apart in depth: both on their paths as when alone
+    (single-vehicle LOS B lawn mowers: 0.17 m and 0.18 m RMS), and never in each other's way."""
+    out = tmp_path / "lm"
+    assert run_cli(str(SCENARIOS / "two_rovs_lawnmowers.yaml"), "--out", str(out), "--set",
+                   "simulation.duration=220") == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for name in ("rov1", "rov2"):
+        control = summary["vehicles"][name]["control"]
+        assert control["rms_distance_to_path"] < 0.25 and control["rms_depth_error"] < 0.05, (name, control)
+    assert summary["vehicles"]["rov2"]["vehicle"] == "bluerov2_heavy"
+    assert summary["closest_approach"][0]["min_distance"] > 2.0 and summary["contacts"] == []
 
 
 # -- the step API by vehicle name ----------------------------------------------------------------------

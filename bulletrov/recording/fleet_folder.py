@@ -96,7 +96,12 @@ class FleetFolder(Observer):
         from bulletrov.recording import folder
 
         folder.prepare(self.out, overwrite=self.overwrite)
-        (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario.resolved(), sort_keys=False))
+        resolved = self.scenario.resolved()
+        for entry in resolved["vehicles"]:  # the gains each vehicle's controllers derived
+            control = fleet.vehicles[entry["name"]].control
+            if control is not None and entry.get("control"):
+                entry["control"]["modules"] = control.resolved_entries(entry["control"]["modules"])
+        (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
         self.pairs = ContactPairs()
         first = next(iter(fleet.vehicles.values()))
         self.separations = Separations(first.stride)
