@@ -6,8 +6,6 @@ without /clock (``rosbag play --clock`` makes one).
 
 from __future__ import annotations
 
-import functools
-import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -17,14 +15,7 @@ from bulletrov.ros import convert as cv
 from bulletrov.ros.config import RosConfig
 from bulletrov.ros.messages import RosbagsBuilder, ros1_typestore, ros2_typestore
 from bulletrov.ros.topics import RosTopics
-
-
-@functools.cache
-def ros1_definitions() -> dict[str, dict[str, str]]:
-    """The ROS 1 (Noetic) message definitions of the types a run writes, as genpy spells them (taken
-    from Debian's ROS packages): rosbags' own text omits the comments, which `rosbag check` counts as
-    a change of definition."""
-    return json.loads((Path(__file__).parent / "ros1_msgdefs.json").read_text())
+from bulletrov.ros.wire import Ros1Wire, ros1_definitions
 
 
 def _require_rosbags() -> None:
@@ -44,7 +35,8 @@ class BagRecorder(RosTopics):
         self.kind = kind
         self.path = folder / ("run.bag" if kind == "ros1" else "rosbag2")
         self.store = ros1_typestore() if kind == "ros1" else ros2_typestore()
-        self.builder = RosbagsBuilder(self.store)
+        self.builder = RosbagsBuilder(self.store)  #: (ROS 2; ROS 1 messages go through the wire serialisers)
+        self.wire = Ros1Wire()
         self._writer: Any = None
         self._connections: dict[str, Any] = {}
         self.count = 0
@@ -84,9 +76,12 @@ class BagRecorder(RosTopics):
         if self._writer is None:
             return
         conn = self._connection(topic, type_name, latching)
-        msg = self.builder.build(type_name, fields)
-        msgtype = RosbagsBuilder.full_name(type_name)
-        data = self.store.serialize_ros1(msg, msgtype) if self.kind == "ros1" else self.store.serialize_cdr(msg, msgtype)
+        if self.kind == "ros1" and type_name in self.wire.definitions:  # the bytes the live node sends
+            data = self.wire.serialize(type_name, fields)
+        else:
+            msgtype = RosbagsBuilder.full_name(type_name)
+            msg = self.builder.build(type_name, fields)
+            data = self.store.serialize_ros1(msg, msgtype) if self.kind == "ros1" else self.store.serialize_cdr(msg, msgtype)
         # (the record time of a message at t = 0 is 1 ns: rosbag play's views start at ros::TIME_MIN, 1 ns,
         # and would skip it; the header stamps stay the simulated times)
         self._writer.write(conn, max(1, int(round(t * 1e9))), data)

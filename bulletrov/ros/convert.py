@@ -54,8 +54,14 @@ def quaternion(q_wxyz: np.ndarray) -> Fields:
 def diagonal_covariance(variances: Any, size: int = 3) -> tuple[float, ...]:
     """Row-major size x size covariance with ``variances`` on the diagonal (-1 in the first element
     means unknown, as sensor_msgs says; NaN variances become -1)."""
-    v = np.broadcast_to(np.asarray(variances, dtype=float), (size,))
-    return _diagonal(tuple(float(x) for x in v))
+    if isinstance(variances, (int, float)):
+        return _diagonal((float(variances),) * size)
+    v = np.asarray(variances, dtype=float).ravel().tolist()
+    if len(v) == 1:
+        v = v * size
+    elif len(v) != size:
+        raise ValueError(f"{len(v)} variances for a {size} x {size} covariance")
+    return _diagonal(tuple(v))
 
 
 @functools.lru_cache(maxsize=256)

@@ -7,13 +7,25 @@ publishes the odometry at the boundary and steps the period only after a command
 (deterministic for a controller that answers each odometry message), without it the loop runs as
 fast as it can (or paced to the wall clock with ``--realtime``) and applies what has arrived.
 A command older than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench).
+
+Publishing: each message is serialised once, by :mod:`bulletrov.ros.wire` (genpy's bytes, the
+publisher's ``seq`` in the header), into its topic's outbox; the outboxes go out at the end of each
+period of the loop (and before each wait of ``--sync``), one TCPROS write per subscriber connection with
+every message of the period in it (TCPROS frames are length-prefixed, so this is the stream rospy would
+write message by message). The writes are synchronous, in the loop's thread, under rospy's own publish
+lock of the topic: a subscriber that does not keep up slows the run down instead of losing messages.
+(rospy's ``Publisher.publish`` with a queue hands each message to the connection's thread and yields the
+interpreter to it: about 100 us a message on two shared cores, more than a physics step.)
 """
 
 from __future__ import annotations
 
+import struct
 import threading
 import time
+import warnings
 from collections import deque
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -25,6 +37,7 @@ from bulletrov.ros.config import RosConfig
 from bulletrov.ros.messages import RospyBuilder
 from bulletrov.ros.rosenv import import_rospy
 from bulletrov.ros.topics import RosTopics
+from bulletrov.ros.wire import Ros1Wire, Serializer
 
 if TYPE_CHECKING:
     from bulletrov.simulation import Simulation
@@ -51,6 +64,53 @@ def ros_to_bus(msg: Any, type_name: str) -> Any:
     raise BulletrovError(f"cannot put a {type_name} message on the bus")
 
 
+_LENGTH = struct.Struct("<I")
+
+
+@dataclass
+class Outbox:
+    """One published topic: its rospy publisher (registration, connections, lock), its serialiser, the
+    header numbering, and the framed messages not yet written."""
+
+    publisher: Any
+    serialize: Serializer
+    seq: int = 0
+    pending: list[bytes] = field(default_factory=list)
+
+    def put(self, fields: cv.Fields) -> None:
+        self.seq += 1
+        body = self.serialize(fields, self.seq)
+        self.pending.append(_LENGTH.pack(len(body)))
+        self.pending.append(body)
+
+    def flush(self) -> int:
+        """Write the pending messages to every connection (one write each); the bytes written."""
+        if not self.pending:
+            return 0
+        data = b"".join(self.pending)
+        self.pending.clear()
+        impl = self.publisher.impl
+        if impl is None or impl.closed:
+            return 0
+        bad = []
+        impl.acquire()
+        try:
+            for c in impl.connections:
+                try:
+                    c.write_data(data)
+                except Exception:  # (rospy's publish: a broken connection is dropped, see its log)
+                    bad.append(c)
+            impl.message_data_sent += len(data)
+        finally:
+            impl.release()
+        for c in bad:
+            try:
+                c.close()
+            except Exception:
+                pass
+        return len(data)
+
+
 class RosNode(RosTopics):
     """The live bridge: publishes what :class:`RosTopics` produces, takes commands from ROS."""
 
@@ -60,8 +120,11 @@ class RosNode(RosTopics):
         super().__init__(ros)
         self.rospy = import_rospy()
         self.builder = RospyBuilder()
+        self.wire = Ros1Wire()
         self.n_thrusters = n_thrusters
         self._publishers: dict[str, Any] = {}
+        self._outboxes: dict[str, Outbox] = {}
+        self._dirty: list[Outbox] = []
         self._below: dict[str, list[Any]] = {}  #: per topic: the publishers on it and below it
         self._closed = False
         self._cond = threading.Condition()
@@ -126,10 +189,28 @@ class RosNode(RosTopics):
     def _publisher(self, topic: str, type_name: str, latch: bool = False) -> Any:
         pub = self._publishers.get(topic)
         if pub is None:
-            pub = self.rospy.Publisher(topic, self.builder.message_class(type_name), queue_size=1000, latch=latch)
+            cls = self.builder.message_class(type_name)
+            if latch:
+                pub = self.rospy.Publisher(topic, cls, queue_size=10, latch=True)
+            else:  # no queue: the outbox writes to the connections itself (see the module docstring)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", SyntaxWarning)  # (rospy's advice to give a queue size)
+                    pub = self.rospy.Publisher(topic, cls, queue_size=None)
             self._publishers[topic] = pub
             self._below.clear()
         return pub
+
+    def _outbox(self, topic: str, type_name: str) -> Outbox:
+        box = self._outboxes.get(topic)
+        if box is None:
+            if type_name not in self.wire.definitions:
+                raise BulletrovError(f"{topic}: no ROS 1 definition of {type_name}")
+            box = Outbox(self._publisher(topic, type_name), self.wire.serializer(type_name))
+            if box.publisher.data_class._md5sum != self.wire.md5sum(type_name):
+                raise BulletrovError(f"{type_name}: the installed message differs from bulletrov's definition "
+                                     f"(md5 {box.publisher.data_class._md5sum}, expected {self.wire.md5sum(type_name)})")
+            self._outboxes[topic] = box
+        return box
 
     def wants(self, topic: str) -> bool:
         """A topic not published yet is wanted (its first message makes the publisher); then only while
@@ -145,10 +226,24 @@ class RosNode(RosTopics):
     def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
         if self._closed:
             return
-        self._publisher(topic, type_name).publish(self.builder.build(type_name, fields))
+        box = self._outbox(topic, type_name)
+        if not box.pending:
+            self._dirty.append(box)
+        box.put(fields)
+
+    def flush(self) -> None:
+        """Send what was emitted since the last flush."""
+        dirty, self._dirty = self._dirty, []
+        for box in dirty:
+            box.flush()
 
     def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
         self._publisher(topic, type_name, latch=True).publish(self.builder.build(type_name, fields))
+
+    def on_start(self, sim: "Simulation") -> None:
+        super().on_start(sim)
+        for topic, type_name in self.standard_topics(sim):  # advertised before their first message
+            self._outbox(topic, type_name)
 
     def on_rows(self, sim: "Simulation", rows: Any) -> None:
         if not self.sync:
@@ -163,6 +258,7 @@ class RosNode(RosTopics):
         self.emit("/clock", *cv.clock(t), t)
         self.emit(self.ros.topic("odom"), *cv.odometry(t, x, self.name), t)
         self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
+        self.flush()
 
     # -- commands -----------------------------------------------------------------------------------------
     def apply(self, sim: "Simulation") -> None:
@@ -201,6 +297,8 @@ class RosNode(RosTopics):
         return pub.get_num_connections() > 0
 
     def shutdown(self) -> None:
+        if not self._closed:
+            self.flush()
         self._closed = True
         for pub in self._publishers.values():
             pub.unregister()
@@ -213,6 +311,7 @@ def run_node(sim: "Simulation", node: RosNode, sync: bool = False, realtime: boo
     ros = node.ros
     period = steps_per_period(1.0 / float(ros.sync_period), sim.dt, sim.scenario.label, "ros.sync_period")
     sim.step(0)  # the run starts: static transforms out, kernels loaded
+    node.flush()
     if sync and not node.wait_for_subscribers(ros.topic("odom"), float(ros.sync_timeout)):
         sim.fail(f"--sync: nothing subscribed to {ros.topic('odom')} within {float(ros.sync_timeout):g} s")
         raise CommandTimeout(sim.result().error or "")
@@ -229,6 +328,7 @@ def run_node(sim: "Simulation", node: RosNode, sync: bool = False, realtime: boo
         sim.interrupt()
         raise
     sim.close_run()
+    node.flush()
 
 
 def _loop(sim: "Simulation", node: RosNode, period: int, sync: bool, realtime: bool) -> None:
@@ -244,7 +344,10 @@ def _loop(sim: "Simulation", node: RosNode, period: int, sync: bool, realtime: b
                 sim.fail(str(e))
                 raise
         node.apply(sim)
-        sim.step(min(period, sim.steps - sim.k))
+        try:
+            sim.step(min(period, sim.steps - sim.k))
+        finally:
+            node.flush()
         if realtime:
             lag = (time.perf_counter() - wall0) - (sim.t - t0)
             if lag < 0:

@@ -37,6 +37,22 @@ if TYPE_CHECKING:
     from bulletrov.simulation import Simulation
 
 
+#: the topics of a sensor by its type, below ``NS/sensors/NAME``: (suffix, message type); a plug-in
+#: sensor's measurement goes out as one std_msgs/Float64MultiArray (:func:`sensor_messages` makes them)
+SENSOR_TOPICS: dict[str, tuple[tuple[str, str], ...]] = {
+    "imu": (("", "sensor_msgs/Imu"),),
+    "depth": (("", "sensor_msgs/FluidPressure"), ("/depth", "std_msgs/Float64")),
+    "dvl": (("", "geometry_msgs/TwistWithCovarianceStamped"), ("/altitude", "sensor_msgs/Range")),
+    "altimeter": (("", "sensor_msgs/Range"),),
+    "heading": (("", "sensor_msgs/Imu"),),
+    "usbl": (("", "geometry_msgs/PoseWithCovarianceStamped"),),
+    "pose": (("", "geometry_msgs/PoseStamped"),),
+    "velocity": (("", "geometry_msgs/TwistWithCovarianceStamped"),),
+    "camera": (("/image_raw", "sensor_msgs/Image"), ("/camera_info", "sensor_msgs/CameraInfo")),
+}
+PLUGIN_SENSOR_TOPICS = (("", "std_msgs/Float64MultiArray"),)
+
+
 def nav_state_odometry(state: NavState, name: str, frame: str = "odom") -> tuple[str, cv.Fields]:
     """nav_msgs/Odometry of a NavState (an estimate, the truth)."""
     x = np.concatenate([state.p_ned, quat_from_euler(*(float(a) for a in state.euler)), state.nu])
@@ -73,6 +89,9 @@ def bus_message(value: Any, t: float, name: str) -> tuple[str, cv.Fields]:
         return "std_msgs/String", {"data": str(value)[:10000]}
 
 
+CONTACTS_TYPE = "geometry_msgs/PointStamped"
+
+
 class RosTopics(Observer):
     """Turns a run into ROS messages; subclasses implement :meth:`emit` (and may add the clock)."""
 
@@ -96,6 +115,21 @@ class RosTopics(Observer):
         """Whether messages on ``topic`` (or on topics below it) go anywhere: the live node builds
         nothing for a topic nobody subscribes to, as ROS nodes do; a bag wants everything."""
         return True
+
+    def standard_topics(self, sim: "Simulation") -> list[tuple[str, str]]:
+        """(topic, type) of every topic of the table known before the run (the live node advertises
+        them at its start; the ``ros.publish`` entries take the type of their first bus value)."""
+        out = [("/clock", "rosgraph_msgs/Clock")] if self.live else []
+        out += [(self.ros.topic("odom"), "nav_msgs/Odometry"), ("/tf", "tf2_msgs/TFMessage"),
+                (self.ros.topic("thrusters/rpm_applied"), "std_msgs/Float64MultiArray"),
+                (self.ros.topic("contacts"), CONTACTS_TYPE)]
+        if sim.current.varies:
+            out.append((self.ros.topic("current"), "geometry_msgs/Vector3Stamped"))
+        for sensor in sim.sensors:
+            base = self.ros.topic(f"sensors/{sensor.name}")
+            out += [(base + suffix, type_name)
+                    for suffix, type_name in SENSOR_TOPICS.get(sensor.type_name, PLUGIN_SENSOR_TOPICS)]
+        return out
 
     # -- observer hooks -------------------------------------------------------------------------------
     def on_start(self, sim: "Simulation") -> None:
