@@ -3,9 +3,11 @@
 Prints medians of interleaved repeats:
 - lockstep: `bulletrov ros demo --sync` with an external rospy controller answering each odometry
   message with a wrench (10 Hz control, 100 Hz physics), simulated seconds per wall second of the loop;
-- publishing: seabed_sensors free-running as a node, with nobody subscribed (a topic nobody listens to
-  costs nothing) and with `rosbag record -a` taking every topic, against `bulletrov run` of it (the
-  loop's wall time from each run's summary.json, so start-up is left out), and the ratios.
+- publishing: seabed_sensors free-running as a node (`--wait`, started by one RPM command once the
+  subscribers are connected), with nobody subscribed (a topic nobody listens to costs nothing) and with
+  `rosbag record -a` connected to every topic, against `bulletrov run` of it (the loop's wall time from
+  each run's summary.json, so start-up and the wait are left out), and the ratios; the recorded bag's
+  message count against the count the run published (none lost).
 
     python benchmarks/ros_bridge.py [--repeats 3] [--duration 120]
 """
@@ -54,6 +56,33 @@ def loop_rate(out: Path) -> float:
     return float(s["simulated_time"]) / float(s["wall_time"])
 
 
+def subscribed(proxy: xmlrpc.client.ServerProxy, topics: list[str], node_prefix: str) -> bool:
+    """Whether a node named node_prefix* has subscribed to each topic at the master."""
+    _, _, (_, subs, _) = proxy.getSystemState("/bench")
+    have = {topic for topic, nodes in subs if any(n.startswith(node_prefix) for n in nodes)}
+    return all(t in have for t in topics)
+
+
+def advertised(proxy: xmlrpc.client.ServerProxy, topic: str) -> bool:
+    _, _, (pubs, _, _) = proxy.getSystemState("/bench")
+    return any(t == topic for t, _ in pubs)
+
+
+def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerProxy, recorder: str | None) -> None:
+    """The node with --wait; once its topics are up (and the recorder connected to them), one command."""
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL)
+    topics = ["/rov/odom", "/tf", "/rov/sensors/imu", "/rov/sensors/usbl", "/rov/sensors/depth/depth", "/clock"]
+    while p.poll() is None and not advertised(proxy, "/rov/sensors/usbl"):
+        time.sleep(0.05)
+    while recorder is not None and p.poll() is None and not subscribed(proxy, topics, recorder):
+        time.sleep(0.05)
+    time.sleep(1.0)  # (the subscriber's TCP connections)
+    subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
+                    "{data: [0, 0, 0, 600, 620]}"], env=env, check=True, stdout=subprocess.DEVNULL)
+    if p.wait() != 0:
+        raise RuntimeError(f"{cmd} failed")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
@@ -75,7 +104,8 @@ def main() -> None:
     base = [sys.executable, "-m", "bulletrov"]
     common = ["--set", f"simulation.duration={args.duration:g}", "--no-plots", "--no-progress", "--overwrite"]
     rates: dict[str, list[float]] = {"sync": [], "ros": [], "record": [], "run": []}
-    node = [*base, "ros", "seabed_sensors", "--set", "ros.command_timeout=0"]
+    recorded: list[int] = []
+    node = [*base, "ros", "seabed_sensors", "--wait", "--set", "ros.command_timeout=0", "--set", "ros.sync_timeout=60"]
     try:
         controller = subprocess.Popen([sys.executable, str(d / "pd.py")], env=env, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL)
@@ -87,17 +117,28 @@ def main() -> None:
         controller.send_signal(signal.SIGINT)  # (it would subscribe to the odometry of the runs below)
         controller.wait(timeout=10)
         for i in range(args.repeats):
-            for key, cmd in (("ros", node), ("record", node), ("run", [*base, "run", "seabed_sensors"])):
+            for key in ("run", "ros", "record"):
                 out = d / f"{key}{i}"
-                recorder = None
-                if key == "record":
-                    recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(d / "all.bag")], env=env,
-                                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                    time.sleep(2.0)  # (it subscribes to topics as they appear)
-                subprocess.run([*cmd, *common, "--out", str(out)], env=env, check=True, stdout=subprocess.DEVNULL)
-                if recorder is not None:
+                if key == "run":
+                    subprocess.run([*base, "run", "seabed_sensors", *common, "--out", str(out)], env=env, check=True,
+                                   stdout=subprocess.DEVNULL)
+                elif key == "ros":
+                    run_node([*node, *common, "--out", str(out)], env, proxy, None)
+                else:
+                    bag = d / f"all{i}.bag"
+                    # (a recorder started on sim time finds new topics only while /clock runs: on wall time,
+                    # it subscribes to all of them while the node waits)
+                    if proxy.hasParam("/bench", "/use_sim_time")[2]:
+                        proxy.deleteParam("/bench", "/use_sim_time")
+                    recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(bag), "__name:=bench_record"],
+                                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                    run_node([*node, *common, "--out", str(out)], env, proxy, "/bench_record")
+                    time.sleep(1.0)
                     recorder.send_signal(signal.SIGINT)
                     recorder.wait(timeout=30)
+                    while not bag.exists():  # (rosbag's wrapper exits at once; its recorder closes the bag after)
+                        time.sleep(0.1)
+                    recorded.append(bag_count(bag))
                 rates[key].append(loop_rate(out))
     finally:
         master.send_signal(signal.SIGTERM)
@@ -108,6 +149,16 @@ def main() -> None:
     print(f"  seabed_sensors: bulletrov run {m['run']:.0f}x real time; as a node with no subscriber {m['ros']:.0f}x "
           f"({m['run'] / m['ros']:.2f}x the plain run's time); with rosbag record -a on every topic "
           f"{m['record']:.0f}x ({m['run'] / m['record']:.2f}x)")
+    print(f"  per run: {' '.join(f'{k} ' + '/'.join(f'{v:.0f}' for v in rates[k]) for k in rates)} (x real time)")
+    print(f"  messages in each recorded bag: {recorded} (rosout excluded)")
+
+
+def bag_count(bag: Path) -> int:
+    info = subprocess.run(["rosbag", "info", "--yaml", "--key=topics", str(bag)], capture_output=True, text=True,
+                          check=True).stdout
+    import yaml
+
+    return sum(int(t["messages"]) for t in yaml.safe_load(info) if not t["topic"].startswith("/rosout"))
 
 
 if __name__ == "__main__":

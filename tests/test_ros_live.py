@@ -10,6 +10,7 @@ import os
 import shutil
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import textwrap
@@ -279,3 +280,84 @@ def test_ctrl_c_ends_the_node_as_an_interrupted_run(ros_env, tmp_path):
     assert code == 130 and len(lines) == 1 and "interrupted at t =" in lines[0]
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["simulated_time"] > 1.0
+
+
+def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
+    """`rosbag record -a` (Debian's roscpp recorder) connected to every topic of a node run with
+    `--bag ros1`: each topic the node advertised carries every message the run wrote into its own bag,
+    byte for byte apart from the header's seq (numbered 1, 2, ... by the publisher), and the odometry
+    in it is the run's timeseries."""
+    from rosbags.rosbag1 import Reader
+
+    from bulletrov.ros.messages import ros1_typestore
+
+    proxy = xmlrpc.client.ServerProxy(ros_env["ROS_MASTER_URI"])
+    if proxy.hasParam("/test", "/use_sim_time")[2]:  # (a recorder on sim time finds new topics only while
+        proxy.deleteParam("/test", "/use_sim_time")    # /clock runs: on wall time, before the run starts)
+    live_bag = tmp_path / "live.bag"
+    recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(live_bag), "__name:=test_record"], env=ros_env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = node(ros_env, "seabed_sensors", "--wait", "--bag", "ros1", "--set", "simulation.duration=6", "--set",
+             "ros.command_timeout=0", "--set", "ros.sync_timeout=60", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    topics = ["/rov/odom", "/tf", "/clock", "/rov/thrusters/rpm_applied", "/rov/contacts"] + \
+        [f"/rov/sensors/{s}" for s in ("imu", "dvl", "dvl/altitude", "depth", "depth/depth", "altimeter", "heading",
+                                        "usbl", "pose", "velocity")]
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            _, _, (_, subs, _) = proxy.getSystemState("/test")
+            have = {t for t, nodes in subs if "/test_record" in nodes}
+            if all(t in have for t in topics):
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail(f"the recorder did not subscribe to {sorted(set(topics) - have)}")
+        time.sleep(1.5)  # (its TCP connections)
+        pub = subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
+                              "{data: [0, 0, 0, 600, 620]}"], env=ros_env, capture_output=True, timeout=60)
+        assert pub.returncode == 0
+        code, _, err = finish(p)
+        assert code == 0, err
+        time.sleep(1.0)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        finish(recorder, timeout=30)
+    for _ in range(300):  # (rosbag's wrapper exits at once; its recorder closes the bag after it)
+        if live_bag.exists():
+            break
+        time.sleep(0.1)
+
+    def read(path):
+        out: dict[str, list] = {}
+        with Reader(path) as reader:
+            for conn, _, raw in reader.messages():
+                out.setdefault(conn.topic, []).append((conn.msgtype, bytes(raw)))
+        return out
+
+    assert live_bag.exists(), sorted(p.name for p in tmp_path.iterdir())
+    live, own = read(live_bag), read(tmp_path / "o" / "run.bag")
+    assert set(topics) - {"/clock", "/rov/contacts"} <= set(own)
+    has_header = {"nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu", "sensor_msgs/msg/FluidPressure",
+                  "sensor_msgs/msg/Range", "geometry_msgs/msg/TwistWithCovarianceStamped",
+                  "geometry_msgs/msg/PoseWithCovarianceStamped", "geometry_msgs/msg/PoseStamped"}
+    for topic, messages in own.items():
+        got = live[topic]
+        if topic == "/rov/odom":  # (the odometry published at t = 0 before the recorder connected, by --wait)
+            got = got[-len(messages):]
+        assert len(got) == len(messages), topic
+        for i, ((msgtype, a), (_, b)) in enumerate(zip(got, messages)):
+            if msgtype in has_header:
+                assert struct.unpack("<I", a[:4])[0] == struct.unpack("<I", got[0][1][:4])[0] + i, topic  # seq
+                a = b"\0\0\0\0" + a[4:]
+            assert a == b, (topic, i)
+    # the clock: every 50 Hz step, 0 to 6 s; the odometry: the timeseries' values
+    store = ros1_typestore()
+    clock = [store.deserialize_ros1(raw, t).clock for t, raw in live["/clock"]]
+    assert [c.sec * 10**9 + c.nanosec for c in clock][-301:] == [k * 20_000_000 for k in range(301)]
+    ts = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
+    odom = [store.deserialize_ros1(raw, t) for t, raw in live["/rov/odom"]]
+    by_t = {round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 6): m for m in odom}
+    assert len(odom) >= 301 and len(ts) == 121
+    for row in ts[::2]:  # (the timeseries at 20 Hz, the odometry at 50 Hz: every 0.1 s both)
+        p = by_t[round(row[0], 6)].pose.pose.position
+        assert (p.x, p.y, p.z) == pytest.approx((row[2], row[1], -row[3]), abs=1e-8)

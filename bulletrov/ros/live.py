@@ -146,6 +146,7 @@ class RosNode(RosTopics):
                               "ROS_MASTER_URI)", "command line", "ROS_MASTER_URI")
         rospy.init_node(name, anonymous=False, disable_signals=True)
         rospy.set_param("/use_sim_time", True)
+        self._drop_own_clock()
         from geometry_msgs.msg import WrenchStamped
         from std_msgs.msg import Float64MultiArray
 
@@ -153,6 +154,17 @@ class RosNode(RosTopics):
         rospy.Subscriber(self.ros.topic("wrench"), WrenchStamped, self._on_wrench, queue_size=100)
         for bus_topic, ros_topic in self.ros.subscribe.items():
             rospy.Subscriber(ros_topic, rospy.AnyMsg, self._on_any, callback_args=bus_topic, queue_size=100)
+
+    def _drop_own_clock(self) -> None:
+        """This node makes /clock: rospy, started with /use_sim_time already set (by an earlier run),
+        subscribed to it and would receive every clock message it sends (a thread deserialising 50 a
+        second); it reads no ROS time, so that subscription goes."""
+        from rospy.impl import simtime
+
+        sub = getattr(simtime, "_clock_sub", None)
+        if sub is not None:
+            sub.unregister()
+            simtime._clock_sub = None
 
     def command_topics(self) -> list[str]:
         return [self.ros.topic("thrusters/rpm"), self.ros.topic("wrench"), *self.ros.subscribe.values()]

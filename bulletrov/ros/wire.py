@@ -156,7 +156,7 @@ class _Generator:
 
     def scalar(self, f: Field, get: str, src: str, indent: str, first: bool) -> None:
         if f.type in _CODES:
-            self.run.append((_CODES[f.type], f"({get} or 0)"))
+            self.run.append((_CODES[f.type], f"{src}.get({f.name!r}, 0)"))  # (not "or 0": -0.0)
         elif f.type in ("time", "duration"):
             v = self.var()  # (an assignment: the run goes on)
             self.lines.append(f"{indent}{v} = stamp({get} or 0.0)")
