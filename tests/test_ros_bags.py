@@ -104,3 +104,39 @@ def test_a_bad_ros_section_is_one_line(tmp_path, capsys):
     assert main(["run", "demo", "--out", str(tmp_path / "o"), "--set", "ros.publish={nav/truth: 'not a name'}",
                  *SHORT]) == 2
     assert "ros.publish.nav/truth" in capsys.readouterr().err
+
+
+def test_contacts_go_out_as_gazebo_contacts_states_with_both_names(tmp_path):
+    """Driven onto flat_seabed: one gazebo_msgs/ContactsState per step in contact, the vehicle and the
+    seabed named, the points of contacts.csv in ENU, their normal forces in `info`."""
+    import yaml
+
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(yaml.safe_dump({
+        "vehicle": "minerva", "world": "flat_seabed", "simulation": {"dt": 0.01, "duration": 3},
+        "initial": {"position_ned": [0, 0, 19.0]}, "inputs": {"rpm": [0, 0, 0, 0, 0], "wrench_body": [0, 0, 300, 0, 0, 0]}}))
+    out = tmp_path / "o"
+    assert main(["run", str(scenario), "--out", str(out), "--set", "output.bag=ros1", "--no-progress", "--no-plots"]) == 0
+    rows = [line.split(",") for line in (out / "contacts.csv").read_text().splitlines()[1:]]
+    assert len(rows) > 10
+    by_t: dict[int, list] = {}
+    for r in rows:
+        by_t.setdefault(round(float(r[0]) * 1e9), []).append(r)
+    msgs = ros1_messages(out / "run.bag")["/rov/contacts"]
+    assert len(msgs) == len(by_t)
+    for _, m in msgs:
+        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        want = by_t[stamp]
+        assert m.header.frame_id == "odom" and len(m.states) == len({r[1] for r in want})
+        state = m.states[0]
+        assert state.collision1_name == "rov/base_link" and state.collision2_name == want[0][1]
+        points = np.array([(p.x, p.y, p.z) for p in state.contact_positions])
+        assert np.abs(points - [(float(r[3]), float(r[2]), -float(r[4])) for r in want]).max() < 1e-6
+        forces = [float(f) for f in state.info.removeprefix("normal_force_N: ").split()]
+        assert forces == pytest.approx([float(r[5]) for r in want], rel=1e-5)
+    check = shutil.which("rosbag") and subprocess.run(["rosbag", "info", str(out / "run.bag")], capture_output=True,
+                                                      text=True, timeout=60)
+    assert not check or (check.returncode == 0 and "gazebo_msgs/ContactsState" in check.stdout)
+    out2 = tmp_path / "o2"
+    assert main(["run", str(scenario), "--out", str(out2), "--set", "output.bag=ros2", "--no-progress", "--no-plots"]) == 0
+    assert (out2 / "rosbag2" / "metadata.yaml").is_file()

@@ -41,6 +41,8 @@ def cases() -> list[tuple[str, dict]]:
         bus_message(type("P", (), {"waypoints": [[0, 0, 5], [10, 0, 5]]})(), 2.0, "rov"),
         ("geometry_msgs/PoseStamped", {"header": cv.header(1.0, "odom"),
                                        "pose": cv.odometry(1.0, X, "rov")[1]["pose"]["pose"]}),
+        cv.contacts_state(1.0, "rov", [("seabed", [1.0, 2.0, -20.0], 5.0), ("seabed", [1.1, 2.0, -20.0], 4.0),
+                                       ("rock", [0.0, -0.0, -19.0], 1.0)]),
         ("geometry_msgs/PoseWithCovarianceStamped", {"header": cv.header(1.0, "odom"),
                                                      "pose": cv.odometry(1.0, X, "rov", 0.5)[1]["pose"]}),
     ]
@@ -53,8 +55,7 @@ def test_every_definition_is_read_and_every_type_is_covered():
         assert type_name in types and types[type_name]
     covered = {t for t, _ in cases()}
     covered |= {t for topics in SENSOR_TOPICS.values() for _, t in topics} | {t for _, t in PLUGIN_SENSOR_TOPICS}
-    assert covered <= set(defs) and set(defs) - covered <= {"geometry_msgs/WrenchStamped", "std_msgs/Float64",
-                                                          "gazebo_msgs/ContactsState"}
+    assert covered <= set(defs) and set(defs) - covered <= {"geometry_msgs/WrenchStamped", "std_msgs/Float64"}
 
 
 def test_the_bytes_read_back_with_rosbags():

@@ -183,6 +183,22 @@ def point(t: float, frame: str, p_enu: Any) -> tuple[str, Fields]:
     return "geometry_msgs/PointStamped", {"header": header(t, frame), "point": xyz(p_enu)}
 
 
+def contacts_state(t: float, name: str, contacts: list[tuple[str, list[float], float]]) -> tuple[str, Fields]:
+    """gazebo_msgs/ContactsState (the contact message of ROS 1 simulators: Gazebo's bumper plug-in) of
+    one step's contacts ``[(other body, point ENU [m], normal force [N])]``: one ContactState per body
+    touched, ``collision1_name`` the vehicle (``NAME/base_link``), ``collision2_name`` the body, its
+    points in ``odom``. The engine reports a point's normal force but not its direction: the normal
+    forces go in ``info`` (``normal_force_N: f1 f2 ...``, one per point); wrenches, normals and depths
+    are empty."""
+    bodies: dict[str, list[tuple[list[float], float]]] = {}
+    for body, p_enu, force in contacts:
+        bodies.setdefault(body, []).append((p_enu, force))
+    states = [{"info": "normal_force_N: " + " ".join(f"{f:.6g}" for _, f in points),
+               "collision1_name": f"{name}/base_link", "collision2_name": body,
+               "contact_positions": [xyz(p) for p, _ in points]} for body, points in bodies.items()]
+    return "gazebo_msgs/ContactsState", {"header": header(t, "odom"), "states": states}
+
+
 def vector3(t: float, frame: str, v: Any) -> tuple[str, Fields]:
     return "geometry_msgs/Vector3Stamped", {"header": header(t, frame), "vector": xyz(v)}
 

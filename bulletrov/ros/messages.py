@@ -46,7 +46,21 @@ class RospyBuilder:
         cls = self._classes.get(type_name)
         if cls is None:
             package, name = type_name.split("/")
-            cls = getattr(importlib.import_module(f"{package}.msg"), name)
+            try:
+                cls = getattr(importlib.import_module(f"{package}.msg"), name)
+            except (ImportError, AttributeError):  # (gazebo_msgs without Gazebo): from bulletrov's definition
+                from genpy.dynamic import generate_dynamic
+
+                from bulletrov.ros.wire import ros1_definitions
+
+                known = ros1_definitions().get(type_name)
+                if known is None:
+                    raise
+                generated = generate_dynamic(type_name, known["full_text"])  # (its parts too)
+                for name, part in generated.items():
+                    if name.split("/")[0] == package:
+                        self._classes.setdefault(name, part)
+                cls = generated[type_name]
             self._classes[type_name] = cls
         return cls
 
@@ -89,13 +103,34 @@ def ros1_typestore() -> Any:
     store = get_typestore(Stores.ROS1_NOETIC)
     if "tf2_msgs/msg/TFMessage" not in store.fielddefs:
         store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
+    _register_contacts(store)
     return store
 
 
 def ros2_typestore() -> Any:
     from rosbags.typesys import Stores, get_typestore
 
-    return get_typestore(Stores.ROS2_HUMBLE)
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    _register_contacts(store)
+    return store
+
+
+#: gazebo_msgs (ROS 1 noetic and ROS 2 alike, without comments), which rosbags' stores lack
+CONTACT_MSGS = {
+    "gazebo_msgs/msg/ContactState": "string info\nstring collision1_name\nstring collision2_name\n"
+                                    "geometry_msgs/Wrench[] wrenches\ngeometry_msgs/Wrench total_wrench\n"
+                                    "geometry_msgs/Vector3[] contact_positions\ngeometry_msgs/Vector3[] contact_normals\n"
+                                    "float64[] depths\n",
+    "gazebo_msgs/msg/ContactsState": "std_msgs/Header header\ngazebo_msgs/ContactState[] states\n",
+}
+
+
+def _register_contacts(store: Any) -> None:
+    from rosbags.typesys import get_types_from_msg
+
+    for name, text in CONTACT_MSGS.items():
+        if name not in store.fielddefs:
+            store.register(get_types_from_msg(text, name))
 
 
 _NUMPY_TYPES = {"float64": np.float64, "float32": np.float32, "uint8": np.uint8, "int8": np.int8,

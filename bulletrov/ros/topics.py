@@ -11,7 +11,7 @@ NS/odom                            nav_msgs/Odometry (odom ENU, base_link)   ``r
 /tf_static                         tf2_msgs/TFMessage (NED/FRD, sensors)     once, latched
 NS/thrusters/rpm_applied           std_msgs/Float64MultiArray                ``ros.rate``
 NS/sensors/NAME                    by sensor type (see ``SENSOR_TOPICS``)    as delivered
-NS/contacts                        geometry_msgs/PointStamped (odom)         per contact point
+NS/contacts                        gazebo_msgs/ContactsState (odom)          each step in contact
 NS/current                         geometry_msgs/Vector3Stamped (odom ENU)   when it changes
 bus topics in ``ros.publish``      by value (see :func:`bus_message`)        as published
 =================================  ========================================  ========================
@@ -89,7 +89,7 @@ def bus_message(value: Any, t: float, name: str) -> tuple[str, cv.Fields]:
         return "std_msgs/String", {"data": str(value)[:10000]}
 
 
-CONTACTS_TYPE = "geometry_msgs/PointStamped"
+CONTACTS_TYPE = "gazebo_msgs/ContactsState"
 
 
 class RosTopics(Observer):
@@ -202,8 +202,11 @@ class RosTopics(Observer):
         topic = self.ros.topic("contacts")
         if not self.wants(topic):
             return
-        for t, _body, n, e, d, _force in contacts:
-            self.emit(topic, *cv.point(t, "odom", [e, n, -d]), t)
+        by_time: dict[float, list[tuple[str, list[float], float]]] = {}
+        for t, body, n, e, d, force in contacts:  # (one message per step in contact)
+            by_time.setdefault(float(t), []).append((body, [e, n, -d], float(force)))
+        for t, points in by_time.items():
+            self.emit(topic, *cv.contacts_state(t, self.name, points), t)
 
     def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
         self.emit(self.ros.topic("current"), *cv.vector3(t, "odom", cv.ned_to_enu(current_ned)), t)
