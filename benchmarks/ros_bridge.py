@@ -7,7 +7,7 @@ Prints medians of interleaved repeats:
   subscribers are connected), with nobody subscribed (a topic nobody listens to costs nothing) and with
   `rosbag record -a` connected to every topic, against `bulletrov run` of it (the loop's wall time from
   each run's summary.json, so start-up and the wait are left out), and the ratios; the recorded bag's
-  message count against the count the run published (none lost).
+  message count against the count the node published.
 
     python benchmarks/ros_bridge.py [--repeats 3] [--duration 120]
 """
@@ -68,9 +68,10 @@ def advertised(proxy: xmlrpc.client.ServerProxy, topic: str) -> bool:
     return any(t == topic for t, _ in pubs)
 
 
-def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerProxy, recorder: str | None) -> None:
-    """The node with --wait; once its topics are up (and the recorder connected to them), one command."""
-    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL)
+def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerProxy, recorder: str | None) -> int:
+    """The node with --wait; once its topics are up (and the recorder connected to them), one command;
+    the number of messages it published."""
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)
     topics = ["/rov/odom", "/tf", "/rov/sensors/imu", "/rov/sensors/usbl", "/rov/sensors/depth/depth", "/clock"]
     while p.poll() is None and not advertised(proxy, "/rov/sensors/usbl"):
         time.sleep(0.05)
@@ -79,8 +80,10 @@ def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerPro
     time.sleep(1.0)  # (the subscriber's TCP connections)
     subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
                     "{data: [0, 0, 0, 600, 620]}"], env=env, check=True, stdout=subprocess.DEVNULL)
-    if p.wait() != 0:
+    out, _ = p.communicate()
+    if p.returncode != 0:
         raise RuntimeError(f"{cmd} failed")
+    return int(out.split(" messages published")[0].split()[-1])
 
 
 def main() -> None:
@@ -105,6 +108,7 @@ def main() -> None:
     common = ["--set", f"simulation.duration={args.duration:g}", "--no-plots", "--no-progress", "--overwrite"]
     rates: dict[str, list[float]] = {"sync": [], "ros": [], "record": [], "run": []}
     recorded: list[int] = []
+    published: list[int] = []
     node = [*base, "ros", "seabed_sensors", "--wait", "--set", "ros.command_timeout=0", "--set", "ros.sync_timeout=60"]
     try:
         controller = subprocess.Popen([sys.executable, str(d / "pd.py")], env=env, stdout=subprocess.DEVNULL,
@@ -132,7 +136,7 @@ def main() -> None:
                         proxy.deleteParam("/bench", "/use_sim_time")
                     recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(bag), "__name:=bench_record"],
                                                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                    run_node([*node, *common, "--out", str(out)], env, proxy, "/bench_record")
+                    published.append(run_node([*node, *common, "--out", str(out)], env, proxy, "/bench_record"))
                     time.sleep(1.0)
                     recorder.send_signal(signal.SIGINT)
                     recorder.wait(timeout=30)
@@ -149,8 +153,13 @@ def main() -> None:
     print(f"  seabed_sensors: bulletrov run {m['run']:.0f}x real time; as a node with no subscriber {m['ros']:.0f}x "
           f"({m['run'] / m['ros']:.2f}x the plain run's time); with rosbag record -a on every topic "
           f"{m['record']:.0f}x ({m['run'] / m['record']:.2f}x)")
+    pair = {k: statistics.median(r / v for r, v in zip(rates["run"], rates[k])) for k in ("ros", "record")}
+    print(f"  median of the per-repeat ratios (each against the plain run just before it): no subscriber "
+          f"{pair['ros']:.2f}x, rosbag record -a {pair['record']:.2f}x")
     print(f"  per run: {' '.join(f'{k} ' + '/'.join(f'{v:.0f}' for v in rates[k]) for k in rates)} (x real time)")
-    print(f"  messages in each recorded bag: {recorded} (rosout excluded)")
+    print(f"  messages in each recorded bag: {recorded} of {published} published ("
+          "rosbag record's subscriptions keep 100 messages each and drop the oldest "
+          "when its writer falls behind a run this much faster than real time)")
 
 
 def bag_count(bag: Path) -> int:
@@ -158,7 +167,8 @@ def bag_count(bag: Path) -> int:
                           check=True).stdout
     import yaml
 
-    return sum(int(t["messages"]) for t in yaml.safe_load(info) if not t["topic"].startswith("/rosout"))
+    return sum(int(t["messages"]) for t in yaml.safe_load(info)
+               if not t["topic"].startswith("/rosout") and t["topic"] not in ("/tf_static", "/rov/thrusters/rpm"))
 
 
 if __name__ == "__main__":

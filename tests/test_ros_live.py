@@ -284,7 +284,8 @@ def test_ctrl_c_ends_the_node_as_an_interrupted_run(ros_env, tmp_path):
 
 def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
     """`rosbag record -a` (Debian's roscpp recorder) connected to every topic of a node run with
-    `--bag ros1`: each topic the node advertised carries every message the run wrote into its own bag,
+    `--bag ros1` (seabed_sensors driven onto the seabed, so contacts too): each topic the node advertised
+    carries every message the run wrote into its own bag,
     byte for byte apart from the header's seq (numbered 1, 2, ... by the publisher), and the odometry
     in it is the run's timeseries."""
     from rosbags.rosbag1 import Reader
@@ -297,8 +298,10 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
     live_bag = tmp_path / "live.bag"
     recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(live_bag), "__name:=test_record"], env=ros_env,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    p = node(ros_env, "seabed_sensors", "--wait", "--bag", "ros1", "--set", "simulation.duration=6", "--set",
-             "ros.command_timeout=0", "--set", "ros.sync_timeout=60", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    sets = ["simulation.duration=6", "ros.command_timeout=0", "ros.sync_timeout=60",
+            "initial.position_ned=[0, 0, 19]", "inputs.wrench_body=[0, 0, 300, 0, 0, 0]"]  # (onto the seabed)
+    p = node(ros_env, "seabed_sensors", "--wait", "--bag", "ros1", *[a for s in sets for a in ("--set", s)],
+             "--out", str(tmp_path / "o"), cwd=tmp_path)
     topics = ["/rov/odom", "/tf", "/clock", "/rov/thrusters/rpm_applied", "/rov/contacts"] + \
         [f"/rov/sensors/{s}" for s in ("imu", "dvl", "dvl/altitude", "depth", "depth/depth", "altimeter", "heading",
                                         "usbl", "pose", "velocity")]
@@ -336,10 +339,11 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
 
     assert live_bag.exists(), sorted(p.name for p in tmp_path.iterdir())
     live, own = read(live_bag), read(tmp_path / "o" / "run.bag")
-    assert set(topics) - {"/clock", "/rov/contacts"} <= set(own)
+    assert set(topics) - {"/clock"} <= set(own) and len(own["/rov/contacts"]) > 10
     has_header = {"nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu", "sensor_msgs/msg/FluidPressure",
                   "sensor_msgs/msg/Range", "geometry_msgs/msg/TwistWithCovarianceStamped",
-                  "geometry_msgs/msg/PoseWithCovarianceStamped", "geometry_msgs/msg/PoseStamped"}
+                  "geometry_msgs/msg/PoseWithCovarianceStamped", "geometry_msgs/msg/PoseStamped",
+                  "gazebo_msgs/msg/ContactsState"}
     for topic, messages in own.items():
         got = live[topic]
         if topic == "/rov/odom":  # (the odometry published at t = 0 before the recorder connected, by --wait)
@@ -361,3 +365,28 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
     for row in ts[::2]:  # (the timeseries at 20 Hz, the odometry at 50 Hz: every 0.1 s both)
         p = by_t[round(row[0], 6)].pose.pose.position
         assert (p.x, p.y, p.z) == pytest.approx((row[2], row[1], -row[3]), abs=1e-8)
+
+
+def test_a_ros_node_drives_the_thrusters_through_a_mapped_bus_topic(ros_env, tmp_path):
+    """The bus bridge both ways, live: `ros.subscribe` feeds rpm/external (the thruster topic of the
+    control section) from a ROS topic, `ros.publish` sends a bus topic (nav/truth) out as Odometry."""
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+        "vehicle": "minerva", "world": "open_water", "simulation": {"dt": 0.01, "duration": 3},
+        "initial": {"position_ned": [0, 0, 5]}, "control": {"thrusters": "rpm/external", "modules": [  # (the DP's own RPM goes nowhere)
+            {"type": "dp", "name": "dp", "rate": 10, "setpoint": {"position_ned": [0, 0, 5], "heading_deg": 0}}]},
+        "ros": {"subscribe": {"rpm/external": "/my_controller/rpm"}, "publish": {"nav/truth": "/rov/truth"}}}))
+    echo = subprocess.Popen(["rostopic", "echo", "-n", "1", "/rov/truth"], env=ros_env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    p = node(ros_env, str(tmp_path / "s.yaml"), "--wait", "--realtime", "--set", "ros.command_timeout=0", "--out",
+             str(tmp_path / "o"), cwd=tmp_path)
+    time.sleep(1.0)
+    pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/my_controller/rpm", "std_msgs/Float64MultiArray",
+                            "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    code, out, err = finish(p)
+    finish(pub)
+    echoed = finish(echo, timeout=30)
+    assert code == 0, err
+    ts = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
+    assert (ts[:, 16] == 700).all() and (ts[:, 17] == 1000).all()  # from the first tick on
+    assert echoed[0] == 0 and 'child_frame_id: "rov/base_link"' in echoed[1] and "frame_id: \"odom\"" in echoed[1]

@@ -49,5 +49,6 @@ def cmd_ros(args: argparse.Namespace) -> int:
         print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
         return EXIT_BAD_INPUT if result.error_is_config else EXIT_BUG
     print(f"ros: {result.steps} steps, {result.simulated_time:g} s simulated in {result.wall_time:.2f} s "
-          f"({result.real_time_factor:.0f}x real time), {node.commands} commands -> {out}")
+          f"({result.real_time_factor:.0f}x real time), {node.commands} commands, "
+          f"{node.published} messages published -> {out}")
     return EXIT_OK

@@ -243,6 +243,11 @@ class RosNode(RosTopics):
             self._dirty.append(box)
         box.put(fields)
 
+    @property
+    def published(self) -> int:
+        """Messages published (the static transforms and the messages nobody subscribed to left out)."""
+        return sum(box.seq for box in self._outboxes.values())
+
     def flush(self) -> None:
         """Send what was emitted since the last flush."""
         dirty, self._dirty = self._dirty, []
