@@ -6,8 +6,10 @@ Prints medians of interleaved repeats:
 - publishing: seabed_sensors free-running as a node (`--wait`, started by one RPM command once the
   subscribers are connected), with nobody subscribed (a topic nobody listens to costs nothing) and with
   `rosbag record -a` connected to every topic, against `bulletrov run` of it (the loop's wall time from
-  each run's summary.json, so start-up and the wait are left out), and the ratios; the recorded bag's
-  message count against the count the node published.
+  each run's summary.json, so start-up and the wait are left out), and the ratios; the same as CPU
+  time of each process (less that of a 1-s run of it: its start), which leaves out what the recorder
+  and other work on the machine take from the run; the recorded bag's message count against the count
+  the node published.
 
     python benchmarks/ros_bridge.py [--repeats 3] [--duration 120]
 """
@@ -68,9 +70,23 @@ def advertised(proxy: xmlrpc.client.ServerProxy, topic: str) -> bool:
     return any(t == topic for t, _ in pubs)
 
 
-def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerProxy, recorder: str | None) -> int:
+def wait_cpu(p: subprocess.Popen) -> float:
+    """Wait for ``p``; the CPU time [s] it used (user + system, all its threads)."""
+    _, status, usage = os.wait4(p.pid, 0)
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        raise RuntimeError(f"{p.args} failed")
+    return usage.ru_utime + usage.ru_stime
+
+
+def run_plain(cmd: list[str], env: dict[str, str]) -> float:
+    return wait_cpu(subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL))
+
+
+def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerProxy,
+             recorder: str | None) -> tuple[int, float]:
     """The node with --wait; once its topics are up (and the recorder connected to them), one command;
-    the number of messages it published."""
+    (the number of messages it published, its CPU time [s])."""
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)
     topics = ["/rov/odom", "/tf", "/rov/sensors/imu", "/rov/sensors/usbl", "/rov/sensors/depth/depth", "/clock"]
     while p.poll() is None and not advertised(proxy, "/rov/sensors/usbl"):
@@ -80,10 +96,9 @@ def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerPro
     time.sleep(1.0)  # (the subscriber's TCP connections)
     subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
                     "{data: [0, 0, 0, 600, 620]}"], env=env, check=True, stdout=subprocess.DEVNULL)
-    out, _ = p.communicate()
-    if p.returncode != 0:
-        raise RuntimeError(f"{cmd} failed")
-    return int(out.split(" messages published")[0].split()[-1])
+    out = p.stdout.read()  # type: ignore[union-attr]
+    cpu = wait_cpu(p)
+    return int(out.split(" messages published")[0].split()[-1]), cpu
 
 
 def main() -> None:
@@ -109,6 +124,8 @@ def main() -> None:
     rates: dict[str, list[float]] = {"sync": [], "ros": [], "record": [], "run": []}
     recorded: list[int] = []
     published: list[int] = []
+    cpu: dict[str, list[float]] = {"run": [], "ros": [], "record": []}
+    cpu_start: dict[str, list[float]] = {"run": [], "ros": []}
     node = [*base, "ros", "seabed_sensors", "--wait", "--set", "ros.command_timeout=0", "--set", "ros.sync_timeout=60"]
     try:
         controller = subprocess.Popen([sys.executable, str(d / "pd.py")], env=env, stdout=subprocess.DEVNULL,
@@ -120,14 +137,17 @@ def main() -> None:
             rates["sync"].append(loop_rate(out))
         controller.send_signal(signal.SIGINT)  # (it would subscribe to the odometry of the runs below)
         controller.wait(timeout=10)
+        short = ["--set", "simulation.duration=1", *common[2:]]
         for i in range(args.repeats):
+            # the CPU time of the start (imports, kernels, ROS set-up) from 1-s runs, taken off below
+            cpu_start["run"].append(run_plain([*base, "run", "seabed_sensors", *short, "--out", str(d / "s")], env))
+            cpu_start["ros"].append(run_node([*node, *short, "--out", str(d / "s")], env, proxy, None)[1])
             for key in ("run", "ros", "record"):
                 out = d / f"{key}{i}"
                 if key == "run":
-                    subprocess.run([*base, "run", "seabed_sensors", *common, "--out", str(out)], env=env, check=True,
-                                   stdout=subprocess.DEVNULL)
+                    cpu[key].append(run_plain([*base, "run", "seabed_sensors", *common, "--out", str(out)], env))
                 elif key == "ros":
-                    run_node([*node, *common, "--out", str(out)], env, proxy, None)
+                    cpu[key].append(run_node([*node, *common, "--out", str(out)], env, proxy, None)[1])
                 else:
                     bag = d / f"all{i}.bag"
                     # (a recorder started on sim time finds new topics only while /clock runs: on wall time,
@@ -136,7 +156,9 @@ def main() -> None:
                         proxy.deleteParam("/bench", "/use_sim_time")
                     recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(bag), "__name:=bench_record"],
                                                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                    published.append(run_node([*node, *common, "--out", str(out)], env, proxy, "/bench_record"))
+                    n, c = run_node([*node, *common, "--out", str(out)], env, proxy, "/bench_record")
+                    published.append(n)
+                    cpu[key].append(c)
                     time.sleep(1.0)
                     recorder.send_signal(signal.SIGINT)
                     recorder.wait(timeout=30)
@@ -156,6 +178,11 @@ def main() -> None:
     pair = {k: statistics.median(r / v for r, v in zip(rates["run"], rates[k])) for k in ("ros", "record")}
     print(f"  median of the per-repeat ratios (each against the plain run just before it): no subscriber "
           f"{pair['ros']:.2f}x, rosbag record -a {pair['record']:.2f}x")
+    start = {k: statistics.median(v) for k, v in cpu_start.items()}
+    loop = {k: statistics.median(v) - start["run" if k == "run" else "ros"] for k, v in cpu.items()}
+    print(f"  CPU time of the loop (the process' CPU time less that of a 1-s run; the node's threads included): "
+          f"run {loop['run']:.2f} s, node {loop['ros']:.2f} s ({loop['ros'] / loop['run']:.2f}x), with rosbag record "
+          f"{loop['record']:.2f} s ({loop['record'] / loop['run']:.2f}x)")
     print(f"  per run: {' '.join(f'{k} ' + '/'.join(f'{v:.0f}' for v in rates[k]) for k in rates)} (x real time)")
     print(f"  messages in each recorded bag: {recorded} of {published} published ("
           "rosbag record's subscriptions keep 100 messages each and drop the oldest "

@@ -300,7 +300,9 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     sets = ["simulation.duration=6", "ros.command_timeout=0", "ros.sync_timeout=60",
             "initial.position_ned=[0, 0, 19]", "inputs.wrench_body=[0, 0, 300, 0, 0, 0]"]  # (onto the seabed)
-    p = node(ros_env, "seabed_sensors", "--wait", "--bag", "ros1", *[a for s in sets for a in ("--set", s)],
+    # (paced to the wall clock: free-running on a loaded machine, the recorder's own queues of 100 messages
+    # a topic may overflow, which the benchmark counts; here every message must arrive)
+    p = node(ros_env, "seabed_sensors", "--wait", "--realtime", "--bag", "ros1", *[a for s in sets for a in ("--set", s)],
              "--out", str(tmp_path / "o"), cwd=tmp_path)
     topics = ["/rov/odom", "/tf", "/clock", "/rov/thrusters/rpm_applied", "/rov/contacts"] + \
         [f"/rov/sensors/{s}" for s in ("imu", "dvl", "dvl/altitude", "depth", "depth/depth", "altimeter", "heading",
@@ -315,7 +317,7 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
             time.sleep(0.1)
         else:
             pytest.fail(f"the recorder did not subscribe to {sorted(set(topics) - have)}")
-        time.sleep(1.5)  # (its TCP connections)
+        time.sleep(2.0)  # (its TCP connections)
         pub = subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
                               "{data: [0, 0, 0, 600, 620]}"], env=ros_env, capture_output=True, timeout=60)
         assert pub.returncode == 0

@@ -9,11 +9,13 @@ fast as it can (or paced to the wall clock with ``--realtime``) and applies what
 A command older than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench).
 
 Publishing: each message is serialised once, by :mod:`bulletrov.ros.wire` (genpy's bytes, the
-publisher's ``seq`` in the header), into its topic's outbox; the outboxes go out at the end of each
-period of the loop (and before each wait of ``--sync``), one TCPROS write per subscriber connection with
-every message of the period in it (TCPROS frames are length-prefixed, so this is the stream rospy would
+publisher's ``seq`` in the header), into its topic's outbox; the outboxes go out at the end of a period
+of the loop (each period with ``--realtime``, else once :data:`FLUSH_INTERVAL` of wall time has passed)
+and before each wait of ``--sync``, one TCPROS write per subscriber connection with the messages since
+the last one in it (TCPROS frames are length-prefixed, so this is the stream rospy would
 write message by message). The writes are synchronous, in the loop's thread, under rospy's own publish
-lock of the topic: a subscriber that does not keep up slows the run down instead of losing messages.
+lock of the topic: a subscriber that does not keep up slows the run down, the node drops nothing (the
+subscriber's own queue may: rosbag record keeps 100 messages a topic).
 (rospy's ``Publisher.publish`` with a queue hands each message to the connection's thread and yields the
 interpreter to it: about 100 us a message on two shared cores, more than a physics step.)
 """
@@ -65,6 +67,9 @@ def ros_to_bus(msg: Any, type_name: str) -> Any:
 
 
 _LENGTH = struct.Struct("<I")
+#: free-running, the outboxes go out at the end of a period once this much wall time [s] has passed
+#: since they last did (fewer, larger writes when periods take less; paced or in lockstep: each period)
+FLUSH_INTERVAL = 0.01
 
 
 @dataclass
@@ -125,7 +130,8 @@ class RosNode(RosTopics):
         self._publishers: dict[str, Any] = {}
         self._outboxes: dict[str, Outbox] = {}
         self._dirty: list[Outbox] = []
-        self._below: dict[str, list[Any]] = {}  #: per topic: the publishers on it and below it
+        self.flushed_at = 0.0  #: time.perf_counter() of the last flush
+        self._below: dict[str, list[Any]] = {}  #: per topic: rospy's impl. of the publishers on and below it
         self._closed = False
         self._cond = threading.Condition()
         self._inbox: deque[tuple[str, Any]] = deque()
@@ -229,11 +235,16 @@ class RosNode(RosTopics):
         a subscriber is connected to it or to a topic below it."""
         if self._closed:
             return False
-        pubs = self._below.get(topic)
-        if pubs is None:
-            pubs = self._below[topic] = [p for name, p in self._publishers.items()
-                                         if name == topic or name.startswith(topic + "/")]
-        return not pubs or any(p.get_num_connections() > 0 for p in pubs)
+        impls = self._below.get(topic)
+        if impls is None:
+            impls = self._below[topic] = [p.impl for name, p in self._publishers.items()
+                                          if name == topic or name.startswith(topic + "/")]
+        if not impls:
+            return True
+        for impl in impls:  # (rospy's own test in publish: no lock, the list is swapped whole)
+            if impl is not None and impl.connections:
+                return True
+        return False
 
     def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
         if self._closed:
@@ -250,6 +261,7 @@ class RosNode(RosTopics):
 
     def flush(self) -> None:
         """Send what was emitted since the last flush."""
+        self.flushed_at = time.perf_counter()
         dirty, self._dirty = self._dirty, []
         for box in dirty:
             box.flush()
@@ -363,7 +375,10 @@ def _loop(sim: "Simulation", node: RosNode, period: int, sync: bool, realtime: b
         node.apply(sim)
         try:
             sim.step(min(period, sim.steps - sim.k))
-        finally:
+        except BaseException:
+            node.flush()
+            raise
+        if realtime or time.perf_counter() - node.flushed_at >= FLUSH_INTERVAL:
             node.flush()
         if realtime:
             lag = (time.perf_counter() - wall0) - (sim.t - t0)
