@@ -6,10 +6,9 @@ Prints medians of interleaved repeats:
 - publishing: seabed_sensors free-running as a node (`--wait`, started by one RPM command once the
   subscribers are connected), with nobody subscribed (a topic nobody listens to costs nothing) and with
   `rosbag record -a` connected to every topic, against `bulletrov run` of it (the loop's wall time from
-  each run's summary.json, so start-up and the wait are left out), and the ratios; the same as CPU
-  time of each process (less that of a 1-s run of it: its start), which leaves out what the recorder
-  and other work on the machine take from the run; the recorded bag's message count against the count
-  the node published.
+  each run's summary.json, so start-up and the wait are left out), and the ratios; the CPU time of each
+  loop (its process, every thread), which leaves out what the recorder and other work on the machine
+  take from the run; the recorded bag's message count against the count the node published.
 
     python benchmarks/ros_bridge.py [--repeats 3] [--duration 120]
 """
@@ -47,6 +46,30 @@ CONTROLLER = textwrap.dedent('''
 ''')
 
 
+#: `bulletrov` with the CPU time of its loop (time.process_time(): every thread of the process) written to
+#: the file BENCH_CPU names: the node's loop (run_node's) or the plain run's (Simulation.run)
+TIMED = textwrap.dedent('''
+    import os, sys, time
+    from bulletrov import simulation
+    from bulletrov.ros import live
+
+    def timed(fn):
+        def call(*args, **kwargs):
+            c0 = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                with open(os.environ["BENCH_CPU"], "w") as f:
+                    f.write(repr(time.process_time() - c0))
+        return call
+
+    live._loop = timed(live._loop)
+    simulation.Simulation.run = timed(simulation.Simulation.run)
+    from bulletrov.cli import main
+    sys.exit(main(sys.argv[1:]))
+''')
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -70,17 +93,14 @@ def advertised(proxy: xmlrpc.client.ServerProxy, topic: str) -> bool:
     return any(t == topic for t, _ in pubs)
 
 
-def wait_cpu(p: subprocess.Popen) -> float:
-    """Wait for ``p``; the CPU time [s] it used (user + system, all its threads)."""
-    _, status, usage = os.wait4(p.pid, 0)
-    p.returncode = os.waitstatus_to_exitcode(status)
-    if p.returncode != 0:
-        raise RuntimeError(f"{p.args} failed")
-    return usage.ru_utime + usage.ru_stime
+def loop_cpu(env: dict[str, str]) -> float:
+    return float(Path(env["BENCH_CPU"]).read_text())
 
 
 def run_plain(cmd: list[str], env: dict[str, str]) -> float:
-    return wait_cpu(subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL))
+    """``bulletrov run ...``; the CPU time of its loop [s]."""
+    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL)
+    return loop_cpu(env)
 
 
 def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerProxy,
@@ -96,9 +116,10 @@ def run_node(cmd: list[str], env: dict[str, str], proxy: xmlrpc.client.ServerPro
     time.sleep(1.0)  # (the subscriber's TCP connections)
     subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
                     "{data: [0, 0, 0, 600, 620]}"], env=env, check=True, stdout=subprocess.DEVNULL)
-    out = p.stdout.read()  # type: ignore[union-attr]
-    cpu = wait_cpu(p)
-    return int(out.split(" messages published")[0].split()[-1]), cpu
+    out, _ = p.communicate()
+    if p.returncode != 0:
+        raise RuntimeError(f"{cmd} failed")
+    return int(out.split(" messages published")[0].split()[-1]), loop_cpu(env)
 
 
 def main() -> None:
@@ -119,14 +140,16 @@ def main() -> None:
         except OSError:
             time.sleep(0.05)
     (d / "pd.py").write_text(CONTROLLER)
+    (d / "timed.py").write_text(TIMED)
+    env["BENCH_CPU"] = str(d / "cpu")
     base = [sys.executable, "-m", "bulletrov"]
     common = ["--set", f"simulation.duration={args.duration:g}", "--no-plots", "--no-progress", "--overwrite"]
     rates: dict[str, list[float]] = {"sync": [], "ros": [], "record": [], "run": []}
     recorded: list[int] = []
     published: list[int] = []
     cpu: dict[str, list[float]] = {"run": [], "ros": [], "record": []}
-    cpu_start: dict[str, list[float]] = {"run": [], "ros": []}
-    node = [*base, "ros", "seabed_sensors", "--wait", "--set", "ros.command_timeout=0", "--set", "ros.sync_timeout=60"]
+    timed = [sys.executable, str(d / "timed.py")]
+    node = [*timed, "ros", "seabed_sensors", "--wait", "--set", "ros.command_timeout=0", "--set", "ros.sync_timeout=60"]
     try:
         controller = subprocess.Popen([sys.executable, str(d / "pd.py")], env=env, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL)
@@ -137,15 +160,11 @@ def main() -> None:
             rates["sync"].append(loop_rate(out))
         controller.send_signal(signal.SIGINT)  # (it would subscribe to the odometry of the runs below)
         controller.wait(timeout=10)
-        short = ["--set", "simulation.duration=1", *common[2:]]
         for i in range(args.repeats):
-            # the CPU time of the start (imports, kernels, ROS set-up) from 1-s runs, taken off below
-            cpu_start["run"].append(run_plain([*base, "run", "seabed_sensors", *short, "--out", str(d / "s")], env))
-            cpu_start["ros"].append(run_node([*node, *short, "--out", str(d / "s")], env, proxy, None)[1])
             for key in ("run", "ros", "record"):
                 out = d / f"{key}{i}"
                 if key == "run":
-                    cpu[key].append(run_plain([*base, "run", "seabed_sensors", *common, "--out", str(out)], env))
+                    cpu[key].append(run_plain([*timed, "run", "seabed_sensors", *common, "--out", str(out)], env))
                 elif key == "ros":
                     cpu[key].append(run_node([*node, *common, "--out", str(out)], env, proxy, None)[1])
                 else:
@@ -178,11 +197,10 @@ def main() -> None:
     pair = {k: statistics.median(r / v for r, v in zip(rates["run"], rates[k])) for k in ("ros", "record")}
     print(f"  median of the per-repeat ratios (each against the plain run just before it): no subscriber "
           f"{pair['ros']:.2f}x, rosbag record -a {pair['record']:.2f}x")
-    start = {k: statistics.median(v) for k, v in cpu_start.items()}
-    loop = {k: statistics.median(v) - start["run" if k == "run" else "ros"] for k, v in cpu.items()}
-    print(f"  CPU time of the loop (the process' CPU time less that of a 1-s run; the node's threads included): "
-          f"run {loop['run']:.2f} s, node {loop['ros']:.2f} s ({loop['ros'] / loop['run']:.2f}x), with rosbag record "
-          f"{loop['record']:.2f} s ({loop['record'] / loop['run']:.2f}x)")
+    loop = {k: statistics.median(v) for k, v in cpu.items()}
+    print(f"  CPU time of the loop (all threads of the process): run {loop['run']:.2f} s, node {loop['ros']:.2f} s "
+          f"({loop['ros'] / loop['run']:.2f}x), with rosbag record {loop['record']:.2f} s "
+          f"({loop['record'] / loop['run']:.2f}x)")
     print(f"  per run: {' '.join(f'{k} ' + '/'.join(f'{v:.0f}' for v in rates[k]) for k in rates)} (x real time)")
     print(f"  messages in each recorded bag: {recorded} of {published} published ("
           "rosbag record's subscriptions keep 100 messages each and drop the oldest "

@@ -114,9 +114,11 @@ def test_contacts_go_out_as_gazebo_contacts_states_with_both_names(tmp_path):
     scenario = tmp_path / "s.yaml"
     scenario.write_text(yaml.safe_dump({
         "vehicle": "minerva", "world": "flat_seabed", "simulation": {"dt": 0.01, "duration": 3},
-        "initial": {"position_ned": [0, 0, 19.0]}, "inputs": {"rpm": [0, 0, 0, 0, 0], "wrench_body": [0, 0, 300, 0, 0, 0]}}))
+        "initial": {"position_ned": [0, 0, 19.0]},
+        "inputs": {"rpm": [0, 0, 0, 0, 0], "wrench_body": [0, 0, 300, 0, 0, 0]}}))
     out = tmp_path / "o"
-    assert main(["run", str(scenario), "--out", str(out), "--set", "output.bag=ros1", "--no-progress", "--no-plots"]) == 0
+    assert main(["run", str(scenario), "--out", str(out), "--set", "output.bag=ros1", "--no-progress",
+                 "--no-plots"]) == 0
     rows = [line.split(",") for line in (out / "contacts.csv").read_text().splitlines()[1:]]
     assert len(rows) > 10
     by_t: dict[int, list] = {}
@@ -138,5 +140,6 @@ def test_contacts_go_out_as_gazebo_contacts_states_with_both_names(tmp_path):
                                                       text=True, timeout=60)
     assert not check or (check.returncode == 0 and "gazebo_msgs/ContactsState" in check.stdout)
     out2 = tmp_path / "o2"
-    assert main(["run", str(scenario), "--out", str(out2), "--set", "output.bag=ros2", "--no-progress", "--no-plots"]) == 0
+    assert main(["run", str(scenario), "--out", str(out2), "--set", "output.bag=ros2", "--no-progress",
+                 "--no-plots"]) == 0
     assert (out2 / "rosbag2" / "metadata.yaml").is_file()

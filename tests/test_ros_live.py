@@ -302,8 +302,8 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
             "initial.position_ned=[0, 0, 19]", "inputs.wrench_body=[0, 0, 300, 0, 0, 0]"]  # (onto the seabed)
     # (paced to the wall clock: free-running on a loaded machine, the recorder's own queues of 100 messages
     # a topic may overflow, which the benchmark counts; here every message must arrive)
-    p = node(ros_env, "seabed_sensors", "--wait", "--realtime", "--bag", "ros1", *[a for s in sets for a in ("--set", s)],
-             "--out", str(tmp_path / "o"), cwd=tmp_path)
+    p = node(ros_env, "seabed_sensors", "--wait", "--realtime", "--bag", "ros1",
+             *[a for s in sets for a in ("--set", s)], "--out", str(tmp_path / "o"), cwd=tmp_path)
     topics = ["/rov/odom", "/tf", "/clock", "/rov/thrusters/rpm_applied", "/rov/contacts"] + \
         [f"/rov/sensors/{s}" for s in ("imu", "dvl", "dvl/altitude", "depth", "depth/depth", "altimeter", "heading",
                                         "usbl", "pose", "velocity")]
@@ -374,7 +374,8 @@ def test_a_ros_node_drives_the_thrusters_through_a_mapped_bus_topic(ros_env, tmp
     control section) from a ROS topic, `ros.publish` sends a bus topic (nav/truth) out as Odometry."""
     (tmp_path / "s.yaml").write_text(yaml.safe_dump({
         "vehicle": "minerva", "world": "open_water", "simulation": {"dt": 0.01, "duration": 3},
-        "initial": {"position_ned": [0, 0, 5]}, "control": {"thrusters": "rpm/external", "modules": [  # (the DP's own RPM goes nowhere)
+        "initial": {"position_ned": [0, 0, 5]},
+        "control": {"thrusters": "rpm/external", "modules": [  # (the DP's own RPM goes nowhere)
             {"type": "dp", "name": "dp", "rate": 10, "setpoint": {"position_ned": [0, 0, 5], "heading_deg": 0}}]},
         "ros": {"subscribe": {"rpm/external": "/my_controller/rpm"}, "publish": {"nav/truth": "/rov/truth"}}}))
     echo = subprocess.Popen(["rostopic", "echo", "-n", "1", "/rov/truth"], env=ros_env, stdout=subprocess.PIPE,

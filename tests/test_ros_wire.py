@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import io
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -123,7 +122,6 @@ def test_stamps_round_to_the_nanosecond():
     assert split_stamp(0.3) == (0, 300_000_000) and split_stamp(-0.5) == (-1, 500_000_000)
 
 
-@pytest.mark.skipif(sys.platform == "win32", reason="(paths)")
 def test_the_sensor_topic_table_is_what_the_sensors_send(tmp_path):
     """SENSOR_TOPICS (what the node advertises at its start) against the messages of a run's bag."""
     pytest.importorskip("rosbags")

@@ -81,7 +81,8 @@ class BagRecorder(RosTopics):
         else:
             msgtype = RosbagsBuilder.full_name(type_name)
             msg = self.builder.build(type_name, fields)
-            data = self.store.serialize_ros1(msg, msgtype) if self.kind == "ros1" else self.store.serialize_cdr(msg, msgtype)
+            data = (self.store.serialize_ros1(msg, msgtype) if self.kind == "ros1"
+                    else self.store.serialize_cdr(msg, msgtype))
         # (the record time of a message at t = 0 is 1 ns: rosbag play's views start at ros::TIME_MIN, 1 ns,
         # and would skip it; the header stamps stay the simulated times)
         self._writer.write(conn, max(1, int(round(t * 1e9))), data)

@@ -225,8 +225,8 @@ class RosNode(RosTopics):
                 raise BulletrovError(f"{topic}: no ROS 1 definition of {type_name}")
             box = Outbox(self._publisher(topic, type_name), self.wire.serializer(type_name))
             if box.publisher.data_class._md5sum != self.wire.md5sum(type_name):
-                raise BulletrovError(f"{type_name}: the installed message differs from bulletrov's definition "
-                                     f"(md5 {box.publisher.data_class._md5sum}, expected {self.wire.md5sum(type_name)})")
+                raise BulletrovError(f"{type_name}: the installed message differs from bulletrov's definition (md5 "
+                                     f"{box.publisher.data_class._md5sum}, expected {self.wire.md5sum(type_name)})")
             self._outboxes[topic] = box
         return box
 

@@ -15,12 +15,7 @@ from typing import Any, Callable
 import numpy as np
 
 from bulletrov.ros.convert import Fields
-
-
-def split_stamp(t: float) -> tuple[int, int]:
-    """(seconds, nanoseconds) of a time [s] >= 0, rounded to the nanosecond."""
-    ns = int(round(float(t) * 1e9))
-    return ns // 1_000_000_000, ns % 1_000_000_000
+from bulletrov.ros.wire import ros1_definitions, split_stamp
 
 
 def _lookup(fields: Fields, name: str) -> Any:
@@ -50,8 +45,6 @@ class RospyBuilder:
                 cls = getattr(importlib.import_module(f"{package}.msg"), name)
             except (ImportError, AttributeError):  # (gazebo_msgs without Gazebo): from bulletrov's definition
                 from genpy.dynamic import generate_dynamic
-
-                from bulletrov.ros.wire import ros1_definitions
 
                 known = ros1_definitions().get(type_name)
                 if known is None:
@@ -119,8 +112,8 @@ def ros2_typestore() -> Any:
 CONTACT_MSGS = {
     "gazebo_msgs/msg/ContactState": "string info\nstring collision1_name\nstring collision2_name\n"
                                     "geometry_msgs/Wrench[] wrenches\ngeometry_msgs/Wrench total_wrench\n"
-                                    "geometry_msgs/Vector3[] contact_positions\ngeometry_msgs/Vector3[] contact_normals\n"
-                                    "float64[] depths\n",
+                                    "geometry_msgs/Vector3[] contact_positions\n"
+                                    "geometry_msgs/Vector3[] contact_normals\nfloat64[] depths\n",
     "gazebo_msgs/msg/ContactsState": "std_msgs/Header header\ngazebo_msgs/ContactState[] states\n",
 }
 
