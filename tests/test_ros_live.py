@@ -10,6 +10,7 @@ import os
 import shutil
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import textwrap
@@ -279,3 +280,116 @@ def test_ctrl_c_ends_the_node_as_an_interrupted_run(ros_env, tmp_path):
     assert code == 130 and len(lines) == 1 and "interrupted at t =" in lines[0]
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["simulated_time"] > 1.0
+
+
+def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
+    """`rosbag record -a` (Debian's roscpp recorder) connected to every topic of a node run with
+    `--bag ros1` (seabed_sensors driven onto the seabed, so contacts too): each topic the node advertised
+    carries every message the run wrote into its own bag,
+    byte for byte apart from the header's seq (numbered 1, 2, ... by the publisher), and the odometry
+    in it is the run's timeseries."""
+    from rosbags.rosbag1 import Reader
+
+    from bulletrov.ros.messages import ros1_typestore
+
+    proxy = xmlrpc.client.ServerProxy(ros_env["ROS_MASTER_URI"])
+    if proxy.hasParam("/test", "/use_sim_time")[2]:  # (a recorder on sim time finds new topics only while
+        proxy.deleteParam("/test", "/use_sim_time")    # /clock runs: on wall time, before the run starts)
+    live_bag = tmp_path / "live.bag"
+    recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(live_bag), "__name:=test_record"], env=ros_env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    sets = ["simulation.duration=6", "ros.command_timeout=0", "ros.sync_timeout=60",
+            "initial.position_ned=[0, 0, 19]", "inputs.wrench_body=[0, 0, 300, 0, 0, 0]"]  # (onto the seabed)
+    # (paced to the wall clock: free-running on a loaded machine, the recorder's own queues of 100 messages
+    # a topic may overflow, which the benchmark counts; here every message must arrive)
+    p = node(ros_env, "seabed_sensors", "--wait", "--realtime", "--bag", "ros1",
+             *[a for s in sets for a in ("--set", s)], "--out", str(tmp_path / "o"), cwd=tmp_path)
+    topics = ["/rov/odom", "/tf", "/clock", "/rov/thrusters/rpm_applied", "/rov/contacts"] + \
+        [f"/rov/sensors/{s}" for s in ("imu", "dvl", "dvl/altitude", "depth", "depth/depth", "altimeter", "heading",
+                                        "usbl", "pose", "velocity")]
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            _, _, (_, subs, _) = proxy.getSystemState("/test")
+            have = {t for t, nodes in subs if "/test_record" in nodes}
+            if all(t in have for t in topics):
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail(f"the recorder did not subscribe to {sorted(set(topics) - have)}")
+        time.sleep(2.0)  # (its TCP connections)
+        pub = subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
+                              "{data: [0, 0, 0, 600, 620]}"], env=ros_env, capture_output=True, timeout=60)
+        assert pub.returncode == 0
+        code, _, err = finish(p)
+        assert code == 0, err
+        time.sleep(1.0)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        finish(recorder, timeout=30)
+    for _ in range(300):  # (rosbag's wrapper exits at once; its recorder closes the bag after it)
+        if live_bag.exists():
+            break
+        time.sleep(0.1)
+
+    def read(path):
+        out: dict[str, list] = {}
+        with Reader(path) as reader:
+            for conn, _, raw in reader.messages():
+                out.setdefault(conn.topic, []).append((conn.msgtype, bytes(raw)))
+        return out
+
+    assert live_bag.exists(), sorted(p.name for p in tmp_path.iterdir())
+    live, own = read(live_bag), read(tmp_path / "o" / "run.bag")
+    assert set(topics) - {"/clock"} <= set(own) and len(own["/rov/contacts"]) > 10
+    has_header = {"nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu", "sensor_msgs/msg/FluidPressure",
+                  "sensor_msgs/msg/Range", "geometry_msgs/msg/TwistWithCovarianceStamped",
+                  "geometry_msgs/msg/PoseWithCovarianceStamped", "geometry_msgs/msg/PoseStamped",
+                  "gazebo_msgs/msg/ContactsState"}
+    for topic, messages in own.items():
+        got = live[topic]
+        if topic == "/rov/odom":  # (the odometry published at t = 0 before the recorder connected, by --wait)
+            got = got[-len(messages):]
+        assert len(got) == len(messages), topic
+        for i, ((msgtype, a), (_, b)) in enumerate(zip(got, messages)):
+            if msgtype in has_header:
+                assert struct.unpack("<I", a[:4])[0] == struct.unpack("<I", got[0][1][:4])[0] + i, topic  # seq
+                a = b"\0\0\0\0" + a[4:]
+            assert a == b, (topic, i)
+    # the clock: every 50 Hz step, 0 to 6 s; the odometry: the timeseries' values
+    store = ros1_typestore()
+    clock = [store.deserialize_ros1(raw, t).clock for t, raw in live["/clock"]]
+    assert [c.sec * 10**9 + c.nanosec for c in clock][-301:] == [k * 20_000_000 for k in range(301)]
+    ts = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
+    odom = [store.deserialize_ros1(raw, t) for t, raw in live["/rov/odom"]]
+    by_t = {round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 6): m for m in odom}
+    assert len(odom) >= 301 and len(ts) == 121
+    for row in ts[::2]:  # (the timeseries at 20 Hz, the odometry at 50 Hz: every 0.1 s both)
+        p = by_t[round(row[0], 6)].pose.pose.position
+        assert (p.x, p.y, p.z) == pytest.approx((row[2], row[1], -row[3]), abs=1e-8)
+
+
+def test_a_ros_node_drives_the_thrusters_through_a_mapped_bus_topic(ros_env, tmp_path):
+    """The bus bridge both ways, live: `ros.subscribe` feeds rpm/external (the thruster topic of the
+    control section) from a ROS topic, `ros.publish` sends a bus topic (nav/truth) out as Odometry."""
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+        "vehicle": "minerva", "world": "open_water", "simulation": {"dt": 0.01, "duration": 3},
+        "initial": {"position_ned": [0, 0, 5]},
+        "control": {"thrusters": "rpm/external", "modules": [  # (the DP's own RPM goes nowhere)
+            {"type": "dp", "name": "dp", "rate": 10, "setpoint": {"position_ned": [0, 0, 5], "heading_deg": 0}}]},
+        "ros": {"subscribe": {"rpm/external": "/my_controller/rpm"}, "publish": {"nav/truth": "/rov/truth"}}}))
+    echo = subprocess.Popen(["rostopic", "echo", "-n", "1", "/rov/truth"], env=ros_env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    p = node(ros_env, str(tmp_path / "s.yaml"), "--wait", "--realtime", "--set", "ros.command_timeout=0", "--out",
+             str(tmp_path / "o"), cwd=tmp_path)
+    time.sleep(1.0)
+    pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/my_controller/rpm", "std_msgs/Float64MultiArray",
+                            "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    code, out, err = finish(p)
+    finish(pub)
+    echoed = finish(echo, timeout=30)
+    assert code == 0, err
+    ts = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
+    assert (ts[:, 16] == 700).all() and (ts[:, 17] == 1000).all()  # from the first tick on
+    assert echoed[0] == 0 and 'child_frame_id: "rov/base_link"' in echoed[1] and "frame_id: \"odom\"" in echoed[1]

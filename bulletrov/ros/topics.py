@@ -11,7 +11,7 @@ NS/odom                            nav_msgs/Odometry (odom ENU, base_link)   ``r
 /tf_static                         tf2_msgs/TFMessage (NED/FRD, sensors)     once, latched
 NS/thrusters/rpm_applied           std_msgs/Float64MultiArray                ``ros.rate``
 NS/sensors/NAME                    by sensor type (see ``SENSOR_TOPICS``)    as delivered
-NS/contacts                        geometry_msgs/PointStamped (odom)         per contact point
+NS/contacts                        gazebo_msgs/ContactsState (odom)          each step in contact
 NS/current                         geometry_msgs/Vector3Stamped (odom ENU)   when it changes
 bus topics in ``ros.publish``      by value (see :func:`bus_message`)        as published
 =================================  ========================================  ========================
@@ -35,6 +35,22 @@ from bulletrov.ros.config import RosConfig
 if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
     from bulletrov.simulation import Simulation
+
+
+#: the topics of a sensor by its type, below ``NS/sensors/NAME``: (suffix, message type); a plug-in
+#: sensor's measurement goes out as one std_msgs/Float64MultiArray (:func:`sensor_messages` makes them)
+SENSOR_TOPICS: dict[str, tuple[tuple[str, str], ...]] = {
+    "imu": (("", "sensor_msgs/Imu"),),
+    "depth": (("", "sensor_msgs/FluidPressure"), ("/depth", "std_msgs/Float64")),
+    "dvl": (("", "geometry_msgs/TwistWithCovarianceStamped"), ("/altitude", "sensor_msgs/Range")),
+    "altimeter": (("", "sensor_msgs/Range"),),
+    "heading": (("", "sensor_msgs/Imu"),),
+    "usbl": (("", "geometry_msgs/PoseWithCovarianceStamped"),),
+    "pose": (("", "geometry_msgs/PoseStamped"),),
+    "velocity": (("", "geometry_msgs/TwistWithCovarianceStamped"),),
+    "camera": (("/image_raw", "sensor_msgs/Image"), ("/camera_info", "sensor_msgs/CameraInfo")),
+}
+PLUGIN_SENSOR_TOPICS = (("", "std_msgs/Float64MultiArray"),)
 
 
 def nav_state_odometry(state: NavState, name: str, frame: str = "odom") -> tuple[str, cv.Fields]:
@@ -73,6 +89,9 @@ def bus_message(value: Any, t: float, name: str) -> tuple[str, cv.Fields]:
         return "std_msgs/String", {"data": str(value)[:10000]}
 
 
+CONTACTS_TYPE = "gazebo_msgs/ContactsState"
+
+
 class RosTopics(Observer):
     """Turns a run into ROS messages; subclasses implement :meth:`emit` (and may add the clock)."""
 
@@ -96,6 +115,21 @@ class RosTopics(Observer):
         """Whether messages on ``topic`` (or on topics below it) go anywhere: the live node builds
         nothing for a topic nobody subscribes to, as ROS nodes do; a bag wants everything."""
         return True
+
+    def standard_topics(self, sim: "Simulation") -> list[tuple[str, str]]:
+        """(topic, type) of every topic of the table known before the run (the live node advertises
+        them at its start; the ``ros.publish`` entries take the type of their first bus value)."""
+        out = [("/clock", "rosgraph_msgs/Clock")] if self.live else []
+        out += [(self.ros.topic("odom"), "nav_msgs/Odometry"), ("/tf", "tf2_msgs/TFMessage"),
+                (self.ros.topic("thrusters/rpm_applied"), "std_msgs/Float64MultiArray"),
+                (self.ros.topic("contacts"), CONTACTS_TYPE)]
+        if sim.current.varies:
+            out.append((self.ros.topic("current"), "geometry_msgs/Vector3Stamped"))
+        for sensor in sim.sensors:
+            base = self.ros.topic(f"sensors/{sensor.name}")
+            out += [(base + suffix, type_name)
+                    for suffix, type_name in SENSOR_TOPICS.get(sensor.type_name, PLUGIN_SENSOR_TOPICS)]
+        return out
 
     # -- observer hooks -------------------------------------------------------------------------------
     def on_start(self, sim: "Simulation") -> None:
@@ -168,8 +202,11 @@ class RosTopics(Observer):
         topic = self.ros.topic("contacts")
         if not self.wants(topic):
             return
-        for t, _body, n, e, d, _force in contacts:
-            self.emit(topic, *cv.point(t, "odom", [e, n, -d]), t)
+        by_time: dict[float, list[tuple[str, list[float], float]]] = {}
+        for t, body, n, e, d, force in contacts:  # (one message per step in contact)
+            by_time.setdefault(float(t), []).append((body, [e, n, -d], float(force)))
+        for t, points in by_time.items():
+            self.emit(topic, *cv.contacts_state(t, self.name, points), t)
 
     def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
         self.emit(self.ros.topic("current"), *cv.vector3(t, "odom", cv.ned_to_enu(current_ned)), t)
