@@ -56,9 +56,11 @@ def _parser() -> argparse.ArgumentParser:
 
     ros = sub.add_parser("ros", help="run a scenario as a ROS 1 node (topics, tf, /clock; commands from ROS)")
     common(ros)
-    ros.add_argument("--ns", default=None, help="namespace of the vehicle's topics (default /rov: ros.namespace)")
+    ros.add_argument("--ns", default=None, help="namespace of the vehicle's topics (default /rov: ros.namespace); "
+                                                "with several vehicles, the root of each one's NS/NAME (default none)")
     ros.add_argument("--sync", action="store_true",
-                     help="lockstep: step each ros.sync_period only after an external command for it")
+                     help="lockstep: step each ros.sync_period only after an external command for it (several "
+                          "vehicles: for each one whose thrusters follow ROS)")
     ros.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     ros.add_argument("--wait", action="store_true", help="start only when the first command has arrived")
     ros.add_argument("--bag", choices=["ros1", "ros2"], default=None, help="also record DIR/run.bag or DIR/rosbag2/")

@@ -21,6 +21,13 @@ from bulletrov.world.config import WorldConfig
 SHARED_KEYS = ("world", "engine", "environment", "simulation", "output")
 #: a vehicle's name: its output folder and its bus / ROS namespace
 NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+#: the keys of a vehicle's entry besides its name: its sections, and ``ros`` (its part of the ROS bridge)
+ENTRY_KEYS = (*VEHICLE_KEYS, "ros")
+#: ``ros:`` keys of the one node every vehicle shares (the top-level ``ros:``; ``command_timeout`` there is
+#: every vehicle's default)
+ROS_NODE_KEYS = ("namespace", "rate", "sync_period", "sync_timeout")
+#: ``ros:`` keys of a vehicle's entry
+ROS_VEHICLE_KEYS = ("publish", "subscribe", "command_timeout")
 
 
 class FleetScenario:
@@ -73,12 +80,13 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
                               f"{excerpt(name)}", label, f"{key}.name")
         if name in (n for n, _ in members):
             raise ConfigError(f"two vehicles named {name!r}", label, f"{key}.name")
-        unknown = [k for k in entry if k != "name" and k not in VEHICLE_KEYS]
+        unknown = [k for k in entry if k != "name" and k not in ENTRY_KEYS]
         if unknown:
-            raise ConfigError(f"not a key of a vehicle's entry (has: name, {', '.join(VEHICLE_KEYS)})", label,
+            raise ConfigError(f"not a key of a vehicle's entry (has: name, {', '.join(ENTRY_KEYS)})", label,
                               f"{key}.{unknown[0]}")
         member_raw = {k: copy.deepcopy(raw[k]) for k in SHARED_KEYS if k in raw}
         member_raw.update({k: copy.deepcopy(entry[k]) for k in VEHICLE_KEYS if k in entry})
+        member_raw["ros"] = member_ros(raw.get("ros"), entry.get("ros"), name, label, key)
         output = dict(member_raw.get("output") or {})
         output.pop("topics", None)  # the whole bus is recorded once, by the fleet
         output.pop("bag", None)
@@ -97,8 +105,48 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
     return FleetScenario(cfg, members, file)
 
 
+def member_ros(shared: Any, own: Any, name: str, label: Path | str, key: str) -> dict[str, Any]:
+    """The ``ros:`` section vehicle ``name`` runs with: the node's keys of the top-level ``ros:``, its
+    ``command_timeout`` unless the entry gives one, the entry's ``publish`` / ``subscribe`` (a relative ROS
+    name there is the vehicle's: ``ekf/odom`` is ``NS/NAME/ekf/odom``), and the namespace ``NS/NAME``
+    (NS: the top-level ``ros.namespace``, none by default)."""
+    shared = dict(shared) if isinstance(shared, dict) else {}
+    for k in ("publish", "subscribe"):
+        if shared.get(k):
+            raise ConfigError("with 'vehicles:' this goes into each vehicle's entry (its ros: section)", label,
+                              f"ros.{k}")
+    if own is None:
+        own = {}
+    if not isinstance(own, dict):
+        raise ConfigError(f"expected a mapping ({', '.join(ROS_VEHICLE_KEYS)}), got {excerpt(own)}", label,
+                          f"{key}.ros")
+    for k in own:
+        if k in ROS_NODE_KEYS:
+            raise ConfigError("one node runs every vehicle: give it in the top-level ros: section", label,
+                              f"{key}.ros.{k}")
+        if k not in ROS_VEHICLE_KEYS:
+            raise ConfigError(f"not a key of a vehicle's ros: section (has: {', '.join(ROS_VEHICLE_KEYS)})", label,
+                              f"{key}.ros.{k}")
+    root = str(shared.get("namespace", "")).strip("/")
+    namespace = "/" + "/".join(p for p in (root, name) if p)
+    out: dict[str, Any] = {k: copy.deepcopy(shared[k]) for k in (*ROS_NODE_KEYS, "command_timeout") if k in shared}
+    out["namespace"] = namespace
+    if "command_timeout" in own:
+        out["command_timeout"] = own["command_timeout"]
+    for section in ("publish", "subscribe"):
+        mapping = own.get(section)
+        if mapping is None:
+            continue
+        if not isinstance(mapping, dict):
+            raise ConfigError(f"expected a mapping bus topic -> ROS topic, got {excerpt(mapping)}", label,
+                              f"{key}.ros.{section}")
+        out[section] = {bus: (t if not isinstance(t, str) or t.startswith("/") else f"{namespace}/{t}")
+                        for bus, t in mapping.items()}
+    return out
+
+
 def within(error: ConfigError, prefix: str, label: Path | str) -> ConfigError:
     """``error`` about a vehicle's section of this file, with its key under the vehicle's entry."""
-    if error.file == str(label) and error.key and error.key.split(".")[0] in VEHICLE_KEYS:
+    if error.file == str(label) and error.key and error.key.split(".")[0] in ENTRY_KEYS:
         return ConfigError(error.message, error.file, f"{prefix}.{error.key}")
     return error

@@ -5,12 +5,17 @@ from __future__ import annotations
 import argparse
 import sys
 
+from typing import TYPE_CHECKING
+
 from bulletrov.errors import BulletrovError
+
+if TYPE_CHECKING:
+    from bulletrov.config import FleetScenario
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
     from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir
-    from bulletrov.config import load_scenario
+    from bulletrov.config import FleetScenario, load_any
     from bulletrov.recording import folder
     from bulletrov.recording.outputs import RunFolder
     from bulletrov.ros.live import RosNode, run_node
@@ -23,7 +28,9 @@ def cmd_ros(args: argparse.Namespace) -> int:
         sets.append(f"ros.namespace={args.ns}")
     if args.bag is not None:
         sets.append(f"output.bag={args.bag}")
-    scenario = load_scenario(args.scenario, sets)
+    scenario = load_any(args.scenario, sets)
+    if isinstance(scenario, FleetScenario):
+        return _cmd_ros_fleet(args, scenario)
     out = out_dir(args, scenario)
     node = RosNode(scenario.config.ros, n_thrusters=0)
     node.sync = bool(args.sync)
@@ -52,3 +59,53 @@ def cmd_ros(args: argparse.Namespace) -> int:
           f"({result.real_time_factor:.0f}x real time), {node.commands} commands, "
           f"{node.published} messages published -> {out}")
     return EXIT_OK
+
+
+def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
+    """``bulletrov ros`` of a scenario of several vehicles: one node, each vehicle under ``NS/NAME``."""
+    from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir
+    from bulletrov.fleet import Fleet
+    from bulletrov.recording import folder
+    from bulletrov.recording.fleet_folder import fleet_folders
+    from bulletrov.ros.live import RosLink, fleet_nodes, run_fleet_node
+
+    out = out_dir(args, scenario)  # type: ignore[arg-type]
+    top, members = fleet_folders(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
+                                 overwrite=args.overwrite)
+    per_vehicle: dict[str, list] = {name: [member] for name, member in members.items()}
+    link = RosLink()
+    with Fleet(scenario, output_dir=out, observers=[top], vehicle_observers=per_vehicle, keep=False) as fleet:
+        nodes = fleet_nodes(fleet, link)
+        for name, n in nodes.items():
+            fleet[name].attach(n)
+        link.connect("bulletrov")
+        for n in nodes.values():
+            n.subscribe_commands()
+        folder.prepare(out, overwrite=args.overwrite)
+        notice_compiling()
+        try:
+            run_fleet_node(fleet, nodes, sync=args.sync, realtime=args.realtime, wait=args.wait)
+        except KeyboardInterrupt as e:
+            return interrupted(e, fleet, out)
+        except BulletrovError:
+            pass  # the run ended with it; reported below
+        finally:
+            link.shutdown()
+        fleet.close_run()
+    for name, n in nodes.items():
+        for problem in n.rejected[:3]:
+            print(f"bulletrov: a command was ignored: {problem}", file=sys.stderr)
+    for problem in fleet.observer_errors:
+        print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
+    end = fleet.end
+    assert end is not None
+    if end.error:
+        print(f"bulletrov: run stopped: {end.error} (log so far in {out})", file=sys.stderr)
+        return EXIT_BAD_INPUT if end.error_is_config else EXIT_BUG
+    sim_time = end.steps * fleet.dt
+    factor = sim_time / end.wall_time if end.wall_time > 0 else float("inf")
+    commands = ", ".join(f"{name} {n.commands}" for name, n in nodes.items())
+    print(f"ros: {len(nodes)} vehicles ({', '.join(nodes)}), {end.steps} steps, {sim_time:g} s simulated in "
+          f"{end.wall_time:.2f} s ({factor:.0f}x real time), commands: {commands}, {link.published} messages "
+          f"published -> {out}")
+    return EXIT_BUG if fleet.observer_errors else EXIT_OK

@@ -42,6 +42,7 @@ from bulletrov.ros.topics import RosTopics
 from bulletrov.ros.wire import Ros1Wire, Serializer
 
 if TYPE_CHECKING:
+    from bulletrov.fleet import Fleet
     from bulletrov.simulation import Simulation
 
 
@@ -116,50 +117,37 @@ class Outbox:
         return len(data)
 
 
-class RosNode(RosTopics):
-    """The live bridge: publishes what :class:`RosTopics` produces, takes commands from ROS."""
+class RosLink:
+    """The node's side of the ROS graph: its registration, its publishers and their outboxes (shared by the
+    vehicles of a fleet, each a :class:`RosNode` on it), and the condition the commands are waited on."""
 
-    live = True
-
-    def __init__(self, ros: RosConfig, n_thrusters: int) -> None:
-        super().__init__(ros)
+    def __init__(self) -> None:
         self.rospy = import_rospy()
         self.builder = RospyBuilder()
         self.wire = Ros1Wire()
-        self.n_thrusters = n_thrusters
         self._publishers: dict[str, Any] = {}
         self._outboxes: dict[str, Outbox] = {}
         self._dirty: list[Outbox] = []
         self.flushed_at = 0.0  #: time.perf_counter() of the last flush
         self._below: dict[str, list[Any]] = {}  #: per topic: rospy's impl. of the publishers on and below it
-        self._closed = False
-        self._cond = threading.Condition()
-        self._inbox: deque[tuple[str, Any]] = deque()
-        self.commands = 0  #: commands received (rpm, wrench or a subscribed bus topic)
-        self.rejected: list[str] = []
-        self.last_command_t: float | None = None
-        self._stopped = False
-        self.sync = False  #: lockstep: the odometry goes out at the period boundaries only
+        self._statics: dict[str, dict[str, cv.Fields]] = {}  #: latched TFMessage topic -> child frame -> transform
+        self.closed = False
+        self.cond = threading.Condition()  #: notified with every command that arrives
+        self.connected = False
 
-    # -- ROS graph --------------------------------------------------------------------------------------
-    def connect(self, name: str = "bulletrov") -> None:
+    def connect(self, name: str) -> None:
         """Register with the ROS master (a ConfigError when none answers at ROS_MASTER_URI)."""
         import rosgraph
 
-        rospy = self.rospy
+        if self.connected:
+            return
         if not rosgraph.is_master_online():
             raise ConfigError(f"no ROS master at {rosgraph.get_master_uri()} (start roscore, or set "
                               "ROS_MASTER_URI)", "command line", "ROS_MASTER_URI")
-        rospy.init_node(name, anonymous=False, disable_signals=True)
-        rospy.set_param("/use_sim_time", True)
+        self.rospy.init_node(name, anonymous=False, disable_signals=True)
+        self.rospy.set_param("/use_sim_time", True)
         self._drop_own_clock()
-        from geometry_msgs.msg import WrenchStamped
-        from std_msgs.msg import Float64MultiArray
-
-        rospy.Subscriber(self.ros.topic("thrusters/rpm"), Float64MultiArray, self._on_rpm, queue_size=100)
-        rospy.Subscriber(self.ros.topic("wrench"), WrenchStamped, self._on_wrench, queue_size=100)
-        for bus_topic, ros_topic in self.ros.subscribe.items():
-            rospy.Subscriber(ros_topic, rospy.AnyMsg, self._on_any, callback_args=bus_topic, queue_size=100)
+        self.connected = True
 
     def _drop_own_clock(self) -> None:
         """This node makes /clock: rospy, started with /use_sim_time already set (by an earlier run),
@@ -171,6 +159,137 @@ class RosNode(RosTopics):
         if sub is not None:
             sub.unregister()
             simtime._clock_sub = None
+
+    def publisher(self, topic: str, type_name: str, latch: bool = False) -> Any:
+        pub = self._publishers.get(topic)
+        if pub is None:
+            cls = self.builder.message_class(type_name)
+            if latch:
+                pub = self.rospy.Publisher(topic, cls, queue_size=10, latch=True)
+            else:  # no queue: the outbox writes to the connections itself (see the module docstring)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", SyntaxWarning)  # (rospy's advice to give a queue size)
+                    pub = self.rospy.Publisher(topic, cls, queue_size=None)
+            self._publishers[topic] = pub
+            self._below.clear()
+        return pub
+
+    def outbox(self, topic: str, type_name: str) -> Outbox:
+        box = self._outboxes.get(topic)
+        if box is None:
+            if type_name not in self.wire.definitions:
+                raise BulletrovError(f"{topic}: no ROS 1 definition of {type_name}")
+            box = Outbox(self.publisher(topic, type_name), self.wire.serializer(type_name))
+            if box.publisher.data_class._md5sum != self.wire.md5sum(type_name):
+                raise BulletrovError(f"{type_name}: the installed message differs from bulletrov's definition (md5 "
+                                     f"{box.publisher.data_class._md5sum}, expected {self.wire.md5sum(type_name)})")
+            self._outboxes[topic] = box
+        return box
+
+    def wants(self, topic: str) -> bool:
+        """A topic not published yet is wanted (its first message makes the publisher); then only while
+        a subscriber is connected to it or to a topic below it."""
+        if self.closed:
+            return False
+        impls = self._below.get(topic)
+        if impls is None:
+            impls = self._below[topic] = [p.impl for name, p in self._publishers.items()
+                                          if name == topic or name.startswith(topic + "/")]
+        if not impls:
+            return True
+        for impl in impls:  # (rospy's own test in publish: no lock, the list is swapped whole)
+            if impl is not None and impl.connections:
+                return True
+        return False
+
+    def emit(self, topic: str, type_name: str, fields: cv.Fields) -> None:
+        if self.closed:
+            return
+        box = self.outbox(topic, type_name)
+        if not box.pending:
+            self._dirty.append(box)
+        box.put(fields)
+
+    @property
+    def published(self) -> int:
+        """Messages published (the static transforms and the messages nobody subscribed to left out)."""
+        return sum(box.seq for box in self._outboxes.values())
+
+    def flush(self) -> None:
+        """Send what was emitted since the last flush."""
+        self.flushed_at = time.perf_counter()
+        dirty, self._dirty = self._dirty, []
+        for box in dirty:
+            box.flush()
+
+    def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
+        """A latched message; the transforms of a static TFMessage topic accumulate (each vehicle of a
+        fleet adds its own), so its latched message carries all of them."""
+        if type_name == "tf2_msgs/TFMessage":
+            fields = {"transforms": merge_transforms(self._statics.setdefault(topic, {}), fields["transforms"])}
+        self.publisher(topic, type_name, latch=True).publish(self.builder.build(type_name, fields))
+
+    def wait_for_subscribers(self, topic: str, timeout: float) -> bool:
+        pub = self.publisher(topic, "nav_msgs/Odometry")
+        end = time.monotonic() + timeout
+        while pub.get_num_connections() == 0 and time.monotonic() < end:
+            time.sleep(0.01)
+        return pub.get_num_connections() > 0
+
+    def shutdown(self) -> None:
+        if not self.closed:
+            self.flush()
+        self.closed = True
+        for pub in self._publishers.values():
+            pub.unregister()
+        self.rospy.signal_shutdown("bulletrov: the run ended")
+
+
+def merge_transforms(known: dict[str, cv.Fields], transforms: list[cv.Fields]) -> list[cv.Fields]:
+    """Add ``transforms`` to ``known`` (by child frame, in order; a frame given again keeps its place and
+    takes the new value); all of them."""
+    for tf in transforms:
+        known[tf["child_frame_id"]] = tf
+    return list(known.values())
+
+
+class RosNode(RosTopics):
+    """The live bridge of one vehicle: publishes what :class:`RosTopics` produces through its
+    :class:`RosLink` (its own, or the fleet's), takes that vehicle's commands from ROS."""
+
+    clock = True
+
+    def __init__(self, ros: RosConfig, n_thrusters: int, link: RosLink | None = None) -> None:
+        super().__init__(ros)
+        self.link = link if link is not None else RosLink()
+        self.rospy = self.link.rospy
+        self.builder = self.link.builder
+        self.n_thrusters = n_thrusters
+        self._cond = self.link.cond
+        self._inbox: deque[tuple[str, Any]] = deque()
+        self.commands = 0  #: commands received (rpm, wrench or a subscribed bus topic)
+        self.rejected: list[str] = []
+        self.last_command_t: float | None = None
+        self._stopped = False
+        self.sync = False  #: lockstep: the odometry goes out at the period boundaries only
+
+    # -- ROS graph --------------------------------------------------------------------------------------
+    def connect(self, name: str = "bulletrov") -> None:
+        """Register with the ROS master (a ConfigError when none answers at ROS_MASTER_URI) and subscribe
+        to the commands."""
+        self.link.connect(name)
+        self.subscribe_commands()
+
+    def subscribe_commands(self) -> None:
+        """Subscribe to this vehicle's command topics (NS/thrusters/rpm, NS/wrench, ``ros.subscribe``)."""
+        from geometry_msgs.msg import WrenchStamped
+        from std_msgs.msg import Float64MultiArray
+
+        rospy = self.rospy
+        rospy.Subscriber(self.ros.topic("thrusters/rpm"), Float64MultiArray, self._on_rpm, queue_size=100)
+        rospy.Subscriber(self.ros.topic("wrench"), WrenchStamped, self._on_wrench, queue_size=100)
+        for bus_topic, ros_topic in self.ros.subscribe.items():
+            rospy.Subscriber(ros_topic, rospy.AnyMsg, self._on_any, callback_args=bus_topic, queue_size=100)
 
     def command_topics(self) -> list[str]:
         return [self.ros.topic("thrusters/rpm"), self.ros.topic("wrench"), *self.ros.subscribe.values()]
@@ -204,89 +323,52 @@ class RosNode(RosTopics):
             self.rejected.append(f"{bus_topic}: {e}")
 
     # -- emitting -----------------------------------------------------------------------------------------
-    def _publisher(self, topic: str, type_name: str, latch: bool = False) -> Any:
-        pub = self._publishers.get(topic)
-        if pub is None:
-            cls = self.builder.message_class(type_name)
-            if latch:
-                pub = self.rospy.Publisher(topic, cls, queue_size=10, latch=True)
-            else:  # no queue: the outbox writes to the connections itself (see the module docstring)
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", SyntaxWarning)  # (rospy's advice to give a queue size)
-                    pub = self.rospy.Publisher(topic, cls, queue_size=None)
-            self._publishers[topic] = pub
-            self._below.clear()
-        return pub
-
-    def _outbox(self, topic: str, type_name: str) -> Outbox:
-        box = self._outboxes.get(topic)
-        if box is None:
-            if type_name not in self.wire.definitions:
-                raise BulletrovError(f"{topic}: no ROS 1 definition of {type_name}")
-            box = Outbox(self._publisher(topic, type_name), self.wire.serializer(type_name))
-            if box.publisher.data_class._md5sum != self.wire.md5sum(type_name):
-                raise BulletrovError(f"{type_name}: the installed message differs from bulletrov's definition (md5 "
-                                     f"{box.publisher.data_class._md5sum}, expected {self.wire.md5sum(type_name)})")
-            self._outboxes[topic] = box
-        return box
-
     def wants(self, topic: str) -> bool:
-        """A topic not published yet is wanted (its first message makes the publisher); then only while
-        a subscriber is connected to it or to a topic below it."""
-        if self._closed:
-            return False
-        impls = self._below.get(topic)
-        if impls is None:
-            impls = self._below[topic] = [p.impl for name, p in self._publishers.items()
-                                          if name == topic or name.startswith(topic + "/")]
-        if not impls:
-            return True
-        for impl in impls:  # (rospy's own test in publish: no lock, the list is swapped whole)
-            if impl is not None and impl.connections:
-                return True
-        return False
+        return self.link.wants(topic)
 
     def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
-        if self._closed:
-            return
-        box = self._outbox(topic, type_name)
-        if not box.pending:
-            self._dirty.append(box)
-        box.put(fields)
+        self.link.emit(topic, type_name, fields)
 
     @property
     def published(self) -> int:
         """Messages published (the static transforms and the messages nobody subscribed to left out)."""
-        return sum(box.seq for box in self._outboxes.values())
+        return self.link.published
+
+    @property
+    def flushed_at(self) -> float:
+        return self.link.flushed_at
 
     def flush(self) -> None:
         """Send what was emitted since the last flush."""
-        self.flushed_at = time.perf_counter()
-        dirty, self._dirty = self._dirty, []
-        for box in dirty:
-            box.flush()
+        self.link.flush()
 
     def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
-        self._publisher(topic, type_name, latch=True).publish(self.builder.build(type_name, fields))
+        self.link.emit_static(topic, type_name, fields)
 
     def on_start(self, sim: "Simulation") -> None:
         super().on_start(sim)
         for topic, type_name in self.standard_topics(sim):  # advertised before their first message
-            self._outbox(topic, type_name)
+            self.link.outbox(topic, type_name)
 
     def on_rows(self, sim: "Simulation", rows: Any) -> None:
         if not self.sync:
             super().on_rows(sim, rows)
             return
-        for k in rows.every(self.stride)[0]:  # lockstep: the clock; the odometry at the boundaries
-            self.emit("/clock", *cv.clock(k * rows.dt), k * rows.dt)
+        if self.clock:  # lockstep: the clock; the odometry at the boundaries
+            for k in rows.every(self.stride)[0]:
+                self.emit("/clock", *cv.clock(k * rows.dt), k * rows.dt)
+
+    def emit_boundary(self, sim: "Simulation") -> None:
+        """The odometry and tf at the present step (lockstep: before the command for the next period)."""
+        t, x = sim.t, sim.engine.state_ned()
+        self.emit(self.ros.topic("odom"), *cv.odometry(t, x, self.name), t)
+        self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
 
     def publish_boundary(self, sim: "Simulation") -> None:
         """The clock and the odometry at the present step (before the command for the next period)."""
-        t, x = sim.t, sim.engine.state_ned()
+        t = sim.t
         self.emit("/clock", *cv.clock(t), t)
-        self.emit(self.ros.topic("odom"), *cv.odometry(t, x, self.name), t)
-        self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
+        self.emit_boundary(sim)
         self.flush()
 
     # -- commands -----------------------------------------------------------------------------------------
@@ -319,19 +401,10 @@ class RosNode(RosTopics):
                                      f"{timeout:g} s of wall time")
 
     def wait_for_subscribers(self, topic: str, timeout: float) -> bool:
-        pub = self._publisher(topic, "nav_msgs/Odometry")
-        end = time.monotonic() + timeout
-        while pub.get_num_connections() == 0 and time.monotonic() < end:
-            time.sleep(0.01)
-        return pub.get_num_connections() > 0
+        return self.link.wait_for_subscribers(topic, timeout)
 
     def shutdown(self) -> None:
-        if not self._closed:
-            self.flush()
-        self._closed = True
-        for pub in self._publishers.values():
-            pub.unregister()
-        self.rospy.signal_shutdown("bulletrov: the run ended")
+        self.link.shutdown()
 
 
 def run_node(sim: "Simulation", node: RosNode, sync: bool = False, realtime: bool = False,
@@ -382,5 +455,124 @@ def _loop(sim: "Simulation", node: RosNode, period: int, sync: bool, realtime: b
             node.flush()
         if realtime:
             lag = (time.perf_counter() - wall0) - (sim.t - t0)
+            if lag < 0:
+                time.sleep(-lag)
+
+
+# -- several vehicles ---------------------------------------------------------------------------------------
+def follows_ros(sim: "Simulation") -> bool:
+    """Whether a vehicle's thrusters follow ROS: it has no control system driving them (no control
+    section, or one without ``control.thrusters``), or its thruster topic is fed from ROS (one of its
+    ``ros.subscribe`` entries)."""
+    cfg = sim.scenario.config
+    return cfg.control is None or cfg.control.thrusters is None or cfg.control.thrusters in cfg.ros.subscribe
+
+
+def fleet_nodes(fleet: "Fleet", link: RosLink | None = None) -> dict[str, RosNode]:
+    """One :class:`RosNode` per vehicle of ``fleet``, all on one :class:`RosLink` (attach each to its
+    vehicle); the first vehicle's publishes /clock; contacts name another vehicle by its base_link frame."""
+    link = link if link is not None else RosLink()
+    nodes = {name: RosNode(v.scenario.config.ros, v.model.n_thrusters, link) for name, v in fleet.vehicles.items()}
+    frames = {name: f"{n.name}/base_link" for name, n in nodes.items()}
+    for i, n in enumerate(nodes.values()):
+        n.clock = i == 0
+        n.body_names = frames
+    return nodes
+
+
+def run_fleet_node(fleet: "Fleet", nodes: dict[str, RosNode], sync: bool = False, realtime: bool = False,
+                   wait: bool = False) -> None:
+    """Drive ``fleet`` to its end as one ROS node with a :class:`RosNode` per vehicle (attached to it).
+
+    ``--sync``: at each boundary the clock and every vehicle's odometry go out, and the period is stepped
+    once a command arrived for every vehicle whose thrusters follow ROS (:func:`follows_ros`); ``--wait``:
+    the run starts once a command arrived for any vehicle."""
+    first = next(iter(nodes.values()))
+    ros, link = first.ros, first.link  # (the node's keys are the same for every vehicle)
+    label = fleet.scenario.label
+    period = steps_per_period(1.0 / float(ros.sync_period), fleet.dt, label, "ros.sync_period")
+    timeout = float(ros.sync_timeout)
+    for n in nodes.values():
+        n.sync = sync
+    waited = [name for name in nodes if follows_ros(fleet[name])]
+    if sync and not waited:
+        raise ConfigError("--sync: no vehicle's thrusters follow ROS (each has a controller driving them: "
+                          "feed one's control.thrusters topic from ROS with ros.subscribe)", label, "vehicles")
+    fleet.step(0)  # the run starts: static transforms out, kernels loaded
+    link.flush()
+    if sync:
+        for name in waited:
+            topic = nodes[name].ros.topic("odom")
+            if not link.wait_for_subscribers(topic, timeout):
+                fleet.fail(f"--sync: nothing subscribed to {topic} within {timeout:g} s")
+                raise CommandTimeout(fleet.end.error if fleet.end is not None and fleet.end.error else "")
+    if wait:
+        seen = {name: n.commands for name, n in nodes.items()}
+        _publish_boundary(fleet, nodes)
+        try:
+            _wait_for(nodes, seen, list(nodes), timeout, "--wait", every=False)
+        except CommandTimeout as e:
+            fleet.fail(str(e))
+            raise
+    try:
+        _fleet_loop(fleet, nodes, period, sync, realtime, waited)
+    except KeyboardInterrupt:  # (between two steps: in a wait or the pacing)
+        fleet.interrupt()
+        raise
+    fleet.close_run()
+    link.flush()
+
+
+def _publish_boundary(fleet: "Fleet", nodes: dict[str, RosNode]) -> None:
+    """The clock, then every vehicle's odometry and tf, at the present step."""
+    first = next(iter(nodes.values()))
+    first.emit("/clock", *cv.clock(fleet.t), fleet.t)
+    for name, n in nodes.items():
+        n.emit_boundary(fleet[name])
+    first.flush()
+
+
+def _wait_for(nodes: dict[str, RosNode], seen: dict[str, int], names: list[str], timeout: float, what: str,
+              every: bool = True) -> None:
+    """Until a command arrived for every vehicle of ``names`` (``every=False``: for one of them) since
+    ``seen``; a CommandTimeout naming the topics of those still waited for."""
+    first = next(iter(nodes.values()))
+    test = all if every else any
+
+    def arrived() -> bool:
+        return test(nodes[name].commands > seen[name] for name in names)
+
+    with first.link.cond:
+        if not first.link.cond.wait_for(arrived, timeout=timeout):
+            missing = [name for name in names if nodes[name].commands <= seen[name]]
+            topics = [t for name in missing for t in nodes[name].command_topics()]
+            raise CommandTimeout(f"{what}: no command on {' or '.join(topics)} within {timeout:g} s of wall time")
+
+
+def _fleet_loop(fleet: "Fleet", nodes: dict[str, RosNode], period: int, sync: bool, realtime: bool,
+                waited: list[str]) -> None:
+    first = next(iter(nodes.values()))
+    timeout = float(first.ros.sync_timeout)
+    wall0, t0 = time.perf_counter(), fleet.t
+    while not fleet.done:
+        if sync:
+            seen = {name: n.commands for name, n in nodes.items()}
+            _publish_boundary(fleet, nodes)
+            try:
+                _wait_for(nodes, seen, waited, timeout, f"--sync at t = {fleet.t:g} s")
+            except CommandTimeout as e:
+                fleet.fail(str(e))
+                raise
+        for name, n in nodes.items():
+            n.apply(fleet[name])
+        try:
+            fleet.step(min(period, fleet.steps - fleet.k))
+        except BaseException:
+            first.flush()
+            raise
+        if realtime or time.perf_counter() - first.flushed_at >= FLUSH_INTERVAL:
+            first.flush()
+        if realtime:
+            lag = (time.perf_counter() - wall0) - (fleet.t - t0)
             if lag < 0:
                 time.sleep(-lag)

@@ -95,12 +95,15 @@ CONTACTS_TYPE = "gazebo_msgs/ContactsState"
 class RosTopics(Observer):
     """Turns a run into ROS messages; subclasses implement :meth:`emit` (and may add the clock)."""
 
-    live = False  #: the live node also publishes /clock
+    clock = False  #: publishes /clock (the live node; in a fleet, the first vehicle's only)
 
     def __init__(self, ros: RosConfig) -> None:
         self.ros = ros
         self.name = ros.vehicle
         self.stride = 1
+        #: the names of the bodies this vehicle touches as its contacts name them (in a fleet: another
+        #: vehicle's name -> its ``NAME/base_link``); bodies not listed keep their names (``seabed``)
+        self.body_names: dict[str, str] = {}
 
     # -- to implement ---------------------------------------------------------------------------------
     def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
@@ -119,7 +122,7 @@ class RosTopics(Observer):
     def standard_topics(self, sim: "Simulation") -> list[tuple[str, str]]:
         """(topic, type) of every topic of the table known before the run (the live node advertises
         them at its start; the ``ros.publish`` entries take the type of their first bus value)."""
-        out = [("/clock", "rosgraph_msgs/Clock")] if self.live else []
+        out = [("/clock", "rosgraph_msgs/Clock")] if self.clock else []
         out += [(self.ros.topic("odom"), "nav_msgs/Odometry"), ("/tf", "tf2_msgs/TFMessage"),
                 (self.ros.topic("thrusters/rpm_applied"), "std_msgs/Float64MultiArray"),
                 (self.ros.topic("contacts"), CONTACTS_TYPE)]
@@ -162,7 +165,7 @@ class RosTopics(Observer):
         lay = sim.layout
         steps, data = rows.every(self.stride)
         odom, rpm = self.ros.topic("odom"), self.ros.topic("thrusters/rpm_applied")
-        clock = self.live and self.wants("/clock")
+        clock = self.clock and self.wants("/clock")
         want_odom, want_tf, want_rpm = self.wants(odom), self.wants("/tf"), self.wants(rpm)
         for k, row in zip(steps, data):
             t = float(k * rows.dt)
@@ -203,8 +206,9 @@ class RosTopics(Observer):
         if not self.wants(topic):
             return
         by_time: dict[float, list[tuple[str, list[float], float]]] = {}
+        names = self.body_names
         for t, body, n, e, d, force in contacts:  # (one message per step in contact)
-            by_time.setdefault(float(t), []).append((body, [e, n, -d], float(force)))
+            by_time.setdefault(float(t), []).append((names.get(body, body), [e, n, -d], float(force)))
         for t, points in by_time.items():
             self.emit(topic, *cv.contacts_state(t, self.name, points), t)
 
