@@ -238,7 +238,7 @@ def test_a_camera_sees_the_other_vehicle():
     ({"vehicles": [{"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 0]}}]},
      "vehicles.1.initial.position_ned", "3"),
     ({"vehicles": [{"name": "a"}, {"name": "b", "inputs": {"rpm": [1, 2]}}]}, "vehicles.1.inputs.rpm", "5 thrusters"),
-    ({"output": {"bag": "ros1"}, "vehicles": [{"name": "a"}]}, "output.bag", "not recorded yet"),
+    ({"vehicles": [{"name": "a", "ros": {"rate": 10}}]}, "vehicles.0.ros.rate", "top-level ros:"),
 ])
 def test_bad_fleet_input_names_the_key(raw, key, words):
     with pytest.raises(ConfigError) as e:

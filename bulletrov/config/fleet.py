@@ -89,16 +89,13 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
         member_raw["ros"] = member_ros(raw.get("ros"), entry.get("ros"), name, label, key)
         output = dict(member_raw.get("output") or {})
         output.pop("topics", None)  # the whole bus is recorded once, by the fleet
-        output.pop("bag", None)
+        output.pop("bag", None)  # (one bag of all vehicles, by the fleet)
         member_raw["output"] = output
         try:
             member = load_member(member_raw)
         except ConfigError as e:
             raise within(e, key, label) from None
         members.append((name, member))
-    if cfg.output.bag != "none":
-        raise ConfigError("ROS bags of several vehicles are not recorded yet (record one vehicle, or the topics: "
-                          "output.topics)", label, "output.bag")
     if cfg.output.topics and all(m.config.control is None for _, m in members):
         raise ConfigError("topics are recorded from the control bus: no vehicle has a control section", label,
                           "output.topics")

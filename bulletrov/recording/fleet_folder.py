@@ -26,8 +26,24 @@ HEADER = ["t", "body_a", "body_b", "north", "east", "down", "normal_force"]
 def fleet_folders(out: Path, scenario: FleetScenario, plots: bool = True,
                   overwrite: bool = False) -> tuple["FleetFolder", dict[str, RunFolder]]:
     """The fleet's observer for ``out`` and a :class:`RunFolder` per vehicle for ``out/NAME``."""
-    members = {name: RunFolder(out / name, member, plots=plots) for name, member in scenario.members}
-    return FleetFolder(out, scenario, members, overwrite, plots), members
+    kind = scenario.config.output.bag
+    bag = None
+    if kind != "none":  # one bag of every vehicle's topics (each under its namespace) in DIR
+        from bulletrov.ros.bag import BagFile, BagRecorder
+
+        bag = BagFile(out, kind)
+        frames = {name: f"{member.config.ros.vehicle}/base_link" for name, member in scenario.members}
+        recorders = {name: BagRecorder(out, member.config.ros, kind, file=bag) for name, member in scenario.members}
+        for r in recorders.values():
+            r.body_names = frames
+    members = {name: RunFolder(out / name, member, plots=plots, bag=recorders[name] if bag is not None else None)
+               for name, member in scenario.members}
+    top = FleetFolder(out, scenario, members, overwrite, plots)
+    if bag is not None:
+        from bulletrov.ros.bag import FleetBag
+
+        top.bag = FleetBag(bag)
+    return top, members
 
 
 class ContactPairs:
@@ -88,6 +104,7 @@ class FleetFolder(Observer):
             from bulletrov.recording.topics import TopicObserver
 
             self.topics = TopicObserver(self.out / "topics.mcap", ["*"] if wanted is True else list(wanted))
+        self.bag: Observer | None = None  #: the fleet's one ROS bag (output.bag), opened and closed here
         self._f: Any = None
         self.summary: dict[str, Any] | None = None
         self.plots = plots
@@ -110,6 +127,8 @@ class FleetFolder(Observer):
         self._last = time.perf_counter()
         if self.topics is not None:
             self.topics.on_start(fleet)  # type: ignore[arg-type]
+        if self.bag is not None:
+            self.bag.on_start(fleet)  # type: ignore[arg-type]
         self._plotter = None
         if self.plots:
             from bulletrov.recording import plot_process
@@ -136,6 +155,8 @@ class FleetFolder(Observer):
                 self._f = None
             if self.topics is not None:
                 self.topics.on_end(fleet, end)  # type: ignore[arg-type]
+            if self.bag is not None:
+                self.bag.on_end(fleet, end)  # type: ignore[arg-type]
             sim_time = end.steps * fleet.dt
             self.summary = {
                 "scenario": self.scenario.label,

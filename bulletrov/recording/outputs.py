@@ -63,7 +63,8 @@ class RunFolder(Observer):
     """Everything ``bulletrov run --out DIR`` writes, as one observer (see the module docstring).
     With ``out=None`` nothing is written: :attr:`summary` is all it keeps (batch rows)."""
 
-    def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True, overwrite: bool = False) -> None:
+    def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True, overwrite: bool = False,
+                 bag: Observer | None = None) -> None:
         self.out = Path(out) if out is not None else None
         self.overwrite = overwrite  #: replace a non-empty folder that is not a bulletrov run
         self.scenario = scenario
@@ -77,7 +78,7 @@ class RunFolder(Observer):
         self.current: CurrentWriter | None = None
         self.topics: Observer | None = None
         self.plot_data: ResultRecorder | None = None
-        self.bag: Observer | None = None
+        self.bag: Observer | None = bag  #: the ROS bag recorder (given: a fleet's, into its one bag)
         if self.out is not None:
             self.timeseries = TimeseriesWriter(self.out / "timeseries.csv", self.trace)
             self.sensor_files = SensorFiles(self.out) if scenario.sensors else None
@@ -87,7 +88,7 @@ class RunFolder(Observer):
                 from bulletrov.recording.topics import TopicObserver
 
                 self.topics = TopicObserver(self.out / "topics.mcap", ["*"] if wanted is True else list(wanted))
-            if scenario.config.output.bag != "none":
+            if bag is None and scenario.config.output.bag != "none":
                 from bulletrov.ros.bag import BagRecorder
 
                 self.bag = BagRecorder(self.out, scenario.config.ros, scenario.config.output.bag)

@@ -1,7 +1,8 @@
 """ROS bags of a run, written with rosbags while it goes (no ROS needed): ``DIR/run.bag`` (ROS 1, no
 compression: Debian's ``rosbag play`` rejects rosbags' LZ4) or ``DIR/rosbag2/`` (ROS 2, MCAP storage,
 ``metadata.yaml``). The topics, types and stamps are the live node's (:mod:`bulletrov.ros.topics`),
-without /clock (``rosbag play --clock`` makes one).
+without /clock (``rosbag play --clock`` makes one). Several vehicles write one bag: each vehicle's
+:class:`BagRecorder` into the fleet's :class:`BagFile`, its topics under its namespace.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from bulletrov.errors import ConfigError
+from bulletrov.observer import Observer
 from bulletrov.ros import convert as cv
 from bulletrov.ros.config import RosConfig
 from bulletrov.ros.messages import RosbagsBuilder, ros1_typestore, ros2_typestore
@@ -26,36 +28,44 @@ def _require_rosbags() -> None:
                           "output.bag") from None
 
 
-class BagRecorder(RosTopics):
-    """Writes every ROS message of the run into a ROS 1 or ROS 2 bag in ``folder``."""
+class BagFile:
+    """One bag in ``folder`` (``run.bag`` or ``rosbag2/``): its writer, its connections, its messages.
+    The transforms of a latched TFMessage topic (``/tf_static``) accumulate: each message written there
+    carries every static transform so far, so the last one (what ``rosbag play`` latches) has them all."""
 
-    def __init__(self, folder: Path, ros: RosConfig, kind: str = "ros1") -> None:
+    def __init__(self, folder: Path, kind: str = "ros1") -> None:
         _require_rosbags()
-        super().__init__(ros)
         self.kind = kind
-        self.path = folder / ("run.bag" if kind == "ros1" else "rosbag2")
+        self.path = Path(folder) / ("run.bag" if kind == "ros1" else "rosbag2")
         self.store = ros1_typestore() if kind == "ros1" else ros2_typestore()
         self.builder = RosbagsBuilder(self.store)  #: (ROS 2; ROS 1 messages go through the wire serialisers)
         self.wire = Ros1Wire()
         self._writer: Any = None
         self._connections: dict[str, Any] = {}
+        self._statics: dict[str, dict[str, cv.Fields]] = {}
         self.count = 0
 
-    def on_start(self, sim: Any) -> None:
-        if self._writer is None:
-            if self.path.exists():  # a reset() run writes anew
-                shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            if self.kind == "ros1":
-                from rosbags.rosbag1 import Writer
+    @property
+    def is_open(self) -> bool:
+        return self._writer is not None
 
-                self._writer = Writer(self.path)
-            else:
-                from rosbags.rosbag2 import StoragePlugin, Writer
+    def open(self) -> None:
+        """Start the bag (a bag of an earlier run in its place, after a reset(), is replaced)."""
+        if self._writer is not None:
+            return
+        if self.path.exists():
+            shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.kind == "ros1":
+            from rosbags.rosbag1 import Writer
 
-                self._writer = Writer(self.path, version=8, storage_plugin=StoragePlugin.MCAP)
-            self._writer.open()
-        super().on_start(sim)
+            self._writer = Writer(self.path)
+        else:
+            from rosbags.rosbag2 import StoragePlugin, Writer
+
+            self._writer = Writer(self.path, version=8, storage_plugin=StoragePlugin.MCAP)
+        self._writer.open()
+        self._statics = {}
 
     def _connection(self, topic: str, type_name: str, latching: bool = False) -> Any:
         conn = self._connections.get(topic)
@@ -72,7 +82,7 @@ class BagRecorder(RosTopics):
             self._connections[topic] = conn
         return conn
 
-    def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float, latching: bool = False) -> None:
+    def write(self, topic: str, type_name: str, fields: cv.Fields, t: float, latching: bool = False) -> None:
         if self._writer is None:
             return
         conn = self._connection(topic, type_name, latching)
@@ -88,11 +98,62 @@ class BagRecorder(RosTopics):
         self._writer.write(conn, max(1, int(round(t * 1e9))), data)
         self.count += 1
 
-    def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
-        self.emit(topic, type_name, fields, 0.0, latching=True)
+    def write_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
+        if type_name == "tf2_msgs/TFMessage":
+            known = self._statics.setdefault(topic, {})
+            for tf in fields["transforms"]:
+                known[tf["child_frame_id"]] = tf
+            fields = {"transforms": list(known.values())}
+        self.write(topic, type_name, fields, 0.0, latching=True)
 
-    def on_end(self, sim: Any, end: Any) -> None:
+    def close(self) -> None:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
             self._connections.clear()
+
+
+class BagRecorder(RosTopics):
+    """Writes every ROS message of one vehicle's run into a ROS 1 or ROS 2 bag in ``folder``, or, given
+    ``file``, into that bag (a fleet's, opened and closed by its owner)."""
+
+    def __init__(self, folder: Path, ros: RosConfig, kind: str = "ros1", file: BagFile | None = None) -> None:
+        _require_rosbags()
+        super().__init__(ros)
+        self.own = file is None
+        self.file = file if file is not None else BagFile(folder, kind)
+        self.kind = self.file.kind
+        self.path = self.file.path
+
+    @property
+    def count(self) -> int:
+        return self.file.count
+
+    def on_start(self, sim: Any) -> None:
+        if self.own:
+            self.file.open()
+        super().on_start(sim)
+
+    def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float, latching: bool = False) -> None:
+        self.file.write(topic, type_name, fields, t, latching)
+
+    def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
+        self.file.write_static(topic, type_name, fields)
+
+    def on_end(self, sim: Any, end: Any) -> None:
+        if self.own:
+            self.file.close()
+
+
+class FleetBag(Observer):
+    """The fleet's side of its one bag: opens it when the run starts (before the vehicles' recorders
+    write), closes it when the run ends (after them)."""
+
+    def __init__(self, file: BagFile) -> None:
+        self.file = file
+
+    def on_start(self, fleet: Any) -> None:
+        self.file.open()
+
+    def on_end(self, fleet: Any, end: Any) -> None:
+        self.file.close()
