@@ -293,3 +293,15 @@ def test_lockstep_without_a_command_names_the_vehicle_waited_for(ros_env, tmp_pa
     assert code == 1 and len(lines) == 1 and "/rov2/thrusters/rpm or /rov2/wrench" in lines[0], err
     assert "/rov1/" not in lines[0]
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "error"
+
+
+@live
+def test_lockstep_with_every_vehicle_on_its_own_controller_is_bad_input(tmp_path):
+    doc = two_minervas(**DP_ROV1)
+    doc["vehicles"][0].update(DP_ROV1)
+    (tmp_path / "f.yaml").write_text(yaml.safe_dump(doc))
+    r = subprocess.run([sys.executable, "-m", "bulletrov", "ros", str(tmp_path / "f.yaml"), "--sync", "--out",
+                        str(tmp_path / "o"), "--no-plots"], capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9"))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "no vehicle's thrusters follow ROS" in lines[0], r.stderr

@@ -67,7 +67,7 @@ def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
     from bulletrov.fleet import Fleet
     from bulletrov.recording import folder
     from bulletrov.recording.fleet_folder import fleet_folders
-    from bulletrov.ros.live import RosLink, fleet_nodes, run_fleet_node
+    from bulletrov.ros.live import RosLink, fleet_nodes, lockstep_vehicles, run_fleet_node
 
     out = out_dir(args, scenario)  # type: ignore[arg-type]
     top, members = fleet_folders(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
@@ -78,6 +78,8 @@ def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
         nodes = fleet_nodes(fleet, link)
         for name, n in nodes.items():
             fleet[name].attach(n)
+        if args.sync:
+            lockstep_vehicles(fleet)  # (bad input before the node starts)
         link.connect("bulletrov")
         for n in nodes.values():
             n.subscribe_commands()
@@ -88,7 +90,8 @@ def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
         except KeyboardInterrupt as e:
             return interrupted(e, fleet, out)
         except BulletrovError:
-            pass  # the run ended with it; reported below
+            if fleet.end is None:  # (bad input found before the run started)
+                raise
         finally:
             link.shutdown()
         fleet.close_run()

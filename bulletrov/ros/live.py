@@ -468,6 +468,16 @@ def follows_ros(sim: "Simulation") -> bool:
     return cfg.control is None or cfg.control.thrusters is None or cfg.control.thrusters in cfg.ros.subscribe
 
 
+def lockstep_vehicles(fleet: "Fleet") -> list[str]:
+    """The vehicles ``--sync`` waits for (:func:`follows_ros`); a ConfigError when there is none."""
+    waited = [name for name, v in fleet.vehicles.items() if follows_ros(v)]
+    if not waited:
+        raise ConfigError("--sync: no vehicle's thrusters follow ROS (each has a controller driving them; feed "
+                          "one's control.thrusters topic from ROS with its ros.subscribe)", fleet.scenario.label,
+                          "vehicles")
+    return waited
+
+
 def fleet_nodes(fleet: "Fleet", link: RosLink | None = None) -> dict[str, RosNode]:
     """One :class:`RosNode` per vehicle of ``fleet``, all on one :class:`RosLink` (attach each to its
     vehicle); the first vehicle's publishes /clock; contacts name another vehicle by its base_link frame."""
@@ -494,10 +504,7 @@ def run_fleet_node(fleet: "Fleet", nodes: dict[str, RosNode], sync: bool = False
     timeout = float(ros.sync_timeout)
     for n in nodes.values():
         n.sync = sync
-    waited = [name for name in nodes if follows_ros(fleet[name])]
-    if sync and not waited:
-        raise ConfigError("--sync: no vehicle's thrusters follow ROS (each has a controller driving them: "
-                          "feed one's control.thrusters topic from ROS with ros.subscribe)", label, "vehicles")
+    waited = lockstep_vehicles(fleet) if sync else []
     fleet.step(0)  # the run starts: static transforms out, kernels loaded
     link.flush()
     if sync:
