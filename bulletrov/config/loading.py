@@ -153,8 +153,8 @@ def _load_dict(raw: dict[str, Any], file: Path | None, overrides: list[str] | No
         raise config_error(e, label, data=raw) from None
     if cfg.vehicles is not None:
         if not several:
-            raise ConfigError("a scenario of several vehicles: this command takes one (bulletrov run and "
-                              "bulletrov.Fleet run several)", label, "vehicles")
+            raise ConfigError("a scenario of several vehicles: this command takes one (bulletrov run, bulletrov ros "
+                              "and bulletrov.Fleet run several)", label, "vehicles")
         from bulletrov.config.fleet import load_fleet
 
         return load_fleet(raw, cfg, file, lambda member: load_scenario_dict(member, file))
