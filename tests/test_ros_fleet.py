@@ -305,3 +305,28 @@ def test_lockstep_with_every_vehicle_on_its_own_controller_is_bad_input(tmp_path
                        env=dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9"))
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "no vehicle's thrusters follow ROS" in lines[0], r.stderr
+
+
+@live
+def test_each_vehicle_has_its_own_command_timeout(ros_env, tmp_path):
+    """rov1 (command_timeout 0.5 s in its entry) and rov2 (the node's 0: never) each commanded once,
+    paced to the wall clock: rov1's thrusters stop 0.5 s after its command, rov2's run to the end."""
+    doc = two_minervas(ros={"command_timeout": 0})
+    doc["vehicles"][0]["inputs"] = {}
+    doc["vehicles"][0]["ros"] = {"command_timeout": 0.5}
+    doc["simulation"]["duration"] = 5
+    (tmp_path / "f.yaml").write_text(yaml.safe_dump(doc))
+    p = node(ros_env, str(tmp_path / "f.yaml"), "--wait", "--realtime", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    time.sleep(2.0)
+    pubs = [subprocess.Popen(["rostopic", "pub", "-1", "--latch", f"/{name}/thrusters/rpm", "std_msgs/Float64MultiArray",
+                              "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL) for name in ("rov2", "rov1")]
+    code, out, err = finish(p)
+    for pub in pubs:
+        stop(pub)
+    assert code == 0, err
+    b1, b2 = rows(tmp_path / "o" / "rov1" / "timeseries.csv"), rows(tmp_path / "o" / "rov2" / "timeseries.csv")
+    on = b1[b1[:, 16] == 700, 0]
+    assert len(on) and 0.4 - 1e-9 <= on[-1] - on[0] <= 0.5 + 1e-9 and (b1[b1[:, 0] > on[-1] + 1e-9, 16] == 0).all()
+    assert b1[-1, 0] - on[-1] > 0.5  # (stopped well before the end)
+    assert b2[-1, 16] == 700 and b2[-1, 0] == 5.0

@@ -8,6 +8,10 @@ publishes the odometry at the boundary and steps the period only after a command
 fast as it can (or paced to the wall clock with ``--realtime``) and applies what has arrived.
 A command older than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench).
 
+Several vehicles (a :class:`~bulletrov.fleet.Fleet`) are one node: one :class:`RosLink` (registration,
+publishers, outboxes, /clock) and a :class:`RosNode` per vehicle on it, attached to that vehicle, with
+its topics under ``NS/NAME``, its own commands and command timeout (:func:`run_fleet_node`).
+
 Publishing: each message is serialised once, by :mod:`bulletrov.ros.wire` (genpy's bytes, the
 publisher's ``seq`` in the header), into its topic's outbox; the outboxes go out at the end of a period
 of the loop (each period with ``--realtime``, else once :data:`FLUSH_INTERVAL` of wall time has passed)
