@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from bulletrov.config import load_scenario_dict
+
+pytest_plugins = ["rosmaster"]  # the ros_env fixture: a real rosmaster for the ROS tests
 from bulletrov.simulation import RunResult, run_scenario
 
 
