@@ -30,10 +30,10 @@ from bulletrov.control.bus import Bus, BusView
 from bulletrov.control.module import NavState
 from bulletrov.engines import engine_class
 from bulletrov.errors import ConfigError
-from bulletrov.observer import Observer, Rows, RunEnd, overrides
+from bulletrov.observer import Observer, Rows, RunEnd
 from bulletrov.result import RunResult
-from bulletrov.simulation import BLOCK, RunEnded, Simulation, SimulationDiverged, _DeferredSignals, _NoSignals, \
-    _override_list, ending_on_failure, first_unphysical
+from bulletrov.loop import NoSignals, SteppedRun
+from bulletrov.simulation import BLOCK, Simulation, SimulationDiverged, _override_list, first_unphysical
 from bulletrov.world.seabed import Seabed
 
 #: the hooks a fleet's own observers hear (a vehicle's observers hear all of :data:`bulletrov.observer.HOOKS`):
@@ -95,7 +95,7 @@ class FleetVehicle(Simulation):
         self.engine.close()
 
 
-class Fleet:
+class Fleet(SteppedRun):
     """Several vehicles in one world (a scenario with ``vehicles:``), stepped from outside or run to the end.
 
     The step API of :class:`~bulletrov.simulation.Simulation` for all of them (:meth:`step`, :meth:`run`,
@@ -116,6 +116,8 @@ class Fleet:
     vehicle_observers
         Observers per vehicle name (they hear that vehicle's run, as a single vehicle's observers do).
     """
+
+    hooks = FLEET_HOOKS
 
     def __init__(self, scenario: FleetScenario, engine: str | None = None, gui: bool = False,
                  output_dir: Path | None = None, observers: Iterable[Observer] = (),
@@ -146,12 +148,12 @@ class Fleet:
             self._release()
             raise
         self.observers: list[Observer] = []
-        self._hooks: dict[str, list[Any]] = {h: [] for h in FLEET_HOOKS}
+        self._hooks: dict[str, list[Any]] = {h: [] for h in self.hooks}
         self.observer_errors: list[str] = []  #: observers that failed to finish (their files may be short)
         for obs in observers:
             self.attach(obs)
         self._rows = [np.zeros((BLOCK, v.layout.size)) for v in self.vehicles.values()]
-        self._signals: Any = _NoSignals()
+        self._signals: Any = NoSignals()
         self._new_episode()
 
     @classmethod
@@ -187,28 +189,7 @@ class Fleet:
     def names(self) -> list[str]:
         return list(self.vehicles)
 
-    def attach(self, observer: Observer) -> Observer:
-        """Add an observer of the fleet (before the first step of a run)."""
-        if self._started and self._ended is None:
-            raise RuntimeError("attach observers before the first step (or after reset())")
-        self.observers.append(observer)
-        self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in FLEET_HOOKS}
-        return observer
-
-    def _notify(self, hook: str, *args: Any) -> None:
-        for fn in self._hooks[hook]:
-            fn(self, *args)
-
     # -- the step API -------------------------------------------------------------------------------
-    @property
-    def t(self) -> float:
-        """Simulated time [s]."""
-        return self.k * self.dt
-
-    @property
-    def done(self) -> bool:
-        return self._ended is not None or self.k >= self.steps
-
     def states(self) -> dict[str, NavState]:
         """The true state of every vehicle, by name."""
         return {name: v.state for name, v in self.vehicles.items()}
@@ -217,25 +198,9 @@ class Fleet:
         """Put a message on the shared bus (a vehicle's topic by its full name: ``rov1/setpoint``)."""
         self.bus.publish(topic.lstrip("/"), value, self.t, "api")
 
-    def step(self, n: int = 1) -> None:
-        """Advance every vehicle ``n`` physics steps (as :meth:`Simulation.step`)."""
-        if n < 0:
-            raise ValueError(f"step: n must be >= 0, got {n}")
-        if self._ended is not None:
-            raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
-        self._start()
-        with ending_on_failure(self._end, reraise=True), (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
-            self._signals = signals
-            self._advance(self.k + n)
-
     def run(self, realtime: bool = False) -> dict[str, RunResult]:
         """The rest of the scenario, then the end of the run; each vehicle's result by name."""
-        if self._ended is None:
-            self._start()
-            with ending_on_failure(self._end, reraise=False), _DeferredSignals() as signals:
-                self._signals = signals
-                self._advance(self.steps, realtime=realtime)
-                self._finish()
+        self._run_to_end(realtime)
         return self.results()
 
     def results(self) -> dict[str, RunResult]:
@@ -260,22 +225,6 @@ class Fleet:
             self.seed = int(seed)
         self._new_episode()
 
-    def close_run(self) -> None:
-        """End the run where it is (as :meth:`Simulation.close_run`)."""
-        if self._ended is None and self._started:
-            with ending_on_failure(self._end, reraise=False):
-                self._finish()
-
-    def fail(self, error: str) -> None:
-        """End the run with an error found outside the loop (status ``error``)."""
-        if self._ended is None:
-            self._end("error", error)
-
-    def interrupt(self) -> None:
-        """End the run as interrupted (a driver that caught Ctrl-C or SIGTERM between steps)."""
-        if self._ended is None and self._started:
-            self._end("interrupted")
-
     def close(self) -> None:
         """Finish the outputs (the run ends at :attr:`t`) and release the world."""
         try:
@@ -288,15 +237,6 @@ class Fleet:
         for v in self.vehicles.values():
             v.close()
         self.world.close()
-
-    def __enter__(self) -> "Fleet":
-        return self
-
-    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
-        if exc_type is not None and self._ended is None and self._started:
-            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
-            self._end(status, None if status == "interrupted" else f"{type(exc).__name__}: {exc}")
-        self.close()
 
     # -- the loop -----------------------------------------------------------------------------------
     def _new_episode(self) -> None:
@@ -400,10 +340,4 @@ class Fleet:
             self.observer_errors.extend(f"{v.name}: {problem}" for problem in v.observer_errors)
         self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
                              error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None)
-        for fn in self._hooks["on_end"]:
-            try:
-                fn(self, self._ended)
-            except KeyboardInterrupt:
-                raise
-            except Exception as e:  # one broken observer must not cost the others their files
-                self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
+        self._tell_end(self._ended)

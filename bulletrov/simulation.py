@@ -14,12 +14,9 @@ event (at most 1000 steps), and each block's samples go to the observers.
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -33,7 +30,8 @@ from bulletrov.engines.base import Engine
 from bulletrov.errors import BulletrovError, ConfigError
 from bulletrov.fields import steps_per_period
 from bulletrov.inputs import InputSchedule
-from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
+from bulletrov.loop import NoSignals, RunEnded, SteppedRun
+from bulletrov.observer import Observer, RunEnd, Rows
 from bulletrov.result import ResultRecorder, RunResult, empty_result
 from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
@@ -44,6 +42,9 @@ from bulletrov.world.seabed import Seabed
 
 if TYPE_CHECKING:
     from bulletrov.control.system import ControlSystem
+
+__all__ = ["BLOCK", "LIMITS", "RunEnded", "RunResult", "Simulation", "SimulationDiverged", "first_unphysical",
+           "run_scenario"]
 
 BLOCK = 1000  #: most steps the engine takes in one go (observers hear of them after each block)
 
@@ -73,11 +74,7 @@ def first_unphysical(x: np.ndarray) -> tuple[int, str] | None:
     return i, f"{dist:.3g} m from the origin (limit {LIMITS['distance']:g} m)"
 
 
-class RunEnded(BulletrovError):
-    """The run has ended (an error stopped it, or it was closed): ``reset()`` starts it again."""
-
-
-class Simulation:
+class Simulation(SteppedRun):
     """A scenario on one engine, stepped from outside or run to its end (several vehicles in one
     world: :class:`bulletrov.fleet.Fleet`).
 
@@ -128,13 +125,13 @@ class Simulation:
             raise
         self.observers: list[Observer] = []
         self._started, self._ended = False, None  # (set for each run by _build_episode)
-        self._hooks: dict[str, list[Any]] = {h: [] for h in HOOKS}
+        self._hooks: dict[str, list[Any]] = {h: [] for h in self.hooks}
         self.observer_errors: list[str] = []  #: observers that failed to finish (their files may be short)
         self._recorder = ResultRecorder() if keep else None
         for obs in ([self._recorder] if self._recorder is not None else []) + list(observers):
             self.attach(obs)
         self._rows = np.zeros((BLOCK, self.layout.size))
-        self._signals: Any = _NoSignals()
+        self._signals: Any = NoSignals()
         self._build_episode(int(cfg.simulation.seed))
 
     def _create_engine(self, gui: bool, **kwargs: Any) -> Engine:
@@ -203,19 +200,6 @@ class Simulation:
             observers.append(RunFolder(Path(out), scenario, plots=plots and scenario.config.output.plots))
         return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
                    **kwargs)
-
-    # -- observers ----------------------------------------------------------------------------------
-    def attach(self, observer: Observer) -> Observer:
-        """Add an observer (before the first step of a run: it hears the whole run)."""
-        if self._started and self._ended is None:
-            raise RuntimeError("attach observers before the first step (or after reset())")
-        self.observers.append(observer)
-        self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in HOOKS}
-        return observer
-
-    def _notify(self, hook: str, *args: Any) -> None:
-        for fn in self._hooks[hook]:
-            fn(self, *args)
 
     # -- episode state ------------------------------------------------------------------------------
     def _build_episode(self, seed: int) -> None:
@@ -288,19 +272,9 @@ class Simulation:
 
     # -- the step API -------------------------------------------------------------------------------
     @property
-    def t(self) -> float:
-        """Simulated time [s]."""
-        return self.k * self.dt
-
-    @property
     def state(self) -> NavState:
         """The true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`."""
         return NavState.from_state(self.engine.state_ned(), self.t)
-
-    @property
-    def done(self) -> bool:
-        """The scenario's duration is reached (or the run ended)."""
-        return self._ended is not None or self.k >= self.steps
 
     def set_rpm(self, rpm: Sequence[float]) -> None:
         """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``; a
@@ -333,19 +307,6 @@ class Simulation:
         self._build_episode(self.seed if seed is None else int(seed))
         return self.state
 
-    def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps (sensors, modules, switches and observers as in a run). An error
-        inside ends the run (observers keep what it did) and is raised. Ctrl-C within a call of more
-        than one step is held until the block of steps in progress is done (a second one acts at once)."""
-        if n < 0:
-            raise ValueError(f"step: n must be >= 0, got {n}")
-        if self._ended is not None:
-            raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
-        self._start()
-        with ending_on_failure(self._end, reraise=True), (_DeferredSignals() if n > 1 else _NoSignals()) as signals:
-            self._signals = signals
-            self._advance(self.k + n)
-
     def run(self, realtime: bool = False) -> RunResult:
         """The rest of the scenario, then the end of the run (what ``bulletrov run`` does).
 
@@ -353,12 +314,7 @@ class Simulation:
         (``error``). With ``realtime`` the loop is paced to the wall clock (in 10 ms slices of simulated
         time). Ctrl-C ends the run (status ``interrupted``, outputs finished) and is raised again.
         """
-        if self._ended is None:
-            self._start()
-            with ending_on_failure(self._end, reraise=False), _DeferredSignals() as signals:
-                self._signals = signals
-                self._advance(self.steps, realtime=realtime)
-                self._finish()
+        self._run_to_end(realtime)
         return self.result()
 
     def result(self) -> RunResult:
@@ -371,25 +327,6 @@ class Simulation:
             return self._recorder.result
         return empty_result(self, end)
 
-    def close_run(self) -> None:
-        """End the run where it is: the sample at :attr:`t` is the last row; observers finish. A run
-        that has not taken a step has nothing to finish (its observers never started)."""
-        if self._ended is None and self._started:
-            with ending_on_failure(self._end, reraise=False):
-                self._finish()
-
-    def fail(self, error: str) -> None:
-        """End the run with an error found outside the loop (a driver that gave up, e.g. an external
-        controller that stopped answering): status ``error``, observers finish, the log is kept."""
-        if self._ended is None:
-            self._end("error", error)
-
-    def interrupt(self) -> None:
-        """End the run as interrupted (a driver that caught Ctrl-C or SIGTERM between two calls of
-        :meth:`step`): status ``interrupted``, observers finish."""
-        if self._ended is None and self._started:
-            self._end("interrupted")
-
     def close(self) -> None:
         """Finish the outputs (the run ends at :attr:`t`) and release the engine."""
         try:
@@ -399,15 +336,6 @@ class Simulation:
             for s in getattr(self, "sensors", []):
                 s.close()
             self.engine.close()
-
-    def __enter__(self) -> "Simulation":
-        return self
-
-    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
-        if exc_type is not None and getattr(self, "_ended", True) is None and self._started:
-            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
-            self._end(status, None if status == "interrupted" else f"{type(exc).__name__}: {exc}")
-        self.close()
 
     # -- the loop -----------------------------------------------------------------------------------
     def _start(self) -> None:
@@ -552,83 +480,7 @@ class Simulation:
             self.control.close()
         self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
                              error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None)
-        for fn in self._hooks["on_end"]:
-            try:
-                fn(self, self._ended)
-            except KeyboardInterrupt:
-                raise
-            except Exception as e:  # one broken observer must not cost the others their files
-                self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
-
-
-@contextlib.contextmanager
-def ending_on_failure(end: Callable[..., None], reraise: bool) -> Iterator[None]:
-    """A failure inside ends the run (``end(status, error, error_is_config)``: the outputs keep what it
-    did, the end says why); Ctrl-C is raised again, errors only with ``reraise``."""
-    try:
-        yield
-    except KeyboardInterrupt:
-        end("interrupted")
-        raise
-    except BulletrovError as e:
-        end("error", str(e), e.config)
-        if reraise:
-            raise
-    except Exception as e:  # keep the log written so far; the caller reports the bug
-        end("error", f"{type(e).__name__}: {e}")
-        if reraise:
-            raise
-
-
-class _DeferredSignals:
-    """While the loop runs (in the main thread), SIGINT and a SIGTERM that Python handles are held and
-    delivered between two blocks of steps, so that every observer has heard the same steps when the
-    run stops; outside the loop they act as before."""
-
-    SIGNALS = tuple(s for s in (getattr(signal, "SIGINT", None), getattr(signal, "SIGTERM", None)) if s is not None)
-
-    def __init__(self) -> None:
-        self.pending: list[int] = []
-        self._saved: dict[int, Any] = {}
-
-    def __enter__(self) -> "_DeferredSignals":
-        if threading.current_thread() is threading.main_thread():
-            for sig in self.SIGNALS:
-                handler = signal.getsignal(sig)
-                if callable(handler):  # Python handles it (SIGINT by default, SIGTERM in the CLI)
-                    self._saved[sig] = handler
-                    signal.signal(sig, self._hold)
-        return self
-
-    def _hold(self, signum: int, frame: Any) -> None:
-        self.pending.append(signum)
-        if len(self.pending) > 1:  # a second one: the loop is stuck somewhere, act now
-            self.deliver()
-
-    def deliver(self) -> None:
-        """Restore the handlers and call the held signal's own (it raises KeyboardInterrupt or the like)."""
-        self.__exit__()
-
-    def __exit__(self, exc_type: object = None, *exc: object) -> None:
-        for sig, handler in self._saved.items():
-            signal.signal(sig, handler)
-        saved, self._saved = self._saved, {}
-        if self.pending and exc_type is None:  # held past the last block: deliver it now
-            signum = self.pending.pop(0)
-            self.pending.clear()
-            saved.get(signum, signal.default_int_handler)(signum, None)
-
-
-class _NoSignals:
-    """The signals as they are (a single step, or outside the loop)."""
-
-    pending: list[int] = []
-
-    def __enter__(self) -> "_NoSignals":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        pass
+        self._tell_end(self._ended)
 
 
 def _override_list(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[Any]:
