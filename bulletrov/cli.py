@@ -23,7 +23,7 @@ from bulletrov.result import STATE_NAMES
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
-                                  out_dir as _out_dir)
+                                  out_dir as _out_dir, report_end)
 
 MAX_ROWS_PRINTED = 100  #: a batch prints its table up to this many runs (batch.csv has them all)
 
@@ -199,13 +199,10 @@ def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
             fleet.run(realtime=args.realtime)
         except KeyboardInterrupt as e:
             return _interrupted(e, fleet, out)
-    for problem in fleet.observer_errors:
-        print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
     end = fleet.end
-    assert end is not None
-    if end.error:
-        print(f"bulletrov: run stopped: {end.error} (log so far in {out})", file=sys.stderr)
-        return EXIT_BAD_INPUT if end.error_is_config else EXIT_BUG
+    code = report_end(end, fleet.observer_errors, out)
+    if code is not None or end is None:
+        return EXIT_BUG if code is None else code
     sim_time = end.steps * fleet.dt
     factor = sim_time / end.wall_time if end.wall_time > 0 else float("inf")
     msg = (f"{fleet.engine_name}: {len(fleet.vehicles)} vehicles ({', '.join(fleet.names)}), {end.steps} steps, "

@@ -12,6 +12,7 @@ from bulletrov.errors import Terminated
 
 if TYPE_CHECKING:
     from bulletrov.config import Scenario
+    from bulletrov.observer import RunEnd
 
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143  #: 128 + the signal number, as shells report it
@@ -39,3 +40,15 @@ def notice_compiling() -> None:
     notice = compile_notice()
     if notice:
         print(notice, file=sys.stderr, flush=True)
+
+
+def report_end(end: "RunEnd | None", observer_errors: list[str], out: Path) -> int | None:
+    """The lines on stderr of a run's end (outputs not finished, an error that stopped it); the exit
+    code when an error stopped it (None otherwise: outputs not finished are exit 1 after the summary line)."""
+    for problem in observer_errors:
+        print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
+    assert end is not None
+    if end.error:
+        print(f"bulletrov: run stopped: {end.error} (log so far in {out})", file=sys.stderr)
+        return EXIT_BAD_INPUT if end.error_is_config else EXIT_BUG
+    return None

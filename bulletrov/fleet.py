@@ -293,14 +293,7 @@ class Fleet(SteppedRun):
                 if bad:
                     (_, cause), v = min(bad, key=lambda item: item[0][0])
                     raise SimulationDiverged(f"vehicle {v.name} diverged at t = {self.t:.6g} s: {cause}")
-                if self._signals.pending:  # Ctrl-C or SIGTERM: stop here, between two blocks
-                    self._signals.deliver()
-                if realtime:
-                    lag = (time.perf_counter() - t0) - (self.k - k_start) * dt
-                    if lag < 0.0:
-                        time.sleep(-lag)
-                    elif lag > self._max_lag:
-                        self._max_lag = lag
+                self._between_blocks(realtime, t0, k_start)  # Ctrl-C, SIGTERM, the wall clock
         finally:
             self._wall = wall0 + time.perf_counter() - t0
             for v in members:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
+import time
 from typing import Any, Callable, Iterator
 
 from bulletrov.errors import BulletrovError
@@ -34,6 +35,7 @@ class SteppedRun:
     _started: bool
     _ended: RunEnd | None
     _signals: Any
+    _max_lag: float
 
     # -- observers ----------------------------------------------------------------------------------
     def attach(self, observer: Observer) -> Observer:
@@ -119,6 +121,18 @@ class SteppedRun:
             status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
             self._end(status, None if status == "interrupted" else f"{type(exc).__name__}: {exc}")
         self.close()
+
+    def _between_blocks(self, realtime: bool, t0: float, k_start: int) -> None:
+        """After a block of steps: a held Ctrl-C or SIGTERM acts now; with ``realtime`` the loop waits
+        for the wall clock (which runs from ``t0``, at step ``k_start``) and keeps its largest lag."""
+        if self._signals.pending:
+            self._signals.deliver()
+        if realtime:
+            lag = (time.perf_counter() - t0) - (self.k - k_start) * self.dt
+            if lag < 0.0:
+                time.sleep(-lag)
+            elif lag > self._max_lag:
+                self._max_lag = lag
 
     # -- what a subclass implements -----------------------------------------------------------------
     def _start(self) -> None:

@@ -443,14 +443,7 @@ class Simulation(SteppedRun):
                     self._after_block(k, problem[0], rows)
                     raise SimulationDiverged(f"diverged at t = {self.k * dt:.6g} s: {problem[1]}")
                 self._after_block(k, m, rows)
-                if self._signals.pending:  # Ctrl-C or SIGTERM: stop here, between two blocks
-                    self._signals.deliver()
-                if realtime:  # the wall clock runs from the first step of this call
-                    lag = (time.perf_counter() - t0) - (self.k - k_start) * dt
-                    if lag < 0.0:
-                        time.sleep(-lag)
-                    elif lag > self._max_lag:
-                        self._max_lag = lag
+                self._between_blocks(realtime, t0, k_start)  # Ctrl-C, SIGTERM, the wall clock
         finally:
             self._wall = wall0 + time.perf_counter() - t0
 

@@ -63,7 +63,8 @@ def cmd_ros(args: argparse.Namespace) -> int:
 
 def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
     """``bulletrov ros`` of a scenario of several vehicles: one node, each vehicle under ``NS/NAME``."""
-    from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir
+    from bulletrov.cli_common import EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir, \
+        report_end
     from bulletrov.fleet import Fleet
     from bulletrov.recording import folder
     from bulletrov.recording.fleet_folder import fleet_folders
@@ -98,13 +99,10 @@ def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
     for name, n in nodes.items():
         for problem in n.rejected[:3]:
             print(f"bulletrov: a command was ignored: {problem}", file=sys.stderr)
-    for problem in fleet.observer_errors:
-        print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
     end = fleet.end
-    assert end is not None
-    if end.error:
-        print(f"bulletrov: run stopped: {end.error} (log so far in {out})", file=sys.stderr)
-        return EXIT_BAD_INPUT if end.error_is_config else EXIT_BUG
+    code = report_end(end, fleet.observer_errors, out)
+    if code is not None or end is None:
+        return EXIT_BUG if code is None else code
     sim_time = end.steps * fleet.dt
     factor = sim_time / end.wall_time if end.wall_time > 0 else float("inf")
     commands = ", ".join(f"{name} {n.commands}" for name, n in nodes.items())
