@@ -7,10 +7,10 @@ sensors see the others. The bus is shared and namespaced per vehicle, as ROS nam
 modules publish and read ``nav/truth`` as ``NAME/nav/truth``; a module reads another vehicle's topic by
 its absolute name (``/rov1/nav/truth``).
 
-Within a physics step k, in this order: the events of every vehicle in the order listed (current,
-sensors; when some control system is due, first every vehicle's truth on ``NAME/nav/truth``, then the
-due modules of each vehicle), then the world advances every vehicle in lockstep, in blocks of constant
-input up to the next event of any vehicle. The first vehicle draws its random streams from the
+Within a physics step k, in this order: when some control system is due, every vehicle's truth on
+``NAME/nav/truth``; then each vehicle in the order listed: its current, its due sensors, its due
+modules; then the world advances every vehicle in lockstep, in blocks of constant input up to the next
+event of any vehicle. The first vehicle draws its random streams from the
 scenario's seed (a fleet of one is the single-vehicle run, byte for byte), the others from the seed and
 their place in the list; the current's variation is the water's, one for all.
 """

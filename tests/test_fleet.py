@@ -80,6 +80,9 @@ def test_two_vehicles_driven_into_each_other_collide_and_log_it(tmp_path):
     assert summary["contacts"][0]["body_a"] == "rov1" and summary["contacts"][0]["body_b"] == "rov2"
     assert summary["closest_approach"][0]["min_distance"] == pytest.approx(gap.min(), abs=0.01)
     assert (out / "rov1" / "summary.json").is_file() and (out / "rov2" / "timeseries.csv").is_file()
+    for name, other in (("rov1", "rov2"), ("rov2", "rov1")):  # each vehicle's own log names the other
+        own = (out / name / "contacts.csv").read_text().splitlines()
+        assert len(own) > 1 and {line.split(",")[1] for line in own[1:]} == {other}
 
 
 def test_a_run_of_several_vehicles_draws_them_together(tmp_path):
@@ -91,23 +94,19 @@ def test_a_run_of_several_vehicles_draws_them_together(tmp_path):
 
 
 def test_the_collision_conserves_momentum_along_the_line():
-    """Two equal vehicles head-on at equal thrust: the contact forces are equal and opposite, so the
-    pair's centre stays where it was through the impact (the 12 m gap closes about north = 6 m).
-    Pushing on afterwards, Bullet's sequential-impulse solver (not symmetric between the bodies) lets
-    the pair creep about 1 cm/s towards one side, which side set by the order of the bodies: listed the
-    other way round, the creep is mirrored exactly."""
-    centres = []
+    """Two equal vehicles head-on at equal thrust: the contact forces on the two (normal and friction)
+    are equal and opposite, so the pair's centre stays where it was, through the impact and while they
+    go on pushing (the 12 m gap closes about north = 6 m), whichever of the two is listed first."""
     for order in (1, -1):
         raw = yaml.safe_load((SCENARIOS / "two_rovs_collide.yaml").read_text())
         raw["vehicles"] = raw["vehicles"][::order]
         with Fleet(load_any_dict(raw)) as fleet:
-            fleet.step(1050)  # 1 s past the first contact at t = 9.35 s
-            n1, n2 = fleet["rov1"].state.p_ned[0], fleet["rov2"].state.p_ned[0]
-            assert n2 - n1 < 2.5
-            assert 0.5 * (n1 + n2) == pytest.approx(6.0, abs=0.01)
-            fleet.step(1000)
-            centres.append(0.5 * (fleet["rov1"].state.p_ned[0] + fleet["rov2"].state.p_ned[0]))
-    assert 0.5 * (centres[0] + centres[1]) == pytest.approx(6.0, abs=1e-6)
+            for steps in (1050, 1000, 1000):  # 1 s past the first contact at t = 9.35 s, then 10 s, 20 s more
+                fleet.step(steps)
+                n1, n2 = fleet["rov1"].state.p_ned[0], fleet["rov2"].state.p_ned[0]
+                assert n2 - n1 < 2.5
+                assert 0.5 * (n1 + n2) == pytest.approx(6.0, abs=0.01), (order, fleet.t)
+            assert abs(fleet["rov1"].engine.tau_contact[0]) > 1.0  # still pushing on each other
 
 
 # -- a leader and a follower ---------------------------------------------------------------------------
@@ -232,6 +231,7 @@ def test_a_camera_sees_the_other_vehicle():
 @pytest.mark.parametrize("raw, key, words", [
     ({"vehicle": "minerva", "vehicles": [{"name": "a"}]}, "vehicle", "each vehicle's entry"),
     ({"vehicles": []}, "vehicles", "at least one"),
+    ({"vehicles": None}, "vehicles", "expected a list"),
     ({"vehicles": [{"name": "a"}, {"name": "a"}]}, "vehicles.1.name", "two vehicles named"),
     ({"vehicles": [{"name": "1x"}]}, "vehicles.0.name", "letters"),
     ({"vehicles": [{"name": "a", "speed": 2}]}, "vehicles.0.speed", "not a key"),

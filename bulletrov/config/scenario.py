@@ -179,6 +179,8 @@ class ScenarioConfig(Strict):
 
     @model_validator(mode="after")
     def _one_or_several(self) -> "ScenarioConfig":
+        if self.vehicles is None and "vehicles" in self.model_fields_set:
+            raise KeyProblem("vehicles", "expected a list of vehicle entries, got nothing")
         if self.vehicles is not None:
             given = [k for k in VEHICLE_KEYS if k in self.model_fields_set]
             if given:

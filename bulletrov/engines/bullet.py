@@ -207,7 +207,7 @@ class BulletScene(SharedWorld):
                 touching = list(involved)
                 for e in touching:
                     e._t = t - e.dt
-                    e._after_step()
+                    e._after_step(pts)
         for e in engines:
             e._t = t0 + n * self.dt
 
@@ -291,21 +291,34 @@ class BulletEngine(Engine):
                                        self.motor_lag, *self.views)
         return pos, force, torque
 
-    def _after_step(self) -> None:
-        """Contacts of the step just taken: log them, keep their wrench for the next added-mass solve."""
+    def _after_step(self, world_points: Sequence[tuple] | None = None) -> None:
+        """Contacts of the step just taken: log them, keep their wrench for the next added-mass solve.
+
+        From the world's contact points as Bullet keeps them (``world_points``, or asked for here), not
+        from ``getContactPoints(bodyA=...)``: that one swaps the bodies of a contact in which this body is
+        B and flips the normal but not the friction directions, which gave the second of two touching
+        vehicles the friction of the first with the wrong sign. The force on body B is minus the force on A."""
         self._t += self.dt
-        pts = pb.getContactPoints(bodyA=self.body, physicsClientId=self.client)
+        if world_points is None:
+            world_points = pb.getContactPoints(physicsClientId=self.client)
+        body = self.body
+        pts = [p for p in world_points if p[1] == body or p[2] == body]
         if not pts:
             if self.tau_contact.any():
                 self.tau_contact[:] = 0.0
             return
-        where = np.array([p[5] for p in pts], dtype=float)  # on the vehicle, world ENU
-        forces = np.array([[p[9] * p[7][i] + p[10] * p[11][i] + p[12] * p[13][i] for i in range(3)] for p in pts])
-        self.tau_contact[:] = contact_wrench_frd(self.state_enu(), where, forces)
+        n = len(pts)
+        where = np.empty((n, 3))  # on the vehicle, world ENU
+        forces = np.empty((n, 3))  # on the vehicle, world ENU
         t = self._t
-        for p in pts:
-            on_b = p[6]
-            self.contacts.append((t, p[2], on_b[1], on_b[0], -on_b[2], p[9]))
+        for j, p in enumerate(pts):
+            on_a = [p[9] * p[7][i] + p[10] * p[11][i] + p[12] * p[13][i] for i in range(3)]  # force on body A
+            if p[1] == body:
+                where[j], forces[j], other, on_other = p[5], on_a, p[2], p[6]
+            else:
+                where[j], forces[j], other, on_other = p[6], [-f for f in on_a], p[1], p[5]
+            self.contacts.append((t, other, on_other[1], on_other[0], -on_other[2], p[9]))
+        self.tau_contact[:] = contact_wrench_frd(self.state_enu(), where, forces)
 
     def raycast_ned(self, origins_ned: np.ndarray, directions_ned: np.ndarray, max_range: float) -> np.ndarray:
         """Ranges [m] along unit NED rays to the first world body (the vehicle itself excluded); nan = none."""

@@ -36,7 +36,9 @@ def fleet_folders(out: Path, scenario: FleetScenario, plots: bool = True,
         recorders = {name: BagRecorder(out, member.config.ros, kind, file=bag) for name, member in scenario.members}
         for r in recorders.values():
             r.body_names = frames
-    members = {name: RunFolder(out / name, member, plots=plots, bag=recorders[name] if bag is not None else None)
+    touch = len(scenario.members) > 1 and scenario.config.engine == "bullet"  # the vehicles can touch each other
+    members = {name: RunFolder(out / name, member, plots=plots, bag=recorders[name] if bag is not None else None,
+                               contacts=True if touch else None)
                for name, member in scenario.members}
     top = FleetFolder(out, scenario, members, overwrite, plots)
     if bag is not None:

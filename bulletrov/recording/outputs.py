@@ -64,7 +64,7 @@ class RunFolder(Observer):
     With ``out=None`` nothing is written: :attr:`summary` is all it keeps (batch rows)."""
 
     def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True, overwrite: bool = False,
-                 bag: Observer | None = None) -> None:
+                 bag: Observer | None = None, contacts: bool | None = None) -> None:
         self.out = Path(out) if out is not None else None
         self.overwrite = overwrite  #: replace a non-empty folder that is not a bulletrov run
         self.scenario = scenario
@@ -73,8 +73,9 @@ class RunFolder(Observer):
         self.figures = ControlFigures(self.trace) if self.trace is not None else None
         self.timeseries: TimeseriesWriter | None = None
         self.sensor_files: SensorFiles | None = None
-        self.contacts = ContactsWriter(self.out / "contacts.csv" if self.out else None) \
-            if has_world_bodies(scenario) else None
+        if contacts is None:  # bodies to touch: the world's (one of several vehicles: the others too)
+            contacts = has_world_bodies(scenario)
+        self.contacts = ContactsWriter(self.out / "contacts.csv" if self.out else None) if contacts else None
         self.current: CurrentWriter | None = None
         self.topics: Observer | None = None
         self.plot_data: ResultRecorder | None = None
