@@ -212,6 +212,8 @@ class Simulation(SteppedRun):
         self.engine.reset(self.x0)
         self.engine.set_current(np.array(cfg.environment.current_ned, dtype=float))
         self.current = CurrentModel.from_config(cfg.environment, self._water_seed(seed))
+        for old in getattr(self, "sensors", ()):  # the previous episode's: a camera's renderer and writers go
+            old.close()
         self._current_steps = max(1, int(round(self.current.update_period / self.dt)))
         self.sensors: list[Sensor] = self._build_sensors(seed)
         self.control: ControlSystem | None = self._build_control(seed)

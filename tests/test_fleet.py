@@ -268,3 +268,26 @@ def test_a_single_vehicle_command_refuses_a_fleet_in_one_line(tmp_path, capsys):
     assert main(["compare", str(SCENARIOS / "two_rovs_collide.yaml"), "--out", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "vehicles" in err[0]
+
+
+def test_a_new_episode_releases_the_sensors_of_the_previous_one():
+    """Each episode builds its sensors anew (a fleet builds its vehicles' twice at the start): the old
+    ones are closed, so a camera's GL renderer and image writer do not pile up."""
+    cam = {"type": "camera", "rate": 10, "width": 32, "height": 24}
+    closed: list[str] = []
+    s = fleet_of({"name": "a", "sensors": [cam]}, simulation={"duration": 0.2})
+    with Fleet(s) as fleet:
+        first = fleet["a"].sensors[0]
+        assert first is not None
+        original = type(first).close
+
+        def counting_close(self):  # noqa: ANN001
+            closed.append(self.name)
+            original(self)
+
+        type(first).close = counting_close
+        try:
+            fleet.reset()
+            assert closed == ["camera"] and fleet["a"].sensors[0] is not first
+        finally:
+            type(first).close = original
