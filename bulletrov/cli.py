@@ -23,7 +23,7 @@ from bulletrov.result import STATE_NAMES
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
-                                  out_dir as _out_dir, report_end)
+                                  out_dir as _out_dir, fleet_label, report_end)
 
 MAX_ROWS_PRINTED = 100  #: a batch prints its table up to this many runs (batch.csv has them all)
 
@@ -203,10 +203,8 @@ def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
     code = report_end(end, fleet.observer_errors, out)
     if code is not None or end is None:
         return EXIT_BUG if code is None else code
-    sim_time = end.steps * fleet.dt
-    factor = sim_time / end.wall_time if end.wall_time > 0 else float("inf")
-    msg = (f"{fleet.engine_name}: {len(fleet.vehicles)} vehicles ({', '.join(fleet.names)}), {end.steps} steps, "
-           f"{sim_time:g} s simulated in {end.wall_time:.2f} s ({factor:.0f}x real time) -> {out}")
+    msg = (f"{fleet.engine_name}: {fleet_label(fleet.names)}, {end.steps} steps, {end.t:g} s simulated in "
+           f"{end.wall_time:.2f} s ({end.real_time_factor or float('inf'):.0f}x real time) -> {out}")
     if end.max_lag is not None:
         msg += f"; largest lag behind the wall clock {end.max_lag * 1e3:.2f} ms"
     print(msg)

@@ -52,3 +52,8 @@ def report_end(end: "RunEnd | None", observer_errors: list[str], out: Path) -> i
         print(f"bulletrov: run stopped: {end.error} (log so far in {out})", file=sys.stderr)
         return EXIT_BAD_INPUT if end.error_is_config else EXIT_BUG
     return None
+
+
+def fleet_label(names: list[str]) -> str:
+    """``2 vehicles (rov1, rov2)`` for a run's last line."""
+    return f"{len(names)} vehicle{'s' if len(names) != 1 else ''} ({', '.join(names)})"

@@ -75,6 +75,11 @@ class RunEnd:
     error_is_config: bool = False  #: the stop was bad input (a module broke its contract)
     max_lag: float | None = None  #: with real-time pacing: the largest lag behind the wall clock [s]
 
+    @property
+    def real_time_factor(self) -> float | None:
+        """Simulated time over the wall time spent stepping (None when no time was spent)."""
+        return self.t / self.wall_time if self.wall_time > 0 else None
+
 
 class Observer:
     """Base class of observers; every hook does nothing unless overridden (see the module docstring)."""

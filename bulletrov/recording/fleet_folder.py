@@ -170,7 +170,7 @@ class FleetFolder(Observer):
                 "dt": fleet.dt,
                 "simulated_time": sim_time,
                 "wall_time": end.wall_time,
-                "real_time_factor": sim_time / end.wall_time if end.wall_time > 0 else None,
+                "real_time_factor": end.real_time_factor,
                 "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
                 "vehicles": {name: m.summary for name, m in self.members.items()},
                 "contacts": self.pairs.as_list(),

@@ -64,7 +64,7 @@ def cmd_ros(args: argparse.Namespace) -> int:
 def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
     """``bulletrov ros`` of a scenario of several vehicles: one node, each vehicle under ``NS/NAME``."""
     from bulletrov.cli_common import EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir, \
-        report_end
+        fleet_label, report_end
     from bulletrov.fleet import Fleet
     from bulletrov.recording import folder
     from bulletrov.recording.fleet_folder import fleet_folders
@@ -103,10 +103,8 @@ def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
     code = report_end(end, fleet.observer_errors, out)
     if code is not None or end is None:
         return EXIT_BUG if code is None else code
-    sim_time = end.steps * fleet.dt
-    factor = sim_time / end.wall_time if end.wall_time > 0 else float("inf")
     commands = ", ".join(f"{name} {n.commands}" for name, n in nodes.items())
-    print(f"ros: {len(nodes)} vehicles ({', '.join(nodes)}), {end.steps} steps, {sim_time:g} s simulated in "
-          f"{end.wall_time:.2f} s ({factor:.0f}x real time), commands: {commands}, {link.published} messages "
-          f"published -> {out}")
+    print(f"ros: {fleet_label(list(nodes))}, {end.steps} steps, {end.t:g} s simulated in {end.wall_time:.2f} s "
+          f"({end.real_time_factor or float('inf'):.0f}x real time), commands: {commands}, {link.published} "
+          f"messages published -> {out}")
     return EXIT_BUG if fleet.observer_errors else EXIT_OK
