@@ -4,7 +4,10 @@ Prints, as medians of interleaved repeats on this machine:
 - the bare PyBullet loop (two state reads, a force, a torque, a step) for 60 000 steps, in this process;
 - ``bulletrov run demo`` of 1 s and of 600 s simulated (default outputs: every row, plot.png), each
   a fresh process with warm kernel caches; the extra wall time of the 600 s run over the 1 s run and
-  its ratio to the bare loop (target: within 4x, aiming for 3x);
+  its ratio to the bare loop (target: within 4x, aiming for 3x). The 1 s run interprets its kernels
+  (a short run: see bulletrov/_jit.py), the 600 s run loads them compiled, so its extra includes
+  loading numba; the extra over a 1 s run with compiled kernels too (``BULLETROV_JIT=1``) is the
+  like-for-like cost of the 59 900 more steps and their outputs;
 - the same with ``--no-plots``;
 - the first run after install (an empty kernel cache) against a warm one.
 
@@ -40,10 +43,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         command(1, f"{d}/warm")  # warm the kernel cache and the file system
         bare_pybullet_loop(2000)
-        t: dict[str, list[float]] = {k: [] for k in ("bare", "1", "600", "1np", "600np")}
+        t: dict[str, list[float]] = {k: [] for k in ("bare", "1", "1c", "600", "1np", "600np")}
+        compiled = {**os.environ, "BULLETROV_JIT": "1"}
         for _ in range(args.repeats):
             t["bare"].append(bare_pybullet_loop(60000))
             t["1"].append(command(1, f"{d}/a"))
+            t["1c"].append(command(1, f"{d}/e", env=compiled))
             t["600"].append(command(600, f"{d}/b"))
             t["1np"].append(command(1, f"{d}/c", "--no-plots"))
             t["600np"].append(command(600, f"{d}/d", "--no-plots"))
@@ -54,6 +59,10 @@ def main() -> None:
             extra = m[b] - m[a]
             print(f"  {label:<16} 1 s run {m[a]:.2f} s, 600 s run {m[b]:.2f} s: extra {extra:.2f} s = "
                   f"{extra / m['bare']:.2f}x the bare loop")
+            if a == "1":
+                extra = m[b] - m["1c"]
+                print(f"  {'':<16} 1 s run with compiled kernels {m['1c']:.2f} s: extra {extra:.2f} s = "
+                      f"{extra / m['bare']:.2f}x the bare loop")
         if not args.no_cold:
             colds, warms = [], []
             for _ in range(2):

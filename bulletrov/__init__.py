@@ -1,26 +1,39 @@
-"""bulletrov: ROV simulation on PyBullet with a Fossen hydrodynamic model and a reference engine."""
+"""bulletrov: ROV simulation on PyBullet with a Fossen hydrodynamic model and a reference engine.
 
-from bulletrov.config import Scenario, load_scenario, load_scenario_dict, load_vehicle
-from bulletrov.errors import BulletrovError, ConfigError
+The public names load on first use: ``import bulletrov`` (or a submodule, as the ``bulletrov`` command
+does) loads no engine, no scenario model and no kernel, so a command can choose how the kernels run
+before any exists (see :mod:`bulletrov._jit`).
+"""
+
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = ["Scenario", "Simulation", "Observer", "load_scenario", "load_scenario_dict", "load_vehicle",
-           "BulletrovError", "ConfigError", "__version__"]
+#: public name -> the module that defines it
+_LAZY = {
+    "Scenario": "bulletrov.config",
+    "load_scenario": "bulletrov.config",
+    "load_scenario_dict": "bulletrov.config",
+    "load_vehicle": "bulletrov.config",
+    "BulletrovError": "bulletrov.errors",
+    "ConfigError": "bulletrov.errors",
+    "Simulation": "bulletrov.simulation",
+    "Observer": "bulletrov.observer",
+}
+
+__all__ = [*_LAZY, "__version__"]
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | {"Simulation", "Observer"})
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def __getattr__(name: str) -> object:
-    """``Simulation`` and ``Observer`` on first use (the engines load only when a simulation is made)."""
-    if name == "Simulation":
-        from bulletrov.simulation import Simulation
-
-        return Simulation
-    if name == "Observer":
-        from bulletrov.observer import Observer
-
-        return Observer
+    """A public name, imported from its module on first use."""
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'bulletrov' has no attribute {name!r}")

@@ -4,8 +4,14 @@ The physics step runs millions of times, and NumPy on 6-vectors costs about a mi
 operation; the kernels of ``frames``, ``hydro``, ``thrusters`` and the engines are therefore compiled with
 numba and cached on disk. numba's cache does not notice when a kernel's callee in another module
 changes, so the cache folder is keyed by a hash of bulletrov's sources: a changed source never runs
-stale machine code. ``NUMBA_CACHE_DIR`` still takes precedence. Set ``BULLETROV_NO_JIT=1`` to run the
-kernels as plain Python (debugging, coverage); results are the same.
+stale machine code. ``NUMBA_CACHE_DIR`` still takes precedence.
+
+Loading numba and the cached kernels costs about 0.6 s, more than a run of a thousand steps gains:
+``bulletrov run`` of such a run calls :func:`use_interpreted` before any kernel exists, and the kernels
+then run as the plain Python functions they are written as. The kernels are written so that both ways
+give the same bits (IEEE operations in a fixed order, no fast-math, no BLAS, C-library functions on
+scalars), which the suite checks. ``BULLETROV_JIT=0`` (or ``BULLETROV_NO_JIT=1``) runs them interpreted
+always (debugging, coverage), ``BULLETROV_JIT=1`` compiled always.
 """
 
 from __future__ import annotations
@@ -17,8 +23,39 @@ from typing import Any, Callable, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-_DISABLED = os.environ.get("BULLETROV_NO_JIT", "") not in ("", "0")
-JIT_ENABLED = not _DISABLED
+#: ``BULLETROV_JIT``: ``auto`` (default: compiled, unless a command chose interpreted for a short run),
+#: ``1`` (always compiled) or ``0`` (always interpreted); ``BULLETROV_NO_JIT=1`` is the same as ``0``.
+_SETTING = "0" if os.environ.get("BULLETROV_NO_JIT", "") not in ("", "0") else \
+    os.environ.get("BULLETROV_JIT", "auto").strip().lower() or "auto"
+_interpreted = _SETTING in ("0", "off", "no", "false", "never")
+_fixed = _SETTING not in ("auto",)  # the mode can no longer change: set by the user, or a kernel exists
+
+
+def use_interpreted() -> bool:
+    """Run this process's kernels as plain Python from now on: for a short run, where loading the
+    compiled kernels (about 0.6 s) costs more than it saves; the results are the same bits. Call it
+    before any kernel module is imported. Returns whether the kernels run interpreted (False when the
+    user asked for compiled kernels, or kernels were made compiled already)."""
+    global _interpreted, _fixed
+    if not _fixed:
+        _interpreted = True
+        _fixed = True
+    return _interpreted
+
+
+def jit_enabled() -> bool:
+    """Whether the kernels are compiled (fixed at the first kernel made)."""
+    return not _interpreted
+
+
+def kernels_mode() -> str:
+    """``compiled`` or ``interpreted``: how this process runs its kernels (summary.json says it)."""
+    return "interpreted" if _interpreted else "compiled"
+
+
+def _fix_mode() -> None:
+    global _fixed
+    _fixed = True
 
 
 def _source_hash() -> str:
@@ -43,7 +80,7 @@ _WARM_MARKER = "warm"  #: written in the cache folder once a run has compiled th
 
 def cache_is_warm() -> bool:
     """Whether a run has compiled and cached the kernels of this version (always true without JIT)."""
-    return _DISABLED or bool(os.environ.get("NUMBA_CACHE_DIR")) or (Path(_cache_dir()) / _WARM_MARKER).exists()
+    return _interpreted or bool(os.environ.get("NUMBA_CACHE_DIR")) or (Path(_cache_dir()) / _WARM_MARKER).exists()
 
 
 def mark_cache_warm() -> None:
@@ -68,8 +105,10 @@ def compile_notice() -> str | None:
 
 def watch_compiles(on_start: Callable[[], None], on_end: Callable[[], None]) -> Callable[[], None]:
     """Call ``on_start`` / ``on_end`` around every compilation (or cache load) of a kernel, outermost
-    only; returns the function that stops watching. Without JIT nothing compiles."""
-    if _DISABLED:
+    only; returns the function that stops watching. Without numba loaded nothing compiles."""
+    import sys
+
+    if "numba" not in sys.modules:  # nothing can compile (a plug-in's own numba counts too)
         return lambda: None
     from numba.core import event
 
@@ -91,27 +130,42 @@ def watch_compiles(on_start: Callable[[], None], on_end: Callable[[], None]) -> 
     return lambda: event.unregister("numba:compile", listener)
 
 
-if _DISABLED:
+_numba: Any = None
 
-    def kernel(func: F) -> F:
-        """Return ``func`` unchanged (JIT disabled)."""
-        return func
 
-    def inline_kernel(func: F) -> F:
-        """Return ``func`` unchanged (JIT disabled)."""
-        return func
+def _njit(**options: Any) -> Callable[[F], F]:
+    """numba's njit with the cache folder of this version (numba imported on first use)."""
+    global _numba
+    if _numba is None:
+        import numba
 
-else:
-    import numba
+        if not os.environ.get("NUMBA_CACHE_DIR"):
+            numba.config.CACHE_DIR = _cache_dir()
+        _numba = numba
+    return _numba.njit(cache=True, fastmath=False, nogil=True, **options)  # type: ignore[no-any-return]
 
-    if not os.environ.get("NUMBA_CACHE_DIR"):
-        numba.config.CACHE_DIR = _cache_dir()
 
-    def kernel(func: F) -> F:
-        """Compile ``func`` in nopython mode, cached on disk, without fast-math (results stay IEEE)."""
-        return numba.njit(cache=True, fastmath=False, nogil=True)(func)  # type: ignore[return-value]
+def kernel(func: F) -> F:
+    """Compile ``func`` in nopython mode, cached on disk, without fast-math (results stay IEEE); or
+    return it unchanged when the kernels run interpreted."""
+    _fix_mode()
+    return func if _interpreted else _njit()(func)
 
-    def inline_kernel(func: F) -> F:
-        """:func:`kernel`, inlined into the kernels that call it (numba IR level): a small dispatcher in
-        the per-step path costs no call (about 90 ns per call of a function with ten array arguments)."""
-        return numba.njit(cache=True, fastmath=False, nogil=True, inline="always")(func)  # type: ignore[return-value]
+
+def inline_kernel(func: F) -> F:
+    """:func:`kernel`, inlined into the kernels that call it (numba IR level): a small dispatcher in
+    the per-step path costs no call (about 90 ns per call of a function with ten array arguments)."""
+    _fix_mode()
+    return func if _interpreted else _njit(inline="always")(func)
+
+
+def kernel_interpreted_as(python: Callable[..., Any]) -> Callable[[F], F]:
+    """:func:`kernel`, with ``python`` in its place when the kernels run interpreted: a NumPy version
+    of a loop that would be slow in Python. It must do the same operations in the same order, so
+    that the results are the same bits either way."""
+
+    def decorate(func: F) -> F:
+        _fix_mode()
+        return python if _interpreted else _njit()(func)  # type: ignore[return-value]
+
+    return decorate

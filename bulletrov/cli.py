@@ -11,29 +11,40 @@ import math
 import signal
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
-import numpy as np
-
-from bulletrov.config import FleetScenario, load_any, load_scenario
 from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
 from bulletrov.recording import folder
-from bulletrov.result import STATE_NAMES
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
                                   out_dir as _out_dir, fleet_label, report_end)
 
+if TYPE_CHECKING:
+    import numpy as np
+
+    from bulletrov.config import FleetScenario
+
+# The scenario models, engines and kernels load inside the commands, after main() has chosen how the
+# kernels run (see _choose_kernels).
+
 MAX_ROWS_PRINTED = 100  #: a batch prints its table up to this many runs (batch.csv has them all)
+
+
+def load_scenario(ref: str, overrides: list[str]):  # type: ignore[no-untyped-def]
+    """:func:`bulletrov.config.load_scenario`, imported when a command needs it."""
+    from bulletrov.config import load_scenario as load
+
+    return load(ref, overrides)
 
 
 def _parser() -> argparse.ArgumentParser:
     from bulletrov.batch.design import DESIGNS
-    from bulletrov.cli_args import ArgumentParser, finite_time, finite_times, nonnegative_int, positive_int, version
+    from bulletrov.cli_args import ArgumentParser, VersionAction, finite_time, finite_times, nonnegative_int, positive_int
 
     ap = ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
-    ap.add_argument("--version", action="version", version=f"bulletrov {version()}")
+    ap.add_argument("--version", action=VersionAction, nargs=0, help="show the version and exit")
     sub = ap.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser) -> None:
@@ -124,13 +135,14 @@ def _parser() -> argparse.ArgumentParser:
 def cmd_run(args: argparse.Namespace) -> int:
     import os
 
-    from bulletrov.recording.outputs import RunFolder
-    from bulletrov.simulation import Simulation
-
     if not args.no_plots:
         from bulletrov.recording import plot_process
 
         plot_process.prestart()  # loads matplotlib on the other core while the scenario loads
+    from bulletrov.config import FleetScenario, load_any
+    from bulletrov.recording.outputs import RunFolder
+    from bulletrov.simulation import Simulation
+
     scenario = load_any(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
     if isinstance(scenario, FleetScenario):
         return _run_fleet(args, scenario)
@@ -211,7 +223,11 @@ def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
     return EXIT_BUG if fleet.observer_errors else EXIT_OK
 
 
-def compare_results(a, b) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  # type: ignore[no-untyped-def]
+def compare_results(a, b) -> "tuple[np.ndarray, np.ndarray, dict[str, float]]":  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    from bulletrov.result import STATE_NAMES
+
     """(times, differences a - b per state (angles wrapped), largest |difference| per state)."""
     rows = min(a.data.shape[0], b.data.shape[0])
     sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
@@ -223,7 +239,10 @@ def compare_results(a, b) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  #
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from bulletrov.recording.outputs import RunFolder
+    from bulletrov.result import STATE_NAMES
     from bulletrov.simulation import Simulation
 
     scenario = load_scenario(args.scenario, args.overrides)
@@ -410,8 +429,41 @@ def _on_sigterm(signum: int, frame: object) -> None:
     raise Terminated()
 
 
+#: commands that run one scenario in this process, start to end
+_ONE_RUN_COMMANDS = ("run", "compare", "graph")
+
+
+def _choose_kernels(args: argparse.Namespace) -> None:
+    """Interpreted kernels for a short run (the same results, without loading numba: see
+    :mod:`bulletrov._jit`); compiled ones otherwise, or when this process has made kernels already."""
+    if args.command not in _ONE_RUN_COMMANDS or getattr(args, "gui", False):
+        return
+    from bulletrov.run_size import run_size
+
+    size = run_size(args.scenario, list(args.overrides))
+    if size is not None and size.short:
+        from bulletrov._jit import use_interpreted
+
+        use_interpreted()
+
+
+def _prestart_plots(argv: Sequence[str]) -> None:
+    """Start the plot helper of a ``bulletrov run`` before anything else loads: matplotlib takes about
+    0.35 s to import, on the other core (see :mod:`bulletrov.recording.plot_process`). Read from the
+    raw arguments, before they are parsed; a run that turns out to draw nothing ends the helper."""
+    if argv[:1] == ["run"] and not {"--no-plots", "-h", "--help"} & set(argv):
+        import numpy  # noqa: F401 - both need it: the helper inherits it (0.05-0.1 s less on its path)
+
+        from bulletrov.recording import plot_process
+
+        plot_process.prestart()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    _prestart_plots(argv)
     args = _parser().parse_args(argv)
+    _choose_kernels(args)
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,

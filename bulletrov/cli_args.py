@@ -10,7 +10,6 @@ import argparse
 import math
 import re
 import sys
-from importlib import metadata
 from typing import NoReturn
 
 from bulletrov.errors import excerpt
@@ -34,12 +33,23 @@ class ArgumentParser(argparse.ArgumentParser):
 
 def version() -> str:
     """The installed distribution's version (the package's own when run from a source tree)."""
+    from importlib import metadata  # 20 ms of imports: only for --version
+
     try:
         return metadata.version("bulletrov")
     except metadata.PackageNotFoundError:
         from bulletrov import __version__
 
         return __version__
+
+
+class VersionAction(argparse.Action):
+    """``--version``: print ``bulletrov VERSION`` and exit (the version looked up only then)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: object,
+                 option_string: str | None = None) -> None:
+        print(f"bulletrov {version()}")
+        parser.exit()
 
 
 def _int(text: str) -> int:

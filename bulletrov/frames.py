@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from bulletrov._jit import kernel
+from bulletrov._jit import inline_kernel, kernel
 
 SQRT_HALF = math.sqrt(0.5)
 
@@ -256,14 +256,22 @@ def euler_enu_from_ned(rpy_ned_frd: np.ndarray) -> np.ndarray:
 
 
 def wrap_angle(a: float) -> float:
-    """Wrap an angle to (-pi, pi]."""
-    w = math.fmod(a + math.pi, 2.0 * math.pi)
+    """Wrap an angle to (-pi, pi]. Python's float ``%`` (an exact fmod, then + 2 pi below zero; numba
+    does the same) gives the same bits compiled and interpreted, unlike atan2(sin, cos), whose
+    vectorised NumPy versions round differently from the C library's."""
+    w = (a + math.pi) % (2.0 * math.pi)
     if w <= 0.0:
         w += 2.0 * math.pi
     return w - math.pi
 
 
+_wrap_angle = inline_kernel(wrap_angle)  # the same function, for the kernels
+
+
 @kernel
 def wrap_angles(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped to [-pi, pi] (element-wise)."""
-    return np.arctan2(np.sin(a), np.cos(a))
+    """Angles (1-D) wrapped to (-pi, pi] element-wise, as :func:`wrap_angle`."""
+    out = np.empty(a.shape[0])
+    for i in range(a.shape[0]):
+        out[i] = _wrap_angle(a[i])
+    return out

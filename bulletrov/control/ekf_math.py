@@ -3,7 +3,8 @@
 State x = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r, current north, current east]
 (the current a random walk, seen through a DVL's water track). Measurement models are numbered
 (``MOUNT_POSITION`` ...) and take the sensor's mount point r [m] (body FRD) and its axes R_bs
-(body-from-sensor rotation). Jacobians are central differences of these few-line models.
+(body-from-sensor rotation). Jacobians are central differences of these few-line models. Products and solves go through
+:mod:`bulletrov.smallmat`, not BLAS, so that the estimate has the same bits compiled and interpreted.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 from bulletrov._jit import kernel
 from bulletrov.frames import cross, euler_from_quat, euler_rate_matrix, rotation_from_euler, rotation_to_quat, \
     wrap_angles
+from bulletrov.smallmat import matmul, matvec, solve
 
 N_STATES = 14
 
@@ -32,23 +34,23 @@ def measure(model: int, x: np.ndarray, r: np.ndarray, r_bs: np.ndarray) -> np.nd
     """The predicted measurement of a model at state x."""
     rot = rotation_from_euler(x[3], x[4], x[5])
     if model == MOUNT_POSITION:
-        return x[0:3] + rot @ r
+        return x[0:3] + matvec(rot, r)
     if model == BODY_EULER:
         return x[3:6].copy()
     if model == SENSOR_EULER:
-        return euler_from_quat(rotation_to_quat(np.ascontiguousarray(rot @ r_bs)))
+        return euler_from_quat(rotation_to_quat(np.ascontiguousarray(matmul(rot, r_bs))))
     if model == MOUNT_VELOCITY_BODY:
         return x[6:9] + cross(x[9:12], r)
     if model == BODY_RATE:
         return x[9:12].copy()
     if model == MOUNT_VELOCITY_SENSOR:
-        return r_bs.T @ (x[6:9] + cross(x[9:12], r))
+        return matvec(r_bs.T, x[6:9] + cross(x[9:12], r))
     if model == MOUNT_DEPTH:
-        return np.array([x[2] + (rot @ r)[2]])
+        return np.array([x[2] + matvec(rot, r)[2]])
     if model == SENSOR_RATE:
-        return r_bs.T @ x[9:12]
+        return matvec(r_bs.T, x[9:12])
     c = np.array([x[12], x[13], 0.0])  # MOUNT_WATER_VELOCITY_SENSOR
-    return r_bs.T @ (x[6:9] + cross(x[9:12], r) - rot.T @ c)
+    return matvec(r_bs.T, x[6:9] + cross(x[9:12], r) - matvec(rot.T, c))
 
 
 @kernel
@@ -73,8 +75,8 @@ def process_step(x: np.ndarray, dt: float) -> np.ndarray:
     """x after dt: p_dot = R(Theta) v, Theta_dot = T(Theta) omega (forward Euler), velocities constant;
     angles wrapped."""
     out = x.copy()
-    out[0:3] += dt * (rotation_from_euler(x[3], x[4], x[5]) @ x[6:9])
-    out[3:6] = wrap_angles(x[3:6] + dt * (euler_rate_matrix(x[3], x[4]) @ x[9:12]))
+    out[0:3] += dt * matvec(rotation_from_euler(x[3], x[4], x[5]), x[6:9])
+    out[3:6] = wrap_angles(x[3:6] + dt * matvec(euler_rate_matrix(x[3], x[4]), x[9:12]))
     return out
 
 
@@ -96,7 +98,7 @@ def predict(x: np.ndarray, p: np.ndarray, dt: float, q_diag: np.ndarray) -> tupl
     q = np.zeros((N_STATES, N_STATES))
     for i in range(N_STATES):
         q[i, i] = q_diag[i] * dt
-    return process_step(x, dt), f @ p @ f.T + q
+    return process_step(x, dt), matmul(matmul(f, p), f.T) + q
 
 
 @kernel
@@ -111,12 +113,13 @@ def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, std: np.ndarray, model: 
     if is_angle:
         y = wrap_angles(y)
     rm = np.diag(std * std)
-    s = hj @ p @ hj.T + rm
-    k = np.linalg.solve(s, hj @ p).T  # P H^T S^-1 (S and P symmetric)
-    x_new = x + k @ y
+    hp = matmul(hj, p)
+    s = matmul(hp, hj.T) + rm
+    k = solve(s, hp).T  # P H^T S^-1 (S and P symmetric)
+    x_new = x + matvec(k, y)
     x_new[3:6] = wrap_angles(x_new[3:6])
-    ikh = np.eye(N_STATES) - k @ hj
-    return x_new, ikh @ p @ ikh.T + k @ rm @ k.T
+    ikh = np.eye(N_STATES) - matmul(k, hj)
+    return x_new, matmul(matmul(ikh, p), ikh.T) + matmul(matmul(k, rm), k.T)
 
 
 #: sensor type -> output field -> (measurement model, is an angle, default std per component); a field is

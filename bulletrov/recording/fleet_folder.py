@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
+from bulletrov._jit import kernels_mode
 from bulletrov.config import FleetScenario
 from bulletrov.observer import Observer, Rows, RunEnd
 from bulletrov.recording.outputs import RunFolder
@@ -170,6 +171,7 @@ class FleetFolder(Observer):
                 "dt": fleet.dt,
                 "simulated_time": sim_time,
                 "wall_time": end.wall_time,
+                "kernels": kernels_mode(),
                 "real_time_factor": end.real_time_factor,
                 "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
                 "vehicles": {name: m.summary for name, m in self.members.items()},

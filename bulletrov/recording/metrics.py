@@ -16,7 +16,7 @@ import numpy as np
 from bulletrov.arrays import GrowingArray
 from bulletrov.control.paths import distance_to_path
 from bulletrov.control.trace import ControlTrace
-from bulletrov.frames import wrap_angles
+from bulletrov.frames import wrap_angle
 from bulletrov.observer import Observer, Rows
 
 if TYPE_CHECKING:
@@ -51,7 +51,7 @@ class PathFollowing:
             self.reached = True
             self.t_last = t
         if math.isfinite(heading):
-            err = wrap_angles(np.array([true_yaw - heading]))[0]
+            err = wrap_angle(true_yaw - heading)
             self._ticks.append((t, abs(cross), true_down - depth, err))
 
     def rows(self, times: np.ndarray, north: np.ndarray, east: np.ndarray) -> None:

@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from bulletrov._jit import kernels_mode
 from bulletrov.recording.contacts import ContactsWriter
 from bulletrov.recording.metrics import ControlFigures
 from bulletrov.recording.sensor_files import SensorFiles
@@ -205,6 +206,7 @@ class RunFolder(Observer):
             "dt": sim.dt,
             "simulated_time": sim_time,
             "wall_time": end.wall_time,
+            "kernels": kernels_mode(),
             "real_time_factor": sim_time / end.wall_time if end.wall_time > 0 else None,
             "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
             "rows": self._rows,

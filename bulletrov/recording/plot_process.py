@@ -14,14 +14,15 @@ import atexit
 import multiprocessing
 import signal
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from bulletrov.result import RunResult
+if TYPE_CHECKING:
+    from bulletrov.result import RunResult
 
 TIMEOUT = 300.0  #: [s] the longest the run waits for its plots
 
 
-def draw(out: Path, label: str, result: RunResult) -> None:
+def draw(out: Path, label: str, result: "RunResult") -> None:
     """plot.png (and control.png with a control section) of a run."""
     from bulletrov.recording.plots import plot_control, plot_run
 
@@ -30,7 +31,7 @@ def draw(out: Path, label: str, result: RunResult) -> None:
         plot_control(result, out / "control.png", title=f"{label} ({result.engine})")
 
 
-def draw_fleet(out: Path, label: str, results: dict[str, RunResult]) -> None:
+def draw_fleet(out: Path, label: str, results: "dict[str, RunResult]") -> None:
     """fleet.png: every vehicle of a run together."""
     from bulletrov.recording.plots import plot_fleet
 
@@ -58,7 +59,14 @@ def _serve(conn: Any, parent_end: Any) -> None:
     parent_end.close()  # the run's end: when the run dies, recv() then sees the end of the pipe
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole process group
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the run's handler (forked with it)
+    from bulletrov._jit import use_interpreted
+
+    use_interpreted()  # never numba here: the run sends the rows' Euler angles (when it forked first)
     _warm_up()  # the slow part, while the run goes
+    import bulletrov.result  # noqa: F401 - what the run's answer unpickles into
+    from bulletrov.recording.plots import prepare_figure
+
+    prepare_figure()  # the run's figure, ready for its lines
 
     try:
         out, label, result = conn.recv()
@@ -114,7 +122,7 @@ class PlotProcess:
             self._proc.start()
             child.close()
 
-    def draw(self, out: Path, label: str, result: RunResult | dict[str, RunResult]) -> None:
+    def draw(self, out: Path, label: str, result: "RunResult | dict[str, RunResult]") -> None:
         """Write the plots of a run, or the overview of several vehicles' runs (a dict by name), in the
         helper when there is one; raises RuntimeError if that failed."""
         if self._proc is None:

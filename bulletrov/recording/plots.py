@@ -9,8 +9,30 @@ import numpy as np
 from bulletrov.result import RunResult
 
 
+_ready: list = []  #: a figure made ahead (:func:`prepare_figure`), taken by the next plot
+
+
+def prepare_figure() -> None:
+    """Make the next run plot's empty figure now (the plot helper does, while the run goes)."""
+    if not _ready:
+        _ready.append(_new_figure())
+
+
 def _figure():  # type: ignore[no-untyped-def]
     """A 2 x 3 figure on the Agg canvas (no pyplot: no global state, no display)."""
+    return _ready.pop() if _ready else _new_figure()
+
+
+def _subplots(fig, rows: int, cols: int):  # type: ignore[no-untyped-def]
+    """Axes with their titles at a fixed height: with no tick labels on top, matplotlib's search for
+    the clear place measures every axis (a fifth of the drawing time) to find the same place."""
+    import matplotlib
+
+    with matplotlib.rc_context({"axes.titley": 1.0}):
+        return fig.subplots(rows, cols)
+
+
+def _new_figure():  # type: ignore[no-untyped-def]
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -18,7 +40,7 @@ def _figure():  # type: ignore[no-untyped-def]
     FigureCanvasAgg(fig)
     # fixed margins: tight_layout would measure every label first (a sixth of the drawing time)
     fig.subplots_adjust(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.25, hspace=0.3)
-    return fig, fig.subplots(2, 3)
+    return fig, _subplots(fig, 2, 3)
 
 
 def _save(fig, path: Path) -> None:  # type: ignore[no-untyped-def]
@@ -144,7 +166,7 @@ def plot_fleet(results: dict[str, RunResult], path: Path, title: str = "") -> No
     fig = Figure(figsize=(15, 8.5))
     FigureCanvasAgg(fig)
     fig.subplots_adjust(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.22, hspace=0.3)
-    track, depth, speed, gap = fig.subplots(2, 2).ravel()
+    track, depth, speed, gap = _subplots(fig, 2, 2).ravel()
     for name, r in results.items():
         d = r.data
         line, = track.plot(d[:, 1], d[:, 0], label=name)

@@ -1,0 +1,74 @@
+"""How big a run a scenario file asks for, read before anything heavy is imported.
+
+``bulletrov run`` uses this to decide whether the run is short enough for interpreted kernels (see
+:mod:`bulletrov._jit`). It reads the raw YAML and the ``--set`` overrides without validating them:
+the decision only affects speed, never results, and the real loader reports any mistake afterwards.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+#: an interpreted physics step of one vehicle costs about 0.3 ms (the compiled one about 10 us), and
+#: loading numba and the cached kernels about 0.6 s: below this many vehicle-steps interpreted wins
+INTERPRETED_MAX_STEPS = 1000
+#: sensors whose per-pixel kernels are slow interpreted (an image is 10^5 pixels)
+IMAGING_SENSORS = frozenset({"camera", "depth_camera", "sonar"})
+DEFAULT_DT, DEFAULT_DURATION = 0.01, 30.0  #: [s] simulation.dt, .duration when not given (as SimulationConfig)
+
+
+@dataclass(frozen=True)
+class RunSize:
+    """What a scenario file asks for: physics steps, vehicles, and whether any sensor renders images."""
+
+    steps: int
+    vehicles: int
+    imaging: bool
+
+    @property
+    def short(self) -> bool:
+        """Whether interpreted kernels finish it sooner than compiled ones (load time included)."""
+        return not self.imaging and self.steps * self.vehicles <= INTERPRETED_MAX_STEPS
+
+
+def _set(raw: dict[str, Any], key: str, value: Any) -> None:
+    node: Any = raw
+    parts = key.split(".")
+    for p in parts[:-1]:
+        node = node[int(p)] if isinstance(node, list) else node.setdefault(p, {})
+    if isinstance(node, list):
+        node[int(parts[-1])] = value
+    else:
+        node[parts[-1]] = value
+
+
+def _imaging(sensors: Any) -> bool:
+    return isinstance(sensors, list) and any(isinstance(s, dict) and s.get("type") in IMAGING_SENSORS
+                                             for s in sensors)
+
+
+def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
+    """The size of the run of a scenario file (or shipped scenario name) with ``KEY=VALUE`` overrides;
+    None when the file cannot be read this simply (the loader will say why, or it is simply big)."""
+    import yaml
+
+    try:
+        p = Path(scenario)
+        if not p.is_file() and not p.suffix and "/" not in str(scenario):
+            from bulletrov.resources import data_dir
+
+            p = data_dir("scenarios") / f"{scenario}.yaml"
+        raw = yaml.safe_load(p.read_text())
+        for text in overrides:
+            key, value = text.split("=", 1)
+            _set(raw, key.strip(), yaml.safe_load(value) if value.strip() else "")
+        sim = raw.get("simulation") or {}
+        dt, duration = float(sim.get("dt", DEFAULT_DT)), float(sim.get("duration", DEFAULT_DURATION))
+        vehicles = raw.get("vehicles")
+        entries = vehicles if isinstance(vehicles, list) else [raw]
+        imaging = any(_imaging(e.get("sensors")) for e in entries if isinstance(e, dict))
+        return RunSize(steps=int(round(duration / dt)), vehicles=max(len(entries), 1), imaging=imaging)
+    except Exception:  # noqa: BLE001 - anything odd: no guess (compiled kernels, the loader checks)
+        return None
