@@ -9,7 +9,8 @@ Prints, as medians of interleaved repeats on this machine:
   loading numba; the extra over a 1 s run with compiled kernels too (``BULLETROV_JIT=1``) is the
   like-for-like cost of the 59 900 more steps and their outputs;
 - the same with ``--no-plots``;
-- the first run after install (an empty kernel cache) against a warm one.
+- the first compiled run after install (an empty kernel cache) against a warm one (1 s runs with
+  ``BULLETROV_JIT=1``: a short run would not compile anything).
 
     python benchmarks/whole_run.py [--repeats 5] [--no-cold]
 """
@@ -41,10 +42,11 @@ def main() -> None:
     ap.add_argument("--no-cold", action="store_true", help="skip the first-run (empty cache) measurement")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
-        command(1, f"{d}/warm")  # warm the kernel cache and the file system
+        compiled = {**os.environ, "BULLETROV_JIT": "1"}
+        command(1, f"{d}/warm")  # warm the file system
+        command(1, f"{d}/warm", env=compiled)  # and the kernel cache
         bare_pybullet_loop(2000)
         t: dict[str, list[float]] = {k: [] for k in ("bare", "1", "1c", "600", "1np", "600np")}
-        compiled = {**os.environ, "BULLETROV_JIT": "1"}
         for _ in range(args.repeats):
             t["bare"].append(bare_pybullet_loop(60000))
             t["1"].append(command(1, f"{d}/a"))
@@ -67,10 +69,10 @@ def main() -> None:
             colds, warms = [], []
             for _ in range(2):
                 with tempfile.TemporaryDirectory() as cache:
-                    env = {**os.environ, "XDG_CACHE_HOME": cache}
+                    env = {**os.environ, "XDG_CACHE_HOME": cache, "BULLETROV_JIT": "1"}  # a run that compiles
                     colds.append(command(1, f"{d}/cold", env=env))
                     warms.append(command(1, f"{d}/cold", env=env))
-            print(f"  first run after install (empty kernel cache): {statistics.median(colds):.1f} s, "
+            print(f"  first compiled run after install (empty kernel cache): {statistics.median(colds):.1f} s, "
                   f"then {statistics.median(warms):.2f} s: {statistics.median(colds) - statistics.median(warms):.1f} s "
                   f"of compiling")
 

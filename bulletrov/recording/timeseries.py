@@ -4,6 +4,8 @@ run goes."""
 from __future__ import annotations
 
 import time
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING, BinaryIO
 
@@ -58,12 +60,18 @@ def hold(log: np.ndarray, times: np.ndarray) -> np.ndarray:
 class TimeseriesWriter(Observer):
     """Streams ``timeseries.csv``: every ``output.rate`` row as the loop produces it, flushed to disk at
     least every :data:`FLUSH_PERIOD` of wall time. With a control system, the guidance columns hold
-    the values of the latest tick (``trace``)."""
+    the values of the latest tick (``trace``). The rows are formatted and written on a thread of
+    their own, block after block in order, while the loop goes on: the compiled formatter releases
+    the GIL (2-3 us per row, otherwise on the loop's path)."""
+
+    MAX_QUEUED = 8  #: blocks waiting for the writer before the loop waits for it
 
     def __init__(self, path: Path, trace: ControlTrace | None = None) -> None:
         self.path = Path(path)
         self.trace = trace
         self._f: BinaryIO | None = None
+        self._writer: ThreadPoolExecutor | None = None
+        self._queued: deque[Future[None]] = deque()
         self.rows = 0
 
     def on_start(self, sim: "Simulation") -> None:
@@ -74,6 +82,7 @@ class TimeseriesWriter(Observer):
         self._f.write((",".join(header(sim.layout.n_thrusters, self._control, sim.layout.command_name)) + "\n").encode())
         format_block(np.zeros((1, 1)))  # compile / load the writer before the run's clock starts
         self._last_flush = time.perf_counter()
+        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="bulletrov-timeseries")
         self.rows = 0
 
     def on_rows(self, sim: "Simulation", rows: Rows) -> None:
@@ -83,18 +92,36 @@ class TimeseriesWriter(Observer):
         guidance = None
         if self._control:
             guidance = np.broadcast_to(self.trace.latest, (len(steps), len(CONTROL_COLUMNS)))  # type: ignore[union-attr]
-        assert self._f is not None
-        self._f.write(format_block(table(steps * rows.dt, data, self._layout, guidance)))
+        block = table(steps * rows.dt, data, self._layout, guidance)  # a copy: the rows' buffer is reused
         self.rows += len(steps)
+        self._collect(self.MAX_QUEUED - 1)
+        assert self._writer is not None
+        self._queued.append(self._writer.submit(self._write, block))
+
+    def _write(self, block: np.ndarray) -> None:
+        assert self._f is not None
+        self._f.write(format_block(block))
         now = time.perf_counter()
         if now - self._last_flush >= FLUSH_PERIOD:
             self._f.flush()
             self._last_flush = now
 
+    def _collect(self, keep: int) -> None:
+        """Wait until at most ``keep`` blocks are queued; raise what a written block raised."""
+        while self._queued and (len(self._queued) > keep or self._queued[0].done()):
+            self._queued.popleft().result()
+
     def on_end(self, sim: "Simulation", end: RunEnd) -> None:
-        if self._f is not None:
-            self._f.close()
-            self._f = None
+        try:
+            self._collect(0)
+        finally:
+            self._queued.clear()
+            if self._writer is not None:
+                self._writer.shutdown(wait=True)
+                self._writer = None
+            if self._f is not None:
+                self._f.close()
+                self._f = None
 
 
 def write_timeseries(result: RunResult, path: Path) -> None:
