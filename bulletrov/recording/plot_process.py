@@ -11,6 +11,7 @@ drawn in the run's own process.
 from __future__ import annotations
 
 import atexit
+import gc
 import multiprocessing
 import signal
 from pathlib import Path
@@ -59,6 +60,7 @@ def _serve(conn: Any, parent_end: Any) -> None:
     parent_end.close()  # the run's end: when the run dies, recv() then sees the end of the pipe
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole process group
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the run's handler (forked with it)
+    gc.disable()  # a short life, one figure: the collector's passes over matplotlib's import cost 5%
     from bulletrov._jit import use_interpreted
 
     use_interpreted()  # never numba here: the run sends the rows' Euler angles (when it forked first)
