@@ -28,7 +28,8 @@ F = TypeVar("F", bound=Callable[..., Any])
 _SETTING = "0" if os.environ.get("BULLETROV_NO_JIT", "") not in ("", "0") else \
     os.environ.get("BULLETROV_JIT", "auto").strip().lower() or "auto"
 _interpreted = _SETTING in ("0", "off", "no", "false", "never")
-_fixed = _SETTING not in ("auto",)  # the mode can no longer change: set by the user, or a kernel exists
+#: the mode can no longer change: set by the user, or a kernel exists (any other value is ``auto``)
+_fixed = _interpreted or _SETTING in ("1", "on", "yes", "true", "always")
 
 
 def use_interpreted() -> bool:
@@ -41,11 +42,6 @@ def use_interpreted() -> bool:
         _interpreted = True
         _fixed = True
     return _interpreted
-
-
-def jit_enabled() -> bool:
-    """Whether the kernels are compiled (fixed at the first kernel made)."""
-    return not _interpreted
 
 
 def kernels_mode() -> str:

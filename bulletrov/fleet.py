@@ -144,6 +144,7 @@ class Fleet(SteppedRun):
                         per_vehicle.get(name, ()), keep)
                 except ConfigError as e:
                     raise within(e, f"vehicles.{i}", scenario.label) from None
+            self._check_foreign_reads()
         except BaseException:
             self._release()
             raise
@@ -155,6 +156,19 @@ class Fleet(SteppedRun):
         self._rows = [np.zeros((BLOCK, v.layout.size)) for v in self.vehicles.values()]
         self._signals: Any = NoSignals()
         self._new_episode()
+
+    def _check_foreign_reads(self) -> None:
+        """Every input a module reads from another vehicle (``/rov2/nav/estimate``) is a topic that
+        vehicle has: a typo is a one-line error at load, as for a vehicle's own topics."""
+        for i, v in enumerate(self.vehicles.values()):
+            for topic, key, what in (v.control.foreign_reads if v.control is not None else []):
+                name, _, rest = topic[1:].partition("/")
+                other = self.vehicles[name]
+                have = other.control.available_topics if other.control is not None else frozenset(
+                    {"nav/truth", *(f"sensors/{s.name}" for s in other.sensors)})
+                if rest not in have:
+                    raise ConfigError(f"{what} {topic!r}, which {name} does not publish (it publishes: "
+                                      f"{', '.join(sorted(have))})", self.scenario.label, f"vehicles.{i}.{key}")
 
     @classmethod
     def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
@@ -214,8 +228,9 @@ class Fleet(SteppedRun):
         """How the run ended (None while it goes)."""
         return self._ended
 
-    def reset(self, seed: int | None = None) -> None:
-        """Every vehicle back to its initial state (see :meth:`Simulation.reset`); ``seed`` reseeds all."""
+    def reset(self, seed: int | None = None) -> dict[str, NavState]:
+        """Every vehicle back to its initial state (see :meth:`Simulation.reset`); ``seed`` reseeds all.
+        Returns :meth:`states`."""
         if self._started and self._ended is None:
             if self.done:
                 self.close_run()
@@ -224,6 +239,7 @@ class Fleet(SteppedRun):
         if seed is not None:
             self.seed = int(seed)
         self._new_episode()
+        return self.states()
 
     def close(self) -> None:
         """Finish the outputs (the run ends at :attr:`t`) and release the world."""

@@ -15,6 +15,7 @@ import numpy as np
 
 from bulletrov._jit import kernel
 from bulletrov.frames import cross, skew
+from bulletrov.smallmat import matvec
 
 
 class HydroParams(NamedTuple):
@@ -33,19 +34,6 @@ class HydroParams(NamedTuple):
     buoyancy: float  #: B [N], fully submerged
     hull_bottom: float = 0.0  #: depth of the hull's lowest point below the CO [m] (body FRD z)
     hull_height: float = 0.0  #: vertical extent of the hull [m]; 0: always fully submerged
-
-
-@kernel
-def matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """a @ x for small dense matrices (a plain loop: faster than BLAS at 3x3 and 6x6)."""
-    n, m = a.shape
-    y = np.zeros(n)
-    for i in range(n):
-        s = 0.0
-        for j in range(m):
-            s += a[i, j] * x[j]
-        y[i] = s
-    return y
 
 
 #: :func:`bulletrov.frames.skew` as plain Python, for the set-up math below (no compile on a first run)

@@ -42,6 +42,10 @@ class SteppedRun:
         """Add an observer (before the first step of a run: it hears the whole run)."""
         if self._started and self._ended is None:
             raise RuntimeError("attach observers before the first step (or after reset())")
+        unheard = [h for h in HOOKS if h not in self.hooks and overrides(observer, h)]
+        if unheard:
+            raise TypeError(f"{type(observer).__name__} implements {', '.join(unheard)}, which {type(self).__name__}'s "
+                            f"observers do not hear (they hear {', '.join(self.hooks)}): attach it to a vehicle")
         self.observers.append(observer)
         self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in self.hooks}
         return observer

@@ -2,7 +2,7 @@
 
 ``a @ b`` goes to BLAS, whose kernels (and so their rounding) differ between NumPy's and scipy's
 bundled OpenBLAS, which is what numba calls: an estimator's last digits would then depend on whether
-the kernels run compiled. These sum every element in index order (k = 0, 1, ...) with separate
+the kernels run compiled. These sum every element from zero in index order (k = 0, 1, ...) with separate
 multiplications and additions: compiled as loops (no temporaries, and no fused multiply-adds
 without fast-math), interpreted as one NumPy expression per k; the same operations in the same order
 both ways. Compiled, a 14 x 14 product costs about what BLAS does from Python.
@@ -16,40 +16,39 @@ from bulletrov._jit import kernel, kernel_interpreted_as
 
 
 def _matmul_numpy(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.multiply.outer(a[:, 0], b[0, :])
-    for k in range(1, a.shape[1]):
+    out = np.zeros((a.shape[0], b.shape[1]))
+    for k in range(a.shape[1]):
         out += np.multiply.outer(a[:, k], b[k, :])
     return out
 
 
 @kernel_interpreted_as(_matmul_numpy)
 def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a @ b (2-D x 2-D), each element a[i, 0] b[0, j] + a[i, 1] b[1, j] + ... in that order."""
+    """a @ b (2-D x 2-D), each element 0 + a[i, 0] b[0, j] + a[i, 1] b[1, j] + ... in that order."""
     n, m = a.shape[0], b.shape[1]
-    out = np.empty((n, m))
+    out = np.zeros((n, m))
     for i in range(n):  # k outside j: the j loop vectorises, each element still sums k in order
-        for j in range(m):
-            out[i, j] = a[i, 0] * b[0, j]
-        for k in range(1, a.shape[1]):
+        for k in range(a.shape[1]):
             for j in range(m):
                 out[i, j] += a[i, k] * b[k, j]
     return out
 
 
 def _matvec_numpy(a: np.ndarray, v: np.ndarray) -> np.ndarray:
-    out = a[:, 0] * v[0]
-    for k in range(1, a.shape[1]):
+    out = np.zeros(a.shape[0])
+    for k in range(a.shape[1]):
         out += a[:, k] * v[k]
     return out
 
 
 @kernel_interpreted_as(_matvec_numpy)
 def matvec(a: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """a @ v (2-D x 1-D), each element a[i, 0] v[0] + a[i, 1] v[1] + ... in that order."""
+    """a @ v (2-D x 1-D), each element 0 + a[i, 0] v[0] + a[i, 1] v[1] + ... in that order (faster than
+    BLAS at 3 x 3 and 6 x 6, compiled; one NumPy expression per column, interpreted)."""
     out = np.empty(a.shape[0])
     for i in range(a.shape[0]):
-        acc = a[i, 0] * v[0]
-        for k in range(1, a.shape[1]):
+        acc = 0.0
+        for k in range(a.shape[1]):
             acc += a[i, k] * v[k]
         out[i] = acc
     return out

@@ -12,7 +12,7 @@ import numpy as np
 
 from bulletrov._jit import kernel
 from bulletrov.frames import quat_from_euler, quat_to_rotation
-from bulletrov.hydro import matvec
+from bulletrov.smallmat import matvec
 
 P = slice(0, 3)  #: position of the CO in the world [m]
 Q = slice(3, 7)  #: attitude quaternion body -> world (w, x, y, z)

@@ -14,6 +14,7 @@ from bulletrov.cli import main
 from bulletrov.config import FleetScenario, load_any_dict
 from bulletrov.errors import ConfigError
 from bulletrov.fleet import Fleet
+from bulletrov.observer import Observer
 from bulletrov.resources import data_dir
 from bulletrov.simulation import Simulation
 
@@ -239,6 +240,11 @@ def test_a_camera_sees_the_other_vehicle():
      "vehicles.1.initial.position_ned", "3"),
     ({"vehicles": [{"name": "a"}, {"name": "b", "inputs": {"rpm": [1, 2]}}]}, "vehicles.1.inputs.rpm", "5 thrusters"),
     ({"vehicles": [{"name": "a", "ros": {"rate": 10}}]}, "vehicles.0.ros.rate", "top-level ros:"),
+    ({"world": "flat_seabed", "vehicles": [{"name": "a"}, {"name": "seabed"}]}, "vehicles.1.name",
+     "'seabed' is the name of a body of the world 'flat_seabed'"),
+    ({"world": "seabed", "vehicles": [{"name": "rock_3"}]}, "vehicles.0.name", "contacts could not tell"),
+    ({"world": "seabed", "vehicles": [{"name": "pipeline"}]}, "vehicles.0.name", "a body of the world"),
+    ({"vehicles": [{"name": "rosbag2"}]}, "vehicles.0.name", "ROS 2 bag folder"),
 ])
 def test_bad_fleet_input_names_the_key(raw, key, words):
     with pytest.raises(ConfigError) as e:
@@ -252,6 +258,29 @@ def test_following_a_vehicle_that_is_not_there_names_the_key():
     with pytest.raises(ConfigError) as e:
         Fleet(s)
     assert e.value.key == "vehicles.1.control.modules.0" and "no vehicle named 'ghost' (vehicles: a, b)" in e.value.message
+
+
+def test_reading_a_topic_another_vehicle_does_not_have_names_the_key():
+    reader = {"thrusters": "rpm/dp", "modules": [{"type": "dp", "inputs": {"nav": "/a/nav/estimat"}}]}
+    s = fleet_of({"name": "a", "sensors": [{"type": "depth", "rate": 10}]},
+                 {"name": "b", "initial": {"position_ned": [0, 20, 5]}, "control": reader})
+    with pytest.raises(ConfigError) as e:
+        Fleet(s)
+    assert e.value.key == "vehicles.1.control.modules.0.inputs.nav"
+    assert "'/a/nav/estimat', which a does not publish (it publishes: nav/truth, sensors/depth)" in e.value.message
+    reader["modules"][0]["inputs"]["nav"] = "/a/nav/truth"  # what a has: fine
+    Fleet(fleet_of({"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 20, 5]}, "control": reader})).close()
+
+
+def test_an_observer_the_fleet_cannot_serve_is_refused():
+    class Sensors(Observer):
+        def on_sensor(self, sim, sensor, row):
+            pass
+
+    with Fleet(fleet_of({"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 20, 5]}})) as fleet:
+        with pytest.raises(TypeError, match="implements on_sensor, which Fleet's observers do not hear"):
+            fleet.attach(Sensors())
+        fleet["a"].attach(Sensors())  # a vehicle's observers hear every hook
 
 
 def test_a_vehicle_starting_inside_another_is_refused(tmp_path, capsys):

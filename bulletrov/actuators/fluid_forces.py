@@ -21,8 +21,9 @@ import numpy as np
 
 from bulletrov._jit import kernel
 from bulletrov.frames import quat_to_rotation
-from bulletrov.hydro import coriolis_rigid_body_force, current_body, fluid_force, matvec, pack_hydro, \
+from bulletrov.hydro import coriolis_rigid_body_force, current_body, fluid_force, pack_hydro, \
     unpack_hydro
+from bulletrov.smallmat import matvec
 from bulletrov.vehicle import VehicleModel
 
 

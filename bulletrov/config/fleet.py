@@ -21,6 +21,8 @@ from bulletrov.world.config import WorldConfig
 SHARED_KEYS = ("world", "engine", "environment", "simulation", "output")
 #: a vehicle's name: its output folder and its bus / ROS namespace
 NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+#: names a vehicle cannot have: the run's output folders beside the vehicles' own
+RESERVED_NAMES = {"rosbag2": "ROS 2 bag folder"}
 #: the keys of a vehicle's entry besides its name: its sections, and ``ros`` (its part of the ROS bridge)
 ENTRY_KEYS = (*VEHICLE_KEYS, "ros")
 #: ``ros:`` keys of the one node every vehicle shares (the top-level ``ros:``; ``command_timeout`` there is
@@ -95,6 +97,11 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
             member = load_member(member_raw)
         except ConfigError as e:
             raise within(e, key, label) from None
+        if name in member.world.body_names():
+            raise ConfigError(f"{name!r} is the name of a body of the world {member.world.name!r} (contacts could "
+                              "not tell them apart)", label, f"{key}.name")
+        if name in RESERVED_NAMES:
+            raise ConfigError(f"{name!r} is the name of the run's {RESERVED_NAMES[name]}", label, f"{key}.name")
         members.append((name, member))
     if cfg.output.topics and all(m.config.control is None for _, m in members):
         raise ConfigError("topics are recorded from the control bus: no vehicle has a control section", label,

@@ -231,13 +231,19 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
         near = ", ".join(sorted(available))
         return ConfigError(f"{what} {topic!r}, which nothing publishes (published: {near})", label, key)
 
+    foreign: list[tuple[str, str, str]] = []  # another vehicle's topics: checked by the fleet
     for i, (entry, slot) in enumerate(zip(cfg.modules, slots)):
         given = entry.get("inputs") or {}
         for port, topic in slot.inputs.items():
-            if topic not in available and not (topic.startswith("/") and topic[1:].split("/")[0] in vehicles):
-                key = f"control.modules.{i}.inputs.{port}" if port in given else (
-                    f"control.modules.{i}.sensors" if port.startswith("sensor_") else f"control.modules.{i}")
-                raise unpublished(topic, key, f"{slot.module.name} reads {port} from")
+            if topic in available:
+                continue
+            key = f"control.modules.{i}.inputs.{port}" if port in given else (
+                f"control.modules.{i}.sensors" if port.startswith("sensor_") else f"control.modules.{i}")
+            what = f"{slot.module.name} reads {port} from"
+            if topic.startswith("/") and topic[1:].split("/")[0] in vehicles:
+                foreign.append((topic, key, what))
+            else:
+                raise unpublished(topic, key, what)
     if cfg.thrusters is not None and cfg.thrusters not in available:
         raise unpublished(cfg.thrusters, "control.thrusters", "the thrusters follow")
     for j, sw in enumerate(cfg.switches):
@@ -250,7 +256,10 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
         topic, key = (sw.thrusters, "thrusters") if sw.thrusters is not None else (sw.topic, "topic")
         if topic not in available:
             raise unpublished(str(topic), f"control.switches.{j}.{key}", "the switch names")
-    return ControlSystem(slots, cfg, context.n_thrusters, bus if bus is not None else Bus())
+    system = ControlSystem(slots, cfg, context.n_thrusters, bus if bus is not None else Bus())
+    system.available_topics = frozenset(available)
+    system.foreign_reads = foreign
+    return system
 
 
 class ControlSystem:
@@ -268,6 +277,10 @@ class ControlSystem:
         #: each tick publishes the true state on nav/truth (off where the simulation publishes it itself,
         #: as with several vehicles, whose truths all go out before any of them ticks)
         self.publishes_truth = True
+        #: the topics this vehicle's bus has (its modules', its sensors', the simulation's), relative
+        self.available_topics: frozenset[str] = frozenset()
+        #: (topic, key, what) of every input read from another vehicle (``/rov2/...``), for the fleet to check
+        self.foreign_reads: list[tuple[str, str, str]] = []
         #: per module: its queued ports' queues
         self._queues: dict[str, dict[str, Queue]] = {
             s.module.name: {port: bus.queue(s.inputs[port]) for port in s.queued} for s in self.slots}

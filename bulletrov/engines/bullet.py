@@ -24,7 +24,7 @@ from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine, SharedWorld
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
-from bulletrov.hydro import matvec
+from bulletrov.smallmat import matvec
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.modifiers.ned import state_enu_from_ned, state_ned_from_enu
 from bulletrov.urdf import urdf_text

@@ -18,7 +18,8 @@ from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine
 from bulletrov.frames import quat_kinematics, quat_normalize, quat_to_rotation
 from bulletrov.state import finite_difference_acceleration, velocity_ned
-from bulletrov.hydro import HydroParams, body_acceleration, current_body, matvec, pack_hydro, unpack_hydro
+from bulletrov.hydro import HydroParams, body_acceleration, current_body, pack_hydro, unpack_hydro
+from bulletrov.smallmat import matvec
 from bulletrov.vehicle import VehicleModel
 
 EULER = 0

@@ -143,7 +143,7 @@ def build_world(client: int, world: WorldConfig, seabed: Seabed,
         pos, orn = _pose_enu(p, np.radians(ob.euler_deg))
         col, vis = _shape(client, ob.type, ob.color, **dims)
         body = _static(client, col, vis, pos, orn)
-        names[body] = ob.name or f"{ob.type}_{i}"
+        names[body] = world.obstacle_name(i)
         refl[body] = float(ob.reflectivity)
     if world.rocks is not None and world.rocks.count > 0:
         rc = world.rocks
@@ -188,6 +188,6 @@ def build_world(client: int, world: WorldConfig, seabed: Seabed,
             orn = tuple(quat_to_xyzw(quat_enu_flu_from_ned_frd(q_ned)))
             col, vis = _shape(client, "cylinder", pipe.color, radius=r, length=length + pipe.diameter)
             body = _static(client, col, vis, pos, orn)
-            names[body] = f"{pipe.name}_{k}" if len(world.pipelines) > 1 else pipe.name
+            names[body] = world.pipeline_name(k)
             refl[body] = float(pipe.reflectivity)
     return names

@@ -162,3 +162,21 @@ class WorldConfig(Strict):
     obstacles: list[Obstacle] = Field(default_factory=list)
     rocks: RocksConfig | None = None
     pipelines: list[PipelineConfig] = Field(default_factory=list)
+
+    def obstacle_name(self, i: int) -> str:
+        """The name of obstacle ``i`` in contact logs."""
+        ob = self.obstacles[i]
+        return ob.name or f"{ob.type}_{i}"
+
+    def pipeline_name(self, k: int) -> str:
+        """The name of pipeline ``k`` in contact logs."""
+        name = self.pipelines[k].name
+        return f"{name}_{k}" if len(self.pipelines) > 1 else name
+
+    def body_names(self) -> set[str]:
+        """Every name a static body of this world can have in contact logs (seabed, obstacles, rocks,
+        pipelines)."""
+        names = {"seabed"} if self.seabed is not None else set()
+        names |= {self.obstacle_name(i) for i in range(len(self.obstacles))}
+        names |= {f"rock_{i}" for i in range(self.rocks.count if self.rocks is not None else 0)}
+        return names | {self.pipeline_name(k) for k in range(len(self.pipelines))}
