@@ -88,6 +88,13 @@ class FleetVehicle(Simulation):
 
     step = run = reset = close_run = fail = interrupt = _stepped_by_fleet  # type: ignore[assignment]
 
+    def result(self) -> RunResult:
+        """This vehicle's run in memory; ends the fleet's run if it has not ended (as
+        :meth:`Simulation.result` ends its own)."""
+        if self.fleet.end is None:
+            self.fleet.close_run()
+        return super().result()
+
     def close(self) -> None:
         """Release the vehicle's sensors and engine (the fleet closes the world)."""
         for s in getattr(self, "sensors", []):
@@ -345,6 +352,7 @@ class Fleet(SteppedRun):
             return
         for v in self.vehicles.values():
             v._wall = self._wall
+            v._max_lag, v._paced = self._max_lag, self._paced  # the fleet's pacing is each vehicle's
             v._end(status, error, error_is_config)
             self.observer_errors.extend(f"{v.name}: {problem}" for problem in v.observer_errors)
         self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,

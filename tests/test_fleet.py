@@ -320,3 +320,33 @@ def test_a_new_episode_releases_the_sensors_of_the_previous_one():
             assert closed == ["camera"] and fleet["a"].sensors[0] is not first
         finally:
             type(first).close = original
+
+
+def test_a_paced_fleet_run_reports_its_lag_for_every_vehicle(tmp_path):
+    out = tmp_path / "o"
+    assert run_cli("two_rovs_collide", "--out", str(out), "--realtime", "--set", "simulation.duration=0.3") == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["wall_time"] >= 0.28  # paced
+    lags = [summary["realtime"]["max_lag"], *(v["realtime"]["max_lag"] for v in summary["vehicles"].values())]
+    assert len(set(lags)) == 1 and lags[0] >= 0  # (a first run in a process may lag by loading the kernels)
+    for name in ("rov1", "rov2"):
+        assert json.loads((out / name / "summary.json").read_text())["realtime"]["max_lag"] == lags[0]
+
+
+def test_a_vehicles_result_ends_the_fleets_run():
+    with Fleet(fleet_of({"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 20, 5]}})) as fleet:
+        fleet.step(50)
+        r = fleet["a"].result()  # as Simulation.result(): the run ends here, for every vehicle
+        assert fleet.end is not None and fleet.end.steps == 50 and r.steps == 50
+        assert fleet["b"].result().steps == 50
+        assert set(fleet.reset()) == {"a", "b"} and fleet.t == 0
+
+
+def test_the_resolved_fleet_scenario_shows_the_ros_bridge_as_it_runs():
+    s = load_any_dict({"ros": {"namespace": "/sea", "rate": 20}, "vehicles": [
+        {"name": "a", "ros": {"publish": {"nav/truth": "odom"}}}, {"name": "b"}]})
+    r = s.resolved()
+    assert r["ros"] == {"namespace": "/sea", "rate": 20.0, "sync_period": 0.1, "sync_timeout": 10.0}
+    assert r["vehicles"][0]["ros"]["publish"] == {"nav/truth": "/sea/a/odom"}
+    assert r["vehicles"][1]["ros"] == {"publish": {}, "subscribe": {}, "command_timeout": 1.0}
+    assert "namespace" not in load_any_dict({"vehicles": [{"name": "a"}]}).resolved()["ros"]  # none: /a

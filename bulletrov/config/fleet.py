@@ -58,10 +58,14 @@ class FleetScenario:
         first = self.members[0][1].resolved()
         d: dict[str, Any] = {k: first[k] for k in ("world", "engine", "environment", "simulation")}
         d["output"] = self.config.output.model_dump(mode="json")
+        ros = first["ros"]  # the node's keys are every vehicle's; its namespace NS/NAME gives NS
+        root = ros["namespace"].rsplit("/", 1)[0]
+        d["ros"] = {**({"namespace": root} if root else {}), **{k: ros[k] for k in ROS_NODE_KEYS if k != "namespace"}}
         d["vehicles"] = []
         for name, member in self.members:
             r = member.resolved()
-            d["vehicles"].append({"name": name, **{k: r[k] for k in VEHICLE_KEYS if k in r}})
+            d["vehicles"].append({"name": name, **{k: r[k] for k in VEHICLE_KEYS if k in r},
+                                  "ros": {k: r["ros"][k] for k in ROS_VEHICLE_KEYS}})
         return d
 
 
