@@ -72,17 +72,20 @@ def test_every_topic_type_is_echoed(ros_env, tmp_path):
     (the altimeter, heading and velocity sensors share types with the DVL's altitude, the IMU and the DVL)."""
     sensors = [{"type": t, "rate": 10} for t in ("imu", "depth", "dvl", "altimeter", "heading", "usbl", "velocity")]
     sensors.append({"type": "camera", "rate": 2, "width": 64, "height": 48, "png": False})
+    sensors.append({"type": "depth_camera", "name": "rgbd", "rate": 2, "width": 32, "height": 24, "png": False})
+    sensors.append({"type": "sonar", "rate": 2, "range_bins": 64, "beams": 32, "png": False})
     (tmp_path / "s.yaml").write_text(yaml.safe_dump({
         "vehicle": "minerva", "world": "flat_seabed", "simulation": {"dt": 0.01, "duration": 8},
         "initial": {"position_ned": [0, 0, 15]}, "inputs": {"rpm": [0, 0, 0, 500, 500]}, "sensors": sensors,
         "environment": {"current": {"profile": [[0, 0.1, 0], [30, 0.0, 0]]}}}))
     p = node(ros_env, str(tmp_path / "s.yaml"), "--realtime", "--out", str(tmp_path / "o"), cwd=tmp_path)
     expect = {"/clock": "clock", "/rov/odom": "child_frame_id: \"rov/base_link\"", "/tf": "transforms",
-              "/tf_static": "geometry_msgs/TransformStamped, length: 11", "/rov/thrusters/rpm_applied": "data", "/rov/sensors/imu": "linear_acceleration",
+              "/tf_static": "geometry_msgs/TransformStamped, length: 14", "/rov/thrusters/rpm_applied": "data", "/rov/sensors/imu": "linear_acceleration",
               "/rov/sensors/depth": "fluid_pressure", "/rov/sensors/depth/depth": "data", "/rov/sensors/dvl": "twist",
               "/rov/sensors/dvl/altitude": "max_range", "/rov/sensors/usbl": "covariance",
               "/rov/sensors/camera/image_raw": "encoding: \"rgb8\"", "/rov/sensors/camera/camera_info": "plumb_bob",
-              "/rov/current": "vector"}
+              "/rov/current": "vector", "/rov/sensors/rgbd/depth/image_raw": "encoding: \"32FC1\"",
+              "/rov/sensors/sonar/image": "height: 64", "/rov/sensors/sonar/image_fan": "encoding: \"mono8\""}
     echos = {t: subprocess.Popen(["rostopic", "echo", "-n", "1", "--noarr", t], env=ros_env, stdout=subprocess.PIPE,
                                  stderr=subprocess.PIPE, text=True) for t in expect}
     got = {t: finish(e, timeout=60) for t, e in echos.items()}

@@ -216,12 +216,18 @@ def float_array(values: Any) -> tuple[str, Fields]:
         "data": data}
 
 
-def image(t: float, frame: str, rgb: np.ndarray) -> tuple[str, Fields]:
-    """sensor_msgs/Image (rgb8) of an (h, w, 3) uint8 array."""
-    h, w = int(rgb.shape[0]), int(rgb.shape[1])
-    return "sensor_msgs/Image", {"header": header(t, frame), "height": h, "width": w, "encoding": "rgb8",
-                                 "is_bigendian": 0, "step": 3 * w,
-                                 "data": np.ascontiguousarray(rgb, dtype=np.uint8).tobytes()}
+def image(t: float, frame: str, pixels: np.ndarray) -> tuple[str, Fields]:
+    """sensor_msgs/Image of an (h, w, 3) uint8 array (rgb8), an (h, w) uint8 one (mono8) or an (h, w)
+    float one (32FC1, little-endian)."""
+    h, w = int(pixels.shape[0]), int(pixels.shape[1])
+    if pixels.ndim == 3:
+        encoding, data, step = "rgb8", np.ascontiguousarray(pixels, dtype=np.uint8), 3 * w
+    elif pixels.dtype == np.uint8:
+        encoding, data, step = "mono8", np.ascontiguousarray(pixels), w
+    else:
+        encoding, data, step = "32FC1", np.ascontiguousarray(pixels, dtype="<f4"), 4 * w
+    return "sensor_msgs/Image", {"header": header(t, frame), "height": h, "width": w, "encoding": encoding,
+                                 "is_bigendian": 0, "step": step, "data": data.tobytes()}
 
 
 def camera_info(t: float, frame: str, width: int, height: int, fov_y_deg: float) -> tuple[str, Fields]:

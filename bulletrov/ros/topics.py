@@ -49,7 +49,12 @@ SENSOR_TOPICS: dict[str, tuple[tuple[str, str], ...]] = {
     "pose": (("", "geometry_msgs/PoseStamped"),),
     "velocity": (("", "geometry_msgs/TwistWithCovarianceStamped"),),
     "camera": (("/image_raw", "sensor_msgs/Image"), ("/camera_info", "sensor_msgs/CameraInfo")),
+    "depth_camera": (("/image_raw", "sensor_msgs/Image"), ("/depth/image_raw", "sensor_msgs/Image"),
+                     ("/camera_info", "sensor_msgs/CameraInfo")),
+    "sonar": (("/image", "sensor_msgs/Image"), ("/image_fan", "sensor_msgs/Image")),
 }
+#: sensors seen through an optical frame (z forward, x right, y down: REP-103's camera convention)
+OPTICAL_SENSORS = ("camera", "depth_camera")
 PLUGIN_SENSOR_TOPICS = (("", "std_msgs/Float64MultiArray"),)
 
 
@@ -141,12 +146,15 @@ class RosTopics(Observer):
         mounts = {s.name: (s.mount_position, s.r_body_sensor) for s in sim.sensors}
         statics = cv.static_transforms(self.name, mounts)
         for s in sim.sensors:
-            if s.type_name == "camera":
+            if s.type_name in OPTICAL_SENSORS:
                 statics.append(cv.transform(0.0, f"{self.name}/{s.name}_link", f"{self.name}/{s.name}_optical",
                                             [0, 0, 0], np.array([0.5, -0.5, 0.5, -0.5])))
         self.emit_static("/tf_static", "tf2_msgs/TFMessage", {"transforms": statics})
         for bus_topic, ros_topic in self.ros.publish.items():  # (each run, after reset() too, has a new bus)
             sim.bus.subscribe(bus_topic, lambda m, topic=ros_topic: self._bus(topic, m.value, m.t))
+        for s in sim.sensors:  # a sonar's images reach the bus only
+            if s.type_name == "sonar":
+                sim.bus.subscribe(f"sensors/{s.name}", lambda m, sonar=s: self._sonar(sonar, m.value))
 
     def _variance(self, sensor: "Sensor", field: str) -> np.ndarray:
         key = (sensor.name, field)
@@ -198,8 +206,24 @@ class RosTopics(Observer):
             return
         cfg = sensor.cfg
         self.emit(f"{base}/image_raw", *cv.image(t, frame_id, rgb), t)
+        if sensor.type_name == "depth_camera":  # REP-118: 32FC1 depth along the optical axis [m], +inf: no return
+            depth = sensor.axial_depth(frame[2]).astype(np.float32)  # type: ignore[attr-defined]
+            self.emit(f"{base}/depth/image_raw", *cv.image(t, frame_id, depth), t)
         self.emit(f"{base}/camera_info", *cv.camera_info(t, frame_id, int(cfg.width), int(cfg.height),  # type: ignore[attr-defined]
                                                          float(cfg.fov_deg)), t)  # type: ignore[attr-defined]
+
+    def _sonar(self, sensor: "Sensor", message: tuple[float, dict[str, np.ndarray], bool]) -> None:
+        """A sonar's ping: ``image`` its (range bins x beams) echo intensity, 32FC1 (row 0 the nearest
+        bin, column 0 the port-most beam; bins and bearings in the sonar's config), ``image_fan`` the
+        fan-shaped picture of DIR/sensors/sonar/ (mono8, forward up)."""
+        base = self.ros.topic(f"sensors/{sensor.name}")
+        if not self.wants(base):
+            return
+        t, fields, _ = message
+        frame_id = f"{self.name}/{sensor.name}_link"
+        self.emit(f"{base}/image", *cv.image(float(t), frame_id, fields["intensity"]), float(t))
+        self.emit(f"{base}/image_fan", *cv.image(float(t), frame_id, sensor.fan_image(fields["intensity"])),  # type: ignore[attr-defined]
+                  float(t))
 
     def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         topic = self.ros.topic("contacts")

@@ -192,6 +192,11 @@ class CameraSensor(Sensor):
         frame, self._new_frame = self._new_frame, None
         return frame
 
+    def axial_depth(self, rng: np.ndarray) -> np.ndarray:
+        """A range image (along each pixel's ray) as depth along the optical axis [m], inf kept: the
+        depth image of ROS (REP-118)."""
+        return rng / self._ray_len
+
     def sample(self, truth: Truth) -> None:
         rgb, rng = self.render(truth)
         rng = self.measured_range(rng)
