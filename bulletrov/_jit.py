@@ -79,16 +79,43 @@ def cache_is_warm() -> bool:
     return _interpreted or bool(os.environ.get("NUMBA_CACHE_DIR")) or (Path(_cache_dir()) / _WARM_MARKER).exists()
 
 
+KEEP_CACHES = 8  #: kernel caches kept (of versions and install locations), the most recently used
+
+
 def mark_cache_warm() -> None:
-    """Note that the kernels of this version are cached (after a run)."""
-    if cache_is_warm():
+    """Note that the kernels of this version are cached (after a run), and when they were last used;
+    the first time, remove the caches of other versions beyond the :data:`KEEP_CACHES` most recently
+    used (every edit of a source or new install makes a new one, about 7 MB)."""
+    if _interpreted or os.environ.get("NUMBA_CACHE_DIR"):
         return
+    folder = Path(_cache_dir())
+    marker = folder / _WARM_MARKER
     try:
-        folder = Path(_cache_dir())
+        if marker.exists():
+            os.utime(marker)
+            return
         folder.mkdir(parents=True, exist_ok=True)
-        (folder / _WARM_MARKER).write_text("the kernels of this version of bulletrov are compiled\n")
+        marker.write_text("the kernels of this version of bulletrov are compiled\n")
+        prune_caches(folder.parent, KEEP_CACHES)
     except OSError:  # a read-only cache: numba falls back too
         pass
+
+
+def prune_caches(base: Path, keep: int) -> list[Path]:
+    """Remove the kernel caches in ``base`` (folders named by a source hash) beyond the ``keep`` most
+    recently used; returns those removed."""
+    import re
+    import shutil
+
+    def last_use(p: Path) -> float:
+        m = p / _WARM_MARKER
+        return (m if m.exists() else p).stat().st_mtime
+
+    caches = [p for p in base.iterdir() if p.is_dir() and re.fullmatch(r"[0-9a-f]{16}", p.name)]
+    caches.sort(key=last_use, reverse=True)
+    for p in caches[keep:]:
+        shutil.rmtree(p, ignore_errors=True)
+    return caches[keep:]
 
 
 def compile_notice() -> str | None:

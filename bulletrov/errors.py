@@ -8,7 +8,7 @@ from typing import Any
 #: longest excerpt of a value quoted in an error message [characters]
 EXCERPT_CHARS = 60
 #: longest message of a ConfigError [characters]; longer ones are cut (a backstop for quoted values)
-MESSAGE_CHARS = 300
+MESSAGE_CHARS = 600
 
 
 def excerpt(value: Any, limit: int = EXCERPT_CHARS, quote: bool = True) -> str:

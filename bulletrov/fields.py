@@ -131,11 +131,42 @@ def user_key_path(loc: tuple[Any, ...] | list[Any], data: Any = _NO_DATA) -> lis
     return out
 
 
-def config_error(err: ValidationError, file: Path | str, prefix: str = "", data: Any = _NO_DATA) -> ConfigError:
+def keys_at(ann: Any, parts: list[str]) -> set[str]:
+    """The keys a mapping at the dotted path ``parts`` below a field of type ``ann`` (a model) may
+    have (list items by index; every member of a union); empty where that is not a model."""
+    import types
+    import typing
+
+    origin = typing.get_origin(ann)
+    if origin is Union or origin is types.UnionType:
+        return set().union(*(keys_at(a, parts) for a in typing.get_args(ann) if a is not type(None)))
+    if origin is typing.Annotated:
+        return keys_at(typing.get_args(ann)[0], parts)
+    if origin is list:
+        args = typing.get_args(ann)
+        return keys_at(args[0], parts[1:]) if parts and parts[0].isdigit() and args else set()
+    if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
+        return set()
+    if not parts:
+        return set(ann.model_fields)
+    field = ann.model_fields.get(parts[0])
+    return keys_at(field.annotation, parts[1:]) if field is not None else set()
+
+
+def did_you_mean(key: str, known: set[str]) -> str:
+    """`` (did you mean 'duration'?)`` for a key close to one of ``known``, else empty."""
+    import difflib
+
+    close = difflib.get_close_matches(key, sorted(known), n=1, cutoff=0.7)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def config_error(err: ValidationError, file: Path | str, prefix: str = "", data: Any = _NO_DATA,
+                 model: type[BaseModel] | None = None) -> ConfigError:
     """The first error of a pydantic ValidationError as a one-line ConfigError.
 
     ``data`` (the validated input) lets the key path follow the user's own keys exactly; see
-    :func:`user_key_path`.
+    :func:`user_key_path`. With the validated ``model``, an unknown key names the closest known one.
     """
     e = err.errors()[0]
     loc = user_key_path(e["loc"], data)
@@ -147,7 +178,7 @@ def config_error(err: ValidationError, file: Path | str, prefix: str = "", data:
     elif msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     if e["type"] == "extra_forbidden":
-        msg = "unknown key"
+        msg = "unknown key" + (did_you_mean(loc[-1], keys_at(model, loc[:-1])) if model is not None and loc else "")
     elif e["type"] == "missing":
         msg = "missing required key"
     key = ".".join(([prefix] if prefix else []) + loc)

@@ -162,6 +162,7 @@ class Fleet(SteppedRun):
             self.attach(obs)
         self._rows = [np.zeros((BLOCK, v.layout.size)) for v in self.vehicles.values()]
         self._signals: Any = NoSignals()
+        self._held_signal = False  #: the last Ctrl-C / SIGTERM was held to the end of a block
         self._new_episode()
 
     def _check_foreign_reads(self) -> None:
@@ -342,10 +343,13 @@ class Fleet(SteppedRun):
 
     def _finish(self) -> None:
         """The last row of every vehicle at step k, then the end of the run."""
-        for v in self.vehicles.values():
-            v._finish_row()
+        self._finish_rows()
         mark_cache_warm()
         self._end("ok")
+
+    def _finish_rows(self) -> None:
+        for v in self.vehicles.values():
+            v._finish_row()
 
     def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:
         if self._ended is not None:

@@ -35,6 +35,7 @@ class SteppedRun:
     _started: bool
     _ended: RunEnd | None
     _signals: Any
+    _held_signal: bool
     _max_lag: float
 
     # -- observers ----------------------------------------------------------------------------------
@@ -85,7 +86,9 @@ class SteppedRun:
         if self._ended is not None:
             raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
         self._start()
-        with ending_on_failure(self._end, reraise=True), (DeferredSignals() if n > 1 else NoSignals()) as signals:
+        self._held_signal = False
+        with ending_on_failure(self._end, reraise=True, interrupted=self._end_interrupted), \
+                (DeferredSignals() if n > 1 else NoSignals()) as signals:
             self._signals = signals
             self._advance(self.k + n)
 
@@ -93,7 +96,9 @@ class SteppedRun:
         """The rest of the scenario, then the end of the run (a failure ends it; Ctrl-C is raised again)."""
         if self._ended is None:
             self._start()
-            with ending_on_failure(self._end, reraise=False), DeferredSignals() as signals:
+            self._held_signal = False
+            with ending_on_failure(self._end, reraise=False, interrupted=self._end_interrupted), \
+                    DeferredSignals() as signals:
                 self._signals = signals
                 self._advance(self.steps, realtime=realtime)
                 self._finish()
@@ -110,6 +115,17 @@ class SteppedRun:
         controller that stopped answering): status ``error``, observers finish, the log is kept."""
         if self._ended is None:
             self._end("error", error)
+
+    def _end_interrupted(self) -> None:
+        """The end of a run that Ctrl-C or SIGTERM stopped. A signal held until its block of steps was
+        done leaves the run at a step: the sample at :attr:`t` is then the last row, as with
+        :meth:`close_run` (a second signal acts at once, inside a block, where there is no such sample)."""
+        if self._held_signal and self._ended is None:
+            try:
+                self._finish_rows()
+            except Exception:  # noqa: BLE001 - the run ends interrupted all the same, its log kept
+                pass
+        self._end("interrupted")
 
     def interrupt(self) -> None:
         """End the run as interrupted (a driver that caught Ctrl-C or SIGTERM between two calls of
@@ -130,6 +146,7 @@ class SteppedRun:
         """After a block of steps: a held Ctrl-C or SIGTERM acts now; with ``realtime`` the loop waits
         for the wall clock (which runs from ``t0``, at step ``k_start``) and keeps its largest lag."""
         if self._signals.pending:
+            self._held_signal = True  # delivered here, between two blocks: the run is at a step
             self._signals.deliver()
         if realtime:
             lag = (time.perf_counter() - t0) - (self.k - k_start) * self.dt
@@ -140,6 +157,10 @@ class SteppedRun:
 
     # -- what a subclass implements -----------------------------------------------------------------
     def _start(self) -> None:
+        raise NotImplementedError
+
+    def _finish_rows(self) -> None:
+        """The last row of the run (of every vehicle): the sample at step k, no step taken."""
         raise NotImplementedError
 
     def _advance(self, target: int, realtime: bool = False) -> None:
@@ -156,13 +177,15 @@ class SteppedRun:
 
 
 @contextlib.contextmanager
-def ending_on_failure(end: Callable[..., None], reraise: bool) -> Iterator[None]:
+def ending_on_failure(end: Callable[..., None], reraise: bool,
+                      interrupted: Callable[[], None] | None = None) -> Iterator[None]:
     """A failure inside ends the run (``end(status, error, error_is_config)``: the outputs keep what it
-    did, the end says why); Ctrl-C is raised again, errors only with ``reraise``."""
+    did, the end says why; Ctrl-C: ``interrupted()``, or ``end("interrupted")``); Ctrl-C is raised
+    again, errors only with ``reraise``."""
     try:
         yield
     except KeyboardInterrupt:
-        end("interrupted")
+        interrupted() if interrupted is not None else end("interrupted")
         raise
     except BulletrovError as e:
         end("error", str(e), e.config)

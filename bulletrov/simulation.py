@@ -132,6 +132,7 @@ class Simulation(SteppedRun):
             self.attach(obs)
         self._rows = np.zeros((BLOCK, self.layout.size))
         self._signals: Any = NoSignals()
+        self._held_signal = False  #: the last Ctrl-C / SIGTERM was held to the end of a block
         self._build_episode(int(cfg.simulation.seed))
 
     def _create_engine(self, gui: bool, **kwargs: Any) -> Engine:
@@ -454,6 +455,9 @@ class Simulation(SteppedRun):
         self._finish_row()
         mark_cache_warm()
         self._end("ok")
+
+    def _finish_rows(self) -> None:
+        self._finish_row()
 
     def _finish_row(self) -> None:
         """The last row: sensors at step k and the sample at k (no step taken)."""

@@ -171,3 +171,28 @@ def test_gui_without_display_is_a_clear_error(tmp_path, capsys, monkeypatch):
 def test_shipped_scenario_by_name(tmp_path):
     assert main(["run", "demo", "--out", str(tmp_path / "d"), "--no-plots", "--no-progress",
                  "--set", "simulation.duration=1"]) == 0
+
+
+def test_an_unknown_scenario_name_lists_every_shipped_one(capsys):
+    from bulletrov.resources import data_dir
+
+    assert main(["run", "nosuch", "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    names = sorted(p.stem for p in data_dir("scenarios").glob("*.yaml"))
+    assert len(err) == 1 and len(names) > 20 and all(n in err[0] for n in names), err
+
+
+@pytest.mark.parametrize("data, sets, key, hint", [
+    ({"simulation": {"duraton": 5}}, [], "simulation.duraton", "'duration'"),
+    ({"initial": {"velocity_bdy": [0] * 6}}, [], "initial.velocity_bdy", "'velocity_body'"),
+    ({"sensors": [{"type": "imu", "rat": 10}]}, [], "sensors.0.rat", "'rate'"),
+    ({}, ["simulaton.duration=5"], "simulaton.duration", "'simulation'"),
+    ({}, ["simulation.duraton=5"], "simulation.duraton", "'duration'"),
+])
+def test_a_mistyped_key_names_the_closest_one(tmp_path, capsys, data, sets, key, hint):
+    path = write(tmp_path / "s.yaml", {"vehicle": "minerva", **data})
+    args = [a for s in sets for a in ("--set", s)]
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{key}: " in err[0] and f"(did you mean {hint}?)" in err[0], err
+    assert not (tmp_path / "o").exists()

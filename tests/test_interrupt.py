@@ -47,6 +47,7 @@ def test_a_signal_ends_the_run_and_keeps_its_outputs(tmp_path, sig, code, word):
     assert summary["status"] == "interrupted" and summary["steps"] >= 20000
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     assert len(ts) == summary["rows"] and np.allclose(np.diff(ts[:, 0]), 0.1)  # every row (10 Hz), no gaps
+    assert ts[-1, 0] == pytest.approx(summary["simulated_time"])  # the state at t is the last row, as in a whole run
     assert summary["control"]["rms_distance_to_path"] is not None  # the figures of what ran
     for png in ("plot.png", "control.png"):
         assert (out / png).stat().st_size > 10000
@@ -109,5 +110,6 @@ def test_ctrl_c_ends_a_run_of_several_vehicles_and_keeps_every_folder(tmp_path):
         assert summary["status"] == "interrupted" and summary["steps"] == top["steps"]
         ts = np.loadtxt(out / name / "timeseries.csv", delimiter=",", skiprows=1)
         assert len(ts) == summary["rows"] and np.allclose(np.diff(ts[:, 0]), 0.1)
+        assert ts[-1, 0] == pytest.approx(summary["simulated_time"])
     listing = subprocess.run([sys.executable, "-m", "bulletrov", "topics", str(out)], capture_output=True, text=True)
     assert listing.returncode == 0 and "rov1/guidance/los_b" in listing.stdout and "rov2/nav/truth" in listing.stdout

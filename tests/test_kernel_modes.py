@@ -146,3 +146,17 @@ def test_the_command_loads_no_kernel_before_it_has_chosen():
             "bad = [m for m in sys.modules if m == 'numba' or m in ('bulletrov.frames', 'bulletrov.config')]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_old_kernel_caches_are_pruned_to_the_most_recently_used(tmp_path):
+    from bulletrov._jit import prune_caches
+
+    names = [f"{i:016x}" for i in range(12)]
+    for i, n in enumerate(names):
+        (tmp_path / n).mkdir()
+        (tmp_path / n / "warm").write_text("x")
+        os.utime(tmp_path / n / "warm", (1e9 + i, 1e9 + i))  # used in this order
+    (tmp_path / "not-a-cache").mkdir()
+    removed = prune_caches(tmp_path, 8)
+    assert sorted(p.name for p in removed) == names[:4]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names[4:] + ["not-a-cache"])

@@ -86,7 +86,7 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
     try:
         cfg = VehicleConfig.model_validate(raw)
     except ValidationError as e:
-        raise config_error(e, file, prefix, data=raw) from None
+        raise config_error(e, file, prefix, data=raw, model=VehicleConfig) from None
     if not Path(cfg.urdf).is_file():
         raise ConfigError(f"URDF not found: {cfg.urdf}", file, f"{prefix + '.' if prefix else ''}urdf")
     return cfg
@@ -101,7 +101,7 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
     try:
         world = WorldConfig.model_validate(raw)
     except ValidationError as e:
-        raise config_error(e, path, data=raw) from None
+        raise config_error(e, path, data=raw, model=WorldConfig) from None
     if world.seabed is not None and world.seabed.texture:
         tx = Path(world.seabed.texture).expanduser()
         tx = tx if tx.is_absolute() else (path.parent / tx)
@@ -150,7 +150,7 @@ def _load_dict(raw: dict[str, Any], file: Path | None, overrides: list[str] | No
     try:
         cfg = ScenarioConfig.model_validate(raw)
     except ValidationError as e:
-        raise config_error(e, label, data=raw) from None
+        raise config_error(e, label, data=raw, model=ScenarioConfig) from None
     if cfg.vehicles is not None:
         if not several:
             raise ConfigError("a scenario of several vehicles: this command takes one (bulletrov run, bulletrov ros "
@@ -191,7 +191,7 @@ def _load_actuators(cfg: ScenarioConfig, label: Path | str, folder: Path) -> lis
             try:
                 cls.Params.model_validate(params)  # type: ignore[attr-defined]
             except ValidationError as e:
-                raise config_error(e, label, key, data=params) from None
+                raise config_error(e, label, key, data=params, model=cls.Params) from None  # type: ignore[attr-defined]
         out.append((cls, params))
     return out
 
@@ -239,7 +239,7 @@ def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str
         try:
             sc = SENSOR_TYPES[kind].Config.model_validate(raw)
         except ValidationError as e:
-            raise config_error(e, label, key, data=raw) from None
+            raise config_error(e, label, key, data=raw, model=SENSOR_TYPES[kind].Config) from None
         steps_per_period(sc.rate, dt, label, f"{key}.rate")
         if isinstance(sc.mount, str) and sc.mount not in vehicle.mounts:
             raise ConfigError(f"vehicle {vehicle.name} has no mount {excerpt(sc.mount)} (has: "

@@ -10,13 +10,14 @@ from pydantic import AliasChoices, BaseModel
 
 from bulletrov.config.scenario import ScenarioConfig
 from bulletrov.errors import ConfigError, excerpt
+from bulletrov.fields import did_you_mean, keys_at
 from bulletrov.yamlio import loads
 
 
 def parse_override(text: str) -> tuple[str, Any]:
     """``KEY=VALUE`` with a dotted key and a YAML value."""
     if "=" not in text:
-        raise ConfigError(f"--set expects KEY=VALUE, got {excerpt(text)}", "command line", "--set")
+        raise ConfigError(f"expected KEY=VALUE, got {excerpt(text)}", "command line", "--set")
     key, value = text.split("=", 1)
     key = key.strip()
     parsed = loads(value, "command line", key) if value.strip() else ""
@@ -66,7 +67,13 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str | tuple[str, Any]],
         key, value = (text[0].strip(), text[1]) if isinstance(text, tuple) else parse_override(text)
         parts = key.split(".")
         if not all(parts) or not _model_has_path(ScenarioConfig, parts):
-            raise ConfigError("no such scenario key (from an override)", file, key)
+            hint = ""
+            for i in range(len(parts) if all(parts) else 0):  # the first key that is not there
+                known = keys_at(ScenarioConfig, parts[:i])
+                if known and parts[i] not in known:
+                    hint = did_you_mean(parts[i], known)
+                    break
+            raise ConfigError(f"no such scenario key (from an override){hint}", file, key)
         node: Any = out
         for i, p in enumerate(parts):
             last = i == len(parts) - 1

@@ -194,7 +194,8 @@ def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: flo
                 settings = cls.Params.model_validate(params)
             except ValidationError as e:
                 loc = e.errors()[0]["loc"]
-                raise config_error(e, label, f"{key}.params" if loc and loc[0] in nested else key) from None
+                raise config_error(e, label, f"{key}.params" if loc and loc[0] in nested else key,
+                                   model=cls.Params) from None
             cls.check_settings(settings, label, key, base_dir)
         queued = set(cls.queued_ports(entry))
         extra = entry.get("queued", [])

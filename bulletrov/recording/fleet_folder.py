@@ -193,6 +193,6 @@ class FleetFolder(Observer):
         results = {name: m.plot_data.result for name, m in self.members.items()
                    if m.plot_data is not None and m.plot_data.result is not None}
         if end.status != "reset" and results and all(r.data.shape[0] > 1 for r in results.values()):
-            plotter.draw(self.out, self.scenario.label, results)
+            plotter.draw(self.out, self.scenario.file.name if self.scenario.file else self.scenario.label, results)
         else:
             plotter.close()

@@ -24,11 +24,12 @@ def _figure():  # type: ignore[no-untyped-def]
 
 
 def _subplots(fig, rows: int, cols: int):  # type: ignore[no-untyped-def]
-    """Axes with their titles at a fixed height: with no tick labels on top, matplotlib's search for
-    the clear place measures every axis (a fifth of the drawing time) to find the same place."""
+    """Axes with their titles at a fixed height (with no tick labels on top, matplotlib's search for
+    the clear place measures every axis, a fifth of the drawing time, to find the same place) and tick
+    labels without an offset (a depth held at 5 m reads 4.999, not +4.999 and -0.001)."""
     import matplotlib
 
-    with matplotlib.rc_context({"axes.titley": 1.0}):
+    with matplotlib.rc_context({"axes.titley": 1.0, "axes.formatter.useoffset": False}):  # 4.999, not +4.999
         return fig.subplots(rows, cols)
 
 

@@ -27,7 +27,12 @@ class DepthLog(Observer):
 
 
 def main() -> None:
-    out = Path(tempfile.mkdtemp()) / "api"
+    with tempfile.TemporaryDirectory() as folder:  # the run's outputs, removed at the end
+        run_and_observe(Path(folder) / "api")
+    monte_carlo()
+
+
+def run_and_observe(out: Path) -> None:
     log = DepthLog()
     with Simulation.from_file("demo", overrides={"simulation.duration": 60}, out=out, observers=[log]) as sim:
         sim.step(1000)                          # 10 s on the scenario's inputs (thrusters 4, 5 at 700, 1000 RPM)
@@ -42,7 +47,9 @@ def main() -> None:
           f"{result.data.shape[0]} rows kept in memory")
     print(f"outputs: {sorted(p.name for p in out.iterdir())}")
 
-    # reset and reseed: a Monte-Carlo loop over sensor noise without rebuilding the world
+
+def monte_carlo() -> None:
+    """Reset and reseed: a Monte-Carlo loop over sensor noise without rebuilding the world."""
     sim = Simulation.from_file("demo", overrides={"simulation.duration": 5,
                                                   "sensors": [{"type": "depth", "rate": 10}]})
     for seed in (1, 2, 3):
