@@ -8,6 +8,7 @@ before any exists (see :mod:`bulletrov._jit`).
 from __future__ import annotations
 
 import importlib
+import importlib.util
 
 __version__ = "0.1.0"
 
@@ -31,9 +32,11 @@ def __dir__() -> list[str]:
 
 
 def __getattr__(name: str) -> object:
-    """A public name, imported from its module on first use."""
+    """A public name, imported from its module on first use; a submodule (``bulletrov.config``) too."""
     if name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
         globals()[name] = value
         return value
+    if not name.startswith("_") and importlib.util.find_spec(f"bulletrov.{name}") is not None:
+        return importlib.import_module(f"bulletrov.{name}")
     raise AttributeError(f"module 'bulletrov' has no attribute {name!r}")

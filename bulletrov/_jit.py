@@ -10,7 +10,9 @@ Loading numba and the cached kernels costs about 0.6 s, more than a run of a tho
 ``bulletrov run`` of such a run calls :func:`use_interpreted` before any kernel exists, and the kernels
 then run as the plain Python functions they are written as. The kernels are written so that both ways
 give the same bits (IEEE operations in a fixed order, no fast-math, no BLAS, C-library functions on
-scalars), which the suite checks. ``BULLETROV_JIT=0`` (or ``BULLETROV_NO_JIT=1``) runs them interpreted
+scalars, ``math.pow`` or products rather than ``**`` of an integer, which numba squares; float32 array
+elements read as ``np.float64``: NumPy 2 keeps float32 * a Python float in float32, numba promotes it,
+and numba keeps ``float()`` of a float32 a float32), which the suite checks. ``BULLETROV_JIT=0`` (or ``BULLETROV_NO_JIT=1``) runs them interpreted
 always (debugging, coverage), ``BULLETROV_JIT=1`` compiled always.
 """
 

@@ -144,6 +144,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from bulletrov.simulation import Simulation
 
     scenario = load_any(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
+    if not args.no_plots and not scenario.config.output.plots:
+        plot_process.discard_spare()  # output.plots: false
     if isinstance(scenario, FleetScenario):
         return _run_fleet(args, scenario)
     if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
@@ -224,11 +226,11 @@ def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
 
 
 def compare_results(a, b) -> "tuple[np.ndarray, np.ndarray, dict[str, float]]":  # type: ignore[no-untyped-def]
+    """(times, differences a - b per state (angles wrapped), largest |difference| per state)."""
     import numpy as np
 
     from bulletrov.result import STATE_NAMES
 
-    """(times, differences a - b per state (angles wrapped), largest |difference| per state)."""
     rows = min(a.data.shape[0], b.data.shape[0])
     sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
     sb = np.column_stack([b.data[:rows, 0:3], b.euler()[:rows], b.data[:rows, 7:13]])
@@ -450,7 +452,7 @@ def _choose_kernels(args: argparse.Namespace) -> None:
 def _prestart_plots(argv: Sequence[str]) -> None:
     """Start the plot helper of a ``bulletrov run`` before anything else loads: matplotlib takes about
     0.35 s to import, on the other core (see :mod:`bulletrov.recording.plot_process`). Read from the
-    raw arguments, before they are parsed; a run that turns out to draw nothing ends the helper."""
+    raw arguments, before they are parsed; a run that turns out to draw nothing ends it at once."""
     if argv[:1] == ["run"] and not {"--no-plots", "-h", "--help"} & set(argv):
         import numpy  # noqa: F401 - both need it: the helper inherits it (0.05-0.1 s less on its path)
 
@@ -460,10 +462,15 @@ def _prestart_plots(argv: Sequence[str]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command (``argv``: its arguments, as from Python; None: the process's own, as the
+    ``bulletrov`` command, which then also chooses how the kernels run for the whole process)."""
+    command = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
-    _prestart_plots(argv)
+    if command:
+        _prestart_plots(argv)
     args = _parser().parse_args(argv)
-    _choose_kernels(args)
+    if command:
+        _choose_kernels(args)
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,

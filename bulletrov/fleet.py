@@ -31,7 +31,7 @@ from bulletrov.control.module import NavState
 from bulletrov.engines import engine_class
 from bulletrov.errors import ConfigError
 from bulletrov.observer import Observer, Rows, RunEnd
-from bulletrov.result import RunResult
+from bulletrov.result import RunResult, empty_result
 from bulletrov.loop import NoSignals, SteppedRun
 from bulletrov.simulation import BLOCK, Simulation, SimulationDiverged, _override_list, first_unphysical
 from bulletrov.world.seabed import Seabed
@@ -93,6 +93,8 @@ class FleetVehicle(Simulation):
         :meth:`Simulation.result` ends its own)."""
         if self.fleet.end is None:
             self.fleet.close_run()
+        if self._ended is None:  # the fleet has not taken a step: nothing to end, no rows
+            return empty_result(self, RunEnd("ok", self.k, self.t, self._wall))
         return super().result()
 
     def close(self) -> None:

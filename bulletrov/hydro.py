@@ -9,13 +9,14 @@ rad/s, forces in N, moments in N m, ``r_g``/``r_b`` the COG/COB in m from the CO
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
 from bulletrov._jit import kernel
 from bulletrov.frames import cross, skew
-from bulletrov.smallmat import matvec
+from bulletrov.smallmat import matmul, matvec
 
 
 class HydroParams(NamedTuple):
@@ -61,8 +62,8 @@ def coriolis_rigid_body(mass: float, r_g: np.ndarray, inertia_co: np.ndarray, nu
     s_v1 = skew(v1)
     s_v2 = skew(v2)
     s_rg = skew(r_g)
-    upper = -mass * s_v1 - mass * (s_v2 @ s_rg)
-    lower = -mass * s_v1 + mass * (s_rg @ s_v2)
+    upper = -mass * s_v1 - mass * matmul(s_v2, s_rg)
+    lower = -mass * s_v1 + mass * matmul(s_rg, s_v2)
     ang = -skew(matvec(inertia_co, v2))
     c = np.zeros((6, 6))
     c[:3, 3:] = upper
@@ -149,8 +150,8 @@ def restoring_force_euler(
     roll: float, pitch: float, weight: float, buoyancy: float, r_g: np.ndarray, r_b: np.ndarray
 ) -> np.ndarray:
     """g(eta) written out in Euler angles exactly as eq. D.7 (used to check :func:`restoring_force`)."""
-    sphi, cphi = np.sin(roll), np.cos(roll)
-    sth, cth = np.sin(pitch), np.cos(pitch)
+    sphi, cphi = math.sin(roll), math.cos(roll)
+    sth, cth = math.sin(pitch), math.cos(pitch)
     w, b = weight, buoyancy
     xg, yg, zg = r_g[0], r_g[1], r_g[2]
     xb, yb, zb = r_b[0], r_b[1], r_b[2]

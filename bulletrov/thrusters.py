@@ -249,7 +249,8 @@ def thrust_from_rps(
         else:
             kt = kt_cubic(tp.kt_reverse, j)
             theta = tp.loss_reverse[i]
-        f[i] = kt * water_density * d**4 * abs(n) * n * theta
+        d2 = d * d  # d^4 as numba computes it (two products; Python's ** would call pow)
+        f[i] = kt * water_density * (d2 * d2) * abs(n) * n * theta
     return f
 
 
@@ -390,7 +391,8 @@ def _directed_thrust(n_abs: float, sign: float, coeffs: np.ndarray, v_advance: f
     """Thrust [N] in the direction ``sign`` at shaft speed sign * n_abs [rev/s]."""
     n = sign * n_abs
     j = min(J_LIMIT, max(-J_LIMIT, v_advance / (n * diameter)))
-    return sign * kt_cubic(coeffs, j) * water_density * diameter**4 * n_abs * n * theta
+    d2 = diameter * diameter  # d^4 as numba computes it (two products)
+    return sign * kt_cubic(coeffs, j) * water_density * (d2 * d2) * n_abs * n * theta
 
 
 @kernel

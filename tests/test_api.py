@@ -370,3 +370,25 @@ def test_the_watchdog_does_not_count_compilation(tmp_path):
     t0 = time.perf_counter()
     assert main(["run", path, "--out", str(tmp_path / "o"), "--no-progress", "--no-plots"]) == 0
     assert time.perf_counter() - t0 > 0.05  # (the compilation alone takes longer than the limit)
+
+
+def test_a_failed_csv_write_ends_the_file_there_without_a_gap(tmp_path, monkeypatch):
+    """The writer thread's third block fails (a full disk): the run ends with an error, and the file holds
+    the rows before that block, none after a gap."""
+    import bulletrov.recording.timeseries as ts
+
+    calls = {"n": 0}
+    real = ts.format_block
+
+    def failing(block):
+        calls["n"] += 1
+        if calls["n"] == 4:  # (the first call warms the writer up)
+            raise OSError(28, "No space left on device")
+        return real(block)
+
+    monkeypatch.setattr(ts, "format_block", failing)
+    with Simulation.from_file("demo", overrides={"simulation.duration": 100}, out=tmp_path / "o", plots=False) as sim:
+        r = sim.run()
+    assert r.error is not None and "No space left on device" in r.error
+    t = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)[:, 0]
+    assert len(t) > 100 and np.allclose(np.diff(t), 0.01) and t[-1] < 99

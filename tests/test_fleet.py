@@ -335,6 +335,7 @@ def test_a_paced_fleet_run_reports_its_lag_for_every_vehicle(tmp_path):
 
 def test_a_vehicles_result_ends_the_fleets_run():
     with Fleet(fleet_of({"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 20, 5]}})) as fleet:
+        assert fleet["a"].result().steps == 0 and fleet.end is None  # before a step: no rows, nothing ended
         fleet.step(50)
         r = fleet["a"].result()  # as Simulation.result(): the run ends here, for every vehicle
         assert fleet.end is not None and fleet.end.steps == 50 and r.steps == 50

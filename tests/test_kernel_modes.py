@@ -80,7 +80,7 @@ def without_wall_clock(obj):
 def files_of(folder: Path) -> dict[str, bytes]:
     out = {}
     for f in sorted(folder.rglob("*")):
-        if f.is_file() and f.suffix != ".png" and not f.name.startswith("."):
+        if f.is_file() and not f.name.startswith(".") and not (f.suffix == ".png" and f.parent == folder):
             data = f.read_bytes()
             if f.name == "summary.json":
                 data = json.dumps(without_wall_clock(json.loads(data)), sort_keys=True).encode()
@@ -102,8 +102,30 @@ SEABED = {"world": "flat_seabed", "initial": {"position_ned": [0, 0, 18.5]},
           "sensors": [{"type": "dvl", "rate": 5}, {"type": "depth", "rate": 10}, {"type": "imu", "rate": 50}]}
 
 
+def in_mode(mode: str, code: str) -> str:
+    """What ``code`` prints in a fresh process whose kernels are compiled (``1``) or interpreted (``0``)."""
+    env = {**os.environ, "BULLETROV_JIT": mode}
+    env.pop("BULLETROV_NO_JIT", None)
+    return subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True,
+                          timeout=600).stdout
+
+
+def test_powers_and_the_csv_text_have_the_same_bits_both_ways():
+    """Integer powers (numba squares repeatedly, Python calls pow) and the CSV writer's decimal scaling
+    outside 1e-13..1e32, on values chosen to round differently when the two disagree."""
+    code = ("import numpy as np\n"
+            "from bulletrov.recording.csvfast import format_block\n"
+            "from bulletrov.thrusters import _directed_thrust\n"
+            "c = np.array([0.5, -0.3, 0.1, -0.02])\n"
+            "print(repr(float(_directed_thrust(10.0, 1.0, c, 0.3, 0.2, 1.0, 1025.0))))\n"
+            "print(repr(float(_directed_thrust(7.3, -1.0, c, 0.1, 0.12, 0.9, 1025.0))))\n"
+            "x = np.array([[5.6063946214999995e-25, 1.2345678905e-17, 9.8765432105e+40, -3.3333333335e-200]])\n"
+            "print(format_block(x).decode())\n")
+    assert in_mode("0", code) == in_mode("1", code)
+
+
 @pytest.mark.parametrize("case", ["lawnmower_ekf", "seabed", "two_rovs_collide", "bluerov2_depth_heading_hold",
-                                  "reference"])
+                                  "reference", "thruster_diameter", "camera_and_sonar"])
 def test_interpreted_and_compiled_runs_write_the_same_bytes(tmp_path, case):
     """Every output file, to the last digit: the EKF (matrix products, solves, angle wraps), contacts and
     noisy sensors, two vehicles in one world, the command-model thrusters with ArduSub's pilot, and the
@@ -111,6 +133,14 @@ def test_interpreted_and_compiled_runs_write_the_same_bytes(tmp_path, case):
     if case == "seabed":
         (tmp_path / "s.yaml").write_text(yaml.safe_dump(SEABED))
         args = [str(tmp_path / "s.yaml")]
+    elif case == "thruster_diameter":  # d^4 of a diameter whose powers round differently by method
+        (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+            "vehicle": {"base": "minerva", "thrusters": {"diameter": 0.2}}, "simulation": {"duration": 3},
+            "inputs": {"rpm": [0, 0, 0, 700, 1000]}}))
+        args = [str(tmp_path / "s.yaml")]
+    elif case == "camera_and_sonar":  # float32 images into the per-pixel kernels
+        args = ["seabed_camera", "--set", "simulation.duration=0.2", "--set",
+                "sensors=[{type: camera, rate: 10}, {type: sonar, rate: 10, range_bins: 128, beams: 64, npy: true}]"]
     elif case == "reference":
         args = ["dp_current", "--engine", "reference", "--set", "simulation.duration=2"]
     else:
@@ -160,3 +190,14 @@ def test_old_kernel_caches_are_pruned_to_the_most_recently_used(tmp_path):
     removed = prune_caches(tmp_path, 8)
     assert sorted(p.name for p in removed) == names[:4]
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names[4:] + ["not-a-cache"])
+
+
+def test_the_command_from_python_leaves_the_process_compiled(tmp_path):
+    """``main([...])`` from a script or a notebook runs the command; only the ``bulletrov`` command itself
+    decides how the kernels of its whole process run."""
+    code = ("from bulletrov.cli import main\n"
+            f"main(['run', 'demo', '--out', {str(tmp_path / 'o')!r}, '--no-plots', '--no-progress', "
+            "'--set', 'simulation.duration=1'])\n"
+            "from bulletrov._jit import kernels_mode\n"
+            "print(kernels_mode())\n")
+    assert in_mode("auto", code).split()[-1] == "compiled"

@@ -53,7 +53,7 @@ def _scaled_integer(a: float, k: int, c: float) -> float:
         while k < -200:
             p /= 1e200
             k += 200
-        p = p * (10.0 ** k)
+        p = p * math.pow(10.0, float(k))  # the C library's pow both ways (numba squares for an int power)
         err = 0.0
     f = math.floor(p)
     frac = p - f  # exact for p < 2^52

@@ -93,14 +93,16 @@ def prestart() -> None:
     global _spare
     if _spare is None:
         _spare = PlotProcess()
-        atexit.register(_close_spare)
+        atexit.register(discard_spare)
 
 
-def _close_spare() -> None:
+def discard_spare() -> None:
+    """End the helper started by :func:`prestart`, unused (a run that draws nothing)."""
     global _spare
     if _spare is not None:
         _spare.close()
         _spare = None
+
 
 
 def take() -> "PlotProcess":

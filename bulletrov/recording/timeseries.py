@@ -64,7 +64,9 @@ class TimeseriesWriter(Observer):
     their own, block after block in order, while the loop goes on: the compiled formatter releases
     the GIL (2-3 us per row, otherwise on the loop's path)."""
 
-    MAX_QUEUED = 8  #: blocks waiting for the writer before the loop waits for it
+    #: blocks waiting for the writer before the loop waits for it (what ``kill -9`` can lose on top of
+    #: the flush period: the writer formats a block of 1000 rows in about 3 ms, the loop steps it in 12)
+    MAX_QUEUED = 2
 
     def __init__(self, path: Path, trace: ControlTrace | None = None) -> None:
         self.path = Path(path)
@@ -72,6 +74,7 @@ class TimeseriesWriter(Observer):
         self._f: BinaryIO | None = None
         self._writer: ThreadPoolExecutor | None = None
         self._queued: deque[Future[None]] = deque()
+        self._failed = False
         self.rows = 0
 
     def on_start(self, sim: "Simulation") -> None:
@@ -83,6 +86,7 @@ class TimeseriesWriter(Observer):
         format_block(np.zeros((1, 1)))  # compile / load the writer before the run's clock starts
         self._last_flush = time.perf_counter()
         self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="bulletrov-timeseries")
+        self._failed = False
         self.rows = 0
 
     def on_rows(self, sim: "Simulation", rows: Rows) -> None:
@@ -100,7 +104,13 @@ class TimeseriesWriter(Observer):
 
     def _write(self, block: np.ndarray) -> None:
         assert self._f is not None
-        self._f.write(format_block(block))
+        if self._failed:  # a block failed: the file ends there, no later block after a gap
+            return
+        try:
+            self._f.write(format_block(block))
+        except BaseException:
+            self._failed = True
+            raise
         now = time.perf_counter()
         if now - self._last_flush >= FLUSH_PERIOD:
             self._f.flush()

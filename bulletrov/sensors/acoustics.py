@@ -59,7 +59,9 @@ def echo_image(geometry: np.ndarray, tan_h: float, tan_v: float, half_v: float, 
     for i in range(h):
         y = ((i + 0.5) / h * 2.0 - 1.0) * tan_v
         for j in range(w):
-            r = geometry[i, j, 0]
+            # float32 images, float64 arithmetic both ways: NumPy 2 keeps float32 * a Python float in
+            # float32, numba promotes it (and keeps float() of a float32 in float32): np.float64 both ways
+            r = np.float64(geometry[i, j, 0])
             if r <= 0.0:
                 continue
             x = ((j + 0.5) / w * 2.0 - 1.0) * tan_h
@@ -77,11 +79,11 @@ def echo_image(geometry: np.ndarray, tan_h: float, tan_v: float, half_v: float, 
                 continue
             # the ranges the patch's footprint covers: from half-way to the neighbour above to half-way
             # to the one below (on the same surface; mirrored where there is one only)
-            body = geometry[i, j, 3]
+            body = np.float64(geometry[i, j, 3])
             up = i > 0 and geometry[i - 1, j, 3] == body and geometry[i - 1, j, 0] > 0.0
             down = i < h - 1 and geometry[i + 1, j, 3] == body and geometry[i + 1, j, 0] > 0.0
-            ra = 0.5 * (r + geometry[i - 1, j, 0]) if up else r
-            rb = 0.5 * (r + geometry[i + 1, j, 0]) if down else r
+            ra = 0.5 * (r + np.float64(geometry[i - 1, j, 0])) if up else r
+            rb = 0.5 * (r + np.float64(geometry[i + 1, j, 0])) if down else r
             if up and not down:
                 rb = 2.0 * r - ra
             elif down and not up:
@@ -89,10 +91,11 @@ def echo_image(geometry: np.ndarray, tan_h: float, tan_v: float, half_v: float, 
             if abs(rb - ra) > max_spread:
                 ra, rb = r, r
             d_omega = dx * dy / (1.0 + x * x + y * y) ** 1.5
-            rn = r + range_noise[i, j]
-            e = (f1 - f0) * geometry[i, j, 2] * geometry[i, j, 1] * d_omega / (rn * rn) * math.exp(-alpha * rn)
-            lo = min(ra + (rb - ra) * f0, ra + (rb - ra) * f1) + range_noise[i, j]
-            hi = max(ra + (rb - ra) * f0, ra + (rb - ra) * f1) + range_noise[i, j]
+            noise = np.float64(range_noise[i, j])
+            rn = r + noise
+            e = (f1 - f0) * np.float64(geometry[i, j, 2]) * np.float64(geometry[i, j, 1]) * d_omega / (rn * rn) * math.exp(-alpha * rn)
+            lo = min(ra + (rb - ra) * f0, ra + (rb - ra) * f1) + noise
+            hi = max(ra + (rb - ra) * f0, ra + (rb - ra) * f1) + noise
             if hi - lo <= 1e-9 * bin_len:
                 k = int(math.floor((rn - r_min) / bin_len))
                 if 0 <= k < bins and rn >= r_min:

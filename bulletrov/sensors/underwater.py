@@ -68,12 +68,15 @@ def _underwater_pixels(rgba: np.ndarray, axial: np.ndarray, hit: np.ndarray, ray
     r_max = 2.0 * lamp_range
     for i in range(h):
         for j in range(w):
-            rx, ry, rz = rays[i, j, 0], rays[i, j, 1], rays[i, j, 2]
+            # float64 arithmetic both ways (NumPy 2 keeps a float32 times a Python float in float32;
+            # numba keeps float() of a float32 a float32: np.float64 both ways)
+            rx, ry, rz = np.float64(rays[i, j, 0]), np.float64(rays[i, j, 1]), np.float64(rays[i, j, 2])
             ray_len = math.sqrt(rx * rx + ry * ry + rz * rz)
             if hit[i, j]:
-                r = axial[i, j] * ray_len
+                r = np.float64(axial[i, j]) * ray_len
                 z = max(camera_depth + r * (rx * down_row[0] + ry * down_row[1] + rz * down_row[2]) / ray_len, 0.0)
-                lamp = lamp_power / (1.0 + (r / lamp_range) ** 2)
+                q = r / lamp_range
+                lamp = lamp_power / (1.0 + q * q)
                 r_lamp = min(r, r_max)
                 for k in range(3):
                     trans = math.exp(-c[k] * r)
@@ -143,7 +146,7 @@ def _rgb_to_uint8(img: np.ndarray, gain: np.float32) -> np.ndarray:
     for i in range(h):
         for j in range(w):
             for k in range(3):
-                v = img[i, j, k] * gain
+                v = np.float64(img[i, j, k] * gain)  # the float32 product, then float64 (both ways)
                 out[i, j, k] = np.uint8(255.0 * min(max(v, 0.0), 1.0) + 0.5)
     return out
 
@@ -155,6 +158,6 @@ def _to_uint8(img: np.ndarray, gain: np.float32) -> np.ndarray:
     for i in range(h):
         for j in range(w):
             for k in range(n):
-                v = img[i, j, k] * gain
+                v = np.float64(img[i, j, k] * gain)  # the float32 product, then float64 (both ways)
                 out[i, j, k] = np.uint8(255.0 * min(max(v, 0.0), 1.0) + 0.5)
     return out
