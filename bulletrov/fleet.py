@@ -272,7 +272,7 @@ class Fleet(SteppedRun):
             v._build_episode(self.seed)
         self._started = False
         self._ended: RunEnd | None = None
-        self._wall, self._max_lag, self._paced = 0.0, 0.0, False
+        self._wall, self._max_lag, self._paced, self._compile_time = 0.0, 0.0, False, 0.0
 
     def _start(self) -> None:
         if not self._started:
@@ -359,8 +359,10 @@ class Fleet(SteppedRun):
         for v in self.vehicles.values():
             v._wall = self._wall
             v._max_lag, v._paced = self._max_lag, self._paced  # the fleet's pacing is each vehicle's
+            v._compile_time = self._compile_time
             v._end(status, error, error_is_config)
             self.observer_errors.extend(f"{v.name}: {problem}" for problem in v.observer_errors)
         self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
-                             error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None)
+                             error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None,
+                             compile_time=self._compile_time)
         self._tell_end(self._ended)

@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 import time
 from typing import Any, Callable, Iterator
 
+from bulletrov._jit import watch_compiles
 from bulletrov.errors import BulletrovError
 from bulletrov.observer import HOOKS, Observer, RunEnd, overrides
 
@@ -88,7 +90,7 @@ class SteppedRun:
         self._start()
         self._held_signal = False
         with ending_on_failure(self._end, reraise=True, interrupted=self._end_interrupted), \
-                (DeferredSignals() if n > 1 else NoSignals()) as signals:
+                (DeferredSignals() if n > 1 else NoSignals()) as signals, self._timing_compiles():
             self._signals = signals
             self._advance(self.k + n)
 
@@ -100,7 +102,8 @@ class SteppedRun:
             with ending_on_failure(self._end, reraise=False, interrupted=self._end_interrupted), \
                     DeferredSignals() as signals:
                 self._signals = signals
-                self._advance(self.steps, realtime=realtime)
+                with self._timing_compiles():
+                    self._advance(self.steps, realtime=realtime)
                 self._finish()
 
     def close_run(self) -> None:
@@ -115,6 +118,16 @@ class SteppedRun:
         controller that stopped answering): status ``error``, observers finish, the log is kept."""
         if self._ended is None:
             self._end("error", error)
+
+    @contextlib.contextmanager
+    def _timing_compiles(self) -> Iterator[None]:
+        """While inside, the time numba spends compiling (or loading) kernels goes to :attr:`_compile_time`."""
+        _listen_to_compiles()
+        _stepping.append(self)
+        try:
+            yield
+        finally:
+            _stepping.pop()
 
     def _end_interrupted(self) -> None:
         """The end of a run that Ctrl-C or SIGTERM stopped. A signal held until its block of steps was
@@ -174,6 +187,32 @@ class SteppedRun:
 
     def close(self) -> None:
         raise NotImplementedError
+
+
+_stepping: list[Any] = []  #: the runs inside their loop, innermost last
+_compile_started: list[float] = []
+_listening = False
+
+
+def _listen_to_compiles() -> None:
+    """One listener for the process (registering one per call of ``step`` would cost 13 us): it times
+    a compilation for the run inside its loop, if any."""
+    global _listening
+    if _listening or "numba" not in sys.modules:
+        return
+
+    def begin() -> None:
+        _compile_started.append(time.perf_counter())
+
+    def done() -> None:
+        if _compile_started:
+            spent = time.perf_counter() - _compile_started.pop()
+            if _stepping:
+                run = _stepping[-1]
+                run._compile_time = getattr(run, "_compile_time", 0.0) + spent
+
+    watch_compiles(begin, done)
+    _listening = True
 
 
 @contextlib.contextmanager

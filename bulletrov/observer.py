@@ -74,6 +74,8 @@ class RunEnd:
     error: str | None = None
     error_is_config: bool = False  #: the stop was bad input (a module broke its contract)
     max_lag: float | None = None  #: with real-time pacing: the largest lag behind the wall clock [s]
+    #: of :attr:`wall_time`, the seconds numba spent compiling or loading kernels (a first run's modules)
+    compile_time: float = 0.0
 
     @property
     def real_time_factor(self) -> float | None:

@@ -223,6 +223,7 @@ class Simulation(SteppedRun):
         self._ended: RunEnd | None = None
         self._wall = 0.0
         self._max_lag = 0.0
+        self._compile_time = 0.0  #: of the wall time, numba's (see RunEnd.compile_time)
         self._paced = False  #: some steps were paced to the wall clock
 
     def _new_bus(self) -> Bus:
@@ -478,7 +479,8 @@ class Simulation(SteppedRun):
         if self.control is not None:
             self.control.close()
         self._ended = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
-                             error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None)
+                             error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None,
+                             compile_time=self._compile_time)
         self._tell_end(self._ended)
 
 

@@ -28,7 +28,7 @@ def folder_files(path):
             data = f.read_bytes()
             if f.name == "summary.json":
                 s = json.loads(data)
-                for k in ("wall_time", "real_time_factor", "steps_per_second", "scenario"):
+                for k in ("wall_time", "real_time_factor", "steps_per_second", "scenario", "compile_time"):
                     s.pop(k, None)
                 data = json.dumps(s, sort_keys=True).encode()
             out[str(f.relative_to(path))] = data
@@ -370,6 +370,8 @@ def test_the_watchdog_does_not_count_compilation(tmp_path):
     t0 = time.perf_counter()
     assert main(["run", path, "--out", str(tmp_path / "o"), "--no-progress", "--no-plots"]) == 0
     assert time.perf_counter() - t0 > 0.05  # (the compilation alone takes longer than the limit)
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert 0.005 < summary["compile_time"] <= summary["wall_time"]  # the summary says where the time went
 
 
 def test_a_failed_csv_write_ends_the_file_there_without_a_gap(tmp_path, monkeypatch):

@@ -17,7 +17,7 @@ from bulletrov.recording.topics import read_topics
 from bulletrov.run_size import DEFAULT_DT, DEFAULT_DURATION, INTERPRETED_MAX_STEPS, run_size
 from bulletrov.smallmat import _matmul_numpy, _matvec_numpy, matmul, matvec, solve
 
-WALL_CLOCK = ("wall_time", "real_time_factor", "steps_per_second", "kernels")
+WALL_CLOCK = ("wall_time", "real_time_factor", "steps_per_second", "kernels", "compile_time")
 
 
 def bits(a: np.ndarray) -> bytes:

@@ -172,6 +172,7 @@ class FleetFolder(Observer):
                 "simulated_time": sim_time,
                 "wall_time": end.wall_time,
                 "kernels": kernels_mode(),
+                "compile_time": end.compile_time,
                 "real_time_factor": end.real_time_factor,
                 "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
                 "vehicles": {name: m.summary for name, m in self.members.items()},

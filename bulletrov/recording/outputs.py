@@ -207,6 +207,7 @@ class RunFolder(Observer):
             "simulated_time": sim_time,
             "wall_time": end.wall_time,
             "kernels": kernels_mode(),
+            "compile_time": end.compile_time,
             "real_time_factor": sim_time / end.wall_time if end.wall_time > 0 else None,
             "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
             "rows": self._rows,
