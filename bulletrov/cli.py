@@ -19,7 +19,7 @@ from bulletrov.recording import folder
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
-                                  out_dir as _out_dir, fleet_label, report_end)
+                                  out_dir as _out_dir, end_line, fleet_label, report_end)
 
 if TYPE_CHECKING:
     import numpy as np
@@ -176,16 +176,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         finally:
             if live is not None:
                 live.close()
-    for problem in sim.observer_errors:
-        print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
-    if result.error:
-        print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
-        return EXIT_BAD_INPUT if result.error_is_config else EXIT_BUG
-    msg = (f"{result.engine}: {result.steps} steps, {result.simulated_time:g} s simulated in "
-           f"{result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time) -> {out}")
-    if result.max_lag is not None:
-        msg += f"; largest lag behind the wall clock {result.max_lag * 1e3:.2f} ms"
-    print(msg)
+    code = report_end(sim.end, sim.observer_errors, out)
+    if code is not None:
+        return code
+    print(end_line(result.engine, sim.end, out))
     return EXIT_BUG if sim.observer_errors else EXIT_OK
 
 
@@ -217,11 +211,7 @@ def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
     code = report_end(end, fleet.observer_errors, out)
     if code is not None or end is None:
         return EXIT_BUG if code is None else code
-    msg = (f"{fleet.engine_name}: {fleet_label(fleet.names)}, {end.steps} steps, {end.t:g} s simulated in "
-           f"{end.wall_time:.2f} s ({end.real_time_factor or float('inf'):.0f}x real time) -> {out}")
-    if end.max_lag is not None:
-        msg += f"; largest lag behind the wall clock {end.max_lag * 1e3:.2f} ms"
-    print(msg)
+    print(end_line(fleet.engine_name, end, out, fleet_label(fleet.names)))
     return EXIT_BUG if fleet.observer_errors else EXIT_OK
 
 

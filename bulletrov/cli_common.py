@@ -54,6 +54,16 @@ def report_end(end: "RunEnd | None", observer_errors: list[str], out: Path) -> i
     return None
 
 
+def end_line(engine: str, end: "RunEnd", out: Path, what: str = "") -> str:
+    """The last line of a run: ``bullet: [what, ]N steps, T s simulated in W s (Fx real time) -> OUT``,
+    with the largest lag of a paced run."""
+    msg = (f"{engine}: {what + ', ' if what else ''}{end.steps} steps, {end.t:g} s simulated in "
+           f"{end.wall_time:.2f} s ({end.real_time_factor or float('inf'):.0f}x real time) -> {out}")
+    if end.max_lag is not None:
+        msg += f"; largest lag behind the wall clock {end.max_lag * 1e3:.2f} ms"
+    return msg
+
+
 def fleet_label(names: list[str]) -> str:
     """``2 vehicles (rov1, rov2)`` for a run's last line."""
     return f"{len(names)} vehicle{'s' if len(names) != 1 else ''} ({', '.join(names)})"

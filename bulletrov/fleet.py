@@ -233,11 +233,6 @@ class Fleet(SteppedRun):
             self.close_run()
         return {name: v.result() for name, v in self.vehicles.items()}
 
-    @property
-    def end(self) -> RunEnd | None:
-        """How the run ended (None while it goes)."""
-        return self._ended
-
     def reset(self, seed: int | None = None) -> dict[str, NavState]:
         """Every vehicle back to its initial state (see :meth:`Simulation.reset`); ``seed`` reseeds all.
         Returns :meth:`states`."""

@@ -40,6 +40,11 @@ class SteppedRun:
     _held_signal: bool
     _max_lag: float
 
+    @property
+    def end(self) -> RunEnd | None:
+        """How the run ended (None while it goes)."""
+        return self._ended
+
     # -- observers ----------------------------------------------------------------------------------
     def attach(self, observer: Observer) -> Observer:
         """Add an observer (before the first step of a run: it hears the whole run)."""

@@ -123,7 +123,7 @@ class ArduSub(Module):
     @classmethod
     def input_ports(cls, entry: dict[str, Any]) -> dict[str, str]:
         ports = dict(cls.inputs)
-        sensor = entry.get("depth_sensor") or (entry.get("params") or {}).get("depth_sensor")
+        sensor = cls.entry_param(entry, "depth_sensor")
         if isinstance(sensor, str):
             ports["depth"] = sensor
         return ports

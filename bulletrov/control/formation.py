@@ -59,8 +59,7 @@ class FollowController(DpController):
     @classmethod
     def input_ports(cls, entry: dict[str, Any]) -> dict[str, str]:
         ports = dict(cls.inputs)
-        leader = entry.get("leader", entry.get("params", {}).get("leader") if isinstance(entry.get("params"), dict)
-                           else None)
+        leader = cls.entry_param(entry, "leader")
         if isinstance(leader, str) and leader:
             ports["leader"] = f"/{leader}/nav/truth"
         return ports

@@ -92,6 +92,13 @@ class Module:
         ports depend on its parameters, as the EKF's one per sensor)."""
         return dict(cls.inputs)
 
+    @staticmethod
+    def entry_param(entry: dict[str, Any], key: str) -> Any:
+        """A parameter of a scenario entry, given in the entry or under its ``params:`` (None if neither),
+        for ports that depend on parameters, before they are validated."""
+        nested = entry.get("params")
+        return entry.get(key, nested.get(key) if isinstance(nested, dict) else None)
+
     @classmethod
     def queued_ports(cls, entry: dict[str, Any]) -> set[str]:
         """Input ports that are queued by the class (see ``queued``)."""
