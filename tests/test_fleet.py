@@ -163,8 +163,8 @@ def test_vehicles_are_addressed_by_name_in_the_step_api():
         assert fleet.t == pytest.approx(5.0)
         fleet["a"].publish("note", 1.0)
         assert fleet.bus.value("a/note") == 1.0
-        with pytest.raises(RuntimeError, match="stepped with its fleet"):
-            fleet["a"].step(1)
+        # a vehicle is stepped, reset and ended with its fleet: it has no step API of its own
+        assert not any(hasattr(fleet["a"], m) for m in ("step", "run", "reset", "close_run", "fail", "interrupt"))
         with pytest.raises(KeyError, match="vehicles: a, b"):
             fleet["c"]
         first = fleet.states()["b"].p_ned.copy()

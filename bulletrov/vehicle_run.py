@@ -1,0 +1,449 @@
+"""One vehicle of a run: its model, its engine (a body in the run's world), sensors, control system,
+inputs and observers. :class:`~bulletrov.world_run.WorldRun` steps every vehicle of its world through
+the public methods here (:meth:`VehicleRun.before_block`, :meth:`after_block`, :meth:`finish_row`,
+:meth:`end`); a run of one vehicle is a world of one.
+
+Within a physics step k, for each vehicle: the current is updated (when it varies), due sensors measure
+and publish, due control modules tick; then the world advances every vehicle (see
+:mod:`bulletrov.world_run`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Iterable, Sequence
+
+import numpy as np
+
+from bulletrov.config import Scenario
+from bulletrov.control.bus import Bus, BusView
+from bulletrov.control.module import NavState
+from bulletrov.current import CurrentModel
+from bulletrov.engines import create_engine
+from bulletrov.engines.base import Engine, SharedWorld
+from bulletrov.errors import BulletrovError, ConfigError
+from bulletrov.fields import steps_per_period
+from bulletrov.inputs import InputSchedule
+from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
+from bulletrov.result import ResultRecorder, RunResult, empty_result
+from bulletrov.sample import SampleLayout
+from bulletrov.sensors.base import Sensor, SensorContext, Truth
+from bulletrov.stability import STEP_MARGIN, is_stable, stable_step
+from bulletrov.state import first_unphysical_row, make_state
+from bulletrov.vehicle import VehicleModel, build_vehicle_model
+from bulletrov.world.seabed import Seabed
+
+if TYPE_CHECKING:
+    from bulletrov.control.system import ControlSystem
+    from bulletrov.world_run import WorldRun
+
+BLOCK = 1000  #: most steps the engine takes in one go (observers hear of them after each block)
+
+#: a state beyond these is not a vehicle in water any more: the run stops there
+LIMITS = {"speed": 50.0, "rate": 50.0, "distance": 1e5}  # [m/s], [rad/s], [m] from the origin
+
+
+class SimulationDiverged(BulletrovError):
+    """The state left physical bounds (non-finite, or beyond :data:`LIMITS`)."""
+
+
+def first_unphysical(x: np.ndarray) -> tuple[int, str] | None:
+    """(row, cause) of the first of the 13-states ``x`` (rows, 13) that is non-finite or beyond
+    :data:`LIMITS`; None when all are physical (a compiled scan: well under a microsecond a block)."""
+    i = first_unphysical_row(x, LIMITS["distance"], LIMITS["speed"], LIMITS["rate"])
+    if i < 0:
+        return None
+    row = x[i]
+    if not np.isfinite(row).all():
+        return i, "the state is not finite"
+    speed, rate, dist = np.abs(row[7:10]).max(), np.abs(row[10:13]).max(), np.abs(row[0:3]).max()
+    if speed > LIMITS["speed"]:
+        return i, f"a speed of {speed:.3g} m/s (limit {LIMITS['speed']:g} m/s)"
+    if rate > LIMITS["rate"]:
+        return i, f"a turn rate of {rate:.3g} rad/s (limit {LIMITS['rate']:g} rad/s)"
+    return i, f"{dist:.3g} m from the origin (limit {LIMITS['distance']:g} m)"
+
+
+def vehicle_seed(seed: int, index: int) -> int:
+    """The seed of vehicle ``index`` (0: the scenario's own; the others independent streams)."""
+    if index == 0:
+        return int(seed)
+    return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(1)[0])
+
+
+class VehicleRun:
+    """One vehicle of a :class:`~bulletrov.world_run.WorldRun`: its state (:attr:`state`), inputs
+    (:meth:`set_rpm`, :meth:`set_wrench`), bus (:meth:`publish`), sensors, control and observers
+    (:meth:`attach`: they hear :data:`bulletrov.observer.HOOKS` with this vehicle as their view).
+
+    Parameters
+    ----------
+    run
+        The run it belongs to (it owns the world, the bus, the clock and the seed).
+    name, index
+        The vehicle's name (its bus namespace and output folder among several) and place in the list.
+    scenario
+        The vehicle's scenario (the shared sections and its own).
+    shared_scene
+        Build the engine on the run's world (several vehicles), else on a world of its own.
+    namespaced
+        Its topics under its name on the run's bus (several vehicles), else the bus itself.
+    """
+
+    hooks = HOOKS
+
+    def __init__(self, run: "WorldRun", name: str, index: int, scenario: Scenario, gui: bool = False,
+                 output_dir: Path | None = None, observers: Iterable[Observer] = (), keep: bool = True,
+                 shared_scene: bool = False, namespaced: bool = False) -> None:
+        cfg = scenario.config
+        self.world_run = run
+        self.name = name  #: the vehicle's name: its namespace on the bus and its output folder
+        self.index = index
+        self.scenario = scenario
+        self.namespaced = namespaced
+        self.model: VehicleModel = build_vehicle_model(scenario.vehicle, cfg.environment)
+        self.layout = SampleLayout(self.model.n_thrusters, self.model.command_name)
+        self.dt = run.dt
+        self.stride = 1  #: physics steps per output row (``output.rate``)
+        if cfg.output.rate is not None:
+            self.stride = steps_per_period(cfg.output.rate, self.dt, scenario.label, "output.rate")
+        self.engine_name = run.engine_name
+        self.output_dir = output_dir
+        self._check_step_is_stable()
+        self.seabed: Seabed = run.seabed
+        self.engine: Engine = self._create_engine(gui, run.world if shared_scene else None)
+        run.world.add(self.engine, name)
+        ini = cfg.initial
+        self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
+        try:
+            self._check_start_above_seabed()
+            self._check_start_clear_of_bodies()
+        except ConfigError:
+            self.engine.close()
+            raise
+        self.observers: list[Observer] = []
+        self._hooks: dict[str, list[Any]] = {h: [] for h in self.hooks}
+        self.observer_errors: list[str] = []  #: observers that failed to finish (their files may be short)
+        self._recorder = ResultRecorder() if keep else None
+        for obs in ([self._recorder] if self._recorder is not None else []) + list(observers):
+            self.attach(obs)
+        self.rows = np.zeros((BLOCK, self.layout.size))  #: the samples of the block in progress
+        self.sensors: list[Sensor] = []
+        self.control: ControlSystem | None = None
+        self._ended: RunEnd | None = None
+
+    # -- building -----------------------------------------------------------------------------------
+    def _create_engine(self, gui: bool, scene: SharedWorld | None) -> Engine:
+        """The engine of this vehicle, on the run's world (``scene``) or on a world of its own."""
+        scenario, cfg = self.scenario, self.scenario.config
+        extra = {"scene": scene} if scene is not None else {}
+        return create_engine(
+            self.engine_name, model=self.model, current_ned=np.array(cfg.environment.current_ned),
+            dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed,
+            actuators=[cls(params, self.model, scenario.vehicle.mounts) for cls, params in scenario.actuators],
+            **extra)
+
+    def _check_step_is_stable(self) -> None:
+        """A ConfigError naming ``simulation.dt`` when it exceeds the stable step of the vehicle and the
+        integrator (:mod:`bulletrov.stability`, with :data:`STEP_MARGIN` for what the linear model leaves out)."""
+        cfg = self.scenario.config
+        integrator = cfg.simulation.integrator if self.engine_name == "reference" else "euler"
+        current = CurrentModel.from_config(cfg.environment, 0).max_speed()
+        hydro, thrusters, rho = self.model.hydro, self.model.thrusters, self.model.water_density
+        if is_stable(hydro, thrusters, rho, self.dt / STEP_MARGIN, current, integrator):
+            return
+        limit = stable_step(hydro, thrusters, rho, current, integrator)
+        raise ConfigError(f"{self.dt:g} s is beyond the stable step of vehicle {self.model.name} with the "
+                          f"{integrator} integrator: at most {STEP_MARGIN * limit.dt:.3g} s ({STEP_MARGIN:.0%} of "
+                          f"{limit.dt:.3g} s, where its {limit.dof} mode starts to grow)", self.scenario.label,
+                          "simulation.dt")
+
+    def _check_start_above_seabed(self, tolerance: float = 0.01) -> None:
+        """A ConfigError naming ``initial.position_ned`` when the hull starts inside the seabed (its
+        lowest point, level, deeper than the bottom below the CO by more than ``tolerance`` [m])."""
+        north, east, down = (float(v) for v in self.scenario.config.initial.position_ned)
+        bottom = float(np.asarray(self.seabed.depth_at(north, east)))
+        lowest = down + float(self.model.hydro.hull_bottom)
+        if np.isfinite(bottom) and lowest > bottom + tolerance:
+            raise ConfigError(f"the vehicle starts {lowest - bottom:.2f} m inside the seabed (the bottom is at "
+                              f"{bottom:.2f} m there, the hull reaches {lowest:.2f} m)", self.scenario.label,
+                              "initial.position_ned")
+
+    def _check_start_clear_of_bodies(self, tolerance: float = 0.01) -> None:
+        """A ConfigError naming ``initial.position_ned`` when the hull starts inside a world body (an
+        obstacle, a rock, the pipeline, a vehicle listed before it) by more than ``tolerance`` [m];
+        engines without collision geometry see none. The seabed has its own check above."""
+        self.engine.reset(self.x0)
+        inside = [(name, depth) for name, depth in self.engine.overlaps() if name != "seabed" and depth > tolerance]
+        if inside:
+            name, depth = inside[0]
+            others = f" (and {len(inside) - 1} more)" if len(inside) > 1 else ""
+            raise ConfigError(f"the vehicle starts {depth:.2f} m inside {name}{others}", self.scenario.label,
+                              "initial.position_ned")
+
+    def build_episode(self, world_seed: int, bus: Bus) -> None:
+        """Sensors, control system, current and inputs at their initial state: the vehicle's random
+        streams from ``world_seed`` and its place (:func:`vehicle_seed`), the current's from the water's."""
+        cfg = self.scenario.config
+        self.seed = vehicle_seed(world_seed, self.index)  #: the seed of this vehicle's random streams
+        self.bus: Bus | BusView = BusView(bus, self.name) if self.namespaced else bus
+        self.inputs = InputSchedule(cfg.inputs, self.model.n_thrusters, self.dt)
+        self.engine.reset(self.x0)
+        self.engine.set_current(np.array(cfg.environment.current_ned, dtype=float))
+        self.current = CurrentModel.from_config(cfg.environment, world_seed)
+        for old in self.sensors:  # the previous episode's: a camera's renderer and writers go
+            old.close()
+        self._current_steps = max(1, int(round(self.current.update_period / self.dt)))
+        self.sensors = self._build_sensors(self.seed)
+        self.control = self._build_control(self.seed)
+        if self.control is not None and self.namespaced:
+            self.control.publishes_truth = False  # the run publishes every vehicle's truth before any tick
+        self._rpm_control: np.ndarray | None = None
+        self._ended = None
+
+    def _build_control(self, seed: int) -> "ControlSystem | None":
+        cfg = self.scenario.config.control
+        if cfg is None:
+            return None
+        from bulletrov.control.module import ModuleContext
+        from bulletrov.control.system import build_control
+
+        base_dir = self.scenario.file.parent if self.scenario.file else None
+        ctx = ModuleContext(dt=self.dt, n_thrusters=self.model.n_thrusters, vehicle=self.model,
+                            initial=NavState.from_state(self.x0), seed=seed,
+                            extras={"base_dir": base_dir, "vehicles": self.world_run.vehicle_names if self.namespaced else (),
+                                    "sensor_types": {f"sensors/{s.name}": s.type_name for s in self.sensors},
+                                    "sensor_mounts": {f"sensors/{s.name}": (s.mount_position, s.r_body_sensor)
+                                                      for s in self.sensors}})
+        return build_control(cfg, self.scenario.label, base_dir, self.dt, ctx, self.bus)
+
+    def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+        """Ray casts for sensors: world bodies on Bullet, the seabed function elsewhere."""
+        if self.engine.casts_rays:
+            return self.engine.raycast_ned(origins, dirs, max_range)
+        return np.array([self.seabed.raycast(o, d, max_range) for o, d in zip(origins, dirs)])
+
+    def _build_sensors(self, seed: int) -> list[Sensor]:
+        from bulletrov.sensors.registry import SENSOR_TYPES
+
+        cfg = self.scenario.config
+        ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
+                            seed=seed, raycast=self._raycast, engine=self.engine,
+                            mounts=self.scenario.vehicle.mounts)
+        sensors = []
+        for i, sc in enumerate(self.scenario.sensors):
+            try:
+                sensor = SENSOR_TYPES[sc.type](sc, str(sc.name), ctx, self.dt)
+            except ValueError as e:
+                raise ConfigError(f"{e} (engine: {self.engine_name})", self.scenario.label, f"sensors.{i}.type") from None
+            if self.output_dir is not None:
+                sensor.output_dir = self.output_dir / sensor.files_folder  # camera frames, sonar images
+            sensors.append(sensor)
+        return sensors
+
+    # -- observers ----------------------------------------------------------------------------------
+    def attach(self, observer: Observer) -> Observer:
+        """Add an observer of this vehicle (before the first step of a run: it hears the whole run)."""
+        if self.world_run.started and self.world_run.end is None:
+            raise RuntimeError("attach observers before the first step (or after reset())")
+        self.observers.append(observer)
+        self._hooks = {h: [getattr(o, h) for o in self.observers if overrides(o, h)] for h in self.hooks}
+        return observer
+
+    def notify(self, hook: str, *args: Any) -> None:
+        """Every observer of this vehicle that implements ``hook`` hears it."""
+        for fn in self._hooks[hook]:
+            fn(self, *args)
+
+    # -- what drivers and observers read --------------------------------------------------------------
+    @property
+    def k(self) -> int:
+        """Physics steps taken."""
+        return self.world_run.k
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self.world_run.k * self.dt
+
+    @property
+    def steps(self) -> int:
+        """Steps of the scenario's duration."""
+        return self.world_run.steps
+
+    @property
+    def done(self) -> bool:
+        """The scenario's duration is reached (or the run ended)."""
+        return self.world_run.done
+
+    @property
+    def vehicle_names(self) -> tuple[str, ...]:
+        """The names of every vehicle in the world when this is one of several (else empty)."""
+        return self.world_run.vehicle_names if self.namespaced else ()
+
+    @property
+    def state(self) -> NavState:
+        """The true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`."""
+        return NavState.from_state(self.engine.state_ned(), self.t)
+
+    # -- the step API of one vehicle ------------------------------------------------------------------
+    def set_rpm(self, rpm: Sequence[float]) -> None:
+        """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``; a
+        control system's thruster topic still takes precedence while it publishes)."""
+        rpm = np.asarray(rpm, dtype=float)
+        if rpm.shape != (self.model.n_thrusters,) or not np.all(np.isfinite(rpm)):
+            raise ValueError(f"set_rpm: expected {self.model.n_thrusters} finite values, got {rpm.shape}")
+        self.inputs.set(self.k, rpm=rpm)
+
+    def set_wrench(self, wrench_body: Sequence[float]) -> None:
+        """External body wrench [N, N m], FRD at the CO, from the next step on (as ``inputs.wrench_body``)."""
+        w = np.asarray(wrench_body, dtype=float)
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            raise ValueError(f"set_wrench: expected 6 finite values, got {w.shape}")
+        self.inputs.set(self.k, wrench=w)
+
+    def publish(self, topic: str, value: Any) -> None:
+        """Put a message on this vehicle's bus now, as a module would (publisher ``api``)."""
+        self.bus.publish(topic, value, self.t, "api")
+
+    def result(self) -> RunResult:
+        """This vehicle's run in memory (rows only with ``keep=True``); ends the run if it has not ended
+        (a run not started has no rows)."""
+        if self.world_run.end is None:
+            self.world_run.close_run()
+        end = self._ended
+        if end is None:  # the run has not taken a step: nothing to end, no rows
+            return empty_result(self, RunEnd("ok", self.k, self.t, self.world_run.wall_time))
+        if self._recorder is not None and self._recorder.result is not None:
+            return self._recorder.result
+        return empty_result(self, end)
+
+    # -- what the run calls, step by step -------------------------------------------------------------
+    def start(self) -> None:
+        """The first step is about to be taken: the kernels are loaded and the observers start."""
+        rpm, wrench = self.inputs.at_step(self.k)
+        self.engine.advance(rpm, wrench, 0, self.rows)  # compile / load the kernels before the clock
+        self.engine.sample(rpm, wrench)
+        self.notify("on_start")
+
+    def inputs_at(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """(RPM, body wrench) at step ``k``: the control system's thruster command while it has one."""
+        rpm, wrench = self.inputs.at_step(k)
+        return (self._rpm_control if self._rpm_control is not None else rpm), wrench
+
+    def publish_truth(self, k: int) -> None:
+        """The true state on ``nav/truth`` at step ``k`` (publisher ``simulation``)."""
+        t = k * self.dt
+        self.bus.publish("nav/truth", NavState.from_state(self.engine.state_ned(), t), t, "simulation")
+
+    def ticks_at(self, k: int) -> bool:
+        """Whether its control system ticks at step ``k``."""
+        return self.control is not None and self.control.due(k)
+
+    def _sample_sensors(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> None:
+        due = [s for s in self.sensors if s.due(k)]
+        if not due:
+            return
+        t = k * self.dt
+        truth = Truth(t, self.engine.sample(rpm, wrench).copy(), self.model.n_thrusters, self.engine.current_ned)
+        for sensor in due:
+            row = sensor.sample(truth)
+            frame = sensor.take_frame()
+            if frame is not None and self._hooks["on_frame"]:
+                self.notify("on_frame", sensor, frame)
+            if row is not None:
+                msg = sensor.last_delivered
+                assert msg is not None
+                self.bus.publish(f"sensors/{sensor.name}", msg, t, sensor.name, stamp=msg[0])
+                self.notify("on_sensor", sensor, row)
+            elif not sensor.has_rows:
+                image = sensor.take_message()  # a sonar's image
+                if image is not None:
+                    self.bus.publish(f"sensors/{sensor.name}", image, t, sensor.name, stamp=image[0])
+
+    def _update_current(self, k: int) -> None:
+        """Set the current for the next update period from the model at the vehicle's depth."""
+        t = k * self.dt
+        c = self.current.at(t, float(self.engine.state_ned()[2]))
+        self.engine.set_current(c)
+        self.notify("on_current", t, c)
+
+    def before_block(self, k: int, m: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """The events of step ``k`` (current update, due sensors, a control tick) and the inputs they
+        leave; ``m`` cut to the steps until the next event (the block of constant input)."""
+        rpm, wrench = self.inputs_at(k)
+        m = min(m, self.inputs.steps_to_change(k))
+        if self.current.varies:
+            upd = self._current_steps
+            if k % upd == 0:
+                self._update_current(k)
+            m = min(m, upd - k % upd)
+        if self.sensors:
+            self._sample_sensors(k, rpm, wrench)
+            m = min(m, min(s.steps_to_next(k) for s in self.sensors))
+        control = self.control
+        if control is not None:
+            if control.due(k):
+                eng = self.engine
+                x = eng.sample(rpm, wrench)[self.layout.x].copy()
+                rpm_control = control.tick(k, k * self.dt, x, eng.current_ned)
+                if rpm_control is not None:
+                    self._rpm_control = rpm_control
+                    rpm = rpm_control
+                self.notify("on_tick", k * self.dt)
+            m = min(m, control.steps_to_next(k))
+        return rpm, wrench, m
+
+    def after_block(self, k: int, m: int) -> None:
+        """The ``m`` steps from ``k`` are taken (samples in :attr:`rows`): observers hear them and the
+        contacts of the block."""
+        rows_hooks = self._hooks["on_rows"]
+        if rows_hooks and m:
+            block_rows = Rows(k, self.dt, self.rows[:m])
+            for fn in rows_hooks:
+                fn(self, block_rows)
+        eng = self.engine
+        contacts = eng.contacts
+        if contacts:
+            contact_hooks = self._hooks["on_contacts"]
+            if contact_hooks:
+                name = eng.contact_body_name
+                named = [(t, name(b), n, e, d, f) for (t, b, n, e, d, f) in contacts]
+                for fn in contact_hooks:
+                    fn(self, named)
+            contacts.clear()
+
+    def finish_row(self, k: int) -> None:
+        """The last row: sensors at step ``k`` and the sample at ``k`` (no step taken)."""
+        rpm, wrench = self.inputs_at(k)
+        if self.sensors:
+            self._sample_sensors(k, rpm, wrench)
+        out = self.engine.sample(rpm, wrench)
+        problem = first_unphysical(self.engine.views.x.reshape(1, -1))
+        if problem is not None:
+            raise SimulationDiverged(f"diverged at t = {k * self.dt:.6g} s: {problem[1]}")
+        self.rows[0] = out
+        self.notify("on_rows", Rows(k, self.dt, self.rows[:1]))
+
+    def end(self, end: RunEnd) -> None:
+        """The run ended: the control system closes, every observer hears ``end`` whatever another one
+        does (one broken observer must not cost the others their files; failures go to
+        :attr:`observer_errors`)."""
+        if self._ended is not None:
+            return
+        if self.control is not None:
+            self.control.close()
+        self._ended = end
+        for fn in self._hooks["on_end"]:
+            try:
+                fn(self, end)
+            except KeyboardInterrupt:
+                raise
+            except Exception as e:  # noqa: BLE001
+                self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
+
+    def close(self) -> None:
+        """Release the vehicle's sensors and engine (its world is the run's to close)."""
+        for s in self.sensors:
+            s.close()
+        self.engine.close()

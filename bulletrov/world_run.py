@@ -1,0 +1,435 @@
+"""The one loop: the vehicles of a world stepped together at fixed physics steps, from outside
+(:meth:`WorldRun.step`) or to the end of the scenario (:meth:`WorldRun.run`).
+
+A run of one vehicle (:class:`~bulletrov.simulation.Simulation`) and of several
+(:class:`~bulletrov.fleet.Fleet`) are this loop over a list of :class:`~bulletrov.vehicle_run.VehicleRun`;
+they differ in what they share: one vehicle's engine has its world to itself and its bus is the run's,
+several share one world (they collide with each other and see each other) and one bus, namespaced per
+vehicle as ROS names are (``rov1/nav/truth``).
+
+Within a physics step k, in this order: with several vehicles, when some control system is due, every
+vehicle's truth on ``NAME/nav/truth`` (one vehicle publishes its own at its tick); then each vehicle in
+the order listed: its current, its due sensors, its due modules; then the world advances every vehicle
+in lockstep, in blocks of constant input up to the next event of any vehicle (at most
+:data:`~bulletrov.vehicle_run.BLOCK` steps). After each block every vehicle's observers hear its
+samples and contacts, then the run's observers (:data:`WORLD_HOOKS`) hear every vehicle's. Ctrl-C and
+SIGTERM are held to the end of a block (:mod:`bulletrov.signals`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from pathlib import Path
+from typing import Any, Iterable, Iterator, Mapping, Sequence
+
+from bulletrov._jit import mark_cache_warm, watch_compiles
+from bulletrov.config import Scenario
+from bulletrov.config.fleet import within
+from bulletrov.control.bus import Bus
+from bulletrov.engines import engine_class
+from bulletrov.engines.base import SharedWorld
+from bulletrov.errors import BulletrovError, ConfigError
+from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
+from bulletrov.signals import DeferredSignals, NoSignals, ending_on_failure
+from bulletrov.vehicle_run import BLOCK, SimulationDiverged, VehicleRun, first_unphysical
+from bulletrov.world.config import WorldConfig
+from bulletrov.world.seabed import Seabed
+
+#: the hooks a run's own observers hear (a vehicle's observers hear all of :data:`bulletrov.observer.HOOKS`):
+#: ``on_rows(run, {name: Rows})`` with every vehicle's samples of a block, ``on_contacts(run, [FleetContact])``
+WORLD_HOOKS = ("on_start", "on_rows", "on_contacts", "on_end")
+#: a contact in a world of several vehicles: (t [s], vehicle, other body, contact point on the other body
+#: NED [m], normal force [N])
+FleetContact = tuple[float, str, str, float, float, float, float]
+
+
+class RunEnded(BulletrovError):
+    """The run has ended (an error stopped it, or it was closed): ``reset()`` starts it again."""
+
+
+class WorldRun:
+    """Vehicles in one world, stepped from outside or run to the end (see the module docstring).
+
+    Parameters
+    ----------
+    label, config, world
+        The scenario's label (errors name it), its shared configuration (``simulation``, ``engine``)
+        and its world description.
+    members
+        (name, scenario) of each vehicle, in order.
+    several
+        The vehicles share the world and a namespaced bus (a scenario with ``vehicles:``); else there
+        is one vehicle with a world and a bus of its own.
+    engine, gui, keep
+        Engine name overriding the scenario's; PyBullet's GUI; keep each vehicle's rows in memory.
+    output_dir
+        Folder under which the sensors write what they write themselves (one vehicle: ``DIR``, several:
+        ``DIR/NAME``).
+    observers, vehicle_observers
+        The run's observers (:data:`WORLD_HOOKS`) and each vehicle's, by name.
+    """
+
+    hooks = WORLD_HOOKS
+
+    def __init__(self, label: Path | str, config: Any, world: WorldConfig, members: Sequence[tuple[str, Scenario]],
+                 several: bool, engine: str | None = None, gui: bool = False, output_dir: Path | None = None,
+                 observers: Iterable[Observer] = (), vehicle_observers: Mapping[str, Iterable[Observer]] | None = None,
+                 keep: bool = True) -> None:
+        self.label = label
+        self.dt = float(config.simulation.dt)
+        self.steps = int(round(config.simulation.duration / self.dt))  #: steps of the scenario's duration
+        self.engine_name = engine or config.engine
+        self.seed = int(config.simulation.seed)
+        self.k = 0  #: physics steps taken
+        self.several = several
+        self.vehicle_names: tuple[str, ...] = tuple(name for name, _ in members)
+        self.started = False
+        self._ended: RunEnd | None = None
+        self.seabed = Seabed.from_config(world.seabed)
+        self.world: SharedWorld = (engine_class(self.engine_name).World(dt=self.dt, world=world, seabed=self.seabed,
+                                                                         gui=gui)
+                                   if several else SharedWorld(self.dt))
+        self.bus = Bus()  #: the run's bus (with several vehicles, every vehicle's topics under its name)
+        self.vehicles: dict[str, VehicleRun] = {}
+        per_vehicle = vehicle_observers or {}
+        try:
+            for i, (name, member) in enumerate(members):
+                out = (output_dir / name if several else output_dir) if output_dir is not None else None
+                try:
+                    self.vehicles[name] = VehicleRun(self, name, i, member, gui=gui and not several, output_dir=out,
+                                                     observers=per_vehicle.get(name, ()), keep=keep,
+                                                     shared_scene=several, namespaced=several)
+                except ConfigError as e:
+                    raise (within(e, f"vehicles.{i}", label) if several else e) from None
+            self._new_episode()
+            if several:
+                self._check_foreign_reads()
+        except BaseException:
+            self._release()
+            raise
+        self._observers: list[Observer] = []
+        self._hooks: dict[str, list[Any]] = {h: [] for h in self.hooks}
+        self._observer_errors: list[str] = []
+        for obs in observers:
+            self.attach(obs)
+        self._signals: Any = NoSignals()
+        self._held_signal = False  #: the last Ctrl-C / SIGTERM was held to the end of a block
+
+    def _check_foreign_reads(self) -> None:
+        """Every input a module reads from another vehicle (``/rov2/nav/estimate``) is a topic that
+        vehicle has: a typo is a one-line error at load, as for a vehicle's own topics."""
+        for i, v in enumerate(self.vehicles.values()):
+            for topic, key, what in (v.control.foreign_reads if v.control is not None else []):
+                name, _, rest = topic[1:].partition("/")
+                other = self.vehicles[name]
+                have = other.control.available_topics if other.control is not None else frozenset(
+                    {"nav/truth", *(f"sensors/{s.name}" for s in other.sensors)})
+                if rest not in have:
+                    raise ConfigError(f"{what} {topic!r}, which {name} does not publish (it publishes: "
+                                      f"{', '.join(sorted(have))})", self.label, f"vehicles.{i}.{key}")
+
+    # -- observers ----------------------------------------------------------------------------------
+    def attach(self, observer: Observer) -> Observer:
+        """Add an observer of the run (before the first step: it hears the whole run)."""
+        if self.started and self._ended is None:
+            raise RuntimeError("attach observers before the first step (or after reset())")
+        unheard = [h for h in HOOKS if h not in self.hooks and overrides(observer, h)]
+        if unheard:
+            raise TypeError(f"{type(observer).__name__} implements {', '.join(unheard)}, which {type(self).__name__}'s "
+                            f"observers do not hear (they hear {', '.join(self.hooks)}): attach it to a vehicle")
+        self._observers.append(observer)
+        self._hooks = {h: [getattr(o, h) for o in self._observers if overrides(o, h)] for h in self.hooks}
+        return observer
+
+    @property
+    def observers(self) -> list[Observer]:
+        """The run's observers, in the order they hear each event."""
+        return self._observers
+
+    def _notify(self, hook: str, *args: Any) -> None:
+        for fn in self._hooks[hook]:
+            fn(self, *args)
+
+    @property
+    def observer_errors(self) -> list[str]:
+        """Observers that failed to finish (their files may be short): the run's, then each vehicle's
+        (named by its vehicle when there are several)."""
+        errors = list(self._observer_errors)
+        for v in self.vehicles.values():
+            errors.extend(f"{v.name}: {p}" if self.several else p for p in v.observer_errors)
+        return errors
+
+    # -- the step API -------------------------------------------------------------------------------
+    @property
+    def end(self) -> RunEnd | None:
+        """How the run ended (None while it goes)."""
+        return self._ended
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self.k * self.dt
+
+    @property
+    def done(self) -> bool:
+        """The scenario's duration is reached (or the run ended)."""
+        return self._ended is not None or self.k >= self.steps
+
+    @property
+    def wall_time(self) -> float:
+        """Seconds spent stepping so far."""
+        return self._wall
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps (sensors, modules, switches and observers as in a run). An error
+        inside ends the run (observers keep what it did) and is raised. Ctrl-C within a call of more
+        than one step is held until the block of steps in progress is done (a second one acts at once)."""
+        if n < 0:
+            raise ValueError(f"step: n must be >= 0, got {n}")
+        if self._ended is not None:
+            raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
+        self._start()
+        self._held_signal = False
+        with ending_on_failure(self._end, reraise=True, interrupted=self._end_interrupted), \
+                (DeferredSignals() if n > 1 else NoSignals()) as signals, self._timing_compiles():
+            self._signals = signals
+            self._advance(self.k + n)
+
+    def _run_to_end(self, realtime: bool) -> None:
+        """The rest of the scenario, then the end of the run (a failure ends it; Ctrl-C is raised again)."""
+        if self._ended is None:
+            self._start()
+            self._held_signal = False
+            with ending_on_failure(self._end, reraise=False, interrupted=self._end_interrupted), \
+                    DeferredSignals() as signals:
+                self._signals = signals
+                with self._timing_compiles():
+                    self._advance(self.steps, realtime=realtime)
+                self._finish()
+
+    def close_run(self) -> None:
+        """End the run where it is: the sample at :attr:`t` is each vehicle's last row; observers finish.
+        A run that has not taken a step has nothing to finish (its observers never started)."""
+        if self._ended is None and self.started:
+            with ending_on_failure(self._end, reraise=False):
+                self._finish()
+
+    def fail(self, error: str) -> None:
+        """End the run with an error found outside the loop (a driver that gave up, e.g. an external
+        controller that stopped answering): status ``error``, observers finish, the log is kept."""
+        if self._ended is None:
+            self._end("error", error)
+
+    def interrupt(self) -> None:
+        """End the run as interrupted (a driver that caught Ctrl-C or SIGTERM between two calls of
+        :meth:`step`): status ``interrupted``, observers finish."""
+        if self._ended is None and self.started:
+            self._end("interrupted")
+
+    def restart(self, seed: int | None = None) -> None:
+        """Back to the initial state; sensors, modules, current and inputs start anew. ``seed`` (an
+        int) reseeds every random stream; None keeps the current seed. Observers of a run already started
+        hear its end (status ``reset``) and start again with the next step."""
+        if self.started and self._ended is None:
+            if self.done:  # stepped to the end: the run ends as `bulletrov run` ends it
+                self.close_run()
+            else:
+                self._end("reset")
+        if seed is not None:
+            self.seed = int(seed)
+        self._new_episode()
+
+    def close(self) -> None:
+        """Finish the outputs (the run ends at :attr:`t`) and release the world."""
+        try:
+            if self._ended is None:
+                self.close_run()
+        finally:
+            self._release()
+
+    def _release(self) -> None:
+        for v in self.vehicles.values():
+            v.close()
+        self.world.close()
+
+    def __enter__(self) -> Any:
+        return self
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if exc_type is not None and self._ended is None and self.started:
+            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
+            self._end(status, None if status == "interrupted" else f"{type(exc).__name__}: {exc}")
+        self.close()
+
+    # -- the loop -----------------------------------------------------------------------------------
+    def _new_episode(self) -> None:
+        self.k = 0
+        self.bus = Bus()
+        for i, v in enumerate(self.vehicles.values()):
+            try:
+                v.build_episode(self.seed, self.bus)
+            except ConfigError as e:
+                raise (within(e, f"vehicles.{i}", self.label) if self.several else e) from None
+        self.started = False
+        self._ended = None
+        self._wall, self._max_lag, self._paced, self._compile_time = 0.0, 0.0, False, 0.0
+
+    def _start(self) -> None:
+        if not self.started:
+            self.started = True
+            self._notify("on_start")  # the run's folder first: the vehicles' folders go inside it
+            for v in self.vehicles.values():
+                v.start()
+
+    def _publish_truths(self, k: int) -> None:
+        """Every vehicle's truth on NAME/nav/truth, when some control system ticks at step k (several
+        vehicles: a module may read another's; one vehicle's control system publishes its own)."""
+        members = self.vehicles.values()
+        if any(v.ticks_at(k) for v in members):
+            for v in members:
+                v.publish_truth(k)
+
+    def _advance(self, target: int, realtime: bool = False) -> None:
+        """Step every vehicle until ``k == target``."""
+        members = list(self.vehicles.values())
+        dt, world, several = self.dt, self.world, self.several
+        rows = [v.rows for v in members]
+        block = min(BLOCK, max(1, int(round(0.01 / dt)))) if realtime else BLOCK
+        self._paced = self._paced or realtime
+        k_start, t0, wall0 = self.k, time.perf_counter(), self._wall
+        try:
+            while self.k < target:
+                k = self.k
+                m = min(block - k % block, target - k)
+                if several:
+                    self._publish_truths(k)
+                inputs = []
+                for v in members:
+                    rpm, wrench, m = v.before_block(k, m)
+                    inputs.append((rpm, wrench))
+                world.advance(inputs, m, rows)
+                bad = [(p, v) for p, v in ((first_unphysical(r[:m, 0:13]), v) for r, v in zip(rows, members))
+                       if p is not None]
+                taken = min((p[0] for p, _ in bad), default=m)  # keep the steps before a divergence
+                self._contacts()
+                self.k = k + taken
+                for v in members:
+                    v.after_block(k, taken)
+                if self._hooks["on_rows"] and taken:
+                    self._notify("on_rows", {v.name: Rows(k, dt, r[:taken]) for v, r in zip(members, rows)})
+                if bad:
+                    (_, cause), v = min(bad, key=lambda item: item[0][0])
+                    who = f"vehicle {v.name} diverged" if several else "diverged"
+                    raise SimulationDiverged(f"{who} at t = {self.t:.6g} s: {cause}")
+                self._between_blocks(realtime, t0, k_start)  # Ctrl-C, SIGTERM, the wall clock
+        finally:
+            self._wall = wall0 + time.perf_counter() - t0
+
+    def _contacts(self) -> None:
+        """The run's observers hear the contacts of the block with both bodies named (a contact between
+        two vehicles once, from the one listed first)."""
+        if not self._hooks["on_contacts"]:
+            return
+        order = {name: i for i, name in enumerate(self.vehicles)}
+        found: list[FleetContact] = []
+        for i, (name, v) in enumerate(self.vehicles.items()):
+            label = v.engine.contact_body_name
+            for t, b, n, e, d, f in v.engine.contacts:
+                other = label(b)
+                if order.get(other, len(order)) < i:
+                    continue
+                found.append((t, name, other, n, e, d, f))
+        if found:
+            found.sort(key=lambda c: c[0])
+            self._notify("on_contacts", found)
+
+    def _between_blocks(self, realtime: bool, t0: float, k_start: int) -> None:
+        """After a block of steps: a held Ctrl-C or SIGTERM acts now; with ``realtime`` the loop waits
+        for the wall clock (which runs from ``t0``, at step ``k_start``) and keeps its largest lag."""
+        if self._signals.pending:
+            self._held_signal = True  # delivered here, between two blocks: the run is at a step
+            self._signals.deliver()
+        if realtime:
+            lag = (time.perf_counter() - t0) - (self.k - k_start) * self.dt
+            if lag < 0.0:
+                time.sleep(-lag)
+            elif lag > self._max_lag:
+                self._max_lag = lag
+
+    def _finish_rows(self) -> None:
+        """The last row of every vehicle: the sample at step k, no step taken."""
+        for v in self.vehicles.values():
+            v.finish_row(self.k)
+
+    def _finish(self) -> None:
+        """The last row of every vehicle at step k, then the end of the run."""
+        self._finish_rows()
+        mark_cache_warm()
+        self._end("ok")
+
+    def _end_interrupted(self) -> None:
+        """The end of a run that Ctrl-C or SIGTERM stopped. A signal held until its block of steps was
+        done leaves the run at a step: the sample at :attr:`t` is then the last row, as with
+        :meth:`close_run` (a second signal acts at once, inside a block, where there is no such sample)."""
+        if self._held_signal and self._ended is None:
+            try:
+                self._finish_rows()
+            except Exception:  # noqa: BLE001 - the run ends interrupted all the same, its log kept
+                pass
+        self._end("interrupted")
+
+    def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:
+        """The end of the run: every vehicle's observers hear it, then the run's (whatever another one
+        does: failures go to :attr:`observer_errors`)."""
+        if self._ended is not None:
+            return
+        end = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
+                     error_is_config=error_is_config, max_lag=self._max_lag if self._paced else None,
+                     compile_time=self._compile_time)
+        self._ended = end
+        for v in self.vehicles.values():
+            v.end(end)
+        for fn in self._hooks["on_end"]:
+            try:
+                fn(self, end)
+            except KeyboardInterrupt:
+                raise
+            except Exception as e:  # noqa: BLE001
+                self._observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
+
+    @contextlib.contextmanager
+    def _timing_compiles(self) -> Iterator[None]:
+        """While inside, the time numba spends compiling (or loading) kernels goes to the run's compile time."""
+        _listen_to_compiles()
+        _stepping.append(self)
+        try:
+            yield
+        finally:
+            _stepping.pop()
+
+
+_stepping: list[WorldRun] = []  #: the runs inside their loop, innermost last
+_compile_started: list[float] = []
+_listening = False
+
+
+def _listen_to_compiles() -> None:
+    """One listener for the process (registering one per call of ``step`` would cost 13 us): it times
+    a compilation for the run inside its loop, if any."""
+    global _listening
+    if _listening or "numba" not in sys.modules:
+        return
+
+    def begin() -> None:
+        _compile_started.append(time.perf_counter())
+
+    def done() -> None:
+        if _compile_started:
+            spent = time.perf_counter() - _compile_started.pop()
+            if _stepping:
+                _stepping[-1]._compile_time += spent
+
+    watch_compiles(begin, done)
+    _listening = True
