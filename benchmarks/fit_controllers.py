@@ -43,7 +43,7 @@ def hold_figures(r) -> str:
 
 def main() -> None:
     print("derived gains (10 Hz):")
-    from bulletrov.vehicle import build_vehicle_model
+    from bulletrov.config import build_vehicle_model
 
     for v in VEHICLES:
         env = EnvironmentConfig() if v == "minerva" else EnvironmentConfig(water_density=1000, gravity=9.82)

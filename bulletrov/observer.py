@@ -1,8 +1,11 @@
 """Observers: what receives a run while it goes (recorders, plots, a live view, a ROS bridge, yours).
 
-An observer implements any of the hooks below; the simulation calls only the hooks a class
-overrides. Every hook gets the :class:`~bulletrov.simulation.Simulation` (or what it says), so an
-observer may read anything public of it (``sim.t``, ``sim.state``, ``sim.bus``, ``sim.scenario``).
+An observer implements any of the hooks below; the run calls only the hooks a class overrides. An
+observer of a vehicle (attached to a :class:`~bulletrov.simulation.Simulation`, or to one vehicle of a
+fleet) gets, as its first argument, that vehicle as a :class:`VehicleView`: what an observer may read
+(``sim.t``, ``sim.state``, ``sim.bus``, ``sim.scenario``, ``sim.sensors``, ...), nothing it could
+step or change the run with. An observer of a run of several vehicles gets a :class:`RunView` and hears
+:data:`bulletrov.world_run.WORLD_HOOKS` (every vehicle's rows of a block, contacts with both bodies named).
 
 ==============  ===========================================================================
 on_start        the first step of a run (or of a run after ``reset()``) is about to be taken
@@ -23,13 +26,20 @@ the call, so copy what you keep.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Mapping, Protocol
 
 import numpy as np
 
 if TYPE_CHECKING:
+    from bulletrov.config import Scenario
+    from bulletrov.control.bus import Bus, BusView
+    from bulletrov.control.module import NavState
+    from bulletrov.control.system import ControlSystem
+    from bulletrov.current import CurrentModel
+    from bulletrov.sample import SampleLayout
     from bulletrov.sensors.base import Sensor
-    from bulletrov.simulation import Simulation
+    from bulletrov.vehicle import VehicleModel
 
 HOOKS = ("on_start", "on_rows", "on_tick", "on_sensor", "on_frame", "on_contacts", "on_current", "on_end")
 
@@ -83,31 +93,104 @@ class RunEnd:
         return self.t / self.wall_time if self.wall_time > 0 else None
 
 
+class VehicleView(Protocol):
+    """What an observer of a vehicle reads (a :class:`~bulletrov.vehicle_run.VehicleRun` is one)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def scenario(self) -> "Scenario": ...
+    @property
+    def model(self) -> "VehicleModel": ...
+    @property
+    def layout(self) -> "SampleLayout": ...
+    @property
+    def engine_name(self) -> str: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def stride(self) -> int:
+        """Physics steps per output row (``output.rate``)."""
+    @property
+    def seed(self) -> int: ...
+    @property
+    def x0(self) -> np.ndarray:
+        """The initial 13-state (NED)."""
+    @property
+    def sensors(self) -> "list[Sensor]": ...
+    @property
+    def control(self) -> "ControlSystem | None": ...
+    @property
+    def bus(self) -> "Bus | BusView": ...
+    @property
+    def current(self) -> "CurrentModel": ...
+    @property
+    def output_dir(self) -> Path | None: ...
+    @property
+    def k(self) -> int: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def done(self) -> bool: ...
+    @property
+    def state(self) -> "NavState": ...
+    @property
+    def vehicle_names(self) -> tuple[str, ...]:
+        """Every vehicle's name when this is one of several (else empty)."""
+
+
+class RunView(Protocol):
+    """What an observer of a run of several vehicles reads (a :class:`~bulletrov.fleet.Fleet` is one)."""
+
+    @property
+    def label(self) -> Path | str: ...
+    @property
+    def engine_name(self) -> str: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def k(self) -> int: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def done(self) -> bool: ...
+    @property
+    def vehicle_names(self) -> tuple[str, ...]: ...
+    @property
+    def vehicles(self) -> Mapping[str, VehicleView]: ...
+
+
 class Observer:
     """Base class of observers; every hook does nothing unless overridden (see the module docstring)."""
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         """The run starts: open files, subscribe to bus topics."""
 
-    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         """Samples of the steps just taken."""
 
-    def on_tick(self, sim: "Simulation", t: float) -> None:
+    def on_tick(self, sim: "VehicleView", t: float) -> None:
         """The control modules stepped at simulated time t [s]."""
 
-    def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
+    def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
         """``sensor`` delivered a measurement; ``row`` is its CSV row (``sensor.header()``)."""
 
-    def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
+    def on_frame(self, sim: "VehicleView", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
         """A camera ``sensor`` took an image: (t [s], RGB uint8 (h, w, 3), range [m] (h, w))."""
 
-    def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
+    def on_contacts(self, sim: "VehicleView", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         """(t, other body, contact point NED [m] on it, normal force [N]) per contact point."""
 
-    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+    def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
         """The current [m/s NED] in force from time t on."""
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         """The run ended: finish files (also after an error or an interrupt)."""
 
 

@@ -9,13 +9,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bulletrov.arrays import GrowingArray
-from bulletrov.control.trace import ControlTrace
+from bulletrov.trace import ControlTrace
 from bulletrov.frames import euler_from_quats
 from bulletrov.observer import Observer, RunEnd, Rows
 from bulletrov.sample import SampleLayout
 
 if TYPE_CHECKING:
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 STATE_NAMES = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
 
@@ -100,7 +100,7 @@ class ResultRecorder(Observer):
         self.trace = trace if trace is not None else ControlTrace()
         self._own_trace = trace is None
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self._stride = self.stride or sim.stride
         self._rows = GrowingArray(sim.layout.size)
         self._times = GrowingArray(1)
@@ -112,7 +112,7 @@ class ResultRecorder(Observer):
             self.trace.on_start(sim)
         self.result = None
 
-    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         steps, data = rows.every(self._stride)
         self._rows.extend(data)
         self._times.extend(steps * rows.dt)
@@ -124,26 +124,26 @@ class ResultRecorder(Observer):
             self._times.extend(times_kept)
             self._stride *= 2
 
-    def on_tick(self, sim: "Simulation", t: float) -> None:
+    def on_tick(self, sim: "VehicleView", t: float) -> None:
         if self._own_trace:
             self.trace.on_tick(sim, t)
 
-    def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
+    def on_contacts(self, sim: "VehicleView", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         if self.details:
             self._contacts.extend(contacts)
 
-    def on_sensor(self, sim: "Simulation", sensor: Any, row: list[float]) -> None:
+    def on_sensor(self, sim: "VehicleView", sensor: Any, row: list[float]) -> None:
         rows = self._sensors.get(sensor.name)
         if rows is not None:
             rows.append(row)
 
-    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+    def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
         self._current.append((t, float(current_ned[0]), float(current_ned[1]), float(current_ned[2])))
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         control = sim.control
         self.result = RunResult(
-            engine=sim.engine.name, columns=sim.layout.columns, times=self._times.array()[:, 0],
+            engine=sim.engine_name, columns=sim.layout.columns, times=self._times.array()[:, 0],
             data=self._rows.array(), steps=end.steps, dt=sim.dt, wall_time=end.wall_time,
             n_thrusters=sim.layout.n_thrusters, status=end.status if end.status != "reset" else "ok",
             error=end.error, error_is_config=end.error_is_config, max_lag=end.max_lag,
@@ -155,9 +155,9 @@ class ResultRecorder(Observer):
             sensor_rows={name: rows.array() for name, rows in self._sensors.items()})
 
 
-def empty_result(sim: "Simulation", end: RunEnd) -> RunResult:
+def empty_result(sim: "VehicleView", end: RunEnd) -> RunResult:
     """A RunResult without rows (a run that kept nothing in memory)."""
-    return RunResult(engine=sim.engine.name, columns=sim.layout.columns, times=np.zeros(0),
+    return RunResult(engine=sim.engine_name, columns=sim.layout.columns, times=np.zeros(0),
                      data=np.zeros((0, sim.layout.size)), steps=end.steps, dt=sim.dt, wall_time=end.wall_time,
                      n_thrusters=sim.layout.n_thrusters, status=end.status, error=end.error,
                      error_is_config=end.error_is_config, max_lag=end.max_lag)

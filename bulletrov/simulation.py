@@ -107,6 +107,11 @@ class Simulation(WorldRun):
         return self.vehicle.observers
 
     @property
+    def name(self) -> str:
+        """The vehicle's name (its vehicle file's)."""
+        return self.vehicle.name
+
+    @property
     def model(self) -> "VehicleModel":
         return self.vehicle.model
 

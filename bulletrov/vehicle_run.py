@@ -11,7 +11,7 @@ and publish, due control modules tick; then the world advances every vehicle (se
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Protocol, Sequence
 
 import numpy as np
 
@@ -30,12 +30,12 @@ from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
 from bulletrov.stability import STEP_MARGIN, is_stable, stable_step
 from bulletrov.state import first_unphysical_row, make_state
-from bulletrov.vehicle import VehicleModel, build_vehicle_model
+from bulletrov.config import build_vehicle_model
+from bulletrov.vehicle import VehicleModel
 from bulletrov.world.seabed import Seabed
 
 if TYPE_CHECKING:
     from bulletrov.control.system import ControlSystem
-    from bulletrov.world_run import WorldRun
 
 BLOCK = 1000  #: most steps the engine takes in one go (observers hear of them after each block)
 
@@ -71,6 +71,27 @@ def vehicle_seed(seed: int, index: int) -> int:
     return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(1)[0])
 
 
+class Run(Protocol):
+    """What a vehicle reads of the run it belongs to (:class:`bulletrov.world_run.WorldRun` is one)."""
+
+    dt: float
+    engine_name: str
+    seabed: Seabed
+    world: SharedWorld
+    k: int
+    steps: int
+    started: bool
+    vehicle_names: tuple[str, ...]
+
+    @property
+    def done(self) -> bool: ...
+    @property
+    def end(self) -> RunEnd | None: ...
+    @property
+    def wall_time(self) -> float: ...
+    def close_run(self) -> None: ...
+
+
 class VehicleRun:
     """One vehicle of a :class:`~bulletrov.world_run.WorldRun`: its state (:attr:`state`), inputs
     (:meth:`set_rpm`, :meth:`set_wrench`), bus (:meth:`publish`), sensors, control and observers
@@ -92,7 +113,7 @@ class VehicleRun:
 
     hooks = HOOKS
 
-    def __init__(self, run: "WorldRun", name: str, index: int, scenario: Scenario, gui: bool = False,
+    def __init__(self, run: Run, name: str, index: int, scenario: Scenario, gui: bool = False,
                  output_dir: Path | None = None, observers: Iterable[Observer] = (), keep: bool = True,
                  shared_scene: bool = False, namespaced: bool = False) -> None:
         cfg = scenario.config

@@ -11,7 +11,7 @@ from bulletrov.control.ardusub import VECTORED_6DOF, ArduSub, full_stick_wrenche
 from bulletrov.control.messages import PilotCommand
 from bulletrov.control.module import ModuleContext
 from bulletrov.simulation import run_scenario
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 
 HEAVY = build_vehicle_model(load_vehicle("bluerov2_heavy_benchmark"), EnvironmentConfig(water_density=1000, gravity=9.82))
 ROLL, PITCH, YAW, THROTTLE, FORWARD, LATERAL = range(6)

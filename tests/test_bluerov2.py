@@ -22,7 +22,7 @@ from bulletrov.simulation import run_scenario
 from bulletrov.stability import max_thrust_wrench
 from bulletrov.urdf import inertial_flu, read_inertial
 from bulletrov.urdf_geometry import hull_extent
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 from conftest import run
 from test_engines import assert_engines_agree
 

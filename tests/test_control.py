@@ -22,7 +22,7 @@ from bulletrov.control.messages import Guidance, PathMsg
 from bulletrov.control.module import ModuleContext
 from bulletrov.control.planners import WaypointPublisher
 from bulletrov.simulation import Simulation
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = build_vehicle_model(load_vehicle("minerva"), EnvironmentConfig())

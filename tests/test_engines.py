@@ -9,7 +9,7 @@ from bulletrov.cli import compare_results
 from bulletrov.config import load_vehicle
 from bulletrov.engines.bullet import BulletEngine
 from bulletrov.config import EnvironmentConfig
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 from conftest import run
 
 MINERVA_MA = [293, 302, 326, 52, 52, 57]

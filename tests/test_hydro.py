@@ -128,7 +128,7 @@ def test_sway_skid_of_a_turning_vehicle():
 
     from bulletrov.config import EnvironmentConfig, load_vehicle
     from bulletrov.hydro import sway_skid_rate
-    from bulletrov.vehicle import build_vehicle_model
+    from bulletrov.config import build_vehicle_model
 
     p = build_vehicle_model(load_vehicle("minerva"), EnvironmentConfig()).hydro
     u, r = 0.5, 0.05

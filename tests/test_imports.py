@@ -1,5 +1,7 @@
-"""The package has no import circles: module A importing B (at the top or inside a function) while B
-imports A. ``if TYPE_CHECKING:`` imports (annotations only) do not count."""
+"""The package's layers (docs/architecture.md, "The layer rule"): each module imports only modules of its
+own layer or of the layers below it, and there is no import circle. Every import counts: at the top,
+inside a function, and ``if TYPE_CHECKING:`` ones (an annotation that names a module above is a part
+that knows what it should not)."""
 
 import ast
 from pathlib import Path
@@ -23,15 +25,74 @@ def is_type_checking(node: ast.If) -> bool:
         isinstance(t, ast.Attribute) and t.attr == "TYPE_CHECKING")
 
 
-def imports_of(path: Path, modules: set[str]) -> set[str]:
-    """bulletrov modules imported by the file at ``path``."""
+#: the layers, bottom first: (name, the modules in it). A name ending in ``.*`` is a package and all its
+#: modules; a module's layer is that of its most specific entry.
+LAYERS: list[tuple[str, list[str]]] = [
+    ("base", ["bulletrov.errors", "bulletrov._jit", "bulletrov._pybullet", "bulletrov.arrays", "bulletrov.resources",
+              "bulletrov.yamlio", "bulletrov.fields"]),
+    ("model", ["bulletrov.frames", "bulletrov.smallmat", "bulletrov.state", "bulletrov.sample", "bulletrov.hydro",
+               "bulletrov.thrusters", "bulletrov.current", "bulletrov.stability", "bulletrov.urdf_geometry",
+               "bulletrov.vehicle", "bulletrov.modifiers.*", "bulletrov.control.paths", "bulletrov.control.ekf_math",
+               "bulletrov.control.messages", "bulletrov.sensors.acoustics", "bulletrov.sensors.underwater",
+               "bulletrov.ros.wire", "bulletrov.ros.convert", "bulletrov.ros.messages"]),
+    ("config", ["bulletrov.config.*", "bulletrov.sensors.config", "bulletrov.world.config", "bulletrov.ros.config"]),
+    ("engines", ["bulletrov.engines.*", "bulletrov.world.*", "bulletrov.render.*", "bulletrov.actuators.*",
+                 "bulletrov.urdf"]),
+    ("components", ["bulletrov.control.*", "bulletrov.sensors.*"]),
+    ("run", ["bulletrov.observer", "bulletrov.signals", "bulletrov.inputs", "bulletrov.trace", "bulletrov.result",
+             "bulletrov.vehicle_run", "bulletrov.world_run"]),
+    ("recording", ["bulletrov.recording.*", "bulletrov.ros.topics", "bulletrov.ros.bag"]),
+    ("facade", ["bulletrov", "bulletrov.simulation", "bulletrov.fleet", "bulletrov.recording.outputs",
+                "bulletrov.recording.fleet_folder"]),
+    ("drivers", ["bulletrov.__main__", "bulletrov.cli", "bulletrov.cli_args", "bulletrov.cli_common",
+                 "bulletrov.run_size", "bulletrov.bench", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*"]),
+]
+
+#: imports up the layers that are known and being mended (issue 19): each is (importer, imported). The
+#: test fails on any other, and on an entry here that is mended (so the list only shrinks).
+KNOWN_UPWARD: set[tuple[str, str]] = {
+    ("bulletrov.config.loading", "bulletrov.actuators.base"),
+    ("bulletrov.config.loading", "bulletrov.actuators.registry"),
+    ("bulletrov.config.loading", "bulletrov.control.plugins"),
+    ("bulletrov.config.loading", "bulletrov.sensors.registry"),
+    ("bulletrov.config.loading", "bulletrov.world.seabed"),
+    ("bulletrov.config.scenario", "bulletrov.control.system"),
+    ("bulletrov.config.scenario", "bulletrov.engines"),
+}
+
+
+def layer_of(module: str) -> int:
+    """The index of ``module``'s layer in :data:`LAYERS` (KeyError for a module in none)."""
+    best: tuple[int, int] | None = None  # (specificity, layer)
+    for i, (_, members) in enumerate(LAYERS):
+        for m in members:
+            if m.endswith(".*"):
+                package = m[:-2]
+                if module == package or module.startswith(package + "."):
+                    cand = (len(package), i)
+                else:
+                    continue
+            elif m == module:
+                cand = (10_000, i)
+            else:
+                continue
+            if best is None or cand > best:
+                best = cand
+    if best is None:
+        raise KeyError(module)
+    return best[1]
+
+
+def imports_of(path: Path, modules: set[str], type_only: bool = True) -> set[str]:
+    """bulletrov modules imported by the file at ``path`` (``if TYPE_CHECKING:`` ones too, unless
+    ``type_only`` is False)."""
     tree = ast.parse(path.read_text())
     me = module_name(path)
     package = me if path.name == "__init__.py" else me.rsplit(".", 1)[0]
     found: set[str] = set()
 
     def visit(node: ast.AST) -> None:
-        if isinstance(node, ast.If) and is_type_checking(node):
+        if isinstance(node, ast.If) and is_type_checking(node) and not type_only:
             for child in node.orelse:
                 visit(child)
             return
@@ -59,10 +120,10 @@ def imports_of(path: Path, modules: set[str]) -> set[str]:
     return found
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(type_only: bool = True) -> dict[str, set[str]]:
     files = {module_name(p): p for p in ROOT.rglob("*.py")}
     modules = set(files)
-    graph = {m: imports_of(p, modules) for m, p in files.items()}
+    graph = {m: imports_of(p, modules, type_only) for m, p in files.items()}
     # importing a.b.c runs a/__init__ and a/b/__init__ too, but an __init__ that imports its own
     # submodules is not a circle by itself: only the edges written in the files count
     return graph
@@ -116,3 +177,30 @@ def test_the_cycle_finder_finds_a_circle():
 def test_no_import_circles_in_the_package():
     found = cycles(import_graph())
     assert not found, "import circles: " + "; ".join(" <-> ".join(c) for c in found)
+
+
+def test_the_layer_finder_takes_the_most_specific_entry():
+    assert LAYERS[layer_of("bulletrov.control.paths")][0] == "model"
+    assert LAYERS[layer_of("bulletrov.control.system")][0] == "components"
+    assert LAYERS[layer_of("bulletrov.recording.outputs")][0] == "facade"
+    assert LAYERS[layer_of("bulletrov")][0] == "facade"
+
+
+def test_every_module_has_a_layer():
+    missing = []
+    for module in import_graph():
+        try:
+            layer_of(module)
+        except KeyError:
+            missing.append(module)
+    assert not missing, f"modules in no layer of LAYERS: {', '.join(sorted(missing))}"
+
+
+def test_no_import_runs_up_the_layers():
+    graph = import_graph()
+    upward = {(a, b) for a, targets in graph.items() for b in targets if layer_of(b) > layer_of(a)}
+    new = sorted(upward - KNOWN_UPWARD)
+    assert not new, "imports up the layers: " + "; ".join(
+        f"{a} ({LAYERS[layer_of(a)][0]}) -> {b} ({LAYERS[layer_of(b)][0]})" for a, b in new)
+    mended = sorted(KNOWN_UPWARD - upward)
+    assert not mended, f"mended, take them off KNOWN_UPWARD: {mended}"

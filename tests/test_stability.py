@@ -12,7 +12,7 @@ from bulletrov.config import load_scenario
 from bulletrov.engines import create_engine
 from bulletrov.stability import largest_stable_step, stable_step
 from bulletrov.state import make_state
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 from bulletrov.world.seabed import Seabed
 
 

@@ -7,7 +7,7 @@ import numpy as np
 from bulletrov import thrusters as th
 from bulletrov.config import load_vehicle
 from bulletrov.config import EnvironmentConfig
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 
 KT_F = np.array([0.5, -0.66, -0.25, 0.24])
 KT_R = np.array([0.025, -0.28, 0.17, 0.15])

@@ -12,7 +12,7 @@ from bulletrov.config import EnvironmentConfig, load_vehicle
 from bulletrov.control import NavState, tuning
 from bulletrov.control.controllers import DpController, PathController
 from bulletrov.control.module import ModuleContext
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 
 MINERVA = build_vehicle_model(load_vehicle("minerva"), EnvironmentConfig())
 POOL = EnvironmentConfig(water_density=1000, gravity=9.82)

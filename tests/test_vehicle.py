@@ -7,7 +7,7 @@ from bulletrov.config import EnvironmentConfig, load_vehicle
 from bulletrov.errors import ConfigError
 from bulletrov.resources import data_dir
 from bulletrov.urdf import inertial_flu, read_inertial
-from bulletrov.vehicle import build_vehicle_model
+from bulletrov.config import build_vehicle_model
 
 
 def test_minerva_file_matches_reference_data():

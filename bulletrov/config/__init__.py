@@ -12,9 +12,10 @@ from bulletrov.config.overrides import apply_overrides, parse_override
 from bulletrov.config.scenario import (CurrentConfig, EnvironmentConfig, GaussMarkovConfig, InitialConfig,
                                        InputsConfig, OutputConfig, Scenario, ScenarioConfig, ScheduleEntry,
                                        SimulationConfig)
+from bulletrov.config.model import build_vehicle_model
 from bulletrov.config.vehicle import ThrustersConfig, VehicleConfig
 
 __all__ = ["CurrentConfig", "EnvironmentConfig", "FleetScenario", "GaussMarkovConfig", "InitialConfig", "InputsConfig", "OutputConfig",
            "Scenario", "ScenarioConfig", "ScheduleEntry", "SimulationConfig", "ThrustersConfig", "VehicleConfig",
-           "apply_overrides", "load_any", "load_any_dict", "load_scenario", "load_scenario_dict", "load_vehicle", "load_world", "parse_override",
+           "apply_overrides", "build_vehicle_model", "load_any", "load_any_dict", "load_scenario", "load_scenario_dict", "load_vehicle", "load_world", "parse_override",
            "read_yaml"]

@@ -13,7 +13,7 @@ followed by the task's own ``features`` (errors to its goal), as float32.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 from gymnasium import spaces
@@ -22,7 +22,18 @@ from bulletrov.control.module import NavState
 from bulletrov.gym import rewards
 
 if TYPE_CHECKING:
-    from bulletrov.gym.env import ScenarioEnv
+    from bulletrov.config import Scenario
+    from bulletrov.observer import VehicleView
+
+
+class ScenarioEnv(Protocol):
+    """What a task reads of its environment (:class:`bulletrov.gym.env.ScenarioEnv` is one): the
+    scenario as loaded and the simulation that runs, as an observer sees it."""
+
+    @property
+    def scenario(self) -> "Scenario": ...
+    @property
+    def sim(self) -> "VehicleView": ...
 
 #: names of the first 12 entries of every task's state observation
 STATE = ("north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 from bulletrov.observer import Observer, RunEnd
 
 if TYPE_CHECKING:
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 HEADER = ["t", "other_body", "north", "east", "down", "normal_force"]
 Contact = tuple[float, str, float, float, float, float]
@@ -57,14 +57,14 @@ class ContactsWriter(Observer):
         self.summary = ContactSummary()
         self._f: Any = None
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self.summary = ContactSummary()
         if self.path is not None:
             self._f = open(self.path, "w")
             self._f.write(",".join(HEADER) + "\n")
         self._last = time.perf_counter()
 
-    def on_contacts(self, sim: "Simulation", contacts: list[Contact]) -> None:
+    def on_contacts(self, sim: "VehicleView", contacts: list[Contact]) -> None:
         self.summary.add(contacts)
         if self._f is not None:
             self._f.write(contact_lines(contacts))
@@ -72,7 +72,7 @@ class ContactsWriter(Observer):
                 self._f.flush()
                 self._last = time.perf_counter()
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         if self._f is not None:
             self._f.close()
             self._f = None

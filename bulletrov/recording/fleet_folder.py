@@ -19,7 +19,8 @@ from bulletrov.observer import Observer, Rows, RunEnd
 from bulletrov.recording.outputs import RunFolder
 
 if TYPE_CHECKING:
-    from bulletrov.fleet import Fleet, FleetContact
+    from bulletrov.observer import RunView
+    from bulletrov.world_run import FleetContact
 
 HEADER = ["t", "body_a", "body_b", "north", "east", "down", "normal_force"]
 
@@ -112,7 +113,7 @@ class FleetFolder(Observer):
         self.summary: dict[str, Any] | None = None
         self.plots = plots
 
-    def on_start(self, fleet: "Fleet") -> None:  # type: ignore[override]
+    def on_start(self, fleet: "RunView") -> None:  # type: ignore[override]
         from bulletrov.recording import folder
 
         folder.prepare(self.out, overwrite=self.overwrite)
@@ -138,10 +139,10 @@ class FleetFolder(Observer):
 
             self._plotter = plot_process.take()  # matplotlib loads while the run goes
 
-    def on_rows(self, fleet: "Fleet", rows: dict[str, Rows]) -> None:  # type: ignore[override]
+    def on_rows(self, fleet: "RunView", rows: dict[str, Rows]) -> None:  # type: ignore[override]
         self.separations.add(rows)
 
-    def on_contacts(self, fleet: "Fleet", contacts: list["FleetContact"]) -> None:  # type: ignore[override]
+    def on_contacts(self, fleet: "RunView", contacts: list["FleetContact"]) -> None:  # type: ignore[override]
         self.pairs.add(contacts)
         self._f.write("".join(f"{t:.10g},{a},{b},{n:.10g},{e:.10g},{d:.10g},{fn:.10g}\n"
                               for t, a, b, n, e, d, fn in contacts))
@@ -149,7 +150,7 @@ class FleetFolder(Observer):
             self._f.flush()
             self._last = time.perf_counter()
 
-    def on_end(self, fleet: "Fleet", end: RunEnd) -> None:  # type: ignore[override]
+    def on_end(self, fleet: "RunView", end: RunEnd) -> None:  # type: ignore[override]
         from bulletrov.recording import folder
 
         try:

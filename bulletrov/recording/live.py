@@ -22,7 +22,7 @@ from bulletrov.arrays import GrowingArray  # noqa: E402
 from bulletrov.observer import Observer, RunEnd, Rows  # noqa: E402
 
 if TYPE_CHECKING:
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 
 class LiveView:
@@ -86,11 +86,11 @@ class LiveObserver(Observer):
         self.view = view
         self.max_points = max_points
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self._track = GrowingArray(4)  # t, north, east, down
         self._stride = 1
 
-    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         steps, data = rows.every(self._stride)
         self._track.extend(np.column_stack([steps * rows.dt, data[:, 0:3]]))
         if len(self._track) > self.max_points:
@@ -101,7 +101,7 @@ class LiveObserver(Observer):
         if self.view.due():
             self._draw(sim)
 
-    def _draw(self, sim: "Simulation", force: bool = False) -> None:
+    def _draw(self, sim: "VehicleView", force: bool = False) -> None:
         track = self._track.array()
         path = None
         if sim.control is not None:
@@ -109,6 +109,6 @@ class LiveObserver(Observer):
         ok = np.isfinite(track[:, 1])
         self.view.update(track[ok, 0], track[ok, 1:4], path, force=force)
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         if len(self._track):
             self._draw(sim, force=True)

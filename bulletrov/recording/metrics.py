@@ -15,12 +15,12 @@ import numpy as np
 
 from bulletrov.arrays import GrowingArray
 from bulletrov.control.paths import distance_to_path
-from bulletrov.control.trace import ControlTrace
+from bulletrov.trace import ControlTrace
 from bulletrov.frames import wrap_angle
 from bulletrov.observer import Observer, Rows
 
 if TYPE_CHECKING:
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 SAMPLE_PERIOD = 0.1  #: [s] the track is compared with the path at this period (or the rows' own)
 
@@ -146,23 +146,23 @@ class ControlFigures(Observer):
     def __init__(self, trace: ControlTrace) -> None:
         self.trace = trace
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self.acc = PathFollowing(sim.stride * sim.dt)
         self._stride = sim.stride
         self._rows_seen = 0
 
-    def on_tick(self, sim: "Simulation", t: float) -> None:
+    def on_tick(self, sim: "VehicleView", t: float) -> None:
         if self.acc.path is None and self.trace.path is not None:
             self.acc.set_path(self.trace.path)
         truth = self.trace.last_truth
         self.acc.tick(t, self.trace.latest, float(truth[3]), float(truth[4]))
 
-    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         steps, data = rows.every(self._stride)
         self.acc.rows(steps * rows.dt, data[:, 0], data[:, 1])
         self._rows_seen += len(steps)
 
-    def summary(self, sim: "Simulation") -> dict[str, Any]:
+    def summary(self, sim: "VehicleView") -> dict[str, Any]:
         control = sim.control
         out: dict[str, Any] = {"switches": [{"t": t, "what": what} for t, what in control.switch_log]} \
             if control is not None else {}

@@ -24,13 +24,13 @@ import numpy as np
 import yaml
 
 from bulletrov.config import Scenario
-from bulletrov.control.trace import ControlTrace
+from bulletrov.trace import ControlTrace
 from bulletrov.observer import Observer, RunEnd, Rows
 from bulletrov.result import ResultRecorder, final_state
 
 if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 PLOT_ROWS = 4000  #: rows the plots draw at most (a screen shows no more)
 
@@ -47,14 +47,14 @@ class CurrentWriter(Observer):
         self.path = Path(path)
         self.stream: Any = None
 
-    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+    def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
         if self.stream is None:
             from bulletrov.recording.csvstream import CsvStream
 
             self.stream = CsvStream(self.path, ["t", "current_north", "current_east", "current_down"])
         self.stream.append((t, float(current_ned[0]), float(current_ned[1]), float(current_ned[2])))
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         if self.stream is not None:
             self.stream.close()
             self.stream = None
@@ -103,7 +103,7 @@ class RunFolder(Observer):
         self.summary: dict[str, Any] | None = None
 
     # -- the run ------------------------------------------------------------------------------------
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         if self.out is not None:
             from bulletrov.recording import folder
 
@@ -122,7 +122,7 @@ class RunFolder(Observer):
         for p in self.parts:
             p.on_start(sim)
 
-    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         steps, data = rows.every(sim.stride)
         if len(steps):
             self._last_row = data[-1].copy()
@@ -130,33 +130,33 @@ class RunFolder(Observer):
         for p in self.parts:
             p.on_rows(sim, rows)
 
-    def on_tick(self, sim: "Simulation", t: float) -> None:
+    def on_tick(self, sim: "VehicleView", t: float) -> None:
         for p in self.parts:
             p.on_tick(sim, t)
 
-    def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
+    def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
         if self.sensor_files is not None:
             self.sensor_files.on_sensor(sim, sensor, row)
         if self.bag is not None:
             self.bag.on_sensor(sim, sensor, row)
 
-    def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
+    def on_frame(self, sim: "VehicleView", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
         if self.bag is not None:
             self.bag.on_frame(sim, sensor, frame)
 
-    def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
+    def on_contacts(self, sim: "VehicleView", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         if self.contacts is not None:
             self.contacts.on_contacts(sim, contacts)
         if self.bag is not None:
             self.bag.on_contacts(sim, contacts)
 
-    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+    def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
         if self.current is not None:
             self.current.on_current(sim, t, current_ned)
         if self.bag is not None:
             self.bag.on_current(sim, t, current_ned)
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         failed: list[Exception] = []
         for p in self.parts:  # every part finishes its file, whatever another one did
             try:
@@ -174,7 +174,7 @@ class RunFolder(Observer):
         if failed:
             raise failed[0]
 
-    def _write_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def _write_end(self, sim: "VehicleView", end: RunEnd) -> None:
         summary = self._summary(sim, end)
         self.summary = summary
         if self.out is None:
@@ -193,11 +193,11 @@ class RunFolder(Observer):
                 plotter.close()
 
     # -- summary.json -------------------------------------------------------------------------------
-    def _summary(self, sim: "Simulation", end: RunEnd) -> dict[str, Any]:
+    def _summary(self, sim: "VehicleView", end: RunEnd) -> dict[str, Any]:
         sim_time = end.steps * sim.dt
         summary: dict[str, Any] = {
             "scenario": self.scenario.label,
-            "engine": sim.engine.name,
+            "engine": sim.engine_name,
             "vehicle": self.scenario.vehicle.name,
             "status": end.status,
             "error": end.error,

@@ -11,7 +11,7 @@ from bulletrov.recording.csvstream import CsvStream
 
 if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 
 class SensorFiles(Observer):
@@ -22,17 +22,17 @@ class SensorFiles(Observer):
         self._streams: dict[str, CsvStream] = {}
         self.samples: dict[str, int] = {}  #: delivered samples (frames) per sensor, at the end
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self._streams = {}
         self.samples = {}
         for s in sim.sensors:
             if s.has_rows:
                 self._streams[s.name] = CsvStream(self.folder / "sensors" / f"{s.name}.csv", s.header())
 
-    def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
+    def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
         self._streams[sensor.name].append(row)
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         for stream in self._streams.values():
             stream.close()
         for s in sim.sensors:

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
 
-from bulletrov.control.trace import GUIDANCE_COLUMNS, ControlTrace
+from bulletrov.trace import GUIDANCE_COLUMNS, ControlTrace
 from bulletrov.frames import euler_from_quats
 from bulletrov.observer import Observer, RunEnd, Rows
 from bulletrov.recording.csvfast import format_block
@@ -19,7 +19,7 @@ from bulletrov.result import STATE_NAMES, RunResult
 from bulletrov.sample import SampleLayout
 
 if TYPE_CHECKING:
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 WRENCH_COLUMNS = ["tau_X", "tau_Y", "tau_Z", "tau_K", "tau_M", "tau_N"]
 QUAT_COLUMNS = ["q_w", "q_x", "q_y", "q_z"]
@@ -77,7 +77,7 @@ class TimeseriesWriter(Observer):
         self._failed = False
         self.rows = 0
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self._stride = sim.stride
         self._layout = sim.layout
         self._control = sim.control is not None and self.trace is not None
@@ -89,7 +89,7 @@ class TimeseriesWriter(Observer):
         self._failed = False
         self.rows = 0
 
-    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         steps, data = rows.every(self._stride)
         if not len(steps):
             return
@@ -121,7 +121,7 @@ class TimeseriesWriter(Observer):
         while self._queued and (len(self._queued) > keep or self._queued[0].done()):
             self._queued.popleft().result()
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         try:
             self._collect(0)
         finally:

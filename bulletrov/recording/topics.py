@@ -30,7 +30,7 @@ from bulletrov.observer import Observer, RunEnd
 
 if TYPE_CHECKING:
     from bulletrov.control.bus import Message
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 FLUSH_PERIOD = 1.0  #: [s] of wall time between chunks written to disk
 
@@ -162,7 +162,7 @@ class TopicObserver(Observer):
         self.patterns = list(patterns)
         self.recorder: TopicRecorder | None = None
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self.recorder = TopicRecorder(self.path, self.patterns)
         rec = self.recorder
 
@@ -171,7 +171,7 @@ class TopicObserver(Observer):
 
         self._unsubscribe = sim.bus.subscribe("*", record)
 
-    def on_end(self, sim: "Simulation", end: RunEnd) -> None:
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         self._unsubscribe()
         if self.recorder is not None:
             self.recorder.close()

@@ -82,7 +82,7 @@ def cmd_control(args: argparse.Namespace) -> int:
     from bulletrov.ros.live import RosNode
     from bulletrov.ros.rosenv import import_rospy
     from bulletrov.state import make_state
-    from bulletrov.vehicle import build_vehicle_model
+    from bulletrov.config import build_vehicle_model
 
     rospy = import_rospy()
     sets = list(args.overrides) + ([f"ros.namespace={args.ns}"] if args.ns else [])

@@ -34,7 +34,7 @@ from bulletrov.ros.config import RosConfig
 
 if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 
 #: the topics of a sensor by its type, below ``NS/sensors/NAME``: (suffix, message type); a plug-in
@@ -124,7 +124,7 @@ class RosTopics(Observer):
         nothing for a topic nobody subscribes to, as ROS nodes do; a bag wants everything."""
         return True
 
-    def standard_topics(self, sim: "Simulation") -> list[tuple[str, str]]:
+    def standard_topics(self, sim: "VehicleView") -> list[tuple[str, str]]:
         """(topic, type) of every topic of the table known before the run (the live node advertises
         them at its start; the ``ros.publish`` entries take the type of their first bus value)."""
         out = [("/clock", "rosgraph_msgs/Clock")] if self.clock else []
@@ -140,7 +140,7 @@ class RosTopics(Observer):
         return out
 
     # -- observer hooks -------------------------------------------------------------------------------
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self.stride = steps_per_period(float(self.ros.rate), sim.dt, sim.scenario.label, "ros.rate")
         self._variances: dict[tuple[str, str], np.ndarray] = {}
         mounts = {s.name: (s.mount_position, s.r_body_sensor) for s in sim.sensors}
@@ -169,7 +169,7 @@ class RosTopics(Observer):
         type_name, fields = bus_message(value, t, self.name)
         self.emit(topic, type_name, fields, t)
 
-    def on_rows(self, sim: "Simulation", rows: Rows) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         lay = sim.layout
         steps, data = rows.every(self.stride)
         odom, rpm = self.ros.topic("odom"), self.ros.topic("thrusters/rpm_applied")
@@ -187,7 +187,7 @@ class RosTopics(Observer):
             if want_rpm:
                 self.emit(rpm, *cv.float_array(row[lay.rpm]), t)
 
-    def on_sensor(self, sim: "Simulation", sensor: "Sensor", row: list[float]) -> None:
+    def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
         msg = sensor.last_delivered
         if msg is None:
             return
@@ -199,7 +199,7 @@ class RosTopics(Observer):
                                                         self._variance):
             self.emit(topic, type_name, fields, float(t))
 
-    def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
+    def on_frame(self, sim: "VehicleView", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
         t, rgb, _ = frame
         base, frame_id = self.ros.topic(f"sensors/{sensor.name}"), f"{self.name}/{sensor.name}_optical"
         if not self.wants(base):
@@ -225,7 +225,7 @@ class RosTopics(Observer):
         self.emit(f"{base}/image_fan", *cv.image(float(t), frame_id, sensor.fan_image(fields["intensity"])),  # type: ignore[attr-defined]
                   float(t))
 
-    def on_contacts(self, sim: "Simulation", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
+    def on_contacts(self, sim: "VehicleView", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
         topic = self.ros.topic("contacts")
         if not self.wants(topic):
             return
@@ -236,7 +236,7 @@ class RosTopics(Observer):
         for t, points in by_time.items():
             self.emit(topic, *cv.contacts_state(t, self.name, points), t)
 
-    def on_current(self, sim: "Simulation", t: float, current_ned: np.ndarray) -> None:
+    def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
         self.emit(self.ros.topic("current"), *cv.vector3(t, "odom", cv.ned_to_enu(current_ned)), t)
 
 

@@ -12,7 +12,7 @@ from bulletrov.arrays import GrowingArray
 from bulletrov.observer import Observer
 
 if TYPE_CHECKING:
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
 
 #: columns of :attr:`ControlTrace.log` after t (the guidance the thrusters' module follows; nan under DP)
 GUIDANCE_COLUMNS = ["heading_desired", "depth_desired", "speed_desired", "waypoint_index", "cross_track_error"]
@@ -31,10 +31,10 @@ class ControlTrace(Observer):
         self.latest: np.ndarray = np.full(5, math.nan)  #: the guidance columns of the newest tick
         self.last_truth: np.ndarray = np.full(5, math.nan)  #: t, north, east, down, yaw at the newest tick
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         self.__init__()  # type: ignore[misc]
 
-    def on_tick(self, sim: "Simulation", t: float) -> None:
+    def on_tick(self, sim: "VehicleView", t: float) -> None:
         control = sim.control
         if control is None:
             return
