@@ -21,6 +21,9 @@ _LAZY = {
     "BulletrovError": "bulletrov.errors",
     "ConfigError": "bulletrov.errors",
     "Simulation": "bulletrov.simulation",
+    "Fleet": "bulletrov.fleet",
+    "load": "bulletrov.runs",
+    "build": "bulletrov.runs",
     "Observer": "bulletrov.observer",
 }
 

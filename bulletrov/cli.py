@@ -24,8 +24,6 @@ from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT
 if TYPE_CHECKING:
     import numpy as np
 
-    from bulletrov.config import FleetScenario
-
 # The scenario models, engines and kernels load inside the commands, after main() has chosen how the
 # kernels run (see _choose_kernels).
 
@@ -140,79 +138,52 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         plot_process.prestart()  # loads matplotlib on the other core while the scenario loads
     from bulletrov.config import FleetScenario, load_any
-    from bulletrov.recording.outputs import RunFolder
-    from bulletrov.simulation import Simulation
+    from bulletrov.recording.fleet_folder import folder_observers
+    from bulletrov.runs import build
 
     scenario = load_any(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
     if not args.no_plots and not scenario.config.output.plots:
         plot_process.discard_spare()  # output.plots: false
-    if isinstance(scenario, FleetScenario):
-        return _run_fleet(args, scenario)
+    several = isinstance(scenario, FleetScenario)
+    if several:
+        for flag in ("gui", "live"):
+            if getattr(args, flag):
+                raise ConfigError("not for several vehicles yet", "command line", f"--{flag}")
     if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("needs a display (DISPLAY is not set); run headless without --gui", "command line",
                           "--gui")
     out = _out_dir(args, scenario)
-    observers: list = [RunFolder(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
-                                 overwrite=args.overwrite)]
+    observers, per_vehicle = folder_observers(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
+                                              overwrite=args.overwrite)
+    first = next(iter(per_vehicle))
     if not args.no_progress:
         from bulletrov.recording.progress import ProgressBar
 
-        observers.append(ProgressBar())
+        per_vehicle[first].append(ProgressBar())
     live = None
     if args.live:
-        from bulletrov.recording.live import LiveObserver, LiveView
+        from bulletrov.recording.live_plot import LiveObserver, LiveView
 
         live = LiveView(out / "live.png", title=str(scenario.label))
-        observers.append(LiveObserver(live))
+        per_vehicle[first].append(LiveObserver(live))
         print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
-    with Simulation(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
-                    keep=False) as sim:
+    with build(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
+               vehicle_observers=per_vehicle, keep=False) as run:
         folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
         _notice_compiling()
         try:
-            result = sim.run(realtime=args.realtime)
+            run.run(realtime=args.realtime)
         except KeyboardInterrupt as e:
-            return _interrupted(e, sim, out)
+            return _interrupted(e, run, out)
         finally:
             if live is not None:
                 live.close()
-    code = report_end(sim.end, sim.observer_errors, out)
-    if code is not None:
-        return code
-    print(end_line(result.engine, sim.end, out))
-    return EXIT_BUG if sim.observer_errors else EXIT_OK
-
-
-def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
-    """``bulletrov run`` of a scenario of several vehicles (``vehicles:``)."""
-    from bulletrov.fleet import Fleet
-    from bulletrov.recording.fleet_folder import fleet_folders
-
-    for flag in ("gui", "live"):
-        if getattr(args, flag):
-            raise ConfigError("not for several vehicles yet", "command line", f"--{flag}")
-    out = _out_dir(args, scenario)
-    top, members = fleet_folders(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
-                                 overwrite=args.overwrite)
-    per_vehicle: dict[str, list] = {name: [folder_] for name, folder_ in members.items()}
-    if not args.no_progress:
-        from bulletrov.recording.progress import ProgressBar
-
-        per_vehicle[scenario.names[0]].append(ProgressBar())
-    with Fleet(scenario, engine=args.engine, output_dir=out, observers=[top], vehicle_observers=per_vehicle,
-               keep=False) as fleet:
-        folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
-        _notice_compiling()
-        try:
-            fleet.run(realtime=args.realtime)
-        except KeyboardInterrupt as e:
-            return _interrupted(e, fleet, out)
-    end = fleet.end
-    code = report_end(end, fleet.observer_errors, out)
+    end = run.end
+    code = report_end(end, run.observer_errors, out)
     if code is not None or end is None:
         return EXIT_BUG if code is None else code
-    print(end_line(fleet.engine_name, end, out, fleet_label(fleet.names)))
-    return EXIT_BUG if fleet.observer_errors else EXIT_OK
+    print(end_line(run.engine_name, end, out, fleet_label(list(run.vehicles)) if several else ""))
+    return EXIT_BUG if run.observer_errors else EXIT_OK
 
 
 def compare_results(a, b) -> "tuple[np.ndarray, np.ndarray, dict[str, float]]":  # type: ignore[no-untyped-def]

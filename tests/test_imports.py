@@ -42,7 +42,7 @@ LAYERS: list[tuple[str, list[str]]] = [
     ("run", ["bulletrov.observer", "bulletrov.signals", "bulletrov.inputs", "bulletrov.trace", "bulletrov.result",
              "bulletrov.vehicle_run", "bulletrov.world_run"]),
     ("recording", ["bulletrov.recording.*", "bulletrov.ros.topics", "bulletrov.ros.bag"]),
-    ("facade", ["bulletrov", "bulletrov.simulation", "bulletrov.fleet", "bulletrov.recording.outputs",
+    ("facade", ["bulletrov", "bulletrov.simulation", "bulletrov.fleet", "bulletrov.runs", "bulletrov.recording.outputs",
                 "bulletrov.recording.fleet_folder"]),
     ("drivers", ["bulletrov.__main__", "bulletrov.cli", "bulletrov.cli_args", "bulletrov.cli_common",
                  "bulletrov.run_size", "bulletrov.bench", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*"]),

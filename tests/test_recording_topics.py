@@ -112,7 +112,7 @@ def test_path_following_figures_of_a_made_up_run():
 
 def test_live_view_redraws_while_running(tmp_path):
     from bulletrov.config import load_scenario
-    from bulletrov.recording.live import LiveObserver, LiveView
+    from bulletrov.recording.live_plot import LiveObserver, LiveView
     from bulletrov.simulation import Simulation
 
     live = LiveView(tmp_path / "live.png", period=0.0)  # every chunk of the loop

@@ -1,7 +1,10 @@
-"""The output folder of a run of several vehicles: ``DIR/NAME/`` per vehicle (what ``bulletrov run``
-writes for one vehicle: timeseries, sensors, control figures, its own summary and plots) and, at the
-top, ``scenario.resolved.yaml``, ``contacts.csv`` (both bodies named), ``topics.mcap`` (the whole
-bus) and ``summary.json`` with an entry per vehicle."""
+"""The output folder of a run, of one vehicle or several (:func:`folder_observers`, the one way every
+driver gets it).
+
+One vehicle: its :class:`~bulletrov.recording.outputs.RunFolder` writes ``DIR``. Several: ``DIR/NAME/``
+per vehicle (what ``bulletrov run`` writes for one vehicle: timeseries, sensors, control figures, its own
+summary and plots) and, at the top (:class:`FleetFolder`), ``scenario.resolved.yaml``, ``contacts.csv``
+(both bodies named), ``topics.mcap`` (the whole bus) and ``summary.json`` with an entry per vehicle."""
 
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ import numpy as np
 import yaml
 
 from bulletrov._jit import kernels_mode
-from bulletrov.config import FleetScenario
+from bulletrov.config import FleetScenario, Scenario
 from bulletrov.observer import Observer, Rows, RunEnd
 from bulletrov.recording.outputs import RunFolder
 
@@ -23,6 +26,16 @@ if TYPE_CHECKING:
     from bulletrov.world_run import FleetContact
 
 HEADER = ["t", "body_a", "body_b", "north", "east", "down", "normal_force"]
+
+
+def folder_observers(out: Path, scenario: Scenario | FleetScenario, plots: bool = True, overwrite: bool = False,
+                     ) -> tuple[list[Observer], dict[str, list[Observer]]]:
+    """The observers that write the run folder ``out``: (the run's, each vehicle's by name), to attach as
+    :class:`~bulletrov.world_run.WorldRun`'s ``observers`` and ``vehicle_observers``."""
+    if isinstance(scenario, FleetScenario):
+        top, members = fleet_folders(out, scenario, plots=plots, overwrite=overwrite)
+        return [top], {name: [m] for name, m in members.items()}
+    return [], {scenario.vehicle.name: [RunFolder(out, scenario, plots=plots, overwrite=overwrite)]}
 
 
 def fleet_folders(out: Path, scenario: FleetScenario, plots: bool = True,

@@ -1,26 +1,23 @@
-"""``bulletrov ros``: a scenario as a ROS 1 node (see :mod:`bulletrov.ros.live` and docs/ros.md)."""
+"""``bulletrov ros``: a scenario, of one vehicle or several, as a ROS 1 node (see :mod:`bulletrov.ros.bridge`
+and docs/ros.md)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from typing import TYPE_CHECKING
-
 from bulletrov.errors import BulletrovError
-
-if TYPE_CHECKING:
-    from bulletrov.config import FleetScenario
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
-    from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir
+    from bulletrov.cli_common import EXIT_BUG, EXIT_OK, fleet_label, interrupted, notice_compiling, out_dir, \
+        report_end
     from bulletrov.config import FleetScenario, load_any
     from bulletrov.recording import folder
-    from bulletrov.recording.outputs import RunFolder
-    from bulletrov.ros.live import RosNode, run_node
+    from bulletrov.recording.fleet_folder import folder_observers
+    from bulletrov.ros.bridge import RosLink, lockstep_vehicles, run_bridge, vehicle_nodes
     from bulletrov.ros.rosenv import import_rospy
-    from bulletrov.simulation import Simulation
+    from bulletrov.runs import build
 
     import_rospy()  # a one-line error before anything else when ROS is missing
     sets = list(args.overrides)
@@ -29,82 +26,45 @@ def cmd_ros(args: argparse.Namespace) -> int:
     if args.bag is not None:
         sets.append(f"output.bag={args.bag}")
     scenario = load_any(args.scenario, sets)
-    if isinstance(scenario, FleetScenario):
-        return _cmd_ros_fleet(args, scenario)
-    out = out_dir(args, scenario)
-    node = RosNode(scenario.config.ros, n_thrusters=0)
-    node.sync = bool(args.sync)
-    observers = [RunFolder(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
-                           overwrite=args.overwrite), node]
-    with Simulation(scenario, output_dir=out, observers=observers, keep=False) as sim:
-        node.n_thrusters = sim.model.n_thrusters
-        node.connect(name="bulletrov_" + scenario.config.ros.vehicle)
-        folder.prepare(out, overwrite=args.overwrite)
-        notice_compiling()
-        try:
-            run_node(sim, node, sync=args.sync, realtime=args.realtime, wait=args.wait)
-        except KeyboardInterrupt as e:
-            return interrupted(e, sim, out)
-        except BulletrovError:
-            pass  # the run ended with it; reported below from the result
-        finally:
-            node.shutdown()
-        result = sim.result()
-    for problem in node.rejected[:3]:
-        print(f"bulletrov: a command was ignored: {problem}", file=sys.stderr)
-    if result.error:
-        print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
-        return EXIT_BAD_INPUT if result.error_is_config else EXIT_BUG
-    print(f"ros: {result.steps} steps, {result.simulated_time:g} s simulated in {result.wall_time:.2f} s "
-          f"({result.real_time_factor:.0f}x real time), {node.commands} commands, "
-          f"{node.published} messages published -> {out}")
-    return EXIT_OK
-
-
-def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
-    """``bulletrov ros`` of a scenario of several vehicles: one node, each vehicle under ``NS/NAME``."""
-    from bulletrov.cli_common import EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir, \
-        fleet_label, report_end
-    from bulletrov.fleet import Fleet
-    from bulletrov.recording import folder
-    from bulletrov.recording.fleet_folder import fleet_folders
-    from bulletrov.ros.live import RosLink, fleet_nodes, lockstep_vehicles, run_fleet_node
-
+    several = isinstance(scenario, FleetScenario)
     out = out_dir(args, scenario)  # type: ignore[arg-type]
-    top, members = fleet_folders(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
-                                 overwrite=args.overwrite)
-    per_vehicle: dict[str, list] = {name: [member] for name, member in members.items()}
+    observers, per_vehicle = folder_observers(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
+                                              overwrite=args.overwrite)
     link = RosLink()
-    with Fleet(scenario, output_dir=out, observers=[top], vehicle_observers=per_vehicle, keep=False) as fleet:
-        nodes = fleet_nodes(fleet, link)
+    with build(scenario, output_dir=out, observers=observers, vehicle_observers=per_vehicle, keep=False) as run:
+        nodes = vehicle_nodes(run, link)
         for name, n in nodes.items():
-            fleet[name].attach(n)
+            run.vehicles[name].attach(n)
         if args.sync:
-            lockstep_vehicles(fleet)  # (bad input before the node starts)
-        link.connect("bulletrov")
+            lockstep_vehicles(run)  # (bad input before the node starts)
+        link.connect("bulletrov" if several else "bulletrov_" + scenario.config.ros.vehicle)
         for n in nodes.values():
             n.subscribe_commands()
         folder.prepare(out, overwrite=args.overwrite)
         notice_compiling()
         try:
-            run_fleet_node(fleet, nodes, sync=args.sync, realtime=args.realtime, wait=args.wait)
+            run_bridge(run, nodes, sync=args.sync, realtime=args.realtime, wait=args.wait)
         except KeyboardInterrupt as e:
-            return interrupted(e, fleet, out)
+            return interrupted(e, run, out)
         except BulletrovError:
-            if fleet.end is None:  # (bad input found before the run started)
+            if run.end is None:  # (bad input found before the run started)
                 raise
         finally:
             link.shutdown()
-        fleet.close_run()
+        run.close_run()
     for name, n in nodes.items():
         for problem in n.rejected[:3]:
             print(f"bulletrov: a command was ignored: {problem}", file=sys.stderr)
-    end = fleet.end
-    code = report_end(end, fleet.observer_errors, out)
+    end = run.end
+    code = report_end(end, run.observer_errors, out)
     if code is not None or end is None:
         return EXIT_BUG if code is None else code
-    commands = ", ".join(f"{name} {n.commands}" for name, n in nodes.items())
-    print(f"ros: {fleet_label(list(nodes))}, {end.steps} steps, {end.t:g} s simulated in {end.wall_time:.2f} s "
-          f"({end.real_time_factor or float('inf'):.0f}x real time), commands: {commands}, {link.published} "
+    if several:
+        what = f"{fleet_label(list(nodes))}, "
+        commands = "commands: " + ", ".join(f"{name} {n.commands}" for name, n in nodes.items())
+    else:
+        what, commands = "", f"{next(iter(nodes.values())).commands} commands"
+    print(f"ros: {what}{end.steps} steps, {end.t:g} s simulated in {end.wall_time:.2f} s "
+          f"({end.real_time_factor or float('inf'):.0f}x real time), {commands}, {link.published} "
           f"messages published -> {out}")
-    return EXIT_BUG if fleet.observer_errors else EXIT_OK
+    return EXIT_BUG if run.observer_errors else EXIT_OK

@@ -79,7 +79,7 @@ def cmd_control(args: argparse.Namespace) -> int:
     from bulletrov.control.module import ModuleContext, NavState
     from bulletrov.control.system import build_control
     from bulletrov.ros.convert import state_from_odometry
-    from bulletrov.ros.live import RosNode
+    from bulletrov.ros.bridge import RosNode
     from bulletrov.ros.rosenv import import_rospy
     from bulletrov.state import make_state
     from bulletrov.config import build_vehicle_model

@@ -8,9 +8,9 @@ publishes the odometry at the boundary and steps the period only after a command
 fast as it can (or paced to the wall clock with ``--realtime``) and applies what has arrived.
 A command older than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench).
 
-Several vehicles (a :class:`~bulletrov.fleet.Fleet`) are one node: one :class:`RosLink` (registration,
-publishers, outboxes, /clock) and a :class:`RosNode` per vehicle on it, attached to that vehicle, with
-its topics under ``NS/NAME``, its own commands and command timeout (:func:`run_fleet_node`).
+A run is one node, of one vehicle or several: one :class:`RosLink` (registration, publishers, outboxes,
+/clock) and a :class:`RosNode` per vehicle on it, attached to that vehicle (several: its topics under
+``NS/NAME``), with its own commands and command timeout (:func:`run_bridge`).
 
 Publishing: each message is serialised once, by :mod:`bulletrov.ros.wire` (genpy's bytes, the
 publisher's ``seq`` in the header), into its topic's outbox; the outboxes go out at the end of a period
@@ -46,8 +46,9 @@ from bulletrov.ros.topics import RosTopics
 from bulletrov.ros.wire import Ros1Wire, Serializer
 
 if TYPE_CHECKING:
-    from bulletrov.fleet import Fleet
-    from bulletrov.simulation import Simulation
+    from bulletrov.observer import VehicleView
+    from bulletrov.vehicle_run import VehicleRun
+    from bulletrov.world_run import WorldRun
 
 
 class CommandTimeout(BulletrovError):
@@ -349,12 +350,12 @@ class RosNode(RosTopics):
     def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
         self.link.emit_static(topic, type_name, fields)
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: "VehicleView") -> None:
         super().on_start(sim)
         for topic, type_name in self.standard_topics(sim):  # advertised before their first message
             self.link.outbox(topic, type_name)
 
-    def on_rows(self, sim: "Simulation", rows: Any) -> None:
+    def on_rows(self, sim: "VehicleView", rows: Any) -> None:
         if not self.sync:
             super().on_rows(sim, rows)
             return
@@ -362,13 +363,13 @@ class RosNode(RosTopics):
             for k in rows.every(self.stride)[0]:
                 self.emit("/clock", *cv.clock(k * rows.dt), k * rows.dt)
 
-    def emit_boundary(self, sim: "Simulation") -> None:
+    def emit_boundary(self, sim: "VehicleRun") -> None:
         """The odometry and tf at the present step (lockstep: before the command for the next period)."""
         t, x = sim.t, sim.engine.state_ned()
         self.emit(self.ros.topic("odom"), *cv.odometry(t, x, self.name), t)
         self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
 
-    def publish_boundary(self, sim: "Simulation") -> None:
+    def publish_boundary(self, sim: "VehicleRun") -> None:
         """The clock and the odometry at the present step (before the command for the next period)."""
         t = sim.t
         self.emit("/clock", *cv.clock(t), t)
@@ -376,7 +377,7 @@ class RosNode(RosTopics):
         self.flush()
 
     # -- commands -----------------------------------------------------------------------------------------
-    def apply(self, sim: "Simulation") -> None:
+    def apply(self, sim: "VehicleRun") -> None:
         """Put the commands that arrived into the simulation; stop the thrusters after the timeout."""
         while True:
             with self._cond:
@@ -411,60 +412,8 @@ class RosNode(RosTopics):
         self.link.shutdown()
 
 
-def run_node(sim: "Simulation", node: RosNode, sync: bool = False, realtime: bool = False,
-             wait: bool = False) -> None:
-    """Drive ``sim`` to its end as a ROS node (the simulation's own errors end the run and are raised)."""
-    ros = node.ros
-    period = steps_per_period(1.0 / float(ros.sync_period), sim.dt, sim.scenario.label, "ros.sync_period")
-    sim.step(0)  # the run starts: static transforms out, kernels loaded
-    node.flush()
-    if sync and not node.wait_for_subscribers(ros.topic("odom"), float(ros.sync_timeout)):
-        sim.fail(f"--sync: nothing subscribed to {ros.topic('odom')} within {float(ros.sync_timeout):g} s")
-        raise CommandTimeout(sim.result().error or "")
-    if wait:
-        node.publish_boundary(sim)
-        try:
-            node.wait_for_command(0, float(ros.sync_timeout), "--wait")
-        except CommandTimeout as e:
-            sim.fail(str(e))
-            raise
-    try:
-        _loop(sim, node, period, sync, realtime)
-    except KeyboardInterrupt:  # (between two steps: in a wait or the pacing)
-        sim.interrupt()
-        raise
-    sim.close_run()
-    node.flush()
-
-
-def _loop(sim: "Simulation", node: RosNode, period: int, sync: bool, realtime: bool) -> None:
-    ros = node.ros
-    wall0, t0 = time.perf_counter(), sim.t
-    while not sim.done:
-        if sync:
-            seen = node.commands
-            node.publish_boundary(sim)
-            try:
-                node.wait_for_command(seen, float(ros.sync_timeout), f"--sync at t = {sim.t:g} s")
-            except CommandTimeout as e:
-                sim.fail(str(e))
-                raise
-        node.apply(sim)
-        try:
-            sim.step(min(period, sim.steps - sim.k))
-        except BaseException:
-            node.flush()
-            raise
-        if realtime or time.perf_counter() - node.flushed_at >= FLUSH_INTERVAL:
-            node.flush()
-        if realtime:
-            lag = (time.perf_counter() - wall0) - (sim.t - t0)
-            if lag < 0:
-                time.sleep(-lag)
-
-
-# -- several vehicles ---------------------------------------------------------------------------------------
-def follows_ros(sim: "Simulation") -> bool:
+# -- the bridge of a run: one vehicle or several --------------------------------------------------------------
+def follows_ros(sim: "VehicleView") -> bool:
     """Whether a vehicle's thrusters follow ROS: it has no control system driving them (no control
     section, or one without ``control.thrusters``), or its thruster topic is fed from ROS (one of its
     ``ros.subscribe`` entries)."""
@@ -472,18 +421,21 @@ def follows_ros(sim: "Simulation") -> bool:
     return cfg.control is None or cfg.control.thrusters is None or cfg.control.thrusters in cfg.ros.subscribe
 
 
-def lockstep_vehicles(fleet: "Fleet") -> list[str]:
-    """The vehicles ``--sync`` waits for (:func:`follows_ros`); a ConfigError when there is none."""
+def lockstep_vehicles(fleet: "WorldRun") -> list[str]:
+    """The vehicles ``--sync`` waits for: every vehicle whose thrusters follow ROS (:func:`follows_ros`),
+    a ConfigError when there is none among several; one vehicle's commands are always waited for."""
+    if not fleet.several:
+        return list(fleet.vehicles)
     waited = [name for name, v in fleet.vehicles.items() if follows_ros(v)]
     if not waited:
         raise ConfigError("--sync: no vehicle's thrusters follow ROS (each has a controller driving them; feed "
-                          "one's control.thrusters topic from ROS with its ros.subscribe)", fleet.scenario.label,
+                          "one's control.thrusters topic from ROS with its ros.subscribe)", fleet.label,
                           "vehicles")
     return waited
 
 
-def fleet_nodes(fleet: "Fleet", link: RosLink | None = None) -> dict[str, RosNode]:
-    """One :class:`RosNode` per vehicle of ``fleet``, all on one :class:`RosLink` (attach each to its
+def vehicle_nodes(fleet: "WorldRun", link: RosLink | None = None) -> dict[str, RosNode]:
+    """One :class:`RosNode` per vehicle of the run, all on one :class:`RosLink` (attach each to its
     vehicle); the first vehicle's publishes /clock; contacts name another vehicle by its base_link frame."""
     link = link if link is not None else RosLink()
     nodes = {name: RosNode(v.scenario.config.ros, v.model.n_thrusters, link) for name, v in fleet.vehicles.items()}
@@ -494,16 +446,17 @@ def fleet_nodes(fleet: "Fleet", link: RosLink | None = None) -> dict[str, RosNod
     return nodes
 
 
-def run_fleet_node(fleet: "Fleet", nodes: dict[str, RosNode], sync: bool = False, realtime: bool = False,
-                   wait: bool = False) -> None:
-    """Drive ``fleet`` to its end as one ROS node with a :class:`RosNode` per vehicle (attached to it).
+def run_bridge(fleet: "WorldRun", nodes: dict[str, RosNode], sync: bool = False, realtime: bool = False,
+               wait: bool = False) -> None:
+    """Drive the run to its end as one ROS node with a :class:`RosNode` per vehicle (attached to it; the
+    run's own errors end it and are raised).
 
     ``--sync``: at each boundary the clock and every vehicle's odometry go out, and the period is stepped
-    once a command arrived for every vehicle whose thrusters follow ROS (:func:`follows_ros`); ``--wait``:
-    the run starts once a command arrived for any vehicle."""
+    once a command arrived for every vehicle whose thrusters follow ROS (:func:`lockstep_vehicles`);
+    ``--wait``: the run starts once a command arrived for any vehicle."""
     first = next(iter(nodes.values()))
     ros, link = first.ros, first.link  # (the node's keys are the same for every vehicle)
-    label = fleet.scenario.label
+    label = fleet.label
     period = steps_per_period(1.0 / float(ros.sync_period), fleet.dt, label, "ros.sync_period")
     timeout = float(ros.sync_timeout)
     for n in nodes.values():
@@ -534,12 +487,12 @@ def run_fleet_node(fleet: "Fleet", nodes: dict[str, RosNode], sync: bool = False
     link.flush()
 
 
-def _publish_boundary(fleet: "Fleet", nodes: dict[str, RosNode]) -> None:
+def _publish_boundary(fleet: "WorldRun", nodes: dict[str, RosNode]) -> None:
     """The clock, then every vehicle's odometry and tf, at the present step."""
     first = next(iter(nodes.values()))
     first.emit("/clock", *cv.clock(fleet.t), fleet.t)
     for name, n in nodes.items():
-        n.emit_boundary(fleet[name])
+        n.emit_boundary(fleet.vehicles[name])
     first.flush()
 
 
@@ -560,7 +513,7 @@ def _wait_for(nodes: dict[str, RosNode], seen: dict[str, int], names: list[str],
             raise CommandTimeout(f"{what}: no command on {' or '.join(topics)} within {timeout:g} s of wall time")
 
 
-def _fleet_loop(fleet: "Fleet", nodes: dict[str, RosNode], period: int, sync: bool, realtime: bool,
+def _fleet_loop(fleet: "WorldRun", nodes: dict[str, RosNode], period: int, sync: bool, realtime: bool,
                 waited: list[str]) -> None:
     first = next(iter(nodes.values()))
     timeout = float(first.ros.sync_timeout)
@@ -575,7 +528,7 @@ def _fleet_loop(fleet: "Fleet", nodes: dict[str, RosNode], period: int, sync: bo
                 fleet.fail(str(e))
                 raise
         for name, n in nodes.items():
-            n.apply(fleet[name])
+            n.apply(fleet.vehicles[name])
         try:
             fleet.step(min(period, fleet.steps - fleet.k))
         except BaseException:

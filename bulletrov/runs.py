@@ -1,0 +1,61 @@
+"""A scenario of one vehicle or several, built or loaded as the run it describes: the one entry point of
+the drivers (``bulletrov run``, the ROS bridge, scripts).
+
+``load("demo")`` is a :class:`~bulletrov.simulation.Simulation` and ``load("two_rovs_collide")`` a
+:class:`~bulletrov.fleet.Fleet`: both are :class:`~bulletrov.world_run.WorldRun`, the one loop, with the
+same ``step``, ``run``, ``close_run``, ``end``, ``observer_errors`` and ``vehicles``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+from bulletrov.config import FleetScenario, Scenario, load_any
+from bulletrov.fleet import Fleet
+from bulletrov.observer import Observer
+from bulletrov.simulation import Simulation, _override_list
+
+__all__ = ["build", "load"]
+
+
+def build(scenario: Scenario | FleetScenario, engine: str | None = None, gui: bool = False,
+          output_dir: Path | None = None, observers: Iterable[Observer] = (),
+          vehicle_observers: Mapping[str, Iterable[Observer]] | None = None, keep: bool = True,
+          ) -> Simulation | Fleet:
+    """The run of a loaded scenario: a :class:`Simulation` of its one vehicle or a :class:`Fleet`.
+
+    ``observers`` hear the run (:data:`bulletrov.world_run.WORLD_HOOKS`; one vehicle: none may be
+    given), ``vehicle_observers`` each vehicle by name (one vehicle: its name is its vehicle file's)."""
+    per_vehicle = {name: list(obs) for name, obs in (vehicle_observers or {}).items()}
+    if isinstance(scenario, FleetScenario):
+        return Fleet(scenario, engine=engine, gui=gui, output_dir=output_dir, observers=observers,
+                     vehicle_observers=per_vehicle, keep=keep)
+    run_observers = list(observers)
+    if run_observers:
+        raise TypeError("observers of a run of one vehicle are that vehicle's: give them as vehicle_observers")
+    unknown = set(per_vehicle) - {scenario.vehicle.name}
+    if unknown:
+        raise KeyError(f"no vehicle named {sorted(unknown)[0]!r} (vehicles: {scenario.vehicle.name})")
+    return Simulation(scenario, engine=engine, gui=gui, output_dir=output_dir,
+                      observers=per_vehicle.get(scenario.vehicle.name, ()), keep=keep)
+
+
+def load(path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
+         out: str | Path | None = None, engine: str | None = None, plots: bool = True, overwrite: bool = False,
+         **kwargs: Any) -> Simulation | Fleet:
+    """Load a scenario file (or a shipped scenario's name) with overrides as its run (see :func:`build`);
+    with ``out`` the run writes the folder ``bulletrov run --out`` writes, streamed while it goes."""
+    scenario = load_any(path, _override_list(overrides))
+    observers = list(kwargs.pop("observers", ()))
+    per_vehicle = {name: list(obs) for name, obs in kwargs.pop("vehicle_observers", {}).items()}
+    if out is not None:
+        from bulletrov.recording.fleet_folder import folder_observers
+
+        top, members = folder_observers(Path(out), scenario, plots=plots and scenario.config.output.plots,
+                                        overwrite=overwrite)
+        observers = top + observers
+        for name, obs in members.items():
+            per_vehicle[name] = obs + per_vehicle.get(name, [])
+    return build(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
+                 vehicle_observers=per_vehicle, **kwargs)
