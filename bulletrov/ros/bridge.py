@@ -471,7 +471,7 @@ def run_bridge(fleet: "WorldRun", nodes: dict[str, RosNode], sync: bool = False,
                 fleet.fail(f"--sync: nothing subscribed to {topic} within {timeout:g} s")
                 raise CommandTimeout(fleet.end.error if fleet.end is not None and fleet.end.error else "")
     if wait:
-        seen = {name: n.commands for name, n in nodes.items()}
+        seen = {name: 0 for name in nodes}  # a command that came while the run started counts
         _publish_boundary(fleet, nodes)
         try:
             _wait_for(nodes, seen, list(nodes), timeout, "--wait", every=False)
