@@ -18,6 +18,7 @@ import numpy as np
 from bulletrov.config import Scenario
 from bulletrov.control.bus import Bus, BusView
 from bulletrov.control.module import NavState
+from bulletrov import preflight
 from bulletrov.current import CurrentModel
 from bulletrov.engines import create_engine
 from bulletrov.engines.base import Engine, SharedWorld
@@ -28,7 +29,6 @@ from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
 from bulletrov.result import ResultRecorder, RunResult, empty_result
 from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
-from bulletrov.stability import STEP_MARGIN, is_stable, stable_step
 from bulletrov.state import first_unphysical_row, make_state
 from bulletrov.config import build_vehicle_model
 from bulletrov.vehicle import VehicleModel
@@ -130,15 +130,15 @@ class VehicleRun:
             self.stride = steps_per_period(cfg.output.rate, self.dt, scenario.label, "output.rate")
         self.engine_name = run.engine_name
         self.output_dir = output_dir
-        self._check_step_is_stable()
+        preflight.check_step_is_stable(self.model, cfg, self.engine_name, self.dt, scenario.label)
         self.seabed: Seabed = run.seabed
         self.engine: Engine = self._create_engine(gui, run.world if shared_scene else None)
         run.world.add(self.engine, name)
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         try:
-            self._check_start_above_seabed()
-            self._check_start_clear_of_bodies()
+            preflight.check_start_above_seabed(self.model, cfg.initial, self.seabed, scenario.label)
+            preflight.check_start_clear_of_bodies(self.engine, self.x0, scenario.label)
         except ConfigError:
             self.engine.close()
             raise
@@ -163,44 +163,6 @@ class VehicleRun:
             dt=self.dt, integrator=cfg.simulation.integrator, gui=gui, world=scenario.world, seabed=self.seabed,
             actuators=[cls(params, self.model, scenario.vehicle.mounts) for cls, params in scenario.actuators],
             **extra)
-
-    def _check_step_is_stable(self) -> None:
-        """A ConfigError naming ``simulation.dt`` when it exceeds the stable step of the vehicle and the
-        integrator (:mod:`bulletrov.stability`, with :data:`STEP_MARGIN` for what the linear model leaves out)."""
-        cfg = self.scenario.config
-        integrator = cfg.simulation.integrator if self.engine_name == "reference" else "euler"
-        current = CurrentModel.from_config(cfg.environment, 0).max_speed()
-        hydro, thrusters, rho = self.model.hydro, self.model.thrusters, self.model.water_density
-        if is_stable(hydro, thrusters, rho, self.dt / STEP_MARGIN, current, integrator):
-            return
-        limit = stable_step(hydro, thrusters, rho, current, integrator)
-        raise ConfigError(f"{self.dt:g} s is beyond the stable step of vehicle {self.model.name} with the "
-                          f"{integrator} integrator: at most {STEP_MARGIN * limit.dt:.3g} s ({STEP_MARGIN:.0%} of "
-                          f"{limit.dt:.3g} s, where its {limit.dof} mode starts to grow)", self.scenario.label,
-                          "simulation.dt")
-
-    def _check_start_above_seabed(self, tolerance: float = 0.01) -> None:
-        """A ConfigError naming ``initial.position_ned`` when the hull starts inside the seabed (its
-        lowest point, level, deeper than the bottom below the CO by more than ``tolerance`` [m])."""
-        north, east, down = (float(v) for v in self.scenario.config.initial.position_ned)
-        bottom = float(np.asarray(self.seabed.depth_at(north, east)))
-        lowest = down + float(self.model.hydro.hull_bottom)
-        if np.isfinite(bottom) and lowest > bottom + tolerance:
-            raise ConfigError(f"the vehicle starts {lowest - bottom:.2f} m inside the seabed (the bottom is at "
-                              f"{bottom:.2f} m there, the hull reaches {lowest:.2f} m)", self.scenario.label,
-                              "initial.position_ned")
-
-    def _check_start_clear_of_bodies(self, tolerance: float = 0.01) -> None:
-        """A ConfigError naming ``initial.position_ned`` when the hull starts inside a world body (an
-        obstacle, a rock, the pipeline, a vehicle listed before it) by more than ``tolerance`` [m];
-        engines without collision geometry see none. The seabed has its own check above."""
-        self.engine.reset(self.x0)
-        inside = [(name, depth) for name, depth in self.engine.overlaps() if name != "seabed" and depth > tolerance]
-        if inside:
-            name, depth = inside[0]
-            others = f" (and {len(inside) - 1} more)" if len(inside) > 1 else ""
-            raise ConfigError(f"the vehicle starts {depth:.2f} m inside {name}{others}", self.scenario.label,
-                              "initial.position_ned")
 
     def build_episode(self, world_seed: int, bus: Bus) -> None:
         """Sensors, control system, current and inputs at their initial state: the vehicle's random
@@ -250,7 +212,8 @@ class VehicleRun:
         cfg = self.scenario.config
         ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
                             seed=seed, raycast=self._raycast, engine=self.engine,
-                            mounts=self.scenario.vehicle.mounts)
+                            mounts=self.scenario.vehicle.mounts,
+                            state_enu=self.engine.state_enu if self.engine.native_enu else None)
         sensors = []
         for i, sc in enumerate(self.scenario.sensors):
             try:

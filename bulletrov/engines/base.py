@@ -53,6 +53,7 @@ class Engine:
 
     name = "engine"
     casts_rays = False  #: :meth:`raycast_ned` sees the world's bodies (else sensors use the seabed function)
+    native_enu = False  #: the engine works in world ENU / body FLU: :meth:`state_enu` gives its native state
     World: type[SharedWorld] = SharedWorld  #: what several vehicles of this engine share (``scene=``)
 
     def __init__(self, model: VehicleModel, current_ned: np.ndarray, dt: float,
@@ -92,6 +93,10 @@ class Engine:
 
     def reset(self, x_ned: np.ndarray) -> None:
         raise NotImplementedError
+
+    def state_enu(self) -> np.ndarray:
+        """The CO state in world ENU / body FLU, for engines that work in those frames (:attr:`native_enu`)."""
+        raise NotImplementedError(f"the {self.name} engine works in NED")
 
     def state_ned(self) -> np.ndarray:
         raise NotImplementedError

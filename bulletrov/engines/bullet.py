@@ -222,6 +222,7 @@ class BulletEngine(Engine):
     :class:`BulletScene` shared with other vehicles (``scene``; the scene then steps it)."""
 
     name = "bullet"
+    native_enu = True
     casts_rays = True
     World = BulletScene
 

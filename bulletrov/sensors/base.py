@@ -104,8 +104,12 @@ class SensorContext:
     seed: int
     #: ray cast: (origins NED (k, 3), unit directions NED (k, 3), max range) -> ranges (k,), nan = no hit
     raycast: Callable[[np.ndarray, np.ndarray, float], np.ndarray]
-    engine: Any = None
+    engine: Any = None  #: the vehicle's engine, for the imaging sensors' renderers (to become a render capability)
     mounts: dict[str, MountConfig] | None = None
+    #: the CO's 13-state in the engine's native world ENU / body FLU frames, where the engine works in
+    #: them (Bullet: pose and velocity sensors then read it through the ENU->NED modifiers, as MORSE's
+    #: do); None where the engine is NED already (the reference engine)
+    state_enu: Callable[[], np.ndarray] | None = None
 
 
 class Sensor:

@@ -25,9 +25,8 @@ class PoseSensor(Sensor):
     default_noise = {"position": {"std": 0.0}, "euler": {"std": 0.0}}
 
     def truth(self, truth: Truth) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        eng = self.ctx.engine
-        if eng is not None and hasattr(eng, "state_enu"):
-            x_enu = eng.state_enu()
+        if self.ctx.state_enu is not None:
+            x_enu = self.ctx.state_enu()
             p, q = pose_to_ned(x_enu[0:3], x_enu[3:7])
             p = p + truth.r_ned_frd @ self.mount_position
         else:

@@ -17,9 +17,8 @@ class VelocitySensor(Sensor):
     outputs = (Output("linear", (3,), "m/s", "frd"), Output("angular", (3,), "rad/s", "frd"))
 
     def truth(self, truth: Truth) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        eng = self.ctx.engine
-        if eng is not None and hasattr(eng, "state_enu"):
-            x_enu = eng.state_enu()
+        if self.ctx.state_enu is not None:
+            x_enu = self.ctx.state_enu()
             v, w = velocity_to_frd(x_enu[7:10], x_enu[10:13])
         else:
             v, w = np.asarray(truth.v_frd, dtype=float), np.asarray(truth.w_frd, dtype=float)
