@@ -59,7 +59,7 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a scenario headless")
     common(run)
-    run.add_argument("--engine", choices=sorted(ENGINES), default=None)
+    run.add_argument("--engine", choices=ENGINES.names(), default=None)
     run.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     run.add_argument("--gui", action="store_true", help="PyBullet GUI (needs a display)")
     run.add_argument("--topics", action="store_true", help="record every bus topic to DIR/topics.mcap")

@@ -153,7 +153,6 @@ class Fleet(SteppedRun):
                         per_vehicle.get(name, ()), keep)
                 except ConfigError as e:
                     raise within(e, f"vehicles.{i}", scenario.label) from None
-            self._check_foreign_reads()
         except BaseException:
             self._release()
             raise
@@ -166,19 +165,6 @@ class Fleet(SteppedRun):
         self._signals: Any = NoSignals()
         self._held_signal = False  #: the last Ctrl-C / SIGTERM was held to the end of a block
         self._new_episode()
-
-    def _check_foreign_reads(self) -> None:
-        """Every input a module reads from another vehicle (``/rov2/nav/estimate``) is a topic that
-        vehicle has: a typo is a one-line error at load, as for a vehicle's own topics."""
-        for i, v in enumerate(self.vehicles.values()):
-            for topic, key, what in (v.control.foreign_reads if v.control is not None else []):
-                name, _, rest = topic[1:].partition("/")
-                other = self.vehicles[name]
-                have = other.control.available_topics if other.control is not None else frozenset(
-                    {"nav/truth", *(f"sensors/{s.name}" for s in other.sensors)})
-                if rest not in have:
-                    raise ConfigError(f"{what} {topic!r}, which {name} does not publish (it publishes: "
-                                      f"{', '.join(sorted(have))})", self.scenario.label, f"vehicles.{i}.{key}")
 
     @classmethod
     def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,

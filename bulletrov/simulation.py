@@ -235,20 +235,18 @@ class Simulation(SteppedRun):
         return seed
 
     def _build_control(self, seed: int) -> "ControlSystem | None":
-        cfg = self.scenario.config.control
-        if cfg is None:
+        cfg, plan = self.scenario.config.control, self.scenario.plan
+        if cfg is None or plan is None:
             return None
-        from bulletrov.control.module import ModuleContext
+        from bulletrov.control.module import ModuleContext, SensorInfo
         from bulletrov.control.system import build_control
 
-        base_dir = self.scenario.file.parent if self.scenario.file else None
         ctx = ModuleContext(dt=self.dt, n_thrusters=self.model.n_thrusters, vehicle=self.model,
-                            initial=NavState.from_state(self.x0), seed=seed,
-                            extras={"base_dir": base_dir, "vehicles": self.vehicle_names,
-                                    "sensor_types": {f"sensors/{s.name}": s.type_name for s in self.sensors},
-                                    "sensor_mounts": {f"sensors/{s.name}": (s.mount_position, s.r_body_sensor)
-                                                      for s in self.sensors}})
-        return build_control(cfg, self.scenario.label, base_dir, self.dt, ctx, self.bus)
+                            initial=NavState.from_state(self.x0), seed=seed, base_dir=self.scenario.base_dir,
+                            vehicles=self.vehicle_names,
+                            sensors=tuple(SensorInfo(s.name, s.type_name, s.mount_position, s.r_body_sensor)
+                                          for s in self.sensors))
+        return build_control(cfg, plan, self.scenario.label, ctx, self.bus)
 
     def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
         """Ray casts for sensors: world bodies on Bullet, the seabed function elsewhere."""
@@ -257,7 +255,7 @@ class Simulation(SteppedRun):
         return np.array([self.seabed.raycast(o, d, max_range) for o, d in zip(origins, dirs)])
 
     def _build_sensors(self, seed: int) -> list[Sensor]:
-        from bulletrov.sensors.registry import SENSOR_TYPES
+        from bulletrov.config.catalog import SENSORS
 
         cfg = self.scenario.config
         ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
@@ -266,7 +264,7 @@ class Simulation(SteppedRun):
         sensors = []
         for i, sc in enumerate(self.scenario.sensors):
             try:
-                sensor = SENSOR_TYPES[sc.type](sc, str(sc.name), ctx, self.dt)
+                sensor = SENSORS[sc.type](sc, str(sc.name), ctx, self.dt)
             except ValueError as e:
                 raise ConfigError(f"{e} (engine: {self.engine_name})", self.scenario.label, f"sensors.{i}.type") from None
             if self.output_dir is not None:

@@ -19,7 +19,7 @@ from bulletrov.control.controllers import DpController, PathController
 from bulletrov.control.estimators import Ekf
 from bulletrov.control.guidance import LosB, LosLaw
 from bulletrov.control.messages import Guidance, PathMsg
-from bulletrov.control.module import ModuleContext
+from bulletrov.control.module import ModuleContext, SensorInfo
 from bulletrov.control.planners import WaypointPublisher
 from bulletrov.simulation import Simulation
 from bulletrov.vehicle import build_vehicle_model
@@ -149,10 +149,10 @@ def test_ekf_block_undoes_the_lever_arms():
     the CO is at 5.0 m and the heading at 30 deg; a DVL mounted 1 m forward of the CO sees the yaw rate
     as sway, v_dvl = v + omega x r, which the filter attributes to r, not to v."""
     c = ModuleContext(dt=0.01, n_thrusters=5, vehicle=MODEL, initial=nav((0, 0, 4)),
-                      extras={"sensor_types": {"sensors/d": "depth", "sensors/h": "heading", "sensors/v": "dvl",
-                                               "sensors/g": "imu"},
-                              "sensor_mounts": {"sensors/d": ([0, 0, 0.3], np.eye(3)), "sensors/h": ([0, 0, 0], np.eye(3)),
-                                                "sensors/v": ([1.0, 0, 0], np.eye(3)), "sensors/g": ([0, 0, 0], np.eye(3))}})
+                      sensors=(SensorInfo("d", "depth", np.array([0, 0, 0.3]), np.eye(3)),
+                               SensorInfo("h", "heading", np.zeros(3), np.eye(3)),
+                               SensorInfo("v", "dvl", np.array([1.0, 0, 0]), np.eye(3)),
+                               SensorInfo("g", "imu", np.zeros(3), np.eye(3))))
     ekf = Ekf("ekf", {"sensors": ["sensors/d", "sensors/h", "sensors/v", "sensors/g"]}, c)
     for k in range(50):
         t = 0.1 * k

@@ -253,19 +253,17 @@ def test_bad_fleet_input_names_the_key(raw, key, words):
 
 
 def test_following_a_vehicle_that_is_not_there_names_the_key():
-    s = fleet_of({"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 20, 5]}, "control": {
-        "thrusters": "rpm/follow", "modules": [{"type": "follow", "leader": "ghost"}]}})
-    with pytest.raises(ConfigError) as e:
-        Fleet(s)
+    with pytest.raises(ConfigError) as e:  # refused when the scenario loads
+        fleet_of({"name": "a"}, {"name": "b", "initial": {"position_ned": [0, 20, 5]}, "control": {
+            "thrusters": "rpm/follow", "modules": [{"type": "follow", "leader": "ghost"}]}})
     assert e.value.key == "vehicles.1.control.modules.0" and "no vehicle named 'ghost' (vehicles: a, b)" in e.value.message
 
 
 def test_reading_a_topic_another_vehicle_does_not_have_names_the_key():
     reader = {"thrusters": "rpm/dp", "modules": [{"type": "dp", "inputs": {"nav": "/a/nav/estimat"}}]}
-    s = fleet_of({"name": "a", "sensors": [{"type": "depth", "rate": 10}]},
+    with pytest.raises(ConfigError) as e:  # refused when the scenario loads
+        fleet_of({"name": "a", "sensors": [{"type": "depth", "rate": 10}]},
                  {"name": "b", "initial": {"position_ned": [0, 20, 5]}, "control": reader})
-    with pytest.raises(ConfigError) as e:
-        Fleet(s)
     assert e.value.key == "vehicles.1.control.modules.0.inputs.nav"
     assert "'/a/nav/estimat', which a does not publish (it publishes: nav/truth, sensors/depth)" in e.value.message
     reader["modules"][0]["inputs"]["nav"] = "/a/nav/truth"  # what a has: fine

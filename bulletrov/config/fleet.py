@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 from typing import Any, Callable
 
+from bulletrov.config.catalog import check_foreign_reads
 from bulletrov.config.scenario import VEHICLE_KEYS, Scenario, ScenarioConfig
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.world.config import WorldConfig
@@ -70,11 +71,14 @@ class FleetScenario:
 
 
 def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
-               load_member: Callable[[dict[str, Any]], Scenario]) -> FleetScenario:
+               load_member: Callable[[dict[str, Any], tuple[str, ...]], Scenario]) -> FleetScenario:
     """The vehicles of a validated scenario with ``vehicles:`` (``raw``: the file with its overrides;
-    ``load_member`` loads one vehicle's part as a single-vehicle scenario of the same file)."""
+    ``load_member(part, names)`` loads one vehicle's part as a single-vehicle scenario of the same file,
+    ``names`` those of the fleet's vehicles: its modules may read their topics)."""
     label = file if file is not None else "<scenario>"
     entries = raw["vehicles"]
+    names = tuple(dict.fromkeys(e["name"] for e in entries if isinstance(e, dict) and isinstance(e.get("name"), str)
+                                and NAME.match(e["name"])))
     members: list[tuple[str, Scenario]] = []
     for i, entry in enumerate(entries):
         key = f"vehicles.{i}"
@@ -98,7 +102,7 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
         output.pop("bag", None)  # (one bag of all vehicles, by the fleet)
         member_raw["output"] = output
         try:
-            member = load_member(member_raw)
+            member = load_member(member_raw, names)
         except ConfigError as e:
             raise within(e, key, label) from None
         if name in member.world.body_names():
@@ -110,6 +114,7 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
     if cfg.output.topics and all(m.config.control is None for _, m in members):
         raise ConfigError("topics are recorded from the control bus: no vehicle has a control section", label,
                           "output.topics")
+    check_foreign_reads(members, label)
     return FleetScenario(cfg, members, file)
 
 

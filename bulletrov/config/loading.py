@@ -9,13 +9,13 @@ from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
+from bulletrov.config.catalog import check_actuators, check_control, check_sensors
 from bulletrov.config.overrides import apply_overrides
 from bulletrov.config.scenario import Scenario, ScenarioConfig
 from bulletrov.config.vehicle import VehicleConfig
-from bulletrov.errors import ConfigError, excerpt
-from bulletrov.fields import config_error, steps_per_period
+from bulletrov.errors import ConfigError
+from bulletrov.fields import config_error
 from bulletrov.resources import data_dir
-from bulletrov.sensors.config import SensorConfig
 from bulletrov.world.config import WorldConfig
 from bulletrov.yamlio import read_mapping
 
@@ -143,7 +143,9 @@ def load_any_dict(raw: dict[str, Any], file: Path | None = None,
 
 
 def _load_dict(raw: dict[str, Any], file: Path | None, overrides: list[str] | None,
-               several: bool) -> "Scenario | FleetScenario":
+               several: bool, vehicles: tuple[str, ...] = ()) -> "Scenario | FleetScenario":
+    """A scenario loaded, and its entries checked (``vehicles``: for a vehicle of a fleet, the names of
+    every vehicle in it)."""
     label: Path | str = file if file is not None else "<scenario>"
     folder = file.parent if file is not None else Path.cwd()
     raw = apply_overrides(raw, overrides or [], label)
@@ -157,43 +159,17 @@ def _load_dict(raw: dict[str, Any], file: Path | None, overrides: list[str] | No
                               "and bulletrov.Fleet run several)", label, "vehicles")
         from bulletrov.config.fleet import load_fleet
 
-        return load_fleet(raw, cfg, file, lambda member: load_scenario_dict(member, file))
+        return load_fleet(raw, cfg, file, lambda member, names: _load_dict(member, file, None, False, names))
     vehicle = load_vehicle(cfg.vehicle, folder, file_label=label)
     world = load_world(cfg.world, folder, label)
     _check_against_vehicle(cfg, vehicle, label, raw)
-    sensors = _load_sensors(cfg, vehicle, label)
-    actuators = _load_actuators(cfg, label, folder)
-    return Scenario(cfg, vehicle, world, file, sensors, actuators)
-
-
-def _load_actuators(cfg: ScenarioConfig, label: Path | str, folder: Path) -> list[tuple[type, dict[str, Any]]]:
-    """(class, parameters) of each ``actuators:`` entry: a built-in type or a FILE.py:Class plug-in,
-    its parameters checked by the class's ``Params``."""
-    from bulletrov.actuators.base import Actuator
-    from bulletrov.actuators.registry import ACTUATOR_TYPES as known
-    from bulletrov.control.plugins import load_plugin
-
-    out: list[tuple[type, dict[str, Any]]] = []
-    for i, entry in enumerate(cfg.actuators):
-        key = f"actuators.{i}"
-        kind = entry.get("type") if isinstance(entry, dict) else None
-        if not isinstance(kind, str):
-            raise ConfigError("expected a mapping with a 'type'", label, f"{key}.type")
-        if kind in known:
-            cls: type = known[kind]
-        elif ":" in kind:
-            cls = load_plugin(kind, folder, str(label), f"{key}.type", base=Actuator)
-        else:
-            raise ConfigError(f"unknown actuator type {excerpt(kind)} (built in: {', '.join(sorted(known))}; "
-                              "or FILE.py:Class)", label, f"{key}.type")
-        params = {k: v for k, v in entry.items() if k != "type"}
-        if getattr(cls, "Params", None) is not None:
-            try:
-                cls.Params.model_validate(params)  # type: ignore[attr-defined]
-            except ValidationError as e:
-                raise config_error(e, label, key, data=params, model=cls.Params) from None  # type: ignore[attr-defined]
-        out.append((cls, params))
-    return out
+    sensors = check_sensors(cfg.sensors, vehicle, cfg.simulation.dt, label)
+    actuators = check_actuators(cfg.actuators, label, folder)
+    plan = None
+    if cfg.control is not None:
+        plan = check_control(cfg.control, label, file.parent if file is not None else None, cfg.simulation.dt,
+                             [f"sensors/{s.name}" for s in sensors], vehicles)
+    return Scenario(cfg, vehicle, world, file, sensors, actuators, plan)
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
@@ -219,43 +195,6 @@ def _scenario_path(path: str | Path) -> Path:
             names = sorted(q.stem for q in data_dir("scenarios").glob("*.yaml"))
             raise ConfigError(f"no such file, nor a shipped scenario (shipped: {', '.join(names)})", str(path))
     return p.resolve() if p.is_file() else p
-
-
-def _load_sensors(cfg: ScenarioConfig, vehicle: VehicleConfig, label: Path | str) -> list[SensorConfig]:
-    """Validate each ``sensors:`` entry with its type's model; name unnamed ones after their type."""
-    from bulletrov.sensors.registry import SENSOR_TYPES
-
-    out: list[SensorConfig] = []
-    names: set[str] = set()
-    dt = cfg.simulation.dt
-    for i, raw in enumerate(cfg.sensors):
-        key = f"sensors.{i}"
-        if not isinstance(raw, dict):
-            raise ConfigError("expected a mapping with a 'type'", label, key)
-        kind = raw.get("type")
-        if kind not in SENSOR_TYPES:
-            raise ConfigError(f"unknown sensor type {excerpt(kind)} (known: {', '.join(sorted(SENSOR_TYPES))})", label,
-                              f"{key}.type")
-        try:
-            sc = SENSOR_TYPES[kind].Config.model_validate(raw)
-        except ValidationError as e:
-            raise config_error(e, label, key, data=raw, model=SENSOR_TYPES[kind].Config) from None
-        steps_per_period(sc.rate, dt, label, f"{key}.rate")
-        if isinstance(sc.mount, str) and sc.mount not in vehicle.mounts:
-            raise ConfigError(f"vehicle {vehicle.name} has no mount {excerpt(sc.mount)} (has: "
-                              f"{', '.join(sorted(vehicle.mounts)) or 'none'})", label, f"{key}.mount")
-        name = sc.name or kind
-        if sc.name is None and name in names:
-            j = 2
-            while f"{kind}_{j}" in names:
-                j += 1
-            name = f"{kind}_{j}"
-        if name in names:
-            raise ConfigError(f"two sensors named {excerpt(name)}", label, f"{key}.name")
-        names.add(name)
-        sc.name = name
-        out.append(sc)
-    return out
 
 
 def _command_key(entry: Any) -> str:

@@ -7,8 +7,9 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import AliasChoices, BeforeValidator, Field, model_validator
 
+from bulletrov.config.catalog import ENGINES, ControlPlan, SIMULATION_TOPICS
+from bulletrov.config.control import ControlConfig
 from bulletrov.config.vehicle import VehicleConfig
-from bulletrov.control.system import ControlConfig
 from bulletrov.errors import excerpt
 from bulletrov.fields import KeyProblem, Number, Strict, Vec3, Vec6, VecN
 from bulletrov.ros.config import RosConfig
@@ -162,7 +163,7 @@ class ScenarioConfig(Strict):
 
     vehicle: Union[str, dict[str, Any]] = "minerva"
     world: str = "open_water"
-    engine: str = Field("bullet", description="an engine of bulletrov.engines.ENGINES")
+    engine: str = Field("bullet", description="an engine of bulletrov.config.catalog.ENGINES")
     environment: EnvironmentConfig = Field(default_factory=EnvironmentConfig)
     initial: InitialConfig = Field(default_factory=InitialConfig)
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
@@ -198,19 +199,19 @@ class ScenarioConfig(Strict):
 
     @model_validator(mode="after")
     def _check_engine(self) -> "ScenarioConfig":
-        from bulletrov.engines import ENGINES
-
         if self.engine not in ENGINES:
-            raise KeyProblem("engine", f"unknown engine {self.engine!r} (has: {', '.join(sorted(ENGINES))})")
+            raise KeyProblem("engine", ENGINES.unknown(self.engine))
         return self
 
 
 class Scenario:
-    """A loaded scenario: the validated file plus its resolved vehicle and world."""
+    """A loaded scenario: the validated file plus its resolved vehicle and world, and its entries
+    checked by the catalog step (:mod:`bulletrov.config.catalog`)."""
 
     def __init__(self, config: ScenarioConfig, vehicle: VehicleConfig, world: WorldConfig,
                  file: Path | None, sensors: list[SensorConfig] | None = None,
-                 actuators: list[tuple[type, dict[str, Any]]] | None = None) -> None:
+                 actuators: list[tuple[type, dict[str, Any]]] | None = None,
+                 plan: ControlPlan | None = None) -> None:
         self.config = config
         self.vehicle = vehicle
         self.world = world
@@ -218,6 +219,20 @@ class Scenario:
         self.sensors = sensors or []  #: validated sensor entries, each with its final name
         #: (Actuator class, its parameters) per ``actuators:`` entry, checked
         self.actuators = actuators or []
+        #: the checked ``control:`` section (its modules, topics and reads from other vehicles); None without
+        self.plan = plan
+
+    @property
+    def base_dir(self) -> Path | None:
+        """The folder relative paths of the scenario resolve against (None for a scenario without a file)."""
+        return self.file.parent if self.file is not None else None
+
+    @property
+    def topics(self) -> frozenset[str]:
+        """The topics this vehicle's bus has (relative names): its modules', its sensors', the simulation's."""
+        if self.plan is not None:
+            return self.plan.topics
+        return frozenset({SIMULATION_TOPICS[0], *(f"sensors/{s.name}" for s in self.sensors)})
 
     @property
     def label(self) -> str:

@@ -68,10 +68,9 @@ class Ekf(Module):
         q = self.settings.process_noise
         self.q_diag = np.array([0.0] * 6 + [q.linear**2] * 3 + [q.angular**2] * 3 + [q.current**2] * 2)
         self.current_seen = False  #: a water-track sample was used: the current is observed
-        self.sensor_types: dict[str, str] = dict(context.extras.get("sensor_types", {}))
-        mounts = context.extras.get("sensor_mounts", {})
-        self.mounts = {topic: (np.asarray(m[0], dtype=float), np.ascontiguousarray(m[1], dtype=float))
-                       for topic, m in mounts.items()}
+        self.sensor_types: dict[str, str] = {s.topic: s.type for s in context.sensors}
+        self.mounts = {s.topic: (np.asarray(s.position, dtype=float), np.ascontiguousarray(s.rotation, dtype=float))
+                       for s in context.sensors}
         self._std = {(kind, field): np.asarray(self.settings.measurement_std.get(kind, {}).get(field, model[2]),
                                                dtype=float)
                      for kind, fields in MODELS.items() for field, model in fields.items()}

@@ -6,7 +6,7 @@ module is testable without the simulator by calling :meth:`Module.step` with fix
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -14,6 +14,7 @@ import numpy as np
 from pydantic import BaseModel
 
 from bulletrov.frames import euler_from_quat
+from bulletrov.vehicle import VehicleModel
 
 
 @dataclass(frozen=True)
@@ -38,22 +39,48 @@ class NavState:
         return float(self.euler[2])
 
 
+@dataclass(frozen=True)
+class SensorInfo:
+    """One sensor of the vehicle as a module may know it: its name, its type and its mount."""
+
+    name: str  #: its name in the scenario: it publishes on ``sensors/NAME``
+    type: str  #: its type (``dvl``, ``depth``, ``imu``, ...)
+    position: np.ndarray  #: (3,) the mount's position, body FRD from the CO [m]
+    rotation: np.ndarray  #: (3, 3) the sensor's axes in body FRD (R_body_sensor)
+
+    @property
+    def topic(self) -> str:
+        """The bus topic of its measurements."""
+        return f"sensors/{self.name}"
+
+
 @dataclass
 class ModuleContext:
-    """What a module may know besides its inputs: the vehicle, the step, the initial state."""
+    """What a module may know besides its inputs: the vehicle, the step, the initial state, the run's
+    seed and the module's rate; and of the scenario: its folder, the fleet's vehicles, the vehicle's
+    sensors."""
 
-    dt: float
+    dt: float  #: the physics step [s]
     n_thrusters: int
-    vehicle: Any = None  #: bulletrov.vehicle.VehicleModel
+    vehicle: VehicleModel | None = None  #: the vehicle's model (mass matrices, thrusters); None in bare tests
     initial: NavState | None = None
-    extras: dict[str, Any] = field(default_factory=dict)
     seed: int = 0  #: the scenario's seed (``simulation.seed``, or the one given to ``reset``)
     rate: float | None = None  #: this module's tick rate [Hz] (set per module by the control system)
+    #: the scenario's folder: relative file names of the entry resolve against it (None: the working folder)
+    base_dir: Path | None = None
+    #: the names of the vehicles of a fleet, in the scenario's order (empty for a run of one vehicle)
+    vehicles: tuple[str, ...] = ()
+    #: the vehicle's sensors, in the scenario's order
+    sensors: tuple[SensorInfo, ...] = ()
 
     @property
     def start(self) -> NavState:
         """The initial state (at rest at the origin when none is given)."""
         return self.initial or NavState(np.zeros(3), np.zeros(3), np.zeros(6))
+
+    def sensor(self, topic: str) -> SensorInfo | None:
+        """The sensor publishing on ``topic`` (``sensors/NAME``), None when no sensor of the vehicle does."""
+        return next((s for s in self.sensors if s.topic == topic), None)
 
 
 class Module:

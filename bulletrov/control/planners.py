@@ -87,7 +87,7 @@ class PathPlanner(Module):
     def __init__(self, name: str, params: dict[str, Any], context: ModuleContext) -> None:
         super().__init__(name, params, context)
         ini = context.start
-        self.waypoints = make_path(self.settings.path, ini.p_ned, ini.yaw, context.extras.get("base_dir"))
+        self.waypoints = make_path(self.settings.path, ini.p_ned, ini.yaw, context.base_dir)
 
     def step(self, t: float, inputs: dict[str, Any]) -> dict[str, Any]:
         return {"path": PathMsg(self.waypoints)}

@@ -15,54 +15,17 @@ import math
 import signal
 import threading
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import Field, ValidationError, model_validator
 
 from bulletrov._jit import watch_compiles
+from bulletrov.config.catalog import ControlPlan
+from bulletrov.config.control import COMMON_KEYS, ControlConfig
 from bulletrov.control.bus import Bus, Queue
 from bulletrov.control.messages import Guidance
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.errors import BulletrovError, ConfigError
-from bulletrov.fields import KeyProblem, Number, Strict, config_error, steps_per_period
-
-COMMON_KEYS = {"type", "name", "rate", "inputs", "outputs", "queued"}
-
-
-class SwitchConfig(Strict):
-    """``{t, thrusters: TOPIC}`` or ``{t, module: NAME, input: PORT, topic: TOPIC}``."""
-
-    t: Number
-    thrusters: str | None = None
-    module: str | None = None
-    input: str | None = None
-    topic: str | None = None
-
-    @model_validator(mode="after")
-    def _check(self) -> "SwitchConfig":
-        if (self.thrusters is None) == (self.module is None):
-            raise KeyProblem("thrusters", "a switch sets either 'thrusters' or 'module' + 'input' + 'topic'")
-        if self.module is not None and (self.input is None or self.topic is None):
-            raise KeyProblem("input", "a module switch needs 'input' and 'topic'")
-        return self
-
-
-class ControlConfig(Strict):
-    thrusters: str | None = Field(None, description="topic whose RPM drives the thrusters")
-    modules: list[dict[str, Any]] = Field(default_factory=list)
-    switches: list[SwitchConfig] = Field(default_factory=list)
-    external: list[str] = Field(default_factory=list, description="topics published from outside the "
-                                "scenario (Simulation.publish, a ROS node): modules may read them")
-    tick_timeout: Number = Field(10.0, description="the longest one module's tick may take [s of wall time]; "
-                                 "0: no limit")
-
-    @model_validator(mode="after")
-    def _check_timeout(self) -> "ControlConfig":
-        if self.tick_timeout < 0:
-            raise KeyProblem("tick_timeout", "must not be negative (0: no limit)")
-        return self
 
 
 class TickTimeout(BaseException):
@@ -140,127 +103,21 @@ class _Slot:
     queued: set[str]  #: input ports that receive every message since the previous tick
 
 
-def build_control(cfg: ControlConfig, label: str, base_dir: Path | None, dt: float, context: ModuleContext,
+def build_control(cfg: ControlConfig, plan: ControlPlan, label: str, context: ModuleContext,
                   bus: Bus | None = None) -> "ControlSystem":
-    """Instantiate the modules of ``cfg`` on ``bus`` (ConfigError naming the entry for anything wrong)."""
-    from bulletrov.control.plugins import load_plugin
-    from bulletrov.control.registry import MODULE_TYPES
-
+    """Instantiate the modules of ``plan`` (``cfg`` as checked at load) on ``bus``; a module that cannot
+    start is a ConfigError naming its entry."""
     slots: list[_Slot] = []
-    names: set[str] = set()
-    for i, entry in enumerate(cfg.modules):
-        key = f"control.modules.{i}"
-        if not isinstance(entry, dict) or not isinstance(entry.get("type"), str):
-            raise ConfigError("expected a mapping with a 'type'", label, f"{key}.type")
-        kind = entry["type"]
-        if kind in MODULE_TYPES:
-            cls = MODULE_TYPES[kind]
-        elif ":" in kind:
-            cls = load_plugin(kind, base_dir, label, f"{key}.type")
-        else:
-            raise ConfigError(f"unknown module type {kind!r} (built in: {', '.join(sorted(MODULE_TYPES))}; "
-                              "or FILE.py:Class)", label, f"{key}.type")
-        name = str(entry.get("name") or (kind if kind in MODULE_TYPES else kind.rsplit(":", 1)[1]))
-        if name in names:
-            raise ConfigError(f"two modules named {name!r}", label, f"{key}.name")
-        names.add(name)
-        rate = entry.get("rate", 10.0)
-        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or rate <= 0:
-            raise ConfigError(f"must be a positive number [Hz], got {rate!r}", label, f"{key}.rate")
-        period = steps_per_period(rate, dt, label, f"{key}.rate")
-        inputs = cls.input_ports(entry)
-        outputs = dict(cls.outputs)
-        for what, ports in (("inputs", inputs), ("outputs", outputs)):
-            given = entry.get(what) or {}
-            if not isinstance(given, dict):
-                raise ConfigError("expected a mapping of port: topic", label, f"{key}.{what}")
-            for port, topic in given.items():
-                if port not in ports:
-                    raise ConfigError(f"{name} has no {what[:-1]} port {port!r} (has: {', '.join(ports) or 'none'})",
-                                      label, f"{key}.{what}.{port}")
-                if not isinstance(topic, str) or not topic:
-                    raise ConfigError("a topic name is a non-empty string", label, f"{key}.{what}.{port}")
-                ports[port] = topic
-        params = {k: v for k, v in entry.items() if k not in COMMON_KEYS and k != "params"}
-        nested = entry.get("params", {})
-        if not isinstance(nested, dict):
-            raise ConfigError("expected a mapping of parameters", label, f"{key}.params")
-        for k, v in nested.items():
-            if k in params:
-                raise ConfigError(f"{k!r} is given both in the entry and in its params", label, f"{key}.params.{k}")
-            params[k] = v
-        if cls.Params is not None:
-            try:
-                settings = cls.Params.model_validate(params)
-            except ValidationError as e:
-                loc = e.errors()[0]["loc"]
-                raise config_error(e, label, f"{key}.params" if loc and loc[0] in nested else key,
-                                   model=cls.Params) from None
-            cls.check_settings(settings, label, key, base_dir)
-        queued = set(cls.queued_ports(entry))
-        extra = entry.get("queued", [])
-        if not isinstance(extra, list) or not all(isinstance(p, str) for p in extra):
-            raise ConfigError("expected a list of input port names", label, f"{key}.queued")
-        for j, port in enumerate(extra):
-            if port not in inputs:
-                raise ConfigError(f"{name} has no input port {port!r} (has: {', '.join(inputs) or 'none'})", label,
-                                  f"{key}.queued.{j}")
-            queued.add(port)
+    for i, spec in enumerate(plan.modules):
         try:
-            module = cls(name, params, replace(context, rate=float(rate)))
+            module = spec.cls(spec.name, dict(spec.params), replace(context, rate=spec.rate))
         except ConfigError:
             raise
         except Exception as e:
-            raise ConfigError(f"module {name} cannot start: {type(e).__name__}: {e}", label, key) from None
-        slots.append(_Slot(module, period, inputs, outputs, queued))
-    published: dict[str, str] = {}
-    for i, slot in enumerate(slots):
-        for port, topic in slot.outputs.items():
-            if topic in published:
-                raise ConfigError(f"{slot.module.name} and {published[topic]} both publish on {topic!r}: give one "
-                                  f"of them outputs: {{{port}: another/topic}}", label, f"control.modules.{i}.outputs")
-            published[topic] = slot.module.name
-    # every topic read must be published by a module, the simulation (nav/truth, env/current) or a sensor
-    available = {*published, "nav/truth", "env/current", *context.extras.get("sensor_types", {}), *cfg.external}
-
-    vehicles = context.extras.get("vehicles", ())  # with several vehicles: /NAME/... is another one's topic
-
-    def unpublished(topic: str, key: str, what: str) -> ConfigError:
-        if topic.startswith("/"):
-            return ConfigError(f"{what} {topic!r}: no vehicle named {topic[1:].split('/')[0]!r} (vehicles: "
-                               f"{', '.join(vehicles) or 'this scenario has one, its topics are relative'})", label, key)
-        near = ", ".join(sorted(available))
-        return ConfigError(f"{what} {topic!r}, which nothing publishes (published: {near})", label, key)
-
-    foreign: list[tuple[str, str, str]] = []  # another vehicle's topics: checked by the fleet
-    for i, (entry, slot) in enumerate(zip(cfg.modules, slots)):
-        given = entry.get("inputs") or {}
-        for port, topic in slot.inputs.items():
-            if topic in available:
-                continue
-            key = f"control.modules.{i}.inputs.{port}" if port in given else (
-                f"control.modules.{i}.sensors" if port.startswith("sensor_") else f"control.modules.{i}")
-            what = f"{slot.module.name} reads {port} from"
-            if topic.startswith("/") and topic[1:].split("/")[0] in vehicles:
-                foreign.append((topic, key, what))
-            else:
-                raise unpublished(topic, key, what)
-    if cfg.thrusters is not None and cfg.thrusters not in available:
-        raise unpublished(cfg.thrusters, "control.thrusters", "the thrusters follow")
-    for j, sw in enumerate(cfg.switches):
-        if sw.module is not None:
-            slot = next((s for s in slots if s.module.name == sw.module), None)
-            if slot is None:
-                raise ConfigError(f"no module named {sw.module!r}", label, f"control.switches.{j}.module")
-            if sw.input not in slot.inputs:
-                raise ConfigError(f"{sw.module} has no input {sw.input!r}", label, f"control.switches.{j}.input")
-        topic, key = (sw.thrusters, "thrusters") if sw.thrusters is not None else (sw.topic, "topic")
-        if topic not in available:
-            raise unpublished(str(topic), f"control.switches.{j}.{key}", "the switch names")
-    system = ControlSystem(slots, cfg, context.n_thrusters, bus if bus is not None else Bus())
-    system.available_topics = frozenset(available)
-    system.foreign_reads = foreign
-    return system
+            raise ConfigError(f"module {spec.name} cannot start: {type(e).__name__}: {e}", label,
+                              f"control.modules.{i}") from None
+        slots.append(_Slot(module, spec.period, dict(spec.inputs), dict(spec.outputs), set(spec.queued)))
+    return ControlSystem(slots, cfg, context.n_thrusters, bus if bus is not None else Bus())
 
 
 class ControlSystem:
@@ -278,10 +135,6 @@ class ControlSystem:
         #: each tick publishes the true state on nav/truth (off where the simulation publishes it itself,
         #: as with several vehicles, whose truths all go out before any of them ticks)
         self.publishes_truth = True
-        #: the topics this vehicle's bus has (its modules', its sensors', the simulation's), relative
-        self.available_topics: frozenset[str] = frozenset()
-        #: (topic, key, what) of every input read from another vehicle (``/rov2/...``), for the fleet to check
-        self.foreign_reads: list[tuple[str, str, str]] = []
         #: per module: its queued ports' queues
         self._queues: dict[str, dict[str, Queue]] = {
             s.module.name: {port: bus.queue(s.inputs[port]) for port in s.queued} for s in self.slots}

@@ -220,20 +220,12 @@ def agent_overrides(scenario: Scenario) -> list[tuple[str, Any]]:
     and the switches of dropped modules, and the open-loop RPM (``inputs.rpm`` and the schedule's)."""
     cfg = scenario.config
     sets: list[tuple[str, Any]] = []
-    if cfg.control is not None:
-        from bulletrov.control.plugins import load_plugin
-        from bulletrov.control.registry import MODULE_TYPES
-
-        base_dir = scenario.file.parent if scenario.file else None
+    if cfg.control is not None and scenario.plan is not None:
         driving = {cfg.control.thrusters} | {sw.thrusters for sw in cfg.control.switches}
         kept, dropped = [], set()
-        for i, entry in enumerate(cfg.control.modules):
-            kind = entry["type"]
-            cls = MODULE_TYPES.get(kind) or load_plugin(kind, base_dir, scenario.label, f"control.modules.{i}.type")
-            name = str(entry.get("name") or (kind if kind in MODULE_TYPES else kind.rsplit(":", 1)[1]))
-            outputs = {**cls.outputs, **(entry.get("outputs") or {})}
-            if "rpm" in outputs or driving & set(outputs.values()):
-                dropped.add(name)
+        for entry, spec in zip(cfg.control.modules, scenario.plan.modules):
+            if "rpm" in spec.outputs or driving & set(spec.outputs.values()):
+                dropped.add(spec.name)
             else:
                 kept.append(entry)
         switches = [sw.model_dump(exclude_none=True) for sw in cfg.control.switches

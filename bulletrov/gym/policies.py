@@ -6,9 +6,9 @@ from typing import Any
 
 import numpy as np
 
+from bulletrov.config.control import COMMON_KEYS
 from bulletrov.control.controllers import DpController
 from bulletrov.control.module import ModuleContext, NavState
-from bulletrov.control.system import COMMON_KEYS
 from bulletrov.gym.env import ScenarioEnv
 from bulletrov.gym.tasks import StationKeeping, dp_entry, nav_from_observation
 

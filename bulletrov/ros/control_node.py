@@ -26,7 +26,7 @@ from bulletrov.errors import ConfigError
 def sensor_specs(scenario: Any, dt: float) -> list[Any]:
     """Sensor objects of the scenario for their names, types and mounts (no engine: cameras left out)."""
     from bulletrov.sensors.base import SensorContext
-    from bulletrov.sensors.registry import SENSOR_TYPES
+    from bulletrov.config.catalog import SENSORS
 
     cfg = scenario.config
     ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density, seed=0,
@@ -34,7 +34,7 @@ def sensor_specs(scenario: Any, dt: float) -> list[Any]:
     out = []
     for sc in scenario.sensors:
         try:
-            out.append(SENSOR_TYPES[sc.type](sc, str(sc.name), ctx, dt))
+            out.append(SENSORS[sc.type](sc, str(sc.name), ctx, dt))
         except ValueError:  # a camera needs the engine
             continue
     return out
@@ -76,7 +76,7 @@ def cmd_control(args: argparse.Namespace) -> int:
     from bulletrov.cli_common import EXIT_OK
     from bulletrov.config import load_scenario
     from bulletrov.control.bus import Bus
-    from bulletrov.control.module import ModuleContext, NavState
+    from bulletrov.control.module import ModuleContext, NavState, SensorInfo
     from bulletrov.control.system import build_control
     from bulletrov.ros.convert import state_from_odometry
     from bulletrov.ros.live import RosNode
@@ -96,14 +96,11 @@ def cmd_control(args: argparse.Namespace) -> int:
     ini = cfg.initial
     x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
     bus = Bus()
-    base_dir = scenario.file.parent if scenario.file else None
     ctx = ModuleContext(dt=dt, n_thrusters=model.n_thrusters, vehicle=model, initial=NavState.from_state(x0),
-                        seed=int(cfg.simulation.seed),
-                        extras={"base_dir": base_dir,
-                                "sensor_types": {f"sensors/{s.name}": s.type_name for s in sensors},
-                                "sensor_mounts": {f"sensors/{s.name}": (s.mount_position, s.r_body_sensor)
-                                                  for s in sensors}})
-    control = build_control(cfg.control, scenario.label, base_dir, dt, ctx, bus)
+                        seed=int(cfg.simulation.seed), base_dir=scenario.base_dir,
+                        sensors=tuple(SensorInfo(s.name, s.type_name, s.mount_position, s.r_body_sensor)
+                                      for s in sensors))
+    control = build_control(cfg.control, scenario.plan, scenario.label, ctx, bus)
     node = RosNode(cfg.ros, model.n_thrusters)
     node.connect(name="bulletrov_control_" + cfg.ros.vehicle)
     from nav_msgs.msg import Odometry
