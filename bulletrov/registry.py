@@ -69,9 +69,6 @@ class Registry:
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())
 
-    def __len__(self) -> int:
-        return len(self.names())
-
     # -- classes -------------------------------------------------------------------------------------
     @property
     def base(self) -> type:
