@@ -1,12 +1,14 @@
-"""Registries of component classes by the scenario's ``type:`` name: engines, sensors, control modules,
-actuators (:mod:`bulletrov.config.catalog` holds one of each).
+"""Registries of component classes by the scenario's ``type:`` name: :data:`ENGINES`, :data:`SENSORS`,
+:data:`MODULES` (control modules) and :data:`ACTUATORS`, used by the catalog step of loading
+(:mod:`bulletrov.config.catalog`) and by the building of a run.
 
 A registry knows its built-in classes by ``"module:Class"`` path, so that listing its names imports
 nothing and a class is imported when first asked for; :meth:`Registry.register` adds a class (a
 third-party sensor, a test's module). Where the kind takes plug-ins, a type ``FILE.py:Class`` (relative
 to the scenario's folder) or ``package.module:Class`` names a class outside the package, imported and
 checked when the scenario loads. Every failure is a one-line :class:`~bulletrov.errors.ConfigError`
-naming the file and the key; an unknown name names the closest known one.
+naming the file and the key; an unknown name names the closest known one. A new built-in kind is a
+class in its own file and one line in its table below.
 
 This module imports nothing of bulletrov above :mod:`bulletrov.errors` and :mod:`bulletrov.fields`.
 """
@@ -146,3 +148,40 @@ def load_plugin(spec: str, base_dir: Path | None, file: Path | str, key: str, ba
     if not (isinstance(cls, type) and issubclass(cls, base)):
         raise ConfigError(f"plug-in {spec!r} is not a subclass of {base.__module__}.{base.__name__}", file, key)
     return cls
+
+
+ENGINES = Registry("engine", "bulletrov.engines.base:Engine", {
+    "bullet": "bulletrov.engines.bullet:BulletEngine",
+    "reference": "bulletrov.engines.reference:ReferenceEngine",
+})
+
+SENSORS = Registry("sensor type", "bulletrov.sensors.base:Sensor", {
+    "pose": "bulletrov.sensors.pose:PoseSensor",
+    "velocity": "bulletrov.sensors.velocity:VelocitySensor",
+    "depth": "bulletrov.sensors.depth:DepthSensor",
+    "imu": "bulletrov.sensors.imu:ImuSensor",
+    "dvl": "bulletrov.sensors.dvl:DvlSensor",
+    "altimeter": "bulletrov.sensors.altimeter:AltimeterSensor",
+    "heading": "bulletrov.sensors.heading:HeadingSensor",
+    "usbl": "bulletrov.sensors.usbl:UsblSensor",
+    "camera": "bulletrov.sensors.camera:CameraSensor",
+    "depth_camera": "bulletrov.sensors.camera:DepthCameraSensor",
+    "sonar": "bulletrov.sensors.sonar:SonarSensor",
+}, schema="Config")
+
+MODULES = Registry("module type", "bulletrov.control.module:Module", {
+    "planner": "bulletrov.control.planners:PathPlanner",
+    "waypoint_publisher": "bulletrov.control.planners:WaypointPublisher",
+    "los_a": "bulletrov.control.guidance:LosA",
+    "los_b": "bulletrov.control.guidance:LosB",
+    "dp": "bulletrov.control.controllers:DpController",
+    "path_controller": "bulletrov.control.controllers:PathController",
+    "ekf": "bulletrov.control.estimators:Ekf",
+    "follow": "bulletrov.control.formation:FollowController",
+    "pilot": "bulletrov.control.ardusub:Pilot",
+    "ardusub": "bulletrov.control.ardusub:ArduSub",
+}, schema="Params", plugins=True)
+
+ACTUATORS = Registry("actuator type", "bulletrov.actuators.base:Actuator", {
+    "tether": "bulletrov.actuators.tether:Tether",
+}, schema="Params", plugins=True)

@@ -236,8 +236,10 @@ class Simulation(SteppedRun):
 
     def _build_control(self, seed: int) -> "ControlSystem | None":
         cfg, plan = self.scenario.config.control, self.scenario.plan
-        if cfg is None or plan is None:
+        if cfg is None:
             return None
+        if plan is None:
+            raise ValueError("the scenario's control section was not checked: load scenarios with bulletrov.config")
         from bulletrov.control.module import ModuleContext, SensorInfo
         from bulletrov.control.system import build_control
 
@@ -255,7 +257,7 @@ class Simulation(SteppedRun):
         return np.array([self.seabed.raycast(o, d, max_range) for o, d in zip(origins, dirs)])
 
     def _build_sensors(self, seed: int) -> list[Sensor]:
-        from bulletrov.config.catalog import SENSORS
+        from bulletrov.registry import SENSORS
 
         cfg = self.scenario.config
         ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,

@@ -172,9 +172,9 @@ def test_a_registry_names_the_closest_type_and_takes_classes_from_outside():
 
 @pytest.mark.parametrize("kind", ["ENGINES", "SENSORS", "MODULES", "ACTUATORS"])
 def test_every_built_in_type_is_its_class(kind):
-    from bulletrov.config import catalog
+    import bulletrov.registry
 
-    reg = getattr(catalog, kind)
+    reg = getattr(bulletrov.registry, kind)
     for name in reg:
         cls = reg[name]
         assert issubclass(cls, reg.base) and (cls.name if kind == "ENGINES" else cls.type_name) == name

@@ -1,11 +1,10 @@
 """The catalog step of loading: every ``type:`` of a scenario resolved to its class and every entry
 checked against it, so that a scenario that loads builds, and building only instantiates.
 
-One :class:`~bulletrov.registry.Registry` per kind of component: :data:`ENGINES`, :data:`SENSORS`,
-:data:`MODULES` and :data:`ACTUATORS` (the last two also take plug-ins, ``FILE.py:Class``). A new
-built-in kind is a class in its own file and one line here; :meth:`Registry.register` adds one from
-outside. The registries name the runtime classes by path: nothing here imports the runtime, the
-classes a scenario uses are imported when it loads.
+The types are looked up in the registries of :mod:`bulletrov.registry` (:data:`~bulletrov.registry.ENGINES`,
+:data:`~bulletrov.registry.SENSORS`, :data:`~bulletrov.registry.MODULES`, :data:`~bulletrov.registry.ACTUATORS`).
+They name the runtime classes by path: nothing here imports the runtime, the classes a scenario uses
+are imported when it loads.
 
 What is checked: sensor entries by their type's ``Config`` (rate, mount, unique names), actuator
 entries by their ``Params``, control module entries by their class (name, rate, ports, ``Params``
@@ -27,44 +26,8 @@ from bulletrov.config.control import COMMON_KEYS, ControlConfig
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import config_error, steps_per_period
-from bulletrov.registry import Registry
+from bulletrov.registry import ACTUATORS, MODULES, SENSORS
 from bulletrov.sensors.config import SensorConfig
-
-ENGINES = Registry("engine", "bulletrov.engines.base:Engine", {
-    "bullet": "bulletrov.engines.bullet:BulletEngine",
-    "reference": "bulletrov.engines.reference:ReferenceEngine",
-})
-
-SENSORS = Registry("sensor type", "bulletrov.sensors.base:Sensor", {
-    "pose": "bulletrov.sensors.pose:PoseSensor",
-    "velocity": "bulletrov.sensors.velocity:VelocitySensor",
-    "depth": "bulletrov.sensors.depth:DepthSensor",
-    "imu": "bulletrov.sensors.imu:ImuSensor",
-    "dvl": "bulletrov.sensors.dvl:DvlSensor",
-    "altimeter": "bulletrov.sensors.altimeter:AltimeterSensor",
-    "heading": "bulletrov.sensors.heading:HeadingSensor",
-    "usbl": "bulletrov.sensors.usbl:UsblSensor",
-    "camera": "bulletrov.sensors.camera:CameraSensor",
-    "depth_camera": "bulletrov.sensors.camera:DepthCameraSensor",
-    "sonar": "bulletrov.sensors.sonar:SonarSensor",
-}, schema="Config")
-
-MODULES = Registry("module type", "bulletrov.control.module:Module", {
-    "planner": "bulletrov.control.planners:PathPlanner",
-    "waypoint_publisher": "bulletrov.control.planners:WaypointPublisher",
-    "los_a": "bulletrov.control.guidance:LosA",
-    "los_b": "bulletrov.control.guidance:LosB",
-    "dp": "bulletrov.control.controllers:DpController",
-    "path_controller": "bulletrov.control.controllers:PathController",
-    "ekf": "bulletrov.control.estimators:Ekf",
-    "follow": "bulletrov.control.formation:FollowController",
-    "pilot": "bulletrov.control.ardusub:Pilot",
-    "ardusub": "bulletrov.control.ardusub:ArduSub",
-}, schema="Params", plugins=True)
-
-ACTUATORS = Registry("actuator type", "bulletrov.actuators.base:Actuator", {
-    "tether": "bulletrov.actuators.tether:Tether",
-}, schema="Params", plugins=True)
 
 #: topics the simulation publishes on every vehicle's bus
 SIMULATION_TOPICS = ("nav/truth", "env/current")

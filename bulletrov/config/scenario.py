@@ -7,7 +7,8 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import AliasChoices, BeforeValidator, Field, model_validator
 
-from bulletrov.config.catalog import ENGINES, ControlPlan, SIMULATION_TOPICS
+from bulletrov.config.catalog import SIMULATION_TOPICS, ControlPlan
+from bulletrov.registry import ENGINES
 from bulletrov.config.control import ControlConfig
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.errors import excerpt
@@ -163,7 +164,7 @@ class ScenarioConfig(Strict):
 
     vehicle: Union[str, dict[str, Any]] = "minerva"
     world: str = "open_water"
-    engine: str = Field("bullet", description="an engine of bulletrov.config.catalog.ENGINES")
+    engine: str = Field("bullet", description="an engine of bulletrov.registry.ENGINES")
     environment: EnvironmentConfig = Field(default_factory=EnvironmentConfig)
     initial: InitialConfig = Field(default_factory=InitialConfig)
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)

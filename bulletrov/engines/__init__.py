@@ -1,7 +1,7 @@
 """Physics engines behind one interface (:class:`~bulletrov.engines.base.Engine`), selected by name.
 
 A new engine is one module with an :class:`Engine` subclass and one line in
-:data:`bulletrov.config.catalog.ENGINES`; the scenario's ``engine:`` key and ``--engine`` take their
+:data:`bulletrov.registry.ENGINES`; the scenario's ``engine:`` key and ``--engine`` take their
 choices from there. Modules load on first use.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from bulletrov.config.catalog import ENGINES
+from bulletrov.registry import ENGINES
 
 if TYPE_CHECKING:
     from bulletrov.engines.base import Engine

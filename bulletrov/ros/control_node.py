@@ -26,7 +26,7 @@ from bulletrov.errors import ConfigError
 def sensor_specs(scenario: Any, dt: float) -> list[Any]:
     """Sensor objects of the scenario for their names, types and mounts (no engine: cameras left out)."""
     from bulletrov.sensors.base import SensorContext
-    from bulletrov.config.catalog import SENSORS
+    from bulletrov.registry import SENSORS
 
     cfg = scenario.config
     ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density, seed=0,
