@@ -29,13 +29,14 @@ def is_type_checking(node: ast.If) -> bool:
 #: modules; a module's layer is that of its most specific entry.
 LAYERS: list[tuple[str, list[str]]] = [
     ("base", ["bulletrov.errors", "bulletrov._jit", "bulletrov._pybullet", "bulletrov.arrays", "bulletrov.resources",
-              "bulletrov.yamlio", "bulletrov.fields"]),
+              "bulletrov.yamlio", "bulletrov.fields", "bulletrov.registry"]),
     ("model", ["bulletrov.frames", "bulletrov.smallmat", "bulletrov.state", "bulletrov.sample", "bulletrov.hydro",
                "bulletrov.thrusters", "bulletrov.current", "bulletrov.stability", "bulletrov.urdf_geometry",
                "bulletrov.vehicle", "bulletrov.modifiers.*", "bulletrov.control.paths", "bulletrov.control.ekf_math",
                "bulletrov.control.messages", "bulletrov.sensors.acoustics", "bulletrov.sensors.underwater",
                "bulletrov.ros.wire", "bulletrov.ros.convert", "bulletrov.ros.messages"]),
-    ("config", ["bulletrov.config.*", "bulletrov.sensors.config", "bulletrov.world.config", "bulletrov.ros.config"]),
+    ("config", ["bulletrov.config.*", "bulletrov.sensors.config", "bulletrov.world.config", "bulletrov.world.seabed",
+                "bulletrov.ros.config"]),
     ("engines", ["bulletrov.engines.*", "bulletrov.world.*", "bulletrov.render.*", "bulletrov.actuators.*",
                  "bulletrov.urdf"]),
     ("components", ["bulletrov.control.*", "bulletrov.sensors.*"]),
@@ -50,15 +51,7 @@ LAYERS: list[tuple[str, list[str]]] = [
 
 #: imports up the layers that are known and being mended (issue 19): each is (importer, imported). The
 #: test fails on any other, and on an entry here that is mended (so the list only shrinks).
-KNOWN_UPWARD: set[tuple[str, str]] = {
-    ("bulletrov.config.loading", "bulletrov.actuators.base"),
-    ("bulletrov.config.loading", "bulletrov.actuators.registry"),
-    ("bulletrov.config.loading", "bulletrov.control.plugins"),
-    ("bulletrov.config.loading", "bulletrov.sensors.registry"),
-    ("bulletrov.config.loading", "bulletrov.world.seabed"),
-    ("bulletrov.config.scenario", "bulletrov.control.system"),
-    ("bulletrov.config.scenario", "bulletrov.engines"),
-}
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 
 def layer_of(module: str) -> int:
