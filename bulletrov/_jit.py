@@ -14,14 +14,24 @@ scalars, ``math.pow`` or products rather than ``**`` of an integer, which numba 
 elements read as ``np.float64``: NumPy 2 keeps float32 * a Python float in float32, numba promotes it,
 and numba keeps ``float()`` of a float32 a float32), which the suite checks. ``BULLETROV_JIT=0`` (or ``BULLETROV_NO_JIT=1``) runs them interpreted
 always (debugging, coverage), ``BULLETROV_JIT=1`` compiled always.
+
+Compiling a kernel takes from a fraction of a second to 20 s (the engine's step), and LLVM does it in
+long calls that Python's signal handlers wait for. A kernel called from the main thread is therefore
+compiled on a worker thread while the main thread waits, interruptibly: Ctrl-C or SIGTERM acts at
+once, the kernels finished so far stay in numba's cache (numba writes each one whole, by renaming a
+temporary file, when it is done), and the one in progress is dropped. A run compiles the kernels it
+will need before its loop (:func:`ahead` notes one, :func:`compile_ahead` compiles them), announced
+on stderr by the command (:func:`announce_compiles`) when that takes noticeable time.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import sys
+import threading
 from pathlib import Path
-from typing import Any, Callable, TypeVar
+from typing import Any, Callable, Iterable, TextIO, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -120,19 +130,10 @@ def prune_caches(base: Path, keep: int) -> list[Path]:
     return caches[keep:]
 
 
-def compile_notice() -> str | None:
-    """The one line to show before the first run of this version compiles the kernels (None if warm)."""
-    if cache_is_warm():
-        return None
-    return ("bulletrov: first run of this version: compiling the numerical kernels once (about 15 s; "
-            f"cached in {_cache_dir()})")
-
-
 def watch_compiles(on_start: Callable[[], None], on_end: Callable[[], None]) -> Callable[[], None]:
-    """Call ``on_start`` / ``on_end`` around every compilation (or cache load) of a kernel, outermost
-    only; returns the function that stops watching. Without numba loaded nothing compiles."""
-    import sys
-
+    """Call ``on_start`` / ``on_end`` around every compilation of a kernel (a kernel loaded from the
+    cache is not compiled), outermost only; returns the function that stops watching. Without numba
+    loaded nothing compiles. The calls come from the thread that compiles (see the module docstring)."""
     if "numba" not in sys.modules:  # nothing can compile (a plug-in's own numba counts too)
         return lambda: None
     from numba.core import event
@@ -155,11 +156,187 @@ def watch_compiles(on_start: Callable[[], None], on_end: Callable[[], None]) -> 
     return lambda: event.unregister("numba:compile", listener)
 
 
+# -- compiling off the main thread, ahead of the loop -------------------------------------------------
+_workers: list[threading.Thread] = []  #: compilations in progress on worker threads
+_interrupted_compile: BaseException | None = None  #: what stopped this process's wait for a compilation
+
+
+def compiling() -> bool:
+    """Whether a kernel is being compiled (or loaded) on a worker thread: the main thread waits for it,
+    interruptibly, so a held Ctrl-C would wait as long (see :class:`bulletrov.loop.DeferredSignals`)."""
+    return any(t.is_alive() for t in _workers)
+
+
+def compile_was_interrupted() -> BaseException | None:
+    """What stopped this process while it waited for a kernel's compilation (KeyboardInterrupt for
+    Ctrl-C, or the like for SIGTERM), else None."""
+    return _interrupted_compile
+
+
+def _off_main_thread(work: Callable[..., Any], *args: Any) -> Any:
+    """``work(*args)`` on a worker thread while the main thread waits (a signal's exception, e.g.
+    KeyboardInterrupt, is raised here at once and the worker is left to finish or to die with the
+    process); on any other thread, ``work(*args)`` right there."""
+    if threading.current_thread() is not threading.main_thread():
+        return work(*args)
+    box: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            box["result"] = work(*args)
+        except BaseException as e:  # noqa: BLE001 - raised again in the waiting thread
+            box["error"] = e
+
+    worker = threading.Thread(target=run, name="bulletrov-compile", daemon=True)
+    _workers[:] = [t for t in _workers if t.is_alive()] + [worker]
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.25)  # a signal interrupts the wait: its handler runs here
+    except BaseException as e:
+        global _interrupted_compile
+        _interrupted_compile = e
+        raise
+    if "error" in box:
+        raise box["error"]
+    return box["result"]
+
+
+def _interruptible(dispatcher: Any) -> Any:
+    """``dispatcher`` (a numba dispatcher) compiling each new signature called from Python on a
+    worker thread (:func:`_off_main_thread`); calls of compiled signatures are not touched."""
+    compile_for_args = dispatcher._compile_for_args
+
+    def compile_off_main(*args: Any, **kws: Any) -> Any:
+        return _off_main_thread(lambda: compile_for_args(*args, **kws))
+
+    dispatcher._compile_for_args = compile_off_main
+    return dispatcher
+
+
+_ahead: list[tuple[Any, tuple[Any, ...]]] = []  #: (kernel, argument types) noted for compile_ahead
+
+
+def ahead(kernel_: Any, *args: Any) -> None:
+    """Note that this process's run will call ``kernel_`` with arguments of the types of ``args``
+    (the values do not matter, only their types, array layouts included): :func:`compile_ahead`
+    compiles it before the loop. Nothing when the kernels run interpreted."""
+    if _interpreted or not hasattr(kernel_, "overloads"):
+        return
+    types = tuple(_numba.typeof(a) for a in args)
+    if types not in kernel_.overloads:
+        _ahead.append((kernel_, types))
+
+
+#: the display of compiles on stderr (None: say nothing; see announce_compiles)
+_display: "_CompileDisplay | None" = None
+
+
+def announce_compiles(stream: TextIO | None = None, first_run: bool | None = None) -> None:
+    """From now on say on ``stream`` (stderr by default) when kernels compile: one line as the first
+    one starts (a kernel loaded from the cache says nothing), ``bulletrov: compiling numerical kernels
+    (first run of this version; cached afterwards)``; on a terminal with the kernels done out of those
+    known, updated in place (``compiling 9 numerical kernels (...) [3/9]``: those compiled so far and
+    those :func:`compile_ahead` has still to do).
+    ``first_run``: whether this version's cache was empty (default: it is not warm yet)."""
+    global _display
+    if _interpreted or _display is not None:
+        return
+    _display = _CompileDisplay(stream if stream is not None else sys.stderr,
+                               not cache_is_warm() if first_run is None else first_run)
+    _display.listen()
+
+
+class _CompileDisplay:
+    """The one line of :func:`announce_compiles`."""
+
+    def __init__(self, stream: TextIO, first_run: bool) -> None:
+        self.stream, self.first_run = stream, first_run
+        self.done = 0  #: kernels compiled since the line was shown
+        self.pending = 0  #: kernels still to come in compile_ahead (some may load from the cache)
+        self.shown = False
+        self.active = False  #: a kernel is compiling
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self._width = 0
+        self._listening = False
+
+    def listen(self) -> None:
+        """Hear numba's compiles (once numba is loaded: also called when it is)."""
+        if not self._listening and "numba" in sys.modules:
+            watch_compiles(self._started, self._ended)
+            self._listening = True
+
+    def _text(self) -> str:
+        why = f"({'first run of this version; ' if self.first_run else ''}cached afterwards)"
+        if not self.tty:  # one line in a log: what is going on, no count
+            return f"bulletrov: compiling numerical kernels {why}"
+        total = self.done + self.pending + self.active
+        return f"bulletrov: compiling {total} numerical kernel{'s' if total != 1 else ''} {why} [{self.done}/{total}]"
+
+    def _started(self) -> None:
+        self.active = True
+        if not self.shown:
+            self.shown = True
+            self._write(end="" if self.tty else "\n")
+
+    def _ended(self) -> None:
+        self.active = False
+        self.done += 1
+        if self.tty:
+            self._write(end="")
+
+    def set_pending(self, n: int) -> None:
+        """``n`` kernels are still to come (a kernel loaded from the cache leaves the count unseen)."""
+        self.pending = n
+
+    def finish(self) -> None:
+        """The kernels before the loop are ready: end the line (on a terminal); a later compile (a
+        kernel first needed inside the loop) shows it again."""
+        if self.shown and self.tty:
+            self.pending = 0
+            self._write(end="\n")
+        self.shown = False
+        self.done = self.pending = 0
+
+    def _write(self, end: str) -> None:
+        try:
+            text = self._text()
+            if self.tty:  # over the line shown before
+                text, self._width = "\r" + text.ljust(self._width), max(self._width, len(text))
+            self.stream.write(text + end)
+            self.stream.flush()
+        except (OSError, ValueError):  # a closed or broken stream: the run goes on
+            pass
+
+
+def compile_ahead(warm_ups: Iterable[Callable[[], Any]] = ()) -> None:
+    """Compile (or load from the cache) the kernels that the ``warm_ups`` make (calls that compile
+    what they need: the engine's step), then those noted with :func:`ahead`, on a worker thread:
+    Ctrl-C or SIGTERM stops it at once (the exception is raised here), and what is compiled stays
+    cached. A run calls it before its loop."""
+    uses = [] if _interpreted else list(dict.fromkeys((k, t) for k, t in _ahead if t not in k.overloads))
+    _ahead.clear()
+    display = _display
+    try:
+        if display is not None:
+            display.set_pending(len(uses))
+        for w in warm_ups:
+            w()  # its kernels compile off the main thread (_interruptible)
+        for i, (k, types) in enumerate(uses):
+            if display is not None:
+                display.set_pending(len(uses) - i - 1)  # this one counts while it compiles
+            _off_main_thread(k.compile, types)
+    finally:
+        if display is not None:
+            display.finish()
+
+
 _numba: Any = None
 
 
 def _njit(**options: Any) -> Callable[[F], F]:
-    """numba's njit with the cache folder of this version (numba imported on first use)."""
+    """numba's njit with the cache folder of this version (numba imported on first use), compiling
+    off the main thread (:func:`_interruptible`)."""
     global _numba
     if _numba is None:
         import numba
@@ -167,7 +344,10 @@ def _njit(**options: Any) -> Callable[[F], F]:
         if not os.environ.get("NUMBA_CACHE_DIR"):
             numba.config.CACHE_DIR = _cache_dir()
         _numba = numba
-    return _numba.njit(cache=True, fastmath=False, nogil=True, **options)  # type: ignore[no-any-return]
+        if _display is not None:
+            _display.listen()
+    njit = _numba.njit(cache=True, fastmath=False, nogil=True, **options)
+    return lambda func: _interruptible(njit(func))  # type: ignore[no-any-return]
 
 
 def kernel(func: F) -> F:

@@ -165,10 +165,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         live = LiveView(out / "live.png", title=str(scenario.label))
         observers.append(LiveObserver(live))
         print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
+    _notice_compiling()  # from here on: building the run compiles kernels too
     with Simulation(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
                     keep=False) as sim:
         folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
-        _notice_compiling()
         try:
             result = sim.run(realtime=args.realtime)
         except KeyboardInterrupt as e:
@@ -199,10 +199,10 @@ def _run_fleet(args: argparse.Namespace, scenario: FleetScenario) -> int:
         from bulletrov.recording.progress import ProgressBar
 
         per_vehicle[scenario.names[0]].append(ProgressBar())
+    _notice_compiling()  # from here on: building the run compiles kernels too
     with Fleet(scenario, engine=args.engine, output_dir=out, observers=[top], vehicle_observers=per_vehicle,
                keep=False) as fleet:
         folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
-        _notice_compiling()
         try:
             fleet.run(realtime=args.realtime)
         except KeyboardInterrupt as e:
@@ -471,7 +471,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"bulletrov: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as e:
-        print(f"bulletrov: {'terminated' if isinstance(e, Terminated) else 'interrupted'}", file=sys.stderr)
+        from bulletrov._jit import compile_was_interrupted
+
+        during = (" while compiling the numerical kernels (those compiled so far are cached for the next run)"
+                  if compile_was_interrupted() is not None else "")
+        print(f"bulletrov: {'terminated' if isinstance(e, Terminated) else 'interrupted'}{during}", file=sys.stderr)
         return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
@@ -479,6 +483,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        if command:
+            _leave_compiling()
+
+
+def _leave_compiling() -> None:
+    """After Ctrl-C stopped a compilation the command ends at once, its output flushed: the
+    compilation may still run on its worker thread (numba keeps only whole cache files), and the
+    interpreter's own end would spend a second or two collecting the compiler's objects."""
+    from bulletrov._jit import compile_was_interrupted, compiling
+
+    if compile_was_interrupted() is not None or compiling():
+        import os
+
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(EXIT_SIGTERM if isinstance(compile_was_interrupted(), Terminated) else EXIT_SIGINT)
 
 
 def _cmd_ros(args: argparse.Namespace) -> int:

@@ -26,20 +26,31 @@ def out_dir(args: argparse.Namespace, scenario: "Scenario") -> Path:
 
 
 def interrupted(e: KeyboardInterrupt, sim, out: Path | None) -> int:  # type: ignore[no-untyped-def]
-    """One line on stderr and the exit code of an interrupted run (its outputs are finished)."""
+    """One line on stderr and the exit code of an interrupted run (its outputs are finished). A run
+    stopped before its first step (while its kernels compiled) has written nothing: its folder goes."""
+    from bulletrov._jit import compile_was_interrupted
+
     what = "terminated" if isinstance(e, Terminated) else "interrupted"
-    where = f"; outputs so far in {out}" if out is not None else ""
-    print(f"bulletrov: {what} at t = {sim.t:g} s{where}", file=sys.stderr)
+    if sim.end is None:  # the observers never started
+        if out is not None:
+            from bulletrov.recording import folder
+
+            folder.abandon(out)
+        during = " while compiling the numerical kernels" if compile_was_interrupted() else ""
+        kept = " (the kernels compiled so far are cached for the next run)" if compile_was_interrupted() else ""
+        print(f"bulletrov: {what}{during}, before the first step: nothing written{kept}", file=sys.stderr)
+    else:
+        where = f"; outputs so far in {out}" if out is not None else ""
+        print(f"bulletrov: {what} at t = {sim.t:g} s{where}", file=sys.stderr)
     return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
 
 
 def notice_compiling() -> None:
-    """One line on stderr before the first run of this version compiles the kernels."""
-    from bulletrov._jit import compile_notice
+    """From now on one line on stderr while kernels compile (a first run of this version, or a kernel
+    new to the cache), with the kernels done out of those known: see :func:`bulletrov._jit.announce_compiles`."""
+    from bulletrov._jit import announce_compiles
 
-    notice = compile_notice()
-    if notice:
-        print(notice, file=sys.stderr, flush=True)
+    announce_compiles()
 
 
 def report_end(end: "RunEnd | None", observer_errors: list[str], out: Path) -> int | None:

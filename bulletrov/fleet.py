@@ -23,7 +23,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from bulletrov._jit import mark_cache_warm
+from bulletrov._jit import compile_ahead, mark_cache_warm
 from bulletrov.config import FleetScenario, load_any
 from bulletrov.config.fleet import within
 from bulletrov.control.bus import Bus, BusView
@@ -271,6 +271,7 @@ class Fleet(SteppedRun):
 
     def _start(self) -> None:
         if not self._started:
+            compile_ahead([w for v in self.vehicles.values() for w in v._warm_ups()])  # Ctrl-C: not started
             self._started = True
             self._notify("on_start")  # the fleet's folder first: the vehicles' folders go inside it
             for v in self.vehicles.values():

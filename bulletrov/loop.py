@@ -11,7 +11,7 @@ import threading
 import time
 from typing import Any, Callable, Iterator
 
-from bulletrov._jit import watch_compiles
+from bulletrov._jit import compiling, watch_compiles
 from bulletrov.errors import BulletrovError
 from bulletrov.observer import HOOKS, Observer, RunEnd, overrides
 
@@ -263,7 +263,7 @@ class DeferredSignals:
 
     def _hold(self, signum: int, frame: Any) -> None:
         self.pending.append(signum)
-        if len(self.pending) > 1:  # a second one: the loop is stuck somewhere, act now
+        if len(self.pending) > 1 or compiling():  # a second one (the loop is stuck), or a kernel compiling: act now
             self.deliver()
 
     def deliver(self) -> None:

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from bulletrov._jit import mark_cache_warm
+from bulletrov._jit import compile_ahead, mark_cache_warm
 from bulletrov.config import Scenario, load_scenario
 from bulletrov.control.bus import Bus
 from bulletrov.control.module import NavState
@@ -342,11 +342,16 @@ class Simulation(SteppedRun):
             self.engine.close()
 
     # -- the loop -----------------------------------------------------------------------------------
+    def _warm_ups(self) -> list[Callable[[], Any]]:
+        """Calls that compile (or load) the engine's kernels, before the clock (see compile_ahead)."""
+        rpm, wrench = self.inputs.at_step(self.k)
+        return [lambda: (self.engine.advance(rpm, wrench, 0, self._rows), self.engine.sample(rpm, wrench))]
+
     def _start(self) -> None:
         if not self._started:
+            compile_ahead(self._warm_ups())  # Ctrl-C here: the run has not started, observers hear nothing
             self._started = True
             rpm, wrench = self.inputs.at_step(self.k)
-            self.engine.advance(rpm, wrench, 0, self._rows)  # compile / load the kernels before the clock
             self.engine.sample(rpm, wrench)
             self._notify("on_start")
 

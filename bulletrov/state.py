@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from bulletrov._jit import kernel
+from bulletrov._jit import ahead, kernel
 from bulletrov.frames import quat_from_euler, quat_to_rotation
 from bulletrov.smallmat import matvec
 
@@ -67,3 +67,8 @@ def first_unphysical_row(x: np.ndarray, max_distance: float, max_speed: float, m
             if (j < 3 and a > max_distance) or (7 <= j < 10 and a > max_speed) or (j >= 10 and a > max_rate):
                 return i
     return -1
+
+
+# a run checks every block (a slice of its rows) and its last row (contiguous): compiled before the loop
+ahead(first_unphysical_row, np.zeros((2, 14))[:, 0:13], 1.0, 1.0, 1.0)
+ahead(first_unphysical_row, np.zeros((1, 13)), 1.0, 1.0, 1.0)

@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from bulletrov._jit import kernel
+from bulletrov._jit import ahead, kernel
 
 #: K_T(J) is evaluated with J clamped to this range: the cubic fits describe open-water tests of
 #: moderate advance ratios, and evaluated far outside (a vehicle moving fast against a slow propeller)
@@ -162,6 +162,7 @@ def command_span(tp: ThrusterParams, i: int, samples: int = 4001) -> tuple[float
     f = np.array([curve_thrust(tp.curve_kind, tp.curve, float(c)) for c in cs])
     f = np.where(cs > 0.0, f * tp.loss_forward[i], f * tp.loss_reverse[i])
     lo, hi = int(np.argmin(f)), int(np.argmax(f))
+    ahead(_invert_curve, 1.0, tp.curve_kind, tp.curve, 1.0, 1.0, 1.0)  # command_for_thrust's, before the loop
     return float(cs[lo]), float(f[lo]), float(cs[hi]), float(f[hi])
 
 

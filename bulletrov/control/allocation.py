@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from bulletrov._jit import ahead
 from bulletrov.thrusters import MODEL_KT, ThrusterParams, advance_velocities, command_for_thrust, command_span, \
     rpm_for_thrust, thrust_from_rps
 
@@ -46,6 +47,8 @@ class ThrustAllocator:
             self._spans = [command_span(thrusters, i) for i in range(thrusters.allocation.shape[1])]
             self._command_limits = (np.minimum([sp[1] for sp in self._spans], 0.0),
                                     np.maximum([sp[3] for sp in self._spans], 0.0))
+        else:  # compiled before the loop (command_span notes the command model's inversion)
+            ahead(rpm_for_thrust, 1.0, 0.0, 0.1, thrusters.kt_forward, thrusters.kt_reverse, 1.0, 1.0, self.rho)
 
     def thrust_limits(self, nu_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(most negative, most positive) thrust [N] per thruster at full command and this velocity."""

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from bulletrov._jit import ahead
 from bulletrov.control import ekf_math as em
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.control.params import EkfParams
@@ -81,6 +82,8 @@ class Ekf(Module):
         #: samples used per sensor port (each is used once)
         self.samples_used: dict[str, int] = {port: 0 for port in self.ports}
         self._last_stamp: dict[str, float] = {}
+        ahead(em.predict, self.x, self.P, 0.0, self.q_diag)  # compiled before the loop
+        ahead(em.update, self.x, self.P, np.zeros(1), np.zeros(1), 0, False, np.zeros(3), np.eye(3), 0.0)
 
     def predict(self, dt: float) -> None:
         """Propagate x and P over dt."""

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from bulletrov._jit import kernel
+from bulletrov._jit import ahead, kernel
 
 DIGITS = 10  #: significant digits
 _MAX_CHARS = 24  #: longest text of one value plus its separator ("-1.234567891e-100,")
@@ -156,6 +156,9 @@ def _format_block(block: np.ndarray, buf: np.ndarray, pow10: np.ndarray) -> int:
             buf[pos] = 44 if j < cols - 1 else 10  # , or newline
             pos += 1
     return pos
+
+
+ahead(_format_block, np.zeros((1, 1)), np.zeros(1, dtype=np.uint8), _POW10)  # whoever imports this writes CSV
 
 
 def format_block(block: np.ndarray) -> bytes:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, BinaryIO
 import numpy as np
 
 from bulletrov.control.trace import GUIDANCE_COLUMNS, ControlTrace
+from bulletrov._jit import ahead
 from bulletrov.frames import euler_from_quats
 from bulletrov.observer import Observer, RunEnd, Rows
 from bulletrov.recording.csvfast import format_block
@@ -55,6 +56,9 @@ def hold(log: np.ndarray, times: np.ndarray) -> np.ndarray:
     ok = idx >= 0
     out[ok] = log[idx[ok], 1:]
     return out
+
+
+ahead(euler_from_quats, np.zeros((1, 4)))  # table()'s, compiled before the loop
 
 
 class TimeseriesWriter(Observer):
