@@ -1,5 +1,9 @@
 """A real rosmaster for the ROS tests: started on a free port of 127.0.0.1, stopped by its PID, and
-`bulletrov ros` nodes run against it."""
+`bulletrov ros` nodes run against it.
+
+No test guesses how long something takes: a test waits for the event it needs (the master answering,
+a node subscribed), each wait with a generous bound (:data:`PATIENCE`) that only a hung process
+reaches, and a node that waits for a command (``--wait``) is given as long (``ros.sync_timeout``)."""
 
 from __future__ import annotations
 
@@ -13,6 +17,11 @@ import xmlrpc.client
 from pathlib import Path
 
 import pytest
+
+PATIENCE = 600.0  #: [s] the bound of every wait: a loaded machine compiling kernels is slow, never this slow
+#: ``--set`` of a node that waits for a command (``--wait``): the test sends it once the node is listening
+WAIT_LONG = ("--set", f"ros.sync_timeout={PATIENCE:g}")
+
 
 def free_port() -> int:
     with socket.socket() as s:
@@ -30,19 +39,20 @@ def ros_env(tmp_path_factory):
     master = subprocess.Popen(["rosmaster", "--core", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL, start_new_session=True)
     proxy = xmlrpc.client.ServerProxy(env["ROS_MASTER_URI"])
-    for _ in range(200):
+    deadline = time.monotonic() + PATIENCE
+    while True:
         try:
             proxy.getPid("/test")
             break
         except OSError:
+            if master.poll() is not None or time.monotonic() > deadline:
+                master.kill()
+                pytest.fail("rosmaster did not start")
             time.sleep(0.05)
-    else:
-        master.kill()
-        pytest.fail("rosmaster did not start")
     yield env
     master.send_signal(signal.SIGTERM)  # (it ignores SIGINT when started in the background)
     try:
-        master.wait(timeout=10)
+        master.wait(timeout=PATIENCE)
     except subprocess.TimeoutExpired:
         master.kill()
         master.wait()
@@ -53,7 +63,47 @@ def node(env, *args, cwd: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def finish(p: subprocess.Popen, timeout: float = 120) -> tuple[int, str, str]:
+def subscribed(env, topic: str, p: subprocess.Popen, node_name: str = "") -> None:
+    """Return once a node (named ``node_name...``, or any) subscribes to ``topic`` on the master (``p``,
+    the process expected to, is up and listening); fails if ``p`` ends first or after :data:`PATIENCE`."""
+    proxy = xmlrpc.client.ServerProxy(env["ROS_MASTER_URI"])
+    deadline = time.monotonic() + PATIENCE
+    while True:
+        _, _, (_, subscriptions, _) = proxy.getSystemState("/test")
+        if any(t == topic and any(n.startswith(node_name) for n in nodes) for t, nodes in subscriptions):
+            return
+        if p.poll() is not None:
+            pytest.fail(f"the node ended before it subscribed to {topic}: {p.communicate()}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"nothing subscribed to {topic} within {PATIENCE:g} s")
+        time.sleep(0.1)
+
+
+def echo_node(p: subprocess.Popen) -> str:
+    """The node name of a ``rostopic`` process (``/rostopic_PID_...``)."""
+    return f"/rostopic_{p.pid}_"
+
+
+def connected_topics(env, node_name: str) -> set[str]:
+    """The topics on which node ``node_name`` has a live connection now (its getBusInfo)."""
+    proxy = xmlrpc.client.ServerProxy(env["ROS_MASTER_URI"])
+    code, _, uri = proxy.lookupNode("/test", node_name)
+    if code != 1:
+        return set()
+    _, _, info = xmlrpc.client.ServerProxy(uri).getBusInfo("/test")
+    return {c[4] for c in info if len(c) < 6 or c[5]}
+
+
+def until(condition, what: str) -> None:
+    """Return once ``condition()`` holds; fails after :data:`PATIENCE`."""
+    deadline = time.monotonic() + PATIENCE
+    while not condition():
+        if time.monotonic() > deadline:
+            pytest.fail(f"{what} did not happen within {PATIENCE:g} s")
+        time.sleep(0.1)
+
+
+def finish(p: subprocess.Popen, timeout: float = PATIENCE) -> tuple[int, str, str]:
     try:
         out, err = p.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:

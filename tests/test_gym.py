@@ -259,7 +259,7 @@ def test_bulletrov_imports_without_gymnasium_and_bulletrov_gym_says_what_to_inst
     code = ("import sys; sys.modules['gymnasium'] = None\n"
             "import bulletrov, bulletrov.simulation, bulletrov.cli\n"
             "try:\n    import bulletrov.gym\nexcept ImportError as e:\n    print(e)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "bulletrov.gym needs gymnasium: pip install 'bulletrov[gym]'"
 

@@ -25,7 +25,10 @@ def complete_rows(path: Path) -> int:
     return max(0, path.read_bytes().count(b"\n") - 1) if path.exists() else 0
 
 
-def wait_for_rows(proc: subprocess.Popen, path: Path, rows: int, timeout: float = 60.0) -> None:
+PATIENCE = 600.0  #: [s] the bound of every wait (a first run compiles its kernels; a loaded machine is slow)
+
+
+def wait_for_rows(proc: subprocess.Popen, path: Path, rows: int, timeout: float = PATIENCE) -> None:
     t0 = time.monotonic()
     while complete_rows(path) < rows:
         assert proc.poll() is None, proc.communicate()
@@ -39,7 +42,7 @@ def test_a_signal_ends_the_run_and_keeps_its_outputs(tmp_path, sig, code, word):
     p = start(out, "lawnmower_current_los_b", "--topics")
     wait_for_rows(p, out / "timeseries.csv", 2000)  # 200 s simulated (rows at 10 Hz)
     p.send_signal(sig)
-    _, err = p.communicate(timeout=120)
+    _, err = p.communicate(timeout=PATIENCE)
     assert p.returncode == code
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"bulletrov: {word} at t = ") and "Traceback" not in err
@@ -63,7 +66,7 @@ def test_kill_9_leaves_a_readable_log_and_recording(tmp_path):
     before = complete_rows(out / "timeseries.csv")  # what was on disk a second and more before the kill
     time.sleep(1.2)
     p.send_signal(signal.SIGKILL)
-    p.communicate(timeout=30)
+    p.communicate(timeout=PATIENCE)
     data = (out / "timeseries.csv").read_bytes()
     complete = data[:data.rfind(b"\n") + 1].decode()
     ts = np.loadtxt(complete.splitlines()[1:], delimiter=",")
@@ -80,7 +83,7 @@ def peak_rss_mb(tmp_path: Path, duration: float) -> float:
             f"'--set', 'simulation.duration={duration}']) == 0\n"
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n")
     out = tmp_path / f"run_{int(duration)}"
-    p = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True, timeout=600)
+    p = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True, timeout=PATIENCE)
     assert p.returncode == 0, p.stderr
     rows = complete_rows(out / "timeseries.csv")
     assert rows == round(duration / 0.01) + 1  # every row written (the default output rate)
@@ -99,7 +102,7 @@ def test_ctrl_c_ends_a_run_of_several_vehicles_and_keeps_every_folder(tmp_path):
     p = start(out, "two_rovs_lawnmowers", "--topics")
     wait_for_rows(p, out / "rov2" / "timeseries.csv", 1000)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=120)
+    _, err = p.communicate(timeout=PATIENCE)
     assert p.returncode == 130
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("bulletrov: interrupted at t = ") and "Traceback" not in err

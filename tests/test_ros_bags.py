@@ -62,9 +62,9 @@ def test_a_ros1_bag_holds_the_odometry_of_the_timeseries(tmp_path):
 def test_debians_rosbag_accepts_the_bag(tmp_path):
     out = tmp_path / "o"
     assert main(["run", "lawnmower_ekf", "--out", str(out), "--set", "output.bag=ros1", *SHORT]) == 0
-    info = subprocess.run(["rosbag", "info", str(out / "run.bag")], capture_output=True, text=True, timeout=60)
+    info = subprocess.run(["rosbag", "info", str(out / "run.bag")], capture_output=True, text=True, timeout=600)
     assert info.returncode == 0 and "nav_msgs/Odometry" in info.stdout and "sensor_msgs/Imu" in info.stdout
-    check = subprocess.run(["rosbag", "check", str(out / "run.bag")], capture_output=True, text=True, timeout=60)
+    check = subprocess.run(["rosbag", "check", str(out / "run.bag")], capture_output=True, text=True, timeout=600)
     assert check.returncode == 0 and "does not need any migrations" in check.stdout
 
 
@@ -137,7 +137,7 @@ def test_contacts_go_out_as_gazebo_contacts_states_with_both_names(tmp_path):
         forces = [float(f) for f in state.info.removeprefix("normal_force_N: ").split()]
         assert forces == pytest.approx([float(r[5]) for r in want], rel=1e-5)
     check = shutil.which("rosbag") and subprocess.run(["rosbag", "info", str(out / "run.bag")], capture_output=True,
-                                                      text=True, timeout=60)
+                                                      text=True, timeout=600)
     assert not check or (check.returncode == 0 and "gazebo_msgs/ContactsState" in check.stdout)
     out2 = tmp_path / "o2"
     assert main(["run", str(scenario), "--out", str(out2), "--set", "output.bag=ros2", "--no-progress",

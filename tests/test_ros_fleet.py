@@ -12,7 +12,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +25,13 @@ HAVE_ROS = shutil.which("rosmaster") is not None and Path("/usr/lib/python3/dist
 live = pytest.mark.skipif(not HAVE_ROS, reason="Debian's ROS 1 is not installed (apt line in docs/ros.md)")
 
 
-from rosmaster import finish, node  # the ros_env fixture comes from rosmaster too (conftest.py)
+from rosmaster import PATIENCE, WAIT_LONG, finish, node, subscribed  # the ros_env fixture comes from rosmaster too (conftest.py)
 
 
 def stop(p: subprocess.Popen) -> None:
     if p.poll() is None:
         p.send_signal(signal.SIGINT)
-    finish(p, timeout=20)
+    finish(p)
 
 
 def two_minervas(**rov2) -> dict:
@@ -106,8 +105,9 @@ def test_one_bag_holds_every_vehicles_topics_and_contacts_name_both_bodies(tmp_p
 
 # -- live ----------------------------------------------------------------------------------------------------
 COLLECTOR = textwrap.dedent('''
-    """Collects /rov1/odom, /rov2/odom and /tf_static; writes them as JSON on SIGINT."""
-    import json, signal, sys
+    """Collects /rov1/odom, /rov2/odom and /tf_static; writes them as JSON on SIGINT. Says "subscribed",
+    then, given a line on stdin (the node is up), "connected" once each subscription has its publisher."""
+    import json, signal, sys, time
     from bulletrov.ros.rosenv import import_rospy
     rospy = import_rospy()
     from nav_msgs.msg import Odometry
@@ -115,12 +115,17 @@ COLLECTOR = textwrap.dedent('''
 
     got = {"rov1": [], "rov2": [], "static": []}
     rospy.init_node("collector", disable_signals=True)
-    for name in ("rov1", "rov2"):
-        rospy.Subscriber(f"/{name}/odom", Odometry, lambda m, name=name: got[name].append(
-            [m.header.stamp.to_sec(), m.header.frame_id, m.child_frame_id, m.pose.pose.position.x,
-             m.pose.pose.position.y, m.pose.pose.position.z]), queue_size=None)
-    rospy.Subscriber("/tf_static", TFMessage, lambda m: got["static"].extend(t.child_frame_id for t in m.transforms))
+    subs = [rospy.Subscriber(f"/{name}/odom", Odometry, lambda m, name=name: got[name].append(
+                [m.header.stamp.to_sec(), m.header.frame_id, m.child_frame_id, m.pose.pose.position.x,
+                 m.pose.pose.position.y, m.pose.pose.position.z]), queue_size=None) for name in ("rov1", "rov2")]
+    subs.append(rospy.Subscriber("/tf_static", TFMessage,
+                                 lambda m: got["static"].extend(t.child_frame_id for t in m.transforms)))
     print("subscribed", flush=True)
+    sys.stdin.readline()
+    deadline = time.monotonic() + float(sys.argv[2])
+    while not all(s.get_num_connections() for s in subs) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    print("connected" if all(s.get_num_connections() for s in subs) else "not connected", flush=True)
     try:
         signal.sigwait([signal.SIGINT])
     finally:
@@ -138,21 +143,24 @@ def test_two_vehicles_publish_on_their_namespaces_and_a_command_moves_only_its_v
     assert main(["run", str(tmp_path / "want.yaml"), "--out", str(tmp_path / "ref"), "--no-plots",
                  "--no-progress"]) == 0
     (tmp_path / "c.py").write_text(COLLECTOR)
-    collector = subprocess.Popen([sys.executable, str(tmp_path / "c.py"), str(tmp_path / "got.json")], env=ros_env,
-                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    collector = subprocess.Popen([sys.executable, str(tmp_path / "c.py"), str(tmp_path / "got.json"), str(PATIENCE)],
+                                 env=ros_env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                 text=True)
     pub = None
     try:
         assert collector.stdout.readline().strip() == "subscribed"
-        p = node(ros_env, str(tmp_path / "f.yaml"), "--wait", "--set", "ros.command_timeout=0", "--out",
+        p = node(ros_env, str(tmp_path / "f.yaml"), "--wait", "--set", "ros.command_timeout=0", *WAIT_LONG, "--out",
                  str(tmp_path / "o"), cwd=tmp_path)
-        time.sleep(2.0)  # (the node up and the collector connected before the run goes)
+        subscribed(ros_env, "/rov2/thrusters/rpm", p)  # the node is up, waiting for its command
+        collector.stdin.write("go\n")
+        collector.stdin.flush()
+        assert collector.stdout.readline().strip() == "connected"  # (before the run goes)
         pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/rov2/thrusters/rpm",
                                 "std_msgs/Float64MultiArray", "{data: [0, 0, 0, 700, 1000]}"], env=ros_env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         code, out, err = finish(p)
         assert code == 0, err
         assert "commands: rov1 0, rov2 1" in out
-        time.sleep(1.0)
     finally:
         stop(collector)
         if pub is not None:
@@ -237,6 +245,7 @@ def test_lockstep_without_a_command_names_the_vehicle_waited_for(ros_env, tmp_pa
     f = lockstep_fleet(tmp_path)
     echo = subprocess.Popen(["rostopic", "echo", "/rov2/odom"], env=ros_env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
+    subscribed(ros_env, "/rov2/odom", echo)  # (the node's 2 s are for the command, not for rostopic to start)
     try:
         code, out, err = finish(node(ros_env, str(f), "--sync", "--set", "ros.sync_timeout=2", "--out",
                                      str(tmp_path / "o"), cwd=tmp_path))
@@ -254,7 +263,7 @@ def test_lockstep_with_every_vehicle_on_its_own_controller_is_bad_input(tmp_path
     doc["vehicles"][0].update(DP_ROV1)
     (tmp_path / "f.yaml").write_text(yaml.safe_dump(doc))
     r = subprocess.run([sys.executable, "-m", "bulletrov", "ros", str(tmp_path / "f.yaml"), "--sync", "--out",
-                        str(tmp_path / "o"), "--no-plots"], capture_output=True, text=True, timeout=120,
+                        str(tmp_path / "o"), "--no-plots"], capture_output=True, text=True, timeout=PATIENCE,
                        env=dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9"))
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "no vehicle's thrusters follow ROS" in lines[0], r.stderr
@@ -269,8 +278,10 @@ def test_each_vehicle_has_its_own_command_timeout(ros_env, tmp_path):
     doc["vehicles"][0]["ros"] = {"command_timeout": 0.5}
     doc["simulation"]["duration"] = 5
     (tmp_path / "f.yaml").write_text(yaml.safe_dump(doc))
-    p = node(ros_env, str(tmp_path / "f.yaml"), "--wait", "--realtime", "--out", str(tmp_path / "o"), cwd=tmp_path)
-    time.sleep(2.0)
+    p = node(ros_env, str(tmp_path / "f.yaml"), "--wait", "--realtime", *WAIT_LONG, "--out", str(tmp_path / "o"),
+             cwd=tmp_path)
+    for name in ("rov1", "rov2"):
+        subscribed(ros_env, f"/{name}/thrusters/rpm", p)  # (the node is waiting: latched commands reach it)
     pubs = [subprocess.Popen(["rostopic", "pub", "-1", "--latch", f"/{name}/thrusters/rpm", "std_msgs/Float64MultiArray",
                               "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL) for name in ("rov2", "rov1")]

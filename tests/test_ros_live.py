@@ -13,7 +13,6 @@ import struct
 import subprocess
 import sys
 import textwrap
-import time
 import xmlrpc.client
 from pathlib import Path
 
@@ -27,7 +26,7 @@ pytestmark = pytest.mark.skipif(shutil.which("rosmaster") is None or not Path("/
 ROOT = Path(__file__).resolve().parent.parent
 
 
-from rosmaster import finish, node  # the ros_env fixture comes from rosmaster too (conftest.py)
+from rosmaster import PATIENCE, WAIT_LONG, connected_topics, echo_node, finish, node, subscribed, until  # the ros_env fixture comes from rosmaster too (conftest.py)
 
 
 CONTROLLER = textwrap.dedent('''
@@ -61,7 +60,7 @@ CONTROLLER = textwrap.dedent('''
 def test_without_ros_it_says_what_to_install(tmp_path):
     env = dict(os.environ, BULLETROV_SYSTEM_ROS="0")
     r = subprocess.run([sys.executable, "-m", "bulletrov", "ros", "demo", "--out", str(tmp_path / "o")], env=env,
-                       capture_output=True, text=True, timeout=60)
+                       capture_output=True, text=True, timeout=PATIENCE)
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "needs ROS 1 (rospy)" in lines[0] and "apt-get install" in lines[0]
     assert not (tmp_path / "o").exists()
@@ -88,7 +87,7 @@ def test_every_topic_type_is_echoed(ros_env, tmp_path):
               "/rov/sensors/sonar/image": "height: 64", "/rov/sensors/sonar/image_fan": "encoding: \"mono8\""}
     echos = {t: subprocess.Popen(["rostopic", "echo", "-n", "1", "--noarr", t], env=ros_env, stdout=subprocess.PIPE,
                                  stderr=subprocess.PIPE, text=True) for t in expect}
-    got = {t: finish(e, timeout=60) for t, e in echos.items()}
+    got = {t: finish(e) for t, e in echos.items()}
     code, out, err = finish(p)
     assert code == 0, err
     for topic, word in expect.items():
@@ -103,7 +102,7 @@ def controller(ros_env, tmp_path):
     yield c
     c.send_signal(signal.SIGINT)
     try:
-        c.wait(timeout=10)
+        c.wait(timeout=PATIENCE)
     except subprocess.TimeoutExpired:
         c.kill()
         c.wait()
@@ -128,12 +127,20 @@ def test_an_external_controller_closes_the_loop_in_lockstep(ros_env, tmp_path, c
     assert summary["status"] == "ok"
 
 
+def simulated(path: Path) -> float:
+    """The last time [s] in a timeseries.csv being written (0 before its first complete row)."""
+    if not path.exists():
+        return 0.0
+    lines = path.read_bytes().split(b"\n")[1:-1]  # whole rows only
+    return float(lines[-1].split(b",")[0]) if lines else 0.0
+
+
 def commanded_once(ros_env, tmp_path, sets: list[str]) -> tuple[int, str]:
     """`bulletrov ros demo --wait` (no RPM of its own) into tmp_path/o, given [0, 0, 0, 700, 1000] once by
     `rostopic pub -1 --latch`; (exit code, stderr)."""
     args = [a for s in ["inputs.rpm=[0, 0, 0, 0, 0]", *sets] for a in ("--set", s)]
-    p = node(ros_env, "demo", "--wait", *args, "--out", str(tmp_path / "o"), cwd=tmp_path)
-    time.sleep(1.0)
+    p = node(ros_env, "demo", "--wait", *args, *WAIT_LONG, "--out", str(tmp_path / "o"), cwd=tmp_path)
+    subscribed(ros_env, "/rov/thrusters/rpm", p)  # (the node is waiting: a latched message reaches it)
     pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
                             "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)
@@ -167,6 +174,7 @@ def test_sync_without_a_controller_stops_naming_the_topic(ros_env, tmp_path):
     """Someone subscribes to the odometry but nobody commands: exit 1 after ros.sync_timeout, log kept."""
     echo = subprocess.Popen(["rostopic", "echo", "/rov/odom"], env=ros_env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
+    subscribed(ros_env, "/rov/odom", echo)  # (the node's 2 s are for the command, not for rostopic to start)
     try:
         code, out, err = finish(node(ros_env, "demo", "--sync", "--set", "ros.sync_timeout=2", "--out",
                                      str(tmp_path / "o"), cwd=tmp_path))
@@ -193,14 +201,15 @@ def test_bulletrov_control_on_a_played_bag_publishes_the_rpm_of_the_run(ros_env,
                             stderr=subprocess.DEVNULL, text=True)
     odom = subprocess.Popen(["rostopic", "echo", "-p", "/rov/odom"], env=ros_env, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
-    time.sleep(1.5)
+    subscribed(ros_env, "/rov/thrusters/rpm", echo, echo_node(echo))
+    subscribed(ros_env, "/rov/odom", odom, echo_node(odom))
     play = subprocess.run(["rosbag", "play", "-q", "-d", "2", "-r", "4", str(ref / "run.bag")], env=ros_env,
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=PATIENCE)
     assert play.returncode == 0, play.stderr
-    code, _, err = finish(ctl, timeout=60)
+    code, _, err = finish(ctl)
     assert code == 0, err
     echo.send_signal(signal.SIGINT)
-    lines = finish(echo, timeout=20)[1].strip().splitlines()
+    lines = finish(echo)[1].strip().splitlines()
     header = lines[0].split(",")
     cols = [header.index(f"field.data{i}") for i in range(5)]
     got = np.array([[float(line.split(",")[c]) for c in cols] for line in lines[1:]])
@@ -210,7 +219,7 @@ def test_bulletrov_control_on_a_played_bag_publishes_the_rpm_of_the_run(ros_env,
     assert np.abs(got - want).max() < 1e-6 * max(1.0, np.abs(want).max())
     # and the played odometry is the run's timeseries (50 Hz in the bag, every fifth row at 10 Hz)
     odom.send_signal(signal.SIGINT)
-    lines = finish(odom, timeout=20)[1].strip().splitlines()
+    lines = finish(odom)[1].strip().splitlines()
     header = lines[0].split(",")
     cols = [header.index(f"field.{c}") for c in ("header.stamp", "pose.pose.position.x", "pose.pose.position.y",
                                                     "pose.pose.position.z")]
@@ -230,9 +239,9 @@ def test_ctrl_c_ends_the_node_as_an_interrupted_run(ros_env, tmp_path):
     """SIGINT while the node paces itself to the wall clock (between two steps): exit 130, one line,
     the outputs finished with status interrupted."""
     p = node(ros_env, "demo", "--realtime", "--out", str(tmp_path / "o"), cwd=tmp_path)
-    time.sleep(6)
+    until(lambda: simulated(tmp_path / "o" / "timeseries.csv") > 1.5 or p.poll() is not None, "1.5 s simulated")
     p.send_signal(signal.SIGINT)
-    code, out, err = finish(p, timeout=60)
+    code, out, err = finish(p)
     lines = err.strip().splitlines()
     assert code == 130 and len(lines) == 1 and "interrupted at t =" in lines[0]
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
@@ -255,7 +264,7 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
     live_bag = tmp_path / "live.bag"
     recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(live_bag), "__name:=test_record"], env=ros_env,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    sets = ["simulation.duration=6", "ros.command_timeout=0", "ros.sync_timeout=60",
+    sets = ["simulation.duration=6", "ros.command_timeout=0", f"ros.sync_timeout={PATIENCE:g}",
             "initial.position_ned=[0, 0, 19]", "inputs.wrench_body=[0, 0, 300, 0, 0, 0]"]  # (onto the seabed)
     # (paced to the wall clock: free-running on a loaded machine, the recorder's own queues of 100 messages
     # a topic may overflow, which the benchmark counts; here every message must arrive)
@@ -265,29 +274,20 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
         [f"/rov/sensors/{s}" for s in ("imu", "dvl", "dvl/altitude", "depth", "depth/depth", "altimeter", "heading",
                                         "usbl", "pose", "velocity")]
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            _, _, (_, subs, _) = proxy.getSystemState("/test")
-            have = {t for t, nodes in subs if "/test_record" in nodes}
-            if all(t in have for t in topics):
-                break
-            time.sleep(0.1)
-        else:
-            pytest.fail(f"the recorder did not subscribe to {sorted(set(topics) - have)}")
-        time.sleep(2.0)  # (its TCP connections)
+        # the recorder connected to every topic of the node (which waits for its command meanwhile)
+        until(lambda: set(topics) <= connected_topics(ros_env, "/test_record"), "the recorder's connections")
         pub = subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
-                              "{data: [0, 0, 0, 600, 620]}"], env=ros_env, capture_output=True, timeout=60)
+                              "{data: [0, 0, 0, 600, 620]}"], env=ros_env, capture_output=True, timeout=PATIENCE)
         assert pub.returncode == 0
         code, _, err = finish(p)
         assert code == 0, err
-        time.sleep(1.0)
+        # the node has gone: the recorder has read every message once it has dropped its connections
+        until(lambda: not (set(topics) & connected_topics(ros_env, "/test_record")), "the recorder's last reads")
     finally:
         recorder.send_signal(signal.SIGINT)
-        finish(recorder, timeout=30)
-    for _ in range(300):  # (rosbag's wrapper exits at once; its recorder closes the bag after it)
-        if live_bag.exists():
-            break
-        time.sleep(0.1)
+        finish(recorder)
+    # (rosbag's wrapper exits at once; its recorder closes the bag after it)
+    until(live_bag.exists, f"{live_bag} written")
 
     def read(path):
         out: dict[str, list] = {}
@@ -337,15 +337,15 @@ def test_a_ros_node_drives_the_thrusters_through_a_mapped_bus_topic(ros_env, tmp
         "ros": {"subscribe": {"rpm/external": "/my_controller/rpm"}, "publish": {"nav/truth": "/rov/truth"}}}))
     echo = subprocess.Popen(["rostopic", "echo", "-n", "1", "/rov/truth"], env=ros_env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    p = node(ros_env, str(tmp_path / "s.yaml"), "--wait", "--realtime", "--set", "ros.command_timeout=0", "--out",
-             str(tmp_path / "o"), cwd=tmp_path)
-    time.sleep(1.0)
+    p = node(ros_env, str(tmp_path / "s.yaml"), "--wait", "--realtime", "--set", "ros.command_timeout=0", *WAIT_LONG,
+             "--out", str(tmp_path / "o"), cwd=tmp_path)
+    subscribed(ros_env, "/my_controller/rpm", p)
     pub = subprocess.Popen(["rostopic", "pub", "-1", "--latch", "/my_controller/rpm", "std_msgs/Float64MultiArray",
                             "{data: [0, 0, 0, 700, 1000]}"], env=ros_env, stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)
     code, out, err = finish(p)
     finish(pub)
-    echoed = finish(echo, timeout=30)
+    echoed = finish(echo)
     assert code == 0, err
     ts = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)
     assert (ts[:, 16] == 700).all() and (ts[:, 17] == 1000).all()  # from the first tick on

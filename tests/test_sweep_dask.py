@@ -50,7 +50,7 @@ class Cluster:
         self.workers.append(w)
         return w
 
-    def wait_for_workers(self, n: int, timeout: float = 90) -> None:
+    def wait_for_workers(self, n: int, timeout: float = 600) -> None:
         from distributed import Client
 
         with Client(self.address, timeout=timeout, set_as_default=False) as c:
@@ -118,7 +118,7 @@ def client(args: list[str]) -> subprocess.Popen:
                             stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
 
 
-def wait_rows(out: Path, n: int, proc: subprocess.Popen, timeout: float = 120) -> int:
+def wait_rows(out: Path, n: int, proc: subprocess.Popen, timeout: float = 600) -> int:
     """Wait until batch.csv holds at least ``n`` rows (or the client ends); the count."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -146,7 +146,7 @@ def test_a_worker_killed_mid_sweep_loses_no_run(two_workers, embedded, tmp_path)
         victim = two_workers.alive()[0]
         os.kill(victim.pid, signal.SIGKILL)
         victim.wait()
-        _, err = proc.communicate(timeout=180)
+        _, err = proc.communicate(timeout=600)
     finally:
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
@@ -163,7 +163,7 @@ def test_ctrl_c_keeps_the_finished_rows_and_resume_runs_the_rest(two_workers, em
     try:
         assert wait_rows(out, 3, proc) < 16, "the sweep ended before it could be interrupted"
         os.kill(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=600)
     finally:
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
