@@ -19,7 +19,7 @@ from bulletrov.recording import folder
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
-                                  out_dir as _out_dir, end_line, fleet_label, report_end)
+                                  out_dir as _out_dir, end_line, fleet_label, plot_title, report_end)
 
 if TYPE_CHECKING:
     import numpy as np
@@ -162,7 +162,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.live:
         from bulletrov.recording.live import LiveObserver, LiveView
 
-        live = LiveView(out / "live.png", title=str(scenario.label))
+        live = LiveView(out / "live.png", title=plot_title(scenario))
         observers.append(LiveObserver(live))
         print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
     _notice_compiling()  # from here on: building the run compiles kernels too
@@ -260,7 +260,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if plots:
         from bulletrov.recording.plots import plot_compare
 
-        plot_compare(a, b, out / "compare.png", title=f"{scenario.label}: bullet (solid) vs reference (dashed)")
+        plot_compare(a, b, out / "compare.png", title=f"{plot_title(scenario)}: bullet (solid) vs reference (dashed)")
     print(f"largest |bullet - reference| over {t[-1] if len(t) else 0:g} s -> {out}")
     for n in STATE_NAMES:
         unit = "deg" if n in ("roll", "pitch", "yaw") else ("m" if n in ("north", "east", "down") else
@@ -331,7 +331,7 @@ def cmd_graph(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else _out_dir(args, scenario) / "graph.png"
     with Simulation(scenario, keep=False) as sim:
         out.parent.mkdir(parents=True, exist_ok=True)
-        draw_graph(sim.control, out, title=f"{scenario.label}: thrusters <- {sim.control.thruster_topic}")
+        draw_graph(sim.control, out, title=f"{plot_title(scenario)}: thrusters <- {sim.control.thruster_topic}")
     print(f"module graph -> {out}")
     return EXIT_OK
 

@@ -45,6 +45,11 @@ def interrupted(e: KeyboardInterrupt, sim, out: Path | None) -> int:  # type: ig
     return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
 
 
+def plot_title(scenario: "Scenario") -> str:
+    """How a figure names the scenario: its file's name (as plot.png does), not the installed path."""
+    return scenario.file.name if scenario.file else str(scenario.label)
+
+
 def notice_compiling() -> None:
     """From now on one line on stderr while kernels compile (a first run of this version, or a kernel
     new to the cache), with the kernels done out of those known: see :func:`bulletrov._jit.announce_compiles`."""

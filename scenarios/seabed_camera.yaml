@@ -1,4 +1,5 @@
-# Minerva cruising over the default seabed at about 3-6 m altitude, a 320x240 camera looking forward
+# Minerva cruising over the default seabed 1-5 m above it (the altimeter reads 1.0-4.9 m over the 60 s,
+# half the time below 1.8 m), a 320x240 camera looking forward
 # and down (the vehicle's camera mount, pitched 30 deg down), ocean water, frames as PNG and MP4.
 vehicle: minerva
 world: seabed
