@@ -80,6 +80,10 @@ def end_line(engine: str, end: "RunEnd", out: Path, what: str = "") -> str:
     return msg
 
 
+NAMED_UP_TO = 6  #: a run's last line names its vehicles up to this many
+
+
 def fleet_label(names: list[str]) -> str:
-    """``2 vehicles (rov1, rov2)`` for a run's last line."""
-    return f"{len(names)} vehicle{'s' if len(names) != 1 else ''} ({', '.join(names)})"
+    """``2 vehicles (rov1, rov2)`` for a run's last line; ``200 vehicles`` beyond :data:`NAMED_UP_TO`."""
+    count = f"{len(names)} vehicle{'s' if len(names) != 1 else ''}"
+    return f"{count} ({', '.join(names)})" if len(names) <= NAMED_UP_TO else count

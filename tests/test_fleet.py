@@ -351,3 +351,51 @@ def test_the_resolved_fleet_scenario_shows_the_ros_bridge_as_it_runs():
     assert r["vehicles"][0]["ros"]["publish"] == {"nav/truth": "/sea/a/odom"}
     assert r["vehicles"][1]["ros"] == {"publish": {}, "subscribe": {}, "command_timeout": 1.0}
     assert "namespace" not in load_any_dict({"vehicles": [{"name": "a"}]}).resolved()["ros"]  # none: /a
+
+
+# -- many vehicles: work linear in the vehicles (no pair loops), short last line ------------------------
+def test_the_closest_approaches_of_many_vehicles_are_those_of_every_pair_without_the_pairs():
+    """Past PAIRS_UP_TO vehicles summary.json lists each vehicle's closest approach (a KD-tree per row):
+    the same distances and times as the pairwise minimum over every pair, each pair once."""
+    from bulletrov.observer import Rows
+    from bulletrov.recording.fleet_folder import PAIRS_UP_TO, Separations
+
+    rng = np.random.default_rng(3)
+    n, steps = PAIRS_UP_TO + 8, 50
+    paths = rng.normal(scale=20.0, size=(n, 1, 3)) + np.cumsum(rng.normal(size=(n, steps, 3)), axis=1)
+    names = [f"v{i}" for i in range(n)]
+    seps = Separations(stride=1)
+    for k0 in range(0, steps, 20):  # in blocks, as the loop gives them
+        seps.add({name: Rows(k0, 0.1, np.pad(paths[i, k0:k0 + 20], ((0, 0), (0, 10)))) for i, name in enumerate(names)})
+    got = {(e["vehicle_a"], e["vehicle_b"]): (e["min_distance"], e["t"]) for e in seps.as_list()}
+    d = np.linalg.norm(paths[:, None] - paths[None, :], axis=-1)  # (n, n, steps)
+    d[np.arange(n), np.arange(n)] = np.inf
+    for i in range(n):  # each vehicle's closest approach is listed, as its pair's
+        j = int(np.argmin(d[i].min(axis=1)))
+        a, b = sorted((i, j))
+        k = int(np.argmin(d[i, j]))
+        assert got[(names[a], names[b])] == pytest.approx((d[i, j, k], k * 0.1))
+    assert len(got) <= n
+
+
+def test_a_fleet_of_many_names_its_count_and_draws_one_figure(tmp_path):
+    from bulletrov.cli_common import fleet_label
+    from bulletrov.recording.plots import plot_fleet
+
+    assert fleet_label(["rov1", "rov2"]) == "2 vehicles (rov1, rov2)"
+    assert fleet_label([f"rov{i}" for i in range(200)]) == "200 vehicles"
+    out = tmp_path / "o"
+    assert main(["run", str(write_many(tmp_path, 14)), "--out", str(out), "--no-progress"]) == 0
+    assert (out / "fleet.png").stat().st_size > 10000
+    summary = json.loads((out / "summary.json").read_text())
+    assert 1 <= len(summary["closest_approach"]) <= 14 and min(e["min_distance"] for e in summary["closest_approach"]) > 9.0
+
+
+def write_many(tmp_path, n: int):
+    """n Minervas 10 m apart in open water, for 0.5 s."""
+    doc = {"world": "open_water", "simulation": {"dt": 0.01, "duration": 0.5}, "output": {"rate": 10},
+           "vehicles": [{"name": f"rov{i + 1}", "vehicle": "minerva",
+                         "initial": {"position_ned": [10.0 * (i // 6), 10.0 * (i % 6), 5.0]}} for i in range(n)]}
+    path = tmp_path / "many.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path

@@ -65,17 +65,28 @@ class ContactPairs:
         return [{"body_a": a, "body_b": b, **v} for (a, b), v in self.pairs.items()]
 
 
+#: fleets of up to this many vehicles have the closest approach of every pair in summary.json (66
+#: pairs); larger ones that of each vehicle to its nearest other (each pair once), found in n log n time
+PAIRS_UP_TO = 12
+
+
 class Separations:
-    """The closest approach of every pair of vehicles (distance between their COs [m], and when), at
-    the output rate."""
+    """The closest approaches of the vehicles (distance between their COs [m], and when), at the output
+    rate: of every pair for up to :data:`PAIRS_UP_TO` vehicles; for more, of each vehicle to whichever
+    other came nearest it (a KD-tree per row: no work per pair)."""
 
     def __init__(self, stride: int) -> None:
         self.stride = stride
         self.closest: dict[tuple[str, str], tuple[float, float]] = {}
+        self._names: list[str] = []
+        self._nearest: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  #: per vehicle: distance, t, other
 
     def add(self, rows: dict[str, "Rows"]) -> None:
         names = list(rows)
         picked = {name: r.every(self.stride) for name, r in rows.items()}
+        if len(names) > PAIRS_UP_TO:
+            self._add_nearest(names, picked, rows[names[0]].dt)
+            return
         for i, a in enumerate(names):
             steps, pa = picked[a]
             if not len(steps):
@@ -87,7 +98,32 @@ class Separations:
                 if best is None or d[j] < best[0]:
                     self.closest[(a, b)] = (float(d[j]), float(steps[j] * rows[a].dt))
 
+    def _add_nearest(self, names: list[str], picked: dict[str, tuple[np.ndarray, np.ndarray]], dt: float) -> None:
+        from scipy.spatial import cKDTree
+
+        steps = picked[names[0]][0]
+        if not len(steps):
+            return
+        if self._nearest is None:
+            n = len(names)
+            self._names = names
+            self._nearest = (np.full(n, np.inf), np.zeros(n), np.zeros(n, dtype=int))
+        best_d, best_t, best_j = self._nearest
+        p = np.stack([picked[name][1][:, 0:3] for name in names], axis=1)  # (rows, vehicles, 3)
+        for k, at in enumerate(p):
+            d, j = cKDTree(at).query(at, k=2)
+            closer = d[:, 1] < best_d  # (the first time of the closest approach, as for pairs)
+            best_d[closer], best_t[closer], best_j[closer] = d[closer, 1], steps[k] * dt, j[closer, 1]
+
     def as_list(self) -> list[dict[str, Any]]:
+        if self._nearest is not None:  # each vehicle's closest approach, the pair in list order, each pair once
+            best_d, best_t, best_j = self._nearest
+            seen: dict[tuple[int, int], dict[str, Any]] = {}
+            for i in np.argsort(best_d, kind="stable"):
+                a, b = sorted((int(i), int(best_j[i])))
+                seen.setdefault((a, b), {"vehicle_a": self._names[a], "vehicle_b": self._names[b],
+                                         "min_distance": float(best_d[i]), "t": float(best_t[i])})
+            return list(seen.values())
         return [{"vehicle_a": a, "vehicle_b": b, "min_distance": d, "t": t} for (a, b), (d, t) in self.closest.items()]
 
 

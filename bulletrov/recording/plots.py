@@ -158,9 +158,26 @@ def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
     _save(fig, path_png)
 
 
+#: a fleet figure names its vehicles in legends up to this many (beyond, the lines alone)
+LEGEND_UP_TO = 12
+
+
+def nearest_distances(points: np.ndarray) -> np.ndarray:
+    """(times, vehicles): the distance of each vehicle to its nearest other, from ``points`` (times,
+    vehicles, dims), by a KD-tree per time (n log n in the vehicles, not n^2)."""
+    from scipy.spatial import cKDTree
+
+    out = np.empty(points.shape[:2])
+    for k, at in enumerate(points):
+        out[k] = cKDTree(at).query(at, k=2)[0][:, 1]
+    return out
+
+
 def plot_fleet(results: dict[str, RunResult], path: Path, title: str = "") -> None:
-    """Several vehicles of one run: their north-east tracks together, depth, speed over ground, and the
-    horizontal distance between every pair (the vehicles' decimated rows, on common times)."""
+    """Several vehicles of one run: their north-east tracks together, depth, speed over ground, and how
+    close they come (the vehicles' decimated rows, on the first one's times): for two the distance
+    between them, for up to :data:`LEGEND_UP_TO` each one's distance to its nearest other, for more the
+    closest two and the median of those distances. Time and memory linear in the vehicles."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -168,31 +185,43 @@ def plot_fleet(results: dict[str, RunResult], path: Path, title: str = "") -> No
     FigureCanvasAgg(fig)
     fig.subplots_adjust(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.22, hspace=0.3)
     track, depth, speed, gap = _subplots(fig, 2, 2).ravel()
+    names = list(results)
+    named = len(names) <= LEGEND_UP_TO
     for name, r in results.items():
         d = r.data
-        line, = track.plot(d[:, 1], d[:, 0], label=name)
+        label = name if named else None
+        line, = track.plot(d[:, 1], d[:, 0], label=label)
         track.plot(d[:1, 1], d[:1, 0], "o", color=line.get_color())
-        depth.plot(r.times, d[:, 2], label=name)
-        speed.plot(r.times, np.hypot(d[:, 7], d[:, 8]), label=name)
-    names = list(results)
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            ra, rb = results[a], results[b]
-            t = ra.times
-            if len(t) < 2 or len(rb.times) < 2:
-                continue
-            nb = np.interp(t, rb.times, rb.data[:, 0])
-            eb = np.interp(t, rb.times, rb.data[:, 1])
-            gap.plot(t, np.hypot(ra.data[:, 0] - nb, ra.data[:, 1] - eb), label=f"{a} - {b}")
-    track.set(xlabel="east [m]", ylabel="north [m]", title="tracks (north-east; o: start)")
+        depth.plot(r.times, d[:, 2], label=label)
+        speed.plot(r.times, np.hypot(d[:, 7], d[:, 8]), label=label)
+    gap.set_title("horizontal distance between vehicles (CO to CO)")
+    t = results[names[0]].times
+    if len(names) > 1 and len(t) > 1 and all(len(r.times) > 1 for r in results.values()):
+        at = np.stack([np.column_stack([np.interp(t, r.times, r.data[:, 0]), np.interp(t, r.times, r.data[:, 1])])
+                       for r in results.values()], axis=1)  # (times, vehicles, north-east)
+        if len(names) == 2:
+            gap.plot(t, np.hypot(*(at[:, 0] - at[:, 1]).T), label=f"{names[0]} - {names[1]}")
+            what = "between vehicles"
+        elif named:
+            for name, d in zip(names, nearest_distances(at).T):
+                gap.plot(t, d, label=name)
+            what = "of each vehicle to its nearest other"
+        else:
+            nearest = nearest_distances(at)
+            gap.plot(t, nearest.min(axis=1), label="the closest two")
+            gap.plot(t, np.median(nearest, axis=1), label="median of each vehicle's nearest")
+            what = f"between the {len(names)} vehicles"
+        gap.set_title(f"horizontal distance {what} (CO to CO)")
+    track.set(xlabel="east [m]", ylabel="north [m]",
+              title="tracks (north-east; o: start)" if named else f"tracks of {len(names)} vehicles (north-east; o: start)")
     track.set_aspect("equal", adjustable="datalim")
     depth.set(xlabel="t [s]", ylabel="down [m]", title="depth")
     depth.invert_yaxis()
     speed.set(xlabel="t [s]", ylabel="[m/s]", title="speed over ground, hypot(u, v)")
-    gap.set(xlabel="t [s]", ylabel="[m]", title="horizontal distance between vehicles (CO to CO)")
+    gap.set(xlabel="t [s]", ylabel="[m]")
     for ax in (track, depth, speed, gap):
         ax.grid(alpha=0.3)
-        if ax.lines:
+        if any(line.get_label()[:1] not in ("", "_") for line in ax.lines):
             ax.legend(fontsize=8)
     fig.suptitle(title)
     _save(fig, path)
