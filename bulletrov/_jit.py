@@ -189,8 +189,8 @@ def _off_main_thread(work: Callable[..., Any], *args: Any) -> Any:
 
     worker = threading.Thread(target=run, name="bulletrov-compile", daemon=True)
     _workers[:] = [t for t in _workers if t.is_alive()] + [worker]
-    worker.start()
     try:
+        worker.start()  # (it waits for the thread to run: a signal may come here too)
         while worker.is_alive():
             worker.join(0.25)  # a signal interrupts the wait: its handler runs here
     except BaseException as e:
