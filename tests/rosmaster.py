@@ -84,16 +84,6 @@ def echo_node(p: subprocess.Popen) -> str:
     return f"/rostopic_{p.pid}_"
 
 
-def connected_topics(env, node_name: str) -> set[str]:
-    """The topics on which node ``node_name`` has a live connection now (its getBusInfo)."""
-    proxy = xmlrpc.client.ServerProxy(env["ROS_MASTER_URI"])
-    code, _, uri = proxy.lookupNode("/test", node_name)
-    if code != 1:
-        return set()
-    _, _, info = xmlrpc.client.ServerProxy(uri).getBusInfo("/test")
-    return {c[4] for c in info if len(c) < 6 or c[5]}
-
-
 def until(condition, what: str) -> None:
     """Return once ``condition()`` holds; fails after :data:`PATIENCE`."""
     deadline = time.monotonic() + PATIENCE

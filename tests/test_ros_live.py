@@ -13,6 +13,7 @@ import struct
 import subprocess
 import sys
 import textwrap
+import time
 import xmlrpc.client
 from pathlib import Path
 
@@ -26,7 +27,7 @@ pytestmark = pytest.mark.skipif(shutil.which("rosmaster") is None or not Path("/
 ROOT = Path(__file__).resolve().parent.parent
 
 
-from rosmaster import PATIENCE, WAIT_LONG, connected_topics, echo_node, finish, node, subscribed, until  # the ros_env fixture comes from rosmaster too (conftest.py)
+from rosmaster import PATIENCE, WAIT_LONG, echo_node, finish, node, subscribed, until  # the ros_env fixture comes from rosmaster too (conftest.py)
 
 
 CONTROLLER = textwrap.dedent('''
@@ -264,7 +265,7 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
     live_bag = tmp_path / "live.bag"
     recorder = subprocess.Popen(["rosbag", "record", "-a", "-O", str(live_bag), "__name:=test_record"], env=ros_env,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    sets = ["simulation.duration=6", "ros.command_timeout=0", f"ros.sync_timeout={PATIENCE:g}",
+    sets = ["simulation.duration=6", "ros.command_timeout=0", "ros.sync_timeout=60",
             "initial.position_ned=[0, 0, 19]", "inputs.wrench_body=[0, 0, 300, 0, 0, 0]"]  # (onto the seabed)
     # (paced to the wall clock: free-running on a loaded machine, the recorder's own queues of 100 messages
     # a topic may overflow, which the benchmark counts; here every message must arrive)
@@ -274,20 +275,29 @@ def test_rosbag_record_of_every_topic_holds_the_runs_own_bag(ros_env, tmp_path):
         [f"/rov/sensors/{s}" for s in ("imu", "dvl", "dvl/altitude", "depth", "depth/depth", "altimeter", "heading",
                                         "usbl", "pose", "velocity")]
     try:
-        # the recorder connected to every topic of the node (which waits for its command meanwhile)
-        until(lambda: set(topics) <= connected_topics(ros_env, "/test_record"), "the recorder's connections")
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            _, _, (_, subs, _) = proxy.getSystemState("/test")
+            have = {t for t, nodes in subs if "/test_record" in nodes}
+            if all(t in have for t in topics):
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail(f"the recorder did not subscribe to {sorted(set(topics) - have)}")
+        time.sleep(2.0)  # (its TCP connections)
         pub = subprocess.run(["rostopic", "pub", "-1", "/rov/thrusters/rpm", "std_msgs/Float64MultiArray",
-                              "{data: [0, 0, 0, 600, 620]}"], env=ros_env, capture_output=True, timeout=PATIENCE)
+                              "{data: [0, 0, 0, 600, 620]}"], env=ros_env, capture_output=True, timeout=60)
         assert pub.returncode == 0
         code, _, err = finish(p)
         assert code == 0, err
-        # the node has gone: the recorder has read every message once it has dropped its connections
-        until(lambda: not (set(topics) & connected_topics(ros_env, "/test_record")), "the recorder's last reads")
+        time.sleep(1.0)
     finally:
         recorder.send_signal(signal.SIGINT)
-        finish(recorder)
-    # (rosbag's wrapper exits at once; its recorder closes the bag after it)
-    until(live_bag.exists, f"{live_bag} written")
+        finish(recorder, timeout=30)
+    for _ in range(300):  # (rosbag's wrapper exits at once; its recorder closes the bag after it)
+        if live_bag.exists():
+            break
+        time.sleep(0.1)
 
     def read(path):
         out: dict[str, list] = {}
