@@ -19,7 +19,7 @@ from bulletrov.recording import folder
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
-                                  out_dir as _out_dir, end_line, fleet_label, report_end)
+                                  out_dir as _out_dir, end_line, fleet_label, plot_title, report_end)
 
 if TYPE_CHECKING:
     import numpy as np
@@ -164,13 +164,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.live:
         from bulletrov.recording.live_plot import LiveObserver, LiveView
 
-        live = LiveView(out / "live.png", title=str(scenario.label))
+        live = LiveView(out / "live.png", title=plot_title(scenario))
         per_vehicle[first].append(LiveObserver(live))
         print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
+    _notice_compiling()  # from here on: building the run compiles kernels too
     with build(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
                vehicle_observers=per_vehicle, keep=False) as run:
         folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
-        _notice_compiling()
         try:
             run.run(realtime=args.realtime)
         except KeyboardInterrupt as e:
@@ -231,7 +231,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if plots:
         from bulletrov.recording.plots import plot_compare
 
-        plot_compare(a, b, out / "compare.png", title=f"{scenario.label}: bullet (solid) vs reference (dashed)")
+        plot_compare(a, b, out / "compare.png", title=f"{plot_title(scenario)}: bullet (solid) vs reference (dashed)")
     print(f"largest |bullet - reference| over {t[-1] if len(t) else 0:g} s -> {out}")
     for n in STATE_NAMES:
         unit = "deg" if n in ("roll", "pitch", "yaw") else ("m" if n in ("north", "east", "down") else
@@ -302,7 +302,7 @@ def cmd_graph(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else _out_dir(args, scenario) / "graph.png"
     with Simulation(scenario, keep=False) as sim:
         out.parent.mkdir(parents=True, exist_ok=True)
-        draw_graph(sim.control, out, title=f"{scenario.label}: thrusters <- {sim.control.thruster_topic}")
+        draw_graph(sim.control, out, title=f"{plot_title(scenario)}: thrusters <- {sim.control.thruster_topic}")
     print(f"module graph -> {out}")
     return EXIT_OK
 
@@ -442,7 +442,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"bulletrov: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as e:
-        print(f"bulletrov: {'terminated' if isinstance(e, Terminated) else 'interrupted'}", file=sys.stderr)
+        from bulletrov._jit import compile_was_interrupted
+
+        during = (" while compiling the numerical kernels (those compiled so far are cached for the next run)"
+                  if compile_was_interrupted() is not None else "")
+        print(f"bulletrov: {'terminated' if isinstance(e, Terminated) else 'interrupted'}{during}", file=sys.stderr)
         return EXIT_SIGTERM if isinstance(e, Terminated) else EXIT_SIGINT
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
@@ -450,6 +454,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        if command:
+            _leave_compiling()
+
+
+def _leave_compiling() -> None:
+    """After Ctrl-C stopped a compilation the command ends at once, its output flushed: the
+    compilation may still run on its worker thread (numba keeps only whole cache files), and the
+    interpreter's own end would spend a second or two collecting the compiler's objects."""
+    from bulletrov._jit import compile_was_interrupted, compiling
+
+    if compile_was_interrupted() is not None or compiling():
+        import os
+
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(EXIT_SIGTERM if isinstance(compile_was_interrupted(), Terminated) else EXIT_SIGINT)
 
 
 def _cmd_ros(args: argparse.Namespace) -> int:

@@ -8,6 +8,7 @@ import signal
 import threading
 from typing import Any, Callable, Iterator
 
+from bulletrov._jit import compiling
 from bulletrov.errors import BulletrovError
 
 
@@ -54,7 +55,7 @@ class DeferredSignals:
 
     def _hold(self, signum: int, frame: Any) -> None:
         self.pending.append(signum)
-        if len(self.pending) > 1:  # a second one: the loop is stuck somewhere, act now
+        if len(self.pending) > 1 or compiling():  # a second one (the loop is stuck), or a kernel compiling: act now
             self.deliver()
 
     def deliver(self) -> None:

@@ -11,7 +11,7 @@ and publish, due control modules tick; then the world advances every vehicle (se
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Protocol, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Protocol, Sequence
 
 import numpy as np
 
@@ -303,10 +303,14 @@ class VehicleRun:
         return empty_result(self, end)
 
     # -- what the run calls, step by step -------------------------------------------------------------
-    def start(self) -> None:
-        """The first step is about to be taken: the kernels are loaded and the observers start."""
+    def warm_ups(self) -> list[Callable[[], Any]]:
+        """Calls that compile (or load) the engine's kernels before the clock (:func:`bulletrov._jit.compile_ahead`)."""
         rpm, wrench = self.inputs.at_step(self.k)
-        self.engine.advance(rpm, wrench, 0, self.rows)  # compile / load the kernels before the clock
+        return [lambda: (self.engine.advance(rpm, wrench, 0, self.rows), self.engine.sample(rpm, wrench))]
+
+    def start(self) -> None:
+        """The first step is about to be taken (the kernels are compiled): the observers start."""
+        rpm, wrench = self.inputs.at_step(self.k)
         self.engine.sample(rpm, wrench)
         self.notify("on_start")
 

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
-from bulletrov._jit import mark_cache_warm, watch_compiles
+from bulletrov._jit import compile_ahead, mark_cache_warm, watch_compiles
 from bulletrov.config import Scenario
 from bulletrov.config.fleet import within
 from bulletrov.control.bus import Bus
@@ -263,6 +263,8 @@ class WorldRun:
 
     def _start(self) -> None:
         if not self.started:
+            # the kernels the run needs, compiled (or loaded) before the clock; Ctrl-C here: not started
+            compile_ahead([w for v in self.vehicles.values() for w in v.warm_ups()])
             self.started = True
             self._notify("on_start")  # the run's folder first: the vehicles' folders go inside it
             for v in self.vehicles.values():

@@ -31,6 +31,7 @@ def cmd_ros(args: argparse.Namespace) -> int:
     observers, per_vehicle = folder_observers(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
                                               overwrite=args.overwrite)
     link = RosLink()
+    notice_compiling()  # from here on: building the run compiles kernels too
     with build(scenario, output_dir=out, observers=observers, vehicle_observers=per_vehicle, keep=False) as run:
         nodes = vehicle_nodes(run, link)
         for name, n in nodes.items():
@@ -41,7 +42,6 @@ def cmd_ros(args: argparse.Namespace) -> int:
         for n in nodes.values():
             n.subscribe_commands()
         folder.prepare(out, overwrite=args.overwrite)
-        notice_compiling()
         try:
             run_bridge(run, nodes, sync=args.sync, realtime=args.realtime, wait=args.wait)
         except KeyboardInterrupt as e:
