@@ -10,6 +10,13 @@ Two passes share the scene's buffers:
   pixel, for the sonar.
 
 The image is drawn upside down (the projection's y negated), so that rows read back top row first.
+
+Each renderer owns its EGL context and makes it current around everything it does (building, drawing,
+reading back), restoring whichever context was current before: OpenGL calls go to the
+thread's current context, and moderngl does not switch contexts by itself. Without that, the
+objects of one sensor (a camera's framebuffer, textures, programs: small integers, the same in every
+context) would be those of the sensor built last, and a sonar beside a camera read the camera's
+framebuffer (mostly empty, partly uninitialised).
 """
 
 from __future__ import annotations
@@ -190,6 +197,10 @@ class GLRenderer:
         self.ctx = ctx if ctx is not None else create_context()
         self.scene = scene
         self.width, self.height = int(width), int(height)
+        with self.ctx:  # this renderer's context, whichever was current (see the module docstring)
+            self._build(scene)
+
+    def _build(self, scene: Scene) -> None:
         ctx = self.ctx
         self._camera_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_CAMERA_FRAGMENT)
         self._geometry_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_GEOMETRY_FRAGMENT)
@@ -293,6 +304,11 @@ class GLRenderer:
         ``background`` (the colour where no surface is). Returns (float32 (h, w, 4): radiance RGB before
         exposure and range [m] (0 where nothing), body id per pixel (-1: water) or None); the arrays are
         reused by the next call."""
+        with self.ctx:
+            return self._camera(view, proj, eye_enu, water, want_ids)
+
+    def _camera(self, view: Any, proj: Any, eye_enu: np.ndarray, water: dict[str, Any],
+                want_ids: bool) -> tuple[np.ndarray, np.ndarray | None]:
         prog = self._camera_prog
         fbo = self._fbo_ids if want_ids else self._fbo  # the body ids only when asked for
         models = self._begin(prog, view, proj, eye_enu, fbo)
@@ -324,6 +340,10 @@ class GLRenderer:
     def geometry(self, view: Any, proj: Any, eye_enu: np.ndarray) -> np.ndarray:
         """Draw the geometry pass: float32 (h, w, 4) range [m] (0 where nothing), cos(incidence),
         reflectivity, body id + 1 (0: nothing). The array is reused by the next call."""
+        with self.ctx:
+            return self._geometry(view, proj, eye_enu)
+
+    def _geometry(self, view: Any, proj: Any, eye_enu: np.ndarray) -> np.ndarray:
         prog = self._geometry_prog
         models = self._begin(prog, view, proj, eye_enu, self._fbo)
         for (_, _, vao, _), m in zip(self._batches, models):
