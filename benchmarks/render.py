@@ -48,12 +48,17 @@ def _frames(sim: Simulation, n: int, every: int, call) -> list[float]:  # type: 
     return times
 
 
-def _throughput(sim: Simulation, n: int, every: int) -> float:
-    """Seconds per frame of whole samples, files written (they are encoded on a helper thread while
-    the next frame renders: the time until the last file is written, per frame, median of 3 blocks)."""
+def _throughput(sim: Simulation, n: int, every: int, out: Path) -> float:
+    """Seconds per frame of whole samples, files written by the run folder's image observer (they are
+    encoded on its writer threads while the next frame renders: the time until the last file is
+    written, per frame, median of 3 blocks)."""
+    from bulletrov.recording.images import ImageFiles
+
     sensor = sim.sensors[0]
     blocks = []
-    for _ in range(3):
+    for b in range(3):
+        files = ImageFiles(out / f"block{b}")
+        files.on_start(sim)  # (its sonar subscription on the bus)
         total = 0.0
         for _ in range(max(1, n // 3)):
             sim.step(every)
@@ -61,9 +66,14 @@ def _throughput(sim: Simulation, n: int, every: int) -> float:
                           sim.model.n_thrusters)
             t0 = time.perf_counter()
             sensor.sample(truth)
+            frame, ping = sensor.take_frame(), sensor.take_message()
+            if frame is not None:
+                files.on_frame(sim, sensor, frame)
+            if ping is not None:
+                sim.bus.publish(f"sensors/{sensor.name}", ping, ping[0])
             total += time.perf_counter() - t0
         t0 = time.perf_counter()
-        sensor._writer.close()  # the files still being written count
+        files.on_end(sim, None)  # type: ignore[arg-type]  # the files still being written count
         blocks.append((total + time.perf_counter() - t0) / max(1, n // 3))
     return statistics.median(blocks)
 
@@ -75,9 +85,8 @@ def camera(renderer: str, width: int, height: int, frames: int, out: Path) -> tu
     with Simulation(_scenario(cam), engine="bullet") as sim:
         sensor = sim.sensors[0]
         assert sensor.renderer == renderer, f"asked for {renderer}, got {sensor.renderer}"
-        sensor.output_dir = out / f"{renderer}_{width}"
         render = _frames(sim, 3, 1, lambda s, t: s.render(t)) and _frames(sim, frames, 5, lambda s, t: s.render(t))
-        whole = _throughput(sim, frames, 5)
+        whole = _throughput(sim, frames, 5, out / f"{renderer}_{width}")
         return statistics.median(render), whole
 
 
@@ -88,8 +97,7 @@ def sonar(frames: int, out: Path) -> tuple[float, float, str]:
         sensor = sim.sensors[0]
         _frames(sim, 2, 1, lambda s, t: s.ping(t))
         ping = _frames(sim, frames, 5, lambda s, t: s.ping(t))
-        sensor.output_dir = out / "sonar"
-        whole = _throughput(sim, frames, 5)
+        whole = _throughput(sim, frames, 5, out / "sonar")
         return statistics.median(ping), whole, sensor.renderer
 
 

@@ -299,7 +299,9 @@ def cmd_capture(args: argparse.Namespace) -> int:
     scenario.sensors = [c.model_copy(update={"video": False}) for c in cams]
     scenario.config.simulation.duration = max(times[-1], dt)
     out = _out_dir(args, scenario)
-    with Simulation(scenario, output_dir=out, keep=False) as sim:
+    from bulletrov.recording.images import ImageFiles
+
+    with Simulation(scenario, output_dir=out, observers=[ImageFiles(out)], keep=False) as sim:
         folder.prepare(out, overwrite=args.overwrite, marker=False)
         steps = sorted({int(round(t / dt)) for t in times})
         for cam in sim.sensors:
@@ -308,13 +310,10 @@ def cmd_capture(args: argparse.Namespace) -> int:
             result = sim.run()
         except KeyboardInterrupt as e:
             return _interrupted(e, sim, out)
-        for cam in sim.sensors:
-            cam.close()
-            cam.write_csv(out / "camera" / f"{cam.name}.csv")
     if result.error:
         print(f"bulletrov: run stopped: {result.error}", file=sys.stderr)
         return EXIT_BUG
-    n = sum(len(c.index) for c in sim.sensors)  # type: ignore[attr-defined]
+    n = sum(c.count for c in sim.sensors)
     folder.release(out)
     print(f"{n} frames at t = {', '.join(f'{t:g}' for t in times)} s -> {out / 'camera'}")
     return EXIT_OK

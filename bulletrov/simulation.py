@@ -87,8 +87,9 @@ class Simulation(SteppedRun):
     gui
         Open PyBullet's GUI (needs a display; Bullet engine only).
     output_dir
-        Folder for what sensors write themselves (camera frames); the run's files are written by
-        observers (:meth:`from_file` with ``out`` attaches the standard ones).
+        The run's folder: cameras hand their frames to the observers instead of keeping them in memory.
+        The files are written by observers (:meth:`from_file` with ``out`` attaches the standard ones,
+        camera and sonar images included).
     observers
         Observers to attach (:meth:`attach` adds more before the first step).
     keep
@@ -269,8 +270,7 @@ class Simulation(SteppedRun):
                 sensor = SENSOR_TYPES[sc.type](sc, str(sc.name), ctx, self.dt)
             except ValueError as e:
                 raise ConfigError(f"{e} (engine: {self.engine_name})", self.scenario.label, f"sensors.{i}.type") from None
-            if self.output_dir is not None:
-                sensor.output_dir = self.output_dir / sensor.files_folder  # camera frames, sonar images
+            sensor.keep_frames = self.output_dir is None  # else the run folder's observer writes them
             sensors.append(sensor)
         return sensors
 

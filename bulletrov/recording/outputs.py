@@ -1,10 +1,11 @@
 """The output folder of a run (the files are listed in the README, "Outputs"), written while it goes.
 
 :class:`RunFolder` is one observer made of the recorders a scenario asks for: ``scenario.resolved.yaml``
-at the start; ``timeseries.csv``, ``sensors/NAME.csv``, ``contacts.csv``, ``current.csv`` and
-``topics.mcap`` streamed; ``summary.json``, ``path.csv`` and the plots at the end (also after an error or
-an interrupt, with the status saying so). Plots draw a decimated copy of the run (at most
-``PLOT_ROWS`` rows), so they cost the same for a run of a minute or a day.
+at the start; ``timeseries.csv``, ``sensors/NAME.csv``, ``contacts.csv``, ``current.csv``, ``topics.mcap``
+and the camera and sonar images (:mod:`~bulletrov.recording.images`) streamed; ``summary.json``,
+``path.csv`` and the plots at the end (also after an error or an interrupt, with the status saying so).
+Plots draw a decimated copy of the run (at most ``PLOT_ROWS`` rows), so they cost the same for a run of
+a minute or a day.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from bulletrov._jit import kernels_mode
 from bulletrov.recording.contacts import ContactsWriter
+from bulletrov.recording.images import ImageFiles
 from bulletrov.recording.metrics import ControlFigures
 from bulletrov.recording.sensor_files import SensorFiles
 from bulletrov.recording.timeseries import TimeseriesWriter
@@ -74,6 +76,7 @@ class RunFolder(Observer):
         self.figures = ControlFigures(self.trace) if self.trace is not None else None
         self.timeseries: TimeseriesWriter | None = None
         self.sensor_files: SensorFiles | None = None
+        self.images: ImageFiles | None = None
         if contacts is None:  # bodies to touch: the world's (one of several vehicles: the others too)
             contacts = has_world_bodies(scenario)
         self.contacts = ContactsWriter(self.out / "contacts.csv" if self.out else None) if contacts else None
@@ -84,6 +87,7 @@ class RunFolder(Observer):
         if self.out is not None:
             self.timeseries = TimeseriesWriter(self.out / "timeseries.csv", self.trace)
             self.sensor_files = SensorFiles(self.out) if scenario.sensors else None
+            self.images = ImageFiles(self.out) if scenario.sensors else None
             self.current = CurrentWriter(self.out / "current.csv")
             wanted = scenario.config.output.topics
             if wanted and control:
@@ -98,7 +102,8 @@ class RunFolder(Observer):
                 self.plot_data = ResultRecorder(max_rows=PLOT_ROWS, details=False, trace=self.trace)
         #: the parts in the order they hear each event (the trace first: the others read it)
         self.parts: list[Observer] = [p for p in (self.trace, self.figures, self.timeseries, self.sensor_files,
-                                                  self.contacts, self.current, self.topics, self.bag, self.plot_data)
+                                                  self.images, self.contacts, self.current, self.topics, self.bag,
+                                                  self.plot_data)
                                       if p is not None]
         self.summary: dict[str, Any] | None = None
 
@@ -141,6 +146,8 @@ class RunFolder(Observer):
             self.bag.on_sensor(sim, sensor, row)
 
     def on_frame(self, sim: "Simulation", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
+        if self.images is not None:
+            self.images.on_frame(sim, sensor, frame)
         if self.bag is not None:
             self.bag.on_frame(sim, sensor, frame)
 

@@ -1,5 +1,5 @@
-"""``DIR/sensors/NAME.csv`` of each navigation sensor, written while the run goes; the camera's frame
-index ``DIR/camera/NAME.csv`` at the end."""
+"""``DIR/sensors/NAME.csv`` of each navigation sensor, written while the run goes (camera and sonar
+images: :mod:`bulletrov.recording.images`)."""
 
 from __future__ import annotations
 
@@ -36,5 +36,5 @@ class SensorFiles(Observer):
         for stream in self._streams.values():
             stream.close()
         for s in sim.sensors:
-            s.finish(self.folder)  # a camera's index and video
+            s.finish(self.folder)  # a camera's render context
             self.samples[s.name] = s.count

@@ -121,7 +121,7 @@ class Sensor:
     angles: ClassVar[tuple[str, ...]] = ()
     #: the sensor delivers measurement rows (``DIR/sensors/NAME.csv``); a camera writes frames instead
     has_rows: ClassVar[bool] = True
-    #: where a sensor that writes files (camera frames, sonar images) puts them, in the run's folder
+    #: where a run folder has the images of an imaging sensor (camera frames, sonar images)
     files_folder: ClassVar[str] = "camera"
 
     def __init_subclass__(cls, **kwargs: object) -> None:
@@ -152,7 +152,8 @@ class Sensor:
         self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
         self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
         self.count = 0  #: measurements (frames) delivered so far
-        self.output_dir: Path | None = None  #: where a sensor that writes files (a camera) puts them
+        #: an imaging sensor keeps its frames in memory (a camera's ``frames``): no run folder takes them
+        self.keep_frames = True
         #: the newest delivered measurement: (time it was taken, {output: value}, valid), for the control
         #: bus; with a latency it arrives that much later
         self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None
@@ -224,8 +225,8 @@ class Sensor:
         """Release files or resources (cameras with video writers)."""
 
     def finish(self, folder: Path) -> None:
-        """The end of a run whose outputs go to ``folder``: write what the sensor keeps itself (a
-        camera's frame index) and release its resources. Nothing else by default."""
+        """The end of a run whose outputs go to ``folder``: release the sensor's resources (a camera's
+        render context)."""
         self.close()
 
     def sample(self, truth: Truth) -> list[float] | None:

@@ -1,24 +1,23 @@
 """Camera: off-screen frames of the Bullet world with the underwater appearance of
-:mod:`bulletrov.sensors.underwater`, written as PNG files and/or an MP4 video.
+:mod:`bulletrov.sensors.underwater`.
 
 ``renderer: auto`` (the default) draws with the rasteriser of :mod:`bulletrov.render.gl` (moderngl on a
 headless EGL context, the model in its shaders) where a context can be created, else with PyBullet's
 TinyRenderer (one line on stderr says so); ``gl`` or ``tiny`` force one.
 
-The camera looks along its x axis (image right = y, image down = z) at the mount pose. Frames go to
-``DIR/camera/NAME_000123.png`` (and ``NAME_depth_000123.png``, range in mm as 16-bit PNG, with
-``depth_image: true``; ``NAME_seg_000123.png``, body id + 1 per pixel as 16-bit PNG, 0 where only water
-is seen, with ``segmentation: true``, and ``NAME_bodies.csv`` naming the ids), ``DIR/camera/NAME.mp4``
-with ``video: true``, and ``DIR/camera/NAME.csv`` lists t, frame and file per frame. Without an output
-folder the frames are kept in ``self.frames``. ``type: depth_camera`` is the same camera writing the
-range image only (an RGB-D camera: both), with ``depth_noise`` if configured.
+The camera looks along its x axis (image right = y, image down = z) at the mount pose. Each sample is a
+frame (t, RGB uint8, range [m]; with ``segmentation: true`` the body id per pixel in
+:attr:`CameraSensor.last_segmentation`) handed to the observers' ``on_frame``: in a run folder
+:mod:`bulletrov.recording.images` writes them (``DIR/camera/NAME_000123.png``, the range and
+segmentation images, ``NAME.mp4``, the index ``NAME.csv``). Without a run folder the frames are kept in
+``self.frames``. ``type: depth_camera`` is the same camera for its range image (an RGB-D camera with
+``png: true``), with ``depth_noise`` if configured.
 """
 
 from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 from typing import Any, Literal, Union
 
 import numpy as np
@@ -29,7 +28,6 @@ from bulletrov.fields import KeyProblem, Number, Strict
 from bulletrov.frames import ned_to_enu
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
-from bulletrov.sensors.writer import FileWriter
 from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, expose, linear_depth, shading_terms, \
     underwater
 
@@ -94,7 +92,7 @@ class CameraSensor(Sensor):
     type_name = "camera"
     Config = CameraConfig
     outputs = ()
-    has_rows = False  # frames in DIR/camera/, and their index DIR/camera/NAME.csv
+    has_rows = False  # frames to the observers (on_frame); in a run folder DIR/camera/ and its index NAME.csv
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -114,14 +112,12 @@ class CameraSensor(Sensor):
         self._tiny_projection = tiny
         self._rays = camera_rays(cfg.width, cfg.height, cfg.fov_deg).astype(np.float32)
         self._ray_len = np.linalg.norm(self._rays, axis=-1)
-        self.frames: list[tuple[float, np.ndarray, np.ndarray]] = []  #: (t, rgb, range) without output_dir
-        self.index: list[tuple[float, int, str]] = []
-        self._video: Any = None
+        #: (t, rgb, range) of every frame while :attr:`keep_frames` (no run folder takes them)
+        self.frames: list[tuple[float, np.ndarray, np.ndarray]] = []
         self.capture_steps: list[int] | None = None  #: set by ``bulletrov capture``: sample only here
         self._new_frame: tuple[float, np.ndarray, np.ndarray] | None = None
         #: body id per pixel of the last frame (-1: water), with ``segmentation: true``
         self.last_segmentation: np.ndarray | None = None
-        self._writer = FileWriter()
         self._gl: Any = None
         self.renderer = "tiny"  #: what draws the frames: "gl" or "tiny"
         if cfg.renderer != "tiny":
@@ -201,70 +197,18 @@ class CameraSensor(Sensor):
         rgb, rng = self.render(truth)
         rng = self.measured_range(rng)
         self._new_frame = (truth.t, rgb, rng)
-        frame = len(self.index)
         self.count += 1
-        cfg: CameraConfig = self.cfg  # type: ignore[assignment]
-        if self.output_dir is None:
-            self.frames.append((truth.t, rgb, rng))
-            self.index.append((truth.t, frame, ""))
-            return
-        if frame == 0 or not self.output_dir.is_dir():
-            self.output_dir.mkdir(parents=True, exist_ok=True)
-        folder = self.output_dir
-        name = f"{self.name}_{frame:06d}.png"
-        seg = self.last_segmentation if cfg.segmentation else None
-        self._writer.submit(lambda: self._write(folder, frame, name, rgb, rng, seg))
-        self.index.append((truth.t, frame, name if cfg.png else ""))
+        if self.keep_frames:
+            self.frames.append(self._new_frame)
 
-    def _write(self, folder: Path, frame: int, name: str, rgb: np.ndarray, rng: np.ndarray,
-               seg: np.ndarray | None) -> None:
-        """Encode one frame's files (on the writer's thread)."""
-        import cv2
-
-        cfg: CameraConfig = self.cfg  # type: ignore[assignment]
-        bgr = np.ascontiguousarray(rgb[..., ::-1])
-        if cfg.png:
-            cv2.imwrite(str(folder / name), bgr)
-        if cfg.depth_image:
-            mm = np.clip(np.where(np.isfinite(rng), rng * 1000.0, 65535), 0, 65535).astype(np.uint16)
-            cv2.imwrite(str(folder / f"{self.name}_depth_{frame:06d}.png"), mm)
-        if seg is not None:
-            ids = np.clip(seg + 1, 0, 65535).astype(np.uint16)
-            cv2.imwrite(str(folder / f"{self.name}_seg_{frame:06d}.png"), ids)
-        if cfg.video:
-            if self._video is None:
-                fourcc = cv2.VideoWriter_fourcc(*"mp4v")
-                self._video = cv2.VideoWriter(str(folder / f"{self.name}.mp4"), fourcc,
-                                              float(cfg.rate), (cfg.width, cfg.height))
-            self._video.write(bgr)
+    def body_names(self) -> dict[int, str]:
+        """{body id: name} of what the segmentation image can show (the world's bodies, the vehicle)."""
+        return body_names(self.ctx.engine)
 
     def close(self) -> None:
-        self._writer.close()  # the frames still being written
-        if self._video is not None:
-            self._video.release()
-            self._video = None
         if self._gl is not None:
             self._gl.release()
             self._gl = None
-
-    def finish(self, folder: Path) -> None:
-        self.close()  # finishes a video
-        self.write_csv(folder / "camera" / f"{self.name}.csv")
-
-    def write_csv(self, path: Path) -> None:
-        """The frame index (t, frame, file) next to the images (``DIR/camera/NAME.csv``)."""
-        folder = self.output_dir or path.parent
-        folder.mkdir(parents=True, exist_ok=True)
-        with open(folder / f"{self.name}.csv", "w") as f:
-            f.write("t,frame,file\n")
-            for t, i, name in self.index:
-                f.write(f"{t:.10g},{i},{name}\n")
-        if getattr(self.cfg, "segmentation", False):
-            names = body_names(self.ctx.engine)
-            with open(folder / f"{self.name}_bodies.csv", "w") as f:
-                f.write("id,value,name\n")
-                for body, name in sorted(names.items()):
-                    f.write(f"{body},{body + 1},{name}\n")
 
 
 class DepthCameraConfig(CameraConfig):

@@ -3,16 +3,16 @@ world with the physics of :mod:`bulletrov.sensors.acoustics`.
 
 The sonar looks along its x axis (beams fan out in the sensor's x-y plane, port to starboard; the
 vertical aperture spans its z axis). Each ping gives an intensity image of ``range_bins`` x ``beams``
-(nearest range first, beams from port to starboard), written as ``DIR/sensors/sonar/NAME_000123.npy``
-(float32) and a fan-shaped Cartesian picture ``NAME_000123.png`` (dB, the strongest echo white,
-``dynamic_range_db`` below it black), indexed in ``NAME.csv`` (t, frame, png, npy); on the bus
-``sensors/NAME`` carries ``{"intensity", "range", "bearing"}`` for modules.
+(nearest range first, beams from port to starboard), put on the bus as ``sensors/NAME``
+(``{"intensity", "range", "bearing"}``) for modules and observers. In a run folder
+:mod:`bulletrov.recording.images` writes each ping as ``DIR/sensors/sonar/NAME_000123.npy`` (float32)
+and a fan-shaped Cartesian picture ``NAME_000123.png`` (:meth:`SonarSensor.fan_image`: dB, the
+strongest echo white, ``dynamic_range_db`` below it black), indexed in ``NAME.csv`` (t, frame, png, npy).
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -24,7 +24,6 @@ from bulletrov.frames import ned_to_enu
 from bulletrov.sensors.acoustics import beam_pattern, echo_image, fan_maps, to_display
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
-from bulletrov.sensors.writer import FileWriter
 
 #: units like these (fields of view [deg], range [m], bins, beams, -3 dB beam width [deg], absorption [dB/m])
 PRESETS: dict[str, dict[str, Any]] = {
@@ -97,7 +96,7 @@ class SonarSensor(Sensor):
     type_name = "sonar"
     Config = SonarConfig
     outputs = ()
-    has_rows = False  # images in DIR/sensors/sonar/, and their index DIR/sensors/sonar/NAME.csv
+    has_rows = False  # pings on the bus; in a run folder, images in DIR/sensors/sonar/ and their index NAME.csv
     files_folder: ClassVar[str] = "sensors/sonar"
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -128,8 +127,6 @@ class SonarSensor(Sensor):
         self._fan = fan_maps(self.bins, self.n_beams, self.fov_h, self.r_min, self.r_max)
         self._no_noise = np.zeros((self.height, self.width), dtype=np.float32)
         self._message: tuple[float, dict[str, np.ndarray], bool] | None = None
-        self.index: list[tuple[float, int, str, str]] = []
-        self._writer = FileWriter()
         self._gl: Any = None
         self.renderer = "tiny"
         if cfg.renderer != "tiny":
@@ -212,48 +209,19 @@ class SonarSensor(Sensor):
 
     # -- measuring ----------------------------------------------------------------------------------
     def sample(self, truth: Truth) -> None:
-        cfg: SonarConfig = self.cfg  # type: ignore[assignment]
         img = self.ping(truth)
         self.count += 1
-        frame = len(self.index)
         self._message = (truth.t, {"intensity": img, "range": self.ranges, "bearing": self.bearings}, True)
         self.last_delivered = self._message
-        if self.output_dir is None:  # the newest image is ``last_delivered`` (and on the bus)
-            self.index.append((truth.t, frame, "", ""))
-            return
-        self.output_dir.mkdir(parents=True, exist_ok=True)
-        png = f"{self.name}_{frame:06d}.png" if cfg.png else ""
-        npy = f"{self.name}_{frame:06d}.npy" if cfg.npy else ""
-        self._writer.submit(lambda: self._write(self.output_dir, png, npy, img))  # type: ignore[arg-type]
-        self.index.append((truth.t, frame, png, npy))
-
-    def _write(self, folder: Path, png: str, npy: str, img: np.ndarray) -> None:
-        """Write one ping's files (on the writer's thread)."""
-        import cv2
-
-        if png:
-            cv2.imwrite(str(folder / png), self.fan_image(img))
-        if npy:
-            np.save(folder / npy, img)
 
     def take_message(self) -> tuple[float, dict[str, np.ndarray], bool] | None:
         msg, self._message = self._message, None
         return msg
 
     def close(self) -> None:
-        self._writer.close()
         if self._gl is not None:
             self._gl.release()
             self._gl = None
-
-    def finish(self, folder: Path) -> None:
-        self.close()
-        out = self.output_dir or folder / self.files_folder
-        out.mkdir(parents=True, exist_ok=True)
-        with open(out / f"{self.name}.csv", "w") as f:
-            f.write("t,frame,png,npy\n")
-            for t, i, png, npy in self.index:
-                f.write(f"{t:.10g},{i},{png},{npy}\n")
 
 
 def _rays(width: int, height: int, tan_h: float, tan_v: float) -> np.ndarray:
