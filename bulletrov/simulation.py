@@ -37,6 +37,7 @@ from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
 from bulletrov.stability import STEP_MARGIN, is_stable, stable_step
 from bulletrov.state import first_unphysical_row, make_state
+from bulletrov.urdf_geometry import hull_box_frd
 from bulletrov.vehicle import VehicleModel, build_vehicle_model
 from bulletrov.world.seabed import Seabed
 
@@ -263,7 +264,7 @@ class Simulation(SteppedRun):
         cfg = self.scenario.config
         ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
                             seed=seed, raycast=self._raycast, engine=self.engine,
-                            mounts=self.scenario.vehicle.mounts)
+                            mounts=self.scenario.vehicle.mounts, hull_frd=hull_box_frd(self.model.urdf))
         sensors = []
         for i, sc in enumerate(self.scenario.sensors):
             try:

@@ -43,3 +43,17 @@ def hull_extent(path: str | Path) -> tuple[float, float]:
         return 0.0, 0.0
     z_down = -corners[:, 2]  # FLU z is up
     return float(z_down.max()), float(z_down.max() - z_down.min())
+
+
+def hull_box_frd(path: str | Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """(lowest, highest corner) [m], body FRD at the CO, of the axis-aligned box holding the root link's
+    collision boxes: the hull as a sensor mounted inside it sees it (an open frame's envelope too);
+    None when the URDF has no collision boxes or cannot be read."""
+    try:
+        corners = collision_box_corners(path)
+    except (OSError, ET.ParseError, AssertionError):
+        return None
+    if len(corners) == 0:
+        return None
+    frd = corners * np.array([1.0, -1.0, -1.0])  # FLU -> FRD
+    return frd.min(axis=0), frd.max(axis=0)

@@ -169,3 +169,53 @@ def test_depth_camera_writes_the_metric_range_with_its_noise(tmp_path, renderer)
     sigma = std + prop * true
     assert abs(np.mean(err)) < 0.003
     assert abs(np.std(err / sigma) - 1.0) < 0.05
+
+
+# -- a camera or sonar inside its own hull sees out, as through its housing ------------------------------
+@pytest.mark.parametrize("renderer", [pytest.param("gl", marks=needs_gl), "tiny"])
+def test_a_camera_at_the_co_inside_the_hull_sees_the_seabed_through_it(tmp_path, renderer):
+    """Minerva's CO is inside its frame (the collision boxes span +-0.7 x +-0.41 x +-0.4 m), behind a
+    thruster and above the electronics pod: a camera there looking straight down sees the flat bottom
+    10 m below, not the pod 0.06 m below it (which a camera outside the hull does see)."""
+    world = world_file(tmp_path)
+    inside = {"position": [0.0, 0.0, 0.0], "euler_deg": [0, -90, 0]}
+    rng, ids, p, r_cam, _, vehicle = frames(world, renderer, inside)
+    rays = camera_rays(W, H, FOV) @ r_cam.T
+    expected = (BOTTOM - p[2]) / rays[..., 2] * np.linalg.norm(rays, axis=-1)
+    assert np.all(np.isfinite(rng))
+    assert np.median(np.abs(rng - expected)) < (0.005 if renderer == "gl" else 0.03)
+    assert not np.any(ids == vehicle)
+    below = {"position": [0.0, 0.0, 0.45], "euler_deg": [0, 90, 0]}  # under the skids, looking up at the hull
+    rng_out, ids_out, *_ = frames(world, renderer, below)
+    assert np.mean(ids_out == vehicle) > 0.2 and np.nanmin(rng_out) < 0.2
+
+
+@pytest.mark.parametrize("renderer", [pytest.param("gl", marks=needs_gl)])
+def test_a_sonar_at_the_co_inside_the_hull_hears_the_seabed(tmp_path, renderer):
+    """A level sonar at Minerva's CO: the seabed's echoes start where the lower edge of the vertical
+    aperture (10 deg down) meets the bottom, as for a sonar outside the hull. (Not on TinyRenderer:
+    it rasterises the thrusters beside the CO, which cross the sonar's eye plane, for minutes, hidden or
+    not; docs/sensors.md.)"""
+    from test_sonar import ping
+
+    world = world_file(tmp_path)
+    img, son = ping(world, depth=17.0, renderer=renderer, speckle=False, mount={"position": [0, 0, 0],
+                                                                            "euler_deg": [0, 0, 0]})
+    assert son.inside_hull and son.renderer == renderer
+    first = (BOTTOM - 17.0) / math.sin(math.radians(10.0))
+    column = img[:, son.n_beams // 2]
+    hits = np.nonzero(column > 1e-3 * column.max())[0]
+    assert len(hits) and abs(son.ranges[hits[0]] - first) < 0.5, (son.ranges[hits[0]] if len(hits) else None, first)
+
+
+def test_which_mounts_are_inside_the_hull():
+    """BlueROV2's camera sits behind the dome of its electronics tube, inside the frame (x 0.19 of the
+    frame's +-0.23 m); Minerva's camera and sonar and BlueROV2's sonar sit outside, on the bow."""
+    for vehicle, sensor, inside in (("bluerov2_heavy", "camera", True), ("minerva", "camera", False),
+                                    ("minerva", "sonar", False), ("bluerov2_heavy", "sonar", False)):
+        s = scenario(vehicle=vehicle, world="flat_seabed", simulation={"duration": 0.01},
+                     sensors=[{"type": sensor, "rate": 10, "mount": sensor, "renderer": "tiny",
+                               **({"beams": 16, "range_bins": 16} if sensor == "sonar" else
+                                  {"width": 16, "height": 16})}])
+        with Simulation(s, engine="bullet") as sim:
+            assert sim.sensors[0].inside_hull is inside, (vehicle, sensor)

@@ -184,19 +184,21 @@ def _rows(part: Part, transform: np.ndarray) -> np.ndarray:
 
 
 class GLRenderer:
-    """Draws one :class:`Scene` into off-screen images of one size (see the module docstring).
+    """Draws one :class:`Scene` into off-screen images of one size (see the module docstring), every
+    body but ``hide_body``.
 
     llvmpipe spends about as long on a draw call as on a few hundred triangles, so the static parts
     are merged in world coordinates per cell of :data:`CELL` metres (and texture), each cell drawn
     when its bounding sphere meets the view; each moving link is one draw with its pose."""
 
-    def __init__(self, scene: Scene, width: int, height: int, ctx: Any = None) -> None:
+    def __init__(self, scene: Scene, width: int, height: int, ctx: Any = None, hide_body: int | None = None) -> None:
         import moderngl
 
         self.mgl = moderngl
         self.ctx = ctx if ctx is not None else create_context()
         self.scene = scene
         self.width, self.height = int(width), int(height)
+        self.hide_body = hide_body  #: a body not drawn (the own vehicle of a sensor inside its hull)
         with self.ctx:  # this renderer's context, whichever was current (see the module docstring)
             self._build(scene)
 
@@ -243,6 +245,8 @@ class GLRenderer:
         self._centres = self._local_centres.copy()
         self._radii = np.array(radii, dtype=float)
         self._moving = [i for i, (b, _, _, _) in enumerate(self._batches) if b.body >= 0]
+        self._drawn = np.array([self.hide_body is None or b.body != self.hide_body for b, _, _, _ in self._batches],
+                               dtype=bool)
         self._identity = np.eye(4, dtype=np.float32).tobytes()
         size = (self.width, self.height)
         self._radiance = ctx.texture(size, 4, dtype="f4")
@@ -295,7 +299,7 @@ class GLRenderer:
         prog["view"].write(np.asarray(view, dtype=np.float32).tobytes())
         prog["eye"].value = tuple(float(v) for v in eye)
         models = self._models()
-        visible = self._visible(view, proj)
+        visible = self._visible(view, proj) & self._drawn
         return [m if v else None for m, v in zip(models, visible)]
 
     def camera(self, view: Any, proj: Any, eye_enu: np.ndarray, water: dict[str, Any],

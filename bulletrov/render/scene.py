@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import math
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 from bulletrov._pybullet import pb
@@ -160,3 +161,26 @@ def scene_of_engine(engine: Any) -> Scene:
     seabed_body = next((b for b, n in engine.world_bodies.items() if n == "seabed"), None)
     return build_scene(engine.client, engine.seabed, seabed_body, sc.texture if sc is not None else None,
                        float(sc.texture_size) if sc is not None else 4.0, engine.reflectivity)
+
+
+@contextmanager
+def hidden_from_tiny(client: int, body: int | None) -> Iterator[None]:
+    """While in the block, TinyRenderer does not draw ``body`` (its visual shapes transparent: TinyRenderer
+    skips a shape of alpha 0); their colours are put back after it, as they were."""
+    if body is None:
+        yield
+        return
+    shapes = pb.getVisualShapeData(body, physicsClientId=client)
+    index: dict[int, int] = {}
+    entries = []
+    for vis in shapes:  # (shape index within its link, link, rgba)
+        link = vis[1]
+        entries.append((index.get(link, 0), link, vis[7]))
+        index[link] = index.get(link, 0) + 1
+    for i, link, rgba in entries:
+        pb.changeVisualShape(body, link, shapeIndex=i, rgbaColor=[*rgba[:3], 0.0], physicsClientId=client)
+    try:
+        yield
+    finally:
+        for i, link, rgba in entries:
+            pb.changeVisualShape(body, link, shapeIndex=i, rgbaColor=list(rgba), physicsClientId=client)

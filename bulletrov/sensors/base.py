@@ -106,6 +106,9 @@ class SensorContext:
     raycast: Callable[[np.ndarray, np.ndarray, float], np.ndarray]
     engine: Any = None
     mounts: dict[str, MountConfig] | None = None
+    #: the own vehicle's hull as a box (lowest, highest corner) [m], body FRD at the CO (the URDF's
+    #: collision boxes, :func:`bulletrov.urdf_geometry.hull_box_frd`); None when unknown
+    hull_frd: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class Sensor:
@@ -159,6 +162,16 @@ class Sensor:
         self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None
 
     # -- configuration ------------------------------------------------------------------------------
+    @property
+    def inside_hull(self) -> bool:
+        """The sensor's origin lies inside its own vehicle's hull (strictly: on its surface is outside).
+        An imaging sensor there sees out as through a window of its housing: its own vehicle is not in
+        its images (docs/sensors.md, "Mounts inside the hull")."""
+        hull = self.ctx.hull_frd
+        if hull is None:
+            return False
+        return bool(np.all(hull[0] < self.mount_position) and np.all(self.mount_position < hull[1]))
+
     def default_mount(self, ctx: SensorContext) -> MountConfig:
         """The vehicle's mount named after the sensor type, else the CO."""
         return (ctx.mounts or {}).get(self.type_name, MountConfig())

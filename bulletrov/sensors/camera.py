@@ -5,7 +5,8 @@
 headless EGL context, the model in its shaders) where a context can be created, else with PyBullet's
 TinyRenderer (one line on stderr says so); ``gl`` or ``tiny`` force one.
 
-The camera looks along its x axis (image right = y, image down = z) at the mount pose. Each sample is a
+The camera looks along its x axis (image right = y, image down = z) at the mount pose; mounted inside
+its vehicle's hull it sees out as through its housing's window (the vehicle is not drawn for it). Each sample is a
 frame (t, RGB uint8, range [m]; with ``segmentation: true`` the body id per pixel in
 :attr:`CameraSensor.last_segmentation`) handed to the observers' ``on_frame``: in a run folder
 :mod:`bulletrov.recording.images` writes them (``DIR/camera/NAME_000123.png``, the range and
@@ -26,6 +27,7 @@ from pydantic import Field, model_validator
 
 from bulletrov.fields import KeyProblem, Number, Strict
 from bulletrov.frames import ned_to_enu
+from bulletrov.render.scene import hidden_from_tiny
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
 from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, expose, linear_depth, shading_terms, \
@@ -120,8 +122,11 @@ class CameraSensor(Sensor):
         self.last_segmentation: np.ndarray | None = None
         self._gl: Any = None
         self.renderer = "tiny"  #: what draws the frames: "gl" or "tiny"
+        #: the own vehicle, not drawn when the camera sits inside its hull (it sees out as through its housing)
+        self.hidden_body: int | None = own_body(eng) if self.inside_hull else None
         if cfg.renderer != "tiny":
-            self._gl = open_gl(eng, cfg.width, cfg.height, self.name, required=cfg.renderer == "gl")
+            self._gl = open_gl(eng, cfg.width, cfg.height, self.name, required=cfg.renderer == "gl",
+                               hide_body=self.hidden_body)
             if self._gl is not None:
                 self.renderer = "gl"
 
@@ -159,11 +164,12 @@ class CameraSensor(Sensor):
             rng = rgba[..., 3]
             self.last_segmentation = None if ids is None else ids.copy()
             return img, np.where(rng > 0.0, rng, math.inf)
-        _, _, rgba, depth_buf, seg = pb.getCameraImage(
-            cfg.width, cfg.height, view, self._tiny_projection, renderer=pb.ER_TINY_RENDERER, shadow=0,
-            lightDirection=[0.2, 0.1, 1.0], lightAmbientCoeff=0.55, lightDiffuseCoeff=0.55,
-            lightSpecularCoeff=0.0, flags=0 if cfg.segmentation else pb.ER_NO_SEGMENTATION_MASK,
-            physicsClientId=self.client)
+        with hidden_from_tiny(self.client, self.hidden_body):
+            _, _, rgba, depth_buf, seg = pb.getCameraImage(
+                cfg.width, cfg.height, view, self._tiny_projection, renderer=pb.ER_TINY_RENDERER, shadow=0,
+                lightDirection=[0.2, 0.1, 1.0], lightAmbientCoeff=0.55, lightDiffuseCoeff=0.55,
+                lightSpecularCoeff=0.0, flags=0 if cfg.segmentation else pb.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=self.client)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)
         zbuf = np.asarray(depth_buf, dtype=np.float32).reshape(cfg.height, cfg.width)
         hit = zbuf < 1.0 - 1e-6
@@ -232,9 +238,9 @@ def body_names(engine: Any) -> dict[int, str]:
     return names
 
 
-def open_gl(engine: Any, width: int, height: int, name: str, required: bool) -> Any:
-    """A :class:`~bulletrov.render.gl.GLRenderer` of the engine's world, or None after one line on
-    stderr when no GL context can be had (ValueError if ``required``)."""
+def open_gl(engine: Any, width: int, height: int, name: str, required: bool, hide_body: int | None = None) -> Any:
+    """A :class:`~bulletrov.render.gl.GLRenderer` of the engine's world (every body but ``hide_body``),
+    or None after one line on stderr when no GL context can be had (ValueError if ``required``)."""
     from bulletrov.render.gl import GLRenderer, GLUnavailable, create_context
     from bulletrov.render.scene import scene_of_engine
 
@@ -245,4 +251,10 @@ def open_gl(engine: Any, width: int, height: int, name: str, required: bool) -> 
             raise ValueError(f"renderer: gl, but no OpenGL context: {e}") from None
         print(f"bulletrov: {name}: no OpenGL context ({e}); rendering with TinyRenderer", file=sys.stderr)
         return None
-    return GLRenderer(scene_of_engine(engine), width, height, ctx)
+    return GLRenderer(scene_of_engine(engine), width, height, ctx, hide_body=hide_body)
+
+
+def own_body(engine: Any) -> int | None:
+    """The Bullet body of the sensor's own vehicle."""
+    body = getattr(engine, "body", None)
+    return None if body is None else int(body)

@@ -2,7 +2,8 @@
 world with the physics of :mod:`bulletrov.sensors.acoustics`.
 
 The sonar looks along its x axis (beams fan out in the sensor's x-y plane, port to starboard; the
-vertical aperture spans its z axis). Each ping gives an intensity image of ``range_bins`` x ``beams``
+vertical aperture spans its z axis); mounted inside its vehicle's hull it sees out through its housing
+(the vehicle is not drawn for it). Each ping gives an intensity image of ``range_bins`` x ``beams``
 (nearest range first, beams from port to starboard), put on the bus as ``sensors/NAME``
 (``{"intensity", "range", "bearing"}``) for modules and observers. In a run folder
 :mod:`bulletrov.recording.images` writes each ping as ``DIR/sensors/sonar/NAME_000123.npy`` (float32)
@@ -21,6 +22,7 @@ from pydantic import Field, model_validator
 
 from bulletrov.fields import KeyProblem, Number, Strict, VecN
 from bulletrov.frames import ned_to_enu
+from bulletrov.render.scene import hidden_from_tiny
 from bulletrov.sensors.acoustics import beam_pattern, echo_image, fan_maps, to_display
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
@@ -129,10 +131,14 @@ class SonarSensor(Sensor):
         self._message: tuple[float, dict[str, np.ndarray], bool] | None = None
         self._gl: Any = None
         self.renderer = "tiny"
-        if cfg.renderer != "tiny":
-            from bulletrov.sensors.camera import open_gl
+        from bulletrov.sensors.camera import open_gl, own_body
 
-            self._gl = open_gl(eng, self.width, self.height, self.name, required=cfg.renderer == "gl")
+        #: the own vehicle, not drawn when the sonar sits inside its hull (it sees out through its housing)
+        self.hidden_body: int | None = own_body(eng) if self.inside_hull else None
+        if cfg.renderer != "tiny":
+
+            self._gl = open_gl(eng, self.width, self.height, self.name, required=cfg.renderer == "gl",
+                               hide_body=self.hidden_body)
             if self._gl is not None:
                 self.renderer = "gl"
         if self.renderer == "tiny":
@@ -157,8 +163,9 @@ class SonarSensor(Sensor):
         proj = list(self.projection)
         proj[8] += 1.0 / w  # sample at the pixel centres (see the camera)
         proj[9] += 1.0 / h
-        _, _, _, depth, seg = pb.getCameraImage(w, h, view, proj, renderer=pb.ER_TINY_RENDERER, shadow=0,
-                                                physicsClientId=self.client)
+        with hidden_from_tiny(self.client, self.hidden_body):
+            _, _, _, depth, seg = pb.getCameraImage(w, h, view, proj, renderer=pb.ER_TINY_RENDERER, shadow=0,
+                                                    physicsClientId=self.client)
         zbuf = np.asarray(depth, dtype=np.float64).reshape(h, w)
         mask = np.asarray(seg, dtype=np.int64).reshape(h, w)
         hit = (zbuf < 1.0 - 1e-6) & (mask >= 0)
