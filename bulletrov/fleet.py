@@ -52,7 +52,7 @@ class Fleet(WorldRun):
     engine, gui, keep
         As for :class:`~bulletrov.simulation.Simulation` (the engine of every vehicle).
     output_dir
-        Folder under which each vehicle's sensors write what they write themselves (``DIR/NAME/``).
+        The run's folder (``DIR/NAME/`` per vehicle): cameras hand their frames to the observers.
     observers
         Observers of the fleet (they hear :data:`FLEET_HOOKS`: the start, every contact with both bodies
         named, the end).

@@ -54,8 +54,9 @@ class Simulation(WorldRun):
     gui
         Open PyBullet's GUI (needs a display; Bullet engine only).
     output_dir
-        Folder for what sensors write themselves (camera frames); the run's files are written by
-        observers (:meth:`from_file` with ``out`` attaches the standard ones).
+        The run's folder: cameras hand their frames to the observers instead of keeping them in memory.
+        The files are written by observers (:meth:`from_file` with ``out`` attaches the standard ones,
+        camera and sonar images included).
     observers
         Observers to attach (:meth:`attach` adds more before the first step). They hear every hook of
         :data:`bulletrov.observer.HOOKS` with the vehicle (:class:`~bulletrov.vehicle_run.VehicleRun`)

@@ -30,6 +30,7 @@ from bulletrov.result import ResultRecorder, RunResult, empty_result
 from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
 from bulletrov.state import first_unphysical_row, make_state
+from bulletrov.urdf_geometry import hull_box_frd
 from bulletrov.config import build_vehicle_model
 from bulletrov.vehicle import VehicleModel
 from bulletrov.world.seabed import Seabed
@@ -212,7 +213,7 @@ class VehicleRun:
         cfg = self.scenario.config
         ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
                             seed=seed, raycast=self._raycast, engine=self.engine,
-                            mounts=self.scenario.vehicle.mounts,
+                            mounts=self.scenario.vehicle.mounts, hull_frd=hull_box_frd(self.model.urdf),
                             state_enu=self.engine.state_enu if self.engine.native_enu else None)
         sensors = []
         for i, sc in enumerate(self.scenario.sensors):
@@ -220,8 +221,7 @@ class VehicleRun:
                 sensor = SENSORS[sc.type](sc, str(sc.name), ctx, self.dt)
             except ValueError as e:
                 raise ConfigError(f"{e} (engine: {self.engine_name})", self.scenario.label, f"sensors.{i}.type") from None
-            if self.output_dir is not None:
-                sensor.output_dir = self.output_dir / sensor.files_folder  # camera frames, sonar images
+            sensor.keep_frames = self.output_dir is None  # else the run folder's observer writes them
             sensors.append(sensor)
         return sensors
 

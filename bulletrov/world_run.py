@@ -65,8 +65,8 @@ class WorldRun:
     engine, gui, keep
         Engine name overriding the scenario's; PyBullet's GUI; keep each vehicle's rows in memory.
     output_dir
-        Folder under which the sensors write what they write themselves (one vehicle: ``DIR``, several:
-        ``DIR/NAME``).
+        The run's folder (one vehicle: ``DIR``, several: ``DIR/NAME`` each): cameras then hand their frames
+        to the observers (the run folder's write them) instead of keeping them in memory.
     observers, vehicle_observers
         The run's observers (:data:`WORLD_HOOKS`) and each vehicle's, by name.
     """

@@ -10,6 +10,13 @@ Two passes share the scene's buffers:
   pixel, for the sonar.
 
 The image is drawn upside down (the projection's y negated), so that rows read back top row first.
+
+Each renderer owns its EGL context and makes it current around everything it does (building, drawing,
+reading back), restoring whichever context was current before: OpenGL calls go to the
+thread's current context, and moderngl does not switch contexts by itself. Without that, the
+objects of one sensor (a camera's framebuffer, textures, programs: small integers, the same in every
+context) would be those of the sensor built last, and a sonar beside a camera read the camera's
+framebuffer (mostly empty, partly uninitialised).
 """
 
 from __future__ import annotations
@@ -177,19 +184,25 @@ def _rows(part: Part, transform: np.ndarray) -> np.ndarray:
 
 
 class GLRenderer:
-    """Draws one :class:`Scene` into off-screen images of one size (see the module docstring).
+    """Draws one :class:`Scene` into off-screen images of one size (see the module docstring), every
+    body but ``hide_body``.
 
     llvmpipe spends about as long on a draw call as on a few hundred triangles, so the static parts
     are merged in world coordinates per cell of :data:`CELL` metres (and texture), each cell drawn
     when its bounding sphere meets the view; each moving link is one draw with its pose."""
 
-    def __init__(self, scene: Scene, width: int, height: int, ctx: Any = None) -> None:
+    def __init__(self, scene: Scene, width: int, height: int, ctx: Any = None, hide_body: int | None = None) -> None:
         import moderngl
 
         self.mgl = moderngl
         self.ctx = ctx if ctx is not None else create_context()
         self.scene = scene
         self.width, self.height = int(width), int(height)
+        self.hide_body = hide_body  #: a body not drawn (the own vehicle of a sensor inside its hull)
+        with self.ctx:  # this renderer's context, whichever was current (see the module docstring)
+            self._build(scene)
+
+    def _build(self, scene: Scene) -> None:
         ctx = self.ctx
         self._camera_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_CAMERA_FRAGMENT)
         self._geometry_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_GEOMETRY_FRAGMENT)
@@ -232,6 +245,8 @@ class GLRenderer:
         self._centres = self._local_centres.copy()
         self._radii = np.array(radii, dtype=float)
         self._moving = [i for i, (b, _, _, _) in enumerate(self._batches) if b.body >= 0]
+        self._drawn = np.array([self.hide_body is None or b.body != self.hide_body for b, _, _, _ in self._batches],
+                               dtype=bool)
         self._identity = np.eye(4, dtype=np.float32).tobytes()
         size = (self.width, self.height)
         self._radiance = ctx.texture(size, 4, dtype="f4")
@@ -284,7 +299,7 @@ class GLRenderer:
         prog["view"].write(np.asarray(view, dtype=np.float32).tobytes())
         prog["eye"].value = tuple(float(v) for v in eye)
         models = self._models()
-        visible = self._visible(view, proj)
+        visible = self._visible(view, proj) & self._drawn
         return [m if v else None for m, v in zip(models, visible)]
 
     def camera(self, view: Any, proj: Any, eye_enu: np.ndarray, water: dict[str, Any],
@@ -293,6 +308,11 @@ class GLRenderer:
         ``background`` (the colour where no surface is). Returns (float32 (h, w, 4): radiance RGB before
         exposure and range [m] (0 where nothing), body id per pixel (-1: water) or None); the arrays are
         reused by the next call."""
+        with self.ctx:
+            return self._camera(view, proj, eye_enu, water, want_ids)
+
+    def _camera(self, view: Any, proj: Any, eye_enu: np.ndarray, water: dict[str, Any],
+                want_ids: bool) -> tuple[np.ndarray, np.ndarray | None]:
         prog = self._camera_prog
         fbo = self._fbo_ids if want_ids else self._fbo  # the body ids only when asked for
         models = self._begin(prog, view, proj, eye_enu, fbo)
@@ -324,6 +344,10 @@ class GLRenderer:
     def geometry(self, view: Any, proj: Any, eye_enu: np.ndarray) -> np.ndarray:
         """Draw the geometry pass: float32 (h, w, 4) range [m] (0 where nothing), cos(incidence),
         reflectivity, body id + 1 (0: nothing). The array is reused by the next call."""
+        with self.ctx:
+            return self._geometry(view, proj, eye_enu)
+
+    def _geometry(self, view: Any, proj: Any, eye_enu: np.ndarray) -> np.ndarray:
         prog = self._geometry_prog
         models = self._begin(prog, view, proj, eye_enu, self._fbo)
         for (_, _, vao, _), m in zip(self._batches, models):

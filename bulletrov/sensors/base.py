@@ -110,6 +110,9 @@ class SensorContext:
     #: them (Bullet: pose and velocity sensors then read it through the ENU->NED modifiers, as MORSE's
     #: do); None where the engine is NED already (the reference engine)
     state_enu: Callable[[], np.ndarray] | None = None
+    #: the own vehicle's hull as a box (lowest, highest corner) [m], body FRD at the CO (the URDF's
+    #: collision boxes, :func:`bulletrov.urdf_geometry.hull_box_frd`); None when unknown
+    hull_frd: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class Sensor:
@@ -125,7 +128,7 @@ class Sensor:
     angles: ClassVar[tuple[str, ...]] = ()
     #: the sensor delivers measurement rows (``DIR/sensors/NAME.csv``); a camera writes frames instead
     has_rows: ClassVar[bool] = True
-    #: where a sensor that writes files (camera frames, sonar images) puts them, in the run's folder
+    #: where a run folder has the images of an imaging sensor (camera frames, sonar images)
     files_folder: ClassVar[str] = "camera"
 
     def __init_subclass__(cls, **kwargs: object) -> None:
@@ -156,12 +159,23 @@ class Sensor:
         self._dropouts = [Dropout(f.start, _end(f.end)) for f in cfg.faults if f.type == "dropout"]
         self._delay: deque[tuple[float, dict[str, np.ndarray], dict[str, Any]]] = deque()
         self.count = 0  #: measurements (frames) delivered so far
-        self.output_dir: Path | None = None  #: where a sensor that writes files (a camera) puts them
+        #: an imaging sensor keeps its frames in memory (a camera's ``frames``): no run folder takes them
+        self.keep_frames = True
         #: the newest delivered measurement: (time it was taken, {output: value}, valid), for the control
         #: bus; with a latency it arrives that much later
         self.last_delivered: tuple[float, dict[str, np.ndarray], bool] | None = None
 
     # -- configuration ------------------------------------------------------------------------------
+    @property
+    def inside_hull(self) -> bool:
+        """The sensor's origin lies inside its own vehicle's hull (strictly: on its surface is outside).
+        An imaging sensor there sees out as through a window of its housing: its own vehicle is not in
+        its images (docs/sensors.md, "Mounts inside the hull")."""
+        hull = self.ctx.hull_frd
+        if hull is None:
+            return False
+        return bool(np.all(hull[0] < self.mount_position) and np.all(self.mount_position < hull[1]))
+
     def default_mount(self, ctx: SensorContext) -> MountConfig:
         """The vehicle's mount named after the sensor type, else the CO."""
         return (ctx.mounts or {}).get(self.type_name, MountConfig())
@@ -228,8 +242,8 @@ class Sensor:
         """Release files or resources (cameras with video writers)."""
 
     def finish(self, folder: Path) -> None:
-        """The end of a run whose outputs go to ``folder``: write what the sensor keeps itself (a
-        camera's frame index) and release its resources. Nothing else by default."""
+        """The end of a run whose outputs go to ``folder``: release the sensor's resources (a camera's
+        render context)."""
         self.close()
 
     def sample(self, truth: Truth) -> list[float] | None:

@@ -2,17 +2,18 @@
 world with the physics of :mod:`bulletrov.sensors.acoustics`.
 
 The sonar looks along its x axis (beams fan out in the sensor's x-y plane, port to starboard; the
-vertical aperture spans its z axis). Each ping gives an intensity image of ``range_bins`` x ``beams``
-(nearest range first, beams from port to starboard), written as ``DIR/sensors/sonar/NAME_000123.npy``
-(float32) and a fan-shaped Cartesian picture ``NAME_000123.png`` (dB, the strongest echo white,
-``dynamic_range_db`` below it black), indexed in ``NAME.csv`` (t, frame, png, npy); on the bus
-``sensors/NAME`` carries ``{"intensity", "range", "bearing"}`` for modules.
+vertical aperture spans its z axis); mounted inside its vehicle's hull it sees out through its housing
+(the vehicle is not drawn for it). Each ping gives an intensity image of ``range_bins`` x ``beams``
+(nearest range first, beams from port to starboard), put on the bus as ``sensors/NAME``
+(``{"intensity", "range", "bearing"}``) for modules and observers. In a run folder
+:mod:`bulletrov.recording.images` writes each ping as ``DIR/sensors/sonar/NAME_000123.npy`` (float32)
+and a fan-shaped Cartesian picture ``NAME_000123.png`` (:meth:`SonarSensor.fan_image`: dB, the
+strongest echo white, ``dynamic_range_db`` below it black), indexed in ``NAME.csv`` (t, frame, png, npy).
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -21,10 +22,10 @@ from pydantic import Field, model_validator
 
 from bulletrov.fields import KeyProblem, Number, Strict, VecN
 from bulletrov.frames import ned_to_enu
+from bulletrov.render.scene import hidden_from_tiny
 from bulletrov.sensors.acoustics import beam_pattern, echo_image, fan_maps, to_display
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
-from bulletrov.sensors.writer import FileWriter
 
 #: units like these (fields of view [deg], range [m], bins, beams, -3 dB beam width [deg], absorption [dB/m])
 PRESETS: dict[str, dict[str, Any]] = {
@@ -97,7 +98,7 @@ class SonarSensor(Sensor):
     type_name = "sonar"
     Config = SonarConfig
     outputs = ()
-    has_rows = False  # images in DIR/sensors/sonar/, and their index DIR/sensors/sonar/NAME.csv
+    has_rows = False  # pings on the bus; in a run folder, images in DIR/sensors/sonar/ and their index NAME.csv
     files_folder: ClassVar[str] = "sensors/sonar"
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -128,14 +129,16 @@ class SonarSensor(Sensor):
         self._fan = fan_maps(self.bins, self.n_beams, self.fov_h, self.r_min, self.r_max)
         self._no_noise = np.zeros((self.height, self.width), dtype=np.float32)
         self._message: tuple[float, dict[str, np.ndarray], bool] | None = None
-        self.index: list[tuple[float, int, str, str]] = []
-        self._writer = FileWriter()
         self._gl: Any = None
         self.renderer = "tiny"
-        if cfg.renderer != "tiny":
-            from bulletrov.sensors.camera import open_gl
+        from bulletrov.sensors.camera import open_gl, own_body
 
-            self._gl = open_gl(eng, self.width, self.height, self.name, required=cfg.renderer == "gl")
+        #: the own vehicle, not drawn when the sonar sits inside its hull (it sees out through its housing)
+        self.hidden_body: int | None = own_body(eng) if self.inside_hull else None
+        if cfg.renderer != "tiny":
+
+            self._gl = open_gl(eng, self.width, self.height, self.name, required=cfg.renderer == "gl",
+                               hide_body=self.hidden_body)
             if self._gl is not None:
                 self.renderer = "gl"
         if self.renderer == "tiny":
@@ -160,8 +163,9 @@ class SonarSensor(Sensor):
         proj = list(self.projection)
         proj[8] += 1.0 / w  # sample at the pixel centres (see the camera)
         proj[9] += 1.0 / h
-        _, _, _, depth, seg = pb.getCameraImage(w, h, view, proj, renderer=pb.ER_TINY_RENDERER, shadow=0,
-                                                physicsClientId=self.client)
+        with hidden_from_tiny(self.client, self.hidden_body):
+            _, _, _, depth, seg = pb.getCameraImage(w, h, view, proj, renderer=pb.ER_TINY_RENDERER, shadow=0,
+                                                    physicsClientId=self.client)
         zbuf = np.asarray(depth, dtype=np.float64).reshape(h, w)
         mask = np.asarray(seg, dtype=np.int64).reshape(h, w)
         hit = (zbuf < 1.0 - 1e-6) & (mask >= 0)
@@ -212,48 +216,19 @@ class SonarSensor(Sensor):
 
     # -- measuring ----------------------------------------------------------------------------------
     def sample(self, truth: Truth) -> None:
-        cfg: SonarConfig = self.cfg  # type: ignore[assignment]
         img = self.ping(truth)
         self.count += 1
-        frame = len(self.index)
         self._message = (truth.t, {"intensity": img, "range": self.ranges, "bearing": self.bearings}, True)
         self.last_delivered = self._message
-        if self.output_dir is None:  # the newest image is ``last_delivered`` (and on the bus)
-            self.index.append((truth.t, frame, "", ""))
-            return
-        self.output_dir.mkdir(parents=True, exist_ok=True)
-        png = f"{self.name}_{frame:06d}.png" if cfg.png else ""
-        npy = f"{self.name}_{frame:06d}.npy" if cfg.npy else ""
-        self._writer.submit(lambda: self._write(self.output_dir, png, npy, img))  # type: ignore[arg-type]
-        self.index.append((truth.t, frame, png, npy))
-
-    def _write(self, folder: Path, png: str, npy: str, img: np.ndarray) -> None:
-        """Write one ping's files (on the writer's thread)."""
-        import cv2
-
-        if png:
-            cv2.imwrite(str(folder / png), self.fan_image(img))
-        if npy:
-            np.save(folder / npy, img)
 
     def take_message(self) -> tuple[float, dict[str, np.ndarray], bool] | None:
         msg, self._message = self._message, None
         return msg
 
     def close(self) -> None:
-        self._writer.close()
         if self._gl is not None:
             self._gl.release()
             self._gl = None
-
-    def finish(self, folder: Path) -> None:
-        self.close()
-        out = self.output_dir or folder / self.files_folder
-        out.mkdir(parents=True, exist_ok=True)
-        with open(out / f"{self.name}.csv", "w") as f:
-            f.write("t,frame,png,npy\n")
-            for t, i, png, npy in self.index:
-                f.write(f"{t:.10g},{i},{png},{npy}\n")
 
 
 def _rays(width: int, height: int, tan_h: float, tan_v: float) -> np.ndarray:
