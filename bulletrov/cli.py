@@ -439,6 +439,18 @@ def _choose_kernels(args: argparse.Namespace) -> None:
         use_interpreted()
 
 
+def _check_scenario_file(args: argparse.Namespace) -> None:
+    """Refuse the scenario argument by kind and size (one stat, see :mod:`bulletrov.input_files`)
+    before anything heavy loads: a folder, a FIFO, a device or an oversized file is exit 2 at once."""
+    ref = getattr(args, "scenario", None)
+    if ref is None:
+        return
+    from bulletrov.input_files import MAX_YAML_BYTES, check_input
+    from bulletrov.resources import scenario_file
+
+    check_input(scenario_file(ref), MAX_YAML_BYTES, "scenario file")
+
+
 def _prestart_plots(argv: Sequence[str]) -> None:
     """Start the plot helper of a ``bulletrov run`` before anything else loads: matplotlib takes about
     0.35 s to import, on the other core (see :mod:`bulletrov.recording.plot_process`). Read from the
@@ -463,6 +475,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _choose_kernels(args)
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
+        _check_scenario_file(args)
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
                     "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
                     "bench": cmd_bench}

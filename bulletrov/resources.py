@@ -49,3 +49,26 @@ def data_dir(kind: str) -> Path:
 def shipped_names(kind: str) -> list[str]:
     """Names (file stems) of the shipped YAML files of one kind."""
     return sorted(p.stem for p in data_dir(kind).glob("*.yaml"))
+
+
+def scenario_file(ref: str | Path) -> Path:
+    """The file of a scenario argument: a path (whatever is there: a folder or a FIFO is refused when
+    it is read, by :mod:`bulletrov.input_files`), or the name of a shipped scenario (``demo``).
+
+    Raises
+    ------
+    ConfigError
+        A bare name (no suffix, no folder) that is neither there nor a shipped scenario, listing them.
+    """
+    import os
+
+    from bulletrov.errors import ConfigError
+
+    p = Path(ref)
+    if os.path.lexists(p) or p.suffix or "/" in str(ref):
+        return p
+    shipped = data_dir("scenarios") / f"{ref}.yaml"
+    if shipped.is_file():
+        return shipped
+    raise ConfigError(f"no such file, nor a shipped scenario (shipped: {', '.join(shipped_names('scenarios'))})",
+                      str(ref))

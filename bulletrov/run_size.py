@@ -1,8 +1,10 @@
 """How big a run a scenario file asks for, read before anything heavy is imported.
 
 ``bulletrov run`` uses this to decide whether the run is short enough for interpreted kernels (see
-:mod:`bulletrov._jit`). It reads the raw YAML and the ``--set`` overrides without validating them:
-the decision only affects speed, never results, and the real loader reports any mistake afterwards.
+:mod:`bulletrov._jit`). It reads the file with the project's loader (checked by kind and size first,
+parsed once: the document is handed on to the loader, see :mod:`bulletrov.yamlio`) and applies the
+``--set`` overrides to a copy without validating them: the decision only affects speed, never results,
+and the loader reports any mistake afterwards.
 """
 
 from __future__ import annotations
@@ -33,15 +35,19 @@ class RunSize:
         return not self.imaging and self.steps * self.vehicles <= INTERPRETED_MAX_STEPS
 
 
-def _set(raw: dict[str, Any], key: str, value: Any) -> None:
-    node: Any = raw
-    parts = key.split(".")
-    for p in parts[:-1]:
-        node = node[int(p)] if isinstance(node, list) else node.setdefault(p, {})
-    if isinstance(node, list):
-        node[int(parts[-1])] = value
-    else:
-        node[parts[-1]] = value
+def _set(raw: Any, parts: list[str], value: Any) -> Any:
+    """``raw`` with the dotted key ``parts`` set to ``value``: the containers along the path copied,
+    the rest shared (the document read stays as it is, for the loader)."""
+    if not parts:
+        return value
+    head, rest = parts[0], parts[1:]
+    if isinstance(raw, list):
+        out: Any = list(raw)
+        out[int(head)] = _set(out[int(head)], rest, value)
+        return out
+    out = dict(raw) if isinstance(raw, dict) else {}
+    out[head] = _set(out.get(head, {}), rest, value)
+    return out
 
 
 def _imaging(sensors: Any) -> bool:
@@ -52,18 +58,14 @@ def _imaging(sensors: Any) -> bool:
 def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
     """The size of the run of a scenario file (or shipped scenario name) with ``KEY=VALUE`` overrides;
     None when the file cannot be read this simply (the loader will say why, or it is simply big)."""
-    import yaml
+    from bulletrov.resources import scenario_file
+    from bulletrov.yamlio import loads, read_mapping
 
     try:
-        p = Path(scenario)
-        if not p.is_file() and not p.suffix and "/" not in str(scenario):
-            from bulletrov.resources import data_dir
-
-            p = data_dir("scenarios") / f"{scenario}.yaml"
-        raw = yaml.safe_load(p.read_text())
+        raw: Any = read_mapping(scenario_file(scenario), "scenario file", keep=True)
         for text in overrides:
             key, value = text.split("=", 1)
-            _set(raw, key.strip(), yaml.safe_load(value) if value.strip() else "")
+            raw = _set(raw, key.strip().split("."), loads(value) if value.strip() else "")
         sim = raw.get("simulation") or {}
         dt, duration = float(sim.get("dt", DEFAULT_DT)), float(sim.get("duration", DEFAULT_DURATION))
         vehicles = raw.get("vehicles")

@@ -7,13 +7,19 @@ through :func:`loads`. Compared with ``yaml.safe_load``:
   ``-1.5E+2``); PyYAML's YAML 1.1 resolver reads them as strings;
 - a key given twice in one mapping is an error (naming the key and its line), not "last one wins";
 - an empty file, and a document that is not a mapping, are errors;
-- files larger than :data:`MAX_FILE_BYTES` are refused before they are parsed;
+- a file is refused by kind and size before it is opened (:mod:`bulletrov.input_files`: a regular
+  file of at most :data:`MAX_FILE_BYTES`), and never read beyond that;
 - documents whose aliases would expand to more than :data:`ALIAS_BUDGET` extra nodes (an "alias
   bomb"), recursive aliases and nesting deeper than :data:`MAX_DEPTH` are refused after composing
   the node graph (which stays as small as the text) and before building any Python value.
 
 libyaml's C loader is used where PyYAML has it. Every failure is a one-line
 :class:`~bulletrov.errors.ConfigError`; values appear in messages only as short excerpts.
+
+A file is parsed once per command: ``read_mapping(path, keep=True)`` (the kernel choice of
+:mod:`bulletrov.run_size`, before the heavy imports) hands its document, or its error, on to the next
+``read_mapping`` of the same unchanged file (same device, inode, size and times), which takes it
+instead of parsing the file again.
 """
 
 from __future__ import annotations
@@ -26,9 +32,10 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode
 
 from bulletrov.errors import ConfigError, excerpt
+from bulletrov.input_files import MAX_YAML_BYTES, check_input, read_input_text, size_text
 
-#: input files larger than this are refused before parsing [bytes] (2 MB)
-MAX_FILE_BYTES = 2 * 1024 * 1024
+#: input files (and command-line values) larger than this are refused before parsing [bytes]
+MAX_FILE_BYTES = MAX_YAML_BYTES
 #: nodes that aliases may add to a document beyond those written out in it
 ALIAS_BUDGET = 10_000
 #: deepest nesting of mappings and lists accepted
@@ -129,7 +136,7 @@ def _check_duplicates(node: MappingNode) -> None:
 def _load(text: str) -> Any:
     """Parse one YAML document; ConfigError (without file or key) on any problem."""
     if len(text) > MAX_FILE_BYTES:
-        raise ConfigError(f"larger than the limit of {MAX_FILE_BYTES // (1024 * 1024)} MB")
+        raise ConfigError(f"larger than the limit of {size_text(MAX_FILE_BYTES)}")
     loader = Loader(text)
     try:
         node = loader.get_single_node()
@@ -152,28 +159,42 @@ def _relabel(err: ConfigError, file: str | Path, key: str | None = None) -> Conf
     return ConfigError(err.message, file, key)
 
 
-def read_mapping(path: Path) -> dict[str, Any]:
+#: the document (or the error) of the last ``read_mapping(..., keep=True)``, by the file's identity
+_handed: dict[tuple[int, ...], dict[str, Any] | ConfigError] = {}
+
+
+def read_mapping(path: Path, what: str = "input file", keep: bool = False) -> dict[str, Any]:
     """Read a YAML file that holds one mapping (a scenario, vehicle or world file).
+
+    ``what`` names the kind of file in messages; ``keep`` hands the document (or the error) on to the
+    next call for the same unchanged file (see the module docstring). The caller must not change the
+    mapping it gets.
 
     Raises
     ------
     ConfigError
-        Naming the file: not found, unreadable, too large, empty, not a mapping, a syntax error, a
-        duplicate key (with its line), an alias expansion beyond the budget.
+        Naming the file: not found, not a regular file (a folder, a FIFO, a device), unreadable, too
+        large, not UTF-8, empty, not a mapping, a syntax error, a duplicate key (with its line), an
+        alias expansion beyond the budget.
     """
-    if not path.is_file():
-        raise ConfigError("file not found", path)
-    try:
-        size = path.stat().st_size
-    except OSError as e:
-        raise ConfigError(f"cannot read: {e.strerror or e}", path) from None
-    if size > MAX_FILE_BYTES:
-        raise ConfigError(f"{size / 1e6:.1f} MB is larger than the limit of "
-                          f"{MAX_FILE_BYTES // (1024 * 1024)} MB for input files", path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"cannot read: {excerpt(str(e), quote=False)}", path) from None
+    st = check_input(path, MAX_FILE_BYTES, what)
+    ident = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+    handed = _handed.pop(ident, None)
+    if handed is None:
+        try:
+            handed = _parse_file(path, what)
+        except ConfigError as e:
+            handed = e
+        if keep:
+            _handed.clear()
+            _handed[ident] = handed
+    if isinstance(handed, ConfigError):
+        raise ConfigError(handed.message, handed.file, handed.key)
+    return handed
+
+
+def _parse_file(path: Path, what: str) -> dict[str, Any]:
+    text = read_input_text(path, MAX_FILE_BYTES, what)
     try:
         data = _load(text)
     except ConfigError as e:

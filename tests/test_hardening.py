@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import sysconfig
@@ -140,7 +141,7 @@ def test_recursive_alias_and_deep_nesting_are_refused():
 def test_an_oversized_file_is_refused_before_parsing(tmp_path):
     f = tmp_path / "big.yaml"
     f.write_text("a: [" + "1, " * (MAX_FILE_BYTES // 3) + "1]\n")
-    with pytest.raises(ConfigError, match="larger than the limit of 2 MB"):
+    with pytest.raises(ConfigError, match="larger than the limit of 1 MB for input files"):
         read_mapping(f)
 
 
@@ -174,7 +175,7 @@ def test_a_too_large_scenario_file_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "s.yaml").write_text("# padding\n" * (MAX_FILE_BYTES // 10 + 1))
     out = tmp_path / "out"
     line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)
-    assert "limit of 2 MB" in line
+    assert "limit of 1 MB for scenario files" in line
 
 
 def test_a_bad_world_file_names_the_world_file(tmp_path):
@@ -324,3 +325,153 @@ def test_the_wheel_installed_plainly_runs_the_demo_by_name(tmp_path):
                         "--no-progress"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert (work / "o" / "timeseries.csv").is_file() and (work / "o" / "summary.json").is_file()
+
+
+# --------------------------------------------------------------------------------------------------
+# Input files refused by kind and size before they are read (issue 19)
+
+def _not_a_file(kind: str, tmp_path: Path) -> Path:
+    """A scenario argument that is no regular file: a folder, a FIFO, a device, a loop of links."""
+    if kind == "a folder":
+        (tmp_path / "s.yaml").mkdir()
+        return tmp_path / "s.yaml"
+    if kind == "a folder without suffix":
+        (tmp_path / "s").mkdir()
+        return tmp_path / "s"
+    if kind == "a named pipe":
+        os.mkfifo(tmp_path / "s.yaml")  # opened for reading, it would wait for a writer forever
+        return tmp_path / "s.yaml"
+    if kind == "a character device":
+        return Path("/dev/zero")  # read, it never ends
+    (tmp_path / "a.yaml").symlink_to(tmp_path / "b.yaml")
+    (tmp_path / "b.yaml").symlink_to(tmp_path / "a.yaml")
+    return tmp_path / "a.yaml"
+
+
+NOT_A_FILE = {"a folder": "a folder, not a scenario file", "a folder without suffix": "a folder, not a scenario file",
+              "a named pipe": "a named pipe (FIFO), not a scenario file",
+              "a character device": "a character device, not a scenario file",
+              "a loop of symbolic links": "cannot read: a loop of symbolic links"}
+
+
+@pytest.mark.parametrize("kind", list(NOT_A_FILE))
+def test_a_scenario_that_is_not_a_regular_file_is_refused_unread(kind, tmp_path):
+    path = _not_a_file(kind, tmp_path)
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", str(path), "--out", str(out), cwd=tmp_path), out)
+    assert line == f"bulletrov: {path}: {NOT_A_FILE[kind]}"
+    with pytest.raises(ConfigError, match=re.escape(NOT_A_FILE[kind])):
+        load_scenario(path)
+
+
+def test_an_oversized_file_is_refused_by_its_size_unread(tmp_path):
+    """A sparse file of a terabyte (no disk space): read, it would take hours; refused by its stat."""
+    f = tmp_path / "huge.yaml"
+    with open(f, "wb") as h:
+        h.truncate(1 << 40)
+    with pytest.raises(ConfigError) as e:
+        read_mapping(f, "scenario file")
+    assert str(e.value) == f"{f}: 1.02e+03 GB is larger than the limit of 1 MB for scenario files"
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", str(f), "--out", str(out), cwd=tmp_path), out)
+    assert "larger than the limit of 1 MB for scenario files" in line
+
+
+def test_a_file_read_beyond_its_limit_is_refused():
+    """A file that grows between its stat and its read is read no further than the limit."""
+    from io import BytesIO
+
+    from bulletrov.input_files import read_limited
+
+    assert read_limited(BytesIO(b"x" * 10), Path("f"), 10) == b"x" * 10
+    with pytest.raises(ConfigError, match="f: larger than the limit of 10 bytes"):
+        read_limited(BytesIO(b"x" * 11), Path("f"), 10)
+
+
+def test_a_vehicle_or_world_that_is_a_folder_says_so(tmp_path):
+    (tmp_path / "v.yaml").mkdir()
+    (tmp_path / "w.yaml").mkdir()
+    with pytest.raises(ConfigError, match=r"v\.yaml: a folder, not a vehicle file"):
+        load_scenario_dict({"vehicle": "v.yaml"}, tmp_path / "s.yaml")
+    with pytest.raises(ConfigError, match=r"w\.yaml: a folder, not a world file"):
+        load_scenario_dict({"world": "w.yaml"}, tmp_path / "s.yaml")
+
+
+def test_text_that_is_not_utf8_names_the_byte(tmp_path):
+    (tmp_path / "s.yaml").write_bytes(b"vehicle: minerva\nname: \xff\n")
+    with pytest.raises(ConfigError, match=r"not UTF-8 text \(byte 0xff at offset 23\)"):
+        load_scenario(tmp_path / "s.yaml")
+
+
+def test_the_scenario_is_parsed_once_and_handed_on(tmp_path):
+    """The kernel choice reads the file before the loader: the loader takes that document (or its
+    error) instead of parsing the file again, unless the file has changed since."""
+    from bulletrov.run_size import run_size
+
+    f = tmp_path / "s.yaml"
+    f.write_text("simulation: {duration: 2}\n")
+    assert run_size(f, ["simulation.duration=1"]).steps == 100
+    first = read_mapping(f)
+    assert first == {"simulation": {"duration": 2}}  # the overrides did not touch the document
+    assert read_mapping(f) is not first  # handed on once
+    run_size(f, [])
+    f.write_text("simulation: {duration: 3}\n")  # changed after it was read: read again
+    assert read_mapping(f) == {"simulation": {"duration": 3}}
+    f.write_text("a: [1\n")
+    assert run_size(f, []) is None
+    with pytest.raises(ConfigError, match="YAML syntax error"):
+        read_mapping(f)
+
+
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG whose header says ``width`` x ``height`` 8-bit grey pixels (its data is not all there)."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\0" * 100)) + chunk(b"IEND", b""))
+
+
+def _npy_header(shape: tuple[int, ...], dtype: str = "<f8") -> bytes:
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": dtype, "fortran_order": False, "shape": shape})
+    return buf.getvalue()
+
+
+HUGE_IMAGES = {
+    # 12000 x 12000 (140 KB as a real PNG, 74 bytes here): decoded, it grew past 7.5 GB; Pillow warned
+    "heightmap PNG": ("heightmap", "huge.png", _png_header(12000, 12000),
+                      "seabed.heightmap: heightmap huge.png: 12000 x 12000 pixels, more than the limit of 1025 x 1025"),
+    "heightmap .npy": ("heightmap", "huge.npy", _npy_header((100_000, 100_000)),
+                       "seabed.heightmap: heightmap huge.npy: 100000 x 100000 pixels, more than the limit of "
+                       "1025 x 1025"),
+    "heightmap .npy of objects": ("heightmap", "obj.npy", _npy_header((4, 4), "|O"),
+                                  "seabed.heightmap: heightmap obj.npy: holds object values, not numbers"),
+    "heightmap FIFO": ("heightmap", "pipe.png", None, "seabed.heightmap: heightmap pipe.png: a named pipe (FIFO), "
+                                                      "not a heightmap"),
+    "texture PNG": ("texture", "tex.png", _png_header(5000, 5000),
+                    "seabed.texture: texture tex.png: 5000 x 5000 pixels, more than the limit of 4096 x 4096"),
+}
+
+
+@pytest.mark.parametrize("case", list(HUGE_IMAGES))
+def test_a_huge_image_is_refused_from_its_header(case, tmp_path):
+    key, name, data, expected = HUGE_IMAGES[case]
+    if data is None:
+        os.mkfifo(tmp_path / name)
+    else:
+        (tmp_path / name).write_bytes(data)
+    seabed = ("{type: heightmap, heightmap: %s, resolution: 1.0}" % name if key == "heightmap"
+              else "{type: flat, depth: 20, texture: %s}" % name)
+    (tmp_path / "w.yaml").write_text(f"name: w\nseabed: {seabed}\n")
+    (tmp_path / "s.yaml").write_text("world: w.yaml\nsimulation: {duration: 1}\n")
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)  # no Pillow warning
+    assert line == f"bulletrov: {tmp_path / 'w.yaml'}: {expected}"

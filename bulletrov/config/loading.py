@@ -4,6 +4,7 @@ validation with the user's key paths, the checks across files."""
 from __future__ import annotations
 
 import copy
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -14,7 +15,7 @@ from bulletrov.config.scenario import Scenario, ScenarioConfig
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import config_error, steps_per_period
-from bulletrov.resources import data_dir
+from bulletrov.resources import data_dir, scenario_file
 from bulletrov.sensors.config import SensorConfig
 from bulletrov.world.config import WorldConfig
 from bulletrov.yamlio import read_mapping
@@ -23,9 +24,10 @@ if TYPE_CHECKING:
     from bulletrov.config.fleet import FleetScenario
 
 
-def read_yaml(path: Path) -> dict[str, Any]:
-    """Read a YAML mapping (see :mod:`bulletrov.yamlio`); every failure is a ConfigError naming the file."""
-    return read_mapping(path)
+def read_yaml(path: Path, what: str = "input file") -> dict[str, Any]:
+    """Read a YAML mapping (see :mod:`bulletrov.yamlio`); every failure is a ConfigError naming the file
+    (``what`` names its kind: ``scenario file``)."""
+    return read_mapping(path, what)
 
 
 def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -60,9 +62,9 @@ def _vehicle_raw(data: dict[str, Any], file: Path, folder: Path, seen: tuple[Pat
     base_path = _resolve_ref(base, "vehicles", folder)
     if base_path in seen:
         raise ConfigError(f"circular base chain through {base_path}", file, "base")
-    if not base_path.is_file():
+    if not os.path.lexists(base_path):
         raise ConfigError(f"base vehicle not found: {base_path}", file, "base")
-    base_raw = _vehicle_raw(read_yaml(base_path), base_path, base_path.parent, seen + (base_path,))
+    base_raw = _vehicle_raw(read_yaml(base_path, "vehicle file"), base_path, base_path.parent, seen + (base_path,))
     base_raw.pop("base", None)
     merged = _deep_merge(base_raw, data)
     return merged
@@ -78,10 +80,10 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
         prefix = "vehicle" if file_label else ""
     else:
         path = _resolve_ref(str(ref), "vehicles", folder)
-        if not path.is_file():
+        if not os.path.lexists(path):
             raise ConfigError(f"vehicle not found: {ref}", file_label or path, "vehicle" if file_label else None)
         file = path
-        raw = _vehicle_raw(read_yaml(path), path, path.parent, (path,))
+        raw = _vehicle_raw(read_yaml(path, "vehicle file"), path, path.parent, (path,))
         prefix = ""
     try:
         cfg = VehicleConfig.model_validate(raw)
@@ -95,9 +97,9 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
 def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldConfig:
     """Load and validate a world (a shipped name or a path); file paths in it become absolute."""
     path = _resolve_ref(ref, "worlds", relative_to)
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise ConfigError(f"world not found: {ref}", scenario_file, "world")
-    raw = read_yaml(path)
+    raw = read_yaml(path, "world file")
     try:
         world = WorldConfig.model_validate(raw)
     except ValidationError as e:
@@ -109,6 +111,7 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
             tx = data_dir("worlds") / world.seabed.texture  # the shipped textures
         if not tx.is_file():
             raise ConfigError(f"texture not found: {world.seabed.texture}", path, "seabed.texture")
+        _check_image_header(tx, "texture", path, "seabed.texture")
         world.seabed.texture = str(tx.resolve())
     if world.seabed is not None and world.seabed.heightmap:
         hm = Path(world.seabed.heightmap).expanduser()
@@ -126,6 +129,17 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
             if not Path(ob.file).is_file():
                 raise ConfigError(f"mesh not found: {ob.file}", path, f"obstacles.{i}.file")
     return world
+
+
+def _check_image_header(image: Path, what: str, world_file: Path, key: str) -> None:
+    """Refuse a texture by kind, size and pixel count from its header (decoded by the renderer)."""
+    from bulletrov.input_files import MAX_TEXTURE_BYTES, MAX_TEXTURE_PIXELS, open_image, open_input
+
+    try:
+        with open_input(image, MAX_TEXTURE_BYTES, what) as f, open_image(f, image, MAX_TEXTURE_PIXELS, what):
+            pass
+    except ConfigError as e:
+        raise ConfigError(f"{what} {image.name}: {e.message}", world_file, key) from None
 
 
 def load_scenario_dict(raw: dict[str, Any], file: Path | None = None,
@@ -199,25 +213,18 @@ def _load_actuators(cfg: ScenarioConfig, label: Path | str, folder: Path) -> lis
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Load a scenario file (a path, or the name of a shipped scenario) with ``--set`` overrides."""
     p = _scenario_path(path)
-    return load_scenario_dict(read_yaml(p), p, overrides)
+    return load_scenario_dict(read_yaml(p, "scenario file"), p, overrides)
 
 
 def load_any(path: str | Path, overrides: list[str] | None = None) -> "Scenario | FleetScenario":
     """:func:`load_scenario`, or a :class:`FleetScenario` for a file with ``vehicles:``."""
     p = _scenario_path(path)
-    return load_any_dict(read_yaml(p), p, overrides)
+    return load_any_dict(read_yaml(p, "scenario file"), p, overrides)
 
 
 def _scenario_path(path: str | Path) -> Path:
-    """A scenario file's path (a shipped scenario by its name)."""
-    p = Path(path)
-    if not p.is_file() and not p.suffix and "/" not in str(path):
-        shipped = data_dir("scenarios") / f"{path}.yaml"
-        if shipped.is_file():
-            p = shipped
-        else:
-            names = sorted(q.stem for q in data_dir("scenarios").glob("*.yaml"))
-            raise ConfigError(f"no such file, nor a shipped scenario (shipped: {', '.join(names)})", str(path))
+    """A scenario file's path (a shipped scenario by its name; see :func:`bulletrov.resources.scenario_file`)."""
+    p = scenario_file(path)
     return p.resolve() if p.is_file() else p
 
 

@@ -8,34 +8,60 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
+from bulletrov.errors import ConfigError
+from bulletrov.input_files import (MAX_HEIGHTMAP_BYTES, MAX_HEIGHTMAP_PIXELS, check_pixels, open_image, open_input,
+                                   quiet_pillow)
 from bulletrov.world.config import SeabedConfig
+
+
+def _read_npy(f: BinaryIO, path: Path) -> np.ndarray:
+    """A .npy grid of numbers, its shape and type checked from the header before the data is read."""
+    fmt = np.lib.format
+    version = fmt.read_magic(f)
+    if version == (1, 0):
+        shape, _, dtype = fmt.read_array_header_1_0(f)
+    elif version == (2, 0):
+        shape, _, dtype = fmt.read_array_header_2_0(f)
+    else:
+        raise ConfigError(f".npy format version {version[0]}.{version[1]} (expected 1.0 or 2.0)", path)
+    if len(shape) != 2 or min(shape) < 2:
+        raise ConfigError("not a 2-D grid of at least 2x2", path)
+    if dtype.kind not in "biuf":
+        raise ConfigError(f"holds {dtype} values, not numbers", path)
+    check_pixels(shape[1], shape[0], MAX_HEIGHTMAP_PIXELS, path)
+    f.seek(0)
+    return np.load(f, allow_pickle=False)
 
 
 def load_heightmap(cfg: SeabedConfig) -> np.ndarray:
     """Depths [m, positive down] of a heightmap file, shape (rows north->south, columns west->east).
 
-    Raises ValueError with a one-line reason when the file is missing, unreadable or not 2-D.
+    The file is checked by kind, size and pixel count before it is decoded (see
+    :mod:`bulletrov.input_files`: a regular file of at most MAX_HEIGHTMAP_BYTES, at most
+    MAX_HEIGHTMAP_PIXELS from the PNG's or .npy's header). Raises ValueError with a one-line reason when the file is
+    missing, refused, unreadable or not 2-D.
     """
     path = Path(str(cfg.heightmap))
-    if not path.is_file():
-        raise ValueError(f"heightmap not found: {path}")
     try:
-        if path.suffix.lower() == ".npy":
-            raw = np.load(path, allow_pickle=False).astype(float)
-            normalised = None
-        else:
-            from PIL import Image
-
-            with Image.open(path) as im:
-                arr = np.asarray(im)
-            if arr.ndim == 3:
-                arr = arr[..., :3].mean(axis=2)
-            full = 65535.0 if arr.dtype == np.uint16 or arr.max() > 255 else 255.0
-            normalised = arr.astype(float) / full  # 0 black (deep) .. 1 white (shallow)
-            raw = None
+        with open_input(path, MAX_HEIGHTMAP_BYTES, "heightmap") as f:
+            if path.suffix.lower() == ".npy":
+                raw = _read_npy(f, path).astype(float)
+                normalised = None
+            else:
+                with open_image(f, path, MAX_HEIGHTMAP_PIXELS, "heightmap") as im, quiet_pillow():
+                    arr = np.asarray(im)
+                if arr.ndim == 3:
+                    arr = arr[..., :3].mean(axis=2)
+                full = 65535.0 if arr.dtype == np.uint16 or arr.max() > 255 else 255.0
+                normalised = arr.astype(float) / full  # 0 black (deep) .. 1 white (shallow)
+                raw = None
+    except ConfigError as e:
+        raise ValueError(f"heightmap {path.name}: {e.message}" if e.message != "file not found"
+                         else f"heightmap not found: {path}") from None
     except Exception as e:  # any decoder error: the file is not a readable heightmap
         raise ValueError(f"cannot read heightmap {path.name}: {type(e).__name__}: {e}") from None
     grid = raw if raw is not None else normalised
