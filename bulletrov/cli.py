@@ -41,7 +41,8 @@ def load_scenario(ref: str, overrides: list[str]):  # type: ignore[no-untyped-de
 
 def _parser() -> argparse.ArgumentParser:
     from bulletrov.batch.design import DESIGNS
-    from bulletrov.cli_args import ArgumentParser, VersionAction, finite_time, finite_times, nonnegative_int, positive_int
+    from bulletrov.cli_args import (ArgumentParser, VersionAction, finite_time, finite_times, nonnegative_int, out_path,
+                                    positive_int)
 
     ap = ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
     ap.add_argument("--version", action=VersionAction, nargs=0, help="show the version and exit")
@@ -49,7 +50,7 @@ def _parser() -> argparse.ArgumentParser:
 
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("scenario", help="scenario file, or the name of a shipped scenario")
-        p.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
+        p.add_argument("--out", type=out_path, default=None, help="output folder (default: runs/NAME)")
         p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override a scenario key by dotted path with a YAML value (repeatable)")
         p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
@@ -90,13 +91,13 @@ def _parser() -> argparse.ArgumentParser:
     cap = sub.add_parser("capture", help="write camera frames at given simulated times, nothing else")
     cap.add_argument("scenario")
     cap.add_argument("--at", required=True, type=finite_times, help="simulated times [s], comma-separated: --at 5,10.5,30")
-    cap.add_argument("--out", type=Path, default=None)
+    cap.add_argument("--out", type=out_path, default=None)
     cap.add_argument("--overwrite", action="store_true", help="replace a non-run --out folder")
     cap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
     graph = sub.add_parser("graph", help="draw the module/topic graph of a scenario (PNG)")
     graph.add_argument("scenario")
-    graph.add_argument("--out", type=Path, default=None, help="PNG file (default: runs/NAME/graph.png)")
+    graph.add_argument("--out", type=out_path, default=None, help="PNG file (default: runs/NAME/graph.png)")
     graph.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
     bat = sub.add_parser("batch", help="run a scenario over a design of overrides and seeds, on Dask")
@@ -113,7 +114,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="worker processes of the embedded Dask cluster (default 2)")
     bat.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                      help="run on an existing Dask cluster instead of an embedded one")
-    bat.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/NAME_batch)")
+    bat.add_argument("--out", type=out_path, default=None, metavar="DIR", help="output folder (default: runs/NAME_batch)")
     bat.add_argument("--overwrite", action="store_true", help="replace a non-run --out folder")
     bat.add_argument("--resume", action="store_true", help="run only the runs missing from --out's batch.csv")
     bat.add_argument("--keep-runs", action="store_true", help="also write each run's folder DIR/run_NNN/")
@@ -123,7 +124,7 @@ def _parser() -> argparse.ArgumentParser:
     top = sub.add_parser("topics", help="list the topics of a recorded topics.mcap, or export one as CSV")
     top.add_argument("file", type=Path, help="a run's topics.mcap (or its folder)")
     top.add_argument("--csv", metavar="TOPIC", default=None, help="write this topic's messages as CSV")
-    top.add_argument("--out", type=Path, default=None, help="CSV file (default: next to the recording)")
+    top.add_argument("--out", type=out_path, default=None, help="CSV file (default: next to the recording)")
 
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=positive_int, default=20000, help="physics steps per timed run")

@@ -10,6 +10,7 @@ import argparse
 import math
 import re
 import sys
+from pathlib import Path
 from typing import NoReturn
 
 from bulletrov.errors import excerpt
@@ -102,3 +103,34 @@ def finite_time(text: str) -> float:
     if not math.isfinite(t) or t < 0:
         raise argparse.ArgumentTypeError(f"a time must be a finite number of seconds >= 0, got {excerpt(text)}")
     return t
+
+
+def _name_max(path: Path) -> int:
+    """The longest file name the file system of ``path`` (or of its nearest existing folder) allows."""
+    import os
+
+    for folder in [path, *path.parents]:
+        try:
+            if folder.is_dir():
+                return int(os.pathconf(folder, "PC_NAME_MAX"))
+        except (OSError, ValueError):
+            continue
+    return 255
+
+
+def out_path(text: str) -> Path:
+    """An output path (``--out``): not empty, each name in it no longer than its file system allows
+    (checked here, before anything is loaded, rather than failing when the folder is made)."""
+    import os
+
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a path, got an empty one")
+    path = Path(text)
+    limit = _name_max(path.parent if path.parent != path else path)
+    for name in path.parts:
+        if len(os.fsencode(name)) > limit:
+            raise argparse.ArgumentTypeError(f"the name {excerpt(name, 40)} is {len(os.fsencode(name))} bytes long: "
+                                             f"the file system allows at most {limit}")
+    if len(os.fsencode(text)) >= 4096:
+        raise argparse.ArgumentTypeError(f"the path is {len(os.fsencode(text))} bytes long: at most 4095")
+    return path

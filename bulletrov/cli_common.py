@@ -54,11 +54,18 @@ def report_end(end: "RunEnd | None", observer_errors: list[str], out: Path) -> i
     return None
 
 
+def speed_text(factor: float | None) -> str:
+    """A real-time factor for a run's last line: whole numbers from 10 on (``312x``), two significant
+    digits below (``0.49x``, ``4.2x``), ``inf`` for a run that took no measurable time."""
+    f = float("inf") if factor is None else float(factor)
+    return f"{f:.0f}x" if f >= 10 or f == 0 else f"{f:.2g}x"
+
+
 def end_line(engine: str, end: "RunEnd", out: Path, what: str = "") -> str:
     """The last line of a run: ``bullet: [what, ]N steps, T s simulated in W s (Fx real time) -> OUT``,
     with the largest lag of a paced run."""
     msg = (f"{engine}: {what + ', ' if what else ''}{end.steps} steps, {end.t:g} s simulated in "
-           f"{end.wall_time:.2f} s ({end.real_time_factor or float('inf'):.0f}x real time) -> {out}")
+           f"{end.wall_time:.2f} s ({speed_text(end.real_time_factor or None)} real time) -> {out}")
     if end.max_lag is not None:
         msg += f"; largest lag behind the wall clock {end.max_lag * 1e3:.2f} ms"
     return msg

@@ -12,6 +12,18 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
 
 from bulletrov.errors import ConfigError, excerpt
 
+#: seeds (``simulation.seed``, ``batch --seeds``) are whole numbers 0 <= seed < SEED_END: any of them
+#: fits a signed 64-bit integer (numpy's int64, JSON readers, ROS parameters)
+SEED_END = 2**63
+
+
+def seed_problem(seed: int) -> str | None:
+    """Why ``seed`` is not a seed (see :data:`SEED_END`), or None."""
+    if not 0 <= seed < SEED_END:
+        return f"a seed is a whole number from 0 to 2^63 - 1 ({SEED_END - 1}), got {excerpt(seed)}"
+    return None
+
+
 def _number(x: Any) -> float:
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise ValueError(f"expected a number, got {excerpt(x)}")
@@ -161,6 +173,64 @@ def did_you_mean(key: str, known: set[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+def _bound(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+#: pydantic's error types in the project's words ({input}: an excerpt of the value; the others: its ctx)
+_MESSAGES = {
+    "greater_than": "must be greater than {gt}, got {input}",
+    "greater_than_equal": "must be at least {ge}, got {input}",
+    "less_than": "must be less than {lt}, got {input}",
+    "less_than_equal": "must be at most {le}, got {input}",
+    "multiple_of": "must be a multiple of {multiple_of}, got {input}",
+    "finite_number": "expected a finite number, got {input}",
+    "int_type": "expected a whole number, got {input}",
+    "int_parsing": "expected a whole number, got {input}",
+    "int_from_float": "expected a whole number, got {input}",
+    "int_parsing_size": "expected a whole number of sensible size, got {input}",
+    "float_type": "expected a number, got {input}",
+    "float_parsing": "expected a number, got {input}",
+    "bool_type": "expected true or false, got {input}",
+    "bool_parsing": "expected true or false, got {input}",
+    "string_type": "expected text, got {input}",
+    "string_too_short": "expected at least {min_length} characters, got {input}",
+    "string_too_long": "expected at most {max_length} characters, got {input}",
+    "string_pattern_mismatch": "expected text matching {pattern}, got {input}",
+    "literal_error": "expected {expected}, got {input}",
+    "enum": "expected {expected}, got {input}",
+    "list_type": "expected a list, got {input}",
+    "tuple_type": "expected a list, got {input}",
+    "set_type": "expected a list, got {input}",
+    "dict_type": "expected a mapping of keys, got {input}",
+    "model_type": "expected a mapping of keys, got {input}",
+    "model_attributes_type": "expected a mapping of keys, got {input}",
+    "too_short": "expected at least {min_length} entries, got {actual_length}",
+    "too_long": "expected at most {max_length} entries, got {actual_length}",
+    "union_tag_invalid": "unknown {discriminator} {tag} (expected {expected_tags})",
+    "union_tag_not_found": "missing required key {discriminator}",
+    "none_required": "expected null, got {input}",
+}
+
+
+def _in_our_words(e: Any, msg: str) -> str:
+    """A pydantic error message (``Input should be less than or equal to 4096``) in the project's
+    words (``must be at most 4096, got 5000``); types not listed keep pydantic's text, its ``Input
+    should be`` said as ``expected``."""
+    template = _MESSAGES.get(e["type"])
+    if template is not None:
+        fields = {k: _bound(v) for k, v in (e.get("ctx") or {}).items()}
+        fields["input"] = excerpt(e.get("input"))
+        try:
+            return template.format(**fields)
+        except (KeyError, IndexError, ValueError):
+            pass
+    for theirs in ("Input should be ", "Input should "):
+        if msg.startswith(theirs):
+            return "expected " + msg[len(theirs):] + f", got {excerpt(e.get('input'))}"
+    return msg
+
+
 def config_error(err: ValidationError, file: Path | str, prefix: str = "", data: Any = _NO_DATA,
                  model: type[BaseModel] | None = None) -> ConfigError:
     """The first error of a pydantic ValidationError as a one-line ConfigError.
@@ -177,6 +247,8 @@ def config_error(err: ValidationError, file: Path | str, prefix: str = "", data:
         msg = ctx_err.message
     elif msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
+    else:
+        msg = _in_our_words(e, msg)
     if e["type"] == "extra_forbidden":
         msg = "unknown key" + (did_you_mean(loc[-1], keys_at(model, loc[:-1])) if model is not None and loc else "")
     elif e["type"] == "missing":

@@ -2,7 +2,7 @@
 
 ``bulletrov run`` uses this to decide whether the run is short enough for interpreted kernels (see
 :mod:`bulletrov._jit`). It reads the file with the project's loader (checked by kind and size first,
-parsed once: the document is handed on to the loader, see :mod:`bulletrov.yamlio`) and applies the
+parsed once: the loader gets the same document, see :mod:`bulletrov.yamlio`) and applies the
 ``--set`` overrides to a copy without validating them: the decision only affects speed, never results,
 and the loader reports any mistake afterwards.
 """
@@ -62,7 +62,7 @@ def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
     from bulletrov.yamlio import loads, read_mapping
 
     try:
-        raw: Any = read_mapping(scenario_file(scenario), "scenario file", keep=True)
+        raw: Any = read_mapping(scenario_file(scenario), "scenario file")
         for text in overrides:
             key, value = text.split("=", 1)
             raw = _set(raw, key.strip().split("."), loads(value) if value.strip() else "")

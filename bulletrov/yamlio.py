@@ -16,15 +16,17 @@ through :func:`loads`. Compared with ``yaml.safe_load``:
 libyaml's C loader is used where PyYAML has it. Every failure is a one-line
 :class:`~bulletrov.errors.ConfigError`; values appear in messages only as short excerpts.
 
-A file is parsed once per command: ``read_mapping(path, keep=True)`` (the kernel choice of
-:mod:`bulletrov.run_size`, before the heavy imports) hands its document, or its error, on to the next
-``read_mapping`` of the same unchanged file (same device, inode, size and times), which takes it
-instead of parsing the file again.
+A text is parsed once per process: :func:`read_mapping` reads the file (checked, bounded: cheap)
+and keeps the documents (or the errors) of the last few texts it parsed, by the text, giving the kept
+one for the same text again. So the kernel choice of :mod:`bulletrov.run_size` (before the heavy
+imports) and the loader parse a scenario once, and a sweep's checks of thousands of runs parse the
+vehicle and world files once; a file that changed is parsed anew.
 """
 
 from __future__ import annotations
 
 import re
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +34,7 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode
 
 from bulletrov.errors import ConfigError, excerpt
-from bulletrov.input_files import MAX_YAML_BYTES, check_input, read_input_text, size_text
+from bulletrov.input_files import MAX_YAML_BYTES, read_input_text, size_text
 
 #: input files (and command-line values) larger than this are refused before parsing [bytes]
 MAX_FILE_BYTES = MAX_YAML_BYTES
@@ -159,16 +161,16 @@ def _relabel(err: ConfigError, file: str | Path, key: str | None = None) -> Conf
     return ConfigError(err.message, file, key)
 
 
-#: the document (or the error) of the last ``read_mapping(..., keep=True)``, by the file's identity
-_handed: dict[tuple[int, ...], dict[str, Any] | ConfigError] = {}
+#: texts whose documents are kept (see the module docstring), and their total size [characters]
+KEPT_FILES, KEPT_CHARS = 32, 4 * MAX_FILE_BYTES
+_kept: OrderedDict[str, dict[str, Any] | ConfigError] = OrderedDict()
 
 
-def read_mapping(path: Path, what: str = "input file", keep: bool = False) -> dict[str, Any]:
+def read_mapping(path: Path, what: str = "input file") -> dict[str, Any]:
     """Read a YAML file that holds one mapping (a scenario, vehicle or world file).
 
-    ``what`` names the kind of file in messages; ``keep`` hands the document (or the error) on to the
-    next call for the same unchanged file (see the module docstring). The caller must not change the
-    mapping it gets.
+    ``what`` names the kind of file in messages. The mapping is shared with later reads of the same
+    text (see the module docstring): the caller must not change it (copy it first).
 
     Raises
     ------
@@ -177,24 +179,24 @@ def read_mapping(path: Path, what: str = "input file", keep: bool = False) -> di
         large, not UTF-8, empty, not a mapping, a syntax error, a duplicate key (with its line), an
         alias expansion beyond the budget.
     """
-    st = check_input(path, MAX_FILE_BYTES, what)
-    ident = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
-    handed = _handed.pop(ident, None)
-    if handed is None:
-        try:
-            handed = _parse_file(path, what)
-        except ConfigError as e:
-            handed = e
-        if keep:
-            _handed.clear()
-            _handed[ident] = handed
-    if isinstance(handed, ConfigError):
-        raise ConfigError(handed.message, handed.file, handed.key)
-    return handed
-
-
-def _parse_file(path: Path, what: str) -> dict[str, Any]:
     text = read_input_text(path, MAX_FILE_BYTES, what)
+    doc = _kept.get(text)
+    if doc is not None:
+        _kept.move_to_end(text)
+    else:
+        try:
+            doc = _parse(text, path)
+        except ConfigError as e:
+            doc = e
+        _kept[text] = doc
+        while len(_kept) > KEPT_FILES or sum(len(t) for t in _kept) > KEPT_CHARS:
+            _kept.popitem(last=False)
+    if isinstance(doc, ConfigError):
+        raise ConfigError(doc.message, path, doc.key)
+    return doc
+
+
+def _parse(text: str, path: Path) -> dict[str, Any]:
     try:
         data = _load(text)
     except ConfigError as e:

@@ -403,9 +403,9 @@ def test_text_that_is_not_utf8_names_the_byte(tmp_path):
         load_scenario(tmp_path / "s.yaml")
 
 
-def test_the_scenario_is_parsed_once_and_handed_on(tmp_path):
-    """The kernel choice reads the file before the loader: the loader takes that document (or its
-    error) instead of parsing the file again, unless the file has changed since."""
+def test_the_scenario_is_parsed_once(tmp_path):
+    """The kernel choice reads the file before the loader: the loader gets that same document (or its
+    error) instead of parsing the text again; a file that changed is parsed anew."""
     from bulletrov.run_size import run_size
 
     f = tmp_path / "s.yaml"
@@ -413,14 +413,18 @@ def test_the_scenario_is_parsed_once_and_handed_on(tmp_path):
     assert run_size(f, ["simulation.duration=1"]).steps == 100
     first = read_mapping(f)
     assert first == {"simulation": {"duration": 2}}  # the overrides did not touch the document
-    assert read_mapping(f) is not first  # handed on once
-    run_size(f, [])
-    f.write_text("simulation: {duration: 3}\n")  # changed after it was read: read again
+    assert read_mapping(f) is first
+    assert load_scenario(f).config.simulation.duration == 2
+    f.write_text("simulation: {duration: 3}\n")  # changed, the same size
     assert read_mapping(f) == {"simulation": {"duration": 3}}
     f.write_text("a: [1\n")
     assert run_size(f, []) is None
-    with pytest.raises(ConfigError, match="YAML syntax error"):
+    with pytest.raises(ConfigError, match=f"{re.escape(str(f))}: YAML syntax error"):
         read_mapping(f)
+    g = tmp_path / "same_text.yaml"
+    g.write_text("a: [1\n")
+    with pytest.raises(ConfigError, match=f"{re.escape(str(g))}: YAML syntax error"):  # named after its own file
+        read_mapping(g)
 
 
 def _png_header(width: int, height: int) -> bytes:
@@ -475,3 +479,149 @@ def test_a_huge_image_is_refused_from_its_header(case, tmp_path):
     out = tmp_path / "out"
     line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)  # no Pillow warning
     assert line == f"bulletrov: {tmp_path / 'w.yaml'}: {expected}"
+
+
+# --------------------------------------------------------------------------------------------------
+# A sweep of a million runs: checked by its shape, planned as it runs (issue 19)
+
+def test_a_million_run_grid_is_planned_as_it_runs_and_checked_by_its_shape():
+    import itertools
+
+    from bulletrov.batch.design import Design, iter_plan, parse_vary
+
+    axis = "[" + ", ".join(str(i) for i in range(1000)) + "]"
+    design = Design((parse_vary(f"initial.position_ned.0={axis}"), parse_vary(f"initial.position_ned.1={axis[:-1]}"
+                                                                               .rsplit(",", 500)[0] + "]")), (0, 7))
+    assert design.size == 1_000_000
+    first = list(itertools.islice(iter_plan(design), 3))
+    assert [r.overrides for r in first] == [
+        ("initial.position_ned.0=0", "initial.position_ned.1=0", "simulation.seed=0"),
+        ("initial.position_ned.0=0", "initial.position_ned.1=0", "simulation.seed=7"),
+        ("initial.position_ned.0=0", "initial.position_ned.1=1", "simulation.seed=0")]
+    reps = design.representatives(200)
+    assert len(reps) <= 200
+    for key, last in (("initial.position_ned.0", 999), ("initial.position_ned.1", 499)):  # first and last values
+        assert {0, last} <= {values[key] for values, _ in reps}
+    assert {seed for _, seed in reps} == {0, 7}
+
+
+def test_a_bad_value_of_a_long_axis_is_refused_before_anything_is_written(tmp_path):
+    axis = "[" + ", ".join(str(i * 0.01) for i in range(1000)) + "]"
+    out = tmp_path / "out"
+    r = bulletrov("batch", "dp_current", "--vary", "simulation.dt=[0.01, -1]", "--vary",
+                  f"initial.position_ned.0={axis}", "--out", str(out), "--no-progress", cwd=tmp_path)
+    assert "simulation.dt: must be positive, got -1" in assert_bad_input(r, out)
+
+
+@pytest.mark.slow
+def test_a_million_run_sweep_starts_its_first_run_and_stops_on_sigterm(tmp_path):
+    """The old sweep checked all 1 000 000 runs first (50 minutes); this one starts at once. Waits for
+    the first row of batch.csv (bounded generously), then ends the sweep with SIGTERM."""
+    import signal
+    import time
+
+    axis = "[" + ", ".join(str(i * 0.001) for i in range(1000)) + "]"
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "bulletrov", "batch", "demo", "--vary",
+                             f"initial.position_ned.0={axis}", "--vary", f"initial.position_ned.1={axis}",
+                             "--set", "simulation.duration=0.1", "--jobs", "1", "--no-plots", "--no-progress",
+                             "--out", str(out)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        deadline = time.monotonic() + 600  # a bound, not a measurement: the old code needed 50 minutes
+        while time.monotonic() < deadline and proc.poll() is None:
+            csv_file = out / "batch.csv"
+            if csv_file.is_file() and len(csv_file.read_text().splitlines()) >= 2:
+                break
+            time.sleep(0.5)
+        assert proc.poll() is None, proc.communicate()[1]
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, err
+    assert "of 1000000 runs finished" in err.splitlines()[-1]
+
+
+# --------------------------------------------------------------------------------------------------
+# The smaller defects of issue 19: each one line, exit 2, nothing written
+
+SEED_2_70 = str(2**70)
+SMALL_DEFECTS = {
+    # a name longer than the file system allows: was an OSError traceback
+    "--out of 300 characters": (["run", "demo", "--out", "a" * 300], {}, "--out: the name 'aaaa"),
+    # was a ValueError traceback from rosgraph; checked before ROS is even imported
+    "ROS_MASTER_URI malformed": (["ros", "demo"], {"ROS_MASTER_URI": "http://foo:bar"},
+                                 "environment: ROS_MASTER_URI: expected http://HOST:PORT with a port number"),
+    "ROS_MASTER_URI without a scheme": (["ros", "demo"], {"ROS_MASTER_URI": "localhost:11311"}, "ROS_MASTER_URI"),
+    # was: "no such scenario key (from an override)" with no key at all
+    "--set =5": (["run", "demo", "--set", "=5"], {}, "command line: --set: expected KEY=VALUE with a scenario key"),
+    # was accepted
+    "inertia breaking the triangle inequality": (
+        ["run", "demo", "--set", "vehicle={base: bluerov2_heavy, inertia_co: [[10, 0, 0], [0, 10, 0], [0, 0, 500]]}"],
+        {}, "vehicle.inertia_co: is not a physical inertia: the principal moments about the COG (10, 10, 500 kg m^2) "
+            "break the triangle inequality"),
+    # was: "Input should be less than or equal to 4096"
+    "a camera too wide": (["run", "demo", "--set", "sensors=[{type: camera, width: 5000}]"], {},
+                          "sensors.0.width: must be at most 4096, got 5000"),
+    "a rate as text": (["run", "demo", "--set", "output.plots=maybe"], {}, "output.plots: expected true or false, "
+                                                                             "got 'maybe'"),
+    # run and batch take one rule: 0 <= seed < 2^63
+    "run: a negative seed": (["run", "demo", "--set", "simulation.seed=-1"], {},
+                             "simulation.seed: a seed is a whole number from 0 to 2^63 - 1"),
+    "run: a seed of 2^70": (["run", "demo", "--set", f"simulation.seed={SEED_2_70}"], {},
+                            "simulation.seed: a seed is a whole number from 0 to 2^63 - 1"),
+    "batch: a seed of 2^70": (["batch", "demo", "--seeds", SEED_2_70], {},
+                              "--seeds: a seed is a whole number from 0 to 2^63 - 1"),
+    # was accepted: rov2 chased its own station
+    "follow its own vehicle": (["run", "leader_follower", "--set", "vehicles.1.control.modules.0.leader=rov2"], {},
+                               "vehicles.1.control.modules.0.leader: follow on rov2 would follow rov2 itself"),
+    "follow its own truth": (["run", "leader_follower", "--set",
+                              "vehicles.1.control.modules.0.inputs={leader: nav/truth}"], {},
+                             "vehicles.1.control.modules.0.inputs.leader: follow on rov2 would follow rov2 itself"),
+    # was: gigabytes written without a word
+    "dt of a nanosecond": (["run", "demo", "--set", "simulation.dt=1e-9", "--set", "simulation.duration=0.5"], {},
+                           "simulation.dt: 1e-09 s is below the smallest physics step of 1e-05 s"),
+    "more rows than sane": (["run", "demo", "--set", "simulation.dt=1e-4", "--set", "simulation.duration=2000"], {},
+                            "output.rate: 2e+07 rows of output (2000 s at every physics step of 0.0001 s), more than "
+                            "the limit of 10,000,000"),
+}
+
+
+@pytest.mark.parametrize("case", list(SMALL_DEFECTS))
+def test_a_small_defect_of_issue_19_is_one_line(case, tmp_path):
+    args, env, expected = SMALL_DEFECTS[case]
+    out = tmp_path / "out"
+    if "--out" not in args:
+        args = [*args, "--out", str(out)]
+    r = subprocess.run([sys.executable, "-m", "bulletrov", *args, "--no-progress"], cwd=tmp_path,
+                       env={**os.environ, **env}, capture_output=True, text=True, timeout=300)
+    line = assert_bad_input(r, out)
+    assert expected in line, line
+    assert not any(tmp_path.iterdir())  # the working folder: no runs/, no --out
+
+
+def test_a_rock_seed_follows_the_seed_rule(tmp_path):
+    (tmp_path / "w.yaml").write_text("name: w\nrocks: {count: 3, seed: -2, area_ne: [[0, 0], [5, 5]]}\n")
+    with pytest.raises(ConfigError, match="rocks.seed: a seed is a whole number from 0 to 2"):
+        load_scenario_dict({"world": "w.yaml"}, tmp_path / "s.yaml")
+
+
+def test_a_flat_plate_meets_the_triangle_inequality_exactly():
+    """Iz = Ix + Iy for a plate: a real body, accepted."""
+    s = load_scenario_dict({"vehicle": {"base": "bluerov2_heavy",
+                                        "inertia_co": [[0.3, 0, 0], [0, 0.2, 0], [0, 0, 0.5]]}})
+    assert s.vehicle.inertia_co[2][2] == 0.5
+
+
+@pytest.mark.parametrize("factor, text", [(0.49, "0.49x"), (0.0049, "0.0049x"), (4.25, "4.2x"), (9.96, "10x"),
+                                          (312.4, "312x"), (None, "infx")])
+def test_real_time_factors_keep_their_significant_digits(factor, text):
+    from bulletrov.cli_common import end_line, speed_text
+    from bulletrov.observer import RunEnd
+
+    assert speed_text(factor) == text
+    if factor is not None:
+        end = RunEnd("ok", 49, 0.49, 0.49 / factor)
+        assert f"({text} real time)" in end_line("bullet", end, Path("o"))

@@ -9,13 +9,14 @@ ends as ``KilledWorker`` in its row). A run that fails by itself does not raise 
 
 from __future__ import annotations
 
+import itertools
 import logging
 import re
 import socket
 import sys
 import uuid
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Iterator
+from typing import TYPE_CHECKING, Any, Iterable, Iterator
 
 from bulletrov.batch.task import RunSpec, TaskResult, run_task
 from bulletrov.errors import ConfigError, excerpt
@@ -27,6 +28,8 @@ if TYPE_CHECKING:
 CONNECT_TIMEOUT = 10.0
 #: Dask retries of a task that raised (a task raises only when something outside the run failed)
 TASK_RETRIES = 1
+#: runs submitted ahead per worker thread (and at least AHEAD_MIN): enough to keep every worker busy
+AHEAD_PER_THREAD, AHEAD_MIN = 4, 16
 
 _ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 
@@ -105,22 +108,36 @@ def threads(client: "Client") -> int:
         return 0
 
 
-def run_all(client: "Client", specs: list[tuple[Any, RunSpec]]) -> Iterator[tuple[Any, TaskResult]]:
-    """Submit every (tag, spec) and yield (tag, result) as each run finishes, in any order.
+def run_all(client: "Client", specs: Iterable[tuple[Any, RunSpec]]) -> Iterator[tuple[Any, TaskResult]]:
+    """Submit the (tag, spec) pairs and yield (tag, result) as each run finishes, in any order.
 
-    A task Dask could not complete (its workers kept dying, or it raised outside the run) comes back
-    as an error row. Closing the generator early (Ctrl-C) cancels the runs still pending.
+    The specs are taken as they are needed: at most :data:`AHEAD_PER_THREAD` per worker thread (and
+    :data:`AHEAD_MIN`) are submitted and not finished at any time, so a sweep of a million runs starts
+    its first at once and neither the client nor the scheduler holds them all. A task Dask could not
+    complete (its workers kept dying, or it raised outside the run) comes back as an error row.
+    Closing the generator early (Ctrl-C) cancels the runs still pending.
     """
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:8]
-    futures = {}
-    for tag, spec in specs:
-        fut = client.submit(run_task, spec, key=f"bulletrov-run-{token}-{len(futures)}", pure=False,
-                            retries=TASK_RETRIES)
-        futures[fut] = tag
+    pending = iter(specs)
+    futures: dict[Any, Any] = {}
+    submitted = 0
+    ahead = max(AHEAD_MIN, AHEAD_PER_THREAD * threads(client))
+    flow = as_completed(loop=client.loop)
+
+    def submit(n: int) -> None:
+        nonlocal submitted
+        for tag, spec in itertools.islice(pending, n):
+            fut = client.submit(run_task, spec, key=f"bulletrov-run-{token}-{submitted}", pure=False,
+                                retries=TASK_RETRIES)
+            futures[fut] = tag
+            flow.add(fut)
+            submitted += 1
+
     try:
-        for fut in as_completed(futures, loop=client.loop):
+        submit(ahead)
+        for n, fut in enumerate(flow, start=1):
             tag = futures.pop(fut)
             if fut.status == "finished":
                 result = fut.result()
@@ -128,6 +145,9 @@ def run_all(client: "Client", specs: list[tuple[Any, RunSpec]]) -> Iterator[tupl
                 exc = fut.exception()
                 result = TaskResult({"status": "error", "error": f"lost: {type(exc).__name__}: {exc}"})
             fut.release()
+            if n % AHEAD_PER_THREAD == 0:  # workers may have joined (or left) an existing cluster
+                ahead = max(AHEAD_MIN, AHEAD_PER_THREAD * threads(client))
+            submit(ahead - len(futures))
             yield tag, result
     finally:
         if futures:

@@ -13,12 +13,13 @@ import json
 import math
 import re
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Iterator, Literal
 
 import numpy as np
 import yaml
 
 from bulletrov.errors import ConfigError, excerpt
+from bulletrov.fields import seed_problem
 from bulletrov.yamlio import loads
 
 #: most seeds one ``--seeds A-B`` may ask for
@@ -108,9 +109,12 @@ def parse_seeds(text: str | None) -> list[int | None]:
             seeds = [int(x) for x in text.split(",")]
     except ValueError:
         seeds = []
-    if not seeds or min(seeds) < 0:
-        raise ConfigError(f"expected A-B (A <= B) or a comma-separated list of integers >= 0, got {excerpt(text)}",
+    if not seeds:
+        raise ConfigError(f"expected A-B (A <= B) or a comma-separated list of seeds, got {excerpt(text)}",
                           "command line", "--seeds")
+    problem = seed_problem(min(seeds)) or seed_problem(max(seeds))
+    if problem:
+        raise ConfigError(problem, "command line", "--seeds")
     return list(seeds)
 
 
@@ -173,21 +177,48 @@ class Design:
         grid = math.prod(len(v.values) for v in self.varies if v.values is not None)
         return grid * (self.samples or 1) * len(self.seeds)
 
+    def _drawn(self) -> list[dict[str, float]]:
+        """The sampled values of each sample point ({key: value}; one empty point without ranges)."""
+        ranged = [v for v in self.varies if v.distribution is not None]
+        if not ranged:
+            return [{}]
+        u = unit_samples(self.design, self.samples or 0, len(ranged), self.seed)
+        cols = [v.distribution.from_unit(u[:, j]) for j, v in enumerate(ranged)]  # type: ignore[union-attr]
+        return [{v.key: float(cols[j][i]) for j, v in enumerate(ranged)} for i in range(len(u))]
+
     def points(self) -> list[dict[str, Any]]:
         """The values of every run but the seed: {key: value} in ``--vary`` order."""
+        return [values for values, _ in _points(self)]
+
+    def representatives(self, limit: int | None = None) -> list[tuple[dict[str, Any], int | None]]:
+        """(values, seed) of runs that show the values the design gives each key: the first run;
+        each grid value with the other keys at their first (at most ``limit`` runs in all: the
+        budget shared among the axes, the short ones whole, spread evenly over the long ones with
+        their last value among them); the smallest and largest sample of each range; the smallest
+        and largest seed. Checking these checks the design by its shape rather than its product."""
         grid = [v for v in self.varies if v.values is not None]
-        ranged = [v for v in self.varies if v.distribution is not None]
-        drawn: list[dict[str, Any]] = [{}]
-        if ranged:
-            u = unit_samples(self.design, self.samples or 0, len(ranged), self.seed)
-            cols = [v.distribution.from_unit(u[:, j]) for j, v in enumerate(ranged)]  # type: ignore[union-attr]
-            drawn = [{v.key: float(cols[j][i]) for j, v in enumerate(ranged)} for i in range(len(u))]
-        out = []
-        for combo in itertools.product(*[v.values for v in grid]):  # type: ignore[misc]
-            for d in drawn:
-                values = {**dict(zip([v.key for v in grid], combo)), **d}
-                out.append({v.key: values[v.key] for v in self.varies})
-        return out
+        drawn = self._drawn()
+        seed0 = self.seeds[0]
+        first = {**{v.key: v.values[0] for v in grid}, **drawn[0]}  # type: ignore[index]
+        extra: list[dict[str, Any]] = []
+        for key in drawn[0]:
+            column = [d[key] for d in drawn]
+            extra += [{**first, key: min(column)}, {**first, key: max(column)}]
+        seeds = sorted({s for s in self.seeds if s is not None})
+        seeded = [(first, s) for s in (seeds[0], seeds[-1])] if seeds else []
+        budget = (limit if limit is not None else math.inf) - 1 - len(extra) - len(seeded)
+        picks: dict[str, list[int]] = {}
+        for n, v in enumerate(sorted(grid, key=lambda v: len(v.values))):  # type: ignore[arg-type]
+            others = len(v.values) - 1  # type: ignore[arg-type]
+            k = int(max(0, min(others, budget // (len(grid) - n))))
+            picks[v.key] = sorted({others - round(j * others / k) for j in range(k)}) if k else []  # 1..others
+            budget -= k
+        out = [(first, seed0)]
+        for v in grid:
+            out += [({**first, v.key: v.values[i]}, seed0) for i in picks[v.key]]  # type: ignore[index]
+        out += [(p, seed0) for p in extra] + seeded
+        order = [v.key for v in self.varies]
+        return [({k: p[k] for k in order}, seed) for p, seed in out]
 
     def describe(self) -> dict[str, Any]:
         """The design as JSON for batch.json (what ``--resume`` checks it continues)."""
@@ -209,13 +240,35 @@ class PlannedRun:
     key: str
 
 
+def _points(design: Design) -> Iterator[tuple[dict[str, Any], list[str]]]:
+    """(values, their override texts) of every point of the design, in order (the grid, then the
+    samples); each value is turned into text once, however many runs share it."""
+    grid = [v for v in design.varies if v.values is not None]
+    grid_text = [[f"{v.key}={dump(x)}" for x in v.values] for v in grid]  # type: ignore[union-attr]
+    drawn = design._drawn()
+    drawn_text: list[dict[str, str]] = []  # filled on the first pass over the samples
+    order = [v.key for v in design.varies]
+    for combo in itertools.product(*[range(len(v.values)) for v in grid]):  # type: ignore[arg-type]
+        at = {v.key: (v.values[j], grid_text[a][j]) for a, (v, j) in enumerate(zip(grid, combo))}  # type: ignore[index]
+        for i, d in enumerate(drawn):
+            if i == len(drawn_text):
+                drawn_text.append({k: f"{k}={dump(x)}" for k, x in d.items()})
+            both = {**at, **{k: (x, drawn_text[i][k]) for k, x in d.items()}}
+            yield {k: both[k][0] for k in order}, [both[k][1] for k in order]
+
+
+def iter_plan(design: Design) -> Iterator[PlannedRun]:
+    """Every run of the design, in a fixed order (grid, then samples, then seeds), made as they are
+    asked for: a sweep of a million runs starts with its first at once, in little memory."""
+    seeds = [(s, None if s is None else f"simulation.seed={s}") for s in design.seeds]
+    index = 0
+    for values, texts in _points(design):
+        for seed, seed_text in seeds:
+            overrides = texts + [seed_text] if seed_text is not None else texts
+            yield PlannedRun(index, values, seed, tuple(overrides), run_key(overrides))
+            index += 1
+
+
 def plan(design: Design) -> list[PlannedRun]:
     """Every run of the design, in a fixed order (grid, then samples, then seeds)."""
-    runs = []
-    for values in design.points():
-        for seed in design.seeds:
-            overrides = [f"{k}={dump(v)}" for k, v in values.items()]
-            if seed is not None:
-                overrides.append(f"simulation.seed={seed}")
-            runs.append(PlannedRun(len(runs), values, seed, tuple(overrides), run_key(overrides)))
-    return runs
+    return list(iter_plan(design))

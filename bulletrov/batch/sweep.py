@@ -1,5 +1,13 @@
-"""A sweep from start to end: validate every run, open the folder (or reopen it to resume), run the
+"""A sweep from start to end: validate the design, open the folder (or reopen it to resume), run the
 missing runs on Dask, stream their rows into batch.csv, and write the report.
+
+The design is checked by its shape before anything is written: the scenario with each value of each
+``--vary`` (the other keys at their first value; a range by its smallest and largest sample) and
+the smallest and largest seed: as many loads as the axes have values, not as the product has runs,
+and at most :data:`MAX_CHECKS` of them (short axes whole, long ones by values spread evenly over
+them) so that the first run starts within seconds. A value left unchecked, or a combination that is bad only together (two values fine
+alone), fails its own run, reported in its row. The runs are made as they are submitted, a few per
+worker ahead, so the first starts at once and memory stays flat.
 
 Files in the folder: ``batch.csv`` (one row per finished run, appended as it finishes; in run order
 once the sweep is complete), ``batch.json`` (the sweep and its status from the start; counts and
@@ -13,10 +21,10 @@ import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterable, Iterator
 
 from bulletrov.batch import report
-from bulletrov.batch.design import Design, PlannedRun, dump, plan
+from bulletrov.batch.design import Design, PlannedRun, dump, iter_plan
 from bulletrov.batch.table import RowStream, columns, read_rows, rewrite_in_order
 from bulletrov.batch.task import RunSpec, TaskResult, write_folder
 from bulletrov.errors import ConfigError
@@ -24,12 +32,14 @@ from bulletrov.recording import folder as run_folder
 
 #: simulated seconds of the run that compiles the kernels on a cold cache
 WARM_UP_S = 1.0
+#: most scenario loads that check a design before it starts (about 5-10 ms each)
+MAX_CHECKS = 200
 
 
 @dataclass
 class SweepOutcome:
     """What a sweep did: every finished row (this call's and a resumed one's, as in batch.csv), the
-    runs planned, the runs this call made, and the interrupt that stopped it (None: complete)."""
+    runs planned, the runs this call submitted, and the interrupt that stopped it (None: complete)."""
 
     rows: list[dict[str, Any]]
     planned: int
@@ -37,20 +47,24 @@ class SweepOutcome:
     interrupted: KeyboardInterrupt | None = None
 
 
-def _validated(scenario: str, overrides: list[str], runs: list[PlannedRun]) -> tuple[dict[str, Any], Path]:
-    """The scenario's raw content and file; every run loads (ConfigError otherwise, before anything)."""
-    from bulletrov.config import load_scenario
-    from bulletrov.config.loading import load_scenario_dict, read_yaml
+def _validated(scenario: str, overrides: list[str], design: Design) -> tuple[dict[str, Any], Path]:
+    """The scenario's raw content and file, read once; the design checked by its shape (see the
+    module docstring): a ConfigError before anything is written."""
+    from bulletrov.config.loading import load_scenario_dict, read_yaml, scenario_path
 
-    file = load_scenario(scenario, overrides).file
-    assert file is not None
-    raw = read_yaml(file)
-    for r in runs:
-        load_scenario_dict(raw, file, [*overrides, *r.overrides])
+    file = scenario_path(scenario)
+    raw = read_yaml(file, "scenario file")
+    load_scenario_dict(raw, file, overrides)
+    checked: set[tuple[str, ...]] = set()
+    for values, seed in design.representatives(MAX_CHECKS):
+        run = tuple([f"{k}={dump(v)}" for k, v in values.items()] + ([] if seed is None else [f"simulation.seed={seed}"]))
+        if run not in checked:
+            checked.add(run)
+            load_scenario_dict(raw, file, [*overrides, *run])
     return raw, file
 
 
-def _resumable(out: Path, sweep: dict[str, Any], header: list[str], runs: list[PlannedRun]) -> list[dict[str, str]]:
+def _resumable(out: Path, sweep: dict[str, Any], header: list[str], design: Design) -> list[dict[str, str]]:
     """The rows an earlier call of the same sweep finished in ``out`` (ConfigError if it is another)."""
     where = ("command line", "--resume")
     try:
@@ -67,7 +81,7 @@ def _resumable(out: Path, sweep: dict[str, Any], header: list[str], runs: list[P
     have, rows = read_rows(out / "batch.csv")
     if have and have != header:
         raise ConfigError(f"{out / 'batch.csv'} has other columns than this sweep", *where)
-    keys = {r.key for r in runs}
+    keys = {r.key for r in iter_plan(design)}
     if any(r.get("key") not in keys for r in rows):
         raise ConfigError(f"{out / 'batch.csv'} holds runs that are not in this sweep", *where)
     first: dict[str, dict[str, str]] = {}
@@ -104,13 +118,13 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
     from bulletrov.batch import dask_exec
 
     out = Path(out)
-    runs = plan(design)
-    raw, file = _validated(scenario, overrides, runs)
+    total = design.size
+    raw, file = _validated(scenario, overrides, design)
     varied = [v.key for v in design.varies]
     header = columns(varied)
     sweep = {"scenario": scenario if not Path(scenario).is_file() else str(file), "overrides": list(overrides),
              "design": design.describe()}
-    done = _resumable(out, sweep, header, runs) if resume else []
+    done = _resumable(out, sweep, header, design) if resume else []
     if scheduler is not None:
         conn = dask_exec.connect(scheduler, jobs)  # an unreachable scheduler is bad input: before any file
         try:
@@ -121,7 +135,7 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
     else:
         _open(out, resume, overwrite)
         try:
-            _warm_kernels(raw, file, [*overrides, *runs[0].overrides], notice)
+            _warm_kernels(raw, file, [*overrides, *next(iter_plan(design)).overrides], notice)
             conn = dask_exec.connect(None, jobs)
         except BaseException:
             run_folder.release(out)
@@ -130,15 +144,15 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
         try:
             report.write_json(out / "batch.json", report.summary(sweep, done, "running"))
             finished = {r["key"] for r in done}
-            todo = [r for r in runs if r.key not in finished]
-            specs = [(r, RunSpec(raw, str(file), (*overrides, *r.overrides), keep_runs, bulletrov.__version__))
-                     for r in todo]
-            interrupted = _stream(conn.client, specs, out, header, total=len(runs), done=len(done),
+            todo = _Counted(r for r in iter_plan(design) if r.key not in finished)
+            specs = ((r, RunSpec(raw, str(file), (*overrides, *r.overrides), keep_runs, bulletrov.__version__))
+                     for r in todo)
+            interrupted = _stream(conn.client, specs, out, header, total=total, done=len(done),
                                   progress=progress, keep=keep_runs)
         finally:
             conn.close()
         _, rows = read_rows(out / "batch.csv")
-        complete = interrupted is None and len(rows) == len(runs)
+        complete = interrupted is None and len(rows) == total
         if complete:
             rewrite_in_order(out / "batch.csv", header, rows)
             rows.sort(key=lambda r: int(r["run"]))
@@ -147,10 +161,26 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
             report.plot_report(out, rows, varied, title=Path(scenario).stem)
     finally:
         run_folder.release(out)
-    return SweepOutcome(rows, len(runs), len(todo), interrupted)
+    return SweepOutcome(rows, total, todo.count, interrupted)
 
 
-def _stream(client: Any, specs: list[tuple[PlannedRun, RunSpec]], out: Path, header: list[str], total: int,
+class _Counted:
+    """An iterator that counts what it has handed out."""
+
+    def __init__(self, items: Iterator[PlannedRun]) -> None:
+        self._items = items
+        self.count = 0
+
+    def __iter__(self) -> "_Counted":
+        return self
+
+    def __next__(self) -> PlannedRun:
+        item = next(self._items)
+        self.count += 1
+        return item
+
+
+def _stream(client: Any, specs: Iterable[tuple[PlannedRun, RunSpec]], out: Path, header: list[str], total: int,
             done: int, progress: bool, keep: bool) -> KeyboardInterrupt | None:
     """Run the specs, appending each finished row to batch.csv; the interrupt that stopped it, if any."""
     from bulletrov.batch import dask_exec
@@ -161,7 +191,7 @@ def _stream(client: Any, specs: list[tuple[PlannedRun, RunSpec]], out: Path, hea
         from tqdm import tqdm
 
         bar = tqdm(total=total, initial=done, unit="run", leave=False, dynamic_ncols=True)
-    failed, pending = 0, len(specs)
+    failed, pending = 0, total - done
     gen = dask_exec.run_all(client, specs)
     try:
         for r, result in gen:

@@ -106,11 +106,33 @@ def load_fleet(raw: dict[str, Any], cfg: ScenarioConfig, file: Path | None,
                               "not tell them apart)", label, f"{key}.name")
         if name in RESERVED_NAMES:
             raise ConfigError(f"{name!r} is the name of the run's {RESERVED_NAMES[name]}", label, f"{key}.name")
+        _check_other_vehicle_ports(member_raw.get("control"), name, label, key)
         members.append((name, member))
     if cfg.output.topics and all(m.config.control is None for _, m in members):
         raise ConfigError("topics are recorded from the control bus: no vehicle has a control section", label,
                           "output.topics")
     return FleetScenario(cfg, members, file)
+
+
+def _check_other_vehicle_ports(control: Any, name: str, label: Path | str, key: str) -> None:
+    """Refuse a module of vehicle ``name`` whose port that must read another vehicle (a follower's
+    leader, see ``Module.from_other_vehicle``) reads this vehicle's own topics."""
+    from bulletrov.control.registry import MODULE_TYPES
+
+    modules = control.get("modules") if isinstance(control, dict) else None
+    for j, entry in enumerate(modules if isinstance(modules, list) else []):
+        cls = MODULE_TYPES.get(entry.get("type")) if isinstance(entry, dict) else None
+        if cls is None or not cls.from_other_vehicle:
+            continue
+        given = entry.get("inputs") if isinstance(entry.get("inputs"), dict) else {}
+        ports = {**cls.input_ports(entry), **given}
+        for port in sorted(cls.from_other_vehicle):
+            topic = ports.get(port)
+            if not isinstance(topic, str) or (topic.startswith("/") and topic[1:].split("/")[0] != name):
+                continue
+            where = f"{key}.control.modules.{j}." + (f"inputs.{port}" if port in given else port)
+            raise ConfigError(f"{entry.get('name') or cls.type_name} on {name} would follow {name} itself ({port} "
+                              f"from {topic!r}): the {port} must be another vehicle", label, where)
 
 
 def member_ros(shared: Any, own: Any, name: str, label: Path | str, key: str) -> dict[str, Any]:

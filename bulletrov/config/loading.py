@@ -25,9 +25,9 @@ if TYPE_CHECKING:
 
 
 def read_yaml(path: Path, what: str = "input file") -> dict[str, Any]:
-    """Read a YAML mapping (see :mod:`bulletrov.yamlio`); every failure is a ConfigError naming the file
-    (``what`` names its kind: ``scenario file``)."""
-    return read_mapping(path, what)
+    """Read a YAML mapping (see :mod:`bulletrov.yamlio`), the caller's own copy; every failure is a
+    ConfigError naming the file (``what`` names its kind: ``scenario file``)."""
+    return copy.deepcopy(read_mapping(path, what))
 
 
 def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -64,7 +64,7 @@ def _vehicle_raw(data: dict[str, Any], file: Path, folder: Path, seen: tuple[Pat
         raise ConfigError(f"circular base chain through {base_path}", file, "base")
     if not os.path.lexists(base_path):
         raise ConfigError(f"base vehicle not found: {base_path}", file, "base")
-    base_raw = _vehicle_raw(read_yaml(base_path, "vehicle file"), base_path, base_path.parent, seen + (base_path,))
+    base_raw = _vehicle_raw(read_mapping(base_path, "vehicle file"), base_path, base_path.parent, seen + (base_path,))
     base_raw.pop("base", None)
     merged = _deep_merge(base_raw, data)
     return merged
@@ -83,7 +83,7 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
         if not os.path.lexists(path):
             raise ConfigError(f"vehicle not found: {ref}", file_label or path, "vehicle" if file_label else None)
         file = path
-        raw = _vehicle_raw(read_yaml(path, "vehicle file"), path, path.parent, (path,))
+        raw = _vehicle_raw(read_mapping(path, "vehicle file"), path, path.parent, (path,))
         prefix = ""
     try:
         cfg = VehicleConfig.model_validate(raw)
@@ -99,7 +99,7 @@ def load_world(ref: str, relative_to: Path, scenario_file: Path | str) -> WorldC
     path = _resolve_ref(ref, "worlds", relative_to)
     if not os.path.lexists(path):
         raise ConfigError(f"world not found: {ref}", scenario_file, "world")
-    raw = read_yaml(path, "world file")
+    raw = read_mapping(path, "world file")
     try:
         world = WorldConfig.model_validate(raw)
     except ValidationError as e:
@@ -212,17 +212,17 @@ def _load_actuators(cfg: ScenarioConfig, label: Path | str, folder: Path) -> lis
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Load a scenario file (a path, or the name of a shipped scenario) with ``--set`` overrides."""
-    p = _scenario_path(path)
-    return load_scenario_dict(read_yaml(p, "scenario file"), p, overrides)
+    p = scenario_path(path)
+    return load_scenario_dict(read_mapping(p, "scenario file"), p, overrides)
 
 
 def load_any(path: str | Path, overrides: list[str] | None = None) -> "Scenario | FleetScenario":
     """:func:`load_scenario`, or a :class:`FleetScenario` for a file with ``vehicles:``."""
-    p = _scenario_path(path)
-    return load_any_dict(read_yaml(p, "scenario file"), p, overrides)
+    p = scenario_path(path)
+    return load_any_dict(read_mapping(p, "scenario file"), p, overrides)
 
 
-def _scenario_path(path: str | Path) -> Path:
+def scenario_path(path: str | Path) -> Path:
     """A scenario file's path (a shipped scenario by its name; see :func:`bulletrov.resources.scenario_file`)."""
     p = scenario_file(path)
     return p.resolve() if p.is_file() else p

@@ -20,6 +20,9 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise ConfigError(f"expected KEY=VALUE, got {excerpt(text)}", "command line", "--set")
     key, value = text.split("=", 1)
     key = key.strip()
+    if not key:
+        raise ConfigError(f"expected KEY=VALUE with a scenario key before '=', got {excerpt(text)}", "command line",
+                          "--set")
     parsed = loads(value, "command line", key) if value.strip() else ""
     return key, parsed
 

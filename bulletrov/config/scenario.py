@@ -10,7 +10,7 @@ from pydantic import AliasChoices, BeforeValidator, Field, model_validator
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.control.system import ControlConfig
 from bulletrov.errors import excerpt
-from bulletrov.fields import KeyProblem, Number, Strict, Vec3, Vec6, VecN
+from bulletrov.fields import KeyProblem, Number, Strict, Vec3, Vec6, VecN, seed_problem
 from bulletrov.ros.config import RosConfig
 from bulletrov.sensors.config import SensorConfig
 from bulletrov.world.config import WorldConfig
@@ -72,6 +72,13 @@ class InitialConfig(Strict):
     velocity_body: Vec6 = Field(default_factory=lambda: [0.0] * 6)
 
 
+#: the smallest physics step [s] (100 kHz): the models (damping and thruster maps fitted at 10-100 Hz)
+#: and the integrators are made for steps of milliseconds; below this a step is a mistake for 1e-3
+MIN_DT = 1e-5
+#: most rows one run may write per vehicle (timeseries.csv: about 3.2 GB for Minerva's 33 columns)
+MAX_OUTPUT_ROWS = 10_000_000
+
+
 class SimulationConfig(Strict):
     dt: Number = 0.01
     duration: Number = 30.0
@@ -82,10 +89,16 @@ class SimulationConfig(Strict):
     def _check(self) -> "SimulationConfig":
         if self.dt <= 0:
             raise KeyProblem("dt", f"must be positive, got {self.dt}")
+        if self.dt < MIN_DT:
+            raise KeyProblem("dt", f"{self.dt:g} s is below the smallest physics step of {MIN_DT:g} s "
+                             f"({1 / MIN_DT / 1e3:g} kHz) the models and integrators are made for")
         if self.duration <= 0:
             raise KeyProblem("duration", f"must be positive, got {self.duration}")
         if self.duration / self.dt > 1e9:
             raise KeyProblem("duration", "more than 1e9 steps")
+        problem = seed_problem(self.seed)
+        if problem:
+            raise KeyProblem("seed", problem)
         return self
 
 
@@ -187,6 +200,17 @@ class ScenarioConfig(Strict):
                 raise KeyProblem(given[0], "with 'vehicles:' this goes into each vehicle's entry")
             if not self.vehicles:
                 raise KeyProblem("vehicles", "lists at least one vehicle")
+        return self
+
+    @model_validator(mode="after")
+    def _output_size(self) -> "ScenarioConfig":
+        """A run's log is at most MAX_OUTPUT_ROWS rows (a tiny dt at every step would write gigabytes)."""
+        sim, rate = self.simulation, self.output.rate
+        rows = sim.duration * rate if rate is not None else sim.duration / sim.dt
+        if rows > MAX_OUTPUT_ROWS:
+            every = f"{rate:g} rows/s" if rate is not None else f"every physics step of {sim.dt:g} s"
+            raise KeyProblem("output.rate", f"{rows:.3g} rows of output ({sim.duration:g} s at {every}), more than "
+                             f"the limit of {MAX_OUTPUT_ROWS:,}: give fewer rows per simulated second")
         return self
 
     @model_validator(mode="after")

@@ -184,6 +184,10 @@ class ThrustersConfig(Strict):
         return geometry_allocation(np.array(self.positions), np.array(self.directions))
 
 
+#: relative slack of the triangle inequality of the principal moments (a flat plate meets it exactly)
+TRIANGLE_TOLERANCE = 1e-6
+
+
 class VehicleConfig(Strict):
     """A vehicle file (SI units, body FRD at the CO)."""
 
@@ -221,6 +225,12 @@ class VehicleConfig(Strict):
         if not positive_definite(i_cg):
             raise KeyProblem("inertia_co", "is not a physical inertia: the inertia about the COG "
                             "(parallel-axis theorem with mass and cog) is not positive definite")
+        moments = np.linalg.eigvalsh(0.5 * (i_cg + i_cg.T))  # ascending
+        if moments[2] > (moments[0] + moments[1]) * (1 + TRIANGLE_TOLERANCE):
+            raise KeyProblem("inertia_co", "is not a physical inertia: the principal moments about the COG "
+                             f"({', '.join(f'{m:.4g}' for m in moments)} kg m^2) break the triangle inequality "
+                             f"(the largest, {moments[2]:.4g}, exceeds the sum of the other two, "
+                             f"{moments[0] + moments[1]:.4g})")
         m_a = np.array(self.added_mass)
         if not np.allclose(m_a, m_a.T, atol=1e-9 * max(1.0, np.abs(m_a).max())):
             raise KeyProblem("added_mass", "must be symmetric")

@@ -54,6 +54,7 @@ class FollowController(DpController):
     type_name = "follow"
     inputs = {"nav": "nav/truth", "leader": "nav/leader"}
     outputs = {"rpm": "rpm/follow", "tau": "tau/follow"}
+    from_other_vehicle = frozenset({"leader"})  # following itself, it would chase its own station
     Params = FollowParams
 
     @classmethod

@@ -73,6 +73,9 @@ class Module:
     inputs: ClassVar[dict[str, str]] = {}
     outputs: ClassVar[dict[str, str]] = {}
     queued: ClassVar[frozenset[str]] = frozenset()
+    #: input ports that must read another vehicle's topics (``/NAME/...``: a leader), checked when a
+    #: scenario of several vehicles is loaded
+    from_other_vehicle: ClassVar[frozenset[str]] = frozenset()
     #: optional pydantic model of the parameters (unknown keys and bad values then fail at load time)
     Params: ClassVar[type[BaseModel] | None] = None
 
@@ -85,6 +88,8 @@ class Module:
                 raise TypeError(f"{cls.__name__}.{attr} must map port names to default topic names")
         if not isinstance(cls.queued, (set, frozenset)) or not set(cls.queued) <= set(cls.inputs):
             raise TypeError(f"{cls.__name__}.queued must be a set of its input ports ({', '.join(cls.inputs)})")
+        if not set(cls.from_other_vehicle) <= set(cls.inputs):
+            raise TypeError(f"{cls.__name__}.from_other_vehicle must be a set of its input ports")
 
     @classmethod
     def input_ports(cls, entry: dict[str, Any]) -> dict[str, str]:

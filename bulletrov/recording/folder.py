@@ -42,6 +42,12 @@ def prepare(folder: Path, overwrite: bool = False, key: str = "--out", marker: b
     ``marker=False`` leaves no marker (``bulletrov capture``: its folder holds ``camera/`` only)."""
     folder = Path(folder)
     where = "command line"
+    try:
+        folder.stat()
+    except (FileNotFoundError, NotADirectoryError):  # made below (or refused there)
+        pass
+    except OSError as e:  # a name too long, a loop of links, a folder that may not be looked into
+        raise ConfigError(f"cannot use {folder}: {(e.strerror or str(e)).lower()}", where, key) from None
     if folder.exists() and not folder.is_dir():
         raise ConfigError(f"{folder} is a file, not a folder", where, key)
     if folder.is_dir():

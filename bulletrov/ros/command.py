@@ -14,7 +14,8 @@ if TYPE_CHECKING:
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
-    from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir
+    from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir,
+                                      speed_text)
     from bulletrov.config import FleetScenario, load_any
     from bulletrov.recording import folder
     from bulletrov.recording.outputs import RunFolder
@@ -56,7 +57,7 @@ def cmd_ros(args: argparse.Namespace) -> int:
         print(f"bulletrov: run stopped: {result.error} (log so far in {out})", file=sys.stderr)
         return EXIT_BAD_INPUT if result.error_is_config else EXIT_BUG
     print(f"ros: {result.steps} steps, {result.simulated_time:g} s simulated in {result.wall_time:.2f} s "
-          f"({result.real_time_factor:.0f}x real time), {node.commands} commands, "
+          f"({speed_text(result.real_time_factor)} real time), {node.commands} commands, "
           f"{node.published} messages published -> {out}")
     return EXIT_OK
 
@@ -64,7 +65,7 @@ def cmd_ros(args: argparse.Namespace) -> int:
 def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
     """``bulletrov ros`` of a scenario of several vehicles: one node, each vehicle under ``NS/NAME``."""
     from bulletrov.cli_common import EXIT_BUG, EXIT_OK, interrupted, notice_compiling, out_dir, \
-        fleet_label, report_end
+        fleet_label, report_end, speed_text
     from bulletrov.fleet import Fleet
     from bulletrov.recording import folder
     from bulletrov.recording.fleet_folder import fleet_folders
@@ -105,6 +106,6 @@ def _cmd_ros_fleet(args: argparse.Namespace, scenario: "FleetScenario") -> int:
         return EXIT_BUG if code is None else code
     commands = ", ".join(f"{name} {n.commands}" for name, n in nodes.items())
     print(f"ros: {fleet_label(list(nodes))}, {end.steps} steps, {end.t:g} s simulated in {end.wall_time:.2f} s "
-          f"({end.real_time_factor or float('inf'):.0f}x real time), commands: {commands}, {link.published} "
+          f"({speed_text(end.real_time_factor or None)} real time), commands: {commands}, {link.published} "
           f"messages published -> {out}")
     return EXIT_BUG if fleet.observer_errors else EXIT_OK

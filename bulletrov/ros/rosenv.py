@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from bulletrov.errors import ConfigError
+from bulletrov.errors import ConfigError, excerpt
 
 SYSTEM_PACKAGES = Path("/usr/lib/python3/dist-packages")
 APT_LINE = ("apt-get install -y --no-install-recommends python3-roslaunch python3-rospy python3-rostopic "
@@ -21,8 +21,27 @@ APT_LINE = ("apt-get install -y --no-install-recommends python3-roslaunch python
             "python3-tf2-msgs python3-rosgraph-msgs")
 
 
+def check_master_uri() -> None:
+    """A ConfigError naming ``ROS_MASTER_URI`` unless it is unset (rospy's default, port 11311 of this
+    host) or ``http://HOST[:PORT]`` with a port in 1..65535 (rosgraph would raise a ValueError)."""
+    from urllib.parse import urlsplit
+
+    uri = os.environ.get("ROS_MASTER_URI")
+    if uri is None:
+        return
+    try:
+        p = urlsplit(uri.strip())
+        good = p.scheme in ("http", "https") and bool(p.hostname) and (p.port is None or p.port >= 1)
+    except ValueError:  # a port that is not a number or beyond 65535, a malformed address
+        good = False
+    if not good:
+        raise ConfigError(f"expected http://HOST:PORT with a port number in 1..65535, got {excerpt(uri)}",
+                          "environment", "ROS_MASTER_URI")
+
+
 def import_rospy() -> ModuleType:
-    """rospy, or a ConfigError saying what to install."""
+    """rospy, or a ConfigError saying what to install (or that ``ROS_MASTER_URI`` is malformed)."""
+    check_master_uri()
     try:
         import rospy
 

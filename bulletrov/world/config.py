@@ -6,7 +6,7 @@ from typing import Literal, Union
 
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, Number, Strict, Vec3, VecN
+from bulletrov.fields import KeyProblem, Number, Strict, Vec3, VecN, seed_problem
 
 Color = VecN  # RGB or RGBA in 0..1
 
@@ -132,6 +132,9 @@ class RocksConfig(Strict):
             raise KeyProblem("radius", "expected [min, max] with 0 < min <= max")
         if len(self.area_ne) != 2 or any(len(p) != 2 for p in self.area_ne):
             raise KeyProblem("area_ne", "expected [[north_min, east_min], [north_max, east_max]]")
+        problem = seed_problem(self.seed)
+        if problem:
+            raise KeyProblem("seed", problem)
         return self
 
 
