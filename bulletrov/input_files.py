@@ -27,7 +27,7 @@ from bulletrov.errors import ConfigError
 if TYPE_CHECKING:
     from PIL.Image import Image
 
-#: largest scenario, vehicle or world file [bytes] (1 MiB: parsed in about 2.5 s)
+#: largest scenario, vehicle or world file [bytes] (1 MiB: parsed in about 3 s of CPU)
 MAX_YAML_BYTES = 1024 * 1024
 #: most pixels of a heightmap (1025 x 1025, a 2 km square at 2 m): Bullet's heightfield of it takes
 #: about 1.4 GB and 7 s to build (2049 x 2049: 5.3 GB and 33 s; PyBullet crashes from about 2900 x 2900)
