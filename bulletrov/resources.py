@@ -53,7 +53,8 @@ def shipped_names(kind: str) -> list[str]:
 
 def scenario_file(ref: str | Path) -> Path:
     """The file of a scenario argument: a path (whatever is there: a folder or a FIFO is refused when
-    it is read, by :mod:`bulletrov.input_files`), or the name of a shipped scenario (``demo``).
+    it is read, by :mod:`bulletrov.input_files`), or the name of a shipped scenario (``demo``; a bare
+    name that is a regular file here is that file).
 
     Raises
     ------
@@ -65,10 +66,12 @@ def scenario_file(ref: str | Path) -> Path:
     from bulletrov.errors import ConfigError
 
     p = Path(ref)
-    if os.path.lexists(p) or p.suffix or "/" in str(ref):
+    if p.is_file() or p.suffix or "/" in str(ref):
         return p
     shipped = data_dir("scenarios") / f"{ref}.yaml"
-    if shipped.is_file():
+    if shipped.is_file():  # a bare name: the shipped scenario, even beside a folder of that name (--out demo)
         return shipped
+    if os.path.lexists(p):
+        return p
     raise ConfigError(f"no such file, nor a shipped scenario (shipped: {', '.join(shipped_names('scenarios'))})",
                       str(ref))

@@ -625,3 +625,10 @@ def test_real_time_factors_keep_their_significant_digits(factor, text):
     if factor is not None:
         end = RunEnd("ok", 49, 0.49, 0.49 / factor)
         assert f"({text} real time)" in end_line("bullet", end, Path("o"))
+
+
+def test_a_folder_named_like_a_shipped_scenario_does_not_hide_it(tmp_path, monkeypatch):
+    """``bulletrov run demo --out demo`` twice: the second finds the shipped demo, not the folder."""
+    (tmp_path / "demo").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("demo").file == data_dir("scenarios") / "demo.yaml"
