@@ -7,18 +7,26 @@ through :func:`loads`. Compared with ``yaml.safe_load``:
   ``-1.5E+2``); PyYAML's YAML 1.1 resolver reads them as strings;
 - a key given twice in one mapping is an error (naming the key and its line), not "last one wins";
 - an empty file, and a document that is not a mapping, are errors;
-- files larger than :data:`MAX_FILE_BYTES` are refused before they are parsed;
+- a file is refused by kind and size before it is opened (:mod:`bulletrov.input_files`: a regular
+  file of at most :data:`MAX_FILE_BYTES`), and never read beyond that;
 - documents whose aliases would expand to more than :data:`ALIAS_BUDGET` extra nodes (an "alias
   bomb"), recursive aliases and nesting deeper than :data:`MAX_DEPTH` are refused after composing
   the node graph (which stays as small as the text) and before building any Python value.
 
 libyaml's C loader is used where PyYAML has it. Every failure is a one-line
 :class:`~bulletrov.errors.ConfigError`; values appear in messages only as short excerpts.
+
+A text is parsed once per process: :func:`read_mapping` reads the file (checked, bounded: cheap)
+and keeps the documents (or the errors) of the last few texts it parsed, by the text, giving the kept
+one for the same text again. So the kernel choice of :mod:`bulletrov.run_size` (before the heavy
+imports) and the loader parse a scenario once, and a sweep's checks of thousands of runs parse the
+vehicle and world files once; a file that changed is parsed anew.
 """
 
 from __future__ import annotations
 
 import re
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
@@ -26,9 +34,10 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode
 
 from bulletrov.errors import ConfigError, excerpt
+from bulletrov.input_files import MAX_YAML_BYTES, read_input_text, size_text
 
-#: input files larger than this are refused before parsing [bytes] (2 MB)
-MAX_FILE_BYTES = 2 * 1024 * 1024
+#: input files (and command-line values) larger than this are refused before parsing [bytes]
+MAX_FILE_BYTES = MAX_YAML_BYTES
 #: nodes that aliases may add to a document beyond those written out in it
 ALIAS_BUDGET = 10_000
 #: deepest nesting of mappings and lists accepted
@@ -129,7 +138,7 @@ def _check_duplicates(node: MappingNode) -> None:
 def _load(text: str) -> Any:
     """Parse one YAML document; ConfigError (without file or key) on any problem."""
     if len(text) > MAX_FILE_BYTES:
-        raise ConfigError(f"larger than the limit of {MAX_FILE_BYTES // (1024 * 1024)} MB")
+        raise ConfigError(f"larger than the limit of {size_text(MAX_FILE_BYTES)}")
     loader = Loader(text)
     try:
         node = loader.get_single_node()
@@ -152,28 +161,42 @@ def _relabel(err: ConfigError, file: str | Path, key: str | None = None) -> Conf
     return ConfigError(err.message, file, key)
 
 
-def read_mapping(path: Path) -> dict[str, Any]:
+#: texts whose documents are kept (see the module docstring), and their total size [characters]
+KEPT_FILES, KEPT_CHARS = 32, 4 * MAX_FILE_BYTES
+_kept: OrderedDict[str, dict[str, Any] | ConfigError] = OrderedDict()
+
+
+def read_mapping(path: Path, what: str = "input file") -> dict[str, Any]:
     """Read a YAML file that holds one mapping (a scenario, vehicle or world file).
+
+    ``what`` names the kind of file in messages. The mapping is shared with later reads of the same
+    text (see the module docstring): the caller must not change it (copy it first).
 
     Raises
     ------
     ConfigError
-        Naming the file: not found, unreadable, too large, empty, not a mapping, a syntax error, a
-        duplicate key (with its line), an alias expansion beyond the budget.
+        Naming the file: not found, not a regular file (a folder, a FIFO, a device), unreadable, too
+        large, not UTF-8, empty, not a mapping, a syntax error, a duplicate key (with its line), an
+        alias expansion beyond the budget.
     """
-    if not path.is_file():
-        raise ConfigError("file not found", path)
-    try:
-        size = path.stat().st_size
-    except OSError as e:
-        raise ConfigError(f"cannot read: {e.strerror or e}", path) from None
-    if size > MAX_FILE_BYTES:
-        raise ConfigError(f"{size / 1e6:.1f} MB is larger than the limit of "
-                          f"{MAX_FILE_BYTES // (1024 * 1024)} MB for input files", path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"cannot read: {excerpt(str(e), quote=False)}", path) from None
+    text = read_input_text(path, MAX_FILE_BYTES, what)
+    doc = _kept.get(text)
+    if doc is not None:
+        _kept.move_to_end(text)
+    else:
+        try:
+            doc = _parse(text, path)
+        except ConfigError as e:
+            doc = e
+        _kept[text] = doc
+        while len(_kept) > KEPT_FILES or sum(len(t) for t in _kept) > KEPT_CHARS:
+            _kept.popitem(last=False)
+    if isinstance(doc, ConfigError):
+        raise ConfigError(doc.message, path, doc.key)
+    return doc
+
+
+def _parse(text: str, path: Path) -> dict[str, Any]:
     try:
         data = _load(text)
     except ConfigError as e:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import sysconfig
@@ -140,7 +141,7 @@ def test_recursive_alias_and_deep_nesting_are_refused():
 def test_an_oversized_file_is_refused_before_parsing(tmp_path):
     f = tmp_path / "big.yaml"
     f.write_text("a: [" + "1, " * (MAX_FILE_BYTES // 3) + "1]\n")
-    with pytest.raises(ConfigError, match="larger than the limit of 2 MB"):
+    with pytest.raises(ConfigError, match="larger than the limit of 1 MB for input files"):
         read_mapping(f)
 
 
@@ -174,7 +175,7 @@ def test_a_too_large_scenario_file_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "s.yaml").write_text("# padding\n" * (MAX_FILE_BYTES // 10 + 1))
     out = tmp_path / "out"
     line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)
-    assert "limit of 2 MB" in line
+    assert "limit of 1 MB for scenario files" in line
 
 
 def test_a_bad_world_file_names_the_world_file(tmp_path):
@@ -324,3 +325,310 @@ def test_the_wheel_installed_plainly_runs_the_demo_by_name(tmp_path):
                         "--no-progress"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert (work / "o" / "timeseries.csv").is_file() and (work / "o" / "summary.json").is_file()
+
+
+# --------------------------------------------------------------------------------------------------
+# Input files refused by kind and size before they are read (issue 19)
+
+def _not_a_file(kind: str, tmp_path: Path) -> Path:
+    """A scenario argument that is no regular file: a folder, a FIFO, a device, a loop of links."""
+    if kind == "a folder":
+        (tmp_path / "s.yaml").mkdir()
+        return tmp_path / "s.yaml"
+    if kind == "a folder without suffix":
+        (tmp_path / "s").mkdir()
+        return tmp_path / "s"
+    if kind == "a named pipe":
+        os.mkfifo(tmp_path / "s.yaml")  # opened for reading, it would wait for a writer forever
+        return tmp_path / "s.yaml"
+    if kind == "a character device":
+        return Path("/dev/zero")  # read, it never ends
+    (tmp_path / "a.yaml").symlink_to(tmp_path / "b.yaml")
+    (tmp_path / "b.yaml").symlink_to(tmp_path / "a.yaml")
+    return tmp_path / "a.yaml"
+
+
+NOT_A_FILE = {"a folder": "a folder, not a scenario file", "a folder without suffix": "a folder, not a scenario file",
+              "a named pipe": "a named pipe (FIFO), not a scenario file",
+              "a character device": "a character device, not a scenario file",
+              "a loop of symbolic links": "cannot read: a loop of symbolic links"}
+
+
+@pytest.mark.parametrize("kind", list(NOT_A_FILE))
+def test_a_scenario_that_is_not_a_regular_file_is_refused_unread(kind, tmp_path):
+    path = _not_a_file(kind, tmp_path)
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", str(path), "--out", str(out), cwd=tmp_path), out)
+    assert line == f"bulletrov: {path}: {NOT_A_FILE[kind]}"
+    with pytest.raises(ConfigError, match=re.escape(NOT_A_FILE[kind])):
+        load_scenario(path)
+
+
+def test_an_oversized_file_is_refused_by_its_size_unread(tmp_path):
+    """A sparse file of a terabyte (no disk space): read, it would take hours; refused by its stat."""
+    f = tmp_path / "huge.yaml"
+    with open(f, "wb") as h:
+        h.truncate(1 << 40)
+    with pytest.raises(ConfigError) as e:
+        read_mapping(f, "scenario file")
+    assert str(e.value) == f"{f}: 1.02e+03 GB is larger than the limit of 1 MB for scenario files"
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", str(f), "--out", str(out), cwd=tmp_path), out)
+    assert "larger than the limit of 1 MB for scenario files" in line
+
+
+def test_a_file_read_beyond_its_limit_is_refused():
+    """A file that grows between its stat and its read is read no further than the limit."""
+    from io import BytesIO
+
+    from bulletrov.input_files import read_limited
+
+    assert read_limited(BytesIO(b"x" * 10), Path("f"), 10) == b"x" * 10
+    with pytest.raises(ConfigError, match="f: larger than the limit of 10 bytes"):
+        read_limited(BytesIO(b"x" * 11), Path("f"), 10)
+
+
+def test_a_vehicle_or_world_that_is_a_folder_says_so(tmp_path):
+    (tmp_path / "v.yaml").mkdir()
+    (tmp_path / "w.yaml").mkdir()
+    with pytest.raises(ConfigError, match=r"v\.yaml: a folder, not a vehicle file"):
+        load_scenario_dict({"vehicle": "v.yaml"}, tmp_path / "s.yaml")
+    with pytest.raises(ConfigError, match=r"w\.yaml: a folder, not a world file"):
+        load_scenario_dict({"world": "w.yaml"}, tmp_path / "s.yaml")
+
+
+def test_text_that_is_not_utf8_names_the_byte(tmp_path):
+    (tmp_path / "s.yaml").write_bytes(b"vehicle: minerva\nname: \xff\n")
+    with pytest.raises(ConfigError, match=r"not UTF-8 text \(byte 0xff at offset 23\)"):
+        load_scenario(tmp_path / "s.yaml")
+
+
+def test_the_scenario_is_parsed_once(tmp_path):
+    """The kernel choice reads the file before the loader: the loader gets that same document (or its
+    error) instead of parsing the text again; a file that changed is parsed anew."""
+    from bulletrov.run_size import run_size
+
+    f = tmp_path / "s.yaml"
+    f.write_text("simulation: {duration: 2}\n")
+    assert run_size(f, ["simulation.duration=1"]).steps == 100
+    first = read_mapping(f)
+    assert first == {"simulation": {"duration": 2}}  # the overrides did not touch the document
+    assert read_mapping(f) is first
+    assert load_scenario(f).config.simulation.duration == 2
+    f.write_text("simulation: {duration: 3}\n")  # changed, the same size
+    assert read_mapping(f) == {"simulation": {"duration": 3}}
+    f.write_text("a: [1\n")
+    assert run_size(f, []) is None
+    with pytest.raises(ConfigError, match=f"{re.escape(str(f))}: YAML syntax error"):
+        read_mapping(f)
+    g = tmp_path / "same_text.yaml"
+    g.write_text("a: [1\n")
+    with pytest.raises(ConfigError, match=f"{re.escape(str(g))}: YAML syntax error"):  # named after its own file
+        read_mapping(g)
+
+
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG whose header says ``width`` x ``height`` 8-bit grey pixels (its data is not all there)."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\0" * 100)) + chunk(b"IEND", b""))
+
+
+def _npy_header(shape: tuple[int, ...], dtype: str = "<f8") -> bytes:
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": dtype, "fortran_order": False, "shape": shape})
+    return buf.getvalue()
+
+
+HUGE_IMAGES = {
+    # 12000 x 12000 (140 KB as a real PNG, 74 bytes here): decoded, it grew past 7.5 GB; Pillow warned
+    "heightmap PNG": ("heightmap", "huge.png", _png_header(12000, 12000),
+                      "seabed.heightmap: heightmap huge.png: 12000 x 12000 pixels, more than the limit of 1025 x 1025"),
+    "heightmap .npy": ("heightmap", "huge.npy", _npy_header((100_000, 100_000)),
+                       "seabed.heightmap: heightmap huge.npy: 100000 x 100000 pixels, more than the limit of "
+                       "1025 x 1025"),
+    "heightmap .npy of objects": ("heightmap", "obj.npy", _npy_header((4, 4), "|O"),
+                                  "seabed.heightmap: heightmap obj.npy: holds object values, not numbers"),
+    "heightmap FIFO": ("heightmap", "pipe.png", None, "seabed.heightmap: heightmap pipe.png: a named pipe (FIFO), "
+                                                      "not a heightmap"),
+    "texture PNG": ("texture", "tex.png", _png_header(5000, 5000),
+                    "seabed.texture: texture tex.png: 5000 x 5000 pixels, more than the limit of 4096 x 4096"),
+}
+
+
+@pytest.mark.parametrize("case", list(HUGE_IMAGES))
+def test_a_huge_image_is_refused_from_its_header(case, tmp_path):
+    key, name, data, expected = HUGE_IMAGES[case]
+    if data is None:
+        os.mkfifo(tmp_path / name)
+    else:
+        (tmp_path / name).write_bytes(data)
+    seabed = ("{type: heightmap, heightmap: %s, resolution: 1.0}" % name if key == "heightmap"
+              else "{type: flat, depth: 20, texture: %s}" % name)
+    (tmp_path / "w.yaml").write_text(f"name: w\nseabed: {seabed}\n")
+    (tmp_path / "s.yaml").write_text("world: w.yaml\nsimulation: {duration: 1}\n")
+    out = tmp_path / "out"
+    line = assert_bad_input(bulletrov("run", "s.yaml", "--out", str(out), cwd=tmp_path), out)  # no Pillow warning
+    assert line == f"bulletrov: {tmp_path / 'w.yaml'}: {expected}"
+
+
+# --------------------------------------------------------------------------------------------------
+# A sweep of a million runs: checked by its shape, planned as it runs (issue 19)
+
+def test_a_million_run_grid_is_planned_as_it_runs_and_checked_by_its_shape():
+    import itertools
+
+    from bulletrov.batch.design import Design, iter_plan, parse_vary
+
+    axis = "[" + ", ".join(str(i) for i in range(1000)) + "]"
+    design = Design((parse_vary(f"initial.position_ned.0={axis}"), parse_vary(f"initial.position_ned.1={axis[:-1]}"
+                                                                               .rsplit(",", 500)[0] + "]")), (0, 7))
+    assert design.size == 1_000_000
+    first = list(itertools.islice(iter_plan(design), 3))
+    assert [r.overrides for r in first] == [
+        ("initial.position_ned.0=0", "initial.position_ned.1=0", "simulation.seed=0"),
+        ("initial.position_ned.0=0", "initial.position_ned.1=0", "simulation.seed=7"),
+        ("initial.position_ned.0=0", "initial.position_ned.1=1", "simulation.seed=0")]
+    reps = design.representatives(200)
+    assert len(reps) <= 200
+    for key, last in (("initial.position_ned.0", 999), ("initial.position_ned.1", 499)):  # first and last values
+        assert {0, last} <= {values[key] for values, _ in reps}
+    assert {seed for _, seed in reps} == {0, 7}
+
+
+def test_a_bad_value_of_a_long_axis_is_refused_before_anything_is_written(tmp_path):
+    axis = "[" + ", ".join(str(i * 0.01) for i in range(1000)) + "]"
+    out = tmp_path / "out"
+    r = bulletrov("batch", "dp_current", "--vary", "simulation.dt=[0.01, -1]", "--vary",
+                  f"initial.position_ned.0={axis}", "--out", str(out), "--no-progress", cwd=tmp_path)
+    assert "simulation.dt: must be positive, got -1" in assert_bad_input(r, out)
+
+
+@pytest.mark.slow
+def test_a_million_run_sweep_starts_its_first_run_and_stops_on_sigterm(tmp_path):
+    """The old sweep checked all 1 000 000 runs first (50 minutes); this one starts at once. Waits for
+    the first row of batch.csv (bounded generously), then ends the sweep with SIGTERM."""
+    import signal
+    import time
+
+    axis = "[" + ", ".join(str(i * 0.001) for i in range(1000)) + "]"
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "bulletrov", "batch", "demo", "--vary",
+                             f"initial.position_ned.0={axis}", "--vary", f"initial.position_ned.1={axis}",
+                             "--set", "simulation.duration=0.1", "--jobs", "1", "--no-plots", "--no-progress",
+                             "--out", str(out)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        deadline = time.monotonic() + 600  # a bound, not a measurement: the old code needed 50 minutes
+        while time.monotonic() < deadline and proc.poll() is None:
+            csv_file = out / "batch.csv"
+            if csv_file.is_file() and len(csv_file.read_text().splitlines()) >= 2:
+                break
+            time.sleep(0.5)
+        assert proc.poll() is None, proc.communicate()[1]
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, err
+    assert "of 1000000 runs finished" in err.splitlines()[-1]
+
+
+# --------------------------------------------------------------------------------------------------
+# The smaller defects of issue 19: each one line, exit 2, nothing written
+
+SEED_2_70 = str(2**70)
+SMALL_DEFECTS = {
+    # a name longer than the file system allows: was an OSError traceback
+    "--out of 300 characters": (["run", "demo", "--out", "a" * 300], {}, "--out: the name 'aaaa"),
+    # was a ValueError traceback from rosgraph; checked before ROS is even imported
+    "ROS_MASTER_URI malformed": (["ros", "demo"], {"ROS_MASTER_URI": "http://foo:bar"},
+                                 "environment: ROS_MASTER_URI: expected http://HOST:PORT with a port number"),
+    "ROS_MASTER_URI without a scheme": (["ros", "demo"], {"ROS_MASTER_URI": "localhost:11311"}, "ROS_MASTER_URI"),
+    # was: "no such scenario key (from an override)" with no key at all
+    "--set =5": (["run", "demo", "--set", "=5"], {}, "command line: --set: expected KEY=VALUE with a scenario key"),
+    # was accepted
+    "inertia breaking the triangle inequality": (
+        ["run", "demo", "--set", "vehicle={base: bluerov2_heavy, inertia_co: [[10, 0, 0], [0, 10, 0], [0, 0, 500]]}"],
+        {}, "vehicle.inertia_co: is not a physical inertia: the principal moments about the COG (10, 10, 500 kg m^2) "
+            "break the triangle inequality"),
+    # was: "Input should be less than or equal to 4096"
+    "a camera too wide": (["run", "demo", "--set", "sensors=[{type: camera, width: 5000}]"], {},
+                          "sensors.0.width: must be at most 4096, got 5000"),
+    "a rate as text": (["run", "demo", "--set", "output.plots=maybe"], {}, "output.plots: expected true or false, "
+                                                                             "got 'maybe'"),
+    # run and batch take one rule: 0 <= seed < 2^63
+    "run: a negative seed": (["run", "demo", "--set", "simulation.seed=-1"], {},
+                             "simulation.seed: a seed is a whole number from 0 to 2^63 - 1"),
+    "run: a seed of 2^70": (["run", "demo", "--set", f"simulation.seed={SEED_2_70}"], {},
+                            "simulation.seed: a seed is a whole number from 0 to 2^63 - 1"),
+    "batch: a seed of 2^70": (["batch", "demo", "--seeds", SEED_2_70], {},
+                              "--seeds: a seed is a whole number from 0 to 2^63 - 1"),
+    # was accepted: rov2 chased its own station
+    "follow its own vehicle": (["run", "leader_follower", "--set", "vehicles.1.control.modules.0.leader=rov2"], {},
+                               "vehicles.1.control.modules.0.leader: follow on rov2 would follow rov2 itself"),
+    "follow its own truth": (["run", "leader_follower", "--set",
+                              "vehicles.1.control.modules.0.inputs={leader: nav/truth}"], {},
+                             "vehicles.1.control.modules.0.inputs.leader: follow on rov2 would follow rov2 itself"),
+    # was: gigabytes written without a word
+    "dt of a nanosecond": (["run", "demo", "--set", "simulation.dt=1e-9", "--set", "simulation.duration=0.5"], {},
+                           "simulation.dt: 1e-09 s is below the smallest physics step of 1e-05 s"),
+    "more rows than sane": (["run", "demo", "--set", "simulation.dt=1e-4", "--set", "simulation.duration=2000"], {},
+                            "output.rate: 2e+07 rows of output (2000 s at every physics step of 0.0001 s), more than "
+                            "the limit of 10,000,000"),
+}
+
+
+@pytest.mark.parametrize("case", list(SMALL_DEFECTS))
+def test_a_small_defect_of_issue_19_is_one_line(case, tmp_path):
+    args, env, expected = SMALL_DEFECTS[case]
+    out = tmp_path / "out"
+    if "--out" not in args:
+        args = [*args, "--out", str(out)]
+    r = subprocess.run([sys.executable, "-m", "bulletrov", *args, "--no-progress"], cwd=tmp_path,
+                       env={**os.environ, **env}, capture_output=True, text=True, timeout=300)
+    line = assert_bad_input(r, out)
+    assert expected in line, line
+    assert not any(tmp_path.iterdir())  # the working folder: no runs/, no --out
+
+
+def test_a_rock_seed_follows_the_seed_rule(tmp_path):
+    (tmp_path / "w.yaml").write_text("name: w\nrocks: {count: 3, seed: -2, area_ne: [[0, 0], [5, 5]]}\n")
+    with pytest.raises(ConfigError, match="rocks.seed: a seed is a whole number from 0 to 2"):
+        load_scenario_dict({"world": "w.yaml"}, tmp_path / "s.yaml")
+
+
+def test_a_flat_plate_meets_the_triangle_inequality_exactly():
+    """Iz = Ix + Iy for a plate: a real body, accepted."""
+    s = load_scenario_dict({"vehicle": {"base": "bluerov2_heavy",
+                                        "inertia_co": [[0.3, 0, 0], [0, 0.2, 0], [0, 0, 0.5]]}})
+    assert s.vehicle.inertia_co[2][2] == 0.5
+
+
+@pytest.mark.parametrize("factor, text", [(0.49, "0.49x"), (0.0049, "0.0049x"), (4.25, "4.2x"), (9.96, "10x"),
+                                          (312.4, "312x"), (None, "infx")])
+def test_real_time_factors_keep_their_significant_digits(factor, text):
+    from bulletrov.cli_common import end_line, speed_text
+    from bulletrov.observer import RunEnd
+
+    assert speed_text(factor) == text
+    if factor is not None:
+        end = RunEnd("ok", 49, 0.49, 0.49 / factor)
+        assert f"({text} real time)" in end_line("bullet", end, Path("o"))
+
+
+def test_a_folder_named_like_a_shipped_scenario_does_not_hide_it(tmp_path, monkeypatch):
+    """``bulletrov run demo --out demo`` twice: the second finds the shipped demo, not the folder."""
+    (tmp_path / "demo").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("demo").file == data_dir("scenarios") / "demo.yaml"

@@ -29,7 +29,7 @@ def is_type_checking(node: ast.If) -> bool:
 #: modules; a module's layer is that of its most specific entry.
 LAYERS: list[tuple[str, list[str]]] = [
     ("base", ["bulletrov.errors", "bulletrov._jit", "bulletrov._pybullet", "bulletrov.arrays", "bulletrov.resources",
-              "bulletrov.yamlio", "bulletrov.fields", "bulletrov.registry"]),
+              "bulletrov.yamlio", "bulletrov.fields", "bulletrov.registry", "bulletrov.input_files"]),
     ("model", ["bulletrov.frames", "bulletrov.smallmat", "bulletrov.state", "bulletrov.sample", "bulletrov.hydro",
                "bulletrov.thrusters", "bulletrov.current", "bulletrov.stability", "bulletrov.urdf_geometry",
                "bulletrov.vehicle", "bulletrov.modifiers.*", "bulletrov.control.paths", "bulletrov.control.ekf_math",

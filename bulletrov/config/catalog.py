@@ -26,7 +26,7 @@ from bulletrov.config.control import COMMON_KEYS, ControlConfig
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import config_error, steps_per_period
-from bulletrov.registry import ACTUATORS, MODULES, SENSORS
+from bulletrov.registry import ACTUATORS, ENGINES, MODULES, SENSORS
 from bulletrov.sensors.config import SensorConfig
 
 #: topics the simulation publishes on every vehicle's bus

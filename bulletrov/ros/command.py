@@ -11,7 +11,7 @@ from bulletrov.errors import BulletrovError
 
 def cmd_ros(args: argparse.Namespace) -> int:
     from bulletrov.cli_common import EXIT_BUG, EXIT_OK, fleet_label, interrupted, notice_compiling, out_dir, \
-        report_end
+        report_end, speed_text
     from bulletrov.config import FleetScenario, load_any
     from bulletrov.recording import folder
     from bulletrov.recording.fleet_folder import folder_observers
@@ -65,6 +65,6 @@ def cmd_ros(args: argparse.Namespace) -> int:
     else:
         what, commands = "", f"{next(iter(nodes.values())).commands} commands"
     print(f"ros: {what}{end.steps} steps, {end.t:g} s simulated in {end.wall_time:.2f} s "
-          f"({end.real_time_factor or float('inf'):.0f}x real time), {commands}, {link.published} "
+          f"({speed_text(end.real_time_factor)} real time), {commands}, {link.published} "
           f"messages published -> {out}")
     return EXIT_BUG if run.observer_errors else EXIT_OK
