@@ -7,7 +7,9 @@ every output byte.
 Each scenario runs as ``bulletrov run NAME`` in a subprocess (its outputs in a temporary folder) for at
 most ``--duration`` simulated seconds (the whole scenario with ``--duration 0``), plots included. The
 digest is SHA-256 of each file's bytes; summary.json is compared without its wall-clock figures (they
-differ from run to run). ``--only`` picks scenarios by name; ``--set`` adds overrides to every run.
+differ from run to run), and the checkout's own folder in summary.json and scenario.resolved.yaml
+(the installed paths of vehicles and URDFs) is written as ``<ROOT>``, so that two checkouts compare.
+``--only`` picks scenarios by name; ``--set`` adds overrides to every run.
 """
 
 from __future__ import annotations
@@ -34,20 +36,31 @@ def _strip(d: object) -> object:
     return d
 
 
-def folder_digest(folder: Path) -> dict[str, str]:
-    """{relative path: sha256} of every file under ``folder`` (summary.json without wall-clock figures)."""
+def package_root() -> str:
+    """The checkout (or install) folder of the bulletrov that ``sys.executable`` runs."""
+    p = subprocess.run([sys.executable, "-c", "import bulletrov, pathlib; "
+                        "print(pathlib.Path(bulletrov.__file__).resolve().parent.parent)"],
+                       capture_output=True, text=True, check=True)
+    return p.stdout.strip()
+
+
+def folder_digest(folder: Path, root: str = "") -> dict[str, str]:
+    """{relative path: sha256} of every file under ``folder`` (summary.json without wall-clock figures;
+    ``root`` written as ``<ROOT>`` in the files that name installed paths)."""
     out = {}
     for f in sorted(folder.rglob("*")):
         if not f.is_file():
             continue
         data = f.read_bytes()
+        if root and f.name in ("summary.json", "scenario.resolved.yaml"):
+            data = data.replace(root.encode(), b"<ROOT>")
         if f.name == "summary.json":
             data = json.dumps(_strip(json.loads(data)), sort_keys=True).encode()
         out[str(f.relative_to(folder))] = hashlib.sha256(data).hexdigest()
     return out
 
 
-def run_one(name: str, duration: float, sets: list[str], tmp: Path) -> tuple[str, dict[str, str], str]:
+def run_one(name: str, duration: float, sets: list[str], tmp: Path, root: str) -> tuple[str, dict[str, str], str]:
     out = tmp / name
     cmd = [sys.executable, "-m", "bulletrov", "run", name, "--out", str(out), "--no-progress"]
     if duration > 0:
@@ -57,7 +70,7 @@ def run_one(name: str, duration: float, sets: list[str], tmp: Path) -> tuple[str
     env = dict(os.environ, BULLETROV_JIT=os.environ.get("BULLETROV_JIT", "1"))
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tmp)
     status = "ok" if p.returncode == 0 else f"exit {p.returncode}: {p.stderr.strip().splitlines()[-1:]}"
-    return name, folder_digest(out) if out.exists() else {}, status
+    return name, folder_digest(out, root) if out.exists() else {}, status
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,8 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args(argv)
     names = args.only or sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+    root = package_root()
     with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(lambda n: run_one(n, args.duration, args.set, Path(tmp)), names))
+        results = list(pool.map(lambda n: run_one(n, args.duration, args.set, Path(tmp), root), names))
     got = {name: {"status": status, "files": files} for name, files, status in results}
     if args.write:
         args.write.write_text(json.dumps({"duration": args.duration, "sets": args.set, "runs": got}, indent=1))

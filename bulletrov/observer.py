@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Protocol
 
 import numpy as np
 
@@ -93,7 +93,29 @@ class RunEnd:
         return self.t / self.wall_time if self.wall_time > 0 else None
 
 
-class VehicleView(Protocol):
+class ClockView(Protocol):
+    """What every observer reads of the run's clock (a vehicle's and a run's views both have it)."""
+
+    @property
+    def engine_name(self) -> str: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def k(self) -> int: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def done(self) -> bool: ...
+    @property
+    def vehicle_names(self) -> tuple[str, ...]:
+        """Every vehicle's name (a vehicle's view: when it is one of several, else empty)."""
+
+
+class VehicleView(ClockView, Protocol):
     """What an observer of a vehicle reads (a :class:`~bulletrov.vehicle_run.VehicleRun` is one)."""
 
     @property
@@ -105,14 +127,8 @@ class VehicleView(Protocol):
     @property
     def layout(self) -> "SampleLayout": ...
     @property
-    def engine_name(self) -> str: ...
-    @property
-    def dt(self) -> float: ...
-    @property
     def stride(self) -> int:
         """Physics steps per output row (``output.rate``)."""
-    @property
-    def seed(self) -> int: ...
     @property
     def x0(self) -> np.ndarray:
         """The initial 13-state (NED)."""
@@ -127,43 +143,28 @@ class VehicleView(Protocol):
     @property
     def output_dir(self) -> Path | None: ...
     @property
-    def k(self) -> int: ...
-    @property
-    def t(self) -> float: ...
-    @property
-    def steps(self) -> int: ...
-    @property
-    def done(self) -> bool: ...
-    @property
     def state(self) -> "NavState": ...
-    @property
-    def vehicle_names(self) -> tuple[str, ...]:
-        """Every vehicle's name when this is one of several (else empty)."""
 
 
-class RunView(Protocol):
+class RunView(ClockView, Protocol):
     """What an observer of a run of several vehicles reads (a :class:`~bulletrov.fleet.Fleet` is one)."""
 
     @property
     def label(self) -> Path | str: ...
     @property
-    def engine_name(self) -> str: ...
-    @property
-    def dt(self) -> float: ...
-    @property
-    def seed(self) -> int: ...
-    @property
-    def k(self) -> int: ...
-    @property
-    def t(self) -> float: ...
-    @property
-    def steps(self) -> int: ...
-    @property
-    def done(self) -> bool: ...
-    @property
-    def vehicle_names(self) -> tuple[str, ...]: ...
-    @property
     def vehicles(self) -> Mapping[str, VehicleView]: ...
+
+
+def tell_end(hooks: list[Callable[..., None]], view: Any, end: RunEnd, errors: list[str]) -> None:
+    """Every ``on_end`` hook hears ``end`` whatever another one does (one broken observer must not cost
+    the others their files); the failures are appended to ``errors``."""
+    for fn in hooks:
+        try:
+            fn(view, end)
+        except KeyboardInterrupt:
+            raise
+        except Exception as e:  # noqa: BLE001
+            errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
 
 
 class Observer:

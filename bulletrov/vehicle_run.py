@@ -25,7 +25,7 @@ from bulletrov.engines.base import Engine, SharedWorld
 from bulletrov.errors import BulletrovError, ConfigError
 from bulletrov.fields import steps_per_period
 from bulletrov.inputs import InputSchedule
-from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
+from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides, tell_end
 from bulletrov.result import ResultRecorder, RunResult, empty_result
 from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
@@ -422,13 +422,7 @@ class VehicleRun:
         if self.control is not None:
             self.control.close()
         self._ended = end
-        for fn in self._hooks["on_end"]:
-            try:
-                fn(self, end)
-            except KeyboardInterrupt:
-                raise
-            except Exception as e:  # noqa: BLE001
-                self.observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
+        tell_end(self._hooks["on_end"], self, end, self.observer_errors)
 
     def close(self) -> None:
         """Release the vehicle's sensors and engine (its world is the run's to close)."""

@@ -31,7 +31,7 @@ from bulletrov.control.bus import Bus
 from bulletrov.engines import engine_class
 from bulletrov.engines.base import SharedWorld
 from bulletrov.errors import BulletrovError, ConfigError
-from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides
+from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides, tell_end
 from bulletrov.signals import DeferredSignals, NoSignals, ending_on_failure
 from bulletrov.vehicle_run import BLOCK, SimulationDiverged, VehicleRun, first_unphysical
 from bulletrov.world.config import WorldConfig
@@ -378,13 +378,7 @@ class WorldRun:
         self._ended = end
         for v in self.vehicles.values():
             v.end(end)
-        for fn in self._hooks["on_end"]:
-            try:
-                fn(self, end)
-            except KeyboardInterrupt:
-                raise
-            except Exception as e:  # noqa: BLE001
-                self._observer_errors.append(f"{type(fn.__self__).__name__}: {type(e).__name__}: {e}")
+        tell_end(self._hooks["on_end"], self, end, self._observer_errors)
 
     @contextlib.contextmanager
     def _timing_compiles(self) -> Iterator[None]:

@@ -47,7 +47,7 @@ def test_ctrl_c_while_the_kernels_compile_ends_the_run_at_once_and_keeps_what_is
     cache, out = tmp_path / "numba", tmp_path / "o"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), BULLETROV_JIT="1", PYTHONUNBUFFERED="1")
     run = [sys.executable, "-m", "bulletrov", "run", "lawnmower_ekf", "--out", str(out), "--no-plots", "--no-progress"]
-    p = subprocess.Popen([*run, "--set", "simulation.duration=1e6"], env=env, stdout=subprocess.PIPE,
+    p = subprocess.Popen([*run, "--set", "simulation.duration=1e5"], env=env, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
         err = lines_of(p.stderr)

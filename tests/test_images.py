@@ -21,7 +21,7 @@ from bulletrov.recording.images import ImageWriter
 
 CAMERA = {"vehicle": "minerva", "world": "seabed",
           "initial": {"position_ned": [-40, -20, 19], "euler_deg": [0, 0, 20]},
-          "simulation": {"dt": 0.01, "duration": 1.0e6, "seed": 1}, "output": {"plots": False},
+          "simulation": {"dt": 0.01, "duration": 1.0e6, "seed": 1}, "output": {"plots": False, "rate": 10},
           "sensors": [{"type": "camera", "name": "front", "mount": "camera", "rate": 10, "width": 64, "height": 48,
                        "video": True, "depth_image": True},
                       {"type": "sonar", "name": "fls", "rate": 10, "beams": 32, "range_bins": 32}]}

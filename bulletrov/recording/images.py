@@ -32,7 +32,6 @@ if TYPE_CHECKING:
     from bulletrov.control.bus import Message
     from bulletrov.sensors.base import Sensor
     from bulletrov.sensors.camera import CameraSensor
-    from bulletrov.sensors.sonar import SonarSensor
     from bulletrov.observer import VehicleView
 
 #: images waiting at most per sensor (held in memory)
@@ -98,19 +97,30 @@ class _Index:
         self._f.close()
 
 
-class CameraFiles:
-    """The files of one camera (see the module docstring)."""
+class _SensorFiles:
+    """The files of one imaging sensor in ``folder``: its writer thread and its index (``NAME.csv``)."""
 
-    def __init__(self, sensor: "CameraSensor", folder: Path) -> None:
+    index_header = ""
+
+    def __init__(self, sensor: Any, folder: Path) -> None:
         self.sensor = sensor
         self.cfg: Any = sensor.cfg
         self.name = sensor.name
         self.folder = folder
         self.frames = 0
         self.writer = ImageWriter()
-        self._video: Any = None
         folder.mkdir(parents=True, exist_ok=True)
-        self._index = _Index(folder / f"{self.name}.csv", "t,frame,file")
+        self._index = _Index(folder / f"{self.name}.csv", self.index_header)
+
+
+class CameraFiles(_SensorFiles):
+    """The files of one camera (see the module docstring)."""
+
+    index_header = "t,frame,file"
+
+    def __init__(self, sensor: "CameraSensor", folder: Path) -> None:
+        super().__init__(sensor, folder)
+        self._video: Any = None
 
     def add(self, t: float, rgb: np.ndarray, rng: np.ndarray, seg: np.ndarray | None) -> None:
         frame, self.frames = self.frames, self.frames + 1
@@ -152,18 +162,10 @@ class CameraFiles:
                         f.write(f"{body},{body + 1},{name}\n")
 
 
-class SonarFiles:
+class SonarFiles(_SensorFiles):
     """The files of one sonar (see the module docstring)."""
 
-    def __init__(self, sensor: "SonarSensor", folder: Path) -> None:
-        self.sensor = sensor
-        self.cfg: Any = sensor.cfg
-        self.name = sensor.name
-        self.folder = folder
-        self.frames = 0
-        self.writer = ImageWriter()
-        folder.mkdir(parents=True, exist_ok=True)
-        self._index = _Index(folder / f"{self.name}.csv", "t,frame,png,npy")
+    index_header = "t,frame,png,npy"
 
     def on_message(self, msg: "Message") -> None:
         t, fields, _ = msg.value
