@@ -31,6 +31,7 @@ from bulletrov.control.bus import Bus
 from bulletrov.engines import engine_class
 from bulletrov.engines.base import SharedWorld
 from bulletrov.errors import BulletrovError, ConfigError
+from bulletrov.fields import seed_problem
 from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides, tell_end
 from bulletrov.signals import DeferredSignals, NoSignals, ending_on_failure
 from bulletrov.vehicle_run import BLOCK, SimulationDiverged, VehicleRun, first_unphysical
@@ -216,7 +217,14 @@ class WorldRun:
     def restart(self, seed: int | None = None) -> None:
         """Back to the initial state; sensors, modules, current and inputs start anew. ``seed`` (an
         int) reseeds every random stream; None keeps the current seed. Observers of a run already started
-        hear its end (status ``reset``) and start again with the next step."""
+        hear its end (status ``reset``) and start again with the next step. A seed outside the rule of
+        ``simulation.seed`` (0 <= seed < 2^63) is a ValueError, the run in progress untouched."""
+        if seed is not None:  # (checked before the run in progress ends)
+            if isinstance(seed, bool) or int(seed) != seed:
+                raise ValueError(f"reset: a seed is a whole number, got {seed!r}")
+            problem = seed_problem(int(seed))
+            if problem is not None:
+                raise ValueError(f"reset: {problem}")
         if self.started and self._ended is None:
             if self.done:  # stepped to the end: the run ends as `bulletrov run` ends it
                 self.close_run()

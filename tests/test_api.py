@@ -391,3 +391,15 @@ def test_a_failed_csv_write_ends_the_file_there_without_a_gap(tmp_path, monkeypa
     assert r.error is not None and "No space left on device" in r.error
     t = np.loadtxt(tmp_path / "o" / "timeseries.csv", delimiter=",", skiprows=1)[:, 0]
     assert len(t) > 100 and np.allclose(np.diff(t), 0.01) and t[-1] < 99
+
+
+@pytest.mark.parametrize("seed", [-1, 2**63, 2**70, 1.5, True])
+def test_reset_takes_the_seeds_a_scenario_takes(seed):
+    """One seed rule for simulation.seed, batch --seeds and reset(seed): 0 <= seed < 2^63, whole."""
+    with Simulation.from_file("demo", overrides={"simulation.duration": 1}) as sim:
+        sim.step(10)
+        with pytest.raises(ValueError, match="seed"):
+            sim.reset(seed=seed)
+        assert sim.k == 10 and sim.end is None  # the run in progress untouched
+        sim.reset(seed=2**63 - 1)
+        assert sim.k == 0 and sim.seed == 2**63 - 1
