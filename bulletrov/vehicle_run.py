@@ -212,7 +212,7 @@ class VehicleRun:
 
         cfg = self.scenario.config
         ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density,
-                            seed=seed, raycast=self._raycast, engine=self.engine,
+                            seed=seed, raycast=self._raycast, render=self.engine.render_world(),
                             mounts=self.scenario.vehicle.mounts, hull_frd=hull_box_frd(self.model.urdf),
                             state_enu=self.engine.state_enu if self.engine.native_enu else None)
         sensors = []

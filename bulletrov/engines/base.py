@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
@@ -11,6 +12,22 @@ from bulletrov.actuators.thrust_forces import ThrustForces
 from bulletrov.sample import SampleLayout
 from bulletrov.thrusters import MODEL_KT, discrete_dynamics, motor_params
 from bulletrov.vehicle import VehicleModel
+
+if TYPE_CHECKING:
+    from bulletrov.world.config import WorldConfig
+    from bulletrov.world.seabed import Seabed
+
+
+@dataclass(frozen=True)
+class RenderWorld:
+    """What an imaging sensor renders (:meth:`Engine.render_world`): the vehicle's PyBullet world."""
+
+    client: int  #: the PyBullet physics client
+    body: int  #: the sensor's own vehicle
+    world: "WorldConfig | None"  #: the world description the bodies were built from
+    seabed: "Seabed"
+    world_bodies: Mapping[int, str]  #: every other body by id: the world's, the other vehicles'
+    reflectivity: Mapping[int, float]  #: acoustic reflectivity of the world's bodies, 0..1
 
 
 class SharedWorld:
@@ -93,6 +110,10 @@ class Engine:
 
     def reset(self, x_ned: np.ndarray) -> None:
         raise NotImplementedError
+
+    def render_world(self) -> RenderWorld | None:
+        """The world as cameras and sonars render it; None for an engine without one (no imaging sensors)."""
+        return None
 
     def state_enu(self) -> np.ndarray:
         """The CO state in world ENU / body FLU, for engines that work in those frames (:attr:`native_enu`)."""

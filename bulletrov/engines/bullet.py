@@ -21,7 +21,7 @@ from bulletrov.actuators.fluid_forces import FluidForces, applied_wrench
 from bulletrov.actuators.thrust_forces import command_wrench, kt_thruster_step
 from bulletrov.thrusters import MODEL_KT
 from bulletrov.actuators.base import Actuator
-from bulletrov.engines.base import Engine, SharedWorld
+from bulletrov.engines.base import Engine, RenderWorld, SharedWorld
 from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
     quat_to_rotation, quat_to_xyzw, skew
 from bulletrov.smallmat import matvec
@@ -270,6 +270,9 @@ class BulletEngine(Engine):
         pb.resetBasePositionAndOrientation(self.body, pos, orn, physicsClientId=self.client)
         pb.resetBaseVelocity(self.body, v, w, physicsClientId=self.client)
         self.previous_velocity[:] = velocity_ned(np.asarray(x_ned, dtype=float))
+
+    def render_world(self) -> RenderWorld:
+        return RenderWorld(self.client, int(self.body), self.world, self.seabed, self.world_bodies, self.reflectivity)
 
     def state_enu(self) -> np.ndarray:
         """CO state in world ENU / body FLU (Bullet's native frames)."""

@@ -11,7 +11,7 @@ import math
 import sys
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 from bulletrov._pybullet import pb
@@ -20,6 +20,9 @@ from bulletrov.frames import quat_from_xyzw, quat_to_rotation
 from bulletrov.render import meshes
 from bulletrov.render.meshes import Mesh
 from bulletrov.world.seabed import Seabed
+
+if TYPE_CHECKING:
+    from bulletrov.engines.base import RenderWorld
 
 #: acoustic reflectivity (Lambertian coefficient, 0..1) of bodies the world file does not give one for
 DEFAULT_REFLECTIVITY = 0.5
@@ -153,14 +156,15 @@ def build_scene(client: int, seabed: Seabed | None = None, seabed_body: int | No
     return scene
 
 
-def scene_of_engine(engine: Any) -> Scene:
-    """The :class:`Scene` of a :class:`~bulletrov.engines.bullet.BulletEngine`'s world (its seabed from
-    the world description at full resolution, every body as Bullet holds it, the vehicle included)."""
-    world = getattr(engine, "world", None)
+def scene_of_world(render: "RenderWorld") -> Scene:
+    """The :class:`Scene` of a vehicle's Bullet world (:meth:`~bulletrov.engines.base.Engine.render_world`:
+    its seabed from the world description at full resolution, every body as Bullet holds it, the vehicle
+    included)."""
+    world = render.world
     sc = world.seabed if world is not None else None
-    seabed_body = next((b for b, n in engine.world_bodies.items() if n == "seabed"), None)
-    return build_scene(engine.client, engine.seabed, seabed_body, sc.texture if sc is not None else None,
-                       float(sc.texture_size) if sc is not None else 4.0, engine.reflectivity)
+    seabed_body = next((b for b, n in render.world_bodies.items() if n == "seabed"), None)
+    return build_scene(render.client, render.seabed, seabed_body, sc.texture if sc is not None else None,
+                       float(sc.texture_size) if sc is not None else 4.0, dict(render.reflectivity))
 
 
 @contextmanager

@@ -30,7 +30,7 @@ def sensor_specs(scenario: Any, dt: float) -> list[Any]:
 
     cfg = scenario.config
     ctx = SensorContext(gravity=cfg.environment.gravity, water_density=cfg.environment.water_density, seed=0,
-                        raycast=lambda o, d, r: np.full(len(o), math.nan), engine=None, mounts=scenario.vehicle.mounts)
+                        raycast=lambda o, d, r: np.full(len(o), math.nan), mounts=scenario.vehicle.mounts)
     out = []
     for sc in scenario.sensors:
         try:

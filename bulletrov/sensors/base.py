@@ -16,7 +16,7 @@ import zlib
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, ClassVar
+from typing import TYPE_CHECKING, Any, Callable, ClassVar
 
 import numpy as np
 
@@ -25,6 +25,9 @@ from bulletrov.sample import SampleLayout
 from bulletrov.modifiers.faults import Dropout, IncreasedVariance, WildPoints
 from bulletrov.modifiers.noise import ConstantBias, GaussianNoise, Quantization, RandomWalkBias
 from bulletrov.sensors.config import MountConfig, NoiseSpec, SensorConfig
+
+if TYPE_CHECKING:
+    from bulletrov.engines.base import RenderWorld
 
 def _end(t: float | None) -> float:
     return math.inf if t is None else float(t)
@@ -104,7 +107,9 @@ class SensorContext:
     seed: int
     #: ray cast: (origins NED (k, 3), unit directions NED (k, 3), max range) -> ranges (k,), nan = no hit
     raycast: Callable[[np.ndarray, np.ndarray, float], np.ndarray]
-    engine: Any = None  #: the vehicle's engine, for the imaging sensors' renderers (to become a render capability)
+    #: the world cameras and sonars render (:meth:`bulletrov.engines.base.Engine.render_world`); None on an
+    #: engine without one
+    render: "RenderWorld | None" = None
     mounts: dict[str, MountConfig] | None = None
     #: the CO's 13-state in the engine's native world ENU / body FLU frames, where the engine works in
     #: them (Bullet: pose and velocity sensors then read it through the ENU->NED modifiers, as MORSE's

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import sys
-from typing import Any, Literal, Union
+from typing import TYPE_CHECKING, Any, Literal, Union
 
 import numpy as np
 from bulletrov._pybullet import pb
@@ -32,6 +32,9 @@ from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
 from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, expose, linear_depth, shading_terms, \
     underwater
+
+if TYPE_CHECKING:
+    from bulletrov.engines.base import RenderWorld
 
 Renderer = Literal["auto", "gl", "tiny"]
 
@@ -98,8 +101,8 @@ class CameraSensor(Sensor):
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        eng = self.ctx.engine
-        if eng is None or not hasattr(eng, "client"):
+        eng = self.ctx.render  # the world it renders
+        if eng is None:
             raise ValueError("camera sensors need the bullet engine")
         cfg: CameraConfig = self.cfg  # type: ignore[assignment]
         self.client = eng.client
@@ -123,7 +126,7 @@ class CameraSensor(Sensor):
         self._gl: Any = None
         self.renderer = "tiny"  #: what draws the frames: "gl" or "tiny"
         #: the own vehicle, not drawn when the camera sits inside its hull (it sees out as through its housing)
-        self.hidden_body: int | None = own_body(eng) if self.inside_hull else None
+        self.hidden_body: int | None = eng.body if self.inside_hull else None
         if cfg.renderer != "tiny":
             self._gl = open_gl(eng, cfg.width, cfg.height, self.name, required=cfg.renderer == "gl",
                                hide_body=self.hidden_body)
@@ -209,7 +212,7 @@ class CameraSensor(Sensor):
 
     def body_names(self) -> dict[int, str]:
         """{body id: name} of what the segmentation image can show (the world's bodies, the vehicle)."""
-        return body_names(self.ctx.engine)
+        return body_names(self.ctx.render)
 
     def close(self) -> None:
         if self._gl is not None:
@@ -230,19 +233,21 @@ class DepthCameraSensor(CameraSensor):
     Config = DepthCameraConfig
 
 
-def body_names(engine: Any) -> dict[int, str]:
+def body_names(render: "RenderWorld | None") -> dict[int, str]:
     """{body id: name} of the bodies in a Bullet world: the world's, and the vehicle."""
-    names = dict(getattr(engine, "world_bodies", {}) or {})
-    if getattr(engine, "body", None) is not None:
-        names[int(engine.body)] = "vehicle"
+    if render is None:
+        return {}
+    names = dict(render.world_bodies)
+    names[int(render.body)] = "vehicle"
     return names
 
 
-def open_gl(engine: Any, width: int, height: int, name: str, required: bool, hide_body: int | None = None) -> Any:
-    """A :class:`~bulletrov.render.gl.GLRenderer` of the engine's world (every body but ``hide_body``),
+def open_gl(render: "RenderWorld", width: int, height: int, name: str, required: bool,
+            hide_body: int | None = None) -> Any:
+    """A :class:`~bulletrov.render.gl.GLRenderer` of the vehicle's world (every body but ``hide_body``),
     or None after one line on stderr when no GL context can be had (ValueError if ``required``)."""
     from bulletrov.render.gl import GLRenderer, GLUnavailable, create_context
-    from bulletrov.render.scene import scene_of_engine
+    from bulletrov.render.scene import scene_of_world
 
     try:
         ctx = create_context()
@@ -251,10 +256,4 @@ def open_gl(engine: Any, width: int, height: int, name: str, required: bool, hid
             raise ValueError(f"renderer: gl, but no OpenGL context: {e}") from None
         print(f"bulletrov: {name}: no OpenGL context ({e}); rendering with TinyRenderer", file=sys.stderr)
         return None
-    return GLRenderer(scene_of_engine(engine), width, height, ctx, hide_body=hide_body)
-
-
-def own_body(engine: Any) -> int | None:
-    """The Bullet body of the sensor's own vehicle."""
-    body = getattr(engine, "body", None)
-    return None if body is None else int(body)
+    return GLRenderer(scene_of_world(render), width, height, ctx, hide_body=hide_body)

@@ -103,13 +103,13 @@ class SonarSensor(Sensor):
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        eng = self.ctx.engine
-        if eng is None or not hasattr(eng, "client"):
+        eng = self.ctx.render  # the world it renders
+        if eng is None:
             raise ValueError("sonar sensors need the bullet engine")
         cfg: SonarConfig = self.cfg  # type: ignore[assignment]
         assert cfg.fov_deg is not None and cfg.range is not None
         self.client = eng.client
-        self.engine = eng
+        self.render = eng
         self.fov_h = math.radians(cfg.fov_deg[0])
         self.half_v = math.radians(cfg.fov_deg[1]) / 2.0
         self.r_min, self.r_max = float(cfg.range[0]), float(cfg.range[1])
@@ -131,10 +131,10 @@ class SonarSensor(Sensor):
         self._message: tuple[float, dict[str, np.ndarray], bool] | None = None
         self._gl: Any = None
         self.renderer = "tiny"
-        from bulletrov.sensors.camera import open_gl, own_body
+        from bulletrov.sensors.camera import open_gl
 
         #: the own vehicle, not drawn when the sonar sits inside its hull (it sees out through its housing)
-        self.hidden_body: int | None = own_body(eng) if self.inside_hull else None
+        self.hidden_body: int | None = eng.body if self.inside_hull else None
         if cfg.renderer != "tiny":
 
             self._gl = open_gl(eng, self.width, self.height, self.name, required=cfg.renderer == "gl",
@@ -175,7 +175,7 @@ class SonarSensor(Sensor):
         n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
         unit = self._rays / np.linalg.norm(self._rays, axis=-1, keepdims=True)
         body = np.where(hit, mask & ((1 << 24) - 1), -1)
-        refl = self.engine.reflectivity
+        refl = self.render.reflectivity
         lookup = np.vectorize(lambda b: refl.get(int(b), 0.5) if b >= 0 else 0.0, otypes=[float])
         out = np.zeros((h, w, 4), dtype=np.float32)
         out[..., 0] = np.where(hit, axial * np.linalg.norm(self._rays, axis=-1), 0.0)
