@@ -369,13 +369,6 @@ class RosNode(RosTopics):
         self.emit(self.ros.topic("odom"), *cv.odometry(t, x, self.name), t)
         self.emit("/tf", "tf2_msgs/TFMessage", {"transforms": [cv.body_transform(t, x, self.name)]}, t)
 
-    def publish_boundary(self, sim: "VehicleRun") -> None:
-        """The clock and the odometry at the present step (before the command for the next period)."""
-        t = sim.t
-        self.emit("/clock", *cv.clock(t), t)
-        self.emit_boundary(sim)
-        self.flush()
-
     # -- commands -----------------------------------------------------------------------------------------
     def apply(self, sim: "VehicleRun") -> None:
         """Put the commands that arrived into the simulation; stop the thrusters after the timeout."""
@@ -398,15 +391,6 @@ class RosNode(RosTopics):
             sim.set_rpm(np.zeros(self.n_thrusters))
             sim.set_wrench(np.zeros(6))
             self._stopped = True
-
-    def wait_for_command(self, seen: int, timeout: float, what: str) -> None:
-        with self._cond:
-            if not self._cond.wait_for(lambda: self.commands > seen, timeout=timeout):
-                raise CommandTimeout(f"{what}: no command on {' or '.join(self.command_topics())} within "
-                                     f"{timeout:g} s of wall time")
-
-    def wait_for_subscribers(self, topic: str, timeout: float) -> bool:
-        return self.link.wait_for_subscribers(topic, timeout)
 
     def shutdown(self) -> None:
         self.link.shutdown()
