@@ -17,7 +17,7 @@ input up to the next event (at most 1000 steps), and each block's samples go to 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Generic, Iterable, Mapping, Sequence, TypeVar, overload
 
 import numpy as np
 
@@ -39,6 +39,23 @@ if TYPE_CHECKING:
 
 __all__ = ["BLOCK", "LIMITS", "RunEnded", "RunResult", "Simulation", "SimulationDiverged", "first_unphysical",
            "run_scenario"]
+
+
+T = TypeVar("T")
+
+
+class _OfVehicle(Generic[T]):
+    """A read-only attribute of the simulation that is its one vehicle's attribute of the same name."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.attr = name
+
+    @overload
+    def __get__(self, sim: None, owner: type) -> "_OfVehicle[T]": ...
+    @overload
+    def __get__(self, sim: "Simulation", owner: type) -> T: ...
+    def __get__(self, sim: "Simulation | None", owner: type) -> "T | _OfVehicle[T]":
+        return self if sim is None else getattr(sim.vehicle, self.attr)
 
 
 class Simulation(WorldRun):
@@ -102,62 +119,20 @@ class Simulation(WorldRun):
         """Add an observer (before the first step of a run: it hears the whole run)."""
         return self.vehicle.attach(observer)
 
-    @property
-    def observers(self) -> list[Observer]:
-        """The vehicle's observers, in the order they hear each event."""
-        return self.vehicle.observers
-
-    @property
-    def name(self) -> str:
-        """The vehicle's name (its vehicle file's)."""
-        return self.vehicle.name
-
-    @property
-    def model(self) -> "VehicleModel":
-        return self.vehicle.model
-
-    @property
-    def layout(self) -> "SampleLayout":
-        return self.vehicle.layout
-
-    @property
-    def stride(self) -> int:
-        """Physics steps per output row (``output.rate``)."""
-        return self.vehicle.stride
-
-    @property
-    def engine(self) -> "Engine":
-        return self.vehicle.engine
-
-    @property
-    def output_dir(self) -> Path | None:
-        return self.vehicle.output_dir
-
-    @property
-    def x0(self) -> np.ndarray:
-        """The initial 13-state (NED)."""
-        return self.vehicle.x0
-
-    @property
-    def sensors(self) -> "list[Sensor]":
-        return self.vehicle.sensors
-
-    @property
-    def control(self) -> "ControlSystem | None":
-        return self.vehicle.control
-
-    @property
-    def inputs(self) -> "InputSchedule":
-        return self.vehicle.inputs
-
-    @property
-    def current(self) -> "CurrentModel":
-        return self.vehicle.current
-
-    @property
-    def state(self) -> NavState:
-        """The true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`."""
-        return self.vehicle.state
+    observers: "_OfVehicle[list[Observer]]" = _OfVehicle()  #: the vehicle's observers, in the order they hear
+    name: "_OfVehicle[str]" = _OfVehicle()  #: the vehicle's name (its vehicle file's)
+    model: "_OfVehicle[VehicleModel]" = _OfVehicle()
+    layout: "_OfVehicle[SampleLayout]" = _OfVehicle()
+    stride: "_OfVehicle[int]" = _OfVehicle()  #: physics steps per output row (``output.rate``)
+    engine: "_OfVehicle[Engine]" = _OfVehicle()
+    output_dir: "_OfVehicle[Path | None]" = _OfVehicle()
+    x0: "_OfVehicle[np.ndarray]" = _OfVehicle()  #: the initial 13-state (NED)
+    sensors: "_OfVehicle[list[Sensor]]" = _OfVehicle()
+    control: "_OfVehicle[ControlSystem | None]" = _OfVehicle()
+    inputs: "_OfVehicle[InputSchedule]" = _OfVehicle()
+    current: "_OfVehicle[CurrentModel]" = _OfVehicle()
+    #: the true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`
+    state: "_OfVehicle[NavState]" = _OfVehicle()
 
     def set_rpm(self, rpm: Sequence[float]) -> None:
         """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``; a

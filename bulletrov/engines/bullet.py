@@ -166,8 +166,13 @@ class BulletScene(SharedWorld):
             assert isinstance(e, BulletEngine)
             e.world_bodies = {b: n for b, n in self.names.items() if b != e.body}
 
-    def advance(self, inputs: Sequence[tuple[np.ndarray, np.ndarray]], n: int, rows: Sequence[np.ndarray]) -> None:
-        engines: list[BulletEngine] = self.engines  # type: ignore[assignment]
+    def advance(self, inputs: Sequence[tuple[np.ndarray, np.ndarray]], n: int, rows: Sequence[np.ndarray],
+                engines: "Sequence[BulletEngine] | None" = None) -> None:
+        """``n`` steps of ``engines`` (default: every vehicle added) in lockstep; see
+        :meth:`SharedWorld.advance`. A vehicle with a world of its own is stepped here too, alone."""
+        if engines is None:
+            engines = self.engines  # type: ignore[assignment]
+        assert engines is not None
         c, step, all_contacts = self.client, pb.stepSimulation, pb.getContactPoints
         if any(e.actuators for e in engines):  # extra force models follow the state: step by step
             for i in range(n):
@@ -187,7 +192,8 @@ class BulletScene(SharedWorld):
                  for e, (rpm, wrench), out in zip(engines, inputs, rows)]
         by_body = {e.body: e for e in engines}
         touching: list[BulletEngine] = []  # engines whose contact wrench of the last step is not zero
-        t0 = engines[0]._t if engines else 0.0
+        k0 = engines[0].k if engines else 0  # every vehicle's step count (they advance together)
+        can_touch = any(e.world_bodies for e in engines)  # (open water, one vehicle: no contact query)
         for i in range(n):
             for body, kernel_fn, args, sample, out in plans:
                 pos, orn = get_pose(body, physicsClientId=c)
@@ -197,19 +203,20 @@ class BulletScene(SharedWorld):
                 apply_torque(body, -1, torque, frame, physicsClientId=c)
                 out[i] = sample
             step(physicsClientId=c)
+            if not can_touch:
+                continue
             pts = all_contacts(physicsClientId=c)
             if pts or touching:
-                t = t0 + (i + 1) * self.dt
                 involved = {by_body[b] for p in pts for b in (p[1], p[2]) if b in by_body}
                 for e in touching:
                     if e not in involved:
                         e.tau_contact[:] = 0.0
                 touching = list(involved)
                 for e in touching:
-                    e._t = t - e.dt
+                    e.k = k0 + i
                     e._after_step(pts)
         for e in engines:
-            e._t = t0 + n * self.dt
+            e.k = k0 + n
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):
@@ -257,11 +264,11 @@ class BulletEngine(Engine):
         self.reflectivity = self.scene.reflectivity  #: acoustic reflectivity of the world's bodies (sonars)
         self.world = self.scene.world  #: the world description (renderers draw it)
         self.tau_contact = np.zeros(6)  #: contact wrench of the last step, FRD at the CO
-        self._t = 0.0
+        self.k = 0  #: steps taken since the last reset (contacts are logged at t = k dt)
 
     # -- state --------------------------------------------------------------------------------------
     def reset(self, x_ned: np.ndarray, t: float = 0.0) -> None:
-        self._t = t
+        self.k = int(round(t / self.dt))
         self.tau_contact[:] = 0.0
         self.contacts.clear()
         self.motor[:] = 0.0
@@ -302,7 +309,7 @@ class BulletEngine(Engine):
         from ``getContactPoints(bodyA=...)``: that one swaps the bodies of a contact in which this body is
         B and flips the normal but not the friction directions, which gave the second of two touching
         vehicles the friction of the first with the wrong sign. The force on body B is minus the force on A."""
-        self._t += self.dt
+        self.k += 1
         if world_points is None:
             world_points = pb.getContactPoints(physicsClientId=self.client)
         body = self.body
@@ -314,7 +321,7 @@ class BulletEngine(Engine):
         n = len(pts)
         where = np.empty((n, 3))  # on the vehicle, world ENU
         forces = np.empty((n, 3))  # on the vehicle, world ENU
-        t = self._t
+        t = self.k * self.dt
         for j, p in enumerate(pts):
             on_a = [p[9] * p[7][i] + p[10] * p[11][i] + p[12] * p[13][i] for i in range(3)]  # force on body A
             if p[1] == body:
@@ -381,33 +388,16 @@ class BulletEngine(Engine):
         if self.world_bodies:
             self._after_step()
         else:
-            self._t += self.dt
+            self.k += 1
         return self.out
 
     def _advance(self, rpm: np.ndarray, wrench_body: np.ndarray, n: int, rows: np.ndarray) -> None:
+        """A world of its own: its scene's lockstep loop over this one vehicle."""
         if not self._own_scene:
             if n:
                 raise RuntimeError("a vehicle of a shared scene is stepped by the scene")
             return
-        if self.world_bodies:  # contacts possible: the plain loop with contact handling
-            return Engine._advance(self, rpm, wrench_body, n, rows)
-        # the body of step() with attribute look-ups hoisted out of the loop
-        c, body, frame = self.client, self.body, pb.WORLD_FRAME
-        get_pose, get_vel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
-        apply_force, apply_torque, step = pb.applyExternalForce, pb.applyExternalTorque, pb.stepSimulation
-        args = (rpm, wrench_body, self._hbuf, self._tbuf, self.current_ned, self._rho, self.com_in_link,
-                self.q_link_com, self.tau_contact, self.dt, True, self.previous_velocity, self.motor, self.motor_lag,
-                *self.views)
-        out, kernel_fn = self.out, self._kernel
-        for i in range(n):
-            pos, orn = get_pose(body, physicsClientId=c)
-            v, w = get_vel(body, physicsClientId=c)
-            force, torque = kernel_fn(pos, orn, v, w, *args)
-            apply_force(body, -1, force, pos, frame, physicsClientId=c)
-            apply_torque(body, -1, torque, frame, physicsClientId=c)
-            step(physicsClientId=c)
-            rows[i] = out
-        self._t += n * self.dt
+        self.scene.advance([(rpm, wrench_body)], n, [rows], engines=[self])
 
     def spatial_inertia_co(self) -> np.ndarray:
         """6x6 spatial inertia of the Bullet body about the CO in body FRD (compare with M_RB)."""
