@@ -43,3 +43,13 @@ def compiled_kernels() -> None:
     then never meets the first-run compile notice on stderr, whichever tests are selected."""
     run("bullet", simulation={"duration": 0.02})
     run("reference", simulation={"duration": 0.02})
+
+
+#: what a run prints on stderr when numba compiles a kernel the cache does not hold yet: whether it appears
+#: depends on what ran before (a fresh machine, the order of the tests), not on the behaviour tested
+COMPILING = "bulletrov: compiling numerical kernels"
+
+
+def stderr_lines(text: str) -> list[str]:
+    """The non-empty lines of a command's stderr, without the compile announcement (see COMPILING)."""
+    return [ln for ln in text.strip().splitlines() if ln.strip() and not ln.startswith(COMPILING)]

@@ -8,7 +8,7 @@ import yaml
 
 from bulletrov import Simulation
 from bulletrov.cli import main
-from conftest import scenario
+from conftest import scenario, stderr_lines
 
 K, C_LINE = 200.0, 150.0  # tether stiffness [N/m], axial damping [N s/m]
 
@@ -60,6 +60,6 @@ def test_a_plug_in_actuator_and_bad_entries(tmp_path, capsys):
         path = tmp_path / "s.yaml"
         path.write_text(yaml.safe_dump({"simulation": {"duration": 1}, "actuators": [entry]}))
         assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
-        err = capsys.readouterr().err.strip().splitlines()
+        err = stderr_lines(capsys.readouterr().err)
         assert len(err) == 1 and f": {key}: " in err[0], err
         assert not (tmp_path / "o").exists()

@@ -117,6 +117,7 @@ def test_set_wrench_and_state():
 
 PLUGINS = """
 from bulletrov.control import Module
+from conftest import stderr_lines
 
 
 class Counter(Module):
@@ -313,7 +314,7 @@ def test_a_diverging_run_stops_at_its_first_unphysical_step(tmp_path, engine, ca
     out = tmp_path / "o"
     assert main(["run", "demo", "--set", push, "--set", fine, "--engine", engine, "--out", str(out),
                  "--no-progress", "--no-plots"]) == 1
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and f"diverged at t = {first * 0.001:g} s: a speed of" in err[0]
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
     assert len(ts) == first and np.isfinite(ts).all()
@@ -341,7 +342,7 @@ def test_a_module_that_blocks_is_stopped_by_the_watchdog(tmp_path):
 
     p = subprocess.run([sys.executable, "-m", "bulletrov", "run", path, "--out", str(out), "--no-progress",
                         "--no-plots"], capture_output=True, text=True, timeout=600)
-    err = p.stderr.strip().splitlines()
+    err = stderr_lines(p.stderr)
     assert p.returncode == 1 and len(err) == 1
     assert "module slow did not finish its tick at t = 0.5 s within 1 s of wall time" in err[0]
     ts = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)

@@ -6,6 +6,7 @@ import json
 import yaml
 
 from bulletrov.cli import main
+from conftest import stderr_lines
 
 
 def test_batch_over_currents_and_seeds(tmp_path, capsys):
@@ -33,7 +34,7 @@ def test_batch_over_currents_and_seeds(tmp_path, capsys):
 def test_batch_checks_every_run_before_starting(tmp_path, capsys):
     out = tmp_path / "b"
     assert main(["batch", "dp_current", "--vary", "simulation.dt=[0.01, -1]", "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and "simulation.dt" in err[0] and not out.exists()
     assert main(["batch", "dp_current", "--vary", "simulation.dt=0.01", "--out", str(out)]) == 2
     assert "YAML list" in capsys.readouterr().err

@@ -23,7 +23,7 @@ from bulletrov.stability import max_thrust_wrench
 from bulletrov.urdf import inertial_flu, read_inertial
 from bulletrov.urdf_geometry import hull_extent
 from bulletrov.config import build_vehicle_model
-from conftest import run
+from conftest import run, stderr_lines
 from test_engines import assert_engines_agree
 
 ENGINES = ["bullet", "reference"]
@@ -273,7 +273,7 @@ def test_kt_model_needs_its_keys(tmp_path, capsys):
     s = tmp_path / "s.yaml"
     s.write_text(f"vehicle: {f}\n")
     assert main(["run", str(s), "--out", str(tmp_path / "out"), "--no-plots", "--no-progress"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and "thrusters.kt_forward: missing required key (thruster model 'kt')" in err[0]
 
 

@@ -11,6 +11,7 @@ import yaml
 
 from bulletrov.cli import main
 from bulletrov.recording.timeseries import read_timeseries
+from conftest import stderr_lines
 
 ROOT = Path(__file__).resolve().parent.parent
 CONTRACT = ["t", "north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
@@ -145,7 +146,7 @@ def test_bad_input_exit_2_one_line(tmp_path, capsys, case):
     code = main(["run", *args, "--out", str(out), "--no-progress"])
     err = capsys.readouterr().err.strip()
     assert code == 2
-    assert len(err.splitlines()) == 1 and where in err and what in err, err
+    assert len(stderr_lines(err)) == 1 and where in err and what in err, err
     assert not out.exists()
 
 
@@ -155,7 +156,7 @@ def test_bad_input_from_the_real_command(tmp_path):
     p = subprocess.run([sys.executable, "-m", "bulletrov", "run", str(s), "--out", str(tmp_path / "o")],
                        capture_output=True, text=True)
     assert p.returncode == 2
-    assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in p.stderr and len(stderr_lines(p.stderr)) == 1
     assert "bad.yaml: initial.euler_deg" in p.stderr
     assert not (tmp_path / "o").exists()
 
@@ -177,7 +178,7 @@ def test_an_unknown_scenario_name_lists_every_shipped_one(capsys):
     from bulletrov.resources import data_dir
 
     assert main(["run", "nosuch", "--no-progress"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     names = sorted(p.stem for p in data_dir("scenarios").glob("*.yaml"))
     assert len(err) == 1 and len(names) > 20 and all(n in err[0] for n in names), err
 
@@ -193,6 +194,6 @@ def test_a_mistyped_key_names_the_closest_one(tmp_path, capsys, data, sets, key,
     path = write(tmp_path / "s.yaml", {"vehicle": "minerva", **data})
     args = [a for s in sets for a in ("--set", s)]
     assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress", *args]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and f"{key}: " in err[0] and f"(did you mean {hint}?)" in err[0], err
     assert not (tmp_path / "o").exists()

@@ -23,6 +23,7 @@ from bulletrov.control.module import ModuleContext, SensorInfo
 from bulletrov.control.planners import WaypointPublisher
 from bulletrov.simulation import Simulation
 from bulletrov.config import build_vehicle_model
+from conftest import stderr_lines
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = build_vehicle_model(load_vehicle("minerva"), EnvironmentConfig())
@@ -412,7 +413,7 @@ def test_bad_plugins_give_one_line(tmp_path, case):
     out = tmp_path / "o"
     p = subprocess.run([sys.executable, "-m", "bulletrov", "run", str(tmp_path / "s.yaml"), "--out", str(out),
                         "--no-plots", "--no-progress"], capture_output=True, text=True)
-    err = p.stderr.strip().splitlines()
+    err = stderr_lines(p.stderr)
     assert p.returncode == exit_code, p.stderr
     assert len(err) == 1 and what in err[0] and "Traceback" not in p.stderr
     assert ("mine" in err[0]) or ("control.modules.0" in err[0])
@@ -535,7 +536,7 @@ def test_bad_module_parameters_give_one_line(tmp_path, capsys, case):
         "thrusters": "rpm/path", "modules": modules}}))
     out = tmp_path / "o"
     assert main(["run", str(tmp_path / "s.yaml"), "--out", str(out), "--no-progress"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and f"s.yaml: {key}: " in err[0] and words in err[0], err
     assert not out.exists()
 
@@ -584,7 +585,7 @@ def test_a_topic_nobody_publishes_is_a_configuration_error(tmp_path, capsys, edi
         node[parts[-1]] = v
     (tmp_path / "s.yaml").write_text(yaml.safe_dump({"simulation": {"duration": 1}, "control": control}))
     assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and f"s.yaml: {key}: " in err[0] and "nothing publishes" in err[0], err
     assert not (tmp_path / "o").exists()
 

@@ -9,6 +9,7 @@ from bulletrov.cli import main
 from bulletrov.config import load_scenario_dict
 from bulletrov.current import GaussMarkov, profile_current
 from bulletrov.simulation import Simulation
+from conftest import stderr_lines
 
 PROFILE = [[0.0, 0.3, 0.0], [10.0, 0.2, 0.1], [40.0, 0.0, 0.0]]
 
@@ -69,5 +70,5 @@ def test_bad_current_gives_one_line(tmp_path, capsys, env, key):
     import yaml
     (tmp_path / "s.yaml").write_text(yaml.safe_dump({"environment": env}))
     assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and f": {key}: " in err[0], err

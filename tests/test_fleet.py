@@ -17,6 +17,7 @@ from bulletrov.fleet import Fleet
 from bulletrov.observer import Observer
 from bulletrov.resources import data_dir
 from bulletrov.simulation import Simulation
+from conftest import stderr_lines
 
 SCENARIOS = data_dir("scenarios")
 
@@ -286,14 +287,14 @@ def test_a_vehicle_starting_inside_another_is_refused(tmp_path, capsys):
     f.write_text(yaml.safe_dump({"vehicles": [{"name": "a", "initial": {"position_ned": [0, 0, 5]}},
                                               {"name": "b", "initial": {"position_ned": [0.5, 0, 5]}}]}))
     assert run_cli(str(f), "--out", str(tmp_path / "o")) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and "vehicles.1.initial.position_ned" in err[0] and "inside a" in err[0]
     assert not (tmp_path / "o").exists()
 
 
 def test_a_single_vehicle_command_refuses_a_fleet_in_one_line(tmp_path, capsys):
     assert main(["compare", str(SCENARIOS / "two_rovs_collide.yaml"), "--out", str(tmp_path / "c")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and "vehicles" in err[0]
 
 

@@ -7,12 +7,13 @@ import sys
 import pytest
 
 from bulletrov.cli import main
+from conftest import stderr_lines
 
 ONE = ["--set", "simulation.duration=1", "--no-plots", "--no-progress"]
 
 
 def one_line(capsys) -> str:
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1, err
     return err[0]
 
@@ -49,7 +50,7 @@ def test_a_folder_in_use_by_a_running_run_is_refused(tmp_path):
     p = subprocess.run([sys.executable, "-m", "bulletrov", "run", "demo", "--out", str(out), *ONE],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "being written by another bulletrov run" in p.stderr
-    assert len(p.stderr.strip().splitlines()) == 1 and (out / "timeseries.csv").exists()
+    assert len(stderr_lines(p.stderr)) == 1 and (out / "timeseries.csv").exists()
     (out / ".bulletrov-lock").write_text("999999999\n")  # a stale lock (its run was killed): ignored
     assert main(["run", "demo", "--out", str(out), *ONE]) == 0
 

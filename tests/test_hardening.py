@@ -19,6 +19,7 @@ from bulletrov.errors import ConfigError
 from bulletrov.fields import user_key_path
 from bulletrov.resources import data_dir, shipped_names
 from bulletrov.yamlio import ALIAS_BUDGET, MAX_DEPTH, MAX_FILE_BYTES, loads, read_mapping
+from conftest import stderr_lines
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -30,7 +31,7 @@ def bulletrov(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
 
 def assert_bad_input(r: subprocess.CompletedProcess[str], out: Path | None) -> str:
     """Exit 2, exactly one line on stderr, no traceback, nothing written; returns the line."""
-    lines = r.stderr.splitlines()
+    lines = stderr_lines(r.stderr)
     assert r.returncode == 2, r.stderr
     assert len(lines) == 1, r.stderr
     assert "Traceback" not in r.stderr + r.stdout
@@ -244,7 +245,7 @@ def test_a_run_that_must_not_go_on_is_one_line(case, tmp_path):
         args = [*args, "--out", str(out)]
     before = sorted(p.name for p in out.iterdir()) if out.is_dir() else None
     r = bulletrov("run", "demo", *args, "--set", "simulation.duration=2", "--no-progress", cwd=tmp_path)
-    lines = r.stderr.splitlines()
+    lines = stderr_lines(r.stderr)
     assert r.returncode == code and len(lines) == 1, r.stderr
     assert "Traceback" not in r.stderr + r.stdout and lines[0].startswith("bulletrov: ")
     assert expected in lines[0]

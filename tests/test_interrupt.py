@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import stderr_lines
 
 LONG = ["--set", "simulation.duration=1.0e+6", "--no-progress"]
 
@@ -44,7 +45,7 @@ def test_a_signal_ends_the_run_and_keeps_its_outputs(tmp_path, sig, code, word):
     p.send_signal(sig)
     _, err = p.communicate(timeout=PATIENCE)
     assert p.returncode == code
-    lines = err.strip().splitlines()
+    lines = stderr_lines(err)
     assert len(lines) == 1 and lines[0].startswith(f"bulletrov: {word} at t = ") and "Traceback" not in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] >= 20000
@@ -104,7 +105,7 @@ def test_ctrl_c_ends_a_run_of_several_vehicles_and_keeps_every_folder(tmp_path):
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=PATIENCE)
     assert p.returncode == 130
-    lines = err.strip().splitlines()
+    lines = stderr_lines(err)
     assert len(lines) == 1 and lines[0].startswith("bulletrov: interrupted at t = ") and "Traceback" not in err
     top = json.loads((out / "summary.json").read_text())
     assert top["status"] == "interrupted" and set(top["vehicles"]) == {"rov1", "rov2"}

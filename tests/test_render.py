@@ -17,7 +17,7 @@ from bulletrov.sensors.base import Truth
 from bulletrov.sensors.underwater import camera_rays
 from bulletrov.simulation import Simulation
 from bulletrov.world.seabed import Seabed
-from conftest import scenario
+from conftest import scenario, stderr_lines
 
 try:
     create_context().release()
@@ -128,12 +128,12 @@ def _run_camera_scenario(tmp_path, env, renderer="auto"):
 def test_without_egl_the_camera_falls_back_to_tiny_with_one_line(tmp_path):
     r = _run_camera_scenario(tmp_path, {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent"})
     assert r.returncode == 0, r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    lines = stderr_lines(r.stderr)
     assert len(lines) == 1 and "TinyRenderer" in lines[0] and "cam" in lines[0], r.stderr
     assert (tmp_path / "o/camera/cam_000001.png").is_file()
     (tmp_path / "forced").mkdir()
     forced = _run_camera_scenario(tmp_path / "forced", {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent"}, "gl")
-    assert forced.returncode == 2 and "renderer: gl" in forced.stderr and len(forced.stderr.splitlines()) == 1
+    assert forced.returncode == 2 and "renderer: gl" in forced.stderr and len(stderr_lines(forced.stderr)) == 1
 
 
 def test_no_camera_no_gl(tmp_path):

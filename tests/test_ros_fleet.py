@@ -26,6 +26,7 @@ live = pytest.mark.skipif(not HAVE_ROS, reason="Debian's ROS 1 is not installed 
 
 
 from rosmaster import PATIENCE, WAIT_LONG, finish, node, subscribed  # the ros_env fixture comes from rosmaster too (conftest.py)
+from conftest import stderr_lines
 
 
 def stop(p: subprocess.Popen) -> None:
@@ -73,7 +74,7 @@ def test_a_bad_ros_entry_is_one_line_naming_the_key(tmp_path, capsys, entry, top
         doc["ros"] = top
     (tmp_path / "f.yaml").write_text(yaml.safe_dump(doc))
     code = main(["run", str(tmp_path / "f.yaml"), "--out", str(tmp_path / "o"), "--no-plots", "--no-progress"])
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert code == 2 and len(err) == 1 and key in err[0] and "f.yaml" in err[0], err
 
 
@@ -251,7 +252,7 @@ def test_lockstep_without_a_command_names_the_vehicle_waited_for(ros_env, tmp_pa
                                      str(tmp_path / "o"), cwd=tmp_path))
     finally:
         stop(echo)
-    lines = err.strip().splitlines()
+    lines = stderr_lines(err)
     assert code == 1 and len(lines) == 1 and "/rov2/thrusters/rpm or /rov2/wrench" in lines[0], err
     assert "/rov1/" not in lines[0]
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "error"
@@ -265,7 +266,7 @@ def test_lockstep_with_every_vehicle_on_its_own_controller_is_bad_input(tmp_path
     r = subprocess.run([sys.executable, "-m", "bulletrov", "ros", str(tmp_path / "f.yaml"), "--sync", "--out",
                         str(tmp_path / "o"), "--no-plots"], capture_output=True, text=True, timeout=PATIENCE,
                        env=dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9"))
-    lines = r.stderr.strip().splitlines()
+    lines = stderr_lines(r.stderr)
     assert r.returncode == 2 and len(lines) == 1 and "no vehicle's thrusters follow ROS" in lines[0], r.stderr
 
 

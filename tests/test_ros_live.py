@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 from rosmaster import PATIENCE, WAIT_LONG, echo_node, finish, node, subscribed, until  # the ros_env fixture comes from rosmaster too (conftest.py)
+from conftest import stderr_lines
 
 
 CONTROLLER = textwrap.dedent('''
@@ -62,7 +63,7 @@ def test_without_ros_it_says_what_to_install(tmp_path):
     env = dict(os.environ, BULLETROV_SYSTEM_ROS="0")
     r = subprocess.run([sys.executable, "-m", "bulletrov", "ros", "demo", "--out", str(tmp_path / "o")], env=env,
                        capture_output=True, text=True, timeout=PATIENCE)
-    lines = r.stderr.strip().splitlines()
+    lines = stderr_lines(r.stderr)
     assert r.returncode == 2 and len(lines) == 1 and "needs ROS 1 (rospy)" in lines[0] and "apt-get install" in lines[0]
     assert not (tmp_path / "o").exists()
 
@@ -182,7 +183,7 @@ def test_sync_without_a_controller_stops_naming_the_topic(ros_env, tmp_path):
     finally:
         echo.send_signal(signal.SIGINT)
         finish(echo)
-    lines = err.strip().splitlines()
+    lines = stderr_lines(err)
     assert code == 1 and len(lines) == 1 and "/rov/thrusters/rpm or /rov/wrench" in lines[0]
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "error"
 
@@ -243,7 +244,7 @@ def test_ctrl_c_ends_the_node_as_an_interrupted_run(ros_env, tmp_path):
     until(lambda: simulated(tmp_path / "o" / "timeseries.csv") > 1.5 or p.poll() is not None, "1.5 s simulated")
     p.send_signal(signal.SIGINT)
     code, out, err = finish(p)
-    lines = err.strip().splitlines()
+    lines = stderr_lines(err)
     assert code == 130 and len(lines) == 1 and "interrupted at t =" in lines[0]
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["simulated_time"] > 1.0

@@ -13,7 +13,7 @@ from bulletrov.cli import main
 from bulletrov.sensors.acoustics import transmission_loss_db
 from bulletrov.sensors.base import Truth
 from bulletrov.simulation import Simulation
-from conftest import scenario
+from conftest import scenario, stderr_lines
 
 NEUTRAL = {"base": "minerva", "buoyancy": 460 * 9.81, "cob": [0, 0, -0.12]}
 BOTTOM = 20.0
@@ -153,7 +153,7 @@ def test_bad_sonar_configuration_is_one_line_exit_2(tmp_path, capsys, entry, key
                                                      "sensors": [{"type": "sonar", **entry}]}))
     assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "s.yaml" in err and f"sensors.0.{key}" in err, err
+    assert len(stderr_lines(err)) == 1 and "s.yaml" in err and f"sensors.0.{key}" in err, err
 
 
 def test_gym_sensor_observation_carries_the_sonar_image():

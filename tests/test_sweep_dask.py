@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from bulletrov.cli import main
+from conftest import stderr_lines
 
 DASK = str(Path(sys.executable).with_name("dask"))
 #: a 16-run sweep of short DP runs (about 0.4 s each here)
@@ -169,7 +170,7 @@ def test_ctrl_c_keeps_the_finished_rows_and_resume_runs_the_rest(two_workers, em
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 130
-    lines = err.strip().splitlines()
+    lines = stderr_lines(err)
     assert len(lines) == 1 and "interrupted" in lines[0] and "--resume" in lines[0], err
     kept = rows_of(out)
     assert 3 <= len(kept) < 16

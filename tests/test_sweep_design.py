@@ -13,6 +13,7 @@ from bulletrov.batch import Design, parse_vary, plan
 from bulletrov.batch.table import RowStream, read_rows
 from bulletrov.cli import main
 from bulletrov.errors import ConfigError
+from conftest import stderr_lines
 
 RANGES = ["environment.current_ned.0=uniform(-0.2, 0.2)", "environment.current_ned.1=uniform(0, 0.1)",
           "initial.position_ned.2=normal(5, 0.5)"]
@@ -132,7 +133,7 @@ def test_bad_batch_arguments_are_one_line_and_write_nothing(case, tmp_path, caps
         code = main(["batch", "dp_current", *[a.format(port=port) for a in args], "--out", str(out), "--no-progress"])
     except SystemExit as e:  # argparse's own checks
         code = e.code
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert code == 2 and len(err) == 1 and words in err[0], (case, err)
     assert err[0].startswith("bulletrov: ") and not out.exists()
 
@@ -147,7 +148,7 @@ def test_resume_refuses_another_sweep_and_a_finished_one_runs_nothing(tmp_path, 
     assert "(0 run now" in capsys.readouterr().out and (out / "batch.csv").read_text() == before
     other = [a.replace("0.05]", "0.07]") for a in base]
     assert main([*other, "--resume"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = stderr_lines(capsys.readouterr().err)
     assert len(err) == 1 and "another sweep" in err[0] and (out / "batch.csv").read_text() == before
     rows = list(csv.DictReader(open(out / "batch.csv")))
     assert [r["environment.current_ned.1"] for r in rows] == ["0", "0.05"]

@@ -12,7 +12,7 @@ from bulletrov.frames import quat_to_rotation
 from bulletrov.simulation import Simulation
 from bulletrov.urdf import collision_box_corners
 from bulletrov.world.seabed import Seabed
-from conftest import scenario
+from conftest import scenario, stderr_lines
 
 
 def lowest_point_depth(sim, corners):
@@ -154,7 +154,7 @@ def test_world_and_sensor_bad_input(tmp_path, capsys, case, where, what):
     out = tmp_path / "out"
     assert main(["run", str(tmp_path / "s.yaml"), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and where in err and what in err, err
+    assert len(stderr_lines(err)) == 1 and where in err and what in err, err
     assert ("w.yaml" in err) if "heightmap" in case else ("s.yaml" in err)
     assert not out.exists()
 
