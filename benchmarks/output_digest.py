@@ -10,6 +10,10 @@ digest is SHA-256 of each file's bytes; summary.json is compared without its wal
 differ from run to run), and the checkout's own folder in summary.json and scenario.resolved.yaml
 (the installed paths of vehicles and URDFs) is written as ``<ROOT>``, so that two checkouts compare.
 ``--only`` picks scenarios by name; ``--set`` adds overrides to every run.
+
+Besides the shipped scenarios it runs :data:`VARIANTS`, shipped scenarios with overrides, for the
+image outputs no shipped scenario writes (the segmentation image and its bodies.csv, a camera of
+another size); their names are ``SCENARIO@VARIANT``.
 """
 
 from __future__ import annotations
@@ -25,6 +29,11 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+#: extra runs {name: (shipped scenario, overrides)} for outputs the shipped scenarios do not write
+VARIANTS: dict[str, tuple[str, list[str]]] = {
+    "seabed_camera@640x480_segmentation": ("seabed_camera", ["sensors.0.width=640", "sensors.0.height=480",
+                                                             "sensors.0.segmentation=true"]),
+}
 WALL_CLOCK = ("wall_time", "real_time_factor", "steps_per_second", "compile_time", "max_lag", "kernels")
 
 
@@ -62,10 +71,11 @@ def folder_digest(folder: Path, root: str = "") -> dict[str, str]:
 
 def run_one(name: str, duration: float, sets: list[str], tmp: Path, root: str) -> tuple[str, dict[str, str], str]:
     out = tmp / name
-    cmd = [sys.executable, "-m", "bulletrov", "run", name, "--out", str(out), "--no-progress"]
+    scenario, extra = VARIANTS.get(name, (name, []))
+    cmd = [sys.executable, "-m", "bulletrov", "run", scenario, "--out", str(out), "--no-progress"]
     if duration > 0:
         cmd += ["--set", f"simulation.duration={duration:g}"]
-    for s in sets:
+    for s in [*extra, *sets]:
         cmd += ["--set", s]
     env = dict(os.environ, BULLETROV_JIT=os.environ.get("BULLETROV_JIT", "1"))
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tmp)
@@ -79,11 +89,11 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--write", type=Path, help="write the digests here")
     g.add_argument("--compare", type=Path, help="compare with the digests written here")
     ap.add_argument("--duration", type=float, default=30.0, help="simulated seconds per scenario (0: whole)")
-    ap.add_argument("--only", nargs="*", help="scenario names (default: every shipped scenario)")
+    ap.add_argument("--only", nargs="*", help="scenario or variant names (default: every shipped scenario and every variant)")
     ap.add_argument("--set", action="append", default=[], help="an override for every run")
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args(argv)
-    names = args.only or sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+    names = args.only or [*sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml")), *VARIANTS]
     root = package_root()
     with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(lambda n: run_one(n, args.duration, args.set, Path(tmp), root), names))

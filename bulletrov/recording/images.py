@@ -131,7 +131,7 @@ class CameraFiles(_SensorFiles):
         import cv2
 
         cfg, folder, name = self.cfg, self.folder, self.name
-        bgr = np.ascontiguousarray(rgb[..., ::-1])
+        bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)  # OpenCV's order; a copy without the GIL, unlike NumPy's
         png = f"{name}_{frame:06d}.png"
         if cfg.png:
             cv2.imwrite(str(folder / png), bgr)
