@@ -40,7 +40,13 @@ def load_scenario(ref: str, overrides: list[str]):  # type: ignore[no-untyped-de
 def _parser() -> argparse.ArgumentParser:
     from bulletrov.batch.design import DESIGNS
     from bulletrov.cli_args import (ArgumentParser, VersionAction, finite_time, finite_times, nonnegative_int, out_path,
-                                    positive_int)
+                                    port_number, positive_int)
+
+    def view_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--view", action="store_true",
+                       help="show the run live in the browser (3D view, needs bulletrov[view]); open until Ctrl-C")
+        p.add_argument("--port", type=port_number, default=8080, help="--view: TCP port (default 8080; 0: any free one)")
+        p.add_argument("--host", default="127.0.0.1", help="--view: address to listen on (default 127.0.0.1)")
 
     ap = ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
     ap.add_argument("--version", action=VersionAction, nargs=0, help="show the version and exit")
@@ -63,6 +69,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--gui", action="store_true", help="PyBullet GUI (needs a display)")
     run.add_argument("--topics", action="store_true", help="record every bus topic to DIR/topics.mcap")
     run.add_argument("--live", action="store_true", help="redraw DIR/live.png (track over the path) every second")
+    view_options(run)
 
     ros = sub.add_parser("ros", help="run a scenario as a ROS 1 node (topics, tf, /clock; commands from ROS)")
     common(ros)
@@ -74,6 +81,7 @@ def _parser() -> argparse.ArgumentParser:
     ros.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     ros.add_argument("--wait", action="store_true", help="start only when the first command has arrived")
     ros.add_argument("--bag", choices=["ros1", "ros2"], default=None, help="also record DIR/run.bag or DIR/rosbag2/")
+    view_options(ros)
 
     ctl = sub.add_parser("control", help="run only a scenario's control modules as a ROS 1 node on live topics")
     ctl.add_argument("scenario")
@@ -124,6 +132,12 @@ def _parser() -> argparse.ArgumentParser:
     top.add_argument("--csv", metavar="TOPIC", default=None, help="write this topic's messages as CSV")
     top.add_argument("--out", type=out_path, default=None, help="CSV file (default: next to the recording)")
 
+    view = sub.add_parser("view", help="serve a 3D replay of a finished run folder in the browser (viser)")
+    view.add_argument("run_dir", type=Path, help="a run folder (what bulletrov run --out wrote)")
+    view.add_argument("--port", type=port_number, default=8080, help="TCP port (default 8080; 0: any free one)")
+    view.add_argument("--host", default="127.0.0.1",
+                      help="address to listen on (default 127.0.0.1: this machine only; 0.0.0.0: every interface)")
+
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=positive_int, default=20000, help="physics steps per timed run")
     bench.add_argument("--repeats", type=positive_int, default=5, help="timed runs per configuration (median)")
@@ -141,6 +155,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from bulletrov.config import FleetScenario, load_any
     from bulletrov.recording.fleet_folder import folder_observers
     from bulletrov.runs import build
+    from bulletrov.view.command import keep_open, start_live_view
 
     scenario = load_any(args.scenario, [*args.overrides, *(["output.topics=true"] if args.topics else [])])
     if not args.no_plots and not scenario.config.output.plots:
@@ -168,17 +183,33 @@ def cmd_run(args: argparse.Namespace) -> int:
         live = LiveView(out / "live.png", title=plot_title(scenario))
         per_vehicle[first].append(LiveObserver(live))
         print(f"live view: {out / 'live.png'} (redrawn every second)", file=sys.stderr)
+    viewer = start_live_view(args, scenario, per_vehicle)
     _notice_compiling()  # from here on: building the run compiles kernels too
-    with build(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
-               vehicle_observers=per_vehicle, keep=False) as run:
-        folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
-        try:
-            run.run(realtime=args.realtime)
-        except KeyboardInterrupt as e:
-            return _interrupted(e, run, out)
-        finally:
-            if live is not None:
-                live.close()
+    try:
+        with build(scenario, engine=args.engine, gui=args.gui, output_dir=out, observers=observers,
+                   vehicle_observers=per_vehicle, keep=False) as run:
+            folder.prepare(out, overwrite=args.overwrite)  # checked (and locked) before anything runs
+            try:
+                run.run(realtime=args.realtime)
+            except KeyboardInterrupt as e:
+                if viewer is not None:
+                    viewer.close()
+                return _interrupted(e, run, out)
+            finally:
+                if live is not None:
+                    live.close()
+    except BaseException:
+        if viewer is not None:
+            viewer.close()
+        raise
+    if viewer is not None:
+        code = _end_of_run(run, out, several)
+        keep_open(viewer)
+        return code
+    return _end_of_run(run, out, several)
+
+
+def _end_of_run(run, out: Path, several: bool) -> int:  # type: ignore[no-untyped-def]
     end = run.end
     code = report_end(end, run.observer_errors, out)
     if code is not None or end is None:
@@ -449,7 +480,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _check_scenario_file(args)
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
                     "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
-                    "bench": cmd_bench}
+                    "bench": cmd_bench, "view": _cmd_view}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)
@@ -492,6 +523,12 @@ def _cmd_ros(args: argparse.Namespace) -> int:
     from bulletrov.ros.command import cmd_ros
 
     return cmd_ros(args)
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from bulletrov.view.command import cmd_view
+
+    return cmd_view(args)
 
 
 def _cmd_control(args: argparse.Namespace) -> int:

@@ -76,6 +76,14 @@ def nonnegative_int(text: str) -> int:
     return n
 
 
+def port_number(text: str) -> int:
+    """A TCP port, 0..65535 (``--port``; 0 lets the system choose a free one)."""
+    n = _int(text)
+    if not 0 <= n <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a port number in 0..65535, got {excerpt(text)}")
+    return n
+
+
 def finite_times(text: str) -> str:
     """Comma-separated simulated times [s], each finite and >= 0 (``capture --at 5,10.5,30``).
 

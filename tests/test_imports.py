@@ -46,7 +46,8 @@ LAYERS: list[tuple[str, list[str]]] = [
     ("facade", ["bulletrov", "bulletrov.simulation", "bulletrov.fleet", "bulletrov.runs", "bulletrov.recording.outputs",
                 "bulletrov.recording.fleet_folder"]),
     ("drivers", ["bulletrov.__main__", "bulletrov.cli", "bulletrov.cli_args", "bulletrov.cli_common",
-                 "bulletrov.run_size", "bulletrov.bench", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*"]),
+                 "bulletrov.run_size", "bulletrov.bench", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*",
+                 "bulletrov.view.*"]),
 ]
 
 #: imports up the layers that are known and being mended (issue 19): each is (importer, imported). The

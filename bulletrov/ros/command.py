@@ -30,6 +30,9 @@ def cmd_ros(args: argparse.Namespace) -> int:
     out = out_dir(args, scenario)  # type: ignore[arg-type]
     observers, per_vehicle = folder_observers(out, scenario, plots=scenario.config.output.plots and not args.no_plots,
                                               overwrite=args.overwrite)
+    from bulletrov.view.command import keep_open, start_live_view
+
+    viewer = start_live_view(args, scenario, per_vehicle)
     link = RosLink()
     notice_compiling()  # from here on: building the run compiles kernels too
     with build(scenario, output_dir=out, observers=observers, vehicle_observers=per_vehicle, keep=False) as run:
@@ -45,9 +48,13 @@ def cmd_ros(args: argparse.Namespace) -> int:
         try:
             run_bridge(run, nodes, sync=args.sync, realtime=args.realtime, wait=args.wait)
         except KeyboardInterrupt as e:
+            if viewer is not None:
+                viewer.close()
             return interrupted(e, run, out)
         except BulletrovError:
             if run.end is None:  # (bad input found before the run started)
+                if viewer is not None:
+                    viewer.close()
                 raise
         finally:
             link.shutdown()
@@ -67,4 +74,6 @@ def cmd_ros(args: argparse.Namespace) -> int:
     print(f"ros: {what}{end.steps} steps, {end.t:g} s simulated in {end.wall_time:.2f} s "
           f"({speed_text(end.real_time_factor)} real time), {commands}, {link.published} "
           f"messages published -> {out}")
+    if viewer is not None:
+        keep_open(viewer)
     return EXIT_BUG if run.observer_errors else EXIT_OK
