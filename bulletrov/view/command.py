@@ -12,12 +12,12 @@ from bulletrov.errors import ConfigError
 INSTALL_HINT = "the view needs viser: pip install 'bulletrov[view]'"
 
 
-def require_viser(option: str = "view") -> None:
+def require_viser(option: str | None = None) -> None:
     """ConfigError (one line: how to install it) when viser is not installed."""
-    import importlib.util
-
-    if importlib.util.find_spec("viser") is None:
-        raise ConfigError(INSTALL_HINT, "command line", option)
+    try:
+        import viser  # noqa: F401
+    except ImportError:
+        raise ConfigError(INSTALL_HINT, "command line" if option else None, option) from None
 
 
 def is_loopback(host: str) -> bool:
