@@ -78,6 +78,7 @@ def test_nearest_and_latest_samples():
     assert [geo.nearest_index(t, x) for x in (-1, 0.2, 0.25, 0.3, 1.4, 9)] == [0, 0, 0, 1, 3, 3]
     assert [geo.latest_index(t, x) for x in (-1, 0.0, 0.7, 9)] == [-1, 0, 1, 3]
     assert geo.heading_deg(-math.pi / 2) == pytest.approx(270.0)
+    assert geo.heading_deg(-1e-9) == 0.0 and geo.heading_deg(2 * math.pi + math.radians(10)) == pytest.approx(10.0)
 
 
 def test_the_sonar_fan_outline_is_closed_and_spans_its_ranges_and_aperture():

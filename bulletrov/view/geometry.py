@@ -165,9 +165,11 @@ def latest_index(times: np.ndarray, t: float) -> int:
     return int(np.searchsorted(times, t, side="right")) - 1
 
 
-def heading_deg(yaw_rad: float) -> float:
-    """A NED yaw [rad] as a compass heading [deg] in [0, 360)."""
-    return math.degrees(yaw_rad) % 360.0
+def heading_deg(yaw_rad: float, decimals: int = 1) -> float:
+    """A NED yaw [rad] as a compass heading [deg] in [0, 360), rounded to ``decimals`` (so that a yaw a
+    hair below 0 reads 0, not 360)."""
+    h = round(math.degrees(yaw_rad) % 360.0, decimals)
+    return 0.0 if h >= 360.0 else h
 
 
 def fan_outline(fov_deg: float, range_min: float, range_max: float, arc_points: int = 33) -> np.ndarray:
