@@ -1,4 +1,4 @@
-"""The ``bulletrov`` command: run, compare, bench.
+"""The ``bulletrov`` command: run, compare, bench, ros, sitl, ...
 
 Exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); 1 a bug or a failed run.
 """
@@ -123,6 +123,10 @@ def _parser() -> argparse.ArgumentParser:
     top.add_argument("file", type=Path, help="a run's topics.mcap (or its folder)")
     top.add_argument("--csv", metavar="TOPIC", default=None, help="write this topic's messages as CSV")
     top.add_argument("--out", type=out_path, default=None, help="CSV file (default: next to the recording)")
+
+    from bulletrov.sitl.command import add_parser as add_sitl
+
+    add_sitl(sub)
 
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=positive_int, default=20000, help="physics steps per timed run")
@@ -449,7 +453,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _check_scenario_file(args)
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
                     "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
-                    "bench": cmd_bench}
+                    "bench": cmd_bench, "sitl": _cmd_sitl}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)
@@ -492,6 +496,12 @@ def _cmd_ros(args: argparse.Namespace) -> int:
     from bulletrov.ros.command import cmd_ros
 
     return cmd_ros(args)
+
+
+def _cmd_sitl(args: argparse.Namespace) -> int:
+    from bulletrov.sitl.command import cmd_sitl
+
+    return cmd_sitl(args)
 
 
 def _cmd_control(args: argparse.Namespace) -> int:

@@ -15,7 +15,7 @@ on_sensor       a sensor delivered a measurement (its CSV row: t, measured, vali
 on_frame        a camera took an image (t, RGB, range)
 on_contacts     contact points of the steps just taken
 on_current      the current changed (varying currents, per update period)
-on_end          the run ended (:class:`RunEnd`: ok, error, interrupted, reset)
+on_end          the run ended (:class:`RunEnd`: ok, error, interrupted, reset, ended)
 ==============  ===========================================================================
 
 ``on_rows`` is how an observer sees every step: ``rows.data[i]`` is the sample at the start of step
@@ -77,7 +77,7 @@ class Rows:
 class RunEnd:
     """How a run ended."""
 
-    status: str  #: ok | error | interrupted | reset
+    status: str  #: ok | error | interrupted | reset | ended (a driver's other side stopped: ArduSub SITL)
     steps: int  #: physics steps taken
     t: float  #: simulated time reached [s]
     wall_time: float  #: seconds spent stepping

@@ -195,12 +195,14 @@ class WorldRun:
                     self._advance(self.steps, realtime=realtime)
                 self._finish()
 
-    def close_run(self) -> None:
+    def close_run(self, status: str = "ok") -> None:
         """End the run where it is: the sample at :attr:`t` is each vehicle's last row; observers finish.
-        A run that has not taken a step has nothing to finish (its observers never started)."""
+        A run that has not taken a step has nothing to finish (its observers never started). ``status``:
+        how the summary names a clean end (``ok``; ``ended`` for a driver whose other side stopped,
+        e.g. ArduSub SITL)."""
         if self._ended is None and self.started:
             with ending_on_failure(self._end, reraise=False):
-                self._finish()
+                self._finish(status)
 
     def fail(self, error: str) -> None:
         """End the run with an error found outside the loop (a driver that gave up, e.g. an external
@@ -358,11 +360,11 @@ class WorldRun:
         for v in self.vehicles.values():
             v.finish_row(self.k)
 
-    def _finish(self) -> None:
+    def _finish(self, status: str = "ok") -> None:
         """The last row of every vehicle at step k, then the end of the run."""
         self._finish_rows()
         mark_cache_warm()
-        self._end("ok")
+        self._end(status)
 
     def _end_interrupted(self) -> None:
         """The end of a run that Ctrl-C or SIGTERM stopped. A signal held until its block of steps was

@@ -34,7 +34,8 @@ LAYERS: list[tuple[str, list[str]]] = [
                "bulletrov.thrusters", "bulletrov.current", "bulletrov.stability", "bulletrov.urdf_geometry",
                "bulletrov.vehicle", "bulletrov.modifiers.*", "bulletrov.control.paths", "bulletrov.control.ekf_math",
                "bulletrov.control.messages", "bulletrov.sensors.acoustics", "bulletrov.sensors.underwater",
-               "bulletrov.ros.wire", "bulletrov.ros.convert", "bulletrov.ros.messages"]),
+               "bulletrov.ros.wire", "bulletrov.ros.convert", "bulletrov.ros.messages", "bulletrov.sitl.protocol",
+               "bulletrov.sitl.servos"]),
     ("config", ["bulletrov.config.*", "bulletrov.sensors.config", "bulletrov.world.config", "bulletrov.world.seabed",
                 "bulletrov.ros.config"]),
     ("engines", ["bulletrov.engines.*", "bulletrov.world.*", "bulletrov.render.*", "bulletrov.actuators.*",
@@ -46,7 +47,8 @@ LAYERS: list[tuple[str, list[str]]] = [
     ("facade", ["bulletrov", "bulletrov.simulation", "bulletrov.fleet", "bulletrov.runs", "bulletrov.recording.outputs",
                 "bulletrov.recording.fleet_folder"]),
     ("drivers", ["bulletrov.__main__", "bulletrov.cli", "bulletrov.cli_args", "bulletrov.cli_common",
-                 "bulletrov.run_size", "bulletrov.bench", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*"]),
+                 "bulletrov.run_size", "bulletrov.bench", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*",
+                 "bulletrov.sitl.*"]),
 ]
 
 #: imports up the layers that are known and being mended (issue 19): each is (importer, imported). The

@@ -65,3 +65,26 @@ mounts:
   heading: {position: [0.0, 0.0, -0.02], euler_deg: [0, 0, 0]}
   usbl: {position: [-0.15, 0.0, -0.19], euler_deg: [0, 0, 0]}      # acoustic locator on top
   sonar: {position: [0.26, 0.0, 0.08], euler_deg: [0, -10, 0]}     # forward-looking multibeam on the front frame
+# ArduSub SITL in the loop (bulletrov sitl, docs/ardusub.md). Frame vectored_6dof: ArduPilot's
+# AP_Motors6DOF motor matrix for the Heavy, motor n on servo output n (the parameter file below sets
+# SERVO1..8_FUNCTION to Motor1..8 and MOT_n_DIRECTION to 1). Signs: ArduSub's positive output of every
+# motor pushes opposite to this file's positive thruster direction (motor 1: back and to starboard, the
+# horizontals' directions here point forward; motors 5-8: down, the verticals here push up), which the
+# wiring reverses: -1 each (checked against the motor matrix in tests/test_sitl.py).
+ardusub:
+  frame: vectored_6dof            # FRAME_CONFIG 2
+  params: bluerov2_heavy.parm     # handed to SITL after its own sub.parm
+  servos:
+    - {servo: 1, thruster: 1, sign: -1}
+    - {servo: 2, thruster: 2, sign: -1}
+    - {servo: 3, thruster: 3, sign: -1}
+    - {servo: 4, thruster: 4, sign: -1}
+    - {servo: 5, thruster: 5, sign: -1}
+    - {servo: 6, thruster: 6, sign: -1}
+    - {servo: 7, thruster: 7, sign: -1}
+    - {servo: 8, thruster: 8, sign: -1}
+  # The T200's ESC and motor at 16 V (Blue Robotics "T200 Public Performance Data"): RPM at each PWM,
+  # the dead band 1472-1528 us at rest; reverse RPM negative. Thrust then follows from K_T above.
+  pwm_to_command:
+    pwm_us: [1100, 1200, 1300, 1400, 1472, 1528, 1600, 1700, 1800, 1900]
+    command: [-3465, -2865, -2140, -1246, 0, 0, 1237, 2129, 2888, 3533]

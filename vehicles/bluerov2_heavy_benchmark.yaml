@@ -13,3 +13,6 @@ thrusters:
     dynamics:                     # K(s) = (6136 s + 108700) / (s^3 + 89 s^2 + 9258 s + 108700), unit DC gain
       numerator: [6136.0, 108700.0]
       denominator: [1.0, 89.0, 9258.0, 108700.0]
+# ArduSub SITL: the paper's command is ArduSub's normalised output itself, c = (PWM - 1500) / 400
+ardusub:
+  pwm_to_command: {pwm_us: [1100, 1900], command: [-1.0, 1.0]}

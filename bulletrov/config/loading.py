@@ -54,6 +54,12 @@ def _vehicle_raw(data: dict[str, Any], file: Path, folder: Path, seen: tuple[Pat
     if isinstance(data.get("urdf"), str):
         u = Path(data["urdf"]).expanduser()
         data["urdf"] = str(u if u.is_absolute() else (folder / u).resolve())
+    sub = data.get("ardusub")
+    if isinstance(sub, dict) and isinstance(sub.get("params"), str):  # the SITL parameter file, like the URDF
+        sub = dict(sub)
+        u = Path(sub["params"]).expanduser()
+        sub["params"] = str(u if u.is_absolute() else (folder / u).resolve())
+        data["ardusub"] = sub
     base = data.get("base")
     if base is None:
         return data
@@ -91,6 +97,9 @@ def load_vehicle(ref: str | Path | dict[str, Any], relative_to: Path | None = No
         raise config_error(e, file, prefix, data=raw, model=VehicleConfig) from None
     if not Path(cfg.urdf).is_file():
         raise ConfigError(f"URDF not found: {cfg.urdf}", file, f"{prefix + '.' if prefix else ''}urdf")
+    if cfg.ardusub is not None and cfg.ardusub.params is not None and not Path(cfg.ardusub.params).is_file():
+        raise ConfigError(f"parameter file not found: {cfg.ardusub.params}", file,
+                          f"{prefix + '.' if prefix else ''}ardusub.params")
     return cfg
 
 

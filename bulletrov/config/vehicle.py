@@ -9,6 +9,7 @@ from pydantic import Field, model_validator
 
 from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, VecN, \
     positive_definite
+from bulletrov.config.ardusub import ArduSubConfig
 from bulletrov.sensors.config import MountConfig
 
 
@@ -206,6 +207,8 @@ class VehicleConfig(Strict):
     thrusters: ThrustersConfig
     mounts: dict[str, MountConfig] = Field(default_factory=dict,
                                            description="named sensor mounts (position FRD [m], euler_deg)")
+    ardusub: ArduSubConfig | None = Field(None, description="ArduSub SITL's servo outputs to the thrusters "
+                                                            "(bulletrov sitl, docs/ardusub.md)")
 
     @model_validator(mode="after")
     def _check_physics(self) -> "VehicleConfig":
@@ -238,4 +241,9 @@ class VehicleConfig(Strict):
 
         if not positive_definite(rigid_body_mass(self.mass, r, i_co) + m_a):
             raise KeyProblem("added_mass", "M_RB + M_A is not positive definite")
+        if self.ardusub is not None:
+            n = self.thrusters.count
+            beyond = [s.thruster for s in self.ardusub.servos if s.thruster > n]
+            if beyond:
+                raise KeyProblem("ardusub", f"servos drive thruster {beyond[0]}, but the vehicle has {n} thrusters")
         return self

@@ -1,0 +1,212 @@
+"""bulletrov as ArduPilot SITL's JSON physics backend, without the firmware: the packets (SIM_JSON.cpp's
+layout), the servo map of the BlueROV2 Heavy against ArduSub's motor matrix (AP_Motors6DOF.cpp), the
+vehicle file's ``ardusub:`` section, and the bridge in lockstep with a stand-in for SITL on loopback.
+The firmware itself: tests/test_sitl_ardusub.py."""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from bulletrov.config import load_vehicle
+from bulletrov.errors import ConfigError
+from bulletrov.sitl.protocol import MAGIC_16, MAGIC_32, Refused, ServoPacket, parse_servo_packet, servo_packet, \
+    state_reply, steps_per_frame
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: ArduSub's vectored_6dof frame, AP_Motors6DOF::setup_motors (ArduPilot master): per motor roll, pitch,
+#: yaw, throttle, forward, lateral factor
+VECTORED_6DOF = [
+    (0, 0, 1, 0, -1, 1), (0, 0, -1, 0, -1, -1), (0, 0, -1, 0, 1, 1), (0, 0, 1, 0, 1, -1),
+    (1, -1, 0, -1, 0, 0), (-1, -1, 0, -1, 0, 0), (1, 1, 0, -1, 0, 0), (-1, 1, 0, -1, 0, 0)]
+#: each factor's body wrench axis (X Y Z K M N) and the sign of a positive demand on it (throttle up: -Z)
+FACTOR_AXES = [(3, 1.0), (4, 1.0), (5, 1.0), (2, -1.0), (0, 1.0), (1, 1.0)]
+
+
+# -- the packets ------------------------------------------------------------------------------------
+
+def test_a_servo_packet_reads_as_sitl_writes_it():
+    pwm = list(range(1100, 1900, 50))
+    raw = servo_packet(1200, 77, pwm)
+    assert len(raw) == 40 and int.from_bytes(raw[:2], "little") == MAGIC_16
+    assert parse_servo_packet(raw) == ServoPacket(1200, 77, tuple(pwm))
+    raw32 = servo_packet(1200, 78, [1500] * 32)
+    assert len(raw32) == 72 and int.from_bytes(raw32[:2], "little") == MAGIC_32
+    assert parse_servo_packet(raw32).pwm_us == (1500,) * 32
+
+
+@pytest.mark.parametrize("raw, kind", [
+    (b"", "foreign"), (b"hello world, not SITL", "foreign"), (servo_packet(1200, 1, [1500] * 16)[:39], "malformed"),
+    (servo_packet(1200, 1, [1500] * 16) + b"\0", "malformed"), (servo_packet(0, 1, [1500] * 16), "malformed"),
+    (servo_packet(1200, 1, [1500] * 32)[:40], "malformed")])
+def test_anything_else_is_refused_with_a_reason(raw, kind):
+    got = parse_servo_packet(raw)
+    assert isinstance(got, Refused) and got.kind == kind and got.reason
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=100))
+def test_no_datagram_makes_the_parser_raise(raw):
+    assert isinstance(parse_servo_packet(raw), (ServoPacket, Refused))
+
+
+def test_the_reply_has_no_spaces_and_reads_back_exactly():
+    g, a, p, v, q = [0.1, -0.2, 1 / 3], [0.0, 0.0, -9.82], [1.5, -2.25, 5.0], [0.3, 0.0, -1e-9], [1.0, 0.0, 0.0, 0.0]
+    raw = state_reply(12.345, g, a, p, v, q, [None, 7.25])
+    text = raw.decode()
+    assert text.startswith("\n{") and text.endswith("}\n") and " " not in text
+    got = json.loads(text)
+    assert got == {"timestamp": 12.345, "imu": {"gyro": g, "accel_body": a}, "position": p, "velocity": v,
+                   "quaternion": q, "rng_2": 7.25}  # rng_1 without an echo is left out
+    # SITL finds a key and skips `":` (strlen(key) + 2) before its number or vector
+    assert '"timestamp":12.345' in text and '"gyro":[0.1,' in text
+    with pytest.raises(ValueError):
+        state_reply(float("nan"), g, a, p, v, q)
+
+
+def test_steps_per_frame_follow_sitl_frame_period():
+    assert steps_per_frame(1000, 0.001) == 1
+    assert steps_per_frame(1200, 0.001) == 1  # SITL then settles at 1000 Hz (it adapts to the replies' time)
+    assert steps_per_frame(100, 0.001) == 10
+    assert steps_per_frame(400, 0.01) == 1
+
+
+# -- the vehicle's ArduSub side ---------------------------------------------------------------------
+
+def test_every_heavy_servo_pushes_the_way_ardusubs_motor_matrix_asks():
+    """Motor n's factors say which way a positive output of motor n must push the vehicle (yaw +1:
+    yaw right, forward -1: back, ...). Through the vehicle file's servo map, the thruster it drives,
+    with its sign, must give a wrench with those signs on every axis the motor acts on."""
+    v = load_vehicle("bluerov2_heavy")
+    sub = v.ardusub
+    assert sub.frame == "vectored_6dof" and sub.frame_config == 2
+    allocation = v.thrusters.allocation_matrix()
+    for entry in sub.servos:
+        factors = VECTORED_6DOF[entry.servo - 1]
+        wrench = entry.sign * allocation[:, entry.thruster - 1]
+        for f, (axis, positive) in zip(factors, FACTOR_AXES):
+            if f != 0:
+                assert np.sign(wrench[axis]) == np.sign(f * positive), (entry, axis)
+
+
+def test_the_pwm_map_is_the_t200_datasheet():
+    from bulletrov.sitl.command import servo_map
+
+    v = load_vehicle("bluerov2_heavy")
+    m = servo_map(v.ardusub, 8)
+    assert np.all(m.commands([1500] * 16) == 0.0)
+    assert np.all(m.commands([1520] * 16) == 0.0)  # inside the dead band 1472-1528 us
+    assert np.all(m.commands([0] * 16) == 0.0)  # a servo not in use
+    got = m.commands([1900] + [1100] + [1500] * 14)
+    assert got[0] == -3533.0 and got[1] == 3465.0  # sign -1: servo 1 at 1900 us, thruster 1 backwards
+    assert got[2:].tolist() == [0.0] * 6
+
+
+@pytest.mark.parametrize("patch, key, words", [
+    ({"frame": "hexa"}, "ardusub.frame", "vectored_6dof"),
+    ({"servos": [{"servo": 1, "thruster": 1, "sign": 1}] * 8}, "ardusub.servos", "more than once"),
+    ({"servos": [{"servo": i, "thruster": i + 1, "sign": 1} for i in range(1, 9)]}, "ardusub", "thruster 9"),
+    ({"servos": [{"servo": 1, "thruster": 1, "sign": 2}]}, "ardusub.servos.0.sign", ""),
+    ({"pwm_to_command": {"pwm_us": [1100, 1900], "command": [0, 100]}}, "ardusub.pwm_to_command.command", "1500"),
+    ({"params": "nowhere.parm"}, "ardusub.params", "not found"),
+])
+def test_a_bad_ardusub_section_is_one_line_naming_the_key(patch, key, words):
+    raw = {"base": "bluerov2_heavy", "ardusub": patch}
+    with pytest.raises(ConfigError) as e:
+        load_vehicle(raw, relative_to=ROOT / "vehicles", file_label="v.yaml")
+    text = str(e.value)
+    assert "\n" not in text and key in text and words in text, text
+
+
+# -- the bridge, with a stand-in for SITL -----------------------------------------------------------
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _sitl_cli(tmp_path: Path, port: int, *extra: str) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    return subprocess.Popen([sys.executable, "-m", "bulletrov", "sitl", "bluerov2_ardusub", "--port", str(port),
+                             "--out", str(tmp_path / "run"), "--no-plots", "--set", "sensors=[{type: imu, rate: 1000}, "
+                             "{type: altimeter, rate: 10}]", *extra], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+
+
+def _wait_for_line(proc: subprocess.Popen, words: str) -> str:
+    assert proc.stdout is not None
+    deadline = time.monotonic() + 600
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if words in line:
+            return line
+        if not line and proc.poll() is not None:
+            raise AssertionError(f"exited {proc.returncode}: {proc.stderr.read() if proc.stderr else ''}")
+    raise AssertionError(f"no line with {words!r}")
+
+
+def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
+    """One frame per new packet (1 ms: the scenario's step), the same reply again for a repeated frame
+    count without a step, nothing while no packet comes; foreign and malformed packets counted and
+    ignored; SITL silent for --idle: the run ends (status ended, exit 0) with its folder written."""
+    port = _free_port()
+    proc = _sitl_cli(tmp_path, port, "--idle", "2", "--timeout", "600")
+    try:
+        _wait_for_line(proc, "waiting for ArduSub SITL")
+        sitl = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sitl.settimeout(600)
+        replies = []
+        for count in range(1, 201):
+            sitl.sendto(servo_packet(1000, count, [1700] * 8 + [1500] * 8), ("127.0.0.1", port))
+            replies.append(json.loads(sitl.recv(4096)))
+        again = servo_packet(1000, 200, [1900] * 8 + [1500] * 8)  # SITL re-sends a frame it has no reply for
+        sitl.sendto(again, ("127.0.0.1", port))
+        repeat = json.loads(sitl.recv(4096))
+        sitl.sendto(b"not a servo packet", ("127.0.0.1", port))
+        sitl.sendto(servo_packet(1000, 201, [1500] * 16)[:30] + b"\0" * 12, ("127.0.0.1", port))
+        time.sleep(0.5)  # nothing more: the simulation waits
+        sitl.sendto(servo_packet(1000, 201, [1700] * 8 + [1500] * 8), ("127.0.0.1", port))
+        last = json.loads(sitl.recv(4096))
+        sitl.close()
+        out, err = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    times = [r["timestamp"] for r in replies]
+    assert times == pytest.approx([0.001 * k for k in range(1, 201)], abs=1e-12)
+    assert repeat == replies[-1]
+    assert last["timestamp"] == pytest.approx(0.201, abs=1e-12)  # the wait took no simulated time
+    # 1700 us: every thruster at 2129 RPM against its direction; the verticals (sign -1) push down
+    assert replies[-1]["velocity"][2] > 0 and replies[-1]["position"][2] > 0
+    # at rest, level at the start: SITL's specific force (0, 0, -g) from the IMU sensor, with its noise
+    assert replies[0]["imu"]["accel_body"] == pytest.approx([0, 0, -9.82], abs=0.2)
+    assert replies[0]["quaternion"] == pytest.approx([1, 0, 0, 0], abs=1e-9)
+    assert replies[0]["rng_1"] == pytest.approx(20.0 - 0.18, abs=0.05)  # the altimeter 18 cm below the CO
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["status"] == "ended" and summary["steps"] == 201
+    s = summary["sitl"]
+    assert (s["frames"], s["repeated"], s["foreign"], s["malformed"]) == (201, 1, 1, 1)
+    rows = np.loadtxt(tmp_path / "run" / "timeseries.csv", delimiter=",", skiprows=1)
+    assert rows[-1, 0] == pytest.approx(0.2, abs=1e-9)  # output.rate 50: a row every 20 steps
+    assert "no packet for 2 s" in out
+
+
+def test_no_sitl_is_one_line_and_exit_2(tmp_path):
+    proc = _sitl_cli(tmp_path, _free_port(), "--timeout", "0.5")
+    out, err = proc.communicate(timeout=600)
+    assert proc.returncode == 2
+    assert err.strip().count("\n") == 0 or "compiling" in err, err
+    assert "no servo packet from ArduSub SITL within 0.5 s" in err
+    assert not (tmp_path / "run" / "summary.json").exists()
