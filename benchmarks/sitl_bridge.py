@@ -1,0 +1,75 @@
+"""Wall time the ArduSub SITL bridge costs per SITL frame, apart from the simulation's step (issue 21:
+"the bridge costs under 50 us of wall time per SITL frame, so SITL's own speed bounds the run").
+
+A stand-in for SITL in this process sends servo packets over loopback UDP to the bridge's socket and
+reads each reply; the bridge receives, parses, maps the PWM to thruster commands, steps the simulation
+one frame, builds the JSON reply and sends it. Timed per frame, on the bridge's side only: from just
+before its ``recvfrom`` (the packet already waiting) to the return of its ``sendto``, minus the time in
+``Simulation.step``. The stand-in's own send and receive are SITL's side and left out. Servo values
+change every frame (the bridge's cache of unchanged PWM does not help), as in flight.
+
+Prints the median over repeats of: the bridge per frame [us], the step per frame [us], and their ratio,
+for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
+
+    python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import statistics
+import time
+
+from bulletrov.config import load_scenario
+from bulletrov.simulation import Simulation
+from bulletrov.sitl.bridge import MAX_DATAGRAM, Bridge, open_socket
+from bulletrov.sitl.command import _rangefinders, servo_map
+from bulletrov.sitl.protocol import servo_packet
+
+SENSORS = "sensors=[{type: imu, rate: 1000}, {type: depth, rate: 10}, {type: altimeter, rate: 10}, {type: dvl, rate: 5}]"
+
+
+def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> tuple[float, float]:
+    """(bridge us per frame, step us per frame) over ``frames`` frames."""
+    sitl = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    addr = bridge.sock.getsockname()
+    packets = [servo_packet(1000, first + i, [1500 + (i % 200)] * 8 + [1500] * 8) for i in range(frames)]
+    step0 = bridge.stats.step_s
+    spent = 0.0
+    for raw in packets:
+        sitl.sendto(raw, addr)
+        t0 = time.perf_counter()
+        data, where = bridge.sock.recvfrom(MAX_DATAGRAM)
+        bridge.handle(data, where)
+        spent += time.perf_counter() - t0
+        sitl.recv(4096)
+    sitl.close()
+    step = bridge.stats.step_s - step0
+    return (spent - step) / frames * 1e6, step / frames * 1e6
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=5000)
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    scenario = load_scenario("bluerov2_ardusub", [SENSORS])
+    sim = Simulation(scenario, keep=False)
+    sock = open_socket(0)
+    bridge = Bridge(sim, sock, servo_map(scenario.vehicle.ardusub, sim.model.n_thrusters), sim.sensors[0],
+                    _rangefinders(sim.sensors))
+    one_repeat(bridge, sim, 500, 1)  # warm up: kernels compiled or loaded, caches filled
+    results = [one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)) for r in range(args.repeats)]
+    b = statistics.median(r[0] for r in results)
+    s = statistics.median(r[1] for r in results)
+    print(f"bluerov2_ardusub, {args.frames} frames x {args.repeats} repeats (median):")
+    print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {b:.1f} us")
+    print(f"  simulation step per frame (1 ms, IMU every step):             {s:.1f} us")
+    print(f"  bridge / step: {b / s:.2f}")
+    sock.close()
+    sim.close()
+
+
+if __name__ == "__main__":
+    main()
