@@ -210,3 +210,43 @@ def test_no_sitl_is_one_line_and_exit_2(tmp_path):
     assert err.strip().count("\n") == 0 or "compiling" in err, err
     assert "no servo packet from ArduSub SITL within 0.5 s" in err
     assert not (tmp_path / "run" / "summary.json").exists()
+
+
+def test_two_vehicles_step_together_once_both_sitls_have_sent_their_frame(tmp_path):
+    """A vehicles: scenario, one SITL instance per vehicle on its own port (9002 + 10 (N + i)): no step
+    while only one has sent; both answered with their own vehicle's state at the same time."""
+    base = 4000 + os.getpid() % 400  # instance: ports 9002 + 10 N and + 10 (N + 1), clear of other tests
+    ports = [9002 + 10 * base, 9002 + 10 * (base + 1)]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "bulletrov", "sitl", "two_bluerov2_ardusub", "--instance",
+                             str(base), "--out", str(tmp_path / "run"), "--no-plots", "--idle", "2", "--timeout",
+                             "600"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+    try:
+        _wait_for_line(proc, "waiting for ArduSub SITL for rov2")
+        sitls = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in ports]
+        for s in sitls:
+            s.settimeout(600)
+        got = []
+        for count in range(1, 51):
+            sitls[0].sendto(servo_packet(500, count, [1500] * 16), ("127.0.0.1", ports[0]))
+            if count == 1:
+                sitls[0].settimeout(0.5)
+                with pytest.raises(socket.timeout):  # rov2's SITL has not sent: the world waits
+                    sitls[0].recv(4096)
+                sitls[0].settimeout(600)
+            sitls[1].sendto(servo_packet(500, count, [1700] * 8 + [1500] * 8), ("127.0.0.1", ports[1]))
+            got.append([json.loads(s.recv(4096)) for s in sitls])
+        for s in sitls:
+            s.close()
+        out, err = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert [a["timestamp"] for a, _ in got] == [b["timestamp"] for _, b in got]
+    assert got[-1][0]["timestamp"] == pytest.approx(0.1, abs=1e-12)  # 50 frames of 2 ms
+    a, b = got[-1]
+    assert a["position"][1] == pytest.approx(0.0, abs=1e-6) and b["position"][1] == pytest.approx(5.0, abs=1e-3)
+    assert b["position"][2] > a["position"][2]  # rov2's verticals at 1700 us push it down, rov1's are stopped
+    summary = json.loads((tmp_path / "run" / "rov2" / "summary.json").read_text())
+    assert summary["status"] == "ended" and summary["sitl"]["frames"] == 50

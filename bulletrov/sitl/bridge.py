@@ -66,23 +66,29 @@ def open_socket(port: int, host: str = "127.0.0.1") -> socket.socket:
 
 
 class Bridge:
-    """One vehicle's simulation answering one SITL instance on ``sock`` (see the module docstring).
+    """One vehicle answering one SITL instance on ``sock`` (see the module docstring).
 
     Parameters
     ----------
-    sim
-        The run (a :class:`~bulletrov.simulation.Simulation`, not yet stepped or stepped).
+    run
+        What steps: the run (a :class:`~bulletrov.simulation.Simulation` or a
+        :class:`~bulletrov.fleet.Fleet`: ``step``, ``dt``, ``t``, ``done``).
+    sock
+        The UDP socket this vehicle's SITL sends to.
     servo_map
         SITL's servo outputs to the vehicle's thruster commands.
     imu
         The IMU sensor whose measurements SITL gets (it must measure at every physics step).
     rangefinders
         (sensor, output) per ``rng_N``, in order: the altimeter's ``altitude``, the DVL's ``altitude``.
+    vehicle
+        The vehicle (``set_rpm``, ``engine``); None: ``run`` itself (one vehicle).
     """
 
-    def __init__(self, sim: "Simulation", sock: socket.socket, servo_map: ServoMap, imu: "Sensor",
-                 rangefinders: list[tuple["Sensor", str]]) -> None:
-        self.sim = sim
+    def __init__(self, run: Any, sock: socket.socket, servo_map: ServoMap, imu: "Sensor",
+                 rangefinders: list[tuple["Sensor", str]], vehicle: Any = None) -> None:
+        self.sim = run
+        self.vehicle = vehicle if vehicle is not None else run
         self.sock = sock
         self.map = servo_map
         self.imu = imu
@@ -91,7 +97,7 @@ class Bridge:
         self._last_count: int | None = None
         self._reply: bytes | None = None
         self._pwm: tuple[int, ...] | None = None
-        self._engine = sim.engine
+        self._engine = self.vehicle.engine
 
     @property
     def started(self) -> bool:
@@ -120,6 +126,21 @@ class Bridge:
         """One datagram: a new frame steps and is answered (True); a repeat is answered again; anything
         else is counted (False for both)."""
         t0 = time.perf_counter()
+        packet = self.accept(data, addr)
+        if packet is None:
+            return False
+        n = self.apply(packet)
+        t1 = time.perf_counter()
+        self.sim.step(n)
+        t2 = time.perf_counter()
+        self.answer(addr)
+        stats = self.stats
+        stats.step_s += t2 - t1
+        stats.bridge_s += (t1 - t0) + (time.perf_counter() - t2)
+        return True
+
+    def accept(self, data: bytes, addr: Any) -> ServoPacket | None:
+        """The datagram's new frame; None for a repeat (answered again at once) or a refused one (counted)."""
         packet = parse_servo_packet(data)
         stats = self.stats
         if isinstance(packet, Refused):
@@ -129,27 +150,29 @@ class Bridge:
                 stats.foreign += 1
             if len(stats.refusals) < 5:
                 stats.refusals.append(f"{packet.kind}: {packet.reason}")
-            return False
+            return None
         if packet.frame_count == self._last_count and self._reply is not None:
             stats.repeated += 1
             self.sock.sendto(self._reply, addr)
-            return False
+            return None
         if self._last_count is not None and packet.frame_count < self._last_count:
             stats.restarts += 1
         self._last_count = packet.frame_count
+        return packet
+
+    def apply(self, packet: ServoPacket) -> int:
+        """The frame's thruster commands set; returns its physics steps."""
         n = self._steps(packet)
         if packet.pwm_us != self._pwm:  # (servos often hold still: disarmed, or steady)
             self._pwm = packet.pwm_us
-            self.sim.set_rpm(self.map.commands(packet.pwm_us))
-        t1 = time.perf_counter()
-        self.sim.step(n)
-        t2 = time.perf_counter()
+            self.vehicle.set_rpm(self.map.commands(packet.pwm_us))
+        return n
+
+    def answer(self, addr: Any) -> None:
+        """After the frame's steps: the reply to SITL."""
         self._reply = self.reply()
         self.sock.sendto(self._reply, addr)
-        stats.frames += 1
-        stats.step_s += t2 - t1
-        stats.bridge_s += (t1 - t0) + (time.perf_counter() - t2)
-        return True
+        self.stats.frames += 1
 
     def _steps(self, packet: ServoPacket) -> int:
         stats = self.stats
@@ -173,7 +196,7 @@ class Bridge:
             m = sensor.last_delivered
             r = float(m[1][output][0]) if m is not None and m[2] else math.nan
             ranges.append(r if math.isfinite(r) else None)
-        return state_reply(self.sim.t, values["angular_rate"].tolist(), values["specific_force"].tolist(), x[0:3],
+        return state_reply(self.vehicle.t, values["angular_rate"].tolist(), values["specific_force"].tolist(), x[0:3],
                            v_ned, q, ranges)
 
 
@@ -185,3 +208,50 @@ def rotate(q: list[float], v: list[float]) -> list[float]:
     # t = 2 (q_vec x v); v' = v + w t + q_vec x t
     tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
     return [vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx)]
+
+
+def serve_fleet(run: Any, bridges: list[Bridge], first_timeout_s: float, idle_timeout_s: float) -> str:
+    """Several vehicles in one world, one SITL each (``bridges`` in the run's vehicle order): the world
+    steps a frame once every SITL has sent its new frame (lockstep with all of them), each answered
+    with its vehicle's state. Returns as :meth:`Bridge.serve`; :class:`NoSitl` names the instance that
+    never sent."""
+    import selectors
+
+    sel = selectors.DefaultSelector()
+    for b in bridges:
+        b.sock.setblocking(False)
+        sel.register(b.sock, selectors.EVENT_READ, b)
+    pending: dict[int, tuple[ServoPacket, Any]] = {}
+    started = False
+    while True:
+        ready = sel.select(idle_timeout_s if started else first_timeout_s)
+        if not ready:
+            if not started:
+                silent = [i for i, b in enumerate(bridges) if i not in pending]
+                raise NoSitl(f"no servo packet from ArduSub SITL of vehicle {silent[0] + 1} (port "
+                             f"{bridges[silent[0]].sock.getsockname()[1]}) within {first_timeout_s:g} s")
+            for b in bridges:
+                b.stats.ended = f"no packet for {idle_timeout_s:g} s"
+            return "ended"
+        for key, _ in ready:
+            b = key.data
+            i = bridges.index(b)
+            while True:
+                try:
+                    data, addr = b.sock.recvfrom(MAX_DATAGRAM)
+                except BlockingIOError:
+                    break
+                packet = b.accept(data, addr)
+                if packet is not None:
+                    pending[i] = (packet, addr)
+        if len(pending) == len(bridges):
+            started = True
+            steps = {b.apply(pending[i][0]) for i, b in enumerate(bridges)}
+            run.step(max(steps))
+            for i, b in enumerate(bridges):
+                b.answer(pending[i][1])
+            pending.clear()
+            if run.done:
+                for b in bridges:
+                    b.stats.ended = "the scenario's duration"
+                return "done"

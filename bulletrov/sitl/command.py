@@ -17,7 +17,7 @@ from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, end_line, in
 from bulletrov.errors import ConfigError
 from bulletrov.observer import Observer, RunEnd
 from bulletrov.sitl import ardusub
-from bulletrov.sitl.bridge import Bridge, BridgeStats, NoSitl, open_socket
+from bulletrov.sitl.bridge import Bridge, BridgeStats, NoSitl, open_socket, serve_fleet
 from bulletrov.sitl.servos import ServoMap
 
 if TYPE_CHECKING:
@@ -140,14 +140,21 @@ def cmd_sitl(args: argparse.Namespace) -> int:
     from bulletrov.runs import build
 
     scenario = load_any(args.scenario, list(args.overrides))
-    if isinstance(scenario, FleetScenario):
-        raise ConfigError("one vehicle per bulletrov sitl for now: run one per vehicle (--instance N)",
-                          scenario.label, "vehicles")
-    sub = scenario.vehicle.ardusub
-    if sub is None:
-        raise ConfigError(f"vehicle {scenario.vehicle.name} has no ardusub section (how SITL's servos drive its "
-                          "thrusters: docs/ardusub.md)", scenario.label, "vehicle")
-    imu_at = _imu_index(scenario)
+    several = isinstance(scenario, FleetScenario)
+    members = list(scenario.members) if several else [(scenario.vehicle.name, scenario)]  # type: ignore[union-attr]
+    if several and args.port is not None:
+        raise ConfigError("one port per vehicle: give --instance N (vehicle i on instance N + i)", "command line",
+                          "--port")
+    imus = []
+    for i, (name, member) in enumerate(members):
+        key = f"vehicles.{i}." if several else ""
+        if member.vehicle.ardusub is None:
+            raise ConfigError(f"vehicle {member.vehicle.name} has no ardusub section (how SITL's servos drive its "
+                              "thrusters: docs/ardusub.md)", scenario.label, f"{key}vehicle")
+        try:
+            imus.append(_imu_index(member))
+        except ConfigError as e:
+            raise ConfigError(e.message, scenario.label, f"{key}{e.key}") from None
     if args.ardusub is not None and not (args.ardusub.is_file() and os.access(args.ardusub, os.X_OK)):
         raise ConfigError(f"not an executable file: {args.ardusub}", "command line", "--ardusub")
     if args.mavlink is not None and args.ardusub is None:
@@ -157,41 +164,65 @@ def cmd_sitl(args: argparse.Namespace) -> int:
         if not args.mavlink.startswith("udp:") or args.mavlink.count(":") != 2:
             raise ConfigError(f"expected udp:HOST:PORT, got {args.mavlink}", "command line", "--mavlink")
         mavlink_udp = args.mavlink[len("udp:"):]
-    port = args.port if args.port is not None else ardusub.json_port(args.instance)
+    instances = [args.instance + i for i in range(len(members))]
+    ports = [args.port if args.port is not None else ardusub.json_port(n) for n in instances]
+    socks = []
     try:
-        sock = open_socket(port)
+        for port in ports:
+            socks.append(open_socket(port))
     except OSError as e:
-        raise ConfigError(f"cannot listen on UDP 127.0.0.1:{port}: {e.strerror}", "command line", "--port") from None
-    params = [Path(sub.params)] if sub.params is not None else []
-    yaw_deg = float(scenario.config.initial.euler_deg[2])
+        for s in socks:
+            s.close()
+        raise ConfigError(f"cannot listen on UDP 127.0.0.1:{port}: {e.strerror}", "command line",
+                          "--port" if args.port is not None else "--instance") from None
     binary = args.ardusub if args.ardusub is not None else Path("ardusub")
-    plan = ardusub.plan_for(binary, args.instance, params, yaw_deg, args.speedup, mavlink_udp)
-    out = out_dir(args, scenario)
-    stats = BridgeStats()
+    plans = []
+    for i, (name, member) in enumerate(members):
+        sub = member.vehicle.ardusub
+        assert sub is not None
+        params = [Path(sub.params)] if sub.params is not None else []
+        yaw_deg = float(member.config.initial.euler_deg[2])
+        udp = mavlink_udp
+        if udp is not None and i:  # each vehicle's stream on the next port (QGroundControl listens on several)
+            host, _, p = udp.rpartition(":")
+            udp = f"{host}:{int(p) + i}"
+        plans.append(ardusub.plan_for(binary, instances[i], params, yaw_deg, args.speedup, udp))
+    out = out_dir(args, scenario)  # type: ignore[arg-type]
+    stats = [BridgeStats() for _ in members]
     plots = scenario.config.output.plots and not args.no_plots
     observers, per_vehicle = folder_observers(out, scenario, plots=plots, overwrite=args.overwrite)
-    name = next(iter(per_vehicle))
-    per_vehicle[name].append(SitlRecord(out, stats, {"port": port, "instance": args.instance,
-                                                      "mavlink_tcp": ardusub.mavlink_port(args.instance),
-                                                      "ardusub": plan.text() if args.ardusub else None}))
+    for i, (name, _) in enumerate(members):
+        where = out / name if several else out
+        per_vehicle[name].append(SitlRecord(where, stats[i], {
+            "port": ports[i], "instance": instances[i], "mavlink_tcp": ardusub.mavlink_port(instances[i]),
+            "ardusub": plans[i].text() if args.ardusub else None}))
     notice_compiling()
-    process = None
+    processes: list[ardusub.ArduSubProcess] = []
     try:
         with build(scenario, output_dir=out, observers=observers, vehicle_observers=per_vehicle, keep=False) as run:
             folder.prepare(out, overwrite=args.overwrite)
-            bridge = Bridge(run, sock, servo_map(sub, run.model.n_thrusters), run.sensors[imu_at],  # type: ignore[arg-type]
-                            _rangefinders(run.sensors))  # type: ignore[arg-type]
-            bridge.stats = stats
-            if args.ardusub is not None:
-                process = ardusub.ArduSubProcess(plan, log=out / "ardusub.log")
-                print(f"bulletrov: ArduSub SITL started (PID {process.pid}); MAVLink on tcp:127.0.0.1:"
-                      f"{ardusub.mavlink_port(args.instance)}"
-                      f"{', ' + args.mavlink if args.mavlink else ''}; physics on udp:127.0.0.1:{port}", flush=True)
-            else:
-                print(f"bulletrov: waiting for ArduSub SITL on udp:127.0.0.1:{port}; start it with\n"
-                      f"  {_user_command(plan, port, args.instance)}", flush=True)
+            bridges = []
+            for i, (name, member) in enumerate(members):
+                v = run.vehicles[name]
+                b = Bridge(run, socks[i], servo_map(member.vehicle.ardusub, v.model.n_thrusters),  # type: ignore[arg-type]
+                           v.sensors[imus[i]], _rangefinders(v.sensors), vehicle=v)
+                b.stats = stats[i]
+                bridges.append(b)
+            for i, plan in enumerate(plans):
+                label = f" for {members[i][0]}" if several else ""
+                if args.ardusub is not None:
+                    log = (out / members[i][0] if several else out) / "ardusub.log"
+                    processes.append(ardusub.ArduSubProcess(plan, log=log))
+                    print(f"bulletrov: ArduSub SITL{label} started (PID {processes[-1].pid}); MAVLink on "
+                          f"tcp:127.0.0.1:{ardusub.mavlink_port(plan.instance)}"
+                          f"{', udp:' + plan.mavlink_udp if plan.mavlink_udp else ''}; physics on "
+                          f"udp:127.0.0.1:{ports[i]}", flush=True)
+                else:
+                    print(f"bulletrov: waiting for ArduSub SITL{label} on udp:127.0.0.1:{ports[i]}; start it with\n"
+                          f"  {_user_command(plan, ports[i], plan.instance)}", flush=True)
             try:
-                how = bridge.serve(args.timeout, args.idle)
+                how = (serve_fleet(run, bridges, args.timeout, args.idle) if several
+                       else bridges[0].serve(args.timeout, args.idle))
             except NoSitl as e:
                 folder.abandon(out)
                 print(f"bulletrov: {e}: nothing written (is ArduSub SITL running with --model JSON"
@@ -203,14 +234,18 @@ def cmd_sitl(args: argparse.Namespace) -> int:
             if run.end is None:
                 run.close_run("ended" if how == "ended" else "ok")
     finally:
-        sock.close()
-        if process is not None:
-            process.stop()
+        for s in socks:
+            s.close()
+        for p in processes:
+            p.stop()
     end = run.end
     code = report_end(end, run.observer_errors, out)
     if code is not None or end is None:
         return EXIT_BUG if code is None else code
-    print(end_line(run.engine_name, end, out, f"ArduSub SITL, {stats.frames} frames ({stats.ended})"))
+    what = f"ArduSub SITL, {stats[0].frames} frames ({stats[0].ended})"
+    if several:
+        what = f"{len(members)} vehicles with ArduSub SITL each, {stats[0].frames} frames ({stats[0].ended})"
+    print(end_line(run.engine_name, end, out, what))
     return EXIT_BUG if run.observer_errors else EXIT_OK
 
 
