@@ -8,8 +8,9 @@ before its ``recvfrom`` (the packet already waiting) to the return of its ``send
 ``Simulation.step``. The stand-in's own send and receive are SITL's side and left out. Servo values
 change every frame (the bridge's cache of unchanged PWM does not help), as in flight.
 
-Prints the median over repeats of: the bridge per frame [us], the step per frame [us], and their ratio,
-for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
+Prints the median over repeats of: the bridge per frame [us], the step per frame [us], their ratio,
+and the bridge's CPU time per frame (thread time, which leaves out what other processes on a loaded
+machine take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
 
     python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5]
 """
@@ -30,23 +31,44 @@ from bulletrov.sitl.protocol import servo_packet
 SENSORS = "sensors=[{type: imu, rate: 1000}, {type: depth, rate: 10}, {type: altimeter, rate: 10}, {type: dvl, rate: 5}]"
 
 
-def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> tuple[float, float]:
-    """(bridge us per frame, step us per frame) over ``frames`` frames."""
+def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> tuple[float, float, float]:
+    """(bridge us per frame, step us per frame, bridge CPU us per frame) over ``frames`` frames."""
     sitl = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     addr = bridge.sock.getsockname()
     packets = [servo_packet(1000, first + i, [1500 + (i % 200)] * 8 + [1500] * 8) for i in range(frames)]
     step0 = bridge.stats.step_s
-    spent = 0.0
+    spent = cpu = 0.0
+    step_cpu = _StepCpu(sim)
     for raw in packets:
         sitl.sendto(raw, addr)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         data, where = bridge.sock.recvfrom(MAX_DATAGRAM)
         bridge.handle(data, where)
         spent += time.perf_counter() - t0
+        cpu += time.thread_time() - c0
         sitl.recv(4096)
     sitl.close()
+    step_cpu.remove()
     step = bridge.stats.step_s - step0
-    return (spent - step) / frames * 1e6, step / frames * 1e6
+    return (spent - step) / frames * 1e6, step / frames * 1e6, (cpu - step_cpu.total) / frames * 1e6
+
+
+class _StepCpu:
+    """CPU time of this thread inside ``sim.step`` (wrapped for the measurement)."""
+
+    def __init__(self, sim: Simulation) -> None:
+        self.sim, self.total = sim, 0.0
+        self._step = sim.step
+
+        def timed(n: int = 1) -> None:
+            c = time.thread_time()
+            self._step(n)
+            self.total += time.thread_time() - c
+
+        sim.step = timed  # type: ignore[method-assign]
+
+    def remove(self) -> None:
+        del self.sim.step
 
 
 def main() -> None:
@@ -63,10 +85,12 @@ def main() -> None:
     results = [one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)) for r in range(args.repeats)]
     b = statistics.median(r[0] for r in results)
     s = statistics.median(r[1] for r in results)
+    c = statistics.median(r[2] for r in results)
     print(f"bluerov2_ardusub, {args.frames} frames x {args.repeats} repeats (median):")
     print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {b:.1f} us")
     print(f"  simulation step per frame (1 ms, IMU every step):             {s:.1f} us")
     print(f"  bridge / step: {b / s:.2f}")
+    print(f"  bridge CPU time per frame (this thread; leaves out what other processes take): {c:.1f} us")
     sock.close()
     sim.close()
 

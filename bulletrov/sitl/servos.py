@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 PWM_STOP_US = 1500.0
+PWM_TABLE_US = 3001  #: PWM values 0..3000 us are looked up (a table per microsecond); others interpolated
 
 
 @dataclass(frozen=True)
@@ -36,12 +37,23 @@ class ServoMap:
     command: np.ndarray
     n_thrusters: int
 
+    def __post_init__(self) -> None:
+        # SITL's PWM values are whole microseconds (uint16): the table at every one of them, signed per
+        # motor, so that a frame's map is a look-up (0, a servo not in use: stop)
+        us = np.arange(PWM_TABLE_US, dtype=float)
+        table = np.interp(us, self.pwm_us, self.command)
+        table[0] = 0.0
+        object.__setattr__(self, "_table", table.tolist())
+        object.__setattr__(self, "_pairs", tuple(zip(self.servo.tolist(), self.thruster.tolist(),
+                                                     self.sign.tolist())))
+
     def commands(self, pwm: np.ndarray | tuple[int, ...]) -> np.ndarray:
         """(n_thrusters,) commands from the servo PWM values [us] (a servo at 0, not in use: stop)."""
-        p = np.asarray(pwm, dtype=float)[self.servo]
-        p = np.where(p == 0.0, PWM_STOP_US, p)
+        table, last = self._table, PWM_TABLE_US - 1  # type: ignore[attr-defined]
         out = np.zeros(self.n_thrusters)
-        out[self.thruster] = self.sign * np.interp(p, self.pwm_us, self.command)
+        for servo, thruster, sign in self._pairs:  # type: ignore[attr-defined]
+            p = int(pwm[servo])
+            out[thruster] = sign * (table[p] if 0 <= p <= last else float(np.interp(p, self.pwm_us, self.command)))
         return out
 
     @property
