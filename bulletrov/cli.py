@@ -1,4 +1,4 @@
-"""The ``bulletrov`` command: run, compare, bench.
+"""The ``bulletrov`` command: run, compare, bench, ros, sitl, ...
 
 Exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); 1 a bug or a failed run.
 """
@@ -137,6 +137,10 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("--port", type=port_number, default=8080, help="TCP port (default 8080; 0: any free one)")
     view.add_argument("--host", default="127.0.0.1",
                       help="address to listen on (default 127.0.0.1: this machine only; 0.0.0.0: every interface)")
+
+    from bulletrov.sitl.command import add_parser as add_sitl
+
+    add_sitl(sub)
 
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=positive_int, default=20000, help="physics steps per timed run")
@@ -480,7 +484,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _check_scenario_file(args)
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
                     "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
-                    "bench": cmd_bench, "view": _cmd_view}
+                    "bench": cmd_bench, "view": _cmd_view, "sitl": _cmd_sitl}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)
@@ -529,6 +533,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from bulletrov.view.command import cmd_view
 
     return cmd_view(args)
+
+
+def _cmd_sitl(args: argparse.Namespace) -> int:
+    from bulletrov.sitl.command import cmd_sitl
+
+    return cmd_sitl(args)
 
 
 def _cmd_control(args: argparse.Namespace) -> int:
