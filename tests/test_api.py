@@ -11,6 +11,7 @@ from bulletrov import Simulation
 from bulletrov.cli import main
 from bulletrov.observer import Observer
 from bulletrov.result import RunResult
+from conftest import stderr_lines
 
 SEABED = {"world": "flat_seabed", "initial": {"position_ned": [0, 0, 18.5]},
           "simulation": {"duration": 8}, "inputs": {"wrench_body": [0, 0, 300, 0, 0, 5]},
@@ -117,7 +118,6 @@ def test_set_wrench_and_state():
 
 PLUGINS = """
 from bulletrov.control import Module
-from conftest import stderr_lines
 
 
 class Counter(Module):
