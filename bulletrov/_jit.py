@@ -374,3 +374,19 @@ def kernel_interpreted_as(python: Callable[..., Any]) -> Callable[[F], F]:
         return python if _interpreted else _njit()(func)  # type: ignore[return-value]
 
     return decorate
+
+
+def parallel_kernel(func: F) -> F:
+    """:func:`kernel` with numba's ``parallel=True``: its ``prange`` loops (:func:`parallel_range`) run
+    over the cores (``NUMBA_NUM_THREADS`` of them); interpreted, a plain loop."""
+    _fix_mode()
+    return func if _interpreted else _njit(parallel=True)(func)
+
+
+def parallel_range() -> Any:
+    """``numba.prange`` for the loops of a :func:`parallel_kernel` (``range`` when interpreted)."""
+    if _interpreted:
+        return range
+    import numba
+
+    return numba.prange

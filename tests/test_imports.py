@@ -32,7 +32,7 @@ LAYERS: list[tuple[str, list[str]]] = [
               "bulletrov.yamlio", "bulletrov.fields", "bulletrov.registry", "bulletrov.input_files"]),
     ("model", ["bulletrov.frames", "bulletrov.smallmat", "bulletrov.state", "bulletrov.sample", "bulletrov.hydro",
                "bulletrov.thrusters", "bulletrov.current", "bulletrov.stability", "bulletrov.urdf_geometry",
-               "bulletrov.vehicle", "bulletrov.modifiers.*", "bulletrov.control.paths", "bulletrov.control.ekf_math",
+               "bulletrov.vehicle", "bulletrov.batched_physics", "bulletrov.modifiers.*", "bulletrov.control.paths", "bulletrov.control.ekf_math",
                "bulletrov.control.messages", "bulletrov.sensors.acoustics", "bulletrov.sensors.underwater",
                "bulletrov.ros.wire", "bulletrov.ros.convert", "bulletrov.ros.messages"]),
     ("config", ["bulletrov.config.*", "bulletrov.sensors.config", "bulletrov.world.config", "bulletrov.world.seabed",
