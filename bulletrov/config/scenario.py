@@ -10,6 +10,7 @@ from pydantic import AliasChoices, BeforeValidator, Field, model_validator
 from bulletrov.config.catalog import SIMULATION_TOPICS, ControlPlan
 from bulletrov.registry import ENGINES
 from bulletrov.config.control import ControlConfig
+from bulletrov.config.randomize import RandomizeConfig
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.errors import excerpt
 from bulletrov.fields import KeyProblem, Number, Strict, Vec3, Vec6, VecN, seed_problem
@@ -191,6 +192,9 @@ class ScenarioConfig(Strict):
     vehicles: list[dict[str, Any]] | None = Field(
         None, description="several vehicles in one world: entries {name, vehicle, initial, inputs, sensors, "
                           "actuators, control} (bulletrov.config.fleet); the sections of one vehicle then go there")
+    randomize: RandomizeConfig | None = Field(
+        None, description="vehicle parameters and current drawn per episode by the batched vector environments "
+                          "(bulletrov.config.randomize)")
 
     @model_validator(mode="after")
     def _one_or_several(self) -> "ScenarioConfig":
@@ -266,6 +270,10 @@ class Scenario:
     def resolved(self) -> dict[str, Any]:
         """The scenario with everything resolved (vehicle and world inline, defaults filled in)."""
         d = self.config.model_dump(mode="json")
+        if d.get("randomize") is None:
+            d.pop("randomize", None)
+        else:
+            d["randomize"] = {k: v for k, v in d["randomize"].items() if v is not None}
         d["vehicle"] = self.vehicle.model_dump(mode="json", exclude_none=True)
         d["vehicle"].pop("base", None)
         d["world"] = self.world.model_dump(mode="json")

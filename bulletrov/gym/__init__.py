@@ -28,6 +28,9 @@ __all__ = ["ScenarioEnv", "DPPolicy", "Task", "StationKeeping", "PathFollowing",
            "ENV_IDS", "register"]
 
 ENTRY_POINT = "bulletrov.gym.env:ScenarioEnv"
+#: ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``: N sub-environments on the
+#: batched engine (:class:`bulletrov.gym.vector.BatchedScenarioEnv`)
+VECTOR_ENTRY_POINT = "bulletrov.gym.vector:make_vector"
 #: registered ids and their default arguments
 ENV_IDS: dict[str, dict[str, object]] = {
     "bulletrov/ScenarioEnv-v0": {},
@@ -41,7 +44,8 @@ def register() -> None:
     """Register :data:`ENV_IDS` with gymnasium (done on import; again is harmless)."""
     for env_id, kwargs in ENV_IDS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs))
+            gymnasium.register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
+                               kwargs=dict(kwargs))
 
 
 register()

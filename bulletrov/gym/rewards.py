@@ -12,9 +12,14 @@ from bulletrov.frames import wrap_angle
 
 
 def effort(action: np.ndarray) -> float:
-    """Mean square of a normalised action (0 at rest, 1 at full command on every channel)."""
+    """Mean square of a normalised action (0 at rest, 1 at full command on every channel): the squares
+    summed in order from 0.0 (not BLAS, whose order depends on the build), so that the batched
+    environments give the same bits."""
     a = np.asarray(action, dtype=float).ravel()
-    return float(a @ a) / a.size if a.size else 0.0
+    total = 0.0
+    for v in a.tolist():
+        total += v * v
+    return total / a.size if a.size else 0.0
 
 
 def pose_error(p_ned: np.ndarray, yaw: float, setpoint_ned: np.ndarray, heading: float) -> np.ndarray:
@@ -26,8 +31,14 @@ def pose_error(p_ned: np.ndarray, yaw: float, setpoint_ned: np.ndarray, heading:
 def station_keeping_reward(error: np.ndarray, effort_: float, w_heading: float = 1.0, w_effort: float = 0.1) -> float:
     """-(|position error| [m] + w_heading |heading error| [rad] + w_effort effort), ``error`` as
     :func:`pose_error` gives it."""
-    return -(math.sqrt(float(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)) + w_heading * abs(float(error[3]))
-             + w_effort * effort_)
+    return -(math.sqrt(squared_distance(error)) + w_heading * abs(float(error[3])) + w_effort * effort_)
+
+
+def squared_distance(error: np.ndarray) -> float:
+    """e_n^2 + e_e^2 + e_d^2 [m^2] of a pose error, as products (x ** 2 is the C library's pow, which
+    glibc does not round as x * x, and NumPy and numba square)."""
+    e0, e1, e2 = float(error[0]), float(error[1]), float(error[2])
+    return e0 * e0 + e1 * e1 + e2 * e2
 
 
 def depth_reward(depth_error: float, heave: float, effort_: float, w_heave: float = 0.5,

@@ -133,12 +133,11 @@ class StationKeeping(Task):
         return rewards.station_keeping_reward(self.error(nav), rewards.effort(action), self.w_heading, self.w_effort)
 
     def terminated(self, nav: NavState) -> bool:
-        e = self.error(nav)
-        return bool(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 > self.max_distance ** 2)
+        return bool(rewards.squared_distance(self.error(nav)) > self.max_distance * self.max_distance)
 
     def info(self, nav: NavState) -> dict[str, Any]:
         e = self.error(nav)
-        return {"distance": math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2), "heading_error": float(e[3])}
+        return {"distance": math.sqrt(rewards.squared_distance(e)), "heading_error": float(e[3])}
 
 
 class DepthHold(Task):
