@@ -378,9 +378,11 @@ def kernel_interpreted_as(python: Callable[..., Any]) -> Callable[[F], F]:
 
 def parallel_kernel(func: F) -> F:
     """:func:`kernel` with numba's ``parallel=True``: its ``prange`` loops (:func:`parallel_range`) run
-    over the cores (``NUMBA_NUM_THREADS`` of them); interpreted, a plain loop."""
+    over the cores (``NUMBA_NUM_THREADS`` of them); interpreted, a plain loop. Divisions follow IEEE
+    (numba's ``error_model="numpy"``: no zero-divisor check and branch per division; the kernel
+    must not divide by zero, and then the bits are those of the default model)."""
     _fix_mode()
-    return func if _interpreted else _njit(parallel=True)(func)
+    return func if _interpreted else _njit(parallel=True, error_model="numpy")(func)
 
 
 def parallel_range() -> Any:

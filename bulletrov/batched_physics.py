@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from bulletrov._jit import kernel, parallel_kernel, parallel_range
+from bulletrov._jit import inline_kernel, parallel_kernel, parallel_range
 from bulletrov.hydro import pack_hydro
 from bulletrov.thrusters import CURVE_POLYNOMIAL, J_LIMIT, MODEL_KT, PACKED_HEADER, PACKED_MODEL
 
@@ -333,13 +333,13 @@ def _bottom_contact(h: np.ndarray, bottom: np.ndarray, x: np.ndarray, r20: float
     tau[4] += hb * f0
 
 
-_mv = kernel(_mv)
-_kt_thrusters = kernel(_kt_thrusters)
-_curve = kernel(_curve)
-_command_thrusters = kernel(_command_thrusters)
-_bottom_contact = kernel(_bottom_contact)
-_allocation_offset = kernel(_allocation_offset)
-_vehicle_step = kernel(vehicle_step)
+_mv = inline_kernel(_mv)
+_kt_thrusters = inline_kernel(_kt_thrusters)
+_curve = inline_kernel(_curve)
+_command_thrusters = inline_kernel(_command_thrusters)
+_bottom_contact = inline_kernel(_bottom_contact)
+_allocation_offset = inline_kernel(_allocation_offset)
+_vehicle_step = inline_kernel(vehicle_step)
 prange = parallel_range()
 
 

@@ -118,6 +118,9 @@ def _parser() -> argparse.ArgumentParser:
     bat.add_argument("--keep-runs", action="store_true", help="also write each run's folder DIR/run_NNN/")
     bat.add_argument("--no-plots", action="store_true", help="no report plots")
     bat.add_argument("--no-progress", action="store_true")
+    bat.add_argument("--engine", choices=["batched"], default=None,
+                     help="batched: the open-loop runs (no control modules) step together on the batched engine "
+                          "(the reference model, bit for bit), the others on Dask")
 
     top = sub.add_parser("topics", help="list the topics of a recorded topics.mcap, or export one as CSV")
     top.add_argument("file", type=Path, help="a run's topics.mcap (or its folder)")
@@ -360,7 +363,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         raise ConfigError(f"{out} does not exist: nothing to resume", where, "--resume")
     res = run_batch(args.scenario, args.overrides, design, out, jobs=args.jobs or 2, scheduler=args.scheduler,
                     keep_runs=args.keep_runs, progress=not args.no_progress, overwrite=args.overwrite,
-                    resume=args.resume, plots=not args.no_plots, notice=_notice_compiling)
+                    resume=args.resume, plots=not args.no_plots, notice=_notice_compiling, engine=args.engine)
     rows = res.rows
     failed = [r for r in rows if r["status"] != "ok"]
     if res.interrupted is not None:

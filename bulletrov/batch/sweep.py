@@ -110,10 +110,12 @@ def _warm_kernels(raw: dict[str, Any], file: Path, overrides: list[str], notice:
 def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jobs: int = 2,
               scheduler: str | None = None, keep_runs: bool = False, progress: bool = True,
               overwrite: bool = False, resume: bool = False, plots: bool = True,
-              notice: Callable[[], None] | None = None) -> SweepOutcome:
+              notice: Callable[[], None] | None = None, engine: str | None = None) -> SweepOutcome:
     """Run the sweep (see the module docstring). Bad input is a ConfigError before anything is
     submitted or written; an interrupt (Ctrl-C, SIGTERM) ends it with the finished rows kept.
-    ``notice`` is called before the kernels of a new version are compiled (once, on a cold cache)."""
+    ``notice`` is called before the kernels of a new version are compiled (once, on a cold cache).
+    ``engine="batched"``: the runs the batched engine can take run first, as one batch in this
+    process (:mod:`bulletrov.batch.batched`); the others on Dask."""
     import bulletrov
     from bulletrov.batch import dask_exec
 
@@ -125,6 +127,24 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
     sweep = {"scenario": scenario if not Path(scenario).is_file() else str(file), "overrides": list(overrides),
              "design": design.describe()}
     done = _resumable(out, sweep, header, design) if resume else []
+    taken = 0
+    if engine == "batched":
+        if keep_runs:
+            raise ConfigError("the batched engine writes no run folders: leave out --keep-runs", "command line",
+                              "--engine")
+        _open(out, resume, overwrite)
+        try:
+            report.write_json(out / "batch.json", report.summary(sweep, done, "running"))
+            finished = {r["key"] for r in done}
+            rest, taken = _run_batched(raw, file, overrides, [r for r in iter_plan(design) if r.key not in finished],
+                                       out, header)
+        except BaseException:
+            run_folder.release(out)
+            raise
+        if not rest:
+            return _finish(out, sweep, header, total, plots, varied, scenario, taken, None)
+        run_folder.release(out)
+        resume, done = True, _resumable(out, sweep, header, design)
     if scheduler is not None:
         conn = dask_exec.connect(scheduler, jobs)  # an unreachable scheduler is bad input: before any file
         try:
@@ -151,6 +171,16 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
                                   progress=progress, keep=keep_runs)
         finally:
             conn.close()
+    except BaseException:
+        run_folder.release(out)
+        raise
+    return _finish(out, sweep, header, total, plots, varied, scenario, taken + todo.count, interrupted)
+
+
+def _finish(out: Path, sweep: dict[str, Any], header: list[str], total: int, plots: bool, varied: list[str],
+            scenario: str, ran: int, interrupted: KeyboardInterrupt | None) -> SweepOutcome:
+    """batch.csv in run order, batch.json and the report (a complete sweep), the folder released."""
+    try:
         _, rows = read_rows(out / "batch.csv")
         complete = interrupted is None and len(rows) == total
         if complete:
@@ -161,7 +191,22 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
             report.plot_report(out, rows, varied, title=Path(scenario).stem)
     finally:
         run_folder.release(out)
-    return SweepOutcome(rows, total, todo.count, interrupted)
+    return SweepOutcome(rows, total, ran, interrupted)
+
+
+def _run_batched(raw: dict[str, Any], file: Path, overrides: list[str], runs: list[PlannedRun], out: Path,
+                 header: list[str]) -> tuple[list[PlannedRun], int]:
+    """The runs the batched engine takes, run and appended to batch.csv; (the others, how many it ran)."""
+    from bulletrov.batch.batched import run_batched, split
+
+    taken, rest = split(raw, file, overrides, runs)
+    stream = RowStream(out / "batch.csv", header)
+    try:
+        for r, result in run_batched(taken):
+            _record(stream, r, result, out, False)
+    finally:
+        stream.close()
+    return rest, len(taken)
 
 
 class _Counted:

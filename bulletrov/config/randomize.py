@@ -27,7 +27,7 @@ from typing import Any, Literal, Union
 
 from pydantic import field_validator
 
-from bulletrov.fields import KeyProblem, Strict
+from bulletrov.fields import Strict
 
 _FORM = re.compile(r"^\s*(uniform|normal)\s*\((.*)\)\s*$", re.S)
 
@@ -102,19 +102,16 @@ class RandomizeConfig(Strict):
         size = PARAMETERS[info.field_name]
         if isinstance(value, list):
             if size == 1:
-                raise KeyProblem(info.field_name, f"takes one number or form, got a list of {len(value)}")
+                raise ValueError(f"takes one number or form, got a list of {len(value)}")
             if isinstance(size, int) and len(value) != size:
-                raise KeyProblem(info.field_name, f"takes {size} components, got {len(value)}")
+                raise ValueError(f"takes {size} components, got {len(value)}")
             for j, v in enumerate(value):
                 try:
                     parse_draw(v)
                 except ValueError as e:
-                    raise KeyProblem(f"{info.field_name}[{j}]", str(e)) from None
+                    raise ValueError(f"component {j}: {e}") from None
             return value
-        try:
-            parse_draw(value)
-        except ValueError as e:
-            raise KeyProblem(info.field_name, str(e)) from None
+        parse_draw(value)
         return value
 
     def draws(self, n_thrusters: int) -> dict[str, list[Draw]]:

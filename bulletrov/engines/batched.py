@@ -125,6 +125,10 @@ class BatchedEngine:
 
     _dirty = False
 
+    def set_dirty(self) -> None:
+        """The parameter rows were written directly: recompute what depends on them before the next step."""
+        self._dirty = True
+
     # -- stepping -----------------------------------------------------------------------------------
     def advance(self, command: np.ndarray, wrench_body: np.ndarray | None = None, n: int = 1,
                 active: np.ndarray | None = None) -> None:
