@@ -9,7 +9,9 @@
   comparison.
 
 Each figure is the best and the median of ``--repeats`` timed repeats (the best is the figure on a
-loaded machine: other processes only ever add time); the load average is printed beside them.
+loaded machine: other processes only ever add time), and the rate per CPU-second of this process
+(``time.process_time``: what the code costs, whatever else runs; with two threads it counts both,
+so it is the rate per core); the load average is printed beside them.
 
     python benchmarks/batched.py [--repeats 5] [--sizes 1,16,256,4096,65536] [--threads 1,2]
 """
@@ -39,7 +41,18 @@ def best_median(times: list[float]) -> tuple[float, float]:
     return min(times), statistics.median(times)
 
 
-def kernel_rate(n: int, repeats: int, steps: int = 100) -> tuple[float, float]:
+class Clock:
+    """Wall and CPU time of a repeat."""
+
+    def __enter__(self) -> "Clock":
+        self.w, self.c = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.wall, self.cpu = time.perf_counter() - self.w, time.process_time() - self.c
+
+
+def kernel_rate(n: int, repeats: int, steps: int = 100) -> tuple[float, float, float]:
     sc = load_scenario("dp_current")
     model = build_vehicle_model(sc.vehicle, sc.config.environment)
     eng = BatchedEngine(model, n, 0.01, (0.05, 0.0, 0.0))
@@ -47,32 +60,34 @@ def kernel_rate(n: int, repeats: int, steps: int = 100) -> tuple[float, float]:
     cmd = np.random.default_rng(0).uniform(-1, 1, (n, model.n_thrusters)) * model.thrusters.max_rpm
     eng.advance(cmd, None, 1)  # compiled (or loaded) before timing
     per = max(1, int(2e6 // (n * steps)))  # ~2 M vehicle steps per repeat
-    times = []
+    times, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(per):
-            eng.advance(cmd, None, steps)
-        times.append((time.perf_counter() - t0) / (per * steps * n))
+        with Clock() as c:
+            for _ in range(per):
+                eng.advance(cmd, None, steps)
+        times.append(c.wall / (per * steps * n))
+        cpu.append(c.cpu / (per * steps * n))
     b, m = best_median(times)
-    return 1.0 / b, 1.0 / m
+    return 1.0 / b, 1.0 / m, 1.0 / min(cpu)
 
 
-def env_rate(n: int, repeats: int) -> tuple[float, float]:
+def env_rate(n: int, repeats: int) -> tuple[float, float, float]:
     venv = gym.make_vec("bulletrov/StationKeeping-v0", num_envs=n, vectorization_mode="vector_entry_point",
                         overrides={"simulation.duration": 60})
     venv.reset(seed=0)
     steps = max(5, int(2e5 // n))  # ~200,000 env steps per repeat
     actions = np.random.default_rng(0).uniform(-1, 1, (min(steps, 64), *venv.action_space.shape)).astype(np.float32)
     venv.step(actions[0])
-    times = []
+    times, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for k in range(steps):
-            venv.step(actions[k % len(actions)])
-        times.append((time.perf_counter() - t0) / (steps * n))
+        with Clock() as c:
+            for k in range(steps):
+                venv.step(actions[k % len(actions)])
+        times.append(c.wall / (steps * n))
+        cpu.append(c.cpu / (steps * n))
     venv.close()
     b, m = best_median(times)
-    return 1.0 / b, 1.0 / m
+    return 1.0 / b, 1.0 / m, 1.0 / min(cpu)
 
 
 def single_rate(repeats: int) -> tuple[float, float]:
@@ -108,14 +123,15 @@ def main() -> None:
     for t in threads:
         numba.set_num_threads(t)
         for n in sizes:
-            b, m = kernel_rate(n, args.repeats)
-            print(f"threads {t}  N {n:>6}  kernel  {b / 1e6:7.2f} M vehicle-steps/s (median {m / 1e6:.2f})   {load()}",
-                  flush=True)
+            b, m, c = kernel_rate(n, args.repeats)
+            print(f"threads {t}  N {n:>6}  kernel  {b / 1e6:7.2f} M vehicle-steps/s (median {m / 1e6:.2f}; "
+                  f"{c / 1e6:.2f} M per CPU-second)   {load()}", flush=True)
         if args.skip_env:
             continue
         for n in sizes:
-            b, m = env_rate(n, args.repeats)
-            print(f"threads {t}  N {n:>6}  env     {b:12,.0f} env steps/s (median {m:,.0f})   {load()}", flush=True)
+            b, m, c = env_rate(n, args.repeats)
+            print(f"threads {t}  N {n:>6}  env     {b:12,.0f} env steps/s (median {m:,.0f}; {c:,.0f} per "
+                  f"CPU-second)   {load()}", flush=True)
 
 
 if __name__ == "__main__":
