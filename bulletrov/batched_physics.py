@@ -60,14 +60,16 @@ def hydro_rows(params: list) -> np.ndarray:  # type: ignore[type-arg]
     return np.ascontiguousarray(np.stack([pack_hydro(p) for p in params]))
 
 
-def _mv(h: np.ndarray, off: int, sp: np.ndarray, m: int, v: np.ndarray, out: np.ndarray, o: int) -> None:
-    """out[o + i] = 0 + M[i, k0] v[k0] + M[i, k1] v[k1] + ... over the columns sparsity lists (k increasing)."""
+def _mv(h: np.ndarray, off: int, sp: np.ndarray, m: int, s: np.ndarray, v: int, o: int) -> None:
+    """s[o + i] = 0 + M[i, k0] s[v + k0] + M[i, k1] s[v + k1] + ... over the columns sparsity lists (k
+    increasing); M the 6 x 6 matrix at ``h[off:off + 36]``. (Offsets into one scratch row, not views:
+    a view costs a reference count a step.)"""
     for i in range(6):
         acc = 0.0
         for t in range(sp[m, i, 0]):
             k = sp[m, i, 1 + t]
-            acc += h[off + 6 * i + k] * v[k]
-        out[o + i] = acc
+            acc += h[off + 6 * i + k] * s[v + k]
+        s[o + i] = acc
 
 
 def _kt_thrusters(tb: np.ndarray, lag: np.ndarray, motor: np.ndarray, rpm: np.ndarray, nu_r: np.ndarray,
@@ -135,7 +137,7 @@ def _curve(kind: int, tb: np.ndarray, o: int, m: int, c: float) -> float:
 
 
 def _command_thrusters(tb: np.ndarray, dyn: np.ndarray, state: np.ndarray, command: np.ndarray, gain: np.ndarray,
-                       thrust: np.ndarray, applied: np.ndarray, nxt: np.ndarray) -> None:
+                       thrust: np.ndarray, applied: np.ndarray, s: np.ndarray, nxt: int) -> None:
     """``command`` model over the coming step (:func:`bulletrov.thrusters.command_thrust`'s order): the
     saturated command into ``applied``, the thrust [N] into ``thrust``; the dynamics' states advance."""
     n = int(tb[0])
@@ -160,12 +162,12 @@ def _command_thrusters(tb: np.ndarray, dyn: np.ndarray, state: np.ndarray, comma
         for j in range(k):
             y += dyn[1 + k * k + k + j] * state[s0 + j]
         for r in range(k):
-            s = dyn[1 + k * k + r] * f
+            acc = dyn[1 + k * k + r] * f
             for j in range(k):
-                s += dyn[1 + r * k + j] * state[s0 + j]
-            nxt[r] = s
+                acc += dyn[1 + r * k + j] * state[s0 + j]
+            s[nxt + r] = acc
         for r in range(k):
-            state[s0 + r] = nxt[r]
+            state[s0 + r] = s[nxt + r]
         thrust[i] = y
 
 
@@ -190,28 +192,26 @@ def vehicle_step(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray,
     r21 = 2.0 * (qy * qz + qx * qw)
     r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
     # nu_r = nu - [R^T v_c, 0] (current_body: matvec of R.T from 0.0)
-    nu_r = s[0:6]
-    nu_r[0] = x[7] - (((0.0 + r00 * c[0]) + r10 * c[1]) + r20 * c[2])
-    nu_r[1] = x[8] - (((0.0 + r01 * c[0]) + r11 * c[1]) + r21 * c[2])
-    nu_r[2] = x[9] - (((0.0 + r02 * c[0]) + r12 * c[1]) + r22 * c[2])
-    nu_r[3] = x[10] - 0.0
-    nu_r[4] = x[11] - 0.0
-    nu_r[5] = x[12] - 0.0
+    s[0] = x[7] - (((0.0 + r00 * c[0]) + r10 * c[1]) + r20 * c[2])
+    s[1] = x[8] - (((0.0 + r01 * c[0]) + r11 * c[1]) + r21 * c[2])
+    s[2] = x[9] - (((0.0 + r02 * c[0]) + r12 * c[1]) + r22 * c[2])
+    s[3] = x[10] - 0.0
+    s[4] = x[11] - 0.0
+    s[5] = x[12] - 0.0
     # thrusters -> tau (allocate from 0.0, then + wrench)
     thrust = out_thrust
     if tb[PACKED_MODEL] == MODEL_KT:
-        _kt_thrusters(tb, lag, motor, rpm, nu_r, rho, gain, thrust, out_cmd)
+        _kt_thrusters(tb, lag, motor, rpm, s, rho, gain, thrust, out_cmd)
     else:
-        _command_thrusters(tb, lag, motor, rpm, gain, thrust, out_cmd, s[32:])
-    tau = s[6:12]
+        _command_thrusters(tb, lag, motor, rpm, gain, thrust, out_cmd, s, 32)
     al = _allocation_offset(n)
     for k in range(6):
         acc = 0.0
         for i in range(n):
             acc += tb[al + k * n + i] * thrust[i]
-        tau[k] = acc + wrench[k]
+        s[6 + k] = acc + wrench[k]
     if bottom[0] > 0.0:
-        _bottom_contact(h, bottom, x, r20, r21, r22, tau)
+        _bottom_contact(h, bottom, x, r20, r21, r22, s, 6)
     mass = h[_MASS]
     xg, yg, zg = h[_RG], h[_RG + 1], h[_RG + 2]
     xb, yb, zb = h[_RB], h[_RB + 1], h[_RB + 2]
@@ -237,10 +237,9 @@ def vehicle_step(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray,
     crb4 = (r * iw0 - p * iw2) + mass * (zg * wv0 - xg * wv2)
     crb5 = (p * iw1 - q * iw0) + mass * (xg * wv1 - yg * wv0)
     # C_A(nu_r) nu_r with the Munk moment (coriolis_added_mass_force)
-    ab = s[12:18]
-    _mv(h, _M_A, sp, 0, nu_r, ab, 0)
-    a0, a1, a2, b0, b1, b2 = ab[0], ab[1], ab[2], ab[3], ab[4], ab[5]
-    ur, vr, wr, pr, qr, rr = nu_r[0], nu_r[1], nu_r[2], nu_r[3], nu_r[4], nu_r[5]
+    _mv(h, _M_A, sp, 0, s, 0, 12)
+    a0, a1, a2, b0, b1, b2 = s[12], s[13], s[14], s[15], s[16], s[17]
+    ur, vr, wr, pr, qr, rr = s[0], s[1], s[2], s[3], s[4], s[5]
     ca0 = -(a1 * rr - a2 * qr)
     ca1 = -(a2 * pr - a0 * rr)
     ca2 = -(a0 * qr - a1 * pr)
@@ -248,13 +247,10 @@ def vehicle_step(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray,
     ca4 = -(a2 * ur - a0 * wr) - (b2 * pr - b0 * rr)
     ca5 = -(a0 * vr - a1 * ur) - (b0 * qr - b1 * pr)
     # D(nu_r) nu_r = D_L nu_r + D_q |nu_r| nu_r
-    dl = s[18:24]
-    _mv(h, _D_LIN, sp, 2, nu_r, dl, 0)
-    aa = s[24:30]
+    _mv(h, _D_LIN, sp, 2, s, 0, 18)  # D_L nu_r -> s[18:24]
     for k in range(6):
-        aa[k] = abs(nu_r[k]) * nu_r[k]
-    dq = s[12:18]  # (ab is read)
-    _mv(h, _D_QUAD, sp, 3, aa, dq, 0)
+        s[24 + k] = abs(s[k]) * s[k]
+    _mv(h, _D_QUAD, sp, 3, s, 24, 12)  # D_q |nu_r| nu_r -> s[12:18] (M_A nu_r is read)
     # g(eta), the buoyancy scaled by the submerged fraction at the CO depth
     hh = h[_HULL_HEIGHT]
     frac = 1.0 if hh <= 0.0 else min(1.0, max(0.0, (x[2] + h[_HULL_BOTTOM]) / hh))
@@ -269,22 +265,20 @@ def vehicle_step(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray,
     g4 = -((zg * fg0 - xg * fg2) + (zb * fb0 - xb * fb2))
     g5 = -((xg * fg1 - yg * fg0) + (xb * fb1 - yb * fb0))
     # rhs = (tau - C_RB nu) + -((C_A nu_r + D nu_r) + g); nu_dot = M^-1 rhs
-    rhs = s[24:30]
-    rhs[0] = (tau[0] - crb0) + -((ca0 + (dl[0] + dq[0])) + g0)
-    rhs[1] = (tau[1] - crb1) + -((ca1 + (dl[1] + dq[1])) + g1)
-    rhs[2] = (tau[2] - crb2) + -((ca2 + (dl[2] + dq[2])) + g2)
-    rhs[3] = (tau[3] - crb3) + -((ca3 + (dl[3] + dq[3])) + g3)
-    rhs[4] = (tau[4] - crb4) + -((ca4 + (dl[4] + dq[4])) + g4)
-    rhs[5] = (tau[5] - crb5) + -((ca5 + (dl[5] + dq[5])) + g5)
-    nd = s[0:6]  # (nu_r is read)
-    _mv(h, _M_INV, sp, 1, rhs, nd, 0)
+    s[24] = (s[6] - crb0) + -((ca0 + (s[18] + s[12])) + g0)  # rhs -> s[24:30]
+    s[25] = (s[7] - crb1) + -((ca1 + (s[19] + s[13])) + g1)
+    s[26] = (s[8] - crb2) + -((ca2 + (s[20] + s[14])) + g2)
+    s[27] = (s[9] - crb3) + -((ca3 + (s[21] + s[15])) + g3)
+    s[28] = (s[10] - crb4) + -((ca4 + (s[22] + s[16])) + g4)
+    s[29] = (s[11] - crb5) + -((ca5 + (s[23] + s[17])) + g5)
+    _mv(h, _M_INV, sp, 1, s, 24, 0)  # nu_dot -> s[0:6] (nu_r is read)
     # nu_{k+1} = nu + dt nu_dot; p_{k+1} = p + dt R nu_{k+1}; q_{k+1} = normalise(q + dt T_q(q) w_{k+1})
-    nu0 = u + dt * nd[0]
-    nu1 = v + dt * nd[1]
-    nu2 = w + dt * nd[2]
-    nu3 = p + dt * nd[3]
-    nu4 = q + dt * nd[4]
-    nu5 = r + dt * nd[5]
+    nu0 = u + dt * s[0]
+    nu1 = v + dt * s[1]
+    nu2 = w + dt * s[2]
+    nu3 = p + dt * s[3]
+    nu4 = q + dt * s[4]
+    nu5 = r + dt * s[5]
     x[0] = x[0] + dt * (((0.0 + r00 * nu0) + r01 * nu1) + r02 * nu2)
     x[1] = x[1] + dt * (((0.0 + r10 * nu0) + r11 * nu1) + r12 * nu2)
     x[2] = x[2] + dt * (((0.0 + r20 * nu0) + r21 * nu1) + r22 * nu2)
@@ -311,7 +305,7 @@ def vehicle_step(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray,
 
 
 def _bottom_contact(h: np.ndarray, bottom: np.ndarray, x: np.ndarray, r20: float, r21: float, r22: float,
-                    tau: np.ndarray) -> None:
+                    s: np.ndarray, tau: int) -> None:
     """Add the flat bottom's penalty force at the hull's lowest point (see the module docstring):
     ``bottom`` = [on (1), depth [m], stiffness [N/m], damping [N s/m]]."""
     hb = h[_HULL_BOTTOM]
@@ -326,11 +320,11 @@ def _bottom_contact(h: np.ndarray, bottom: np.ndarray, x: np.ndarray, r20: float
         return
     # force -fn along NED down, in body: -fn * R^T e_z = -fn (r20, r21, r22); moment r_p x f
     f0, f1, f2 = -fn * r20, -fn * r21, -fn * r22
-    tau[0] += f0
-    tau[1] += f1
-    tau[2] += f2
-    tau[3] += -hb * f1
-    tau[4] += hb * f0
+    s[tau] += f0
+    s[tau + 1] += f1
+    s[tau + 2] += f2
+    s[tau + 3] += -hb * f1
+    s[tau + 4] += hb * f0
 
 
 _mv = inline_kernel(_mv)
