@@ -10,9 +10,10 @@ floating-point operations of :func:`bulletrov.engines.reference._reference_kerne
 (thrusters, then ``nu_dot`` of eq. 4.9: mass plus added mass, Coriolis with the Munk moment, damping,
 restoring with the submerged fraction, current through ``nu_r``), so a vehicle with the parameters of
 the vehicle file follows the reference engine bit for bit. It allocates nothing per step: the
-products are written out on scalars and a small scratch row per vehicle. A product term whose matrix
-entry is zero for every vehicle is left out (``sparse``): the sum starts at +0.0 and can never be -0.0,
-so adding the +-0 of ``0 * v`` changes no bit of a finite result.
+products are written out on scalars and a small scratch row per vehicle. A 6 x 6 matrix that is
+diagonal for every vehicle is multiplied by its diagonal alone (``sparse``): the reference's sum
+starts at +0.0 and can never be -0.0, so adding the +-0 of ``0 * v`` changes no bit of a finite
+result (measured: the general loop over the columns that are nonzero cost about a third of a step).
 
 Optional ``bottom``: a penalty contact with a flat bottom at depth ``bottom_depth`` [m] (NED down),
 felt by one point per vehicle at ``hull_bottom`` below the CO along body z: a spring-damper normal
@@ -43,15 +44,13 @@ ADVANCE_SURGE, ADVANCE_AXIAL = 0, 1
 
 
 def sparsity(hydro: np.ndarray) -> np.ndarray:
-    """(4, 6, 7) int64: for matrix m of :data:`SPARSE` and row i, the count of columns that are nonzero
-    for some vehicle, then those columns in increasing order. ``hydro`` is (N, 200) of pack_hydro rows."""
-    out = np.zeros((4, 6, 7), dtype=np.int64)
+    """(4,) int64: for each matrix of :data:`SPARSE`, 0 if it is diagonal for every vehicle (``hydro`` is
+    (N, 200) of pack_hydro rows), else 1 (dense)."""
+    out = np.ones(4, dtype=np.int64)
     for m, off in enumerate(_MATS):
-        nz = np.any(hydro[:, off:off + 36] != 0.0, axis=0).reshape(6, 6)
-        for i in range(6):
-            cols = np.flatnonzero(nz[i])
-            out[m, i, 0] = len(cols)
-            out[m, i, 1:1 + len(cols)] = cols
+        mats = hydro[:, off:off + 36].reshape(-1, 6, 6)
+        if not np.any(mats * (1.0 - np.eye(6)) != 0.0):
+            out[m] = 0
     return out
 
 
@@ -61,13 +60,16 @@ def hydro_rows(params: list) -> np.ndarray:  # type: ignore[type-arg]
 
 
 def _mv(h: np.ndarray, off: int, sp: np.ndarray, m: int, s: np.ndarray, v: int, o: int) -> None:
-    """s[o + i] = 0 + M[i, k0] s[v + k0] + M[i, k1] s[v + k1] + ... over the columns sparsity lists (k
-    increasing); M the 6 x 6 matrix at ``h[off:off + 36]``. (Offsets into one scratch row, not views:
-    a view costs a reference count a step.)"""
+    """s[o + i] = 0 + M[i, 0] s[v] + M[i, 1] s[v + 1] + ... + M[i, 5] s[v + 5] (smallmat.matvec's order),
+    M the 6 x 6 matrix at ``h[off:off + 36]``; for a diagonal M (``sp[m] == 0``) 0 + M[i, i] s[v + i]
+    only. (Offsets into one scratch row, not views: a view costs a reference count a step.)"""
+    if sp[m] == 0:
+        for i in range(6):
+            s[o + i] = 0.0 + h[off + 7 * i] * s[v + i]
+        return
     for i in range(6):
         acc = 0.0
-        for t in range(sp[m, i, 0]):
-            k = sp[m, i, 1 + t]
+        for k in range(6):
             acc += h[off + 6 * i + k] * s[v + k]
         s[o + i] = acc
 
@@ -349,7 +351,7 @@ def advance(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray, x: n
     """``n`` steps of every vehicle i with ``active[i]``, commands ``cmd[i]`` and ``wrench[i]`` held.
 
     ``h`` (N, 200) hydro rows, ``tb`` (N, T) packed thrusters, ``lag`` (N, L) the thruster dynamics'
-    parameters (motor_params or discrete_dynamics), ``sp`` :func:`sparsity`, ``gain`` (N, n_thr) thrust
+    parameters (motor_params or discrete_dynamics), ``sp`` :func:`sparsity` (diagonal or dense), ``gain`` (N, n_thr) thrust
     factors, ``bottom`` (N, 4) the flat-bottom contact; ``out_cmd``/``out_thrust`` (N, n_thr) get the
     applied command and thrust of the last step taken.
     """
