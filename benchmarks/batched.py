@@ -75,7 +75,7 @@ def env_rate(n: int, repeats: int) -> tuple[float, float, float]:
     venv = gym.make_vec("bulletrov/StationKeeping-v0", num_envs=n, vectorization_mode="vector_entry_point",
                         overrides={"simulation.duration": 60})
     venv.reset(seed=0)
-    steps = max(5, int(2e5 // n))  # ~200,000 env steps per repeat
+    steps = max(5, min(1000, int(2e5 // n)))  # ~200,000 env steps per repeat (at most 1000 vector steps)
     actions = np.random.default_rng(0).uniform(-1, 1, (min(steps, 64), *venv.action_space.shape)).astype(np.float32)
     venv.step(actions[0])
     times, cpu = [], []

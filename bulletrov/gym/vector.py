@@ -235,9 +235,10 @@ class BatchedScenarioEnv(VectorEnv):
 
     def _observe(self) -> np.ndarray:
         x = self.engine.x
-        if not self._fast:
+        if not self._fast:  # one NavState per sub-environment and state, as the single env has
+            self._nav_now = [self._navs(i) for i in range(self.num_envs)]
             for i in range(self.num_envs):
-                self._obs[i] = self._tasks[i].observation(self._navs(i))
+                self._obs[i] = self._tasks[i].observation(self._nav_now[i])
             return self._obs
         eul = euler_from_quats(np.ascontiguousarray(x[:, 3:7]))
         self._euler = eul
@@ -262,8 +263,7 @@ class BatchedScenarioEnv(VectorEnv):
             r = np.zeros(self.num_envs)
             term = np.zeros(self.num_envs, dtype=np.bool_)
             for i in range(self.num_envs):
-                nav = self._navs(i)
-                self._tasks[i].observation(nav)
+                nav = self._nav_now[i]
                 r[i] = float(self._tasks[i].reward(nav, a[i]))
                 term[i] = bool(self._tasks[i].terminated(nav))
             return r, term
@@ -287,7 +287,7 @@ class BatchedScenarioEnv(VectorEnv):
         if not self._fast:
             out: dict[str, np.ndarray] = {}
             for i in np.flatnonzero(mask):
-                for key, value in self._tasks[i].info(self._navs(i)).items():
+                for key, value in self._tasks[i].info(self._nav_now[i]).items():
                     if key not in out:
                         out[key] = np.zeros(self.num_envs, dtype=type(value))
                     out[key][i] = value
