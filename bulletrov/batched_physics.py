@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from bulletrov._jit import inline_kernel, parallel_kernel, parallel_range
+from bulletrov._jit import inline_kernel, kernel, parallel_kernel, parallel_range
 from bulletrov.hydro import pack_hydro
 from bulletrov.thrusters import CURVE_POLYNOMIAL, J_LIMIT, MODEL_KT, PACKED_HEADER, PACKED_MODEL
 
@@ -361,6 +361,37 @@ def advance(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray, x: n
         if not active[i]:
             continue
         s = np.empty(size)
+        hi = h[i]
+        ti = tb[i]
+        li = lag[i]
+        xi = x[i]
+        mi = motor[i]
+        ci = cmd[i]
+        wi = wrench[i]
+        cu = current[i]
+        gi = gain[i]
+        bi = bottom[i]
+        oc = out_cmd[i]
+        ot = out_thrust[i]
+        for _ in range(n):
+            _vehicle_step(hi, ti, li, sp, xi, mi, ci, wi, cu, rho, dt, gi, bi, s, oc, ot)
+
+
+#: below this many vehicles :func:`advance_serial` is faster: waking the other threads costs more
+PARALLEL_MIN = 64
+
+
+@kernel
+def advance_serial(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray, x: np.ndarray, motor: np.ndarray,
+                   cmd: np.ndarray, wrench: np.ndarray, current: np.ndarray, rho: float, dt: float, gain: np.ndarray,
+                   bottom: np.ndarray, n: int, active: np.ndarray, out_cmd: np.ndarray, out_thrust: np.ndarray) -> None:
+    """:func:`advance` on this thread alone (the same steps, the same bits)."""
+    nv = x.shape[0]
+    size = 32 + lag.shape[1] + 3 * out_cmd.shape[1]
+    s = np.empty(size)
+    for i in range(nv):
+        if not active[i]:
+            continue
         hi = h[i]
         ti = tb[i]
         li = lag[i]

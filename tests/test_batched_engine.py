@@ -75,3 +75,26 @@ def test_flat_bottom_holds_a_heavy_vehicle_where_its_spring_carries_the_net_weig
     lowest = batched.x[0, 2] + model.hydro.hull_bottom
     assert lowest - 6.0 == pytest.approx(50.0 / k, rel=0.02)
     assert abs(batched.x[0, 9]) < 1e-4
+
+
+def test_the_parallel_kernel_steps_as_the_serial_one():
+    """From PARALLEL_MIN vehicles on the engine runs the prange kernel over the cores: 80 vehicles with
+    their own commands and currents end where the one-thread kernel takes them, bit for bit."""
+    from bulletrov import batched_physics as bp
+
+    model = _model("minerva")
+    rng = np.random.default_rng(5)
+    n = max(80, bp.PARALLEL_MIN)
+    batched = BatchedEngine(model, n, 0.01)
+    assert batched._kernel is bp.advance
+    batched.reset(make_state(np.array([0.0, 0.0, 5.0]), np.zeros(3), np.zeros(6)))
+    batched.current[:] = rng.uniform(-0.1, 0.1, (n, 3))
+    cmd = rng.uniform(-1, 1, (n, model.n_thrusters)) * model.thrusters.max_rpm
+    x, motor = batched.x.copy(), batched.motor.copy()
+    batched.advance(cmd, None, 50)
+    out = np.zeros_like(batched.applied)
+    bp.advance_serial(batched.hydro, batched.thr, batched.lag, batched._sparse, x, motor, cmd, np.zeros((n, 6)),
+                      batched.current, batched.rho, 0.01, batched.gain, batched.bottom, 50, np.ones(n, np.bool_),
+                      out, np.zeros_like(out))
+    assert x.tobytes() == batched.x.tobytes()
+    assert np.ptp(batched.x[:, 0]) > 0.01

@@ -77,7 +77,9 @@ class BatchedEngine:
         self.thrust = np.zeros((self.n, nt))  #: (N, n_thr) thrust [N] of the last step
         self._all = np.ones(self.n, dtype=np.bool_)
         self._sparse = bp.sparsity(self.hydro)
-        ahead(bp.advance, self.hydro, self.thr, self.lag, self._sparse, self.x, self.motor, self.applied,
+        #: the kernel: parallel over the cores from PARALLEL_MIN vehicles on
+        self._kernel = bp.advance if self.n >= bp.PARALLEL_MIN else bp.advance_serial
+        ahead(self._kernel, self.hydro, self.thr, self.lag, self._sparse, self.x, self.motor, self.applied,
               np.zeros((self.n, 6)), self.current, 1.0, 1.0, self.gain, self.bottom, 1, self._all, self.applied,
               self.thrust)
 
@@ -141,5 +143,5 @@ class BatchedEngine:
         w = np.zeros((self.n, 6)) if wrench_body is None else np.ascontiguousarray(
             np.broadcast_to(np.asarray(wrench_body, dtype=float), (self.n, 6)))
         act = self._all if active is None else np.ascontiguousarray(active, dtype=np.bool_)
-        bp.advance(self.hydro, self.thr, self.lag, self._sparse, self.x, self.motor, cmd, w, self.current,
+        self._kernel(self.hydro, self.thr, self.lag, self._sparse, self.x, self.motor, cmd, w, self.current,
                    self.rho, self.dt, self.gain, self.bottom, int(n), act, self.applied, self.thrust)
