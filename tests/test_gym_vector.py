@@ -171,3 +171,19 @@ def test_bad_randomize_is_one_line_naming_the_key():
     with pytest.raises(ConfigError, match=r"randomize.*drag"):
         load_scenario("dp_current", [("randomize", {"drag": 1})])
     assert RandomizeConfig(mass=1.0).draws(5)["mass"][0].kind == "fixed"
+
+
+def test_a_sub_environment_passes_gymnasiums_checker():
+    """A sub-environment is, bit for bit (above), the single environment on the reference engine:
+    Gymnasium's env checker passes on that one."""
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("bulletrov/StationKeeping-v0", engine="reference", overrides={"simulation.duration": 1})
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*infinity.*")
+            check_env(env.unwrapped)
+    finally:
+        env.close()
