@@ -188,18 +188,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def compare_results(a, b) -> "tuple[np.ndarray, np.ndarray, dict[str, float]]":  # type: ignore[no-untyped-def]
-    """(times, differences a - b per state (angles wrapped), largest |difference| per state)."""
-    import numpy as np
+    """:func:`bulletrov.result.compare_results`, imported when a command needs it."""
+    from bulletrov.result import compare_results as differences
 
-    from bulletrov.result import STATE_NAMES
-
-    rows = min(a.data.shape[0], b.data.shape[0])
-    sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
-    sb = np.column_stack([b.data[:rows, 0:3], b.euler()[:rows], b.data[:rows, 7:13]])
-    diff = sa - sb
-    diff[:, 3:6] = (diff[:, 3:6] + np.pi) % (2 * np.pi) - np.pi
-    worst = {n: float(np.max(np.abs(diff[:, i]))) for i, n in enumerate(STATE_NAMES)}
-    return a.times[:rows], diff, worst
+    return differences(a, b)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -232,7 +224,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if plots:
         from bulletrov.recording.plots import plot_compare
 
-        plot_compare(a, b, out / "compare.png", title=f"{plot_title(scenario)}: bullet (solid) vs reference (dashed)")
+        plot_compare(a, b, out / "compare.png", title=f"{plot_title(scenario)}: bullet - reference")
     print(f"largest |bullet - reference| over {t[-1] if len(t) else 0:g} s -> {out}")
     for n in STATE_NAMES:
         unit = "deg" if n in ("roll", "pitch", "yaw") else ("m" if n in ("north", "east", "down") else

@@ -77,6 +77,18 @@ class RunResult:
         return final_state(self.data[-1], self.layout)
 
 
+def compare_results(a: RunResult, b: RunResult) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+    """(times, differences a - b per state of :data:`STATE_NAMES` (angles wrapped to [-pi, pi)), largest
+    |difference| per state) of two runs of one scenario, row by row over the rows both have."""
+    rows = min(a.data.shape[0], b.data.shape[0])
+    sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
+    sb = np.column_stack([b.data[:rows, 0:3], b.euler()[:rows], b.data[:rows, 7:13]])
+    diff = sa - sb
+    diff[:, 3:6] = (diff[:, 3:6] + np.pi) % (2 * np.pi) - np.pi
+    worst = {n: float(np.max(np.abs(diff[:, i]))) for i, n in enumerate(STATE_NAMES)}
+    return a.times[:rows], diff, worst
+
+
 def final_state(row: np.ndarray, layout: SampleLayout) -> dict[str, float]:
     """{north, east, down, roll, pitch, yaw, u, ..., r} of one sample row."""
     eul = euler_from_quats(np.ascontiguousarray(row[layout.q_ned_frd]).reshape(1, 4))[0]

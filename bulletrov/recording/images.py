@@ -5,7 +5,8 @@ Per camera (``type: camera`` or ``depth_camera``), in ``DIR/camera/``: ``NAME_00
 ``NAME_depth_000123.png`` (range in mm, 16-bit, 65535 where nothing is within range) with
 ``depth_image``, ``NAME_seg_000123.png`` (body id + 1, 16-bit) and ``NAME_bodies.csv`` with
 ``segmentation``, ``NAME.mp4`` with ``video``, and ``NAME.csv`` (t, frame, file). Per sonar, in
-``DIR/sensors/sonar/``: ``NAME_000123.npy`` (float32 intensity), ``NAME_000123.png`` (the fan) and
+``DIR/sensors/sonar/``: ``NAME_000123.npy`` (float32 intensity), ``NAME_000123.png`` (the fan, with its
+outline, range rings and dB scale: :mod:`~bulletrov.recording.sonar_fan`) and
 ``NAME.csv`` (t, frame, png, npy).
 
 Cameras hand their frames to :meth:`ImageFiles.on_frame`; a sonar's pings are read from its bus topic
@@ -167,6 +168,10 @@ class SonarFiles(_SensorFiles):
 
     index_header = "t,frame,png,npy"
 
+    def __init__(self, sensor: Any, folder: Path) -> None:
+        super().__init__(sensor, folder)
+        self._overlay: Any = None  #: the fan's outline, rings and scale (sonar_fan.FanOverlay), drawn once
+
     def on_message(self, msg: "Message") -> None:
         t, fields, _ = msg.value
         frame, self.frames = self.frames, self.frames + 1
@@ -178,7 +183,14 @@ class SonarFiles(_SensorFiles):
         if png:
             import cv2
 
-            cv2.imwrite(str(self.folder / png), self.sensor.fan_image(intensity))
+            fan = self.sensor.fan_image(intensity)
+            if self._overlay is None:
+                from bulletrov.recording.sonar_fan import FanOverlay
+
+                s = self.sensor
+                self._overlay = FanOverlay(fan.shape[0], fan.shape[1], s.r_min, s.r_max, s.fov_h,
+                                           float(self.cfg.dynamic_range_db))
+            cv2.imwrite(str(self.folder / png), self._overlay.apply(fan))
         if npy:
             np.save(self.folder / npy, intensity)
         self._index.add(f"{t:.10g},{frame},{png},{npy}")

@@ -195,7 +195,10 @@ class RunFolder(Observer):
         if plotter is not None:
             result = self.plot_data.result if self.plot_data is not None else None
             if end.status != "reset" and result is not None and result.data.shape[0] > 1:
-                plotter.draw(self.out, self.scenario.file.name if self.scenario.file else self.scenario.label, result)
+                label = self.scenario.file.name if self.scenario.file else self.scenario.label
+                if sim.vehicle_names:  # one of several vehicles: say which
+                    label = f"{label}: {sim.name}"
+                plotter.draw(self.out, label, result)
             else:
                 plotter.close()
 

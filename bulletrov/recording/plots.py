@@ -1,80 +1,128 @@
-"""Plots of a run (north-east track, depth, attitude, velocities, RPM) and of an engine comparison."""
+"""Plots of a run (``plot.png``), of its control system (``control.png``), of several vehicles of one
+world (``fleet.png``) and of an engine comparison (``compare.png``), drawn on matplotlib's Agg canvas
+without pyplot.
+
+What each panel draws comes from the pure functions of :mod:`bulletrov.recording.plot_series`. Every
+figure is made by a ``*_figure`` function that returns it (the tests read its lines back) and saved by
+the ``plot_*`` function of the same name. Each axis carries a label (``ax.get_label()``: "track",
+"attitude", "yaw", ...) by which it is found.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bulletrov.result import RunResult
+from bulletrov.recording import plot_series as series
 
+if TYPE_CHECKING:
+    from bulletrov.result import RunResult
 
-_ready: list = []  #: a figure made ahead (:func:`prepare_figure`), taken by the next plot
+FIGSIZE = (15, 8.5)  #: [in] every figure of a run
+DPI = 90
+#: the fixed margins of a 2 x 3 figure: tight_layout would measure every label first (a sixth of the time)
+MARGINS = dict(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.25, hspace=0.3)
+START_STYLE = dict(marker="o", ms=6, ls="none")  #: the start of a track
+END_STYLE = dict(marker="X", ms=8, ls="none", mec="k", mew=0.6)  #: the end of a track
+#: a compare figure draws at most this many rows (the runs' own plots draw at most PLOT_ROWS)
+COMPARE_ROWS = 4000
+
+_ready: list = []  #: a run figure made ahead (:func:`prepare_figure`), taken by the next plot.png
 
 
 def prepare_figure() -> None:
-    """Make the next run plot's empty figure now (the plot helper does, while the run goes)."""
+    """Make the next plot.png's empty figure now (the plot helper does, while the run goes)."""
     if not _ready:
-        _ready.append(_new_figure())
+        _ready.append(_run_axes())
 
 
-def _figure():  # type: ignore[no-untyped-def]
-    """A 2 x 3 figure on the Agg canvas (no pyplot: no global state, no display)."""
-    return _ready.pop() if _ready else _new_figure()
-
-
-def _subplots(fig, rows: int, cols: int):  # type: ignore[no-untyped-def]
-    """Axes with their titles at a fixed height (with no tick labels on top, matplotlib's search for
-    the clear place measures every axis, a fifth of the drawing time, to find the same place) and tick
-    labels without an offset (a depth held at 5 m reads 4.999, not +4.999 and -0.001)."""
+def _rc() -> Any:
+    """Titles at a fixed height (with no tick labels on top, matplotlib's search for the clear place
+    measures every axis, a fifth of the drawing time, to find the same place) and tick labels without
+    an offset (a depth held at 5 m reads 4.999, not +4.999 and -0.001)."""
     import matplotlib
 
-    with matplotlib.rc_context({"axes.titley": 1.0, "axes.formatter.useoffset": False}):  # 4.999, not +4.999
-        return fig.subplots(rows, cols)
+    return matplotlib.rc_context({"axes.titley": 1.0, "axes.formatter.useoffset": False})
 
 
-def _new_figure():  # type: ignore[no-untyped-def]
+def _new_figure(**margins: float) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(15, 8.5))
+    fig = Figure(figsize=FIGSIZE)
     FigureCanvasAgg(fig)
-    # fixed margins: tight_layout would measure every label first (a sixth of the drawing time)
-    fig.subplots_adjust(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.25, hspace=0.3)
-    return fig, _subplots(fig, 2, 3)
+    fig.subplots_adjust(**{**MARGINS, **margins})
+    return fig
 
 
-def _save(fig, path: Path) -> None:  # type: ignore[no-untyped-def]
-    fig.savefig(path, dpi=90)
+def _grid(fig: Any, labels: list[list[str]]) -> dict[str, Any]:
+    """Axes of a 2 x 3 figure by label; a cell whose label holds ``/`` is split into two axes stacked
+    (sharing t), labelled by its two parts."""
+    axes: dict[str, Any] = {}
+    with _rc():
+        outer = fig.add_gridspec(len(labels), len(labels[0]))
+        for i, row in enumerate(labels):
+            for j, label in enumerate(row):
+                if "/" in label:
+                    top_label, bottom_label = label.split("/")
+                    inner = outer[i, j].subgridspec(2, 1, hspace=0.12)
+                    top = fig.add_subplot(inner[0], label=top_label)
+                    axes[top_label] = top
+                    axes[bottom_label] = fig.add_subplot(inner[1], sharex=top, label=bottom_label)
+                    top.tick_params(labelbottom=False)
+                else:
+                    axes[label] = fig.add_subplot(outer[i, j], label=label)
+    return axes
 
 
-def _draw(axes: np.ndarray, r: RunResult, label: str, style: str = "-") -> None:
-    t = r.times
-    d = r.data
-    eul = np.degrees(np.unwrap(r.euler(), axis=0))  # continuous yaw for reading
-    n = r.n_thrusters
-    ax = axes[0, 0]
-    ax.plot(d[:, 1], d[:, 0], style, label=label)
-    ax.plot(d[:1, 1], d[:1, 0], "o", color=ax.lines[-1].get_color())
-    ax.set(xlabel="east [m]", ylabel="north [m]", title="track (north-east)")
+RUN_PANELS = [["track", "depth", "attitude/yaw"], ["velocity", "rate", "thrusters"]]
+
+
+def _run_axes() -> tuple[Any, dict[str, Any]]:
+    fig = _new_figure()
+    return fig, _grid(fig, RUN_PANELS)
+
+
+def _save(fig: Any, path: Path) -> None:
+    fig.savefig(path, dpi=DPI)
+
+
+def _finish(axes: dict[str, Any], legend_loc: str = "upper right") -> None:
+    """A light grid on every axis and a small legend where it has more than one named line."""
+    for ax in axes.values():
+        ax.grid(True, alpha=0.3)
+        named = [line for line in ax.lines if not line.get_label().startswith("_")]
+        if len(named) > 1:
+            ax.legend(fontsize=7, loc=legend_loc)
+
+
+def draw_track(ax: Any, north: np.ndarray, east: np.ndarray, label: str | None = None, **style: Any) -> Any:
+    """A north-east track in equal aspect, its start (o) and end (X) marked in its colour."""
+    line, = ax.plot(east, north, label=label, **style)
+    (e0, n0), (e1, n1) = series.track_ends(north, east)
+    ax.plot([e0], [n0], color=line.get_color(), label="_start", **START_STYLE)
+    ax.plot([e1], [n1], color=line.get_color(), label="_end", **END_STYLE)
     ax.set_aspect("equal", adjustable="datalim")
-    axes[0, 1].plot(t, d[:, 2], style, label=label)
-    axes[0, 1].set(xlabel="t [s]", ylabel="down [m]", title="depth")
-    axes[0, 1].invert_yaxis() if not axes[0, 1].yaxis_inverted() else None
-    for i, name in enumerate(("roll", "pitch", "yaw")):
-        axes[0, 2].plot(t, eul[:, i], style, label=f"{name} {label}".strip())
-    axes[0, 2].set(xlabel="t [s]", ylabel="[deg]", title="attitude")
-    for i, name in enumerate(("u", "v", "w")):
-        axes[1, 0].plot(t, d[:, 7 + i], style, label=f"{name} {label}".strip())
-    axes[1, 0].set(xlabel="t [s]", ylabel="[m/s]", title="linear velocity (body FRD)")
-    for i, name in enumerate(("p", "q", "r")):
-        axes[1, 1].plot(t, d[:, 10 + i], style, label=f"{name} {label}".strip())
-    axes[1, 1].set(xlabel="t [s]", ylabel="[rad/s]", title="angular velocity (body FRD)")
-    rpm = d[:, r.layout.rpm]
-    cmd = r.layout.command_name
-    for i in range(n):
-        axes[1, 2].plot(t, rpm[:, i], style, label=f"{cmd}_{i + 1} {label}".strip())
-    axes[1, 2].set(xlabel="t [s]", **_command_axis(cmd))
+    return line
+
+
+def draw_attitude(roll_pitch: Any, yaw: Any, t: np.ndarray, euler_rad: np.ndarray, desired_yaw: np.ndarray | None = None,
+                  ) -> None:
+    """Roll and pitch on their own axis, yaw on its own wrapped to [-180, 180) deg (broken at wraps)."""
+    lines = series.attitude_lines(t, euler_rad)
+    roll_pitch.plot(*lines["roll"], label="roll")
+    roll_pitch.plot(*lines["pitch"], label="pitch")
+    roll_pitch.set(ylabel="roll, pitch [deg]", title="attitude")
+    yaw.plot(*lines["yaw"], color="C2", label="yaw")
+    if desired_yaw is not None:
+        yaw.plot(*series.wrapped_angle_line(t, desired_yaw), "--", color="C3", label="desired")
+    _yaw_axis(yaw)
+
+
+def _yaw_axis(ax: Any, what: str = "yaw") -> None:
+    ax.set(xlabel="t [s]", ylabel=f"{what} [deg]", ylim=(-190.0, 190.0), yticks=[-180, -90, 0, 90, 180])
 
 
 def _command_axis(command_name: str) -> dict[str, str]:
@@ -84,80 +132,153 @@ def _command_axis(command_name: str) -> dict[str, str]:
     return {"ylabel": "[-]", "title": "thruster command (normalised)"}
 
 
-def plot_run(result: RunResult, path: Path, title: str = "") -> None:
-    """plot.png of one run."""
-    fig, axes = _figure()
-    _draw(axes, result, "")
-    for ax in axes.flat:
-        ax.grid(True, alpha=0.3)
-        if len(ax.lines) > 1 and ax is not axes[0, 0]:
-            ax.legend(fontsize=7, loc="upper right")
+def _draw_thrusters(ax: Any, r: "RunResult") -> None:
+    rpm = r.data[:, r.layout.rpm]
+    cmd = r.layout.command_name
+    for i in range(r.n_thrusters):
+        ax.plot(r.times, rpm[:, i], label=f"{cmd}_{i + 1}")
+    ax.set(xlabel="t [s]", **_command_axis(cmd))
+
+
+# -- plot.png ---------------------------------------------------------------------------------------
+def run_figure(result: "RunResult", title: str = "") -> Any:
+    """plot.png of one run: north-east track (o start, X end), depth, roll and pitch, yaw (wrapped),
+    body velocities, angular rates [deg/s], thruster commands."""
+    fig, ax = _ready.pop() if _ready else _run_axes()
+    t, d = result.times, result.data
+    draw_track(ax["track"], d[:, 0], d[:, 1])
+    ax["track"].set(xlabel="east [m]", ylabel="north [m]", title="track (north-east; o start, X end)")
+    ax["depth"].plot(t, d[:, 2])
+    ax["depth"].invert_yaxis()
+    ax["depth"].set(xlabel="t [s]", ylabel="down [m]", title="depth")
+    draw_attitude(ax["attitude"], ax["yaw"], t, result.euler())
+    for i, name in enumerate(("u", "v", "w")):
+        ax["velocity"].plot(t, d[:, 7 + i], label=name)
+    ax["velocity"].set(xlabel="t [s]", ylabel="[m/s]", title="linear velocity (body FRD)")
+    for i, name in enumerate(("p", "q", "r")):
+        ax["rate"].plot(t, np.degrees(d[:, 10 + i]), label=name)
+    ax["rate"].set(xlabel="t [s]", ylabel="[deg/s]", title="angular velocity (body FRD)")
+    _draw_thrusters(ax["thrusters"], result)
+    _finish(ax)
     fig.suptitle(title or f"{result.engine} engine")
-    _save(fig, path)
+    return fig
 
 
-def plot_compare(a: RunResult, b: RunResult, path: Path, title: str = "") -> None:
-    """compare.png: both engines overlaid (solid: first, dashed: second)."""
-    fig, axes = _figure()
-    _draw(axes, a, a.engine, "-")
-    _draw(axes, b, b.engine, "--")
-    for ax in axes.flat:
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=6, ncol=2)
-    fig.suptitle(title or f"{a.engine} (solid) vs {b.engine} (dashed)")
-    _save(fig, path)
+def plot_run(result: "RunResult", path: Path, title: str = "") -> None:
+    """plot.png of one run (:func:`run_figure`)."""
+    _save(run_figure(result, title), path)
 
 
-def plot_control(result: RunResult, path_png: Path, title: str = "") -> None:
-    """control.png: trajectory over the path (thesis Fig. 5.21 style), cross-track error, heading,
-    depth and speed against their desired values, RPM per thruster."""
+# -- compare.png ------------------------------------------------------------------------------------
+COMPARE_PANELS = [["track", "position", "attitude"], ["velocity", "rate", "thrusters"]]
+
+
+def compare_figure(a: "RunResult", b: "RunResult", title: str = "") -> Any:
+    """compare.png: both tracks over each other, then the differences ``a - b`` (rows both runs have,
+    angles wrapped): position [cm] with its horizontal distance, attitude [deg], body velocities
+    [cm/s], angular rates [deg/s]; and the thruster commands of ``a`` (both runs get the same inputs)."""
+    from bulletrov.result import STATE_NAMES, compare_results
+
+    fig = _new_figure()
+    ax = _grid(fig, COMPARE_PANELS)
+    t, diff, _ = compare_results(a, b)
+    keep = slice(None, None, max(1, -(-len(t) // COMPARE_ROWS)))
+    t, shown = t[keep], series.difference_in_display_units(diff[keep], STATE_NAMES)
+    draw_track(ax["track"], a.data[:, 0], a.data[:, 1], label=a.engine)
+    draw_track(ax["track"], b.data[:, 0], b.data[:, 1], label=b.engine, ls="--")
+    ax["track"].set(xlabel="east [m]", ylabel="north [m]", title="track (north-east; o start, X end)")
+    what = f"{a.engine} - {b.engine}"
+    for i, name in enumerate(("north", "east", "down")):
+        ax["position"].plot(t, shown[:, i], label=name)
+    ax["position"].plot(t, np.hypot(shown[:, 0], shown[:, 1]), "k:", lw=1, label="horizontal distance")
+    ax["position"].set(xlabel="t [s]", ylabel="[cm]", title=f"position difference ({what})")
+    for i, name in enumerate(("roll", "pitch", "yaw")):
+        ax["attitude"].plot(t, shown[:, 3 + i], label=name)
+    ax["attitude"].set(xlabel="t [s]", ylabel="[deg]", title=f"attitude difference ({what})")
+    for i, name in enumerate(("u", "v", "w")):
+        ax["velocity"].plot(t, shown[:, 6 + i], label=name)
+    ax["velocity"].set(xlabel="t [s]", ylabel="[cm/s]", title=f"body velocity difference ({what})")
+    for i, name in enumerate(("p", "q", "r")):
+        ax["rate"].plot(t, shown[:, 9 + i], label=name)
+    ax["rate"].set(xlabel="t [s]", ylabel="[deg/s]", title=f"angular velocity difference ({what})")
+    _draw_thrusters(ax["thrusters"], a)
+    ax["thrusters"].set_title(f"{ax['thrusters'].get_title()} (the inputs of both)")
+    _finish(ax)
+    fig.suptitle(title or what)
+    return fig
+
+
+def plot_compare(a: "RunResult", b: "RunResult", path: Path, title: str = "") -> None:
+    """compare.png (:func:`compare_figure`)."""
+    _save(compare_figure(a, b, title), path)
+
+
+# -- control.png ------------------------------------------------------------------------------------
+CONTROL_PANELS = [["path", "cross_track", "heading"], ["depth", "speed", "thrusters"]]
+
+
+def control_figure(result: "RunResult", title: str = "") -> Any:
+    """control.png: the trajectory over the path (thesis Fig. 5.21 style; o start, X end), the
+    cross-track error per path segment (the line broken at each waypoint switch, dotted lines there)
+    with the true distance to the whole path beside it, heading (wrapped), depth and speed against
+    their desired values, thruster commands."""
     from bulletrov.recording.timeseries import hold
 
-    fig, axes = _figure()
+    fig = _new_figure()
+    ax = _grid(fig, CONTROL_PANELS)
     d, t = result.data, result.times
     log = result.control_log
     held = hold(log, t) if log is not None and len(log) else np.full((len(t), 5), np.nan)
-    path = result.path
-    ax = axes[0, 0]
+    path = np.asarray(result.path) if result.path is not None else None
     if path is not None:
-        ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k--", lw=1, label="path")
-        ax.plot(np.asarray(path)[:, 1], np.asarray(path)[:, 0], "k.", ms=3)
-    ax.plot(d[:, 1], d[:, 0], label="vehicle")
+        ax["path"].plot(path[:, 1], path[:, 0], "k--", lw=1, label="path")
+        ax["path"].plot(path[:, 1], path[:, 0], "k.", ms=3, label="_waypoints")
+    draw_track(ax["path"], d[:, 0], d[:, 1], label="vehicle")
     nav = result.nav_log
     if nav is not None and len(nav):
-        ax.plot(nav[:, 2], nav[:, 1], ":", lw=1.2, label="navigation estimate")
-    ax.set(xlabel="east [m]", ylabel="north [m]", title="trajectory over the path")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=7, loc="upper right")
-    axes[0, 1].plot(t, held[:, 4])
-    axes[0, 1].set(xlabel="t [s]", ylabel="[m]", title="cross-track error")
-    yaw = np.degrees(np.unwrap(result.euler()[:, 2]))
-    axes[0, 2].plot(t, yaw, label="yaw")
-    axes[0, 2].plot(t, np.degrees(np.unwrap(np.nan_to_num(held[:, 0]))) * np.where(np.isnan(held[:, 0]), np.nan, 1),
-                    "--", label="desired")
-    axes[0, 2].set(xlabel="t [s]", ylabel="[deg]", title="heading")
-    axes[0, 2].legend(fontsize=7, loc="upper right")
-    axes[1, 0].plot(t, d[:, 2], label="depth")
-    axes[1, 0].plot(t, held[:, 1], "--", label="desired")
-    axes[1, 0].invert_yaxis()
-    axes[1, 0].set(xlabel="t [s]", ylabel="[m]", title="depth")
-    axes[1, 0].legend(fontsize=7, loc="upper right")
-    axes[1, 1].plot(t, d[:, 7], label="u")
-    axes[1, 1].plot(t, held[:, 2], "--", label="desired")
-    axes[1, 1].set(xlabel="t [s]", ylabel="[m/s]", title="speed")
-    axes[1, 1].legend(fontsize=7, loc="upper right")
-    rpm = d[:, result.layout.rpm]
-    cmd = result.layout.command_name
-    for i in range(result.n_thrusters):
-        axes[1, 2].plot(t, rpm[:, i], label=f"{cmd}_{i + 1}")
-    axes[1, 2].set(xlabel="t [s]", **_command_axis(cmd))
-    axes[1, 2].legend(fontsize=7, loc="upper right")
-    for a in axes.flat:
-        a.grid(True, alpha=0.3)
+        ax["path"].plot(nav[:, 2], nav[:, 1], ":", lw=1.2, label="navigation estimate")
+    ax["path"].set(xlabel="east [m]", ylabel="north [m]", title="trajectory over the path (o start, X end)")
+    ax["path"].legend(fontsize=7, loc="upper right")
+    draw_cross_track(ax["cross_track"], t, held[:, 4], held[:, 3],
+                     series.distance_to_path(d[:, 0], d[:, 1], path) if path is not None else None)
+    ax["heading"].plot(*series.wrapped_angle_line(t, result.euler()[:, 2]), label="yaw")
+    ax["heading"].plot(*series.wrapped_angle_line(t, held[:, 0]), "--", label="desired")
+    _yaw_axis(ax["heading"], "heading")
+    ax["heading"].set_title("heading")
+    ax["depth"].plot(t, d[:, 2], label="depth")
+    ax["depth"].plot(t, held[:, 1], "--", label="desired")
+    ax["depth"].invert_yaxis()
+    ax["depth"].set(xlabel="t [s]", ylabel="[m]", title="depth")
+    ax["speed"].plot(t, d[:, 7], label="u")
+    ax["speed"].plot(t, held[:, 2], "--", label="desired")
+    ax["speed"].set(xlabel="t [s]", ylabel="[m/s]", title="speed")
+    _draw_thrusters(ax["thrusters"], result)
+    _finish(ax)
     fig.suptitle(title or "control")
-    _save(fig, path_png)
+    return fig
 
 
+def draw_cross_track(ax: Any, t: np.ndarray, cross_track: np.ndarray, index: np.ndarray,
+                     distance: np.ndarray | None) -> None:
+    """The cross-track error per segment (one line, broken at each waypoint switch; a dotted line at
+    each switch) and, where given, the distance to the whole path (grey)."""
+    even, odd = series.cross_track_by_parity(t, cross_track, index)
+    ax.plot(*even, color="C0", label="cross-track (per segment)")
+    ax.plot(*odd, color="C1", label="_cross-track, odd segments")
+    if distance is not None:
+        ax.plot(t, distance, color="0.55", lw=0.9, label="distance to the path")
+    switches = series.switch_times(t, index)
+    if len(switches):
+        ax.vlines(switches, 0, 1, transform=ax.get_xaxis_transform(), colors="0.6", linestyles=":", lw=0.8)
+    ax.set(xlabel="t [s]", ylabel="[m]", title="cross-track error per segment (dotted: waypoint switches)")
+
+
+def plot_control(result: "RunResult", path_png: Path, title: str = "") -> None:
+    """control.png (:func:`control_figure`)."""
+    _save(control_figure(result, title), path_png)
+
+
+# -- fleet.png --------------------------------------------------------------------------------------
 #: a fleet figure names its vehicles in legends up to this many (beyond, the lines alone)
 LEGEND_UP_TO = 12
 
@@ -173,27 +294,23 @@ def nearest_distances(points: np.ndarray) -> np.ndarray:
     return out
 
 
-def plot_fleet(results: dict[str, RunResult], path: Path, title: str = "") -> None:
-    """Several vehicles of one run: their north-east tracks together, depth, speed over ground, and how
-    close they come (the vehicles' decimated rows, on the first one's times): for two the distance
-    between them, for up to :data:`LEGEND_UP_TO` each one's distance to its nearest other, for more the
-    closest two and the median of those distances. Time and memory linear in the vehicles."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(15, 8.5))
-    FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0.055, right=0.985, bottom=0.07, top=0.92, wspace=0.22, hspace=0.3)
-    track, depth, speed, gap = _subplots(fig, 2, 2).ravel()
+def fleet_figure(results: "dict[str, RunResult]", title: str = "") -> Any:
+    """Several vehicles of one world: their north-east tracks together (o start, X end), depth, speed
+    over ground, and how close they come (the vehicles' decimated rows, on the first one's times): for
+    two the distance between them, for up to :data:`LEGEND_UP_TO` each one's distance to its nearest
+    other, for more the closest two and the median of those distances. One line per vehicle (never
+    per pair): time and memory linear in the vehicles (the distances n log n, by a KD-tree)."""
+    fig = _new_figure(wspace=0.22)
+    ax = _grid(fig, [["track", "depth"], ["speed", "gap"]])
+    track, depth, speed, gap = ax["track"], ax["depth"], ax["speed"], ax["gap"]
     names = list(results)
     named = len(names) <= LEGEND_UP_TO
     for name, r in results.items():
         d = r.data
-        label = name if named else None
-        line, = track.plot(d[:, 1], d[:, 0], label=label)
-        track.plot(d[:1, 1], d[:1, 0], "o", color=line.get_color())
-        depth.plot(r.times, d[:, 2], label=label)
-        speed.plot(r.times, np.hypot(d[:, 7], d[:, 8]), label=label)
+        label = name if named else "_" + name
+        line = draw_track(track, d[:, 0], d[:, 1], label=label)
+        depth.plot(r.times, d[:, 2], color=line.get_color(), label=label)
+        speed.plot(r.times, np.hypot(d[:, 7], d[:, 8]), color=line.get_color(), label=label)
     gap.set_title("horizontal distance between vehicles (CO to CO)")
     t = results[names[0]].times
     if len(names) > 1 and len(t) > 1 and all(len(r.times) > 1 for r in results.values()):
@@ -201,10 +318,10 @@ def plot_fleet(results: dict[str, RunResult], path: Path, title: str = "") -> No
                        for r in results.values()], axis=1)  # (times, vehicles, north-east)
         if len(names) == 2:
             gap.plot(t, np.hypot(*(at[:, 0] - at[:, 1]).T), label=f"{names[0]} - {names[1]}")
-            what = "between vehicles"
+            what = "between the vehicles"
         elif named:
-            for name, d in zip(names, nearest_distances(at).T):
-                gap.plot(t, d, label=name)
+            for name, dist in zip(names, nearest_distances(at).T):
+                gap.plot(t, dist, label=name)
             what = "of each vehicle to its nearest other"
         else:
             nearest = nearest_distances(at)
@@ -213,15 +330,28 @@ def plot_fleet(results: dict[str, RunResult], path: Path, title: str = "") -> No
             what = f"between the {len(names)} vehicles"
         gap.set_title(f"horizontal distance {what} (CO to CO)")
     track.set(xlabel="east [m]", ylabel="north [m]",
-              title="tracks (north-east; o: start)" if named else f"tracks of {len(names)} vehicles (north-east; o: start)")
-    track.set_aspect("equal", adjustable="datalim")
+              title="tracks (north-east; o start, X end)" if named else
+              f"tracks of {len(names)} vehicles (north-east; o start, X end)")
     depth.set(xlabel="t [s]", ylabel="down [m]", title="depth")
     depth.invert_yaxis()
     speed.set(xlabel="t [s]", ylabel="[m/s]", title="speed over ground, hypot(u, v)")
     gap.set(xlabel="t [s]", ylabel="[m]")
-    for ax in (track, depth, speed, gap):
-        ax.grid(alpha=0.3)
-        if any(line.get_label()[:1] not in ("", "_") for line in ax.lines):
-            ax.legend(fontsize=8)
+    for a in ax.values():
+        a.grid(alpha=0.3)
+        if any(not line.get_label().startswith("_") for line in a.lines):
+            a.legend(fontsize=8)
     fig.suptitle(title)
-    _save(fig, path)
+    return fig
+
+
+def plot_fleet(results: "dict[str, RunResult]", path: Path, title: str = "") -> None:
+    """fleet.png (:func:`fleet_figure`)."""
+    _save(fleet_figure(results, title), path)
+
+
+def axis(fig: Any, label: str) -> Any:
+    """The axis of a figure made here by its label ("track", "attitude", "yaw", "cross_track", ...)."""
+    for ax in fig.axes:
+        if ax.get_label() == label:
+            return ax
+    raise KeyError(label)

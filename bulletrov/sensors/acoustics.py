@@ -134,10 +134,22 @@ def fan_maps(bins: int, beams: int, fov_h: float, r_min: float, r_max: float,
     return col.astype(np.float32), row.astype(np.float32)
 
 
-def to_display(intensity: np.ndarray, dynamic_range_db: float) -> np.ndarray:
-    """uint8 image of an intensity image in dB: the strongest cell 255, ``dynamic_range_db`` below it 0."""
+def to_display(intensity: np.ndarray, dynamic_range_db: float, gain_db: np.ndarray | None = None) -> np.ndarray:
+    """uint8 image of an intensity image (bins, beams) in dB: the strongest cell 255, ``dynamic_range_db``
+    below it 0. ``gain_db`` (bins,) is added to each range bin first (a time-varied gain)."""
+    if gain_db is not None:
+        intensity = intensity * np.power(10.0, np.asarray(gain_db, dtype=float) / 10.0)[:, None]
     peak = float(intensity.max())
     if peak <= 0.0:
         return np.zeros(intensity.shape, dtype=np.uint8)
     db = 10.0 * np.log10(np.maximum(intensity, peak * 1e-12) / peak)
     return np.clip((db / dynamic_range_db + 1.0) * 255.0 + 0.5, 0.0, 255.0).astype(np.uint8)
+
+
+def time_varied_gain_db(ranges: np.ndarray, absorption_db_per_m: float) -> np.ndarray:
+    """The time-varied gain [dB] of the fan picture at each range bin centre [m]: the two-way
+    transmission loss (:func:`transmission_loss_db`, 40 log10 r + 2 alpha r) undone, relative to the
+    nearest bin, so that a reflector looks as bright at 40 m as at 4 m (a seabed still darkens with
+    range as its grazing angle flattens, as on a real sonar's screen)."""
+    loss = transmission_loss_db(np.asarray(ranges, dtype=float), absorption_db_per_m)
+    return loss - loss[0]

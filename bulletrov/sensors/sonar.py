@@ -7,8 +7,10 @@ vertical aperture spans its z axis); mounted inside its vehicle's hull it sees o
 (nearest range first, beams from port to starboard), put on the bus as ``sensors/NAME``
 (``{"intensity", "range", "bearing"}``) for modules and observers. In a run folder
 :mod:`bulletrov.recording.images` writes each ping as ``DIR/sensors/sonar/NAME_000123.npy`` (float32)
-and a fan-shaped Cartesian picture ``NAME_000123.png`` (:meth:`SonarSensor.fan_image`: dB, the
-strongest echo white, ``dynamic_range_db`` below it black), indexed in ``NAME.csv`` (t, frame, png, npy).
+and a fan-shaped Cartesian picture ``NAME_000123.png`` (:meth:`SonarSensor.fan_image`: a time-varied
+gain undoing the transmission loss, 40 log10 r + 2 alpha r, then dB: the strongest echo white,
+``dynamic_range_db`` below it black; the file adds the fan's outline, range rings and that scale),
+indexed in ``NAME.csv`` (t, frame, png, npy).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from pydantic import Field, model_validator
 from bulletrov.fields import KeyProblem, Number, Strict, VecN
 from bulletrov.frames import ned_to_enu
 from bulletrov.render.scene import hidden_from_tiny
-from bulletrov.sensors.acoustics import beam_pattern, echo_image, fan_maps, to_display
+from bulletrov.sensors.acoustics import beam_pattern, echo_image, fan_maps, time_varied_gain_db, to_display
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
 
@@ -127,6 +129,8 @@ class SonarSensor(Sensor):
         self.bearings = ((np.arange(self.n_beams) + 0.5) / self.n_beams - 0.5) * self.fov_h
         self._pattern = beam_pattern(math.radians(float(cfg.beam_width_deg or 1.0)) / (self.fov_h / self.n_beams))
         self._fan = fan_maps(self.bins, self.n_beams, self.fov_h, self.r_min, self.r_max)
+        #: [dB] per range bin: the picture's time-varied gain (the transmission loss undone)
+        self.gain_db = time_varied_gain_db(self.ranges, float(cfg.absorption_db_per_m or 0.0))
         self._no_noise = np.zeros((self.height, self.width), dtype=np.float32)
         self._message: tuple[float, dict[str, np.ndarray], bool] | None = None
         self._gl: Any = None
@@ -207,10 +211,11 @@ class SonarSensor(Sensor):
         return img.astype(np.float32)
 
     def fan_image(self, intensity: np.ndarray) -> np.ndarray:
-        """uint8 fan-shaped Cartesian picture of an intensity image (dB; see the module docstring)."""
+        """uint8 fan-shaped Cartesian picture of an intensity image (dB after the time-varied gain
+        :attr:`gain_db`; see the module docstring)."""
         import cv2
 
-        disp = to_display(intensity, float(self.cfg.dynamic_range_db))  # type: ignore[attr-defined]
+        disp = to_display(intensity, float(self.cfg.dynamic_range_db), self.gain_db)  # type: ignore[attr-defined]
         return cv2.remap(disp, self._fan[0], self._fan[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                          borderValue=0)
 
