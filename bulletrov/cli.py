@@ -1,4 +1,4 @@
-"""The ``bulletrov`` command: run, compare, bench.
+"""The ``bulletrov`` command: run, compare, capture, graph, topics, batch, report, ros, control, bench.
 
 Exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); 1 a bug or a failed run.
 """
@@ -124,6 +124,11 @@ def _parser() -> argparse.ArgumentParser:
     top.add_argument("--csv", metavar="TOPIC", default=None, help="write this topic's messages as CSV")
     top.add_argument("--out", type=out_path, default=None, help="CSV file (default: next to the recording)")
 
+    rep = sub.add_parser("report", help="write one self-contained HTML file of a run folder (plots, summary, "
+                                        "scenario, camera and sonar strips, contacts)")
+    rep.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run's output folder")
+    rep.add_argument("--out", type=out_path, default=None, metavar="FILE", help="HTML file (default: RUN_DIR/report.html)")
+
     bench = sub.add_parser("bench", help="print speed figures of both engines and a bare PyBullet loop")
     bench.add_argument("--steps", type=positive_int, default=20000, help="physics steps per timed run")
     bench.add_argument("--repeats", type=positive_int, default=5, help="timed runs per configuration (median)")
@@ -235,6 +240,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if bad:
         print(f"bulletrov: run stopped: {bad[0]}", file=sys.stderr)
         return EXIT_BUG
+    return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from bulletrov.run_report import write_report
+
+    out = write_report(args.run_dir, Path(args.out) if args.out is not None else None)
+    print(f"report: {out}")
     return EXIT_OK
 
 
@@ -441,7 +454,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _check_scenario_file(args)
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
                     "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
-                    "bench": cmd_bench}
+                    "bench": cmd_bench, "report": cmd_report}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)

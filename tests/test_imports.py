@@ -46,7 +46,7 @@ LAYERS: list[tuple[str, list[str]]] = [
     ("facade", ["bulletrov", "bulletrov.simulation", "bulletrov.fleet", "bulletrov.runs", "bulletrov.recording.outputs",
                 "bulletrov.recording.fleet_folder"]),
     ("drivers", ["bulletrov.__main__", "bulletrov.cli", "bulletrov.cli_args", "bulletrov.cli_common",
-                 "bulletrov.run_size", "bulletrov.bench", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*"]),
+                 "bulletrov.run_size", "bulletrov.bench", "bulletrov.run_report", "bulletrov.ros.*", "bulletrov.gym.*", "bulletrov.batch.*"]),
 ]
 
 #: imports up the layers that are known and being mended (issue 19): each is (importer, imported). The
