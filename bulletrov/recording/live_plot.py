@@ -38,7 +38,8 @@ class LiveView:
                                                          gridspec_kw={"width_ratios": [1.6, 1]})
         self._path_line, = self._ax.plot([], [], "k--", lw=1, label="path")
         self._track, = self._ax.plot([], [], "C0", lw=1.5, label="vehicle")
-        self._now, = self._ax.plot([], [], "C3o", ms=6)
+        self._start, = self._ax.plot([], [], "C0o", ms=6, label="start")
+        self._now, = self._ax.plot([], [], "C3X", ms=8, label="now")
         self._depth, = self._ax_d.plot([], [], "C0")
         self._ax.set_xlabel("east [m]")
         self._ax.set_ylabel("north [m]")
@@ -62,6 +63,7 @@ class LiveView:
         if path_ned is not None:
             self._path_line.set_data(path_ned[:, 1], path_ned[:, 0])
         self._track.set_data(track_ned[:, 1], track_ned[:, 0])
+        self._start.set_data([track_ned[0, 1]], [track_ned[0, 0]])
         self._now.set_data([track_ned[-1, 1]], [track_ned[-1, 0]])
         self._depth.set_data(times, track_ned[:, 2])
         for ax in (self._ax, self._ax_d):

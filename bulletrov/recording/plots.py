@@ -108,16 +108,13 @@ def draw_track(ax: Any, north: np.ndarray, east: np.ndarray, label: str | None =
     return line
 
 
-def draw_attitude(roll_pitch: Any, yaw: Any, t: np.ndarray, euler_rad: np.ndarray, desired_yaw: np.ndarray | None = None,
-                  ) -> None:
+def draw_attitude(roll_pitch: Any, yaw: Any, t: np.ndarray, euler_rad: np.ndarray) -> None:
     """Roll and pitch on their own axis, yaw on its own wrapped to [-180, 180) deg (broken at wraps)."""
     lines = series.attitude_lines(t, euler_rad)
     roll_pitch.plot(*lines["roll"], label="roll")
     roll_pitch.plot(*lines["pitch"], label="pitch")
     roll_pitch.set(ylabel="roll, pitch [deg]", title="attitude")
     yaw.plot(*lines["yaw"], color="C2", label="yaw")
-    if desired_yaw is not None:
-        yaw.plot(*series.wrapped_angle_line(t, desired_yaw), "--", color="C3", label="desired")
     _yaw_axis(yaw)
 
 
