@@ -4,8 +4,9 @@
 
 Runs a few shipped scenarios once (the rows a run's plots receive: decimated to at most PLOT_ROWS),
 pickles their results, then in fresh processes, alternating between this checkout and the baseline,
-draws and saves each figure (``plot.png`` with its figure prepared beforehand, as the plot helper does
-while the run goes; ``control.png``; ``fleet.png``; ``compare.png``), best of 3 per process, and prints
+draws and saves each figure (``plot.png``, ``control.png`` and ``fleet.png`` with their figures made
+beforehand where the checkout's plot helper makes them while the run goes; ``compare.png``, which the
+command draws itself), best of 3 per process, and prints
 the medians over the repeats and their ratio. Only the drawing after the run is timed (matplotlib is
 imported and warmed up before), which is what a run waits for at its end.
 """
@@ -40,8 +41,10 @@ def best(fn, before=lambda: None):
         t0 = time.perf_counter(); fn(); times.append(time.perf_counter() - t0)
     return min(times)
 out["plot.png"] = best(lambda: plots.plot_run(data["demo"], io.BytesIO(), title="demo.yaml (bullet)"), plots.prepare_figure)
-out["control.png"] = best(lambda: plots.plot_control(data["control"], io.BytesIO(), title="lawnmower_current_los_b.yaml (bullet)"))
-out["fleet.png"] = best(lambda: plots.plot_fleet(data["fleet"], io.BytesIO(), title="two_rovs_lawnmowers.yaml"))
+# control.png and fleet.png: made ahead too where the checkout's plot helper does (FIGURE_KINDS)
+ahead = plots.prepare_figure if hasattr(plots, "FIGURE_KINDS") else (lambda: None)
+out["control.png"] = best(lambda: plots.plot_control(data["control"], io.BytesIO(), title="lawnmower_current_los_b.yaml (bullet)"), ahead)
+out["fleet.png"] = best(lambda: plots.plot_fleet(data["fleet"], io.BytesIO(), title="two_rovs_lawnmowers.yaml"), ahead)
 out["compare.png"] = best(lambda: plots.plot_compare(data["bullet"], data["reference"], io.BytesIO(), title="demo.yaml"))
 print(repr(out))
 """

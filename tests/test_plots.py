@@ -147,7 +147,7 @@ def test_cross_track_is_drawn_per_segment_with_no_jump_at_the_corners(lawn_mower
     speed = np.max(np.linalg.norm(r.data[:, 7:10], axis=1)) + 0.05  # + the current (0.05 m/s)
     period = 0.1
     count = 0
-    for label in ("cross-track (per segment)", "_cross-track, odd segments"):
+    for label in ("_cross-track, even segments", "_cross-track, odd segments"):
         t, y = drawn[label]
         for pt, py in pieces(t, y):
             count += 1
@@ -157,12 +157,12 @@ def test_cross_track_is_drawn_per_segment_with_no_jump_at_the_corners(lawn_mower
     from bulletrov.recording.timeseries import hold
 
     held = hold(log, r.times)
-    both = np.where(np.isnan(drawn["cross-track (per segment)"][1]), drawn["_cross-track, odd segments"][1],
-                    drawn["cross-track (per segment)"][1])
-    keep = ~np.isnan(drawn["cross-track (per segment)"][0])
+    both = np.where(np.isnan(drawn["_cross-track, even segments"][1]), drawn["_cross-track, odd segments"][1],
+                    drawn["_cross-track, even segments"][1])
+    keep = ~np.isnan(drawn["_cross-track, even segments"][0])
     assert np.allclose(both[keep][np.isfinite(held[:, 4])], held[np.isfinite(held[:, 4]), 4])
     # the distance to the whole path is continuous through the corners
-    t, dist = drawn["distance to the path"]
+    t, dist = drawn["_distance to the path"]
     assert np.max(np.abs(np.diff(dist))) <= speed * np.max(np.diff(t)) + 1e-9
 
 

@@ -66,9 +66,12 @@ def _serve(conn: Any, parent_end: Any) -> None:
     use_interpreted()  # never numba here: the run sends the rows' Euler angles (when it forked first)
     _warm_up()  # the slow part, while the run goes
     import bulletrov.result  # noqa: F401 - what the run's answer unpickles into
-    from bulletrov.recording.plots import prepare_figure
+    from bulletrov.recording.plots import FIGURE_KINDS, prepare_figure
 
-    prepare_figure()  # the run's figure, ready for its lines
+    for kind in FIGURE_KINDS:  # the figures, ready for their lines, until the run asks for them
+        if conn.poll(0):
+            break
+        prepare_figure(kind)
 
     try:
         out, label, result = conn.recv()

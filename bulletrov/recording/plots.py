@@ -29,13 +29,36 @@ END_STYLE = dict(marker="X", ms=8, ls="none", mec="k", mew=0.6)  #: the end of a
 #: a compare figure draws at most this many rows (the runs' own plots draw at most PLOT_ROWS)
 COMPARE_ROWS = 4000
 
-_ready: list = []  #: a run figure made ahead (:func:`prepare_figure`), taken by the next plot.png
+#: figures made ahead by kind ("run", "control", "fleet"; :func:`prepare_figure`), taken by the next one
+_ready: dict[str, tuple[Any, dict[str, Any]]] = {}
+PRETICKS = 9  #: ticks per axis made ahead (matplotlib makes them at the first draw: a third of its time)
 
 
-def prepare_figure() -> None:
-    """Make the next plot.png's empty figure now (the plot helper does, while the run goes)."""
-    if not _ready:
-        _ready.append(_run_axes())
+FIGURE_KINDS = ("run", "control", "fleet")  #: what :func:`prepare_figure` makes, in this order
+
+
+def prepare_figure(kind: str | None = None) -> None:
+    """Make the empty figure of plot.png ("run"), control.png ("control") or fleet.png ("fleet"; None:
+    all three) now, its axes and ticks (the plot helper does, on the other core while the run goes;
+    what the run then needs is taken)."""
+    panels = {"run": RUN_PANELS, "control": CONTROL_PANELS, "fleet": FLEET_PANELS}
+    for name in (FIGURE_KINDS if kind is None else (kind,)):
+        if name not in _ready:
+            fig = _new_figure(**FLEET_MARGINS) if name == "fleet" else _new_figure()
+            axes = _grid(fig, panels[name])
+            for ax in axes.values():
+                ax.xaxis.get_major_ticks(PRETICKS)
+                ax.yaxis.get_major_ticks(PRETICKS)
+            _ready[name] = (fig, axes)
+
+
+def _take(kind: str, panels: list[list[str]], **margins: float) -> tuple[Any, dict[str, Any]]:
+    """The figure prepared for ``kind``, or a new one."""
+    ready = _ready.pop(kind, None)
+    if ready is not None:
+        return ready
+    fig = _new_figure(**margins)
+    return fig, _grid(fig, panels)
 
 
 def _rc() -> Any:
@@ -78,11 +101,9 @@ def _grid(fig: Any, labels: list[list[str]]) -> dict[str, Any]:
 
 
 RUN_PANELS = [["track", "depth", "attitude/yaw"], ["velocity", "rate", "thrusters"]]
-
-
-def _run_axes() -> tuple[Any, dict[str, Any]]:
-    fig = _new_figure()
-    return fig, _grid(fig, RUN_PANELS)
+CONTROL_PANELS = [["path", "cross_track", "heading"], ["depth", "speed", "thrusters"]]
+FLEET_PANELS = [["track", "depth"], ["speed", "gap"]]
+FLEET_MARGINS = dict(wspace=0.22)
 
 
 def _save(fig: Any, path: Path) -> None:
@@ -141,7 +162,7 @@ def _draw_thrusters(ax: Any, r: "RunResult") -> None:
 def run_figure(result: "RunResult", title: str = "") -> Any:
     """plot.png of one run: north-east track (o start, X end), depth, roll and pitch, yaw (wrapped),
     body velocities, angular rates [deg/s], thruster commands."""
-    fig, ax = _ready.pop() if _ready else _run_axes()
+    fig, ax = _take("run", RUN_PANELS)
     t, d = result.times, result.data
     draw_track(ax["track"], d[:, 0], d[:, 1])
     ax["track"].set(xlabel="east [m]", ylabel="north [m]", title="track (north-east; o start, X end)")
@@ -211,7 +232,6 @@ def plot_compare(a: "RunResult", b: "RunResult", path: Path, title: str = "") ->
 
 
 # -- control.png ------------------------------------------------------------------------------------
-CONTROL_PANELS = [["path", "cross_track", "heading"], ["depth", "speed", "thrusters"]]
 
 
 def control_figure(result: "RunResult", title: str = "") -> Any:
@@ -221,8 +241,7 @@ def control_figure(result: "RunResult", title: str = "") -> Any:
     their desired values, thruster commands."""
     from bulletrov.recording.timeseries import hold
 
-    fig = _new_figure()
-    ax = _grid(fig, CONTROL_PANELS)
+    fig, ax = _take("control", CONTROL_PANELS)
     d, t = result.data, result.times
     log = result.control_log
     held = hold(log, t) if log is not None and len(log) else np.full((len(t), 5), np.nan)
@@ -260,14 +279,16 @@ def draw_cross_track(ax: Any, t: np.ndarray, cross_track: np.ndarray, index: np.
     """The cross-track error per segment (one line, broken at each waypoint switch; a dotted line at
     each switch) and, where given, the distance to the whole path (grey)."""
     even, odd = series.cross_track_by_parity(t, cross_track, index)
-    ax.plot(*even, color="C0", label="cross-track (per segment)")
+    ax.plot(*even, color="C0", label="_cross-track, even segments")
     ax.plot(*odd, color="C1", label="_cross-track, odd segments")
     if distance is not None:
-        ax.plot(t, distance, color="0.55", lw=0.9, label="distance to the path")
+        ax.plot(t, distance, color="0.55", lw=0.9, label="_distance to the path")
     switches = series.switch_times(t, index)
     if len(switches):
         ax.vlines(switches, 0, 1, transform=ax.get_xaxis_transform(), colors="0.6", linestyles=":", lw=0.8)
-    ax.set(xlabel="t [s]", ylabel="[m]", title="cross-track error per segment (dotted: waypoint switches)")
+    ax.set(xlabel="t [s]", ylabel="[m]", title="cross-track error per segment (colours; dotted: switches; "
+                                               "grey: distance to the path)" if distance is not None else
+           "cross-track error per segment (colours; dotted: waypoint switches)")
 
 
 def plot_control(result: "RunResult", path_png: Path, title: str = "") -> None:
@@ -297,8 +318,7 @@ def fleet_figure(results: "dict[str, RunResult]", title: str = "") -> Any:
     two the distance between them, for up to :data:`LEGEND_UP_TO` each one's distance to its nearest
     other, for more the closest two and the median of those distances. One line per vehicle (never
     per pair): time and memory linear in the vehicles (the distances n log n, by a KD-tree)."""
-    fig = _new_figure(wspace=0.22)
-    ax = _grid(fig, [["track", "depth"], ["speed", "gap"]])
+    fig, ax = _take("fleet", FLEET_PANELS, **FLEET_MARGINS)
     track, depth, speed, gap = ax["track"], ax["depth"], ax["speed"], ax["gap"]
     names = list(results)
     named = len(names) <= LEGEND_UP_TO
