@@ -1,4 +1,5 @@
-"""The ``bulletrov`` command: run, compare, bench, ros, sitl, ...
+"""The ``bulletrov`` command: run, compare, capture, graph, topics, batch, report, view, ros, control, sitl,
+bench.
 
 Exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); 1 a bug or a failed run.
 """
@@ -135,6 +136,11 @@ def _parser() -> argparse.ArgumentParser:
     top.add_argument("--csv", metavar="TOPIC", default=None, help="write this topic's messages as CSV")
     top.add_argument("--out", type=out_path, default=None, help="CSV file (default: next to the recording)")
 
+    rep = sub.add_parser("report", help="write one self-contained HTML file of a run folder (plots, summary, "
+                                        "scenario, camera and sonar strips, contacts)")
+    rep.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run's output folder")
+    rep.add_argument("--out", type=out_path, default=None, metavar="FILE", help="HTML file (default: RUN_DIR/report.html)")
+
     view = sub.add_parser("view", help="serve a 3D replay of a finished run folder in the browser (viser)")
     view.add_argument("run_dir", type=Path, help="a run folder (what bulletrov run --out wrote)")
     view.add_argument("--port", type=port_number, default=8080, help="TCP port (default 8080; 0: any free one)")
@@ -226,18 +232,10 @@ def _end_of_run(run, out: Path, several: bool) -> int:  # type: ignore[no-untype
 
 
 def compare_results(a, b) -> "tuple[np.ndarray, np.ndarray, dict[str, float]]":  # type: ignore[no-untyped-def]
-    """(times, differences a - b per state (angles wrapped), largest |difference| per state)."""
-    import numpy as np
+    """:func:`bulletrov.result.compare_results`, imported when a command needs it."""
+    from bulletrov.result import compare_results as differences
 
-    from bulletrov.result import STATE_NAMES
-
-    rows = min(a.data.shape[0], b.data.shape[0])
-    sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
-    sb = np.column_stack([b.data[:rows, 0:3], b.euler()[:rows], b.data[:rows, 7:13]])
-    diff = sa - sb
-    diff[:, 3:6] = (diff[:, 3:6] + np.pi) % (2 * np.pi) - np.pi
-    worst = {n: float(np.max(np.abs(diff[:, i]))) for i, n in enumerate(STATE_NAMES)}
-    return a.times[:rows], diff, worst
+    return differences(a, b)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -270,7 +268,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if plots:
         from bulletrov.recording.plots import plot_compare
 
-        plot_compare(a, b, out / "compare.png", title=f"{plot_title(scenario)}: bullet (solid) vs reference (dashed)")
+        plot_compare(a, b, out / "compare.png", title=f"{plot_title(scenario)}: bullet - reference")
     print(f"largest |bullet - reference| over {t[-1] if len(t) else 0:g} s -> {out}")
     for n in STATE_NAMES:
         unit = "deg" if n in ("roll", "pitch", "yaw") else ("m" if n in ("north", "east", "down") else
@@ -281,6 +279,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if bad:
         print(f"bulletrov: run stopped: {bad[0]}", file=sys.stderr)
         return EXIT_BUG
+    return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from bulletrov.run_report import write_report
+
+    out = write_report(args.run_dir, Path(args.out) if args.out is not None else None)
+    print(f"report: {out}")
     return EXIT_OK
 
 
@@ -487,7 +493,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _check_scenario_file(args)
         commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
                     "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
-                    "bench": cmd_bench, "view": _cmd_view, "sitl": _cmd_sitl}
+                    "bench": cmd_bench, "report": cmd_report, "view": _cmd_view, "sitl": _cmd_sitl}
         return commands[args.command](args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)
