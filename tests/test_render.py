@@ -220,24 +220,3 @@ def test_which_mounts_are_inside_the_hull():
         with Simulation(s, engine="bullet") as sim:
             assert sim.sensors[0].inside_hull is inside, (vehicle, sensor)
 
-
-@needs_gl
-def test_a_frame_is_waited_for_through_ctypes_and_reads_back_the_same_bits():
-    """The camera waits for llvmpipe with glFinish through ctypes (a foreign call: the GIL is let go,
-    so the image writers encode meanwhile); the frame read back is bit for bit the one read back when
-    read_into waits by itself, as before."""
-    import ctypes
-
-    s = scenario(world="seabed", simulation={"duration": 0.01},
-                 sensors=[{"type": "camera", "rate": 100, "width": 64, "height": 48, "renderer": "gl", "mount": "camera"}])
-    with Simulation(s, engine="bullet") as sim:
-        cam = sim.sensors[0]
-        gl = cam._gl
-        assert isinstance(gl._finish, ctypes._CFuncPtr)  # not ctypes.PYFUNCTYPE: the call releases the GIL
-        truth = Truth(0.0, sim.engine.sample(np.zeros(5), np.zeros(6)).copy(), 5)
-        rgb, rng = cam.render(truth)
-        rgb, rng = rgb.copy(), rng.copy()
-        gl._finish = lambda: None  # read_into alone waits (holding the GIL)
-        rgb0, rng0 = cam.render(truth)
-    assert rgb.tobytes() == rgb0.tobytes() and rng.tobytes() == rng0.tobytes()
-    assert (rgb > 0).any() and np.isfinite(rng).any()

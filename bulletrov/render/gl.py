@@ -17,18 +17,12 @@ thread's current context, and moderngl does not switch contexts by itself. Witho
 objects of one sensor (a camera's framebuffer, textures, programs: small integers, the same in every
 context) would be those of the sensor built last, and a sonar beside a camera read the camera's
 framebuffer (mostly empty, partly uninitialised).
-
-Mesa's llvmpipe draws on its own threads when the image is read back. moderngl holds Python's GIL
-through its calls, so a frame is waited for with ``glFinish`` called through ctypes, which lets go of
-the GIL (:func:`gil_free_finish`): the run's other threads (the image writers encoding the frames
-before) run while the frame is drawn, and the read back that follows only copies.
 """
 
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -155,18 +149,6 @@ def create_context() -> Any:
         raise GLUnavailable(" ".join(str(e).split()) or type(e).__name__) from None
 
 
-def gil_free_finish(ctx: Any) -> Callable[[], None]:
-    """``glFinish`` of ``ctx`` (its context current) through ctypes, which releases the GIL while the
-    driver finishes drawing; ``ctx.finish`` (holding the GIL) where the GL loader gives no address."""
-    try:
-        address = ctx.mglo._context.load("glFinish")  # glcontext's loader: the driver's entry point
-    except Exception:  # noqa: BLE001 - another moderngl or loader: the plain call
-        address = 0
-    if not address:
-        return ctx.finish
-    return ctypes.CFUNCTYPE(None)(address)  # type: ignore[no-any-return]
-
-
 def _flip_y(proj: Any) -> np.ndarray:
     """PyBullet's column-major projection with y negated (rows then read back top first)."""
     p = np.asarray(proj, dtype=np.float32).reshape(4, 4).copy()  # rows of this array are GL's columns
@@ -217,7 +199,6 @@ class GLRenderer:
         self.scene = scene
         self.width, self.height = int(width), int(height)
         self.hide_body = hide_body  #: a body not drawn (the own vehicle of a sensor inside its hull)
-        self._finish = gil_free_finish(self.ctx)  #: waits for the frame, the GIL released
         with self.ctx:  # this renderer's context, whichever was current (see the module docstring)
             self._build(scene)
 
@@ -353,7 +334,6 @@ class GLRenderer:
         self.ctx.depth_func = "<="
         self._background_prog["water"].value = tuple(float(v) for v in water["background"])
         self._background.render(vertices=3)
-        self._finish()  # the frame drawn, other threads running meanwhile (see the module docstring)
         fbo.read_into(self._rgba, components=4, attachment=0, dtype="f4")
         ids = None
         if want_ids:
@@ -375,7 +355,6 @@ class GLRenderer:
                 continue
             prog["model"].write(m)
             vao.render()
-        self._finish()
         self._fbo.read_into(self._rgba, components=4, attachment=0, dtype="f4")
         return self._rgba
 
