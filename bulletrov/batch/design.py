@@ -18,6 +18,7 @@ from typing import Any, Iterator, Literal
 import numpy as np
 import yaml
 
+from bulletrov.config.randomize import law_numbers
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import seed_problem
 from bulletrov.yamlio import loads
@@ -62,20 +63,10 @@ class Vary:
 
 
 def _parse_distribution(key: str, kind: str, args: str) -> Distribution:
-    where = f"--vary {key}"
     try:
-        nums = [float(x) for x in args.split(",")]
-    except ValueError:
-        nums = []
-    if len(nums) != 2 or not all(math.isfinite(x) for x in nums):
-        name = "a, b" if kind == "uniform" else "mu, sigma"
-        raise ConfigError(f"expected {kind}({name}) with two finite numbers, got {excerpt(f'{kind}({args})')}",
-                          "command line", where)
-    a, b = nums
-    if kind == "uniform" and not a < b:
-        raise ConfigError(f"uniform(a, b) needs a < b, got uniform({a:g}, {b:g})", "command line", where)
-    if kind == "normal" and not b > 0:
-        raise ConfigError(f"normal(mu, sigma) needs sigma > 0, got normal({a:g}, {b:g})", "command line", where)
+        a, b = law_numbers(kind, args)
+    except ValueError as e:
+        raise ConfigError(f"{e}, got {excerpt(f'{kind}({args})')}", "command line", f"--vary {key}") from None
     return Distribution(kind, a, b)  # type: ignore[arg-type]
 
 

@@ -44,6 +44,23 @@ class Draw:
         return f"{self.a:g}" if self.kind == "fixed" else f"{self.kind}({self.a:g}, {self.b:g})"
 
 
+def law_numbers(kind: str, args: str) -> tuple[float, float]:
+    """(a, b) of ``uniform(a, b)`` (a < b) or ``normal(mu, sigma)`` (sigma > 0) from the text between its
+    parentheses; a ValueError naming the rule broken (``scenario randomize:`` and ``batch --vary``)."""
+    try:
+        nums = [float(x) for x in args.split(",")]
+    except ValueError:
+        nums = []
+    if len(nums) != 2 or not all(math.isfinite(x) for x in nums):
+        raise ValueError(f"expected {kind}({'a, b' if kind == 'uniform' else 'mu, sigma'}) with two finite numbers")
+    a, b = nums
+    if kind == "uniform" and not a < b:
+        raise ValueError("uniform(a, b) needs a < b")
+    if kind == "normal" and not b > 0:
+        raise ValueError("normal(mu, sigma) needs sigma > 0")
+    return a, b
+
+
 def parse_draw(value: Any) -> Draw:
     """A number, ``uniform(a, b)`` (a < b) or ``normal(mu, sigma)`` (sigma > 0); ValueError otherwise."""
     if isinstance(value, bool):
@@ -57,19 +74,11 @@ def parse_draw(value: Any) -> Draw:
     m = _FORM.match(value)
     if not m:
         raise ValueError(f"expected a number, uniform(a, b) or normal(mu, sigma), got {value!r}")
-    kind, args = m.group(1), m.group(2)
+    kind = m.group(1)
     try:
-        nums = [float(x) for x in args.split(",")]
-    except ValueError:
-        nums = []
-    if len(nums) != 2 or not all(math.isfinite(x) for x in nums):
-        name = "a, b" if kind == "uniform" else "mu, sigma"
-        raise ValueError(f"expected {kind}({name}) with two finite numbers, got {value!r}")
-    a, b = nums
-    if kind == "uniform" and not a < b:
-        raise ValueError(f"uniform(a, b) needs a < b, got {value!r}")
-    if kind == "normal" and not b > 0:
-        raise ValueError(f"normal(mu, sigma) needs sigma > 0, got {value!r}")
+        a, b = law_numbers(kind, m.group(2))
+    except ValueError as e:
+        raise ValueError(f"{e}, got {value!r}") from None
     return Draw(kind, a, b)  # type: ignore[arg-type]
 
 
