@@ -173,6 +173,7 @@ def test_a_short_run_interprets_a_long_or_imaging_one_compiles(tmp_path):
 
 def test_the_command_loads_no_kernel_before_it_has_chosen():
     code = ("import sys, bulletrov.cli\n"
+            "bulletrov.cli._parser()\n"  # every command's arguments too (their modules load with the parser)
             "bad = [m for m in sys.modules if m == 'numba' or m in ('bulletrov.frames', 'bulletrov.config')]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True)

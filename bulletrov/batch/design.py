@@ -18,7 +18,6 @@ from typing import Any, Iterator, Literal
 import numpy as np
 import yaml
 
-from bulletrov.config.randomize import law_numbers
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import seed_problem
 from bulletrov.yamlio import loads
@@ -63,6 +62,9 @@ class Vary:
 
 
 def _parse_distribution(key: str, kind: str, args: str) -> Distribution:
+    from bulletrov.config.randomize import law_numbers  # (here: the command line's parser imports this module
+    # before it has chosen how the kernels run, and bulletrov.config loads them)
+
     try:
         a, b = law_numbers(kind, args)
     except ValueError as e:
