@@ -41,7 +41,7 @@ def load_scenario(ref: str, overrides: list[str]):  # type: ignore[no-untyped-de
 def _parser() -> argparse.ArgumentParser:
     from bulletrov.batch.design import DESIGNS
     from bulletrov.cli_args import (ArgumentParser, VersionAction, finite_time, finite_times, nonnegative_int, out_path,
-                                    port_number, positive_int)
+                                    port_number, positive_int, scenario_arguments)
 
     def view_options(p: argparse.ArgumentParser) -> None:
         p.add_argument("--view", action="store_true",
@@ -53,15 +53,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action=VersionAction, nargs=0, help="show the version and exit")
     sub = ap.add_subparsers(dest="command", required=True)
 
-    def common(p: argparse.ArgumentParser) -> None:
-        p.add_argument("scenario", help="scenario file, or the name of a shipped scenario")
-        p.add_argument("--out", type=out_path, default=None, help="output folder (default: runs/NAME)")
-        p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a scenario key by dotted path with a YAML value (repeatable)")
-        p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
-        p.add_argument("--no-progress", action="store_true", help="no progress bar")
-        p.add_argument("--overwrite", action="store_true",
-                       help="replace an --out folder that holds files of something other than a bulletrov run")
+    common = scenario_arguments
 
     run = sub.add_parser("run", help="run a scenario headless")
     common(run)

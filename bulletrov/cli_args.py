@@ -142,3 +142,16 @@ def out_path(text: str) -> Path:
     if len(os.fsencode(text)) >= 4096:
         raise argparse.ArgumentTypeError(f"the path is {len(os.fsencode(text))} bytes long: at most 4095")
     return path
+
+
+def scenario_arguments(p: argparse.ArgumentParser, progress: bool = True) -> None:
+    """The arguments of every command that runs a scenario into a run folder (run, ros, compare, sitl)."""
+    p.add_argument("scenario", help="scenario file, or the name of a shipped scenario")
+    p.add_argument("--out", type=out_path, default=None, help="output folder (default: runs/NAME)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key by dotted path with a YAML value (repeatable)")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    if progress:
+        p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an --out folder that holds files of something other than a bulletrov run")

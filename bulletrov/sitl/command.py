@@ -32,15 +32,10 @@ IDLE_S = 5.0  #: default: SITL has stopped after this long without a packet (it 
 
 def add_parser(sub: Any) -> None:
     """The ``sitl`` sub-command's arguments."""
-    from bulletrov.cli_args import out_path
+    from bulletrov.cli_args import scenario_arguments
 
     p = sub.add_parser("sitl", help="run a scenario as ArduPilot SITL's JSON physics backend (ArduSub in the loop)")
-    p.add_argument("scenario", help="scenario file, or the name of a shipped scenario")
-    p.add_argument("--out", type=out_path, default=None, help="output folder (default: runs/NAME)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key by dotted path with a YAML value (repeatable)")
-    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
-    p.add_argument("--overwrite", action="store_true", help="replace an --out folder of something else")
+    scenario_arguments(p, progress=False)
     p.add_argument("--instance", type=_instance, default=0, metavar="N",
                    help="SITL instance (-I N): ports move by 10 x N (default 0)")
     p.add_argument("--port", type=_port, default=None,
