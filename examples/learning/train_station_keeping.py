@@ -29,6 +29,8 @@ import gymnasium as gym
 import numpy as np
 
 import bulletrov.gym  # noqa: F401  (registers the environments)
+from bulletrov.config import load_scenario
+from bulletrov.gym.tasks import dp_entry
 
 try:
     import torch
@@ -164,19 +166,36 @@ class Progress(BaseCallback):
             a.count = 0
 
 
-def fly(model_dir: Path, seconds: float = FLIGHT_S, seed: int = 0) -> dict[str, Any]:
-    """The saved policy in the scenario on the Bullet engine (its sensors run too) for ``seconds``:
-    the largest, final and mean distance from the setpoint [m] over the last ``HOLD_S``."""
+#: ``--nav estimate``: the flight adds navigation sensors at their default noise (mounted where the
+#: vehicle file says) and the EKF, over the flat seabed (20 m: the DVL's bottom lock), and the policy
+#: sees the EKF's estimate instead of the truth (the distance is still measured on the truth)
+SENSORS = [{"type": "usbl", "rate": 1}, {"type": "dvl", "rate": 5}, {"type": "depth", "rate": 10},
+           {"type": "heading", "rate": 10}, {"type": "imu", "rate": 50}]
+EKF = {"type": "ekf", "rate": 10, "sensors": [f"sensors/{s['type']}" for s in SENSORS]}
+
+
+def fly(model_dir: Path, seconds: float = FLIGHT_S, nav: str = "truth", seed: int = 0) -> dict[str, Any]:
+    """The saved policy in the scenario on the Bullet engine for ``seconds``, observing the true state
+    (``nav="truth"``) or the EKF's estimate from the sensors (``"estimate"``, :data:`SENSORS`): the
+    largest, final and mean distance of the true position from the setpoint [m] over the last ``HOLD_S``."""
     torch.set_num_threads(1)
     model = PPO.load(model_dir / "ppo_station_keeping", device="cpu")
+    overrides: dict[str, Any] = {"simulation.duration": seconds}
+    if nav == "estimate":
+        dp = dp_entry(load_scenario(SCENARIO))  # kept: the task's setpoint (the env drops the controller)
+        overrides.update({"world": "flat_seabed", "sensors": SENSORS, "control.modules": [dp, EKF]})
     env = gym.make("bulletrov/ScenarioEnv-v0", scenario=SCENARIO, task="station_keeping", engine="bullet",
-                   overrides={"simulation.duration": seconds})
+                   overrides=overrides)
     norm = VecNormalize.load(str(model_dir / "vecnormalize.pkl"), _ObsOnly(env))
     norm.training = False
     obs, info = env.reset(seed=seed)
     t, distances, done = [], [], False
     wall0 = time.perf_counter()
     while not done:
+        if nav == "estimate":  # the estimate's observation (before the EKF's first tick: the start it knows)
+            msg = env.unwrapped.sim.bus.latest("nav/estimate")
+            if msg is not None:
+                obs = env.unwrapped.task.observation(msg.value)
         a, _ = model.predict(norm.normalize_obs(obs[None, :]), deterministic=True)
         obs, _, terminated, truncated, info = env.step(a[0])
         t.append(info["t"])
@@ -184,10 +203,11 @@ def fly(model_dir: Path, seconds: float = FLIGHT_S, seed: int = 0) -> dict[str, 
         done = terminated or truncated
     env.close()
     tt, dd = np.array(t), np.array(distances)
-    last = dd[tt >= tt[-1] - HOLD_S + 1e-9] if tt[-1] >= seconds - 1e-6 else dd  # a flight cut short fails
-    result = {"flight_s": float(tt[-1]), "max_last_m": float(last.max()), "final_m": float(dd[-1]),
+    whole = tt[-1] >= seconds - 1e-6  # a flight cut short (10 m away) fails
+    last = dd[tt >= tt[-1] - HOLD_S + 1e-9] if whole else dd
+    result = {"nav": nav, "flight_s": float(tt[-1]), "max_last_m": float(last.max()), "final_m": float(dd[-1]),
               "mean_last_m": float(last.mean()), "flight_wall_s": round(time.perf_counter() - wall0, 1)}
-    result["held"] = bool(tt[-1] >= seconds - 1e-6 and result["max_last_m"] < LIMIT_M)
+    result["held"] = bool(whole and result["max_last_m"] < LIMIT_M)
     return result
 
 
@@ -214,6 +234,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="folder for the policy, its observation statistics and training.json "
                          "(default runs/ppo_station_keeping, relative to the current folder)")
     ap.add_argument("--fly", type=Path, metavar="MODEL_DIR", help="do not train: fly the policy saved in MODEL_DIR")
+    ap.add_argument("--nav", choices=("truth", "estimate", "both"), default="both",
+                    help="what the policy sees in the flight: the true state, the EKF's estimate from noisy "
+                         "sensors (USBL, DVL, depth, heading, IMU), or one flight of each (default both)")
     ap.add_argument("--flight-seconds", type=float, default=FLIGHT_S, help=f"length of the flight (default {FLIGHT_S:g})")
     args = ap.parse_args(argv)
     if args.envs < 1 or args.steps < 1 or args.flight_seconds <= HOLD_S:
@@ -229,14 +252,16 @@ def main(argv: list[str] | None = None) -> int:
               f"stepping the environments {f['env_wall_s'] / 60:.1f} min of the wall time), load average "
               f"{f['load_average_1min'][0]} -> {f['load_average_1min'][1]}; saved in {args.out}", flush=True)
         model_dir = args.out
-    r = fly(model_dir, args.flight_seconds)
-    print(f"Bullet engine, {r['flight_s']:g} s against the current: over the last {HOLD_S:g} s at most "
-          f"{r['max_last_m']:.3f} m from the setpoint (mean {r['mean_last_m']:.3f} m), {r['final_m']:.3f} m at the "
-          f"end: {'held' if r['held'] else 'NOT held'} within {LIMIT_M} m")
+    flights = []
+    for nav in (("truth", "estimate") if args.nav == "both" else (args.nav,)):
+        r = fly(model_dir, args.flight_seconds, nav)
+        flights.append(r)
+        print(f"Bullet engine, {r['flight_s']:g} s against the current, the policy seeing the {nav}: over the last "
+              f"{HOLD_S:g} s at most {r['max_last_m']:.3f} m from the setpoint (mean {r['mean_last_m']:.3f} m), "
+              f"{r['final_m']:.3f} m at the end: {'held' if r['held'] else 'NOT held'} within {LIMIT_M} m", flush=True)
     if args.fly is None:
-        (args.out / "flight.json").write_text(json.dumps(r, indent=1) + "\n")
-    return 0 if r["held"] else 1
-
+        (args.out / "flight.json").write_text(json.dumps(flights, indent=1) + "\n")
+    return 0 if all(r["held"] for r in flights) else 1
 
 if __name__ == "__main__":
     sys.exit(main())
