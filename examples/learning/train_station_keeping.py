@@ -225,8 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=f"Criterion: {FLIGHT_S:g} s in {SCENARIO} on the Bullet engine, the distance from the "
-                                        f"setpoint below {LIMIT_M} m over the last {HOLD_S:g} s. Exit 0 when it holds, "
-                                        "1 when it does not, 2 on bad arguments.")
+                                        f"setpoint below {LIMIT_M} m over the last {HOLD_S:g} s. Exit 0 when it holds "
+                                        "(in every flight asked for), 1 when it does not, 2 on bad arguments.")
     ap.add_argument("--envs", type=int, default=512, help="sub-environments of the batched engine (default 512)")
     ap.add_argument("--steps", type=int, default=3_000_000, help="env steps to train (default 3,000,000)")
     ap.add_argument("--seed", type=int, default=0, help="seed of PPO and of the environments (default 0)")
@@ -234,9 +234,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="folder for the policy, its observation statistics and training.json "
                          "(default runs/ppo_station_keeping, relative to the current folder)")
     ap.add_argument("--fly", type=Path, metavar="MODEL_DIR", help="do not train: fly the policy saved in MODEL_DIR")
-    ap.add_argument("--nav", choices=("truth", "estimate", "both"), default="both",
-                    help="what the policy sees in the flight: the true state, the EKF's estimate from noisy "
-                         "sensors (USBL, DVL, depth, heading, IMU), or one flight of each (default both)")
+    ap.add_argument("--nav", choices=("truth", "estimate", "both"), default="truth",
+                    help="what the policy sees in the flight: the true state (default: the criterion), the "
+                         "EKF's estimate from noisy sensors (USBL, DVL, depth, heading, IMU), or one flight of each")
     ap.add_argument("--flight-seconds", type=float, default=FLIGHT_S, help=f"length of the flight (default {FLIGHT_S:g})")
     args = ap.parse_args(argv)
     if args.envs < 1 or args.steps < 1 or args.flight_seconds <= HOLD_S:
