@@ -11,8 +11,9 @@ sub-environments on the batched engine, the vehicle randomised per episode (mass
 mass, damping, thruster gains, CG, current direction and strength). Stable-Baselines3's PPO takes
 its own VecEnv API: :class:`SB3Adapter` wraps the Gymnasium vector environment (same-step autoreset,
 ``terminal_observation`` in the info). Then :func:`fly` runs the policy for 60 s in the scenario on
-the Bullet engine (``gym.make(..., engine="bullet")``: PyBullet's rigid body, the scenario's sensors
-running) and checks the criterion: over the last 30 s the distance from the setpoint stays below 0.2 m.
+the Bullet engine (``gym.make(..., engine="bullet")``: PyBullet's rigid body) and checks the
+criterion: over the last 30 s the true distance from the setpoint stays below 0.2 m. The policy sees
+the true state; ``--nav estimate`` flies it on an EKF's estimate from noisy sensors instead.
 """
 
 from __future__ import annotations
@@ -116,7 +117,7 @@ def train(envs: int, steps: int, seed: int, out: Path) -> dict[str, Any]:
     """PPO on ``envs`` batched sub-environments for ``steps`` env steps; saves the policy and the
     observation statistics in ``out``; returns the training figures (also in ``out/training.json``)."""
     # One torch thread: the batched engine's numba kernel takes both cores while it steps; a second
-    # torch (OpenMP) thread spinning against it made training 3-4x slower on this 2-core machine.
+    # torch (OpenMP) thread spinning against it made training 3.7x slower on this 2-core machine.
     torch.set_num_threads(1)
     venv = gym.make_vec("bulletrov/ScenarioEnv-v0", num_envs=envs, vectorization_mode="vector_entry_point",
                         scenario=SCENARIO, task="station_keeping", autoreset_mode="SameStep",
@@ -126,7 +127,8 @@ def train(envs: int, steps: int, seed: int, out: Path) -> dict[str, Any]:
     env.seed(seed)
     n_steps = 32
     model = PPO("MlpPolicy", env, n_steps=n_steps, batch_size=envs * n_steps // 4, n_epochs=10,
-                learning_rate=lambda remaining: 5e-4 * remaining, gamma=0.99, gae_lambda=0.95, clip_range=0.2, ent_coef=0.0, max_grad_norm=0.5,
+                learning_rate=lambda remaining: 5e-4 * remaining,  # linear to 0 over the training
+                gamma=0.99, gae_lambda=0.95, clip_range=0.2, ent_coef=0.0, max_grad_norm=0.5,
                 policy_kwargs={"net_arch": [64, 64], "log_std_init": -1.0}, device="cpu", seed=seed, verbose=0)
     load0, wall0, cpu0 = os.getloadavg()[0], time.perf_counter(), time.process_time()
     model.learn(total_timesteps=steps, callback=Progress(adapter))
