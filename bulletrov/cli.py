@@ -12,7 +12,7 @@ import math
 import signal
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import Callable, Sequence
 
 from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
@@ -22,41 +22,32 @@ from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
                                   out_dir as _out_dir, end_line, fleet_label, plot_title, report_end)
 
-if TYPE_CHECKING:
-    import numpy as np
-
 # The scenario models, engines and kernels load inside the commands, after main() has chosen how the
 # kernels run (see _choose_kernels).
 
 MAX_ROWS_PRINTED = 100  #: a batch prints its table up to this many runs (batch.csv has them all)
 
 
-def load_scenario(ref: str, overrides: list[str]):  # type: ignore[no-untyped-def]
-    """:func:`bulletrov.config.load_scenario`, imported when a command needs it."""
-    from bulletrov.config import load_scenario as load
-
-    return load(ref, overrides)
-
-
 def _parser() -> argparse.ArgumentParser:
     from bulletrov.batch.design import DESIGNS
     from bulletrov.cli_args import (ArgumentParser, VersionAction, finite_time, finite_times, nonnegative_int, out_path,
-                                    port_number, positive_int, scenario_arguments)
+                                    port_number, positive_int, scenario_arguments, set_argument)
+
+    def server_options(p: argparse.ArgumentParser, prefix: str = "", host: str = "default 127.0.0.1") -> None:
+        p.add_argument("--port", type=port_number, default=8080, help=f"{prefix}TCP port (default 8080; 0: any free one)")
+        p.add_argument("--host", default="127.0.0.1", help=f"{prefix}address to listen on ({host})")
 
     def view_options(p: argparse.ArgumentParser) -> None:
         p.add_argument("--view", action="store_true",
                        help="show the run live in the browser (3D view, needs bulletrov[view]); open until Ctrl-C")
-        p.add_argument("--port", type=port_number, default=8080, help="--view: TCP port (default 8080; 0: any free one)")
-        p.add_argument("--host", default="127.0.0.1", help="--view: address to listen on (default 127.0.0.1)")
+        server_options(p, "--view: ")
 
     ap = ArgumentParser(prog="bulletrov", description="ROV simulation on PyBullet.")
     ap.add_argument("--version", action=VersionAction, nargs=0, help="show the version and exit")
     sub = ap.add_subparsers(dest="command", required=True)
 
-    common = scenario_arguments
-
     run = sub.add_parser("run", help="run a scenario headless")
-    common(run)
+    scenario_arguments(run)
     run.add_argument("--engine", choices=ENGINES.names(), default=None)
     run.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock")
     run.add_argument("--gui", action="store_true", help="PyBullet GUI (needs a display)")
@@ -65,7 +56,7 @@ def _parser() -> argparse.ArgumentParser:
     view_options(run)
 
     ros = sub.add_parser("ros", help="run a scenario as a ROS 1 node (topics, tf, /clock; commands from ROS)")
-    common(ros)
+    scenario_arguments(ros)
     ros.add_argument("--ns", default=None, help="namespace of the vehicle's topics (default /rov: ros.namespace); "
                                                 "with several vehicles, the root of each one's NS/NAME (default none)")
     ros.add_argument("--sync", action="store_true",
@@ -79,25 +70,25 @@ def _parser() -> argparse.ArgumentParser:
     ctl = sub.add_parser("control", help="run only a scenario's control modules as a ROS 1 node on live topics")
     ctl.add_argument("scenario")
     ctl.add_argument("--ns", default=None, help="namespace of the vehicle's topics (default /rov)")
-    ctl.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    set_argument(ctl)
     ctl.add_argument("--duration", type=finite_time, default=None, help="stop after this much ROS time [s]")
     ctl.add_argument("--idle", type=finite_time, default=10.0,
                      help="stop after this long without odometry [s of wall time] (default 10)")
 
     cmp_ = sub.add_parser("compare", help="run both engines on a scenario and compare them")
-    common(cmp_)
+    scenario_arguments(cmp_)
 
     cap = sub.add_parser("capture", help="write camera frames at given simulated times, nothing else")
     cap.add_argument("scenario")
     cap.add_argument("--at", required=True, type=finite_times, help="simulated times [s], comma-separated: --at 5,10.5,30")
     cap.add_argument("--out", type=out_path, default=None)
     cap.add_argument("--overwrite", action="store_true", help="replace a non-run --out folder")
-    cap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    set_argument(cap)
 
     graph = sub.add_parser("graph", help="draw the module/topic graph of a scenario (PNG)")
     graph.add_argument("scenario")
     graph.add_argument("--out", type=out_path, default=None, help="PNG file (default: runs/NAME/graph.png)")
-    graph.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    set_argument(graph)
 
     bat = sub.add_parser("batch", help="run a scenario over a design of overrides and seeds, on Dask")
     bat.add_argument("scenario")
@@ -108,7 +99,7 @@ def _parser() -> argparse.ArgumentParser:
     bat.add_argument("--design", choices=DESIGNS, default=None, help="how --samples are drawn (default lhs)")
     bat.add_argument("--design-seed", type=nonnegative_int, default=0, metavar="S", help="seed of the sampling (default 0)")
     bat.add_argument("--seeds", default=None, metavar="A-B", help="A-B or a comma-separated list (sets simulation.seed)")
-    bat.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    set_argument(bat)
     bat.add_argument("--jobs", type=positive_int, default=None, metavar="N",
                      help="worker processes of the embedded Dask cluster (default 2)")
     bat.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
@@ -135,9 +126,7 @@ def _parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="serve a 3D replay of a finished run folder in the browser (viser)")
     view.add_argument("run_dir", type=Path, help="a run folder (what bulletrov run --out wrote)")
-    view.add_argument("--port", type=port_number, default=8080, help="TCP port (default 8080; 0: any free one)")
-    view.add_argument("--host", default="127.0.0.1",
-                      help="address to listen on (default 127.0.0.1: this machine only; 0.0.0.0: every interface)")
+    server_options(view, host="default 127.0.0.1: this machine only; 0.0.0.0: every interface")
 
     from bulletrov.sitl.command import add_parser as add_sitl
 
@@ -207,11 +196,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         if viewer is not None:
             viewer.close()
         raise
+    code = _end_of_run(run, out, several)
     if viewer is not None:
-        code = _end_of_run(run, out, several)
         keep_open(viewer)
-        return code
-    return _end_of_run(run, out, several)
+    return code
 
 
 def _end_of_run(run, out: Path, several: bool) -> int:  # type: ignore[no-untyped-def]
@@ -223,18 +211,12 @@ def _end_of_run(run, out: Path, several: bool) -> int:  # type: ignore[no-untype
     return EXIT_BUG if run.observer_errors else EXIT_OK
 
 
-def compare_results(a, b) -> "tuple[np.ndarray, np.ndarray, dict[str, float]]":  # type: ignore[no-untyped-def]
-    """:func:`bulletrov.result.compare_results`, imported when a command needs it."""
-    from bulletrov.result import compare_results as differences
-
-    return differences(a, b)
-
-
 def cmd_compare(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from bulletrov.config import load_scenario
     from bulletrov.recording.outputs import RunFolder
-    from bulletrov.result import STATE_NAMES
+    from bulletrov.result import STATE_NAMES, compare_results
     from bulletrov.simulation import Simulation
 
     scenario = load_scenario(args.scenario, args.overrides)
@@ -285,14 +267,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_capture(args: argparse.Namespace) -> int:
     """Frames of every camera of the scenario (or of a default camera on the vehicle's ``camera``
     mount) at the requested times, into DIR/camera/; the simulation stops after the last one."""
+    from bulletrov.config import load_scenario
     from bulletrov.simulation import Simulation
 
-    try:
-        times = sorted(float(t) for t in args.at.split(",") if t.strip())
-    except ValueError:
-        raise ConfigError(f"expected comma-separated times in seconds, got {args.at!r}", "command line", "--at") from None
-    if not times or times[0] < 0:
-        raise ConfigError("give at least one time >= 0", "command line", "--at")
+    times = sorted(float(t) for t in args.at.split(",") if t.strip())  # (checked by finite_times)
     scenario = load_scenario(args.scenario, args.overrides)
     cams = [c for c in scenario.sensors if c.type in ("camera", "depth_camera")]
     if not cams:
@@ -328,6 +306,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
+    from bulletrov.config import load_scenario
     from bulletrov.recording.graph import draw_graph
     from bulletrov.simulation import Simulation
 
@@ -377,6 +356,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     from bulletrov.batch import Design, parse_seeds, parse_vary, run_batch
     from bulletrov.batch.dask_exec import check_address
     from bulletrov.batch.table import figures_of, number
+    from bulletrov.config import load_scenario
 
     where = "command line"
     if args.scheduler is not None:
@@ -483,10 +463,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
         _check_scenario_file(args)
-        commands = {"run": cmd_run, "compare": cmd_compare, "capture": cmd_capture, "graph": cmd_graph,
-                    "topics": cmd_topics, "batch": cmd_batch, "ros": _cmd_ros, "control": _cmd_control,
-                    "bench": cmd_bench, "report": cmd_report, "view": _cmd_view, "sitl": _cmd_sitl}
-        return commands[args.command](args)
+        return _command(args.command)(args)
     except ConfigError as e:
         print(f"bulletrov: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -524,28 +501,19 @@ def _leave_compiling() -> None:
         os._exit(EXIT_SIGTERM if isinstance(compile_was_interrupted(), Terminated) else EXIT_SIGINT)
 
 
-def _cmd_ros(args: argparse.Namespace) -> int:
-    from bulletrov.ros.command import cmd_ros
-
-    return cmd_ros(args)
-
-
-def _cmd_view(args: argparse.Namespace) -> int:
-    from bulletrov.view.command import cmd_view
-
-    return cmd_view(args)
+#: the commands whose code lives in a driver of their own, imported when one is run
+_DRIVER_COMMANDS = {"ros": "bulletrov.ros.command:cmd_ros", "control": "bulletrov.ros.control_node:cmd_control",
+                    "view": "bulletrov.view.command:cmd_view", "sitl": "bulletrov.sitl.command:cmd_sitl"}
 
 
-def _cmd_sitl(args: argparse.Namespace) -> int:
-    from bulletrov.sitl.command import cmd_sitl
+def _command(name: str) -> Callable[[argparse.Namespace], int]:
+    """The function of the command ``name`` (a driver's imported now)."""
+    if name in _DRIVER_COMMANDS:
+        import importlib
 
-    return cmd_sitl(args)
-
-
-def _cmd_control(args: argparse.Namespace) -> int:
-    from bulletrov.ros.control_node import cmd_control
-
-    return cmd_control(args)
+        module, func = _DRIVER_COMMANDS[name].split(":")
+        return getattr(importlib.import_module(module), func)  # type: ignore[no-any-return]
+    return globals()[f"cmd_{name}"]  # type: ignore[no-any-return]
 
 
 def _main_thread() -> bool:

@@ -11,7 +11,7 @@ import math
 import re
 import sys
 from pathlib import Path
-from typing import NoReturn
+from typing import Callable, NoReturn
 
 from bulletrov.errors import excerpt
 
@@ -60,28 +60,21 @@ def _int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer, got {excerpt(text)}") from None
 
 
-def positive_int(text: str) -> int:
-    """An integer >= 1 (``--steps``, ``--repeats``, ``--jobs``)."""
-    n = _int(text)
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {excerpt(text)}")
-    return n
+def _int_in(low: int, high: int | None, expected: str) -> Callable[[str], int]:
+    """An argparse type: an integer in [low, high] (no upper bound for None)."""
+
+    def check(text: str) -> int:
+        n = _int(text)
+        if n < low or (high is not None and n > high):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {excerpt(text)}")
+        return n
+
+    return check
 
 
-def nonnegative_int(text: str) -> int:
-    """An integer >= 0 (``--design-seed``)."""
-    n = _int(text)
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {excerpt(text)}")
-    return n
-
-
-def port_number(text: str) -> int:
-    """A TCP port, 0..65535 (``--port``; 0 lets the system choose a free one)."""
-    n = _int(text)
-    if not 0 <= n <= 65535:
-        raise argparse.ArgumentTypeError(f"expected a port number in 0..65535, got {excerpt(text)}")
-    return n
+positive_int = _int_in(1, None, "a positive integer")  #: ``--steps``, ``--repeats``, ``--jobs``
+nonnegative_int = _int_in(0, None, "an integer >= 0")  #: ``--design-seed``
+port_number = _int_in(0, 65535, "a port number in 0..65535")  #: ``--port`` (0: the system chooses a free one)
 
 
 def finite_times(text: str) -> str:
@@ -148,10 +141,15 @@ def scenario_arguments(p: argparse.ArgumentParser, progress: bool = True) -> Non
     """The arguments of every command that runs a scenario into a run folder (run, ros, compare, sitl)."""
     p.add_argument("scenario", help="scenario file, or the name of a shipped scenario")
     p.add_argument("--out", type=out_path, default=None, help="output folder (default: runs/NAME)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key by dotted path with a YAML value (repeatable)")
+    set_argument(p)
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     if progress:
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an --out folder that holds files of something other than a bulletrov run")
+
+
+def set_argument(p: argparse.ArgumentParser) -> None:
+    """``--set KEY=VALUE``: a scenario key overridden by dotted path with a YAML value (repeatable)."""
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key by dotted path with a YAML value (repeatable)")

@@ -3,16 +3,14 @@
 Each vehicle is a :class:`~bulletrov.vehicle_run.VehicleRun`, as the one vehicle of a
 :class:`~bulletrov.simulation.Simulation` is (its sensors, control system, inputs, observers and output
 folder), with its engine on the world the fleet owns, where the vehicles collide with each other and
-with the world's bodies, and its sensors see the others. The loop is :mod:`bulletrov.world_run`'s. The bus is shared and namespaced per vehicle, as ROS names are: a vehicle's
-modules publish and read ``nav/truth`` as ``NAME/nav/truth``; a module reads another vehicle's topic by
-its absolute name (``/rov1/nav/truth``).
+with the world's bodies, and its sensors see the others. The loop (and the order of a step) is
+:mod:`bulletrov.world_run`'s. The bus is shared and namespaced per vehicle, as ROS names are: a
+vehicle's modules publish and read ``nav/truth`` as ``NAME/nav/truth``; a module reads another
+vehicle's topic by its absolute name (``/rov1/nav/truth``).
 
-Within a physics step k, in this order: when some control system is due, every vehicle's truth on
-``NAME/nav/truth``; then each vehicle in the order listed: its current, its due sensors, its due
-modules; then the world advances every vehicle in lockstep, in blocks of constant input up to the next
-event of any vehicle. The first vehicle draws its random streams from the
-scenario's seed (a fleet of one is the single-vehicle run, byte for byte), the others from the seed and
-their place in the list; the current's variation is the water's, one for all.
+The first vehicle draws its random streams from the scenario's seed (a fleet of one is the
+single-vehicle run, byte for byte), the others from the seed and their place in the list; the
+current's variation is the water's, one for all.
 """
 
 from __future__ import annotations

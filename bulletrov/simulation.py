@@ -6,18 +6,15 @@
 run produces goes to observers (:mod:`bulletrov.observer`) while it goes; the loop knows them by
 that interface only.
 
-It is the run of :mod:`bulletrov.world_run` over a world of one vehicle (several vehicles:
-:class:`bulletrov.fleet.Fleet`), with the vehicle's own API (:class:`~bulletrov.vehicle_run.VehicleRun`)
-on the simulation itself. Within a physics step k, in this order: the current is updated (when it
-varies), due sensors measure and publish, due control modules tick (on ``nav/truth``, the sensor topics
-and whatever else is on the bus), then the engine advances. The engine advances in blocks of constant
-input up to the next event (at most 1000 steps), and each block's samples go to the observers.
+It is the loop of :mod:`bulletrov.world_run` (the order of a step is told there) over a world of one
+vehicle (several vehicles: :class:`bulletrov.fleet.Fleet`), with the vehicle's own API
+(:class:`~bulletrov.vehicle_run.VehicleRun`) on the simulation itself.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Generic, Iterable, Mapping, Sequence, TypeVar, overload
+from typing import TYPE_CHECKING, Any, Callable, Generic, Iterable, Mapping, Sequence, TypeVar, overload
 
 import numpy as np
 
@@ -134,18 +131,11 @@ class Simulation(WorldRun):
     #: the true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`
     state: "_OfVehicle[NavState]" = _OfVehicle()
 
-    def set_rpm(self, rpm: Sequence[float]) -> None:
-        """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``; a
-        control system's thruster topic still takes precedence while it publishes)."""
-        self.vehicle.set_rpm(rpm)
-
-    def set_wrench(self, wrench_body: Sequence[float]) -> None:
-        """External body wrench [N, N m], FRD at the CO, from the next step on (as ``inputs.wrench_body``)."""
-        self.vehicle.set_wrench(wrench_body)
-
-    def publish(self, topic: str, value: Any) -> None:
-        """Put a message on the bus now, as a module would (publisher ``api``)."""
-        self.vehicle.publish(topic, value)
+    #: the vehicle's step API (:class:`~bulletrov.vehicle_run.VehicleRun`): open-loop RPM, the external
+    #: body wrench, a message on the bus now
+    set_rpm: "_OfVehicle[Callable[[Sequence[float]], None]]" = _OfVehicle()
+    set_wrench: "_OfVehicle[Callable[[Sequence[float]], None]]" = _OfVehicle()
+    publish: "_OfVehicle[Callable[[str, Any], None]]" = _OfVehicle()
 
     # -- the run ------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> NavState:

@@ -1,11 +1,7 @@
 """One vehicle of a run: its model, its engine (a body in the run's world), sensors, control system,
 inputs and observers. :class:`~bulletrov.world_run.WorldRun` steps every vehicle of its world through
 the public methods here (:meth:`VehicleRun.before_block`, :meth:`after_block`, :meth:`finish_row`,
-:meth:`end`); a run of one vehicle is a world of one.
-
-Within a physics step k, for each vehicle: the current is updated (when it varies), due sensors measure
-and publish, due control modules tick; then the world advances every vehicle (see
-:mod:`bulletrov.world_run`).
+:meth:`end`); a run of one vehicle is a world of one (the order of a step: :mod:`bulletrov.world_run`).
 """
 
 from __future__ import annotations
