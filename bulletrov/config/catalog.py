@@ -26,7 +26,7 @@ from bulletrov.config.control import COMMON_KEYS, ControlConfig
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.errors import ConfigError, excerpt
 from bulletrov.fields import config_error, steps_per_period
-from bulletrov.registry import ACTUATORS, ENGINES, MODULES, SENSORS
+from bulletrov.registry import ACTUATORS, MODULES, SENSORS
 from bulletrov.sensors.config import SensorConfig
 
 #: topics the simulation publishes on every vehicle's bus
@@ -64,12 +64,6 @@ class ControlPlan:
     modules: tuple[ModuleSpec, ...]
     topics: frozenset[str]
     foreign: tuple[ForeignRead, ...] = ()
-
-
-def check_engine(name: str, label: Path | str) -> None:
-    """``engine:`` names a registered engine."""
-    if name not in ENGINES:
-        raise ConfigError(ENGINES.unknown(name), label, "engine")
 
 
 def check_sensors(entries: list[Any], vehicle: VehicleConfig, dt: float, label: Path | str) -> list[SensorConfig]:

@@ -16,10 +16,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
-from bulletrov._jit import kernels_mode
 from bulletrov.config import FleetScenario, Scenario
 from bulletrov.observer import Observer, Rows, RunEnd
-from bulletrov.recording.outputs import RunFolder
+from bulletrov.recording.outputs import RunFolder, summary_head
 
 if TYPE_CHECKING:
     from bulletrov.observer import RunView
@@ -210,25 +209,9 @@ class FleetFolder(Observer):
                 self.topics.on_end(fleet, end)  # type: ignore[arg-type]
             if self.bag is not None:
                 self.bag.on_end(fleet, end)  # type: ignore[arg-type]
-            sim_time = end.steps * fleet.dt
-            self.summary = {
-                "scenario": self.scenario.label,
-                "engine": fleet.engine_name,
-                "status": end.status,
-                "error": end.error,
-                "seed": fleet.seed,
-                "steps": end.steps,
-                "dt": fleet.dt,
-                "simulated_time": sim_time,
-                "wall_time": end.wall_time,
-                "kernels": kernels_mode(),
-                "compile_time": end.compile_time,
-                "real_time_factor": end.real_time_factor,
-                "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
-                "vehicles": {name: m.summary for name, m in self.members.items()},
-                "contacts": self.pairs.as_list(),
-                "closest_approach": self.separations.as_list(),
-            }
+            self.summary = {**summary_head(self.scenario.label, fleet, end),
+                            "vehicles": {name: m.summary for name, m in self.members.items()},
+                            "contacts": self.pairs.as_list(), "closest_approach": self.separations.as_list()}
             if end.max_lag is not None:
                 self.summary["realtime"] = {"max_lag": end.max_lag}
             (self.out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")

@@ -32,7 +32,7 @@ from bulletrov.result import ResultRecorder, final_state
 
 if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
-    from bulletrov.observer import VehicleView
+    from bulletrov.observer import ClockView, VehicleView
 
 PLOT_ROWS = 4000  #: rows the plots draw at most (a screen shows no more)
 
@@ -140,28 +140,22 @@ class RunFolder(Observer):
             p.on_tick(sim, t)
 
     def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
-        if self.sensor_files is not None:
-            self.sensor_files.on_sensor(sim, sensor, row)
-        if self.bag is not None:
-            self.bag.on_sensor(sim, sensor, row)
+        self._tell("on_sensor", self.sensor_files, sim, sensor, row)
 
     def on_frame(self, sim: "VehicleView", sensor: "Sensor", frame: tuple[float, np.ndarray, np.ndarray]) -> None:
-        if self.images is not None:
-            self.images.on_frame(sim, sensor, frame)
-        if self.bag is not None:
-            self.bag.on_frame(sim, sensor, frame)
+        self._tell("on_frame", self.images, sim, sensor, frame)
 
     def on_contacts(self, sim: "VehicleView", contacts: list[tuple[float, str, float, float, float, float]]) -> None:
-        if self.contacts is not None:
-            self.contacts.on_contacts(sim, contacts)
-        if self.bag is not None:
-            self.bag.on_contacts(sim, contacts)
+        self._tell("on_contacts", self.contacts, sim, contacts)
 
     def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
-        if self.current is not None:
-            self.current.on_current(sim, t, current_ned)
-        if self.bag is not None:
-            self.bag.on_current(sim, t, current_ned)
+        self._tell("on_current", self.current, sim, t, current_ned)
+
+    def _tell(self, hook: str, part: Observer | None, *args: Any) -> None:
+        """``hook`` to the part that writes its file (where there is one), then to the ROS bag."""
+        for p in (part, self.bag):
+            if p is not None:
+                getattr(p, hook)(*args)
 
     def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
         failed: list[Exception] = []
@@ -204,25 +198,9 @@ class RunFolder(Observer):
 
     # -- summary.json -------------------------------------------------------------------------------
     def _summary(self, sim: "VehicleView", end: RunEnd) -> dict[str, Any]:
-        sim_time = end.steps * sim.dt
-        summary: dict[str, Any] = {
-            "scenario": self.scenario.label,
-            "engine": sim.engine_name,
-            "vehicle": self.scenario.vehicle.name,
-            "status": end.status,
-            "error": end.error,
-            "seed": sim.seed,
-            "steps": end.steps,
-            "dt": sim.dt,
-            "simulated_time": sim_time,
-            "wall_time": end.wall_time,
-            "kernels": kernels_mode(),
-            "compile_time": end.compile_time,
-            "real_time_factor": sim_time / end.wall_time if end.wall_time > 0 else None,
-            "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None,
-            "rows": self._rows,
-            "final_state": final_state(self._last_row, sim.layout) if self._last_row is not None else None,
-        }
+        summary = summary_head(self.scenario.label, sim, end, vehicle=self.scenario.vehicle.name)
+        summary["rows"] = self._rows
+        summary["final_state"] = final_state(self._last_row, sim.layout) if self._last_row is not None else None
         if end.max_lag is not None:
             summary["realtime"] = {"max_lag": end.max_lag}
         if self.contacts is not None:
@@ -233,6 +211,20 @@ class RunFolder(Observer):
         if self.figures is not None:
             summary["control"] = self.figures.summary(sim)
         return summary
+
+
+def summary_head(label: str, run: "ClockView", end: RunEnd, vehicle: str | None = None) -> dict[str, Any]:
+    """The first entries of a summary.json, of one vehicle or a fleet: what ran, how it ended, its timing."""
+    head: dict[str, Any] = {"scenario": label, "engine": run.engine_name}
+    if vehicle is not None:
+        head["vehicle"] = vehicle
+    sim_time = end.steps * run.dt
+    head.update({"status": end.status, "error": end.error, "seed": run.seed, "steps": end.steps, "dt": run.dt,
+                 "simulated_time": sim_time, "wall_time": end.wall_time, "kernels": kernels_mode(),
+                 "compile_time": end.compile_time,
+                 "real_time_factor": sim_time / end.wall_time if end.wall_time > 0 else None,
+                 "steps_per_second": end.steps / end.wall_time if end.wall_time > 0 else None})
+    return head
 
 
 def write_table(path: Path, rows: list[dict], digits: int = 10) -> None:

@@ -45,10 +45,6 @@ class BagFile:
         self._statics: dict[str, dict[str, cv.Fields]] = {}
         self.count = 0
 
-    @property
-    def is_open(self) -> bool:
-        return self._writer is not None
-
     def open(self) -> None:
         """Start the bag (a bag of an earlier run in its place, after a reset(), is replaced)."""
         if self._writer is not None:
@@ -100,10 +96,7 @@ class BagFile:
 
     def write_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
         if type_name == "tf2_msgs/TFMessage":
-            known = self._statics.setdefault(topic, {})
-            for tf in fields["transforms"]:
-                known[tf["child_frame_id"]] = tf
-            fields = {"transforms": list(known.values())}
+            fields = {"transforms": cv.merge_transforms(self._statics.setdefault(topic, {}), fields["transforms"])}
         self.write(topic, type_name, fields, 0.0, latching=True)
 
     def close(self) -> None:

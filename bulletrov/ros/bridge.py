@@ -231,7 +231,7 @@ class RosLink:
         """A latched message; the transforms of a static TFMessage topic accumulate (each vehicle of a
         fleet adds its own), so its latched message carries all of them."""
         if type_name == "tf2_msgs/TFMessage":
-            fields = {"transforms": merge_transforms(self._statics.setdefault(topic, {}), fields["transforms"])}
+            fields = {"transforms": cv.merge_transforms(self._statics.setdefault(topic, {}), fields["transforms"])}
         self.publisher(topic, type_name, latch=True).publish(self.builder.build(type_name, fields))
 
     def wait_for_subscribers(self, topic: str, timeout: float) -> bool:
@@ -248,14 +248,6 @@ class RosLink:
         for pub in self._publishers.values():
             pub.unregister()
         self.rospy.signal_shutdown("bulletrov: the run ended")
-
-
-def merge_transforms(known: dict[str, cv.Fields], transforms: list[cv.Fields]) -> list[cv.Fields]:
-    """Add ``transforms`` to ``known`` (by child frame, in order; a frame given again keeps its place and
-    takes the new value); all of them."""
-    for tf in transforms:
-        known[tf["child_frame_id"]] = tf
-    return list(known.values())
 
 
 class RosNode(RosTopics):
@@ -334,19 +326,6 @@ class RosNode(RosTopics):
     def emit(self, topic: str, type_name: str, fields: cv.Fields, t: float) -> None:
         self.link.emit(topic, type_name, fields)
 
-    @property
-    def published(self) -> int:
-        """Messages published (the static transforms and the messages nobody subscribed to left out)."""
-        return self.link.published
-
-    @property
-    def flushed_at(self) -> float:
-        return self.link.flushed_at
-
-    def flush(self) -> None:
-        """Send what was emitted since the last flush."""
-        self.link.flush()
-
     def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
         self.link.emit_static(topic, type_name, fields)
 
@@ -391,9 +370,6 @@ class RosNode(RosTopics):
             sim.set_rpm(np.zeros(self.n_thrusters))
             sim.set_wrench(np.zeros(6))
             self._stopped = True
-
-    def shutdown(self) -> None:
-        self.link.shutdown()
 
 
 # -- the bridge of a run: one vehicle or several --------------------------------------------------------------
@@ -477,7 +453,7 @@ def _publish_boundary(fleet: "WorldRun", nodes: dict[str, RosNode]) -> None:
     first.emit("/clock", *cv.clock(fleet.t), fleet.t)
     for name, n in nodes.items():
         n.emit_boundary(fleet.vehicles[name])
-    first.flush()
+    first.link.flush()
 
 
 def _wait_for(nodes: dict[str, RosNode], seen: dict[str, int], names: list[str], timeout: float, what: str,
@@ -500,7 +476,7 @@ def _wait_for(nodes: dict[str, RosNode], seen: dict[str, int], names: list[str],
 def _fleet_loop(fleet: "WorldRun", nodes: dict[str, RosNode], period: int, sync: bool, realtime: bool,
                 waited: list[str]) -> None:
     first = next(iter(nodes.values()))
-    timeout = float(first.ros.sync_timeout)
+    timeout, link = float(first.ros.sync_timeout), first.link
     wall0, t0 = time.perf_counter(), fleet.t
     while not fleet.done:
         if sync:
@@ -516,10 +492,10 @@ def _fleet_loop(fleet: "WorldRun", nodes: dict[str, RosNode], period: int, sync:
         try:
             fleet.step(min(period, fleet.steps - fleet.k))
         except BaseException:
-            first.flush()
+            link.flush()
             raise
-        if realtime or time.perf_counter() - first.flushed_at >= FLUSH_INTERVAL:
-            first.flush()
+        if realtime or time.perf_counter() - link.flushed_at >= FLUSH_INTERVAL:
+            link.flush()
         if realtime:
             lag = (time.perf_counter() - wall0) - (fleet.t - t0)
             if lag < 0:

@@ -125,6 +125,14 @@ def static_transforms(name: str, mounts: dict[str, tuple[np.ndarray, np.ndarray]
     return out
 
 
+def merge_transforms(known: dict[str, Fields], transforms: list[Fields]) -> list[Fields]:
+    """Add ``transforms`` to ``known`` (by child frame, in order; a frame given again keeps its place and
+    takes the new value); all of them (a latched TFMessage carries every static transform so far)."""
+    for tf in transforms:
+        known[tf["child_frame_id"]] = tf
+    return list(known.values())
+
+
 def clock(t: float) -> tuple[str, Fields]:
     return "rosgraph_msgs/Clock", {"clock": float(t)}
 

@@ -9,7 +9,6 @@ stamps are float seconds, split here into seconds and nanoseconds; a ``seq`` of 
 from __future__ import annotations
 
 import importlib
-import math
 from typing import Any, Callable
 
 import numpy as np
@@ -184,12 +183,3 @@ class RosbagsBuilder:
             return [self._value(inner_node, inner, v) for v in (value or [])]
         return [self._value(inner_node, inner, v) for v in (value or [])]
 
-
-def stamp_of(fields: Fields) -> float:
-    """The header stamp of a message's fields (the clock of a Clock), else NaN."""
-    h = fields.get("header")
-    if isinstance(h, dict):
-        return float(h["stamp"])
-    if "clock" in fields:
-        return float(fields["clock"])
-    return math.nan
