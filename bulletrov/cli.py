@@ -11,6 +11,7 @@ import json
 import math
 import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -244,9 +245,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
         plot_compare(a, b, out / "compare.png", title=f"{plot_title(scenario)}: bullet - reference")
     print(f"largest |bullet - reference| over {t[-1] if len(t) else 0:g} s -> {out}")
-    for n in STATE_NAMES:
-        unit = "deg" if n in ("roll", "pitch", "yaw") else ("m" if n in ("north", "east", "down") else
-                                                            ("m/s" if n in "uvw" else "rad/s"))
+    for n, unit in zip(STATE_NAMES, ["m"] * 3 + ["deg"] * 3 + ["m/s"] * 3 + ["rad/s"] * 3):
         v = math.degrees(worst[n]) if unit == "deg" else worst[n]
         print(f"  {n:>6}: {v:.3e} {unit}")
     bad = [r.error for r in results.values() if r.error]
@@ -460,7 +459,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if command:
         _choose_kernels(args)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         _check_scenario_file(args)
         return _command(args.command)(args)
@@ -514,12 +514,6 @@ def _command(name: str) -> Callable[[argparse.Namespace], int]:
         module, func = _DRIVER_COMMANDS[name].split(":")
         return getattr(importlib.import_module(module), func)  # type: ignore[no-any-return]
     return globals()[f"cmd_{name}"]  # type: ignore[no-any-return]
-
-
-def _main_thread() -> bool:
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":

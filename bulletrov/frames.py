@@ -48,10 +48,7 @@ def enu_to_ned(v_enu: np.ndarray) -> np.ndarray:
     return np.array([v_enu[1], v_enu[0], -v_enu[2]])
 
 
-@kernel
-def ned_to_enu(v_ned: np.ndarray) -> np.ndarray:
-    """World vector NED -> ENU."""
-    return np.array([v_ned[1], v_ned[0], -v_ned[2]])
+ned_to_enu = enu_to_ned  #: world vector NED -> ENU (the same swap: it is its own inverse)
 
 
 @kernel
@@ -60,10 +57,7 @@ def flu_to_frd(v_flu: np.ndarray) -> np.ndarray:
     return np.array([v_flu[0], -v_flu[1], -v_flu[2]])
 
 
-@kernel
-def frd_to_flu(v_frd: np.ndarray) -> np.ndarray:
-    """Body vector FRD -> FLU."""
-    return np.array([v_frd[0], -v_frd[1], -v_frd[2]])
+frd_to_flu = flu_to_frd  #: body vector FRD -> FLU (the same flip)
 
 
 @kernel
@@ -71,14 +65,10 @@ def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product a (x) b of scalar-first quaternions."""
     aw, ax, ay, az = a[0], a[1], a[2], a[3]
     bw, bx, by, bz = b[0], b[1], b[2], b[3]
-    return np.array(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ]
-    )
+    return np.array([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw])
 
 
 @kernel
@@ -99,13 +89,9 @@ def quat_normalize(q: np.ndarray) -> np.ndarray:
 def quat_to_rotation(q: np.ndarray) -> np.ndarray:
     """Rotation matrix R(q) (Fossen 2011 eq. 2.72) of a unit quaternion."""
     w, x, y, z = q[0], q[1], q[2], q[3]
-    return np.array(
-        [
-            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-            [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-            [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
-        ]
-    )
+    return np.array([[1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
+                     [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
+                     [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)]])
 
 
 @kernel
@@ -133,16 +119,10 @@ def quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
     cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
     cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
     cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return quat_normalize(
-        np.array(
-            [
-                cr * cp * cy + sr * sp * sy,
-                sr * cp * cy - cr * sp * sy,
-                cr * sp * cy + sr * cp * sy,
-                cr * cp * sy - sr * sp * cy,
-            ]
-        )
-    )
+    return quat_normalize(np.array([cr * cp * cy + sr * sp * sy,
+                                    sr * cp * cy - cr * sp * sy,
+                                    cr * sp * cy + sr * cp * sy,
+                                    cr * cp * sy - sr * sp * cy]))
 
 
 @kernel
@@ -151,13 +131,9 @@ def rotation_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
-            [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
+    return np.array([[cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
+                     [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
+                     [-sp, cp * sr, cp * cr]])
 
 
 @kernel
@@ -198,12 +174,9 @@ def quat_ned_frd_from_enu_flu(q_enu_flu: np.ndarray) -> np.ndarray:
     return quat_normalize(quat_multiply(quat_multiply(q_ned_enu, q_enu_flu), q_flu_frd))
 
 
-@kernel
-def quat_enu_flu_from_ned_frd(q_ned_frd: np.ndarray) -> np.ndarray:
-    """Attitude of body FLU in world ENU from the attitude of body FRD in world NED."""
-    q_enu_ned = np.array([0.0, SQRT_HALF, SQRT_HALF, 0.0])
-    q_frd_flu = np.array([0.0, 1.0, 0.0, 0.0])
-    return quat_normalize(quat_multiply(quat_multiply(q_enu_ned, q_ned_frd), q_frd_flu))
+#: attitude of body FLU in world ENU from that of body FRD in world NED: the same product (q_enu_ned =
+#: q_ned_enu and q_frd_flu = q_flu_frd, each a half turn)
+quat_enu_flu_from_ned_frd = quat_ned_frd_from_enu_flu
 
 
 @kernel
@@ -249,10 +222,7 @@ def euler_ned_from_enu(rpy_enu_flu: np.ndarray) -> np.ndarray:
     return euler_from_quat(quat_ned_frd_from_enu_flu(q_enu))
 
 
-def euler_enu_from_ned(rpy_ned_frd: np.ndarray) -> np.ndarray:
-    """zyx Euler angles of FLU in ENU from zyx Euler angles of FRD in NED (rad)."""
-    q_ned = quat_from_euler(float(rpy_ned_frd[0]), float(rpy_ned_frd[1]), float(rpy_ned_frd[2]))
-    return euler_from_quat(quat_enu_flu_from_ned_frd(q_ned))
+euler_enu_from_ned = euler_ned_from_enu  #: zyx Euler angles of FLU in ENU from those of FRD in NED (the same map)
 
 
 def wrap_angle(a: float) -> float:

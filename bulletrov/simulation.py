@@ -139,9 +139,8 @@ class Simulation(WorldRun):
 
     # -- the run ------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> NavState:
-        """Back to the initial state; sensors, modules, current and inputs start anew. ``seed`` (an
-        int) reseeds every random stream; None keeps the current seed. Observers of a run already started
-        hear its end (status ``reset``) and start again with the next step. Returns :attr:`state`."""
+        """Back to the initial state, ``seed`` reseeding every random stream (see
+        :meth:`~bulletrov.world_run.WorldRun.restart`); returns :attr:`state`."""
         self.restart(seed)
         return self.state
 

@@ -2,10 +2,9 @@
 (:meth:`WorldRun.step`) or to the end of the scenario (:meth:`WorldRun.run`).
 
 A run of one vehicle (:class:`~bulletrov.simulation.Simulation`) and of several
-(:class:`~bulletrov.fleet.Fleet`) are this loop over a list of :class:`~bulletrov.vehicle_run.VehicleRun`;
-they differ in what they share: one vehicle's engine has its world to itself and its bus is the run's,
-several share one world (they collide with each other and see each other) and one bus, namespaced per
-vehicle as ROS names are (``rov1/nav/truth``).
+(:class:`~bulletrov.fleet.Fleet`) are this loop over each vehicle's
+:class:`~bulletrov.vehicle_run.VehicleRun`; several share one world and one bus, namespaced per vehicle
+(``rov1/nav/truth``).
 
 Within a physics step k, in this order: with several vehicles, when some control system is due, every
 vehicle's truth on ``NAME/nav/truth`` (one vehicle publishes its own at its tick); then each vehicle in
@@ -176,23 +175,24 @@ class WorldRun:
             raise ValueError(f"step: n must be >= 0, got {n}")
         if self._ended is not None:
             raise RunEnded(f"the run has ended ({self._ended.status}): reset() to start again")
-        self._start()
-        self._held_signal = False
-        with ending_on_failure(self._end, reraise=True, interrupted=self._end_interrupted), \
-                (DeferredSignals() if n > 1 else NoSignals()) as signals, self._timing_compiles():
-            self._signals = signals
-            self._advance(self.k + n)
+        self._go(self.k + n, DeferredSignals() if n > 1 else NoSignals(), reraise=True)
 
     def _run_to_end(self, realtime: bool) -> None:
         """The rest of the scenario, then the end of the run (a failure ends it; Ctrl-C is raised again)."""
         if self._ended is None:
-            self._start()
-            self._held_signal = False
-            with ending_on_failure(self._end, reraise=False, interrupted=self._end_interrupted), \
-                    DeferredSignals() as signals:
-                self._signals = signals
-                with self._timing_compiles():
-                    self._advance(self.steps, realtime=realtime)
+            self._go(self.steps, DeferredSignals(), reraise=False, realtime=realtime, finish=True)
+
+    def _go(self, target: int, signals: DeferredSignals | NoSignals, reraise: bool, realtime: bool = False,
+            finish: bool = False) -> None:
+        """Step to ``target`` with ``signals`` held to the end of a block (then, with ``finish``, end the
+        run); a failure ends the run and, with ``reraise``, is raised."""
+        self._start()
+        self._held_signal = False
+        with ending_on_failure(self._end, reraise=reraise, interrupted=self._end_interrupted), signals:
+            self._signals = signals
+            with self._timing_compiles():
+                self._advance(target, realtime=realtime)
+            if finish:
                 self._finish()
 
     def close_run(self, status: str = "ok") -> None:

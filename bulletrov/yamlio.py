@@ -157,10 +157,6 @@ def _load(text: str) -> Any:
         loader.dispose()
 
 
-def _relabel(err: ConfigError, file: str | Path, key: str | None = None) -> ConfigError:
-    return ConfigError(err.message, file, key)
-
-
 #: texts whose documents are kept (see the module docstring), and their total size [characters]
 KEPT_FILES, KEPT_CHARS = 32, 4 * MAX_FILE_BYTES
 _kept: OrderedDict[str, dict[str, Any] | ConfigError] = OrderedDict()
@@ -200,7 +196,7 @@ def _parse(text: str, path: Path) -> dict[str, Any]:
     try:
         data = _load(text)
     except ConfigError as e:
-        raise _relabel(e, path) from None
+        raise ConfigError(e.message, path) from None
     if data is None:
         raise ConfigError("the file is empty (expected a mapping of keys)", path)
     if not isinstance(data, dict):
@@ -213,7 +209,7 @@ def loads(text: str, source: str | Path = "command line", key: str | None = None
     try:
         return _load(text)
     except ConfigError as e:
-        raise _relabel(e, source, key) from None
+        raise ConfigError(e.message, source, key) from None
 
 
 def _kind(value: Any) -> str:

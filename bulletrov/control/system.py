@@ -79,8 +79,7 @@ class Watchdog:
     def stop(self) -> None:
         """Put the previous SIGALRM handler back."""
         if self._installed:
-            self._armed = False
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
+            self.__exit__()
             signal.signal(signal.SIGALRM, self._previous)
             self._unwatch()
             self._installed = False

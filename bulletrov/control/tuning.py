@@ -30,7 +30,7 @@ real poles at -w_c and -w_i: kp = m (w_c + w_i) - d, ki = m w_c w_i.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -232,6 +232,14 @@ def allocator_threshold(vehicle: "VehicleModel") -> float:
     return min_thrust(vehicle.thrusters, lo, hi)
 
 
+def _capped(vehicle: "VehicleModel", design: Design, speed: float, control_rate: float | None
+            ) -> tuple[tuple[Axis, ...], Design]:
+    """The vehicle's axes at ``speed``, and ``design`` with its bandwidth capped by the thrusters and the
+    control rate (:func:`bandwidth_cap`)."""
+    cap = min(design.max_bandwidth, bandwidth_cap(vehicle, control_rate))
+    return vehicle_axes(vehicle, speed), replace(design, max_bandwidth=cap)
+
+
 @dataclass(frozen=True)
 class DpDesign:
     """Gains of the DP PID (per axis north, east, down, heading) and the bandwidths they are placed at."""
@@ -247,10 +255,8 @@ def dp_gains(vehicle: "VehicleModel", design: Design, heading_step: float, integ
              speed: float = 0.0, control_rate: float | None = None) -> DpDesign:
     """The DP gains of eq. 4.24 by pole placement: north and east on :func:`horizontal_axis`, down on
     heave, heading on yaw (``design.step`` is the position step [m], ``heading_step`` [rad])."""
-    axes = vehicle_axes(vehicle, speed)
-    cap = min(design.max_bandwidth, bandwidth_cap(vehicle, control_rate))
-    pos = Design(design.damping_ratio, design.integral_ratio, design.thrust_share, design.step, cap)
-    yaw = Design(design.damping_ratio, design.integral_ratio, design.thrust_share, heading_step, cap)
+    axes, pos = _capped(vehicle, design, speed, control_rate)
+    yaw = replace(pos, step=heading_step)
     h = horizontal_axis(axes[0], axes[1])
     g = [design_pid(h, pos, integral_share), design_pid(h, pos, integral_share),
          design_pid(axes[2], pos, integral_share), design_pid(axes[5], yaw, integral_share)]
@@ -272,10 +278,8 @@ def path_gains(vehicle: "VehicleModel", design: Design, heading_step: float, int
     """Heading and depth PIDs placed as the DP's heading and down axes; the speed PI with the DP surge
     loop's velocity feedback: w_c = 2 zeta w_n (so kp + d(u_d) = kd_surge + d(0) up to the integral
     term), w_i = r w_n, on the surge axis linearised at ``cruise_speed``."""
-    axes = vehicle_axes(vehicle, speed)
-    cap = min(design.max_bandwidth, bandwidth_cap(vehicle, control_rate))
-    pos = Design(design.damping_ratio, design.integral_ratio, design.thrust_share, design.step, cap)
-    yaw = Design(design.damping_ratio, design.integral_ratio, design.thrust_share, heading_step, cap)
+    axes, pos = _capped(vehicle, design, speed, control_rate)
+    yaw = replace(pos, step=heading_step)
     heading = design_pid(axes[5], yaw, integral_share)
     depth = design_pid(axes[2], pos, integral_share)
     surge = axes[0]
@@ -292,9 +296,7 @@ def attitude_gains(vehicle: "VehicleModel", design: Design, integral_share: floa
     the axes with their restoring stiffness k: kp = m w_n^2 (1 + 2 zeta r) - k, so a vehicle whose
     metacentric height already gives the bandwidth gets kp = 0 and only damping. All zero about an
     axis the thrusters cannot turn alone."""
-    axes = vehicle_axes(vehicle, speed)
-    cap = min(design.max_bandwidth, bandwidth_cap(vehicle, control_rate))
-    att = Design(design.damping_ratio, design.integral_ratio, design.thrust_share, design.step, cap)
+    axes, att = _capped(vehicle, design, speed, control_rate)
     out = []
     for axis in (axes[3], axes[4]):
         out.append(design_pid(axis, att, integral_share) if axis.force > 0.0 else PidGains(0.0, 0.0, 0.0, 0.0, 0.0))

@@ -40,6 +40,10 @@ def sensor_specs(scenario: Any, dt: float) -> list[Any]:
     return out
 
 
+#: the sensor types :func:`sensor_value` takes back from their ROS messages
+CONVERTED = ("imu", "depth", "dvl", "heading", "usbl", "altimeter")
+
+
 def sensor_value(kind: str, msg: Any, rho_g: float) -> tuple[float, dict[str, np.ndarray], bool] | None:
     """A ROS sensor message as the bus message of a bulletrov sensor: (t, {output: value}, valid)."""
     from bulletrov.frames import euler_from_quat, quat_multiply
@@ -81,6 +85,7 @@ def cmd_control(args: argparse.Namespace) -> int:
     from bulletrov.ros.convert import state_from_odometry
     from bulletrov.ros.bridge import RosNode
     from bulletrov.ros.rosenv import import_rospy
+    from bulletrov.ros.topics import SENSOR_TOPICS
     from bulletrov.state import make_state
     from bulletrov.config import build_vehicle_model
 
@@ -108,12 +113,9 @@ def cmd_control(args: argparse.Namespace) -> int:
 
     inbox: queue.Queue = queue.Queue()
     rospy.Subscriber(cfg.ros.topic("odom"), Odometry, lambda m: inbox.put(("odom", m)), queue_size=1000)
-    types = {"imu": "sensor_msgs/Imu", "depth": "sensor_msgs/FluidPressure", "heading": "sensor_msgs/Imu",
-             "dvl": "geometry_msgs/TwistWithCovarianceStamped", "usbl": "geometry_msgs/PoseWithCovarianceStamped",
-             "altimeter": "sensor_msgs/Range"}
     for s in sensors:
-        if s.type_name in types:
-            cls = node.builder.message_class(types[s.type_name])
+        if s.type_name in CONVERTED:  # subscribed as the simulation publishes it
+            cls = node.builder.message_class(SENSOR_TOPICS[s.type_name][0][1])
             rospy.Subscriber(cfg.ros.topic(f"sensors/{s.name}"), cls,
                              lambda m, s=s: inbox.put((s, m)), queue_size=1000)
     rpm_pub = rospy.Publisher(cfg.ros.topic("thrusters/rpm"), Float64MultiArray, queue_size=1000)
