@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from bulletrov.cli import compare_results
+from bulletrov.result import compare_results
 from bulletrov.config import load_scenario_dict
 from bulletrov.simulation import run_scenario
 

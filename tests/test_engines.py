@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from bulletrov.cli import compare_results
+from bulletrov.result import compare_results
 from bulletrov.config import load_vehicle
 from bulletrov.engines.bullet import BulletEngine
 from bulletrov.config import EnvironmentConfig
