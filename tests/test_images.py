@@ -53,6 +53,25 @@ def test_an_error_in_a_job_is_raised_on_the_loop_and_the_jobs_after_it_dropped()
     assert done == []
 
 
+def test_commits_run_in_the_order_given_while_the_jobs_run_side_by_side():
+    w = ImageWriter(depth=4, workers=2)
+    first, committed = threading.Event(), []
+    w.submit(lambda: (first.wait(), "a")[1], committed.append)  # the first job finishes last
+    w.submit(lambda: (first.set(), "b")[1], committed.append)
+    w.close()
+    assert committed == ["a", "b"]
+
+
+def test_an_error_in_a_later_job_keeps_the_commits_before_it():
+    w = ImageWriter(depth=4, workers=2)
+    first, committed = threading.Event(), []
+    w.submit(lambda: (first.wait(), 0)[1], committed.append)
+    w.submit(lambda: (first.set(), 1 / 0), committed.append)  # fails while the first still runs
+    with pytest.raises(ZeroDivisionError):
+        w.close()
+    assert committed == [0]
+
+
 def start(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(CAMERA))
     out = tmp_path / "o"

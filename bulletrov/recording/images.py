@@ -11,11 +11,13 @@ outline, range rings and dB scale: :mod:`~bulletrov.recording.sonar_fan`) and
 
 Cameras hand their frames to :meth:`ImageFiles.on_frame`; a sonar's pings are read from its bus topic
 ``sensors/NAME`` (``(t, {"intensity", "range", "bearing"}, True)``), subscribed at the start of each
-run. Encoding (PNG, MP4, .npy) runs on one :class:`ImageWriter` thread per sensor, in the order the
-images were taken, at most :data:`DEPTH` images waiting (the loop waits when the disk is slower than
-the sensor), as the CSV writer of :mod:`bulletrov.recording.timeseries` writes its blocks. The index
-line of an image is written (and flushed) after its files, so a run that dies keeps every image it
-wrote and an index of exactly those; the end of a run (also an error or Ctrl-C) drains the queue.
+run. Encoding (PNG, MP4, .npy) runs on :class:`ImageWriter` threads, at most :data:`DEPTH` images
+waiting per sensor (the loop waits when the disk is slower than the sensor), as the CSV writer of
+:mod:`bulletrov.recording.timeseries` writes its blocks: a camera's PNGs on :data:`WORKERS` threads
+side by side (the same bytes: each file is one encoder's), its video frames and index lines in the
+order the frames were taken; a sonar's files on one thread, in order. The index line of an image is
+written (and flushed) after its files, so a run that dies keeps every image it wrote and an index of
+exactly those; the end of a run (also an error or Ctrl-C) drains the queue.
 """
 
 from __future__ import annotations
@@ -37,36 +39,73 @@ if TYPE_CHECKING:
 
 #: images waiting at most per sensor (held in memory)
 DEPTH = 4
+#: writer threads of a camera: a frame's PNG can take as long to encode as the next frame to render
+WORKERS = 2
+
+
+class _Failed:
+    """The exception a job raised, kept for its turn to be committed."""
+
+    def __init__(self, error: BaseException) -> None:
+        self.error = error
 
 
 class ImageWriter:
-    """Jobs run on one helper thread in the order given (OpenCV, zlib and NumPy's file writing release
-    the GIL), at most ``depth`` waiting; an error in a job is raised by the next :meth:`submit` or by
-    :meth:`close` (the jobs after it are dropped)."""
+    """Jobs run on ``workers`` helper threads (OpenCV, zlib and NumPy's file writing release the GIL), at
+    most ``depth`` waiting; each job's ``commit`` (given its result) runs after the commits of the jobs
+    before it, one at a time, so that what must be in order (an index line, a video frame) is. With
+    one worker the jobs themselves run in order. An error in a job or a commit is raised by the next
+    :meth:`submit` or by :meth:`close`; the commits after it are dropped (the jobs before it are
+    committed)."""
 
-    def __init__(self, depth: int = DEPTH) -> None:
-        self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue(maxsize=depth)
+    def __init__(self, depth: int = DEPTH, workers: int = 1) -> None:
+        self._jobs: queue.Queue[tuple[int, Callable[[], Any], Callable[[Any], None] | None] | None] = \
+            queue.Queue(maxsize=depth)
+        self._workers = max(1, int(workers))
         self._error: BaseException | None = None
-        self._thread: threading.Thread | None = None
+        self._threads: list[threading.Thread] = []
+        self._submitted = 0  #: jobs given so far
+        self._turn = 0  #: the job whose commit is next
+        self._order = threading.Condition()
 
-    def submit(self, job: Callable[[], None]) -> None:
-        """Run ``job`` on the helper thread after the jobs before it (blocks while ``depth`` wait)."""
+    def submit(self, job: Callable[[], Any], commit: Callable[[Any], None] | None = None) -> None:
+        """Run ``job`` on a helper thread and then ``commit(its result)`` after the commits before it
+        (blocks while ``depth`` wait)."""
         self._raise()
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._run, name="bulletrov-images", daemon=True)
-            self._thread.start()
-        self._jobs.put(job)
+        if not self._threads:
+            self._threads = [threading.Thread(target=self._run, name="bulletrov-images", daemon=True)
+                             for _ in range(self._workers)]
+            for t in self._threads:
+                t.start()
+        self._jobs.put((self._submitted, job, commit))
+        self._submitted += 1
 
     def _run(self) -> None:
         while True:
-            job = self._jobs.get()
-            if job is None:
+            item = self._jobs.get()
+            if item is None:
                 return
+            seq, job, commit = item
+            result: Any = None
             if self._error is None:
                 try:
-                    job()
+                    result = job()
+                except BaseException as e:  # kept for its turn: the jobs before it are committed
+                    result = _Failed(e)
+            with self._order:
+                while self._turn != seq:
+                    self._order.wait()
+                try:
+                    if self._error is None:
+                        if isinstance(result, _Failed):
+                            self._error = result.error
+                        elif commit is not None:
+                            commit(result)
                 except BaseException as e:  # kept for the simulation's thread
                     self._error = e
+                finally:
+                    self._turn += 1
+                    self._order.notify_all()
 
     def _raise(self) -> None:
         if self._error is not None:
@@ -75,10 +114,12 @@ class ImageWriter:
 
     def close(self) -> None:
         """Wait for every job given; raise the first error of one."""
-        if self._thread is not None:
-            self._jobs.put(None)
-            self._thread.join()
-            self._thread = None
+        if self._threads:
+            for _ in self._threads:
+                self._jobs.put(None)
+            for t in self._threads:
+                t.join()
+            self._threads = []
         self._raise()
 
 
@@ -103,13 +144,15 @@ class _SensorFiles:
 
     index_header = ""
 
+    workers = 1  #: writer threads
+
     def __init__(self, sensor: Any, folder: Path) -> None:
         self.sensor = sensor
         self.cfg: Any = sensor.cfg
         self.name = sensor.name
         self.folder = folder
         self.frames = 0
-        self.writer = ImageWriter()
+        self.writer = ImageWriter(workers=self.workers)
         folder.mkdir(parents=True, exist_ok=True)
         self._index = _Index(folder / f"{self.name}.csv", self.index_header)
 
@@ -118,6 +161,7 @@ class CameraFiles(_SensorFiles):
     """The files of one camera (see the module docstring)."""
 
     index_header = "t,frame,file"
+    workers = WORKERS  # the frames' files encoded side by side, the video and the index in order
 
     def __init__(self, sensor: "CameraSensor", folder: Path) -> None:
         super().__init__(sensor, folder)
@@ -126,27 +170,34 @@ class CameraFiles(_SensorFiles):
     def add(self, t: float, rgb: np.ndarray, rng: np.ndarray, seg: np.ndarray | None) -> None:
         frame, self.frames = self.frames, self.frames + 1
         seg = seg.copy() if seg is not None and self.cfg.segmentation else None
-        self.writer.submit(lambda: self._write(t, frame, rgb, rng, seg))
+        self.writer.submit(lambda: self._encode(frame, rgb, rng, seg), lambda bgr: self._commit(t, frame, bgr))
 
-    def _write(self, t: float, frame: int, rgb: np.ndarray, rng: np.ndarray, seg: np.ndarray | None) -> None:
+    def _encode(self, frame: int, rgb: np.ndarray, rng: np.ndarray, seg: np.ndarray | None) -> np.ndarray | None:
+        """The image files of one frame (on any writer thread); the BGR image for the video."""
         import cv2
 
         cfg, folder, name = self.cfg, self.folder, self.name
-        bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)  # OpenCV's order; a copy without the GIL, unlike NumPy's
-        png = f"{name}_{frame:06d}.png"
-        if cfg.png:
-            cv2.imwrite(str(folder / png), bgr)
+        bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR) if cfg.png or cfg.video else None  # OpenCV's order; a copy
+        if cfg.png:  # without the GIL, unlike NumPy's
+            cv2.imwrite(str(folder / f"{name}_{frame:06d}.png"), bgr)
         if cfg.depth_image:
             mm = np.clip(np.where(np.isfinite(rng), rng * 1000.0, 65535), 0, 65535).astype(np.uint16)
             cv2.imwrite(str(folder / f"{name}_depth_{frame:06d}.png"), mm)
         if seg is not None:
             cv2.imwrite(str(folder / f"{name}_seg_{frame:06d}.png"), np.clip(seg + 1, 0, 65535).astype(np.uint16))
+        return bgr
+
+    def _commit(self, t: float, frame: int, bgr: np.ndarray | None) -> None:
+        """The video frame and the index line of one frame, in the order of the frames."""
+        cfg = self.cfg
         if cfg.video:
+            import cv2
+
             if self._video is None:
-                self._video = cv2.VideoWriter(str(folder / f"{name}.mp4"), cv2.VideoWriter_fourcc(*"mp4v"),
+                self._video = cv2.VideoWriter(str(self.folder / f"{self.name}.mp4"), cv2.VideoWriter_fourcc(*"mp4v"),
                                               float(cfg.rate), (cfg.width, cfg.height))
             self._video.write(bgr)
-        self._index.add(f"{t:.10g},{frame},{png if cfg.png else ''}")
+        self._index.add(f"{t:.10g},{frame},{f'{self.name}_{frame:06d}.png' if cfg.png else ''}")
 
     def close(self) -> None:
         try:

@@ -21,6 +21,7 @@ framebuffer (mostly empty, partly uninitialised).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -112,25 +113,6 @@ void main() {
 }
 """
 
-# the water where no surface is: a full-screen triangle at the far plane, drawn last
-_BACKGROUND_VERTEX = """
-#version 330
-void main() {
-    vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-    gl_Position = vec4(p, 1.0, 1.0);
-}
-"""
-
-_BACKGROUND_FRAGMENT = """
-#version 330
-uniform vec3 water;
-layout(location = 0) out vec4 out_radiance;
-layout(location = 1) out int out_body;
-void main() {
-    out_radiance = vec4(water, 0.0);
-    out_body = 0;
-}
-"""
 
 
 class GLUnavailable(RuntimeError):
@@ -199,6 +181,9 @@ class GLRenderer:
         self.scene = scene
         self.width, self.height = int(width), int(height)
         self.hide_body = hide_body  #: a body not drawn (the own vehicle of a sensor inside its hull)
+        #: seconds per phase of each camera frame (setup, draw, raster, readback), when a benchmark sets a dict
+        self.timings: dict[str, list[float]] | None = None
+        self._t = 0.0
         with self.ctx:  # this renderer's context, whichever was current (see the module docstring)
             self._build(scene)
 
@@ -206,8 +191,6 @@ class GLRenderer:
         ctx = self.ctx
         self._camera_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_CAMERA_FRAGMENT)
         self._geometry_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_GEOMETRY_FRAGMENT)
-        self._background_prog = ctx.program(vertex_shader=_BACKGROUND_VERTEX, fragment_shader=_BACKGROUND_FRAGMENT)
-        self._background = ctx.vertex_array(self._background_prog, [])
         self._textures: dict[str, Any] = {}
         batches: dict[tuple, _Batch] = {}
         for part in scene.parts:
@@ -254,6 +237,14 @@ class GLRenderer:
         self._depth = ctx.depth_renderbuffer(size)
         self._fbo_ids = ctx.framebuffer(color_attachments=[self._radiance, self._body], depth_attachment=self._depth)
         self._fbo = ctx.framebuffer(color_attachments=[self._radiance], depth_attachment=self._depth)
+        self._fbo_body = ctx.framebuffer(color_attachments=[self._body])  # its own clear: an int image
+        prog = self._camera_prog
+        prog["light_dir"].value = tuple(np.asarray(LIGHT_DIRECTION) / np.linalg.norm(LIGHT_DIRECTION))
+        prog["ambient"].value = AMBIENT
+        prog["diffuse"].value = DIFFUSE
+        prog["tex"].value = 0
+        self._uniforms: dict[tuple[int, str], Any] = {}  #: the values last given to each program
+        self._proj: tuple[Any, bytes] = (None, b"")  #: the last projection and its flipped bytes
         self._rgba = np.empty((self.height, self.width, 4), dtype=np.float32)
         self._ids = np.empty((self.height, self.width), dtype=np.int32)
 
@@ -288,14 +279,31 @@ class GLRenderer:
         dist = self._centres @ planes[:, :3].T + planes[:, 3]
         return np.all(dist >= -self._radii[:, None], axis=1)
 
-    def _begin(self, prog: Any, view: Any, proj: Any, eye: np.ndarray, fbo: Any) -> list[bytes]:
+    def _mark(self, phase: str) -> None:
+        """With :attr:`timings`: the time since the last mark, as ``phase``."""
+        if self.timings is not None:
+            now = time.perf_counter()
+            self.timings.setdefault(phase, []).append(now - self._t)
+            self._t = now
+
+    def _set(self, prog: Any, key: str, value: Any) -> None:
+        """A uniform, sent only when it differs from what the program holds."""
+        slot = (id(prog), key)
+        if self._uniforms.get(slot) != value:
+            prog[key].value = value
+            self._uniforms[slot] = value
+
+    def _begin(self, prog: Any, view: Any, proj: Any, eye: np.ndarray, fbo: Any,
+               clear: tuple[float, float, float, float]) -> list[bytes | None]:
         fbo.use()
         self.ctx.viewport = (0, 0, self.width, self.height)
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        fbo.clear(*clear, depth=1.0)
         self.ctx.enable(self.mgl.DEPTH_TEST)
         self.ctx.disable(self.mgl.CULL_FACE)
         self.ctx.depth_func = "<"
-        prog["proj"].write(_flip_y(proj).tobytes())
+        if self._proj[0] is not proj:
+            self._proj = (proj, _flip_y(proj).tobytes())
+        prog["proj"].write(self._proj[1])
         prog["view"].write(np.asarray(view, dtype=np.float32).tobytes())
         prog["eye"].value = tuple(float(v) for v in eye)
         models = self._models()
@@ -313,32 +321,38 @@ class GLRenderer:
 
     def _camera(self, view: Any, proj: Any, eye_enu: np.ndarray, water: dict[str, Any],
                 want_ids: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        self._t = time.perf_counter()
         prog = self._camera_prog
         fbo = self._fbo_ids if want_ids else self._fbo  # the body ids only when asked for
-        models = self._begin(prog, view, proj, eye_enu, fbo)
+        # the water where no surface is: the colour cleared to, range 0 (a pixel keeps it where
+        # nothing is drawn, as a full-screen background at the far plane would, without its pass)
+        water_rgb = tuple(float(v) for v in water["background"])
+        models = self._begin(prog, view, proj, eye_enu, fbo, (*water_rgb, 0.0))
+        if want_ids:
+            self._fbo_body.clear(0.0, 0.0, 0.0, 0.0)  # body id + 1 = 0: water
+            fbo.use()
         for key in ("c", "kd", "b_inf", "b"):
-            prog[key].value = tuple(float(v) for v in water[key])
+            self._set(prog, key, tuple(float(v) for v in water[key]))
         for key in ("sun", "lamp_power", "lamp_range"):
-            prog[key].value = float(water[key])
-        prog["light_dir"].value = tuple(np.asarray(LIGHT_DIRECTION) / np.linalg.norm(LIGHT_DIRECTION))
-        prog["ambient"].value = AMBIENT
-        prog["diffuse"].value = DIFFUSE
-        prog["tex"].value = 0
+            self._set(prog, key, float(water[key]))
+        self._mark("setup")
         for (_, vao, _, tex), m in zip(self._batches, models):
             if m is None:
                 continue
             prog["model"].write(m)
             if tex is not None:
                 tex.use(0)
-            vao.render()
-        self.ctx.depth_func = "<="
-        self._background_prog["water"].value = tuple(float(v) for v in water["background"])
-        self._background.render(vertices=3)
+            vao.render()  # llvmpipe transforms and bins the triangles on this thread
+        self._mark("draw")
+        if self.timings is not None:
+            self.ctx.finish()  # (the readback waits for it anyway)
+            self._mark("raster")  # llvmpipe's threads: rasterising and shading
         fbo.read_into(self._rgba, components=4, attachment=0, dtype="f4")
         ids = None
         if want_ids:
             fbo.read_into(self._ids, components=1, attachment=1, dtype="i4")
             ids = self._ids - 1
+        self._mark("readback")
         return self._rgba, ids
 
     def geometry(self, view: Any, proj: Any, eye_enu: np.ndarray) -> np.ndarray:
@@ -349,7 +363,7 @@ class GLRenderer:
 
     def _geometry(self, view: Any, proj: Any, eye_enu: np.ndarray) -> np.ndarray:
         prog = self._geometry_prog
-        models = self._begin(prog, view, proj, eye_enu, self._fbo)
+        models = self._begin(prog, view, proj, eye_enu, self._fbo, (0.0, 0.0, 0.0, 0.0))
         for (_, _, vao, _), m in zip(self._batches, models):
             if m is None:
                 continue

@@ -30,8 +30,8 @@ from bulletrov.frames import ned_to_enu
 from bulletrov.render.scene import hidden_from_tiny
 from bulletrov.sensors.base import Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
-from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, expose, linear_depth, shading_terms, \
-    underwater
+from bulletrov.sensors.underwater import WATER_TYPES, WaterType, camera_rays, expose_with_range, \
+    expose_with_range_ahead, linear_depth, shading_terms, underwater
 
 if TYPE_CHECKING:
     from bulletrov.engines.base import RenderWorld
@@ -132,6 +132,7 @@ class CameraSensor(Sensor):
                                hide_body=self.hidden_body)
             if self._gl is not None:
                 self.renderer = "gl"
+                expose_with_range_ahead()  # its kernel compiled before the loop
 
     # -- scheduling (capture mode samples at given steps only) --------------------------------------
     def due(self, k: int) -> bool:
@@ -163,10 +164,8 @@ class CameraSensor(Sensor):
         if self._gl is not None:
             terms = shading_terms(self.water, float(p[2]), cfg.lamps.power, cfg.lamps.range)
             rgba, ids = self._gl.camera(view, self.projection, eye, terms, want_ids=cfg.segmentation)
-            img = expose(rgba, gain)
-            rng = rgba[..., 3]
             self.last_segmentation = None if ids is None else ids.copy()
-            return img, np.where(rng > 0.0, rng, math.inf)
+            return expose_with_range(rgba, gain)
         with hidden_from_tiny(self.client, self.hidden_body):
             _, _, rgba, depth_buf, seg = pb.getCameraImage(
                 cfg.width, cfg.height, view, self._tiny_projection, renderer=pb.ER_TINY_RENDERER, shadow=0,

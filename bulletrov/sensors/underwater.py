@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bulletrov._jit import kernel
+from bulletrov._jit import ahead, kernel
 
 
 @dataclass(frozen=True)
@@ -137,6 +137,33 @@ def expose(radiance: np.ndarray, exposure: float | None = None) -> np.ndarray:
     gain or auto exposure (None)."""
     gain = exposure if exposure is not None else auto_gain(radiance)
     return _rgb_to_uint8(radiance, np.float32(gain))
+
+
+def expose_with_range(radiance: np.ndarray, exposure: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`expose` of the first 3 channels of ``radiance`` (h, w, 4) and its 4th, the range [m] with
+    0 for no hit, as float32 (h, w) with inf there, in one pass over the image."""
+    gain = exposure if exposure is not None else auto_gain(radiance)
+    return _rgb_to_uint8_and_range(radiance, np.float32(gain))
+
+
+def expose_with_range_ahead() -> None:
+    """Have :func:`expose_with_range`'s kernel compiled before the run's loop (:func:`bulletrov._jit.ahead`)."""
+    ahead(_rgb_to_uint8_and_range, np.zeros((1, 1, 4), dtype=np.float32), np.float32(1.0))
+
+
+@kernel
+def _rgb_to_uint8_and_range(img: np.ndarray, gain: np.float32) -> tuple[np.ndarray, np.ndarray]:
+    h, w, _ = img.shape
+    out = np.empty((h, w, 3), dtype=np.uint8)
+    rng = np.empty((h, w), dtype=np.float32)
+    for i in range(h):
+        for j in range(w):
+            for k in range(3):
+                v = np.float64(img[i, j, k] * gain)  # as _rgb_to_uint8
+                out[i, j, k] = np.uint8(255.0 * min(max(v, 0.0), 1.0) + 0.5)
+            r = img[i, j, 3]
+            rng[i, j] = r if r > 0.0 else np.float32(np.inf)  # (NaN too, as np.where(r > 0, r, inf))
+    return out, rng
 
 
 @kernel
