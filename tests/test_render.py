@@ -220,3 +220,60 @@ def test_which_mounts_are_inside_the_hull():
         with Simulation(s, engine="bullet") as sim:
             assert sim.sensors[0].inside_hull is inside, (vehicle, sensor)
 
+
+
+@needs_gl
+def test_culling_the_seabed_leaves_out_triangles_and_not_one_bit_of_the_images():
+    """The static triangles are culled in runs against the view (render.gl): the camera's and the
+    sonar's float images are those of every triangle drawn, bit for bit, over the heightmap, and most
+    of the terrain is left out."""
+    from bulletrov.frames import ned_to_enu
+    from bulletrov._pybullet import pb
+    from bulletrov.render.gl import GLRenderer
+    from bulletrov.render.scene import scene_of_world
+    from bulletrov.sensors.underwater import shading_terms
+
+    s = scenario(world="seabed", initial={"position_ned": [-40, -20, 19], "euler_deg": [0, 0, 20]},
+                 simulation={"duration": 0.01},
+                 sensors=[{"type": "camera", "mount": "camera", "width": 64, "height": 48, "renderer": "gl"}])
+    with Simulation(s, engine="bullet") as sim:
+        cam = sim.sensors[0]
+        body = cam.ctx.render.body  # not drawn: the camera is turned round its mount
+        culled = GLRenderer(scene_of_world(cam.ctx.render), 64, 48, hide_body=body)
+        whole = GLRenderer(scene_of_world(cam.ctx.render), 64, 48, hide_body=body)
+        whole._cull = lambda view, proj: (np.ones(len(whole._run_first), bool), whole._drawn.copy())  # type: ignore
+        try:
+            truth = Truth(0.0, sim.engine.sample(np.zeros(5), np.zeros(6)).copy(), 5)
+            p, r_cam = cam.camera_pose(truth)
+            for yaw in (0.0, 1.5, 3.0, 4.5):  # looking round: other cells in view
+                turn = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]])
+                r = turn @ r_cam
+                eye = ned_to_enu(p)
+                view = pb.computeViewMatrix(eye.tolist(), ned_to_enu(p + r[:, 0]).tolist(),
+                                            ned_to_enu(-r[:, 2]).tolist(), physicsClientId=cam.client)
+                terms = shading_terms(cam.water, float(p[2]), 0.6, 4.0)
+                a, ia = culled.camera(view, cam.projection, eye, terms, want_ids=True)
+                a, ia = a.copy(), ia.copy()
+                b, ib = whole.camera(view, cam.projection, eye, terms, want_ids=True)
+                assert np.array_equal(a.view(np.uint32), b.view(np.uint32)) and np.array_equal(ia, ib)
+                assert np.count_nonzero(ia == 0) > 0.3 * ia.size  # the seabed (body 0) in view
+                g = culled.geometry(view, cam.projection, eye).copy()
+                assert np.array_equal(g.view(np.uint32), whole.geometry(view, cam.projection, eye).view(np.uint32))
+                runs, _ = culled._cull(view, cam.projection)
+                assert runs.mean() < 0.25  # a 70 deg view 60 m deep sees a small part of 256 m x 256 m
+        finally:
+            culled.release()
+            whole.release()
+
+
+def test_exposure_and_range_in_one_pass_are_expose_and_the_range_image():
+    from bulletrov.sensors.underwater import expose, expose_with_range
+
+    rs = np.random.default_rng(1)
+    img = (rs.random((48, 64, 4), dtype=np.float32) * 1.3 - 0.1).astype(np.float32)
+    img[..., 3][rs.random((48, 64)) < 0.2] = 0.0  # no hit
+    img[0, 0, 3] = np.nan
+    for gain in (None, 2.5):
+        rgb, rng = expose_with_range(img, gain)
+        assert np.array_equal(rgb, expose(img, gain))
+        assert rng.dtype == np.float32 and np.array_equal(rng, np.where(img[..., 3] > 0.0, img[..., 3], math.inf))

@@ -138,8 +138,13 @@ def _flip_y(proj: Any) -> np.ndarray:
     return p
 
 
-#: side of the square cells [m] that static parts are merged by (one draw call per cell and texture)
+#: side of the square cells [m] that static parts are merged by
 CELL = 32.0
+#: triangles culled together: a static batch's triangles in runs of this many (in their order), each
+#: drawn when its bounding box meets the view
+RUN = 32
+#: [m] how far outside the view a run or a batch may lie and still be drawn (far more than rounding)
+CULL_MARGIN = 0.05
 
 
 @dataclass
@@ -169,9 +174,13 @@ class GLRenderer:
     """Draws one :class:`Scene` into off-screen images of one size (see the module docstring), every
     body but ``hide_body``.
 
-    llvmpipe spends about as long on a draw call as on a few hundred triangles, so the static parts
-    are merged in world coordinates per cell of :data:`CELL` metres (and texture), each cell drawn
-    when its bounding sphere meets the view; each moving link is one draw with its pose."""
+    The static parts are merged in world coordinates per cell of :data:`CELL` metres (and texture),
+    all of them in one vertex buffer: llvmpipe transforms every vertex of a draw on the calling thread,
+    so their triangles are culled :data:`RUN` at a time against the view (about a quarter of what the
+    cells' spheres let through is left), and the visible ranges of a stretch of cells are drawn by one
+    multi-draw call, in the order of the cells and their triangles: the same triangles in the same
+    order as drawing every cell whole, less those that could not touch a pixel, so the same image.
+    Each moving link is one draw with its pose."""
 
     def __init__(self, scene: Scene, width: int, height: int, ctx: Any = None, hide_body: int | None = None) -> None:
         import moderngl
@@ -207,28 +216,69 @@ class GLRenderer:
             batch.meshes.append(rows)
             batch.indices.append(part.mesh.indices + batch.count)
             batch.count += len(rows)
-        self._batches: list[tuple[_Batch, Any, Any, Any]] = []
-        centres, radii = [], []
         fmt = ("3f 3f 2f 4f 2f", "in_pos", "in_normal", "in_uv", "in_color", "in_extra")
+        geo_fmt = ("3f 3f 8x 16x 2f", "in_pos", "in_normal", "in_extra")
+
+        def arrays(vbo: Any, ibo: Any) -> tuple[Any, Any]:
+            return (ctx.vertex_array(self._camera_prog, [(vbo, *fmt)], index_buffer=ibo, index_element_size=4),
+                    ctx.vertex_array(self._geometry_prog, [(vbo, *geo_fmt)], index_buffer=ibo, index_element_size=4))
+
+        # the draws in the order of the batches: a step per moving link, one per stretch of static batches
+        # of one texture (or none), whose triangles are culled RUN at a time and drawn by one call
+        self._plan: list[tuple[str, Any, int, int]] = []  #: ("static", texture, first run, end) / ("moving", ...)
+        self._moving: list[tuple[_Batch, Any, Any, Any]] = []  #: batch, camera and geometry arrays, texture
+        centres, radii = [], []
+        static_rows: list[np.ndarray] = []
+        static_tris: list[np.ndarray] = []
+        run_first, run_count, run_lo, run_hi = [], [], [], []
+        n_static = n_indices = 0
         for batch in batches.values():
             verts = np.vstack(batch.meshes)
-            vbo = ctx.buffer(np.ascontiguousarray(verts).tobytes())
-            ibo = ctx.buffer(np.ascontiguousarray(np.vstack(batch.indices), dtype=np.uint32).tobytes())
-            cam = ctx.vertex_array(self._camera_prog, [(vbo, *fmt)], index_buffer=ibo, index_element_size=4)
-            geo = ctx.vertex_array(self._geometry_prog, [(vbo, "3f 3f 8x 16x 2f", "in_pos", "in_normal", "in_extra")],
-                                   index_buffer=ibo, index_element_size=4)
-            lo, hi = verts[:, :3].min(axis=0), verts[:, :3].max(axis=0)
-            centre = 0.5 * (lo + hi)
-            centres.append(centre.astype(float))
-            radii.append(float(np.linalg.norm(verts[:, :3] - centre, axis=1).max()))
+            tris = np.vstack(batch.indices).astype(np.uint32)
             tex = self._texture(batch.texture) if batch.texture else None
-            self._batches.append((batch, cam, geo, tex))
+            if batch.body < 0:
+                step = self._plan[-1] if self._plan else None
+                if step is None or step[0] != "static" or (tex is not None and step[1] is not None and step[1] is not tex):
+                    self._plan.append(("static", tex, len(run_first), len(run_first)))
+                elif tex is not None:
+                    self._plan[-1] = ("static", tex, step[2], step[3])
+                corners = verts[tris, :3].astype(float).reshape(-1, 3)  # the triangles' corners in order
+                starts = np.arange(0, len(tris), RUN)
+                run_lo.append(np.minimum.reduceat(corners, 3 * starts, axis=0))
+                run_hi.append(np.maximum.reduceat(corners, 3 * starts, axis=0))
+                run_first += list(n_indices + 3 * starts)
+                run_count += list(3 * np.minimum(RUN, len(tris) - starts))
+                static_rows.append(verts)
+                static_tris.append(tris + n_static)
+                n_static += len(verts)
+                n_indices += 3 * len(tris)
+                kind, tex_, first, _ = self._plan[-1]
+                self._plan[-1] = (kind, tex_, first, len(run_first))
+            else:
+                vbo = ctx.buffer(np.ascontiguousarray(verts).tobytes())
+                cam, geo = arrays(vbo, ctx.buffer(np.ascontiguousarray(tris).tobytes()))
+                lo, hi = verts[:, :3].min(axis=0), verts[:, :3].max(axis=0)
+                centre = 0.5 * (lo + hi)
+                centres.append(centre.astype(float))
+                radii.append(float(np.linalg.norm(verts[:, :3] - centre, axis=1).max()))
+                self._plan.append(("moving", None, len(self._moving), len(self._moving) + 1))
+                self._moving.append((batch, cam, geo, tex))
             batch.meshes, batch.indices = [], []
+        self._static: tuple[Any, Any] | None = None
+        if static_rows:
+            self._static = arrays(ctx.buffer(np.ascontiguousarray(np.vstack(static_rows)).tobytes()),
+                                  ctx.buffer(np.ascontiguousarray(np.vstack(static_tris)).tobytes()))
+        self._run_first = np.array(run_first, dtype=np.int64)
+        self._run_count = np.array(run_count, dtype=np.int64)
+        lo = np.vstack(run_lo) if run_lo else np.zeros((0, 3))
+        hi = np.vstack(run_hi) if run_hi else np.zeros((0, 3))
+        self._run_centre, self._run_half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        # glMultiDrawElementsIndirect (OpenGL 4.3, llvmpipe has it): the visible ranges of a step in one call
+        self._indirect = ctx.buffer(reserve=max(1, len(run_first)) * 20) if ctx.version_code >= 430 else None
         self._local_centres = np.array(centres).reshape(-1, 3)
         self._centres = self._local_centres.copy()
         self._radii = np.array(radii, dtype=float)
-        self._moving = [i for i, (b, _, _, _) in enumerate(self._batches) if b.body >= 0]
-        self._drawn = np.array([self.hide_body is None or b.body != self.hide_body for b, _, _, _ in self._batches],
+        self._drawn = np.array([self.hide_body is None or b.body != self.hide_body for b, _, _, _ in self._moving],
                                dtype=bool)
         self._identity = np.eye(4, dtype=np.float32).tobytes()
         size = (self.width, self.height)
@@ -262,22 +312,64 @@ class GLRenderer:
         return tex
 
     def _models(self) -> list[bytes]:
-        """Column-major model matrices of every batch now (identity for the static ones)."""
-        out = [self._identity] * len(self._batches)
-        for i in self._moving:
-            b = self._batches[i][0]
+        """Column-major model matrices of the moving batches now."""
+        out = []
+        for i, (b, _, _, _) in enumerate(self._moving):
             world = self.scene.link_pose(b.body, b.link)
-            out[i] = np.ascontiguousarray(world.T, dtype=np.float32).tobytes()
+            out.append(np.ascontiguousarray(world.T, dtype=np.float32).tobytes())
             self._centres[i] = world[:3, :3] @ self._local_centres[i] + world[:3, 3]
         return out
 
-    def _visible(self, view: Any, proj: Any) -> np.ndarray:
-        """Which batches' bounding spheres meet the view frustum (planes of the view-projection matrix)."""
+    def _cull(self, view: Any, proj: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(which runs of static triangles, which moving batches) meet the view frustum (the planes of
+        the view-projection matrix): the runs' boxes and the batches' bounding spheres, with a margin
+        of :data:`CULL_MARGIN`, so that what is left out could not have drawn a pixel."""
         vp = (np.asarray(proj, dtype=float).reshape(4, 4).T @ np.asarray(view, dtype=float).reshape(4, 4).T)
         planes = np.array([vp[3] + vp[0], vp[3] - vp[0], vp[3] + vp[1], vp[3] - vp[1], vp[3] + vp[2], vp[3] - vp[2]])
         planes /= np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+        dist = self._run_centre @ planes[:, :3].T + planes[:, 3]
+        runs = np.all(dist >= -(self._run_half @ np.abs(planes[:, :3]).T) - CULL_MARGIN, axis=1)
         dist = self._centres @ planes[:, :3].T + planes[:, 3]
-        return np.all(dist >= -self._radii[:, None], axis=1)
+        moving = np.all(dist >= -self._radii[:, None] - CULL_MARGIN, axis=1) & self._drawn
+        return runs, moving
+
+    def _draw(self, prog: Any, view: Any, proj: Any, camera: bool) -> None:
+        """Every step of the plan in order: of each static step its visible runs (contiguous ones
+        merged), each visible moving batch with its pose."""
+        models = self._models()
+        runs, moving = self._cull(view, proj)
+        self._mark("setup")
+        which = 0 if camera else 1
+        for kind, tex, i0, i1 in self._plan:
+            if kind == "moving":
+                if not moving[i0]:
+                    continue
+                _, cam, geo, mtex = self._moving[i0]
+                prog["model"].write(models[i0])
+                if camera and mtex is not None:
+                    mtex.use(0)
+                (cam if camera else geo).render()  # llvmpipe transforms and bins the triangles on this thread
+                continue
+            sel = np.flatnonzero(runs[i0:i1]) + i0
+            if not sel.size:
+                continue
+            first, count = self._run_first[sel], self._run_count[sel]
+            cut = np.flatnonzero(first[1:] != first[:-1] + count[:-1]) + 1  # where a range ends
+            starts, ends = np.r_[0, cut], np.r_[cut, len(sel)] - 1
+            first, count = first[starts], first[ends] + count[ends] - first[starts]
+            prog["model"].write(self._identity)
+            if camera and tex is not None:
+                tex.use(0)
+            vao = self._static[which]  # type: ignore[index]
+            if self._indirect is not None:
+                cmds = np.zeros((len(first), 5), dtype=np.uint32)  # count, instances, first index, base vertex, base instance
+                cmds[:, 0], cmds[:, 1], cmds[:, 2] = count, 1, first
+                self._indirect.write(cmds.tobytes())
+                vao.render_indirect(self._indirect, count=len(first))
+            else:
+                for f, c in zip(first.tolist(), count.tolist()):
+                    vao.render(vertices=c, first=f)
+        self._mark("draw")
 
     def _mark(self, phase: str) -> None:
         """With :attr:`timings`: the time since the last mark, as ``phase``."""
@@ -294,7 +386,7 @@ class GLRenderer:
             self._uniforms[slot] = value
 
     def _begin(self, prog: Any, view: Any, proj: Any, eye: np.ndarray, fbo: Any,
-               clear: tuple[float, float, float, float]) -> list[bytes | None]:
+               clear: tuple[float, float, float, float]) -> None:
         fbo.use()
         self.ctx.viewport = (0, 0, self.width, self.height)
         fbo.clear(*clear, depth=1.0)
@@ -306,9 +398,6 @@ class GLRenderer:
         prog["proj"].write(self._proj[1])
         prog["view"].write(np.asarray(view, dtype=np.float32).tobytes())
         prog["eye"].value = tuple(float(v) for v in eye)
-        models = self._models()
-        visible = self._visible(view, proj) & self._drawn
-        return [m if v else None for m, v in zip(models, visible)]
 
     def camera(self, view: Any, proj: Any, eye_enu: np.ndarray, water: dict[str, Any],
                want_ids: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
@@ -327,7 +416,7 @@ class GLRenderer:
         # the water where no surface is: the colour cleared to, range 0 (a pixel keeps it where
         # nothing is drawn, as a full-screen background at the far plane would, without its pass)
         water_rgb = tuple(float(v) for v in water["background"])
-        models = self._begin(prog, view, proj, eye_enu, fbo, (*water_rgb, 0.0))
+        self._begin(prog, view, proj, eye_enu, fbo, (*water_rgb, 0.0))
         if want_ids:
             self._fbo_body.clear(0.0, 0.0, 0.0, 0.0)  # body id + 1 = 0: water
             fbo.use()
@@ -335,15 +424,7 @@ class GLRenderer:
             self._set(prog, key, tuple(float(v) for v in water[key]))
         for key in ("sun", "lamp_power", "lamp_range"):
             self._set(prog, key, float(water[key]))
-        self._mark("setup")
-        for (_, vao, _, tex), m in zip(self._batches, models):
-            if m is None:
-                continue
-            prog["model"].write(m)
-            if tex is not None:
-                tex.use(0)
-            vao.render()  # llvmpipe transforms and bins the triangles on this thread
-        self._mark("draw")
+        self._draw(prog, view, proj, camera=True)
         if self.timings is not None:
             self.ctx.finish()  # (the readback waits for it anyway)
             self._mark("raster")  # llvmpipe's threads: rasterising and shading
@@ -363,12 +444,8 @@ class GLRenderer:
 
     def _geometry(self, view: Any, proj: Any, eye_enu: np.ndarray) -> np.ndarray:
         prog = self._geometry_prog
-        models = self._begin(prog, view, proj, eye_enu, self._fbo, (0.0, 0.0, 0.0, 0.0))
-        for (_, _, vao, _), m in zip(self._batches, models):
-            if m is None:
-                continue
-            prog["model"].write(m)
-            vao.render()
+        self._begin(prog, view, proj, eye_enu, self._fbo, (0.0, 0.0, 0.0, 0.0))
+        self._draw(prog, view, proj, camera=False)
         self._fbo.read_into(self._rgba, components=4, attachment=0, dtype="f4")
         return self._rgba
 
