@@ -176,8 +176,8 @@ class GLRenderer:
 
     The static parts are merged in world coordinates per cell of :data:`CELL` metres (and texture),
     all of them in one vertex buffer: llvmpipe transforms every vertex of a draw on the calling thread,
-    so their triangles are culled :data:`RUN` at a time against the view (about a quarter of what the
-    cells' spheres let through is left), and the visible ranges of a stretch of cells are drawn by one
+    so their triangles are culled :data:`RUN` at a time against the view (over the default seabed
+    about half of what the cells' spheres let through is left out), and the visible ranges of a stretch of cells are drawn by one
     multi-draw call, in the order of the cells and their triangles: the same triangles in the same
     order as drawing every cell whole, less those that could not touch a pixel, so the same image.
     Each moving link is one draw with its pose."""
