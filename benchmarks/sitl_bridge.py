@@ -8,9 +8,11 @@ before its ``recvfrom`` (the packet already waiting) to the return of its ``send
 ``Simulation.step``. The stand-in's own send and receive are SITL's side and left out. Servo values
 change every frame (the bridge's cache of unchanged PWM does not help), as in flight.
 
-Prints the median over repeats of: the bridge per frame [us], the step per frame [us], their ratio,
-and the bridge's CPU time per frame (thread time, which leaves out what other processes on a loaded
-machine take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
+Prints the median over repeats of: the bridge per frame [us] and its parts (receive, accept: check and
+unpack the packet, map: PWM to commands into the inputs, reply: the state, IMU and rangefinders read
+and written as SITL's JSON, send), the step per frame [us], the bridge / step ratio (the figure to quote on
+a loaded machine), and the bridge's CPU time per frame (thread time, which leaves out what other
+processes take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
 
     python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5]
 """
@@ -29,10 +31,13 @@ from bulletrov.sitl.command import _rangefinders, servo_map
 from bulletrov.sitl.protocol import servo_packet
 
 SENSORS = "sensors=[{type: imu, rate: 1000}, {type: depth, rate: 10}, {type: altimeter, rate: 10}, {type: dvl, rate: 5}]"
+PARTS = ("receive", "accept", "map", "reply", "send")
 
 
-def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> tuple[float, float, float]:
-    """(bridge us per frame, step us per frame, bridge CPU us per frame) over ``frames`` frames."""
+def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> dict[str, float]:
+    """Per frame [us] over ``frames`` frames: ``bridge`` (as :meth:`Bridge.handle` runs, plus its
+    receive), ``step``, ``cpu`` (the bridge's thread time), and each of :data:`PARTS` (a second pass
+    through the same frames, part by part)."""
     sitl = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     addr = bridge.sock.getsockname()
     packets = [servo_packet(1000, first + i, [1500 + (i % 200)] * 8 + [1500] * 8) for i in range(frames)]
@@ -47,10 +52,34 @@ def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> tupl
         spent += time.perf_counter() - t0
         cpu += time.thread_time() - c0
         sitl.recv(4096)
-    sitl.close()
     step_cpu.remove()
     step = bridge.stats.step_s - step0
-    return (spent - step) / frames * 1e6, step / frames * 1e6, (cpu - step_cpu.total) / frames * 1e6
+    out = {"bridge": (spent - step) / frames * 1e6, "step": step / frames * 1e6,
+           "cpu": (cpu - step_cpu.total) / frames * 1e6}
+    # the parts: the same work as handle() with a clock between them
+    parts = dict.fromkeys(PARTS, 0.0)
+    clock = time.perf_counter
+    for i, raw in enumerate(packets):
+        sitl.sendto(servo_packet(1000, first + frames + i, [1500 + (i % 200)] * 8 + [1500] * 8), addr)
+        t0 = clock()
+        data, where = bridge.sock.recvfrom(MAX_DATAGRAM)
+        t1 = clock()
+        fields = bridge.accept(data, where)
+        t2 = clock()
+        n = bridge.apply(fields)  # type: ignore[arg-type]
+        t3 = clock()
+        sim.step(n)
+        t4 = clock()
+        reply = bridge.reply()
+        t5 = clock()
+        bridge.sock.sendto(reply, where)
+        t6 = clock()
+        for k, dt in zip(PARTS, (t1 - t0, t2 - t1, t3 - t2, t5 - t4, t6 - t5)):
+            parts[k] += dt
+        sitl.recv(4096)
+    sitl.close()
+    out.update({k: v / frames * 1e6 for k, v in parts.items()})
+    return out
 
 
 class _StepCpu:
@@ -83,14 +112,13 @@ def main() -> None:
                     _rangefinders(sim.sensors))
     one_repeat(bridge, sim, 500, 1)  # warm up: kernels compiled or loaded, caches filled
     results = [one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)) for r in range(args.repeats)]
-    b = statistics.median(r[0] for r in results)
-    s = statistics.median(r[1] for r in results)
-    c = statistics.median(r[2] for r in results)
+    med = {k: statistics.median(r[k] for r in results) for k in results[0]}
     print(f"bluerov2_ardusub, {args.frames} frames x {args.repeats} repeats (median):")
-    print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {b:.1f} us")
-    print(f"  simulation step per frame (1 ms, IMU every step):             {s:.1f} us")
-    print(f"  bridge / step: {b / s:.2f}")
-    print(f"  bridge CPU time per frame (this thread; leaves out what other processes take): {c:.1f} us")
+    print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {med['bridge']:.1f} us")
+    print("    parts: " + ", ".join(f"{k} {med[k]:.1f}" for k in PARTS) + " us")
+    print(f"  simulation step per frame (1 ms, IMU every step):             {med['step']:.1f} us")
+    print(f"  bridge / step: {med['bridge'] / med['step']:.2f}")
+    print(f"  bridge CPU time per frame (this thread; leaves out what other processes take): {med['cpu']:.1f} us")
     sock.close()
     sim.close()
 

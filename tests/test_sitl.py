@@ -60,18 +60,26 @@ def test_no_datagram_makes_the_parser_raise(raw):
     assert isinstance(parse_servo_packet(raw), (ServoPacket, Refused))
 
 
-def test_the_reply_has_no_spaces_and_reads_back_exactly():
-    g, a, p, v, q = [0.1, -0.2, 1 / 3], [0.0, 0.0, -9.82], [1.5, -2.25, 5.0], [0.3, 0.0, -1e-9], [1.0, 0.0, 0.0, 0.0]
+def test_the_reply_has_no_spaces_and_reads_back_as_sitl_stores_each_field():
+    """SIM_JSON.h: the timestamp and the position are doubles (read back exactly), gyro, accel_body,
+    velocity, the quaternion and the rangefinders floats (read back to the float SITL stores)."""
+    g, a, p, v, q = [0.1, -0.2, 1 / 3], [0.0, 0.0, -9.82], [1.5, -2.25, 1 / 7], [0.3, 0.0, -1e-9], [1.0, 0.0, 0.0, 0.0]
     raw = state_reply(12.345, g, a, p, v, q, [None, 7.25])
     text = raw.decode()
     assert text.startswith("\n{") and text.endswith("}\n") and " " not in text
     got = json.loads(text)
-    assert got == {"timestamp": 12.345, "imu": {"gyro": g, "accel_body": a}, "position": p, "velocity": v,
-                   "quaternion": q, "rng_2": 7.25}  # rng_1 without an echo is left out
+    assert set(got) == {"timestamp", "imu", "position", "velocity", "quaternion", "rng_2"}  # no echo: no rng_1
+    assert got["timestamp"] == 12.345 and got["position"] == p
+    f32 = lambda xs: np.float32(xs).tolist()  # noqa: E731
+    assert f32(got["imu"]["gyro"]) == f32(g) and f32(got["imu"]["accel_body"]) == f32(a)
+    assert f32(got["velocity"]) == f32(v) and f32(got["quaternion"]) == f32(q) and f32(got["rng_2"]) == f32(7.25)
     # SITL finds a key and skips `":` (strlen(key) + 2) before its number or vector
     assert '"timestamp":12.345' in text and '"gyro":[0.1,' in text
-    with pytest.raises(ValueError):
-        state_reply(float("nan"), g, a, p, v, q)
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError):
+            state_reply(bad, g, a, p, v, q)
+        with pytest.raises(ValueError):
+            state_reply(1.0, g, a, p, v, q, [bad])
 
 
 def test_steps_per_frame_follow_sitl_frame_period():
@@ -157,9 +165,11 @@ def _wait_for_line(proc: subprocess.Popen, words: str) -> str:
 
 
 def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
-    """One frame per new packet (1 ms: the scenario's step), the same reply again for a repeated frame
-    count without a step, nothing while no packet comes; foreign and malformed packets counted and
-    ignored; SITL silent for --idle: the run ends (status ended, exit 0) with its folder written."""
+    """One frame per new packet (1 ms: the scenario's step), each answered with the sample at the start
+    of the frame's step (the first at t = 0), the same reply again for a repeated frame count without a
+    step (once it cannot have crossed the reply), nothing while no packet comes; foreign and malformed
+    packets counted and ignored; SITL silent for --idle: the run ends (status ended, exit 0) with its
+    folder written."""
     port = _free_port()
     proc = _sitl_cli(tmp_path, port, "--idle", "2", "--timeout", "600")
     try:
@@ -171,6 +181,7 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
             sitl.sendto(servo_packet(1000, count, [1700] * 8 + [1500] * 8), ("127.0.0.1", port))
             replies.append(json.loads(sitl.recv(4096)))
         again = servo_packet(1000, 200, [1900] * 8 + [1500] * 8)  # SITL re-sends a frame it has no reply for
+        time.sleep(1.0)  # (as SITL does, a second later: a repeat that soon after cannot have crossed it)
         sitl.sendto(again, ("127.0.0.1", port))
         repeat = json.loads(sitl.recv(4096))
         sitl.sendto(b"not a servo packet", ("127.0.0.1", port))
@@ -185,9 +196,9 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
             proc.kill()
     assert proc.returncode == 0, err
     times = [r["timestamp"] for r in replies]
-    assert times == pytest.approx([0.001 * k for k in range(1, 201)], abs=1e-12)
+    assert times == pytest.approx([0.001 * k for k in range(200)], abs=1e-12)
     assert repeat == replies[-1]
-    assert last["timestamp"] == pytest.approx(0.201, abs=1e-12)  # the wait took no simulated time
+    assert last["timestamp"] == pytest.approx(0.200, abs=1e-12)  # the wait took no simulated time
     # 1700 us: every thruster at 2129 RPM against its direction; the verticals (sign -1) push down
     assert replies[-1]["velocity"][2] > 0 and replies[-1]["position"][2] > 0
     # at rest, level at the start: SITL's specific force (0, 0, -g) from the IMU sensor, with its noise
@@ -244,9 +255,66 @@ def test_two_vehicles_step_together_once_both_sitls_have_sent_their_frame(tmp_pa
             proc.kill()
     assert proc.returncode == 0, err
     assert [a["timestamp"] for a, _ in got] == [b["timestamp"] for _, b in got]
-    assert got[-1][0]["timestamp"] == pytest.approx(0.1, abs=1e-12)  # 50 frames of 2 ms
+    assert got[-1][0]["timestamp"] == pytest.approx(0.098, abs=1e-12)  # 50 frames of 2 ms: the 50th's start
     a, b = got[-1]
     assert a["position"][1] == pytest.approx(0.0, abs=1e-6) and b["position"][1] == pytest.approx(5.0, abs=1e-3)
     assert b["position"][2] > a["position"][2]  # rov2's verticals at 1700 us push it down, rov1's are stopped
     summary = json.loads((tmp_path / "run" / "rov2" / "summary.json").read_text())
     assert summary["status"] == "ended" and summary["sitl"]["frames"] == 50
+
+
+def test_a_script_holds_simulated_time_and_sitl_gets_one_reply_per_frame(tmp_path):
+    """--control: the run holds at the first reply until the script's first ``until``; then answers
+    frames until the reply's timestamp reaches the script's time, holds that reply (SITL's re-sent packet
+    meanwhile counted, not answered) and tells the script ``held T FRAMES``; the next ``until`` releases
+    it: SITL gets exactly one reply per frame. Anything else on the control port: an error line."""
+    port, control = _free_port(), _free_port()
+    proc = _sitl_cli(tmp_path, port, "--idle", "2", "--timeout", "600", "--control", str(control))
+    try:
+        _wait_for_line(proc, "send 'until T'")
+        sitl, script = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
+        sitl.settimeout(600)
+        script.settimeout(600)
+        frame = servo_packet(1000, 1, [1500] * 16)
+        sitl.sendto(frame, ("127.0.0.1", port))
+        sitl.settimeout(0.5)
+        with pytest.raises(socket.timeout):  # held at the first reply: no script has spoken yet
+            sitl.recv(4096)
+        script.sendto(b"go on", ("127.0.0.1", control))
+        assert script.recv(256).startswith(b"error: expected 'until SECONDS'")
+        script.sendto(b"until 0", ("127.0.0.1", control))
+        assert script.recv(256).split() == [b"held", b"0", b"1"]  # (still held: t = 0 is reached)
+        script.sendto(b"until 0.0095", ("127.0.0.1", control))
+        sitl.settimeout(600)
+        replies = [json.loads(sitl.recv(4096))]
+        count = 1
+        while True:
+            count += 1
+            sitl.sendto(servo_packet(1000, count, [1500] * 16), ("127.0.0.1", port))
+            sitl.settimeout(0.5)
+            try:
+                replies.append(json.loads(sitl.recv(4096)))
+            except socket.timeout:
+                break
+            finally:
+                sitl.settimeout(600)
+        held = script.recv(256).split()
+        sitl.sendto(servo_packet(1000, count, [1500] * 16), ("127.0.0.1", port))  # SITL re-sends meanwhile
+        script.sendto(b"until inf", ("127.0.0.1", control))
+        late = json.loads(sitl.recv(4096))
+        sitl.settimeout(0.5)
+        with pytest.raises(socket.timeout):  # one reply for the held frame, not one per packet
+            sitl.recv(4096)
+        sitl.close()
+        script.close()
+        out, err = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert [r["timestamp"] for r in replies] == pytest.approx([0.001 * k for k in range(10)], abs=1e-12)
+    assert held[0] == b"held" and float(held[1]) == pytest.approx(0.010, abs=1e-12) and held[2] == b"11"
+    assert count == 11  # the 11th frame's reply (t = 0.010 >= 0.0095) was held
+    assert late["timestamp"] == pytest.approx(0.010, abs=1e-12)
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())["sitl"]
+    assert (s["frames"], s["repeated"], s["holds"]) == (11, 1, 2)

@@ -2,32 +2,48 @@
 
 Each servo packet from SITL is one frame: its PWM values become the thrusters' commands
 (:class:`~bulletrov.sitl.servos.ServoMap`), the simulation steps one frame period (the nearest whole
-number of physics steps, at least one), and the reply carries the state at the new time: position and
-velocity NED from home (the scenario's origin, at the sea surface), the attitude quaternion body FRD ->
-NED, the IMU's specific force and rate from the scenario's IMU sensor (its mount, noise and bias; its
-newest measurement, taken at the start of the last step), rangefinders from the altimeter and the DVL's
-altitude. Without packets nothing steps: SITL's clock and bulletrov's stand still together. A packet
-with the frame count of the last one (SITL re-sends when a reply is late) is answered again without a
-step. Anything else on the port is counted and ignored.
+number of physics steps, at least one), and the reply carries the newest sample of the run, the one
+taken at the start of the frame's last step, all of it at that sample's time (the reply's timestamp):
+position and velocity NED from home (the scenario's origin, at the sea surface), the attitude
+quaternion body FRD -> NED, the IMU's specific force and rate from the scenario's IMU sensor (its
+mount, noise and bias; it measures at every step), rangefinders from the altimeter and the DVL's
+altitude. So SITL's clock runs one physics step behind bulletrov's, and a frame's servo outputs act on
+the state SITL sees from the next reply on (a transport delay of one step, 1-2 ms, as between a real
+vehicle's sensors and its autopilot). Without packets nothing steps: SITL's clock and bulletrov's
+stand still together. A packet with the frame count of the last one (SITL re-sends after a second
+without a reply) is answered again without a step, unless it crossed the reply (came within
+:data:`CROSSED_S` of it: SITL would take a second copy for its next frame's reply). Anything else on
+the port is counted and ignored. A script may hold the run at a simulated time
+(:mod:`bulletrov.sitl.control`).
 """
 
 from __future__ import annotations
 
 import math
+import operator
 import socket
-import time
 from dataclasses import dataclass, field
+from time import perf_counter
 from typing import TYPE_CHECKING, Any
 
+
 from bulletrov.errors import BulletrovError
-from bulletrov.sitl.protocol import Refused, ServoPacket, parse_servo_packet, state_reply, steps_per_frame
+from bulletrov.observer import Observer
+from bulletrov.sitl.protocol import BY_SIZE, MAX_FRAME_RATE_HZ, Refused, ServoPacket, parse_servo_packet, \
+    reply_bytes, steps_per_frame
 from bulletrov.sitl.servos import ServoMap
 
 if TYPE_CHECKING:
+    from bulletrov.observer import Rows, VehicleView
     from bulletrov.sensors.base import Sensor
+    from bulletrov.sitl.control import TimeControl
     from bulletrov.simulation import Simulation
 
 MAX_DATAGRAM = 2048
+#: a repeated frame within this long [s] of its reply crossed the reply (SITL re-sends after 1 s
+#: without one): not answered again (SITL would take the second copy for its next frame's reply)
+CROSSED_S = 0.5
+STATE_COLUMNS = 13  #: a sample's first columns: north, east, down, q_w..q_z, u, v, w, p, q, r (bulletrov.sample)
 
 
 class NoSitl(BulletrovError):
@@ -47,6 +63,8 @@ class BridgeStats:
     steps_per_frame: int | None = None
     bridge_s: float = 0.0  #: wall time per frame outside the simulation's steps, summed [s]
     step_s: float = 0.0  #: wall time in the simulation's steps [s]
+    holds: int = 0  #: times a script held the run (``--control``)
+    held_s: float = 0.0  #: wall time the run was held [s] (in neither of the above)
     ended: str = ""  #: why the bridge stopped
     refusals: list[str] = field(default_factory=list)  #: the first few reasons, for the log
 
@@ -55,7 +73,22 @@ class BridgeStats:
         return {"frames": self.frames, "repeated": self.repeated, "malformed": self.malformed,
                 "foreign": self.foreign, "restarts": self.restarts, "frame_rate_hz": self.frame_rate_hz,
                 "steps_per_frame": self.steps_per_frame, "bridge_us_per_frame": per(self.bridge_s),
-                "step_us_per_frame": per(self.step_s), "ended": self.ended, "refused": self.refusals}
+                "step_us_per_frame": per(self.step_s), "holds": self.holds, "held_s": self.held_s,
+                "ended": self.ended, "refused": self.refusals}
+
+
+class LastSample(Observer):
+    """The newest sample of a vehicle's steps, kept from each block the run hears (its 13-state as
+    plain floats, and its step): what the bridge answers with, read without asking the engine again."""
+
+    def __init__(self) -> None:
+        self.k = -1  #: the sample's step (-1: none yet)
+        self.state: list[float] = []  #: its state, world NED / body FRD (bulletrov.state's 13 numbers)
+
+    def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
+        data = rows.data
+        self.k = rows.k0 + data.shape[0] - 1
+        self.state = data[-1, :STATE_COLUMNS].tolist()
 
 
 def open_socket(port: int, host: str = "127.0.0.1") -> socket.socket:
@@ -82,11 +115,14 @@ class Bridge:
     rangefinders
         (sensor, output) per ``rng_N``, in order: the altimeter's ``altitude``, the DVL's ``altitude``.
     vehicle
-        The vehicle (``set_rpm``, ``engine``); None: ``run`` itself (one vehicle).
+        The vehicle (``inputs``, ``attach``); None: ``run`` itself (one vehicle).
+    control
+        A script's hold on simulated time (:mod:`bulletrov.sitl.control`); None: SITL alone sets the pace.
     """
 
     def __init__(self, run: Any, sock: socket.socket, servo_map: ServoMap, imu: "Sensor",
-                 rangefinders: list[tuple["Sensor", str]], vehicle: Any = None) -> None:
+                 rangefinders: list[tuple["Sensor", str]], vehicle: Any = None,
+                 control: "TimeControl | None" = None) -> None:
         self.sim = run
         self.vehicle = vehicle if vehicle is not None else run
         self.sock = sock
@@ -96,8 +132,14 @@ class Bridge:
         self.stats = BridgeStats()
         self._last_count: int | None = None
         self._reply: bytes | None = None
+        self._sent_at = 0.0  #: when the last reply went (perf_counter) [s]
         self._pwm: tuple[int, ...] | None = None
-        self._engine = self.vehicle.engine
+        self._inputs = self.vehicle.inputs
+        self._sample = self.vehicle.attach(LastSample())
+        self.control = control
+        self._dt = float(run.dt)
+        self._range_from: list[Any] = []
+        self._range_values: list[float | None] = []
 
     @property
     def started(self) -> bool:
@@ -108,106 +150,144 @@ class Bridge:
         """Answer packets until SITL stops sending for ``idle_timeout_s`` after the first frame
         (returns ``"ended"``) or the scenario's duration is reached (``"done"``). :class:`NoSitl` when
         nothing arrives within ``first_timeout_s``."""
-        sock, sim = self.sock, self.sim
+        sock, sim, handle, recvfrom = self.sock, self.sim, self.handle, self.sock.recvfrom
+        sock.settimeout(first_timeout_s)
         while True:
-            sock.settimeout(idle_timeout_s if self.started else first_timeout_s)
             try:
-                data, addr = sock.recvfrom(MAX_DATAGRAM)
+                data, addr = recvfrom(MAX_DATAGRAM)
             except socket.timeout:
                 if not self.started:
                     raise NoSitl(f"no servo packet from ArduSub SITL within {first_timeout_s:g} s") from None
                 self.stats.ended = f"no packet for {idle_timeout_s:g} s"
                 return "ended"
-            if self.handle(data, addr) and sim.done:
-                self.stats.ended = "the scenario's duration"
-                return "done"
+            if handle(data, addr):
+                if self.stats.frames == 1:
+                    sock.settimeout(idle_timeout_s)
+                if sim.done:
+                    self.stats.ended = "the scenario's duration"
+                    return "done"
 
     def handle(self, data: bytes, addr: Any) -> bool:
         """One datagram: a new frame steps and is answered (True); a repeat is answered again; anything
         else is counted (False for both)."""
-        t0 = time.perf_counter()
-        packet = self.accept(data, addr)
-        if packet is None:
+        t0 = perf_counter()
+        fields = self.accept(data, addr)
+        if fields is None:
             return False
-        n = self.apply(packet)
-        t1 = time.perf_counter()
+        n = self.apply(fields)
+        t1 = perf_counter()
         self.sim.step(n)
-        t2 = time.perf_counter()
-        self.answer(addr)
+        t2 = perf_counter()
+        held = self.answer(addr)
         stats = self.stats
         stats.step_s += t2 - t1
-        stats.bridge_s += (t1 - t0) + (time.perf_counter() - t2)
+        stats.bridge_s += (t1 - t0) + (perf_counter() - t2) - held
         return True
 
-    def accept(self, data: bytes, addr: Any) -> ServoPacket | None:
-        """The datagram's new frame; None for a repeat (answered again at once) or a refused one (counted)."""
-        packet = parse_servo_packet(data)
+    def accept(self, data: bytes, addr: Any) -> tuple[int, ...] | None:
+        """The datagram's fields (magic, frame rate, frame count, pwm...) when it is a new frame; None for
+        a repeat (answered again at once) or a refused one (counted)."""
+        layout = BY_SIZE.get(len(data))
+        if layout is not None:
+            fields = layout[1](data)
+            if fields[0] == layout[0] and 0 < fields[1] <= MAX_FRAME_RATE_HZ:
+                count, last = fields[2], self._last_count
+                if count == last and self._reply is not None:
+                    self.stats.repeated += 1
+                    if perf_counter() - self._sent_at > CROSSED_S:  # (the reply was lost)
+                        self.sock.sendto(self._reply, addr)
+                        self._sent_at = perf_counter()
+                    return None
+                if last is not None and count < last:
+                    self.stats.restarts += 1
+                self._last_count = count
+                return fields
+        self._refuse(parse_servo_packet(data))
+        return None
+
+    def _refuse(self, refused: ServoPacket | Refused) -> None:
         stats = self.stats
-        if isinstance(packet, Refused):
-            if packet.kind == "malformed":
-                stats.malformed += 1
-            else:
-                stats.foreign += 1
-            if len(stats.refusals) < 5:
-                stats.refusals.append(f"{packet.kind}: {packet.reason}")
-            return None
-        if packet.frame_count == self._last_count and self._reply is not None:
-            stats.repeated += 1
-            self.sock.sendto(self._reply, addr)
-            return None
-        if self._last_count is not None and packet.frame_count < self._last_count:
-            stats.restarts += 1
-        self._last_count = packet.frame_count
-        return packet
+        assert isinstance(refused, Refused)
+        if refused.kind == "malformed":
+            stats.malformed += 1
+        else:
+            stats.foreign += 1
+        if len(stats.refusals) < 5:
+            stats.refusals.append(f"{refused.kind}: {refused.reason}")
 
-    def apply(self, packet: ServoPacket) -> int:
-        """The frame's thruster commands set; returns its physics steps."""
-        n = self._steps(packet)
-        if packet.pwm_us != self._pwm:  # (servos often hold still: disarmed, or steady)
-            self._pwm = packet.pwm_us
-            self.vehicle.set_rpm(self.map.commands(packet.pwm_us))
-        return n
+    def apply(self, fields: tuple[int, ...]) -> int:
+        """The frame's thruster commands set (from :meth:`accept`'s fields); returns its physics steps."""
+        stats = self.stats
+        if fields[1] != stats.frame_rate_hz:
+            stats.frame_rate_hz = fields[1]
+            stats.steps_per_frame = steps_per_frame(fields[1], self.sim.dt)
+        pwm = fields[3:]
+        if pwm != self._pwm:  # (servos often hold still: disarmed, or steady)
+            self._pwm = pwm
+            # the step API's set_rpm without its checks (the map's commands are finite, one per
+            # thruster): they cost more than the rest of the frame's map; the schedule copies the list
+            self._inputs.set(self.vehicle.k, rpm=self.map.command_list(pwm))
+        return stats.steps_per_frame  # type: ignore[return-value]
 
-    def answer(self, addr: Any) -> None:
-        """After the frame's steps: the reply to SITL."""
+    def answer(self, addr: Any) -> float:
+        """After the frame's steps: the reply to SITL (held first while a script holds the run).
+        Returns the wall time held [s]."""
         self._reply = self.reply()
+        held = 0.0 if self.control is None else self.hold([self])
         self.sock.sendto(self._reply, addr)
+        self._sent_at = perf_counter()
         self.stats.frames += 1
+        return held
 
-    def _steps(self, packet: ServoPacket) -> int:
-        stats = self.stats
-        if packet.frame_rate_hz != stats.frame_rate_hz:
-            stats.frame_rate_hz = packet.frame_rate_hz
-            stats.steps_per_frame = steps_per_frame(packet.frame_rate_hz, self.sim.dt)
-        assert stats.steps_per_frame is not None
-        return stats.steps_per_frame
+    def hold(self, bridges: "list[Bridge]") -> float:
+        """Before the replies of ``bridges`` (this one among them) go: held while the script says so
+        (:meth:`TimeControl.hold`). Returns the wall time held [s]."""
+        t = self._sample.k * self._dt
+        control = self.control
+        if control is None or not control.due(t):
+            return 0.0
+        t0 = perf_counter()
+
+        def repeated(i: int) -> None:
+            bridges[i].stats.repeated += 1
+
+        control.hold(t, self.stats.frames + 1, [b.sock for b in bridges], repeated)
+        held = perf_counter() - t0
+        for b in bridges:
+            b.stats.holds += 1
+            b.stats.held_s += held
+        return held
 
     def reply(self) -> bytes:
-        """The state at the simulation's time, as SITL reads it."""
-        x = self._engine.state_ned().tolist()
-        q = x[3:7]
-        v_ned = rotate(q, x[7:10])
+        """The newest sample as SITL reads it (see the module docstring; plain floats: a 3-vector a
+        frame costs less so than through NumPy)."""
+        sample = self._sample
         meas = self.imu.last_delivered
-        if meas is None:
+        if meas is None or sample.k < 0:
             raise BulletrovError("the IMU has not measured yet")
-        values = meas[1]
-        ranges: list[float | None] = []
-        for sensor, output in self.rangefinders:
-            m = sensor.last_delivered
-            r = float(m[1][output][0]) if m is not None and m[2] else math.nan
-            ranges.append(r if math.isfinite(r) else None)
-        return state_reply(self.vehicle.t, values["angular_rate"].tolist(), values["specific_force"].tolist(), x[0:3],
-                           v_ned, q, ranges)
+        g = meas[1]["angular_rate"].tolist()
+        a = meas[1]["specific_force"].tolist()
+        n, e, d, w, qx, qy, qz, u, v, r = sample.state[:10]
+        # the body velocity to NED: v' = v + w t + q_vec x t, t = 2 (q_vec x v)
+        tx, ty, tz = 2.0 * (qy * r - qz * v), 2.0 * (qz * u - qx * r), 2.0 * (qx * v - qy * u)
+        values = (sample.k * self._dt, g[0], g[1], g[2], a[0], a[1], a[2], n, e, d,
+                  u + w * tx + (qy * tz - qz * ty), v + w * ty + (qz * tx - qx * tz), r + w * tz + (qx * ty - qy * tx),
+                  w, qx, qy, qz)
+        return reply_bytes(values, self._ranges())
 
-
-def rotate(q: list[float], v: list[float]) -> list[float]:
-    """``v`` rotated by the unit quaternion ``q`` (w, x, y, z): R(q) v, in plain floats (a 3-vector a frame
-    costs less so than through NumPy)."""
-    w, x, y, z = q
-    vx, vy, vz = v
-    # t = 2 (q_vec x v); v' = v + w t + q_vec x t
-    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
-    return [vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx)]
+    def _ranges(self) -> list[float | None]:
+        """rng_1, rng_2, ...: each rangefinder's newest distance (None: no echo); read again only when
+        one has measured anew (they measure at 5-10 Hz, the frames come at 1 kHz)."""
+        news = [sensor.last_delivered for sensor, _ in self.rangefinders]
+        old = self._range_from
+        if len(news) != len(old) or not all(map(operator.is_, news, old)):
+            self._range_from = news
+            ranges: list[float | None] = []
+            for m, (_, output) in zip(news, self.rangefinders):
+                d = float(m[1][output][0]) if m is not None and m[2] else math.nan
+                ranges.append(d if math.isfinite(d) else None)
+            self._range_values = ranges
+        return self._range_values
 
 
 def serve_fleet(run: Any, bridges: list[Bridge], first_timeout_s: float, idle_timeout_s: float) -> str:
@@ -221,7 +301,7 @@ def serve_fleet(run: Any, bridges: list[Bridge], first_timeout_s: float, idle_ti
     for b in bridges:
         b.sock.setblocking(False)
         sel.register(b.sock, selectors.EVENT_READ, b)
-    pending: dict[int, tuple[ServoPacket, Any]] = {}
+    pending: dict[int, tuple[tuple[int, ...], Any]] = {}
     started = False
     while True:
         ready = sel.select(idle_timeout_s if started else first_timeout_s)
@@ -248,8 +328,13 @@ def serve_fleet(run: Any, bridges: list[Bridge], first_timeout_s: float, idle_ti
             started = True
             steps = {b.apply(pending[i][0]) for i, b in enumerate(bridges)}
             run.step(max(steps))
+            for b in bridges:
+                b._reply = b.reply()
+            bridges[0].hold(bridges)
             for i, b in enumerate(bridges):
-                b.answer(pending[i][1])
+                b.sock.sendto(b._reply, pending[i][1])  # type: ignore[arg-type]
+                b._sent_at = perf_counter()
+                b.stats.frames += 1
             pending.clear()
             if run.done:
                 for b in bridges:

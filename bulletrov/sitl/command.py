@@ -18,6 +18,7 @@ from bulletrov.errors import ConfigError
 from bulletrov.observer import Observer, RunEnd
 from bulletrov.sitl import ardusub
 from bulletrov.sitl.bridge import Bridge, BridgeStats, NoSitl, open_socket, serve_fleet
+from bulletrov.sitl.control import TimeControl
 from bulletrov.sitl.servos import ServoMap
 
 if TYPE_CHECKING:
@@ -49,6 +50,9 @@ def add_parser(sub: Any) -> None:
                    help=f"seconds to wait for SITL's first packet (default {FIRST_PACKET_S:g}); then exit 2")
     p.add_argument("--idle", type=_positive, default=IDLE_S,
                    help=f"SITL has stopped after this many seconds without a packet (default {IDLE_S:g})")
+    p.add_argument("--control", type=_port, default=None, metavar="PORT",
+                   help="hold simulated time for a script on UDP 127.0.0.1:PORT: it sends 'until T', the bridge "
+                        "answers 'held T FRAMES' there (repeatable MAVLink scripts: docs/ardusub.md)")
 
 
 def _instance(text: str) -> int:
@@ -162,14 +166,18 @@ def cmd_sitl(args: argparse.Namespace) -> int:
     instances = [args.instance + i for i in range(len(members))]
     ports = [args.port if args.port is not None else ardusub.json_port(n) for n in instances]
     socks = []
+    where = "--port" if args.port is not None else "--instance"
     try:
         for port in ports:
+            socks.append(open_socket(port))
+        if args.control is not None:
+            where, port = "--control", args.control
             socks.append(open_socket(port))
     except OSError as e:
         for s in socks:
             s.close()
-        raise ConfigError(f"cannot listen on UDP 127.0.0.1:{port}: {e.strerror}", "command line",
-                          "--port" if args.port is not None else "--instance") from None
+        raise ConfigError(f"cannot listen on UDP 127.0.0.1:{port}: {e.strerror}", "command line", where) from None
+    control = TimeControl(socks[-1]) if args.control is not None else None
     binary = args.ardusub if args.ardusub is not None else Path("ardusub")
     plans = []
     for i, (name, member) in enumerate(members):
@@ -200,7 +208,7 @@ def cmd_sitl(args: argparse.Namespace) -> int:
             for i, (name, member) in enumerate(members):
                 v = run.vehicles[name]
                 b = Bridge(run, socks[i], servo_map(member.vehicle.ardusub, v.model.n_thrusters),  # type: ignore[arg-type]
-                           v.sensors[imus[i]], _rangefinders(v.sensors), vehicle=v)
+                           v.sensors[imus[i]], _rangefinders(v.sensors), vehicle=v, control=control)
                 b.stats = stats[i]
                 bridges.append(b)
             for i, plan in enumerate(plans):
@@ -215,6 +223,9 @@ def cmd_sitl(args: argparse.Namespace) -> int:
                 else:
                     print(f"bulletrov: waiting for ArduSub SITL{label} on udp:127.0.0.1:{ports[i]}; start it with\n"
                           f"  {_user_command(plan, ports[i], plan.instance)}", flush=True)
+            if control is not None:
+                print(f"bulletrov: simulated time held at the first frame for a script: send 'until T' to "
+                      f"udp:127.0.0.1:{args.control}", flush=True)
             try:
                 how = (serve_fleet(run, bridges, args.timeout, args.idle) if several
                        else bridges[0].serve(args.timeout, args.idle))

@@ -19,6 +19,9 @@ MAGIC_32 = 29569  #: servo packet with 32 PWM values (SERVO_32_ENABLE 1)
 _HEADER = struct.Struct("<HHI")
 _PACKETS = {MAGIC_16: (16, struct.Struct("<HHI16H")), MAGIC_32: (32, struct.Struct("<HHI32H"))}
 MAX_FRAME_RATE_HZ = 100_000  #: a frame rate beyond this is not SITL's
+#: datagram length -> (magic, unpack -> (magic, frame rate, frame count, pwm...)): the bridge's per-frame
+#: path (:func:`parse_servo_packet` says why anything else is refused)
+BY_SIZE = {fmt.size: (magic, fmt.unpack) for magic, (_, fmt) in _PACKETS.items()}
 
 
 @dataclass(frozen=True)
@@ -65,15 +68,34 @@ def servo_packet(frame_rate_hz: int, frame_count: int, pwm_us: Sequence[int]) ->
     return _PACKETS[magic][1].pack(magic, frame_rate_hz, frame_count, *pwm_us)
 
 
-#: the reply without rangefinders: 19 numbers, written by repr (the shortest text that reads back exactly)
-_REPLY = ('\n{"timestamp":%r,"imu":{"gyro":[%r,%r,%r],"accel_body":[%r,%r,%r]},"position":[%r,%r,%r],'
-          '"velocity":[%r,%r,%r],"quaternion":[%r,%r,%r,%r]')
+#: the reply without rangefinders, as SITL stores each field (SIM_JSON.h): the timestamp and the position
+#: are doubles (17 significant digits read back exactly), gyro, accel_body, velocity and the quaternion
+#: floats (9 digits read back a float exactly); a fixed format, cheaper than ``repr`` of each number
+REPLY_FORMAT = (b'\n{"timestamp":%.17g,"imu":{"gyro":[%.9g,%.9g,%.9g],"accel_body":[%.9g,%.9g,%.9g]},'
+                b'"position":[%.17g,%.17g,%.17g],"velocity":[%.9g,%.9g,%.9g],"quaternion":[%.9g,%.9g,%.9g,%.9g]')
+REPLY_VALUES = 17  #: numbers in :data:`REPLY_FORMAT`
+_RANGE = tuple(b',"rng_%d":%%.9g' % (i + 1) for i in range(6))  #: SITL reads rng_1..rng_6 (floats)
+
+
+def reply_bytes(values: tuple[float, ...], ranges_m: Sequence[float | None] = ()) -> bytes:
+    """The reply from :data:`REPLY_FORMAT`'s 17 numbers in order (timestamp, gyro, accel, position,
+    velocity, quaternion) and the rangefinders (None: no echo, the key left out). ValueError for a
+    number that is not finite (SITL's parser would read garbage)."""
+    text = REPLY_FORMAT % values
+    total = sum(values)  # nan or inf anywhere: not finite (a sum of finite SITL values cannot overflow)
+    for i, r in enumerate(ranges_m):
+        if r is not None:
+            text += _RANGE[i] % r
+            total += r
+    if not math.isfinite(total):
+        raise ValueError(f"a SITL reply carries finite numbers only, got {values} {tuple(ranges_m)}")
+    return text + b"}\n"
 
 
 def state_reply(timestamp_s: float, gyro_frd: Sequence[float], accel_frd: Sequence[float],
                 position_ned: Sequence[float], velocity_ned: Sequence[float], q_ned_frd: Sequence[float],
                 ranges_m: Sequence[float | None] = ()) -> bytes:
-    """The JSON reply, between newlines, with no spaces.
+    """The JSON reply, between newlines, with no spaces (:func:`reply_bytes` from named parts).
 
     Parameters
     ----------
@@ -89,22 +111,14 @@ def state_reply(timestamp_s: float, gyro_frd: Sequence[float], accel_frd: Sequen
     ranges_m
         Rangefinder distances [m] as ``rng_1``, ``rng_2``, ...; None: no echo (the key is left out).
 
-    Raises ValueError for a number that is not finite (SITL's parser would read garbage).
+    Raises ValueError for a number that is not finite or a vector of the wrong length.
     """
-    values = [float(timestamp_s), *map(float, gyro_frd), *map(float, accel_frd), *map(float, position_ned),
-              *map(float, velocity_ned), *map(float, q_ned_frd)]
-    if len(values) != 17:
-        raise ValueError(f"a SITL reply has 3 + 3 + 3 + 3 + 4 numbers after the timestamp, got {len(values) - 1}")
-    if not all(map(math.isfinite, values)):
-        raise ValueError(f"a SITL reply carries finite numbers only, got {values}")
-    text = _REPLY % tuple(values)
-    for i, r in enumerate(ranges_m):
-        if r is not None:
-            r = float(r)
-            if not math.isfinite(r):
-                raise ValueError(f"rng_{i + 1}: a SITL reply carries finite numbers only, got {r}")
-            text += ',"rng_%d":%r' % (i + 1, r)
-    return (text + "}\n").encode("ascii")
+    values = (float(timestamp_s), *map(float, gyro_frd), *map(float, accel_frd), *map(float, position_ned),
+              *map(float, velocity_ned), *map(float, q_ned_frd))
+    if len(values) != REPLY_VALUES or len(ranges_m) > len(_RANGE):
+        raise ValueError(f"a SITL reply has 3 + 3 + 3 + 3 + 4 numbers after the timestamp and at most 6 "
+                         f"rangefinders, got {len(values) - 1} and {len(ranges_m)}")
+    return reply_bytes(values, [None if r is None else float(r) for r in ranges_m])
 
 
 def steps_per_frame(frame_rate_hz: int, dt: float) -> int:

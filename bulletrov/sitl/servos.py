@@ -38,23 +38,37 @@ class ServoMap:
     n_thrusters: int
 
     def __post_init__(self) -> None:
-        # SITL's PWM values are whole microseconds (uint16): the table at every one of them, signed per
-        # motor, so that a frame's map is a look-up (0, a servo not in use: stop)
+        # SITL's PWM values are whole microseconds (uint16): each thruster's signed command at every one
+        # of 0..3000 us, so that a frame's map is one list look-up per thruster (0 us, a servo not in
+        # use: stop; a thruster no servo drives reads servo 0 through a table of zeros)
         us = np.arange(PWM_TABLE_US, dtype=float)
         table = np.interp(us, self.pwm_us, self.command)
         table[0] = 0.0
-        object.__setattr__(self, "_table", table.tolist())
-        object.__setattr__(self, "_pairs", tuple(zip(self.servo.tolist(), self.thruster.tolist(),
-                                                     self.sign.tolist())))
+        zeros = [0.0] * PWM_TABLE_US
+        plan: list[tuple[int, list[float]]] = [(0, zeros)] * self.n_thrusters
+        for servo, thruster, sign in zip(self.servo.tolist(), self.thruster.tolist(), self.sign.tolist()):
+            plan[thruster] = (servo, (sign * table + 0.0).tolist())  # (+ 0.0: no -0.0)
+        object.__setattr__(self, "_plan", tuple(plan))
 
     def commands(self, pwm: np.ndarray | tuple[int, ...]) -> np.ndarray:
         """(n_thrusters,) commands from the servo PWM values [us] (a servo at 0, not in use: stop)."""
-        table, last = self._table, PWM_TABLE_US - 1  # type: ignore[attr-defined]
-        out = np.zeros(self.n_thrusters)
-        for servo, thruster, sign in self._pairs:  # type: ignore[attr-defined]
-            p = int(pwm[servo])
-            out[thruster] = sign * (table[p] if 0 <= p <= last else float(np.interp(p, self.pwm_us, self.command)))
-        return out
+        return np.array(self.command_list(tuple(int(p) for p in pwm)))
+
+    def command_list(self, pwm: tuple[int, ...], first: int = 0) -> list[float]:
+        """:meth:`commands` as a list, from ``pwm[first:]`` (a servo packet's unpacked fields as they
+        are: no copy, no array)."""
+        try:
+            return [table[pwm[first + servo]] for servo, table in self._plan]  # type: ignore[attr-defined]
+        except IndexError:  # a PWM beyond the table (uint16 up to 65535 us): interpolated, held at the end
+            out = []
+            for thruster in range(self.n_thrusters):
+                hit = np.flatnonzero(self.thruster == thruster)
+                if hit.size == 0:
+                    out.append(0.0)
+                    continue
+                p = pwm[first + int(self.servo[hit[0]])]
+                out.append(0.0 if p == 0 else float(self.sign[hit[0]] * np.interp(p, self.pwm_us, self.command)))
+            return out
 
     @property
     def servos_needed(self) -> int:
