@@ -70,12 +70,14 @@ class LaunchPlan:
 
 class ArduSubProcess:
     """ArduSub SITL running in a temporary folder; :meth:`stop` ends it by its PID and removes the folder
-    (its output is kept in ``ardusub.log`` of the run folder when one is given)."""
+    (its output is copied to ``log``, the run folder's ``ardusub.log``, when one is given: the run folder
+    is made anew when the run starts, after ArduSub)."""
 
     def __init__(self, plan: LaunchPlan, log: Path | None = None) -> None:
         self.plan = plan
         self.folder = Path(tempfile.mkdtemp(prefix=f"bulletrov-ardusub{plan.instance}-"))
-        self.log_path = log if log is not None else self.folder / "ardusub.log"
+        self.log_path = self.folder / "ardusub.log"
+        self.keep = log
         self._log = open(self.log_path, "wb")
         try:
             self.process = subprocess.Popen(plan.argv(), cwd=self.folder, stdout=self._log, stderr=subprocess.STDOUT,
@@ -105,6 +107,8 @@ class ArduSubProcess:
                     self.process.wait(STOP_WAIT_S)
         finally:
             self._log.close()
+            if self.keep is not None and self.keep.parent.is_dir():
+                shutil.copyfile(self.log_path, self.keep)
             shutil.rmtree(self.folder, ignore_errors=True)
 
 

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from bulletrov._jit import compile_ahead
 from bulletrov.cli_common import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, end_line, interrupted, notice_compiling, \
     out_dir, report_end
 from bulletrov.errors import ConfigError
@@ -211,6 +212,13 @@ def cmd_sitl(args: argparse.Namespace) -> int:
                            v.sensors[imus[i]], _rangefinders(v.sensors), vehicle=v, control=control)
                 b.stats = stats[i]
                 bridges.append(b)
+            # the kernels compiled (or loaded) before ArduSub starts: its first reply late by a compile (tens of
+            # seconds where the cache is cold) leaves ArduSub SITL stuck in its start-up
+            try:
+                compile_ahead([w for v in run.vehicles.values() for w in v.warm_ups()])
+            except KeyboardInterrupt as e:
+                run.interrupt()
+                return interrupted(e, run, out)
             for i, plan in enumerate(plans):
                 label = f" for {members[i][0]}" if several else ""
                 if args.ardusub is not None:
