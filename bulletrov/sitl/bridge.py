@@ -134,6 +134,7 @@ class Bridge:
         self._reply: bytes | None = None
         self._sent_at = 0.0  #: when the last reply went (perf_counter) [s]
         self._pwm: tuple[int, ...] | None = None
+        self._commands: list[float] | None = None
         self._inputs = self.vehicle.inputs
         self._sample = self.vehicle.attach(LastSample())
         self.control = control
@@ -224,9 +225,12 @@ class Bridge:
         pwm = fields[3:]
         if pwm != self._pwm:  # (servos often hold still: disarmed, or steady)
             self._pwm = pwm
-            # the step API's set_rpm without its checks (the map's commands are finite, one per
-            # thruster): they cost more than the rest of the frame's map; the schedule copies the list
-            self._inputs.set(self.vehicle.k, rpm=self.map.command_list(pwm))
+            commands = self.map.command_list(pwm)
+            if commands != self._commands:  # (the PWM moved inside the ESC's dead band: nothing to do)
+                self._commands = commands
+                # the step API's set_rpm without its checks (the map's commands are finite, one per
+                # thruster): they cost more than the rest of the frame's map; the schedule copies the list
+                self._inputs.set(self.vehicle.k, rpm=commands)
         return stats.steps_per_frame  # type: ignore[return-value]
 
     def answer(self, addr: Any) -> float:
