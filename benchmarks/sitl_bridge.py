@@ -14,15 +14,24 @@ and written as SITL's JSON, send), the step per frame [us], the bridge / step ra
 a loaded machine), and the bridge's CPU time per frame (thread time, which leaves out what other
 processes take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
 
-    python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5]
+With ``--against REF`` (a git revision of this repository, e.g. ``4f6627b``, the bridge before it was
+made faster) the bridge of REF runs too, on the same simulation, repeat by repeat with this one, and
+the ratios of this one to it are printed (what holds on a machine others load).
+
+    python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5] [--against REF]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import socket
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from bulletrov.config import load_scenario
 from bulletrov.simulation import Simulation
@@ -100,18 +109,49 @@ class _StepCpu:
         del self.sim.step
 
 
+def old_bridge(ref: str, sim: Simulation, new: Bridge) -> object:
+    """The bridge of git revision ``ref`` (its bridge, protocol and servo modules, loaded from git) for
+    ``sim``, with the same servo map and sensors as ``new``."""
+    root = Path(__file__).resolve().parents[1]
+    folder = Path(tempfile.mkdtemp(prefix="bulletrov-sitl-ref-"))
+    modules = {}
+    for name in ("protocol", "servos", "bridge"):
+        text = subprocess.run(["git", "-C", str(root), "show", f"{ref}:bulletrov/sitl/{name}.py"], check=True,
+                              capture_output=True, text=True).stdout
+        for dep in ("protocol", "servos"):
+            text = text.replace(f"from bulletrov.sitl.{dep} import", f"from ref_sitl_{dep} import")
+        path = folder / f"ref_sitl_{name}.py"
+        path.write_text(text)
+        spec = importlib.util.spec_from_file_location(f"ref_sitl_{name}", path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        spec.loader.exec_module(module)
+        modules[name] = module
+    m = new.map
+    ref_map = modules["servos"].ServoMap(m.servo, m.thruster, m.sign, m.pwm_us, m.command, m.n_thrusters)
+    return modules["bridge"].Bridge(sim, open_socket(0), ref_map, new.imu, new.rangefinders)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=5000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--against", default=None, metavar="REF", help="also run the bridge of this git revision")
     args = ap.parse_args()
     scenario = load_scenario("bluerov2_ardusub", [SENSORS])
     sim = Simulation(scenario, keep=False)
     sock = open_socket(0)
     bridge = Bridge(sim, sock, servo_map(scenario.vehicle.ardusub, sim.model.n_thrusters), sim.sensors[0],
                     _rangefinders(sim.sensors))
+    ref = old_bridge(args.against, sim, bridge) if args.against else None
     one_repeat(bridge, sim, 500, 1)  # warm up: kernels compiled or loaded, caches filled
-    results = [one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)) for r in range(args.repeats)]
+    results, ref_results = [], []
+    for r in range(args.repeats):
+        if ref is not None:
+            one_repeat(ref, sim, 500, 5_000_000 * (r + 1))  # (its own caches filled)
+            ref_results.append(one_repeat(ref, sim, args.frames, 5_000_000 * (r + 1) + 1000))  # type: ignore[arg-type]
+        results.append(one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)))
     med = {k: statistics.median(r[k] for r in results) for k in results[0]}
     print(f"bluerov2_ardusub, {args.frames} frames x {args.repeats} repeats (median):")
     print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {med['bridge']:.1f} us")
@@ -119,6 +159,11 @@ def main() -> None:
     print(f"  simulation step per frame (1 ms, IMU every step):             {med['step']:.1f} us")
     print(f"  bridge / step: {med['bridge'] / med['step']:.2f}")
     print(f"  bridge CPU time per frame (this thread; leaves out what other processes take): {med['cpu']:.1f} us")
+    if ref_results:
+        old = {k: statistics.median(r[k] for r in ref_results) for k in ref_results[0]}
+        print(f"  against {args.against}, repeat by repeat on the same simulation (this / that):")
+        print("    " + ", ".join(f"{k} {med[k] / old[k]:.2f}" for k in ("bridge", "cpu", *PARTS)))
+        print(f"    its bridge / step: {old['bridge'] / old['step']:.2f} (its bridge {old['bridge']:.1f} us)")
     sock.close()
     sim.close()
 
