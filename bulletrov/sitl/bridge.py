@@ -99,7 +99,8 @@ def open_socket(port: int, host: str = "127.0.0.1") -> socket.socket:
 
 
 class Bridge:
-    """One vehicle answering one SITL instance on ``sock`` (see the module docstring).
+    """One vehicle answering one SITL instance on ``sock`` (see the module docstring). Made before the
+    run's first step: it attaches an observer of the vehicle's samples (:class:`LastSample`).
 
     Parameters
     ----------
