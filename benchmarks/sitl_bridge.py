@@ -8,19 +8,30 @@ before its ``recvfrom`` (the packet already waiting) to the return of its ``send
 ``Simulation.step``. The stand-in's own send and receive are SITL's side and left out. Servo values
 change every frame (the bridge's cache of unchanged PWM does not help), as in flight.
 
-Prints the median over repeats of: the bridge per frame [us], the step per frame [us], their ratio,
-and the bridge's CPU time per frame (thread time, which leaves out what other processes on a loaded
-machine take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
+Prints the median over repeats of: the bridge per frame [us] and its parts (receive, accept: check and
+unpack the packet, map: PWM to commands into the inputs, reply: the state, IMU and rangefinders read
+and written as SITL's JSON, send), the step per frame [us], the bridge / step ratio (the figure to quote on
+a loaded machine), and the bridge's CPU time per frame (thread time, which leaves out what other
+processes take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
 
-    python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5]
+With ``--against REF`` (a git revision of this repository, e.g. ``4f6627b``, the bridge before it was
+made faster) the bridge of REF runs too, on the same simulation, repeat by repeat with this one, and
+the ratios of this one to it are printed (what holds on a machine others load).
+
+    python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5] [--against REF]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import socket
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from bulletrov.config import load_scenario
 from bulletrov.simulation import Simulation
@@ -29,10 +40,13 @@ from bulletrov.sitl.command import _rangefinders, servo_map
 from bulletrov.sitl.protocol import servo_packet
 
 SENSORS = "sensors=[{type: imu, rate: 1000}, {type: depth, rate: 10}, {type: altimeter, rate: 10}, {type: dvl, rate: 5}]"
+PARTS = ("receive", "accept", "map", "reply", "send")
 
 
-def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> tuple[float, float, float]:
-    """(bridge us per frame, step us per frame, bridge CPU us per frame) over ``frames`` frames."""
+def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> dict[str, float]:
+    """Per frame [us] over ``frames`` frames: ``bridge`` (as :meth:`Bridge.handle` runs, plus its
+    receive), ``step``, ``cpu`` (the bridge's thread time), and each of :data:`PARTS` (a second pass
+    through the same frames, part by part)."""
     sitl = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     addr = bridge.sock.getsockname()
     packets = [servo_packet(1000, first + i, [1500 + (i % 200)] * 8 + [1500] * 8) for i in range(frames)]
@@ -47,10 +61,34 @@ def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> tupl
         spent += time.perf_counter() - t0
         cpu += time.thread_time() - c0
         sitl.recv(4096)
-    sitl.close()
     step_cpu.remove()
     step = bridge.stats.step_s - step0
-    return (spent - step) / frames * 1e6, step / frames * 1e6, (cpu - step_cpu.total) / frames * 1e6
+    out = {"bridge": (spent - step) / frames * 1e6, "step": step / frames * 1e6,
+           "cpu": (cpu - step_cpu.total) / frames * 1e6}
+    # the parts: the same work as handle() with a clock between them
+    parts = dict.fromkeys(PARTS, 0.0)
+    clock = time.perf_counter
+    for i, raw in enumerate(packets):
+        sitl.sendto(servo_packet(1000, first + frames + i, [1500 + (i % 200)] * 8 + [1500] * 8), addr)
+        t0 = clock()
+        data, where = bridge.sock.recvfrom(MAX_DATAGRAM)
+        t1 = clock()
+        fields = bridge.accept(data, where)
+        t2 = clock()
+        n = bridge.apply(fields)  # type: ignore[arg-type]
+        t3 = clock()
+        sim.step(n)
+        t4 = clock()
+        reply = bridge.reply()
+        t5 = clock()
+        bridge.sock.sendto(reply, where)
+        t6 = clock()
+        for k, dt in zip(PARTS, (t1 - t0, t2 - t1, t3 - t2, t5 - t4, t6 - t5)):
+            parts[k] += dt
+        sitl.recv(4096)
+    sitl.close()
+    out.update({k: v / frames * 1e6 for k, v in parts.items()})
+    return out
 
 
 class _StepCpu:
@@ -71,26 +109,61 @@ class _StepCpu:
         del self.sim.step
 
 
+def old_bridge(ref: str, sim: Simulation, new: Bridge) -> object:
+    """The bridge of git revision ``ref`` (its bridge, protocol and servo modules, loaded from git) for
+    ``sim``, with the same servo map and sensors as ``new``."""
+    root = Path(__file__).resolve().parents[1]
+    folder = Path(tempfile.mkdtemp(prefix="bulletrov-sitl-ref-"))
+    modules = {}
+    for name in ("protocol", "servos", "bridge"):
+        text = subprocess.run(["git", "-C", str(root), "show", f"{ref}:bulletrov/sitl/{name}.py"], check=True,
+                              capture_output=True, text=True).stdout
+        for dep in ("protocol", "servos"):
+            text = text.replace(f"from bulletrov.sitl.{dep} import", f"from ref_sitl_{dep} import")
+        path = folder / f"ref_sitl_{name}.py"
+        path.write_text(text)
+        spec = importlib.util.spec_from_file_location(f"ref_sitl_{name}", path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        spec.loader.exec_module(module)
+        modules[name] = module
+    m = new.map
+    ref_map = modules["servos"].ServoMap(m.servo, m.thruster, m.sign, m.pwm_us, m.command, m.n_thrusters)
+    return modules["bridge"].Bridge(sim, open_socket(0), ref_map, new.imu, new.rangefinders)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=5000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--against", default=None, metavar="REF", help="also run the bridge of this git revision")
     args = ap.parse_args()
     scenario = load_scenario("bluerov2_ardusub", [SENSORS])
     sim = Simulation(scenario, keep=False)
     sock = open_socket(0)
     bridge = Bridge(sim, sock, servo_map(scenario.vehicle.ardusub, sim.model.n_thrusters), sim.sensors[0],
                     _rangefinders(sim.sensors))
+    ref = old_bridge(args.against, sim, bridge) if args.against else None
     one_repeat(bridge, sim, 500, 1)  # warm up: kernels compiled or loaded, caches filled
-    results = [one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)) for r in range(args.repeats)]
-    b = statistics.median(r[0] for r in results)
-    s = statistics.median(r[1] for r in results)
-    c = statistics.median(r[2] for r in results)
+    results, ref_results = [], []
+    for r in range(args.repeats):
+        if ref is not None:
+            one_repeat(ref, sim, 500, 5_000_000 * (r + 1))  # (its own caches filled)
+            ref_results.append(one_repeat(ref, sim, args.frames, 5_000_000 * (r + 1) + 1000))  # type: ignore[arg-type]
+        results.append(one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)))
+    med = {k: statistics.median(r[k] for r in results) for k in results[0]}
     print(f"bluerov2_ardusub, {args.frames} frames x {args.repeats} repeats (median):")
-    print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {b:.1f} us")
-    print(f"  simulation step per frame (1 ms, IMU every step):             {s:.1f} us")
-    print(f"  bridge / step: {b / s:.2f}")
-    print(f"  bridge CPU time per frame (this thread; leaves out what other processes take): {c:.1f} us")
+    print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {med['bridge']:.1f} us")
+    print("    parts: " + ", ".join(f"{k} {med[k]:.1f}" for k in PARTS) + " us")
+    print(f"  simulation step per frame (1 ms, IMU every step):             {med['step']:.1f} us")
+    print(f"  bridge / step: {med['bridge'] / med['step']:.2f}")
+    print(f"  bridge CPU time per frame (this thread; leaves out what other processes take): {med['cpu']:.1f} us")
+    if ref_results:
+        old = {k: statistics.median(r[k] for r in ref_results) for k in ref_results[0]}
+        print(f"  against {args.against}, repeat by repeat on the same simulation (this / that):")
+        print("    " + ", ".join(f"{k} {med[k] / old[k]:.2f}" for k in ("bridge", "cpu", *PARTS)))
+        print(f"    its bridge / step: {old['bridge'] / old['step']:.2f} (its bridge {old['bridge']:.1f} us)")
     sock.close()
     sim.close()
 
