@@ -357,6 +357,14 @@ def kernel(func: F) -> F:
     return func if _interpreted else _njit()(func)
 
 
+def ieee_kernel(func: F) -> F:
+    """:func:`kernel` with IEEE divisions (numba's ``error_model="numpy"``, as :func:`parallel_kernel`):
+    no zero-divisor check and branch per division, so that LLVM can vectorise loops that divide. The
+    kernel must not divide by zero (then the bits are those of :func:`kernel`)."""
+    _fix_mode()
+    return func if _interpreted else _njit(error_model="numpy")(func)
+
+
 def inline_kernel(func: F) -> F:
     """:func:`kernel`, inlined into the kernels that call it (numba IR level): a small dispatcher in
     the per-step path costs no call (about 90 ns per call of a function with ten array arguments)."""

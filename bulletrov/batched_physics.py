@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from bulletrov._jit import inline_kernel, kernel, parallel_kernel, parallel_range
+from bulletrov._jit import ieee_kernel, inline_kernel, parallel_kernel, parallel_range
 from bulletrov.hydro import pack_hydro
 from bulletrov.thrusters import CURVE_POLYNOMIAL, J_LIMIT, MODEL_KT, PACKED_HEADER, PACKED_MODEL
 
@@ -43,15 +43,16 @@ HYDRO_SIZE = 200
 ADVANCE_SURGE, ADVANCE_AXIAL = 0, 1
 
 
-def sparsity(hydro: np.ndarray) -> np.ndarray:
-    """(4,) int64: for each matrix of :data:`SPARSE`, 0 if it is diagonal for every vehicle (``hydro`` is
-    (N, 200) of pack_hydro rows), else 1 (dense)."""
-    out = np.ones(4, dtype=np.int64)
-    for m, off in enumerate(_MATS):
-        mats = hydro[:, off:off + 36].reshape(-1, 6, 6)
-        if not np.any(mats * (1.0 - np.eye(6)) != 0.0):
-            out[m] = 0
-    return out
+def sparsity(hydro: np.ndarray, thr: np.ndarray) -> np.ndarray:
+    """int64 (4 * 36 + 6 n_thr,): 1 where an entry of the 6 x 6 matrices of :data:`SPARSE` (row-major, in
+    that order), then of the thrust allocation (6, n_thr), is nonzero for some vehicle, else 0 (``hydro``
+    (N, 200) pack_hydro rows, ``thr`` (N, T) pack_thrusters rows). The products of the zero entries
+    are left out of the sums: such a sum starts at +0.0, so it is never -0.0 and adding the +-0 of
+    ``0 * v`` (v finite) changes no bit of it."""
+    nt = int(thr[0, 0])
+    al = PACKED_HEADER + nt + 8 + 2 * nt
+    mats = np.concatenate([hydro[:, off:off + 36] for off in _MATS] + [thr[:, al:al + 6 * nt]], axis=1)
+    return np.ascontiguousarray(np.any(mats != 0.0, axis=0).astype(np.int64))
 
 
 def hydro_rows(params: list) -> np.ndarray:  # type: ignore[type-arg]
@@ -59,350 +60,517 @@ def hydro_rows(params: list) -> np.ndarray:  # type: ignore[type-arg]
     return np.ascontiguousarray(np.stack([pack_hydro(p) for p in params]))
 
 
-def _mv(h: np.ndarray, off: int, sp: np.ndarray, m: int, s: np.ndarray, v: int, o: int) -> None:
-    """s[o + i] = 0 + M[i, 0] s[v] + M[i, 1] s[v + 1] + ... + M[i, 5] s[v + 5] (smallmat.matvec's order),
-    M the 6 x 6 matrix at ``h[off:off + 36]``; for a diagonal M (``sp[m] == 0``) 0 + M[i, i] s[v + i]
-    only. (Offsets into one scratch row, not views: a view costs a reference count a step.)"""
-    if sp[m] == 0:
-        for i in range(6):
-            s[o + i] = 0.0 + h[off + 7 * i] * s[v + i]
-        return
+#: vehicles stepped together in one chunk: the per-step loops run over a chunk's vehicles (SIMD lanes)
+CHUNK = 64
+#: rows of a chunk's parameter block: the hydro row, the bottom contact, then the thruster buffer,
+#: the thruster dynamics and the thrust factors (offsets below; the buffers' own layouts inside)
+_QB = HYDRO_SIZE  #: bottom: [on, depth, stiffness, damping]
+_QT = _QB + 4  #: the packed thrusters (pack_thrusters)
+#: rows of a chunk's work block (one column per vehicle)
+_X, _NR, _R, _TAU, _MA, _DL, _AQ, _DQ, _RHS, _ND, _CU, _WR, _F = 0, 13, 19, 28, 34, 40, 46, 52, 58, 64, 70, 73, 79
+_CMD = 80  #: then the commands, applied commands, thrusts (n_thr each), the thruster states, k rows
+
+
+def _mv(q: np.ndarray, off: int, sp: np.ndarray, m: int, s: np.ndarray, v: int, o: int, w: int) -> None:
+    """s[o + i] = 0 + M[i, 0] s[v] + ... + M[i, 5] s[v + 5] (smallmat.matvec's order) for each of the
+    ``w`` vehicles, M the 6 x 6 matrix at rows ``off:off + 36`` of ``q``, the terms of its entries that
+    are zero for every vehicle (``sp[36 m:36 m + 36]`` 0, see :func:`sparsity`) left out."""
     for i in range(6):
-        acc = 0.0
+        first = True
         for k in range(6):
-            acc += h[off + 6 * i + k] * s[v + k]
-        s[o + i] = acc
+            if sp[36 * m + 6 * i + k] == 0:
+                continue
+            r = off + 6 * i + k
+            if first:
+                for j in range(w):
+                    s[o + i, j] = 0.0 + q[r, j] * s[v + k, j]
+                first = False
+            else:
+                for j in range(w):
+                    s[o + i, j] += q[r, j] * s[v + k, j]
+        if first:
+            for j in range(w):
+                s[o + i, j] = 0.0
 
 
-def _kt_thrusters(tb: np.ndarray, lag: np.ndarray, motor: np.ndarray, rpm: np.ndarray, nu_r: np.ndarray,
-                  rho: float, gain: np.ndarray, thrust: np.ndarray, applied: np.ndarray) -> None:
-    """``kt`` model over the coming step: shaft lag (motor moves), saturation, K_T(J) thrust per thruster
-    [N] into ``thrust``, the applied shaft speeds [RPM] into ``applied`` (thruster_step's order)."""
-    n = int(tb[0])
-    advance = int(tb[1])
-    o = PACKED_HEADER
-    for i in range(n):  # motor_rpm
-        target = min(lag[n + i], max(-lag[n + i], rpm[i]))
-        m = motor[i] + lag[i] * (target - motor[i])
-        motor[i] = m
-        applied[i] = m
-    kf = o + n
+def _kt_thrusters(q: np.ndarray, ql: int, qg: int, s: np.ndarray, nt: int, mo: int, rho: float, w: int) -> None:
+    """``kt`` model over the coming step (thruster_step's order): shaft lag (the states at rows ``mo``
+    move), saturation, K_T(J) thrust [N] per thruster; applied shaft speeds [RPM] and thrusts into
+    their rows."""
+    o = _QT + PACKED_HEADER
+    kf = o + nt
     kr = kf + 4
     lf = kr + 4
-    lr = lf + n
-    ax = lr + n + 6 * n
-    mx = ax + 6 * n
-    for i in range(n):
-        r = min(tb[mx + i], max(-tb[mx + i], applied[i]))  # saturate_rpm
-        applied[i] = r
-        nrps = r / 60.0
-        if advance == ADVANCE_SURGE:
-            va = nu_r[0]
+    lr = lf + nt
+    ax = lr + nt + 6 * nt
+    mx = ax + 6 * nt
+    advance = int(q[_QT + 1, 0])
+    ap = _CMD + nt
+    th = ap + nt
+    for i in range(nt):
+        if advance == ADVANCE_SURGE:  # advance speed -> row F
+            for j in range(w):
+                s[_F, j] = s[_NR, j]
         elif advance == ADVANCE_AXIAL:
-            va = 0.0
-            for k in range(6):
-                va += tb[ax + k * n + i] * nu_r[k]
+            for j in range(w):
+                va = 0.0
+                va += q[ax + i, j] * s[_NR, j]
+                va += q[ax + nt + i, j] * s[_NR + 1, j]
+                va += q[ax + 2 * nt + i, j] * s[_NR + 2, j]
+                va += q[ax + 3 * nt + i, j] * s[_NR + 3, j]
+                va += q[ax + 4 * nt + i, j] * s[_NR + 4, j]
+                va += q[ax + 5 * nt + i, j] * s[_NR + 5, j]
+                s[_F, j] = va
         else:
-            va = 0.0
-        if nrps == 0.0:
-            thrust[i] = 0.0
-            continue
-        d = tb[o + i]
-        j = min(J_LIMIT, max(-J_LIMIT, va / (nrps * d)))
-        if nrps > 0.0:
-            kt = ((tb[kf] * j + tb[kf + 1]) * j + tb[kf + 2]) * j + tb[kf + 3]
-            theta = tb[lf + i] * gain[i]
-        else:
-            kt = ((tb[kr] * j + tb[kr + 1]) * j + tb[kr + 2]) * j + tb[kr + 3]
-            theta = tb[lr + i] * gain[i]
-        d2 = d * d
-        thrust[i] = kt * rho * (d2 * d2) * abs(nrps) * nrps * theta
+            for j in range(w):
+                s[_F, j] = 0.0
+        for j in range(w):
+            lim = q[ql + nt + i, j]  # motor_rpm
+            target = min(lim, max(-lim, s[_CMD + i, j]))
+            m0 = s[mo + i, j]
+            m = m0 + q[ql + i, j] * (target - m0)
+            s[mo + i, j] = m
+            top = q[mx + i, j]
+            r = min(top, max(-top, m))  # saturate_rpm
+            s[ap + i, j] = r
+            nrps = r / 60.0
+            d = q[o + i, j]
+            den = 1.0 if nrps == 0.0 else nrps * d  # (where nrps is 0 the thrust is 0: J unused)
+            jv = min(J_LIMIT, max(-J_LIMIT, s[_F, j] / den))
+            kt_f = ((q[kf, j] * jv + q[kf + 1, j]) * jv + q[kf + 2, j]) * jv + q[kf + 3, j]
+            kt_r = ((q[kr, j] * jv + q[kr + 1, j]) * jv + q[kr + 2, j]) * jv + q[kr + 3, j]
+            g = q[qg + i, j]
+            th_f = q[lf + i, j] * g
+            th_r = q[lr + i, j] * g
+            forward = nrps > 0.0
+            kt = kt_f if forward else kt_r
+            theta = th_f if forward else th_r
+            d2 = d * d
+            f = kt * rho * (d2 * d2) * abs(nrps) * nrps * theta
+            s[th + i, j] = 0.0 if nrps == 0.0 else f
 
 
-def _curve(kind: int, tb: np.ndarray, o: int, m: int, c: float) -> float:
-    """:func:`bulletrov.thrusters.curve_thrust` on the curve at ``tb[o:o + m]``."""
+def _curve_at(q: np.ndarray, kind: int, o: int, m: int, c: float, j: int) -> float:
+    """:func:`bulletrov.thrusters.curve_thrust` of vehicle ``j`` on the curve at rows ``o:o + m``."""
     if kind == CURVE_POLYNOMIAL:
         f = 0.0
         for t in range(m):
-            f = f * c + tb[o + t]
+            f = f * c + q[o + t, j]
         return f
     h = m // 2
-    if c <= tb[o]:
-        return tb[o + h]
-    if c >= tb[o + h - 1]:
-        return tb[o + 2 * h - 1]
-    j = 1
-    while tb[o + j] < c:
-        j += 1
-    w = (c - tb[o + j - 1]) / (tb[o + j] - tb[o + j - 1])
-    return tb[o + h + j - 1] + w * (tb[o + h + j] - tb[o + h + j - 1])
+    if c <= q[o, j]:
+        return q[o + h, j]
+    if c >= q[o + h - 1, j]:
+        return q[o + 2 * h - 1, j]
+    k = 1
+    while q[o + k, j] < c:
+        k += 1
+    wt = (c - q[o + k - 1, j]) / (q[o + k, j] - q[o + k - 1, j])
+    return q[o + h + k - 1, j] + wt * (q[o + h + k, j] - q[o + h + k - 1, j])
 
 
-def _command_thrusters(tb: np.ndarray, dyn: np.ndarray, state: np.ndarray, command: np.ndarray, gain: np.ndarray,
-                       thrust: np.ndarray, applied: np.ndarray, s: np.ndarray, nxt: int) -> None:
+def _command_thrusters(q: np.ndarray, ql: int, qg: int, s: np.ndarray, nt: int, mo: int, nxt: int, w: int) -> None:
     """``command`` model over the coming step (:func:`bulletrov.thrusters.command_thrust`'s order): the
-    saturated command into ``applied``, the thrust [N] into ``thrust``; the dynamics' states advance."""
-    n = int(tb[0])
-    o = PACKED_HEADER + 8 + 16 * n
-    kind = int(tb[o])
-    m = int(tb[o + 1])
+    saturated command and the thrust [N] into their rows; the dynamics' states (rows ``mo``) advance."""
+    o = _QT + PACKED_HEADER + 8 + 16 * nt
+    kind = int(q[o, 0])
+    m = int(q[o + 1, 0])
     lim0 = o + 2 + m
-    lf = PACKED_HEADER + n + 8
-    lr = lf + n
-    k = int(dyn[0])
-    for i in range(n):
-        lim = tb[lim0 + i]
-        c = min(lim, max(-lim, command[i]))
-        applied[i] = c
-        f = _curve(kind, tb, o + 2, m, c)
-        f *= tb[lf + i] * gain[i] if c > 0.0 else tb[lr + i] * gain[i]
+    lf = _QT + PACKED_HEADER + nt + 8
+    lr = lf + nt
+    k = int(q[ql, 0])
+    ap = _CMD + nt
+    th = ap + nt
+    for i in range(nt):
+        for j in range(w):
+            lim = q[lim0 + i, j]
+            s[ap + i, j] = min(lim, max(-lim, s[_CMD + i, j]))
+        if kind == CURVE_POLYNOMIAL:  # F(c) -> row F
+            for j in range(w):
+                s[_F, j] = 0.0
+            for t in range(m):
+                for j in range(w):
+                    s[_F, j] = s[_F, j] * s[ap + i, j] + q[o + 2 + t, j]
+        else:
+            for j in range(w):
+                s[_F, j] = _curve_at(q, kind, o + 2, m, s[ap + i, j], j)
+        for j in range(w):
+            g = q[qg + i, j]
+            th_f = q[lf + i, j] * g
+            th_r = q[lr + i, j] * g
+            s[_F, j] *= th_f if s[ap + i, j] > 0.0 else th_r
         if k == 0:
-            thrust[i] = dyn[1] * f
+            for j in range(w):
+                s[th + i, j] = q[ql + 1, j] * s[_F, j]
             continue
-        s0 = i * k  # state_space_step
-        y = dyn[1 + k * k + 2 * k] * f
-        for j in range(k):
-            y += dyn[1 + k * k + k + j] * state[s0 + j]
+        s0 = mo + i * k  # state_space_step
+        dyn = ql + 1
+        for j in range(w):
+            s[th + i, j] = q[dyn + k * k + 2 * k, j] * s[_F, j]
+        for c in range(k):
+            for j in range(w):
+                s[th + i, j] += q[dyn + k * k + k + c, j] * s[s0 + c, j]
         for r in range(k):
-            acc = dyn[1 + k * k + r] * f
-            for j in range(k):
-                acc += dyn[1 + r * k + j] * state[s0 + j]
-            s[nxt + r] = acc
+            for j in range(w):
+                s[nxt + r, j] = q[dyn + k * k + r, j] * s[_F, j]
+            for c in range(k):
+                for j in range(w):
+                    s[nxt + r, j] += q[dyn + r * k + c, j] * s[s0 + c, j]
         for r in range(k):
-            state[s0 + r] = s[nxt + r]
-        thrust[i] = y
+            for j in range(w):
+                s[s0 + r, j] = s[nxt + r, j]
 
 
-def _allocation_offset(n: int) -> int:
-    return PACKED_HEADER + n + 8 + 2 * n
+def _bottom_contact(q: np.ndarray, s: np.ndarray, w: int) -> None:
+    """Add the flat bottom's penalty force at the hull's lowest point to tau (see the module
+    docstring): rows ``_QB`` = [on (1), depth [m], stiffness [N/m], damping [N s/m]]."""
+    for j in range(w):
+        hb = q[_HULL_BOTTOM, j]
+        r20, r21, r22 = s[_R + 6, j], s[_R + 7, j], s[_R + 8, j]
+        pen = (s[2, j] + r22 * hb) - q[_QB + 1, j]  # the point (0, 0, hb) body -> NED down, below the bottom
+        # its downward speed: (R (v + w x r_p))_z, r_p = (0, 0, hb)
+        vz = r20 * (s[7, j] + s[11, j] * hb) + r21 * (s[8, j] - s[10, j] * hb) + r22 * s[9, j]
+        fn = q[_QB + 2, j] * pen + q[_QB + 3, j] * vz
+        hit = (q[_QB, j] > 0.0) & (pen > 0.0) & (fn > 0.0)
+        # force -fn along NED down, in body: -fn * R^T e_z = -fn (r20, r21, r22); moment r_p x f
+        f0, f1, f2 = -fn * r20, -fn * r21, -fn * r22
+        t0, t1, t2, t3, t4 = s[_TAU, j], s[_TAU + 1, j], s[_TAU + 2, j], s[_TAU + 3, j], s[_TAU + 4, j]
+        s[_TAU, j] = t0 + f0 if hit else t0
+        s[_TAU + 1, j] = t1 + f1 if hit else t1
+        s[_TAU + 2, j] = t2 + f2 if hit else t2
+        s[_TAU + 3, j] = t3 + -hb * f1 if hit else t3
+        s[_TAU + 4, j] = t4 + hb * f0 if hit else t4
 
 
-def vehicle_step(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray, x: np.ndarray, motor: np.ndarray,
-                 rpm: np.ndarray, wrench: np.ndarray, c: np.ndarray, rho: float, dt: float, gain: np.ndarray,
-                 bottom: np.ndarray, s: np.ndarray, out_cmd: np.ndarray, out_thrust: np.ndarray) -> None:
-    """One Euler step of one vehicle in place (``x``, ``motor``); ``s`` is scratch (>= 32 + 3 N + k)."""
-    n = int(tb[0])
-    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
-    # R(q) (quat_to_rotation)
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r01 = 2.0 * (qx * qy - qz * qw)
-    r02 = 2.0 * (qx * qz + qy * qw)
-    r10 = 2.0 * (qx * qy + qz * qw)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    r12 = 2.0 * (qy * qz - qx * qw)
-    r20 = 2.0 * (qx * qz - qy * qw)
-    r21 = 2.0 * (qy * qz + qx * qw)
-    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-    # nu_r = nu - [R^T v_c, 0] (current_body: matvec of R.T from 0.0)
-    s[0] = x[7] - (((0.0 + r00 * c[0]) + r10 * c[1]) + r20 * c[2])
-    s[1] = x[8] - (((0.0 + r01 * c[0]) + r11 * c[1]) + r21 * c[2])
-    s[2] = x[9] - (((0.0 + r02 * c[0]) + r12 * c[1]) + r22 * c[2])
-    s[3] = x[10] - 0.0
-    s[4] = x[11] - 0.0
-    s[5] = x[12] - 0.0
-    # thrusters -> tau (allocate from 0.0, then + wrench)
-    thrust = out_thrust
-    if tb[PACKED_MODEL] == MODEL_KT:
-        _kt_thrusters(tb, lag, motor, rpm, s, rho, gain, thrust, out_cmd)
-    else:
-        _command_thrusters(tb, lag, motor, rpm, gain, thrust, out_cmd, s, 32)
-    al = _allocation_offset(n)
+def _rotation_and_nu_r(s: np.ndarray, w: int) -> None:
+    """R(q) (quat_to_rotation) into rows R, nu_r = nu - [R^T v_c, 0] (current_body: matvec of R.T
+    from 0.0) into rows NR."""
+    for j in range(w):
+        qw, qx, qy, qz = s[3, j], s[4, j], s[5, j], s[6, j]
+        r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        r01 = 2.0 * (qx * qy - qz * qw)
+        r02 = 2.0 * (qx * qz + qy * qw)
+        r10 = 2.0 * (qx * qy + qz * qw)
+        r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        r12 = 2.0 * (qy * qz - qx * qw)
+        r20 = 2.0 * (qx * qz - qy * qw)
+        r21 = 2.0 * (qy * qz + qx * qw)
+        r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        s[_R, j], s[_R + 1, j], s[_R + 2, j] = r00, r01, r02
+        s[_R + 3, j], s[_R + 4, j], s[_R + 5, j] = r10, r11, r12
+        s[_R + 6, j], s[_R + 7, j], s[_R + 8, j] = r20, r21, r22
+        c0, c1, c2 = s[_CU, j], s[_CU + 1, j], s[_CU + 2, j]
+        s[_NR, j] = s[7, j] - (((0.0 + r00 * c0) + r10 * c1) + r20 * c2)
+        s[_NR + 1, j] = s[8, j] - (((0.0 + r01 * c0) + r11 * c1) + r21 * c2)
+        s[_NR + 2, j] = s[9, j] - (((0.0 + r02 * c0) + r12 * c1) + r22 * c2)
+        s[_NR + 3, j] = s[10, j] - 0.0
+        s[_NR + 4, j] = s[11, j] - 0.0
+        s[_NR + 5, j] = s[12, j] - 0.0
+
+
+def _allocate(q: np.ndarray, sp: np.ndarray, s: np.ndarray, nt: int, w: int) -> None:
+    """tau = T f (allocate from 0.0; the entries of T zero for every vehicle left out, see
+    :func:`sparsity`) + the external wrench, into rows TAU."""
+    al = _QT + PACKED_HEADER + nt + 8 + 2 * nt
+    th = _CMD + 2 * nt
     for k in range(6):
-        acc = 0.0
-        for i in range(n):
-            acc += tb[al + k * n + i] * thrust[i]
-        s[6 + k] = acc + wrench[k]
-    if bottom[0] > 0.0:
-        _bottom_contact(h, bottom, x, r20, r21, r22, s, 6)
-    mass = h[_MASS]
-    xg, yg, zg = h[_RG], h[_RG + 1], h[_RG + 2]
-    xb, yb, zb = h[_RB], h[_RB + 1], h[_RB + 2]
-    u, v, w, p, q, r = x[7], x[8], x[9], x[10], x[11], x[12]
-    # C_RB(nu) nu (coriolis_rigid_body_force)
-    wv0 = q * w - r * v
-    wv1 = r * u - p * w
-    wv2 = p * v - q * u
-    wg0 = q * zg - r * yg
-    wg1 = r * xg - p * zg
-    wg2 = p * yg - q * xg
-    wwg0 = q * wg2 - r * wg1
-    wwg1 = r * wg0 - p * wg2
-    wwg2 = p * wg1 - q * wg0
-    ia = _INERTIA
-    iw0 = ((0.0 + h[ia] * p) + h[ia + 1] * q) + h[ia + 2] * r
-    iw1 = ((0.0 + h[ia + 3] * p) + h[ia + 4] * q) + h[ia + 5] * r
-    iw2 = ((0.0 + h[ia + 6] * p) + h[ia + 7] * q) + h[ia + 8] * r
-    crb0 = mass * (wv0 + wwg0)
-    crb1 = mass * (wv1 + wwg1)
-    crb2 = mass * (wv2 + wwg2)
-    crb3 = (q * iw2 - r * iw1) + mass * (yg * wv2 - zg * wv1)
-    crb4 = (r * iw0 - p * iw2) + mass * (zg * wv0 - xg * wv2)
-    crb5 = (p * iw1 - q * iw0) + mass * (xg * wv1 - yg * wv0)
-    # C_A(nu_r) nu_r with the Munk moment (coriolis_added_mass_force)
-    _mv(h, _M_A, sp, 0, s, 0, 12)
-    a0, a1, a2, b0, b1, b2 = s[12], s[13], s[14], s[15], s[16], s[17]
-    ur, vr, wr, pr, qr, rr = s[0], s[1], s[2], s[3], s[4], s[5]
-    ca0 = -(a1 * rr - a2 * qr)
-    ca1 = -(a2 * pr - a0 * rr)
-    ca2 = -(a0 * qr - a1 * pr)
-    ca3 = -(a1 * wr - a2 * vr) - (b1 * rr - b2 * qr)
-    ca4 = -(a2 * ur - a0 * wr) - (b2 * pr - b0 * rr)
-    ca5 = -(a0 * vr - a1 * ur) - (b0 * qr - b1 * pr)
-    # D(nu_r) nu_r = D_L nu_r + D_q |nu_r| nu_r
-    _mv(h, _D_LIN, sp, 2, s, 0, 18)  # D_L nu_r -> s[18:24]
-    for k in range(6):
-        s[24 + k] = abs(s[k]) * s[k]
-    _mv(h, _D_QUAD, sp, 3, s, 24, 12)  # D_q |nu_r| nu_r -> s[12:18] (M_A nu_r is read)
-    # g(eta), the buoyancy scaled by the submerged fraction at the CO depth
-    hh = h[_HULL_HEIGHT]
-    frac = 1.0 if hh <= 0.0 else min(1.0, max(0.0, (x[2] + h[_HULL_BOTTOM]) / hh))
-    wt = h[_WEIGHT]
-    nb = -(h[_BUOY] * frac)
-    fg0, fg1, fg2 = wt * r20, wt * r21, wt * r22
-    fb0, fb1, fb2 = nb * r20, nb * r21, nb * r22
-    g0 = -(fg0 + fb0)
-    g1 = -(fg1 + fb1)
-    g2 = -(fg2 + fb2)
-    g3 = -((yg * fg2 - zg * fg1) + (yb * fb2 - zb * fb1))
-    g4 = -((zg * fg0 - xg * fg2) + (zb * fb0 - xb * fb2))
-    g5 = -((xg * fg1 - yg * fg0) + (xb * fb1 - yb * fb0))
-    # rhs = (tau - C_RB nu) + -((C_A nu_r + D nu_r) + g); nu_dot = M^-1 rhs
-    s[24] = (s[6] - crb0) + -((ca0 + (s[18] + s[12])) + g0)  # rhs -> s[24:30]
-    s[25] = (s[7] - crb1) + -((ca1 + (s[19] + s[13])) + g1)
-    s[26] = (s[8] - crb2) + -((ca2 + (s[20] + s[14])) + g2)
-    s[27] = (s[9] - crb3) + -((ca3 + (s[21] + s[15])) + g3)
-    s[28] = (s[10] - crb4) + -((ca4 + (s[22] + s[16])) + g4)
-    s[29] = (s[11] - crb5) + -((ca5 + (s[23] + s[17])) + g5)
-    _mv(h, _M_INV, sp, 1, s, 24, 0)  # nu_dot -> s[0:6] (nu_r is read)
-    # nu_{k+1} = nu + dt nu_dot; p_{k+1} = p + dt R nu_{k+1}; q_{k+1} = normalise(q + dt T_q(q) w_{k+1})
-    nu0 = u + dt * s[0]
-    nu1 = v + dt * s[1]
-    nu2 = w + dt * s[2]
-    nu3 = p + dt * s[3]
-    nu4 = q + dt * s[4]
-    nu5 = r + dt * s[5]
-    x[0] = x[0] + dt * (((0.0 + r00 * nu0) + r01 * nu1) + r02 * nu2)
-    x[1] = x[1] + dt * (((0.0 + r10 * nu0) + r11 * nu1) + r12 * nu2)
-    x[2] = x[2] + dt * (((0.0 + r20 * nu0) + r21 * nu1) + r22 * nu2)
-    m0 = ((qw * 0.0 - qx * nu3) - qy * nu4) - qz * nu5
-    m1 = ((qw * nu3 + qx * 0.0) + qy * nu5) - qz * nu4
-    m2 = ((qw * nu4 - qx * nu5) + qy * 0.0) + qz * nu3
-    m3 = ((qw * nu5 + qx * nu4) - qy * nu3) + qz * 0.0
-    e0 = qw + dt * (0.5 * m0)
-    e1 = qx + dt * (0.5 * m1)
-    e2 = qy + dt * (0.5 * m2)
-    e3 = qz + dt * (0.5 * m3)
-    norm = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
-    sc = 1.0 / norm if e0 >= 0.0 else -1.0 / norm
-    x[3] = e0 * sc
-    x[4] = e1 * sc
-    x[5] = e2 * sc
-    x[6] = e3 * sc
-    x[7] = nu0
-    x[8] = nu1
-    x[9] = nu2
-    x[10] = nu3
-    x[11] = nu4
-    x[12] = nu5
+        for j in range(w):
+            s[_F, j] = 0.0
+        for i in range(nt):
+            if sp[4 * 36 + k * nt + i] == 0:
+                continue
+            for j in range(w):
+                s[_F, j] += q[al + k * nt + i, j] * s[th + i, j]
+        for j in range(w):
+            s[_TAU + k, j] = s[_F, j] + s[_WR + k, j]
 
 
-def _bottom_contact(h: np.ndarray, bottom: np.ndarray, x: np.ndarray, r20: float, r21: float, r22: float,
-                    s: np.ndarray, tau: int) -> None:
-    """Add the flat bottom's penalty force at the hull's lowest point (see the module docstring):
-    ``bottom`` = [on (1), depth [m], stiffness [N/m], damping [N s/m]]."""
-    hb = h[_HULL_BOTTOM]
-    depth = x[2] + r22 * hb  # the point (0, 0, hb) body -> NED down
-    pen = depth - bottom[1]
-    if pen <= 0.0:
+def _rhs(q: np.ndarray, s: np.ndarray, w: int) -> None:
+    """rhs = (tau - C_RB nu) + -((C_A nu_r + D nu_r) + g) into rows RHS (rows MA, DL, DQ ready)."""
+    for j in range(w):
+        mass = q[_MASS, j]
+        xg, yg, zg = q[_RG, j], q[_RG + 1, j], q[_RG + 2, j]
+        xb, yb, zb = q[_RB, j], q[_RB + 1, j], q[_RB + 2, j]
+        u, v, wz, p, qq, r = s[7, j], s[8, j], s[9, j], s[10, j], s[11, j], s[12, j]
+        # C_RB(nu) nu (coriolis_rigid_body_force)
+        wv0 = qq * wz - r * v
+        wv1 = r * u - p * wz
+        wv2 = p * v - qq * u
+        wg0 = qq * zg - r * yg
+        wg1 = r * xg - p * zg
+        wg2 = p * yg - qq * xg
+        wwg0 = qq * wg2 - r * wg1
+        wwg1 = r * wg0 - p * wg2
+        wwg2 = p * wg1 - qq * wg0
+        ia = _INERTIA
+        iw0 = ((0.0 + q[ia, j] * p) + q[ia + 1, j] * qq) + q[ia + 2, j] * r
+        iw1 = ((0.0 + q[ia + 3, j] * p) + q[ia + 4, j] * qq) + q[ia + 5, j] * r
+        iw2 = ((0.0 + q[ia + 6, j] * p) + q[ia + 7, j] * qq) + q[ia + 8, j] * r
+        crb0 = mass * (wv0 + wwg0)
+        crb1 = mass * (wv1 + wwg1)
+        crb2 = mass * (wv2 + wwg2)
+        crb3 = (qq * iw2 - r * iw1) + mass * (yg * wv2 - zg * wv1)
+        crb4 = (r * iw0 - p * iw2) + mass * (zg * wv0 - xg * wv2)
+        crb5 = (p * iw1 - qq * iw0) + mass * (xg * wv1 - yg * wv0)
+        # C_A(nu_r) nu_r with the Munk moment (coriolis_added_mass_force)
+        a0, a1, a2 = s[_MA, j], s[_MA + 1, j], s[_MA + 2, j]
+        b0, b1, b2 = s[_MA + 3, j], s[_MA + 4, j], s[_MA + 5, j]
+        ur, vr, wr = s[_NR, j], s[_NR + 1, j], s[_NR + 2, j]
+        pr, qr, rr = s[_NR + 3, j], s[_NR + 4, j], s[_NR + 5, j]
+        ca0 = -(a1 * rr - a2 * qr)
+        ca1 = -(a2 * pr - a0 * rr)
+        ca2 = -(a0 * qr - a1 * pr)
+        ca3 = -(a1 * wr - a2 * vr) - (b1 * rr - b2 * qr)
+        ca4 = -(a2 * ur - a0 * wr) - (b2 * pr - b0 * rr)
+        ca5 = -(a0 * vr - a1 * ur) - (b0 * qr - b1 * pr)
+        # g(eta), the buoyancy scaled by the submerged fraction at the CO depth
+        hh = q[_HULL_HEIGHT, j]
+        hd = 1.0 if hh <= 0.0 else hh  # (where hh <= 0 the fraction is 1: sub unused)
+        sub = min(1.0, max(0.0, (s[2, j] + q[_HULL_BOTTOM, j]) / hd))
+        frac = 1.0 if hh <= 0.0 else sub
+        wt = q[_WEIGHT, j]
+        nb = -(q[_BUOY, j] * frac)
+        r20, r21, r22 = s[_R + 6, j], s[_R + 7, j], s[_R + 8, j]
+        fg0, fg1, fg2 = wt * r20, wt * r21, wt * r22
+        fb0, fb1, fb2 = nb * r20, nb * r21, nb * r22
+        g0 = -(fg0 + fb0)
+        g1 = -(fg1 + fb1)
+        g2 = -(fg2 + fb2)
+        g3 = -((yg * fg2 - zg * fg1) + (yb * fb2 - zb * fb1))
+        g4 = -((zg * fg0 - xg * fg2) + (zb * fb0 - xb * fb2))
+        g5 = -((xg * fg1 - yg * fg0) + (xb * fb1 - yb * fb0))
+        s[_RHS, j] = (s[_TAU, j] - crb0) + -((ca0 + (s[_DL, j] + s[_DQ, j])) + g0)
+        s[_RHS + 1, j] = (s[_TAU + 1, j] - crb1) + -((ca1 + (s[_DL + 1, j] + s[_DQ + 1, j])) + g1)
+        s[_RHS + 2, j] = (s[_TAU + 2, j] - crb2) + -((ca2 + (s[_DL + 2, j] + s[_DQ + 2, j])) + g2)
+        s[_RHS + 3, j] = (s[_TAU + 3, j] - crb3) + -((ca3 + (s[_DL + 3, j] + s[_DQ + 3, j])) + g3)
+        s[_RHS + 4, j] = (s[_TAU + 4, j] - crb4) + -((ca4 + (s[_DL + 4, j] + s[_DQ + 4, j])) + g4)
+        s[_RHS + 5, j] = (s[_TAU + 5, j] - crb5) + -((ca5 + (s[_DL + 5, j] + s[_DQ + 5, j])) + g5)
+
+
+def _integrate(s: np.ndarray, dt: float, w: int) -> None:
+    """nu_{k+1} = nu + dt nu_dot; p_{k+1} = p + dt R nu_{k+1}; q_{k+1} = normalise(q + dt T_q(q) w_{k+1})."""
+    for j in range(w):
+        r00, r01, r02 = s[_R, j], s[_R + 1, j], s[_R + 2, j]
+        r10, r11, r12 = s[_R + 3, j], s[_R + 4, j], s[_R + 5, j]
+        r20, r21, r22 = s[_R + 6, j], s[_R + 7, j], s[_R + 8, j]
+        qw, qx, qy, qz = s[3, j], s[4, j], s[5, j], s[6, j]
+        nu0 = s[7, j] + dt * s[_ND, j]
+        nu1 = s[8, j] + dt * s[_ND + 1, j]
+        nu2 = s[9, j] + dt * s[_ND + 2, j]
+        nu3 = s[10, j] + dt * s[_ND + 3, j]
+        nu4 = s[11, j] + dt * s[_ND + 4, j]
+        nu5 = s[12, j] + dt * s[_ND + 5, j]
+        s[0, j] = s[0, j] + dt * (((0.0 + r00 * nu0) + r01 * nu1) + r02 * nu2)
+        s[1, j] = s[1, j] + dt * (((0.0 + r10 * nu0) + r11 * nu1) + r12 * nu2)
+        s[2, j] = s[2, j] + dt * (((0.0 + r20 * nu0) + r21 * nu1) + r22 * nu2)
+        m0 = ((qw * 0.0 - qx * nu3) - qy * nu4) - qz * nu5
+        m1 = ((qw * nu3 + qx * 0.0) + qy * nu5) - qz * nu4
+        m2 = ((qw * nu4 - qx * nu5) + qy * 0.0) + qz * nu3
+        m3 = ((qw * nu5 + qx * nu4) - qy * nu3) + qz * 0.0
+        e0 = qw + dt * (0.5 * m0)
+        e1 = qx + dt * (0.5 * m1)
+        e2 = qy + dt * (0.5 * m2)
+        e3 = qz + dt * (0.5 * m3)
+        norm = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+        sc_p = 1.0 / norm
+        sc_n = -1.0 / norm
+        sc = sc_p if e0 >= 0.0 else sc_n
+        s[3, j] = e0 * sc
+        s[4, j] = e1 * sc
+        s[5, j] = e2 * sc
+        s[6, j] = e3 * sc
+        s[7, j] = nu0
+        s[8, j] = nu1
+        s[9, j] = nu2
+        s[10, j] = nu3
+        s[11, j] = nu4
+        s[12, j] = nu5
+
+
+def _uniform(tb: np.ndarray, lag: np.ndarray, a: int, b: int) -> bool:
+    """Whether vehicles a..b-1 share the thrusters' structure (model, advance mode, curve, dynamics'
+    order): one chunk's loops take them together."""
+    n = int(tb[a, 0])
+    o = PACKED_HEADER + 8 + 16 * n
+    for i in range(a + 1, b):
+        if tb[i, 1] != tb[a, 1] or tb[i, PACKED_MODEL] != tb[a, PACKED_MODEL]:
+            return False
+        if tb[a, PACKED_MODEL] != MODEL_KT and (tb[i, o] != tb[a, o] or tb[i, o + 1] != tb[a, o + 1]
+                                                or lag[i, 0] != lag[a, 0]):
+            return False
+    return True
+
+
+def _rows(src: np.ndarray, first: int, count: int, q: np.ndarray, at: int, idx: np.ndarray) -> None:
+    """q[at + k, j] = src[idx[j], first + k] for k < count: parameters into their rows, a column a vehicle."""
+    for k in range(count):
+        for j in range(CHUNK):
+            q[at + k, j] = src[idx[j], first + k]
+
+
+def _gather(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, gain: np.ndarray, bottom: np.ndarray, sp: np.ndarray,
+            q: np.ndarray, ql: int, qg: int, idx: np.ndarray) -> None:
+    """The parameters a step reads into the rows of ``q`` (their rows of h, bottom, tb, lag, gain at
+    0, _QB, _QT, ``ql``, ``qg``): not the matrices' entries that are zero for every vehicle, nor the
+    thrusters' axes where the advance speed is not axial."""
+    _rows(h, 0, _INERTIA + 9, q, 0, idx)
+    _rows(h, _WEIGHT, 4, q, _WEIGHT, idx)
+    for m in range(4):
+        off = _M_A + 36 * m  # (the four matrices follow each other)
+        for e in range(36):
+            if sp[36 * m + e] != 0:
+                _rows(h, off + e, 1, q, off + e, idx)
+    _rows(bottom, 0, 4, q, _QB, idx)
+    nt = int(tb[idx[0], 0])
+    al = PACKED_HEADER + nt + 8 + 2 * nt
+    _rows(tb, 0, al, q, _QT, idx)  # header, diameters, K_T cubics, losses
+    for e in range(6 * nt):
+        if sp[4 * 36 + e] != 0:
+            _rows(tb, al + e, 1, q, _QT + al + e, idx)
+    ax = al + 6 * nt
+    if int(tb[idx[0], 1]) == ADVANCE_AXIAL:
+        _rows(tb, ax, 6 * nt, q, _QT + ax, idx)
+    _rows(tb, ax + 6 * nt, tb.shape[1] - ax - 6 * nt, q, _QT + ax + 6 * nt, idx)  # max rpm, the command part
+    _rows(lag, 0, lag.shape[1], q, ql, idx)
+    _rows(gain, 0, gain.shape[1], q, qg, idx)
+
+
+def _chunk(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, gain: np.ndarray, bottom: np.ndarray, sp: np.ndarray,
+           x: np.ndarray, motor: np.ndarray, cmd: np.ndarray, wrench: np.ndarray, current: np.ndarray, rho: float,
+           dt: float, n: int, active: np.ndarray, out_cmd: np.ndarray, out_thrust: np.ndarray, a: int,
+           w: int) -> None:
+    """``n`` steps of vehicles a..a+w-1 (w <= CHUNK, one thruster structure): their parameters and states
+    copied into column blocks of CHUNK columns (one a vehicle; the columns past w copies of vehicle a),
+    stepped there, the active vehicles' states written back. The loops run over all CHUNK columns: a
+    trip count and a row stride known when compiled let LLVM vectorise them without run-time checks."""
+    nt = out_cmd.shape[1]
+    nm = motor.shape[1]
+    ql = _QT + tb.shape[1]
+    qg = ql + lag.shape[1]
+    q = np.empty((qg + nt, CHUNK))  # parameters, one column a vehicle
+    mo = _CMD + 3 * nt
+    nxt = mo + nm
+    s = np.empty((nxt + lag.shape[1], CHUNK))  # work
+    idx = np.empty(CHUNK, dtype=np.int64)  # the vehicle of each column
+    for j in range(CHUNK):
+        idx[j] = a + j if j < w else a
+    _gather(h, tb, lag, gain, bottom, sp, q, ql, qg, idx)
+    for j in range(CHUNK):
+        i = idx[j]
+        for k in range(nt):
+            s[_CMD + k, j] = cmd[i, k]
+        for k in range(13):
+            s[_X + k, j] = x[i, k]
+        for k in range(nm):
+            s[mo + k, j] = motor[i, k]
+        for k in range(3):
+            s[_CU + k, j] = current[i, k]
+        for k in range(6):
+            s[_WR + k, j] = wrench[i, k]
+    hit = False
+    for j in range(w):
+        hit |= bottom[a + j, 0] > 0.0
+    kt_model = tb[a, PACKED_MODEL] == MODEL_KT
+    for _ in range(n):
+        _rotation_and_nu_r(s, CHUNK)
+        if kt_model:
+            _kt_thrusters(q, ql, qg, s, nt, mo, rho, CHUNK)
+        else:
+            _command_thrusters(q, ql, qg, s, nt, mo, nxt, CHUNK)
+        _allocate(q, sp, s, nt, CHUNK)
+        if hit:
+            _bottom_contact(q, s, CHUNK)
+        _mv(q, _M_A, sp, 0, s, _NR, _MA, CHUNK)
+        _mv(q, _D_LIN, sp, 2, s, _NR, _DL, CHUNK)
+        for k in range(6):
+            for j in range(CHUNK):
+                s[_AQ + k, j] = abs(s[_NR + k, j]) * s[_NR + k, j]
+        _mv(q, _D_QUAD, sp, 3, s, _AQ, _DQ, CHUNK)
+        _rhs(q, s, CHUNK)
+        _mv(q, _M_INV, sp, 1, s, _RHS, _ND, CHUNK)  # nu_dot
+        _integrate(s, dt, CHUNK)
+    for j in range(w):
+        i = a + j
+        if not active[i]:
+            continue
+        for k in range(13):
+            x[i, k] = s[_X + k, j]
+        for k in range(nm):
+            motor[i, k] = s[mo + k, j]
+        for k in range(nt):
+            out_cmd[i, k] = s[_CMD + nt + k, j]
+            out_thrust[i, k] = s[_CMD + 2 * nt + k, j]
+
+
+def _advance_chunk(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, gain: np.ndarray, bottom: np.ndarray,
+                   sp: np.ndarray, x: np.ndarray, motor: np.ndarray, cmd: np.ndarray, wrench: np.ndarray,
+                   current: np.ndarray, rho: float, dt: float, n: int, active: np.ndarray, out_cmd: np.ndarray,
+                   out_thrust: np.ndarray, c: int) -> None:
+    """Chunk ``c`` (vehicles c CHUNK .. (c + 1) CHUNK - 1): stepped together when it has an active vehicle
+    and one thruster structure, vehicle by vehicle when the structures differ."""
+    a = c * CHUNK
+    b = min(x.shape[0], a + CHUNK)
+    any_active = False
+    for i in range(a, b):
+        any_active |= active[i]
+    if not any_active:
         return
-    # its downward speed: (R (v + w x r_p))_z, r_p = (0, 0, hb)
-    vz = r20 * (x[7] + x[11] * hb) + r21 * (x[8] - x[10] * hb) + r22 * x[9]
-    fn = bottom[2] * pen + bottom[3] * vz
-    if fn <= 0.0:
-        return
-    # force -fn along NED down, in body: -fn * R^T e_z = -fn (r20, r21, r22); moment r_p x f
-    f0, f1, f2 = -fn * r20, -fn * r21, -fn * r22
-    s[tau] += f0
-    s[tau + 1] += f1
-    s[tau + 2] += f2
-    s[tau + 3] += -hb * f1
-    s[tau + 4] += hb * f0
+    width = b - a if _uniform(tb, lag, a, b) else 1
+    for i in range(a, b, width):
+        if width > 1 or active[i]:
+            _chunk(h, tb, lag, gain, bottom, sp, x, motor, cmd, wrench, current, rho, dt, n, active, out_cmd,
+                   out_thrust, i, width)
 
 
 _mv = inline_kernel(_mv)
 _kt_thrusters = inline_kernel(_kt_thrusters)
-_curve = inline_kernel(_curve)
+_curve_at = inline_kernel(_curve_at)
 _command_thrusters = inline_kernel(_command_thrusters)
 _bottom_contact = inline_kernel(_bottom_contact)
-_allocation_offset = inline_kernel(_allocation_offset)
-_vehicle_step = inline_kernel(vehicle_step)
+_rotation_and_nu_r = inline_kernel(_rotation_and_nu_r)
+_allocate = inline_kernel(_allocate)
+_rhs = inline_kernel(_rhs)
+_integrate = inline_kernel(_integrate)
+_uniform = inline_kernel(_uniform)
+_rows = inline_kernel(_rows)
+_gather = inline_kernel(_gather)
+_chunk = ieee_kernel(_chunk)  # (one compiled copy, called once a chunk by both drivers)
+_advance_chunk = inline_kernel(_advance_chunk)
 prange = parallel_range()
 
 
-def scratch_size(n_thrusters: int, order: int) -> int:
-    """Scratch floats a vehicle's step needs."""
-    return 32 + max(order, 1) + 3 * n_thrusters
+def chunks(n_vehicles: int) -> int:
+    """Chunks of :data:`CHUNK` vehicles that ``n_vehicles`` make."""
+    return (n_vehicles + CHUNK - 1) // CHUNK
 
 
 @parallel_kernel
-def advance(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray, x: np.ndarray, motor: np.ndarray,
-            cmd: np.ndarray, wrench: np.ndarray, current: np.ndarray, rho: float, dt: float, gain: np.ndarray,
-            bottom: np.ndarray, n: int, active: np.ndarray, out_cmd: np.ndarray, out_thrust: np.ndarray) -> None:
-    """``n`` steps of every vehicle i with ``active[i]``, commands ``cmd[i]`` and ``wrench[i]`` held.
+def advance(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, gain: np.ndarray, bottom: np.ndarray, sp: np.ndarray,
+            x: np.ndarray, motor: np.ndarray, cmd: np.ndarray, wrench: np.ndarray, current: np.ndarray, rho: float,
+            dt: float, n: int, active: np.ndarray, out_cmd: np.ndarray, out_thrust: np.ndarray) -> None:
+    """``n`` steps of every vehicle i with ``active[i]``, commands ``cmd[i]`` and ``wrench[i]`` held, the
+    chunks of :data:`CHUNK` vehicles spread over the cores.
 
     ``h`` (N, 200) hydro rows, ``tb`` (N, T) packed thrusters, ``lag`` (N, L) the thruster dynamics'
-    parameters (motor_params or discrete_dynamics), ``sp`` :func:`sparsity` (diagonal or dense), ``gain`` (N, n_thr) thrust
-    factors, ``bottom`` (N, 4) the flat-bottom contact; ``out_cmd``/``out_thrust`` (N, n_thr) get the
-    applied command and thrust of the last step taken.
+    parameters (motor_params or discrete_dynamics), ``gain`` (N, n_thr) thrust factors, ``bottom``
+    (N, 4) the flat-bottom contact, ``sp`` :func:`sparsity` (diagonal or dense); ``out_cmd`` /
+    ``out_thrust`` (N, n_thr) get the applied command and thrust of the last step taken.
     """
-    nv = x.shape[0]
-    size = 32 + lag.shape[1] + 3 * out_cmd.shape[1]
-    for i in prange(nv):
-        if not active[i]:
-            continue
-        s = np.empty(size)
-        hi = h[i]
-        ti = tb[i]
-        li = lag[i]
-        xi = x[i]
-        mi = motor[i]
-        ci = cmd[i]
-        wi = wrench[i]
-        cu = current[i]
-        gi = gain[i]
-        bi = bottom[i]
-        oc = out_cmd[i]
-        ot = out_thrust[i]
-        for _ in range(n):
-            _vehicle_step(hi, ti, li, sp, xi, mi, ci, wi, cu, rho, dt, gi, bi, s, oc, ot)
+    for c in prange((x.shape[0] + CHUNK - 1) // CHUNK):
+        _advance_chunk(h, tb, lag, gain, bottom, sp, x, motor, cmd, wrench, current, rho, dt, n, active, out_cmd,
+                       out_thrust, c)
 
 
 #: below this many vehicles :func:`advance_serial` is faster: waking the other threads costs more
-PARALLEL_MIN = 64
+PARALLEL_MIN = 2 * CHUNK
 
 
-@kernel
-def advance_serial(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, sp: np.ndarray, x: np.ndarray, motor: np.ndarray,
-                   cmd: np.ndarray, wrench: np.ndarray, current: np.ndarray, rho: float, dt: float, gain: np.ndarray,
-                   bottom: np.ndarray, n: int, active: np.ndarray, out_cmd: np.ndarray, out_thrust: np.ndarray) -> None:
-    """:func:`advance` on this thread alone (the same steps, the same bits)."""
-    nv = x.shape[0]
-    size = 32 + lag.shape[1] + 3 * out_cmd.shape[1]
-    s = np.empty(size)
-    for i in range(nv):
-        if not active[i]:
-            continue
-        hi = h[i]
-        ti = tb[i]
-        li = lag[i]
-        xi = x[i]
-        mi = motor[i]
-        ci = cmd[i]
-        wi = wrench[i]
-        cu = current[i]
-        gi = gain[i]
-        bi = bottom[i]
-        oc = out_cmd[i]
-        ot = out_thrust[i]
-        for _ in range(n):
-            _vehicle_step(hi, ti, li, sp, xi, mi, ci, wi, cu, rho, dt, gi, bi, s, oc, ot)
+@ieee_kernel
+def advance_serial(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, gain: np.ndarray, bottom: np.ndarray,
+                   sp: np.ndarray, x: np.ndarray, motor: np.ndarray, cmd: np.ndarray, wrench: np.ndarray,
+                   current: np.ndarray, rho: float, dt: float, n: int, active: np.ndarray, out_cmd: np.ndarray,
+                   out_thrust: np.ndarray) -> None:
+    """:func:`advance` on this thread alone (the same chunks, the same bits)."""
+    for c in range((x.shape[0] + CHUNK - 1) // CHUNK):
+        _advance_chunk(h, tb, lag, gain, bottom, sp, x, motor, cmd, wrench, current, rho, dt, n, active, out_cmd,
+                       out_thrust, c)

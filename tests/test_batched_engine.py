@@ -93,8 +93,8 @@ def test_the_parallel_kernel_steps_as_the_serial_one():
     x, motor = batched.x.copy(), batched.motor.copy()
     batched.advance(cmd, None, 50)
     out = np.zeros_like(batched.applied)
-    bp.advance_serial(batched.hydro, batched.thr, batched.lag, batched._sparse, x, motor, cmd, np.zeros((n, 6)),
-                      batched.current, batched.rho, 0.01, batched.gain, batched.bottom, 50, np.ones(n, np.bool_),
-                      out, np.zeros_like(out))
+    bp.advance_serial(batched.hydro, batched.thr, batched.lag, batched.gain, batched.bottom, batched._sparse, x, motor,
+                      cmd, np.zeros((n, 6)), batched.current, batched.rho, 0.01, 50, np.ones(n, np.bool_), out,
+                      np.zeros_like(out))
     assert x.tobytes() == batched.x.tobytes()
     assert np.ptp(batched.x[:, 0]) > 0.01

@@ -76,12 +76,11 @@ class BatchedEngine:
         self.applied = np.zeros((self.n, nt))  #: (N, n_thr) applied command of the last step
         self.thrust = np.zeros((self.n, nt))  #: (N, n_thr) thrust [N] of the last step
         self._all = np.ones(self.n, dtype=np.bool_)
-        self._sparse = bp.sparsity(self.hydro)
+        self._sparse = bp.sparsity(self.hydro, self.thr)
         #: the kernel: parallel over the cores from PARALLEL_MIN vehicles on
         self._kernel = bp.advance if self.n >= bp.PARALLEL_MIN else bp.advance_serial
-        ahead(self._kernel, self.hydro, self.thr, self.lag, self._sparse, self.x, self.motor, self.applied,
-              np.zeros((self.n, 6)), self.current, 1.0, 1.0, self.gain, self.bottom, 1, self._all, self.applied,
-              self.thrust)
+        ahead(self._kernel, self.hydro, self.thr, self.lag, self.gain, self.bottom, self._sparse, self.x, self.motor,
+              self.applied, np.zeros((self.n, 6)), self.current, 1.0, 1.0, 1, self._all, self.applied, self.thrust)
 
     # -- state --------------------------------------------------------------------------------------
     def reset(self, x_ned: np.ndarray, mask: np.ndarray | None = None) -> None:
@@ -137,11 +136,11 @@ class BatchedEngine:
         """``n`` steps of the ``active`` vehicles (all by default) with their commands (N, n_thr) (RPM,
         or normalised commands of the ``command`` model) and external wrenches (N, 6) [N, N m] held."""
         if self._dirty:
-            self._sparse = bp.sparsity(self.hydro)
+            self._sparse = bp.sparsity(self.hydro, self.thr)
             self._dirty = False
         cmd = np.ascontiguousarray(command, dtype=float)
         w = np.zeros((self.n, 6)) if wrench_body is None else np.ascontiguousarray(
             np.broadcast_to(np.asarray(wrench_body, dtype=float), (self.n, 6)))
         act = self._all if active is None else np.ascontiguousarray(active, dtype=np.bool_)
-        self._kernel(self.hydro, self.thr, self.lag, self._sparse, self.x, self.motor, cmd, w, self.current,
-                   self.rho, self.dt, self.gain, self.bottom, int(n), act, self.applied, self.thrust)
+        self._kernel(self.hydro, self.thr, self.lag, self.gain, self.bottom, self._sparse, self.x, self.motor, cmd, w,
+                     self.current, self.rho, self.dt, int(n), act, self.applied, self.thrust)
