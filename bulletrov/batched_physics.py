@@ -107,11 +107,12 @@ def _kt_thrusters(q: np.ndarray, ql: int, qg: int, s: np.ndarray, nt: int, mo: i
     advance = int(q[_QT + 1, 0])
     ap = _CMD + nt
     th = ap + nt
+    va_row = _NR if advance == ADVANCE_SURGE else _F  # the advance speed: surge, or row F
+    if advance != ADVANCE_SURGE and advance != ADVANCE_AXIAL:
+        for j in range(w):
+            s[_F, j] = 0.0
     for i in range(nt):
-        if advance == ADVANCE_SURGE:  # advance speed -> row F
-            for j in range(w):
-                s[_F, j] = s[_NR, j]
-        elif advance == ADVANCE_AXIAL:
+        if advance == ADVANCE_AXIAL:
             for j in range(w):
                 va = 0.0
                 va += q[ax + i, j] * s[_NR, j]
@@ -121,9 +122,6 @@ def _kt_thrusters(q: np.ndarray, ql: int, qg: int, s: np.ndarray, nt: int, mo: i
                 va += q[ax + 4 * nt + i, j] * s[_NR + 4, j]
                 va += q[ax + 5 * nt + i, j] * s[_NR + 5, j]
                 s[_F, j] = va
-        else:
-            for j in range(w):
-                s[_F, j] = 0.0
         for j in range(w):
             lim = q[ql + nt + i, j]  # motor_rpm
             target = min(lim, max(-lim, s[_CMD + i, j]))
@@ -136,7 +134,7 @@ def _kt_thrusters(q: np.ndarray, ql: int, qg: int, s: np.ndarray, nt: int, mo: i
             nrps = r / 60.0
             d = q[o + i, j]
             den = 1.0 if nrps == 0.0 else nrps * d  # (where nrps is 0 the thrust is 0: J unused)
-            jv = min(J_LIMIT, max(-J_LIMIT, s[_F, j] / den))
+            jv = min(J_LIMIT, max(-J_LIMIT, s[va_row, j] / den))
             kt_f = ((q[kf, j] * jv + q[kf + 1, j]) * jv + q[kf + 2, j]) * jv + q[kf + 3, j]
             kt_r = ((q[kr, j] * jv + q[kr + 1, j]) * jv + q[kr + 2, j]) * jv + q[kr + 3, j]
             g = q[qg + i, j]

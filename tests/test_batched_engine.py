@@ -98,3 +98,35 @@ def test_the_parallel_kernel_steps_as_the_serial_one():
                       np.zeros_like(out))
     assert x.tobytes() == batched.x.tobytes()
     assert np.ptp(batched.x[:, 0]) > 0.01
+
+
+def test_a_chunk_of_mixed_advance_modes_and_inactive_vehicles_steps_each_as_the_reference():
+    """Vehicles whose thrusters take their advance speed differently (surge, axial, none: a batch of
+    several vehicle files) cannot share a chunk's loops and are stepped one by one; an inactive vehicle
+    keeps its state. Each active one still ends where the reference engine takes its own model."""
+    from dataclasses import replace
+
+    from bulletrov.thrusters import ADVANCE_AXIAL, ADVANCE_NONE, ADVANCE_SURGE, pack_thrusters
+
+    base = _model("minerva")
+    models = [replace(base, thrusters=base.thrusters._replace(advance=a))
+              for a in (ADVANCE_SURGE, ADVANCE_AXIAL, ADVANCE_NONE, ADVANCE_SURGE)]
+    x0 = make_state(np.array([0.0, 0.0, 5.0]), np.radians([4.0, -2.0, 10.0]), np.array([0.3, 0.05, 0, 0, 0, 0.02]))
+    current = np.array([0.1, 0.05, 0.0])
+    batched = BatchedEngine(base, 4, 0.01, current)
+    for i, m in enumerate(models):
+        batched.thr[i] = pack_thrusters(m.thrusters)
+    batched.set_dirty()
+    batched.reset(x0)
+    cmd = np.random.default_rng(3).uniform(-1, 1, (4, base.n_thrusters)) * base.thrusters.max_rpm
+    active = np.array([True, True, True, False])
+    resting = batched.x[3].copy()
+    batched.advance(cmd, None, 200, active)
+    assert batched.x[3].tobytes() == resting.tobytes()
+    for i in range(3):
+        ref = ReferenceEngine(models[i], current, 0.01)
+        ref.reset(x0)
+        rows = np.zeros((200, ref.layout.size))
+        ref.advance(cmd[i], np.zeros(6), 200, rows)
+        assert batched.x[i].tobytes() == ref.state_ned().tobytes(), i
+    assert not np.array_equal(batched.x[0], batched.x[1])  # the modes made a difference
