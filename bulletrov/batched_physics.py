@@ -5,15 +5,25 @@ state: ``x`` (N, 13) NED/FRD CO states, ``motor`` (N, M) thruster states (shaft 
 ``kt`` model, transfer-function states of the ``command`` model), ``current`` (N, 3) [m/s NED].
 
 :func:`advance` takes ``n`` explicit-Euler steps (thesis Method 1, eq. 4.10) of every active vehicle
-with its command held, in one numba kernel parallel over the vehicles (``prange``). Each step does the
-floating-point operations of :func:`bulletrov.engines.reference._reference_kernel` in the same order
-(thrusters, then ``nu_dot`` of eq. 4.9: mass plus added mass, Coriolis with the Munk moment, damping,
-restoring with the submerged fraction, current through ``nu_r``), so a vehicle with the parameters of
-the vehicle file follows the reference engine bit for bit. It allocates nothing per step: the
-products are written out on scalars and a small scratch row per vehicle. A 6 x 6 matrix that is
-diagonal for every vehicle is multiplied by its diagonal alone (``sparse``): the reference's sum
-starts at +0.0 and can never be -0.0, so adding the +-0 of ``0 * v`` changes no bit of a finite
-result (measured: the general loop over the columns that are nonzero cost about a third of a step).
+with its command held. Each step does the floating-point operations of
+:func:`bulletrov.engines.reference._reference_kernel` in the same order (thrusters, then ``nu_dot`` of
+eq. 4.9: mass plus added mass, Coriolis with the Munk moment, damping, restoring with the submerged
+fraction, current through ``nu_r``), so a vehicle with the parameters of the vehicle file follows the
+reference engine bit for bit.
+
+The vehicles are taken in chunks of :data:`CHUNK` (spread over the cores by ``prange``): a chunk's
+parameters and states are copied into blocks with one column a vehicle (structure of arrays), and
+each part of a step is a loop over the columns, which LLVM turns into SIMD operations on 4 vehicles
+at once (AVX2 ``<4 x double>``) without changing any vehicle's operations or their order (no
+fast-math: no reassociation, no FMA contraction). A branch of the scalar code becomes a choice
+between two values both computed (never a division by zero: a divisor that would be 0 is replaced
+where its quotient is not used). The trip count and the row stride are constants when compiled, so
+the loops need no run-time alias checks; the columns past the last vehicle of a short chunk are
+copies of its first vehicle (computed, not written back), and a chunk whose vehicles' thrusters
+differ in structure (a batch of several vehicle files) is stepped vehicle by vehicle, each in all
+the columns. The products of the entries of the 6 x 6 matrices and the thrust allocation
+that are zero for every vehicle are left out (:func:`sparsity`): the reference's sums start at +0.0
+and can never be -0.0, so adding the +-0 of ``0 * v`` changes no bit of a finite result.
 
 Optional ``bottom``: a penalty contact with a flat bottom at depth ``bottom_depth`` [m] (NED down),
 felt by one point per vehicle at ``hull_bottom`` below the CO along body z: a spring-damper normal
@@ -28,7 +38,6 @@ import math
 import numpy as np
 
 from bulletrov._jit import ieee_kernel, inline_kernel, parallel_kernel, parallel_range
-from bulletrov.hydro import pack_hydro
 from bulletrov.thrusters import CURVE_POLYNOMIAL, J_LIMIT, MODEL_KT, PACKED_HEADER, PACKED_MODEL
 
 #: matrices of the hydro buffer whose zero pattern :func:`sparsity` records, in this order
@@ -53,11 +62,6 @@ def sparsity(hydro: np.ndarray, thr: np.ndarray) -> np.ndarray:
     al = PACKED_HEADER + nt + 8 + 2 * nt
     mats = np.concatenate([hydro[:, off:off + 36] for off in _MATS] + [thr[:, al:al + 6 * nt]], axis=1)
     return np.ascontiguousarray(np.any(mats != 0.0, axis=0).astype(np.int64))
-
-
-def hydro_rows(params: list) -> np.ndarray:  # type: ignore[type-arg]
-    """(N, 200) of :func:`bulletrov.hydro.pack_hydro` of each vehicle's HydroParams."""
-    return np.ascontiguousarray(np.stack([pack_hydro(p) for p in params]))
 
 
 #: vehicles stepped together in one chunk: the per-step loops run over a chunk's vehicles (SIMD lanes)
@@ -551,7 +555,7 @@ def advance(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, gain: np.ndarray, bo
 
     ``h`` (N, 200) hydro rows, ``tb`` (N, T) packed thrusters, ``lag`` (N, L) the thruster dynamics'
     parameters (motor_params or discrete_dynamics), ``gain`` (N, n_thr) thrust factors, ``bottom``
-    (N, 4) the flat-bottom contact, ``sp`` :func:`sparsity` (diagonal or dense); ``out_cmd`` /
+    (N, 4) the flat-bottom contact, ``sp`` :func:`sparsity` (the nonzero entries); ``out_cmd`` /
     ``out_thrust`` (N, n_thr) get the applied command and thrust of the last step taken.
     """
     for c in prange((x.shape[0] + CHUNK - 1) // CHUNK):
@@ -559,7 +563,7 @@ def advance(h: np.ndarray, tb: np.ndarray, lag: np.ndarray, gain: np.ndarray, bo
                        out_thrust, c)
 
 
-#: below this many vehicles :func:`advance_serial` is faster: waking the other threads costs more
+#: below this many vehicles (two chunks) :func:`advance_serial` is faster: waking the other threads costs more
 PARALLEL_MIN = 2 * CHUNK
 
 
