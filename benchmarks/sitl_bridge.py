@@ -6,7 +6,9 @@ reads each reply; the bridge receives, parses, maps the PWM to thruster commands
 one frame, builds the JSON reply and sends it. Timed per frame, on the bridge's side only: from just
 before its ``recvfrom`` (the packet already waiting) to the return of its ``sendto``, minus the time in
 ``Simulation.step``. The stand-in's own send and receive are SITL's side and left out. Servo values
-change every frame (the bridge's cache of unchanged PWM does not help), as in flight.
+change every frame (the bridge's cache of unchanged PWM does not help), as in flight. The bridge's
+socket is set up as ``Bridge.serve`` sets it (its receive timeout, the default ``--idle``; for REF as
+REF's ``serve`` did).
 
 Prints the median over repeats of: the bridge per frame [us] and its parts (receive, accept: check and
 unpack the packet, map: PWM to commands into the inputs, reply: the state, IMU and rangefinders read
@@ -35,12 +37,13 @@ from pathlib import Path
 
 from bulletrov.config import load_scenario
 from bulletrov.simulation import Simulation
-from bulletrov.sitl.bridge import MAX_DATAGRAM, Bridge, open_socket
+from bulletrov.sitl.bridge import MAX_DATAGRAM, Bridge, open_socket, set_receive_timeout
 from bulletrov.sitl.command import _rangefinders, servo_map
 from bulletrov.sitl.protocol import servo_packet
 
 SENSORS = "sensors=[{type: imu, rate: 1000}, {type: depth, rate: 10}, {type: altimeter, rate: 10}, {type: dvl, rate: 5}]"
 PARTS = ("receive", "accept", "map", "reply", "send")
+IDLE_S = 5.0  #: the socket's receive timeout, set as ``Bridge.serve`` sets it (the default ``--idle``)
 
 
 def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> dict[str, float]:
@@ -130,7 +133,12 @@ def old_bridge(ref: str, sim: Simulation, new: Bridge) -> object:
         modules[name] = module
     m = new.map
     ref_map = modules["servos"].ServoMap(m.servo, m.thruster, m.sign, m.pwm_us, m.command, m.n_thrusters)
-    return modules["bridge"].Bridge(sim, open_socket(0), ref_map, new.imu, new.rangefinders)
+    sock = open_socket(0)
+    if hasattr(modules["bridge"], "set_receive_timeout"):
+        modules["bridge"].set_receive_timeout(sock, IDLE_S)
+    else:  # (as its serve() had it: CPython's socket timeout)
+        sock.settimeout(IDLE_S)
+    return modules["bridge"].Bridge(sim, sock, ref_map, new.imu, new.rangefinders)
 
 
 def main() -> None:
@@ -142,6 +150,7 @@ def main() -> None:
     scenario = load_scenario("bluerov2_ardusub", [SENSORS])
     sim = Simulation(scenario, keep=False)
     sock = open_socket(0)
+    set_receive_timeout(sock, IDLE_S)
     bridge = Bridge(sim, sock, servo_map(scenario.vehicle.ardusub, sim.model.n_thrusters), sim.sensors[0],
                     _rangefinders(sim.sensors))
     ref = old_bridge(args.against, sim, bridge) if args.against else None

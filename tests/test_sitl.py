@@ -166,7 +166,9 @@ def _wait_for_line(proc: subprocess.Popen, words: str) -> str:
 
 def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
     """One frame per new packet (1 ms: the scenario's step), each answered with the sample at the start
-    of the frame's step (the first at t = 0), the same reply again for a repeated frame count without a
+    of the frame's step, timestamped with bulletrov's clock after the frame (the first at one step, never
+    0: SITL reads a clock of 0 as "not stopped" and ArduSub would boot on the wall clock,
+    AP_HAL_SITL/system.cpp micros64), the same reply again for a repeated frame count without a
     step (once it cannot have crossed the reply), nothing while no packet comes; foreign and malformed
     packets counted and ignored; SITL silent for --idle: the run ends (status ended, exit 0) with its
     folder written."""
@@ -196,9 +198,9 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
             proc.kill()
     assert proc.returncode == 0, err
     times = [r["timestamp"] for r in replies]
-    assert times == pytest.approx([0.001 * k for k in range(200)], abs=1e-12)
+    assert times == pytest.approx([0.001 * (k + 1) for k in range(200)], abs=1e-12)
     assert repeat == replies[-1]
-    assert last["timestamp"] == pytest.approx(0.200, abs=1e-12)  # the wait took no simulated time
+    assert last["timestamp"] == pytest.approx(0.201, abs=1e-12)  # the wait took no simulated time
     # 1700 us: every thruster at 2129 RPM against its direction; the verticals (sign -1) push down
     assert replies[-1]["velocity"][2] > 0 and replies[-1]["position"][2] > 0
     # at rest, level at the start: SITL's specific force (0, 0, -g) from the IMU sensor, with its noise
@@ -255,7 +257,7 @@ def test_two_vehicles_step_together_once_both_sitls_have_sent_their_frame(tmp_pa
             proc.kill()
     assert proc.returncode == 0, err
     assert [a["timestamp"] for a, _ in got] == [b["timestamp"] for _, b in got]
-    assert got[-1][0]["timestamp"] == pytest.approx(0.098, abs=1e-12)  # 50 frames of 2 ms: the 50th's start
+    assert got[-1][0]["timestamp"] == pytest.approx(0.100, abs=1e-12)  # 50 frames of 2 ms: the 50th's end
     a, b = got[-1]
     assert a["position"][1] == pytest.approx(0.0, abs=1e-6) and b["position"][1] == pytest.approx(5.0, abs=1e-3)
     assert b["position"][2] > a["position"][2]  # rov2's verticals at 1700 us push it down, rov1's are stopped
@@ -283,7 +285,7 @@ def test_a_script_holds_simulated_time_and_sitl_gets_one_reply_per_frame(tmp_pat
         script.sendto(b"go on", ("127.0.0.1", control))
         assert script.recv(256).startswith(b"error: expected 'until SECONDS'")
         script.sendto(b"until 0", ("127.0.0.1", control))
-        assert script.recv(256).split() == [b"held", b"0", b"1"]  # (still held: t = 0 is reached)
+        assert script.recv(256).split() == [b"held", b"0.001", b"1"]  # (still held: t = 0 is passed)
         script.sendto(b"until 0.0095", ("127.0.0.1", control))
         sitl.settimeout(600)
         replies = [json.loads(sitl.recv(4096))]
@@ -312,9 +314,9 @@ def test_a_script_holds_simulated_time_and_sitl_gets_one_reply_per_frame(tmp_pat
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 0, err
-    assert [r["timestamp"] for r in replies] == pytest.approx([0.001 * k for k in range(10)], abs=1e-12)
-    assert held[0] == b"held" and float(held[1]) == pytest.approx(0.010, abs=1e-12) and held[2] == b"11"
-    assert count == 11  # the 11th frame's reply (t = 0.010 >= 0.0095) was held
+    assert [r["timestamp"] for r in replies] == pytest.approx([0.001 * (k + 1) for k in range(9)], abs=1e-12)
+    assert held[0] == b"held" and float(held[1]) == pytest.approx(0.010, abs=1e-12) and held[2] == b"10"
+    assert count == 10  # the 10th frame's reply (t = 0.010 >= 0.0095) was held
     assert late["timestamp"] == pytest.approx(0.010, abs=1e-12)
     s = json.loads((tmp_path / "run" / "summary.json").read_text())["sitl"]
-    assert (s["frames"], s["repeated"], s["holds"]) == (11, 1, 2)
+    assert (s["frames"], s["repeated"], s["holds"]) == (10, 1, 2)

@@ -3,14 +3,17 @@
 Each servo packet from SITL is one frame: its PWM values become the thrusters' commands
 (:class:`~bulletrov.sitl.servos.ServoMap`), the simulation steps one frame period (the nearest whole
 number of physics steps, at least one), and the reply carries the newest sample of the run, the one
-taken at the start of the frame's last step, all of it at that sample's time (the reply's timestamp):
-position and velocity NED from home (the scenario's origin, at the sea surface), the attitude
-quaternion body FRD -> NED, the IMU's specific force and rate from the scenario's IMU sensor (its
-mount, noise and bias; it measures at every step), rangefinders from the altimeter and the DVL's
-altitude. So SITL's clock runs one physics step behind bulletrov's, and a frame's servo outputs act on
-the state SITL sees from the next reply on (a transport delay of one step, 1-2 ms, as between a real
-vehicle's sensors and its autopilot). Without packets nothing steps: SITL's clock and bulletrov's
-stand still together. A packet with the frame count of the last one (SITL re-sends after a second
+taken at the start of the frame's last step, all of it at that sample's time: position and velocity
+NED from home (the scenario's origin, at the sea surface), the attitude quaternion body FRD -> NED, the
+IMU's specific force and rate from the scenario's IMU sensor (its mount, noise and bias; it measures
+at every step), rangefinders from the altimeter and the DVL's altitude. The reply's timestamp is
+bulletrov's clock after the frame (SITL's clock is bulletrov's; the state it reads is one physics
+step old: a transport delay of one step, 1-2 ms, as between a real vehicle's sensors and its
+autopilot, and a frame's servo outputs act on the state SITL sees from the next reply on). So the
+first reply's timestamp is one step, never 0: SITL takes a timestamp of 0 as no time at all and its
+clock of 0 as "not stopped" (``AP_HAL_SITL/system.cpp`` ``micros64``: the wall clock), and ArduSub
+would boot on the wall clock (docs/ardusub.md, "Determinism"). Without packets nothing steps: SITL's
+clock and bulletrov's stand still together. A packet with the frame count of the last one (SITL re-sends after a second
 without a reply) is answered again without a step, unless it crossed the reply (came within
 :data:`CROSSED_S` of it: SITL would take a second copy for its next frame's reply). Anything else on
 the port is counted and ignored. A script may hold the run at a simulated time
@@ -22,6 +25,7 @@ from __future__ import annotations
 import math
 import operator
 import socket
+import struct
 from dataclasses import dataclass, field
 from time import perf_counter
 from typing import TYPE_CHECKING, Any
@@ -29,8 +33,8 @@ from typing import TYPE_CHECKING, Any
 
 from bulletrov.errors import BulletrovError
 from bulletrov.observer import Observer
-from bulletrov.sitl.protocol import BY_SIZE, MAX_FRAME_RATE_HZ, Refused, ServoPacket, parse_servo_packet, \
-    reply_bytes, steps_per_frame
+from bulletrov.sitl.protocol import BY_SIZE, MAX_FRAME_RATE_HZ, Refused, ServoPacket, fill_reply, \
+    parse_servo_packet, reply_format, steps_per_frame
 from bulletrov.sitl.servos import ServoMap
 
 if TYPE_CHECKING:
@@ -98,6 +102,16 @@ def open_socket(port: int, host: str = "127.0.0.1") -> socket.socket:
     return sock
 
 
+def set_receive_timeout(sock: socket.socket, timeout_s: float) -> None:
+    """A blocking socket whose receive gives up after ``timeout_s`` [s] (BlockingIOError), timed by the
+    kernel (SO_RCVTIMEO). CPython's own socket timeout polls before every receive and every send: two
+    system calls more per frame, a fifth of the bridge's cost."""
+    sock.settimeout(None)
+    whole = int(timeout_s)
+    micro = min(int(round((timeout_s - whole) * 1e6)), 999_999)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("@ll", whole, micro))
+
+
 class Bridge:
     """One vehicle answering one SITL instance on ``sock`` (see the module docstring). Made before the
     run's first step: it attaches an observer of the vehicle's samples (:class:`LastSample`).
@@ -141,7 +155,7 @@ class Bridge:
         self.control = control
         self._dt = float(run.dt)
         self._range_from: list[Any] = []
-        self._range_values: list[float | None] = []
+        self._format = reply_format()  #: the reply's format with the rangefinders' newest text
 
     @property
     def started(self) -> bool:
@@ -153,18 +167,18 @@ class Bridge:
         (returns ``"ended"``) or the scenario's duration is reached (``"done"``). :class:`NoSitl` when
         nothing arrives within ``first_timeout_s``."""
         sock, sim, handle, recvfrom = self.sock, self.sim, self.handle, self.sock.recvfrom
-        sock.settimeout(first_timeout_s)
+        set_receive_timeout(sock, first_timeout_s)
         while True:
             try:
                 data, addr = recvfrom(MAX_DATAGRAM)
-            except socket.timeout:
+            except (BlockingIOError, socket.timeout):
                 if not self.started:
                     raise NoSitl(f"no servo packet from ArduSub SITL within {first_timeout_s:g} s") from None
                 self.stats.ended = f"no packet for {idle_timeout_s:g} s"
                 return "ended"
             if handle(data, addr):
                 if self.stats.frames == 1:
-                    sock.settimeout(idle_timeout_s)
+                    set_receive_timeout(sock, idle_timeout_s)
                 if sim.done:
                     self.stats.ended = "the scenario's duration"
                     return "done"
@@ -247,7 +261,7 @@ class Bridge:
     def hold(self, bridges: "list[Bridge]") -> float:
         """Before the replies of ``bridges`` (this one among them) go: held while the script says so
         (:meth:`TimeControl.hold`). Returns the wall time held [s]."""
-        t = self._sample.k * self._dt
+        t = (self._sample.k + 1) * self._dt  # (the reply's timestamp)
         control = self.control
         if control is None or not control.due(t):
             return 0.0
@@ -275,14 +289,15 @@ class Bridge:
         n, e, d, w, qx, qy, qz, u, v, r = sample.state[:10]
         # the body velocity to NED: v' = v + w t + q_vec x t, t = 2 (q_vec x v)
         tx, ty, tz = 2.0 * (qy * r - qz * v), 2.0 * (qz * u - qx * r), 2.0 * (qx * v - qy * u)
-        values = (sample.k * self._dt, g[0], g[1], g[2], a[0], a[1], a[2], n, e, d,
+        values = ((sample.k + 1) * self._dt, g[0], g[1], g[2], a[0], a[1], a[2], n, e, d,
                   u + w * tx + (qy * tz - qz * ty), v + w * ty + (qz * tx - qx * tz), r + w * tz + (qx * ty - qy * tx),
                   w, qx, qy, qz)
-        return reply_bytes(values, self._ranges())
+        return fill_reply(self._reply_format(), values)
 
-    def _ranges(self) -> list[float | None]:
-        """rng_1, rng_2, ...: each rangefinder's newest distance (None: no echo); read again only when
-        one has measured anew (they measure at 5-10 Hz, the frames come at 1 kHz)."""
+    def _reply_format(self) -> bytes:
+        """The reply's format with rng_1, rng_2, ... written in: each rangefinder's newest distance (no
+        echo: left out), made again only when one has measured anew (they measure at 5-10 Hz, the frames
+        come at 1 kHz)."""
         news = [sensor.last_delivered for sensor, _ in self.rangefinders]
         old = self._range_from
         if len(news) != len(old) or not all(map(operator.is_, news, old)):
@@ -291,8 +306,8 @@ class Bridge:
             for m, (_, output) in zip(news, self.rangefinders):
                 d = float(m[1][output][0]) if m is not None and m[2] else math.nan
                 ranges.append(d if math.isfinite(d) else None)
-            self._range_values = ranges
-        return self._range_values
+            self._format = reply_format(ranges)
+        return self._format
 
 
 def serve_fleet(run: Any, bridges: list[Bridge], first_timeout_s: float, idle_timeout_s: float) -> str:

@@ -77,19 +77,32 @@ REPLY_VALUES = 17  #: numbers in :data:`REPLY_FORMAT`
 _RANGE = tuple(b',"rng_%d":%%.9g' % (i + 1) for i in range(6))  #: SITL reads rng_1..rng_6 (floats)
 
 
+def reply_format(ranges_m: Sequence[float | None] = ()) -> bytes:
+    """:data:`REPLY_FORMAT` completed with the rangefinders' text (None: no echo, the key left out) and the
+    closing brace: one %-format of the 17 numbers then writes the whole reply (the bridge keeps it while
+    the rangefinders have not measured anew). ValueError for a distance that is not finite."""
+    tail = b""
+    for i, r in enumerate(ranges_m):
+        if r is not None:
+            if not math.isfinite(r):
+                raise ValueError(f"a SITL reply carries finite numbers only, got rng_{i + 1} = {r}")
+            tail += _RANGE[i] % r
+    return REPLY_FORMAT + tail + b"}\n"
+
+
 def reply_bytes(values: tuple[float, ...], ranges_m: Sequence[float | None] = ()) -> bytes:
     """The reply from :data:`REPLY_FORMAT`'s 17 numbers in order (timestamp, gyro, accel, position,
     velocity, quaternion) and the rangefinders (None: no echo, the key left out). ValueError for a
     number that is not finite (SITL's parser would read garbage)."""
-    text = REPLY_FORMAT % values
-    total = sum(values)  # nan or inf anywhere: not finite (a sum of finite SITL values cannot overflow)
-    for i, r in enumerate(ranges_m):
-        if r is not None:
-            text += _RANGE[i] % r
-            total += r
-    if not math.isfinite(total):
-        raise ValueError(f"a SITL reply carries finite numbers only, got {values} {tuple(ranges_m)}")
-    return text + b"}\n"
+    return fill_reply(reply_format(ranges_m), values)
+
+
+def fill_reply(fmt: bytes, values: tuple[float, ...]) -> bytes:
+    """The reply: ``fmt`` (:func:`reply_format`) filled with the 17 numbers; ValueError for one that is
+    not finite."""
+    if not math.isfinite(sum(values)):  # nan or inf anywhere (a sum of finite SITL values cannot overflow)
+        raise ValueError(f"a SITL reply carries finite numbers only, got {values}")
+    return fmt % values
 
 
 def state_reply(timestamp_s: float, gyro_frd: Sequence[float], accel_frd: Sequence[float],
