@@ -7,8 +7,8 @@ it heads north, a yaw input turns it the way ArduSub's heading reports, stopping
 for 3 s freezes ArduSub's clock with bulletrov's, ALT_HOLD after a dive to 5 m holds the depth within
 0.2 m for 30 s, ArduSub's depth equals bulletrov's, the motor test of each servo spins the thruster
 ArduSub's motor matrix says. A second run of the same script's first part (boot, arming, forward, yaw
-and the SIGSTOP) gives the same timeseries, byte for byte. Skipped with a reason where the binary
-(GPL: never copied into the project) or pymavlink is absent."""
+and the SIGSTOP) gives the same timeseries, byte for byte, every row. Skipped with a reason where the
+binary (GPL: never copied into the project) or pymavlink is absent."""
 
 from __future__ import annotations
 
@@ -334,35 +334,21 @@ def test_sigstop_of_the_bridge_freezes_ardusubs_clock(flight):
 
 
 def test_two_runs_of_the_same_script_give_the_same_timeseries(flight, tmp_path):
-    """The script's first part again, in a new session (ArduSub booted anew). Byte for byte the same
-    timeseries (every column: state, forces, thruster commands) through ArduSub's boot, MANUAL, arming
-    and STABILIZE, up to the pilot's first input that moves the thrusters; that input (sent while the
-    run is held) acts at the same row. After it the runs part by less than a tenth of the way travelled and a
-fifth of the turn (4 mm and 0.6 degree seen in one run, 2.5 cm and 3.5 degrees in another): ArduSub's
-    own start-up is not a function of simulated time alone (the instant it starts driving its outputs
-    moves by tens of milliseconds from run to run, the physics it was answered with the same), which
-    leaves its estimator a hair apart; it shows once its outputs leave the ESC's dead band
-    (docs/ardusub.md, "Limits")."""
+    """The script's first part again, in a new session (ArduSub booted anew): byte for byte the same
+    timeseries (every column: state, forces, thruster commands, IMU noise included) through ArduSub's
+    boot, MANUAL, arming, STABILIZE, the forward and yaw inputs and the SIGSTOP, every row up to the
+    script's last hold. (With a first reply at timestamp 0 ArduSub booted on the wall clock, SITL's clock
+    of 0 being "not stopped", and the runs parted by centimetres: docs/ardusub.md, "Determinism".)"""
     *_, first = flight
     *_, again = _session(tmp_path / "again", FIRST_PART_S)
     a, b = first.splitlines(), again.splitlines()
     assert a[0] == b[0]
+    held = [r for r in b[1:] if float(r.split(b",")[0]) <= FIRST_PART_S - TICK]
+    assert len(held) > 45 * (FIRST_PART_S - TICK)  # (50 rows a second: the whole part, every row)
+    assert a[1:1 + len(held)] == held
     names = a[0].decode().split(",")
-    t = [float(r.split(b",")[0]) for r in b[1:]]
-    quiet = sum(1 for x in t if x < FORWARD[0])
-    assert quiet > 40 * FORWARD[0] and a[1:1 + quiet] == b[1:1 + quiet]
-    ra, rb = (np.array([[float(x) for x in r.split(b",")] for r in rows[1:len(b)]]) for rows in (a, b))
-    rpm = [names.index(f"rpm_{i + 1}") for i in range(8)]
-    # (STABILIZE's own corrections stay near the dead band's edge, a few hundred RPM at most)
-    acts = [int(np.argmax(np.abs(r[:, rpm]).max(axis=1) > 1000.0)) for r in (ra, rb)]
-    assert acts[0] == acts[1] and t[acts[0]] >= FORWARD[0]
-    w = np.array(t) <= FIRST_PART_S - 1.0
-    apart = {k: np.abs(ra[w, names.index(k)] - rb[w, names.index(k)]).max() for k in ("north", "east", "down", "yaw")}
-    # the same manoeuvre, the same outcome to a few percent: apart by less than a tenth of the way
-    # travelled and a fifth of the turn flown (2.5 cm and 3.5 degrees seen in one run, 4 mm and 0.6 in another)
+    moved = np.array([[float(x) for x in r.split(b",")] for r in held])
     n, e, yaw = (names.index(k) for k in ("north", "east", "yaw"))
-    travelled = np.hypot(ra[w, n] - ra[0, n], ra[w, e] - ra[0, e]).max()
-    turned = np.abs(np.angle(np.exp(1j * (ra[w, yaw] - ra[0, yaw])))).max()
-    assert travelled > 1.0 and turned > math.radians(20.0), (travelled, turned)
-    assert max(apart["north"], apart["east"], apart["down"]) < 0.1 * travelled, (apart, travelled)
-    assert apart["yaw"] < 0.2 * turned, (apart, turned)
+    # (not a run standing still: the pilot's inputs moved it and turned it)
+    assert np.hypot(moved[:, n] - moved[0, n], moved[:, e] - moved[0, e]).max() > 1.0
+    assert np.abs(np.angle(np.exp(1j * (moved[:, yaw] - moved[0, yaw])))).max() > math.radians(20.0)
