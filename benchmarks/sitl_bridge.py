@@ -14,7 +14,8 @@ Prints the median over repeats of: the bridge per frame [us] and its parts (rece
 unpack the packet, map: PWM to commands into the inputs, reply: the state, IMU and rangefinders read
 and written as SITL's JSON, send), the step per frame [us], the bridge / step ratio (the figure to quote on
 a loaded machine), and the bridge's CPU time per frame (thread time, which leaves out what other
-processes take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera).
+processes take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no camera); and the
+least of the repeats (on a loaded machine, the repeat others disturbed least).
 
 With ``--against REF`` (a git revision of this repository, e.g. ``4f6627b``, the bridge before it was
 made faster) the bridge of REF runs too, on the same simulation, repeat by repeat with this one, and
@@ -168,11 +169,16 @@ def main() -> None:
     print(f"  simulation step per frame (1 ms, IMU every step):             {med['step']:.1f} us")
     print(f"  bridge / step: {med['bridge'] / med['step']:.2f}")
     print(f"  bridge CPU time per frame (this thread; leaves out what other processes take): {med['cpu']:.1f} us")
+    least = {k: min(r[k] for r in results) for k in ("bridge", "cpu")}
+    print(f"  least over the repeats (the repeat others disturbed least): bridge {least['bridge']:.1f} us, "
+          f"CPU {least['cpu']:.1f} us")
     if ref_results:
         old = {k: statistics.median(r[k] for r in ref_results) for k in ref_results[0]}
         print(f"  against {args.against}, repeat by repeat on the same simulation (this / that):")
         print("    " + ", ".join(f"{k} {med[k] / old[k]:.2f}" for k in ("bridge", "cpu", *PARTS)))
-        print(f"    its bridge / step: {old['bridge'] / old['step']:.2f} (its bridge {old['bridge']:.1f} us)")
+        its = {k: min(r[k] for r in ref_results) for k in ("bridge", "cpu")}
+        print(f"    its bridge / step: {old['bridge'] / old['step']:.2f} (its bridge {old['bridge']:.1f} us; least over "
+              f"the repeats {its['bridge']:.1f} us, CPU {its['cpu']:.1f} us)")
     sock.close()
     sim.close()
 
