@@ -44,7 +44,27 @@ ARDUSUB = _find_ardusub()
 pytestmark = pytest.mark.skipif(ARDUSUB is None, reason="no ArduSub SITL binary at ../shared/ardusub/ardusub "
                                                         "(or $BULLETROV_ARDUSUB)")
 M = mavutil.mavlink
-INSTANCE = 3  #: ports 9032 (physics) and 5790 (MAVLink): clear of a SITL a user may run on instance 0
+
+
+def _free_instance(first: int) -> int:
+    """The first SITL instance from ``first`` on whose ports are free here (physics UDP 9002 + 10 N,
+    MAVLink TCP 5760 + 10 N .. + 2): another run of this test (a second worktree's suite) may hold one."""
+    for n in range(first, first + 500):
+        try:
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as u:
+                u.bind(("127.0.0.1", 9002 + 10 * n))
+                for port in range(5760 + 10 * n, 5763 + 10 * n):
+                    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as t:
+                        t.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                        t.bind(("0.0.0.0", port))
+            return n
+        except OSError:
+            continue
+    raise RuntimeError(f"no free SITL instance from {first} on")
+
+
+#: clear of a SITL a user may run on instance 0 (ports 9032 and 5790 and up)
+INSTANCE = _free_instance(3 + os.getpid() % 100)
 WAIT = 600.0  #: generous bound on any wait (the machine may be loaded)
 TICK = 0.1  #: the script acts every 0.1 s of simulated time
 #: ArduSub's vectored_6dof motor factors (AP_Motors6DOF::setup_motors): roll, pitch, yaw, throttle,
