@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Annotated, Any, Union
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 
 from bulletrov.errors import ConfigError, excerpt
 
@@ -22,6 +22,13 @@ def seed_problem(seed: int) -> str | None:
     if not 0 <= seed < SEED_END:
         return f"a seed is a whole number from 0 to 2^63 - 1 ({SEED_END - 1}), got {excerpt(seed)}"
     return None
+
+
+def _seed(seed: int) -> int:
+    problem = seed_problem(seed)
+    if problem:
+        raise ValueError(problem)
+    return seed
 
 
 def _number(x: Any) -> float:
@@ -78,14 +85,18 @@ def _scalar_or_vector(x: Any) -> float | list[float]:
 
 
 Number = Annotated[float, BeforeValidator(_number)]
+Positive = Annotated[Number, Field(gt=0)]  #: a number > 0 ("must be positive, got 0")
+NonNegative = Annotated[Number, Field(ge=0)]  #: a number >= 0 ("must not be negative, got -1")
+Seed = Annotated[int, AfterValidator(_seed)]
+Vec2 = Annotated[list[float], _vector(2)]
 Vec3 = Annotated[list[float], _vector(3)]
+Vec4 = Annotated[list[float], _vector(4)]
 Vec6 = Annotated[list[float], _vector(6)]
 VecN = Annotated[list[float], _vector(None)]
 Mat3 = Annotated[list[list[float]], _matrix(3, 3)]
 Mat6 = Annotated[list[list[float]], BeforeValidator(_diag_or_matrix6)]
 Mat6xN = Annotated[list[list[float]], _matrix(6, None)]
 ScalarOrVec = Annotated[Union[float, list[float]], BeforeValidator(_scalar_or_vector)]
-Cubic = Annotated[list[float], _vector(4)]
 
 
 class Strict(BaseModel):
@@ -217,9 +228,14 @@ def _in_our_words(e: Any, msg: str) -> str:
     """A pydantic error message (``Input should be less than or equal to 4096``) in the project's
     words (``must be at most 4096, got 5000``); types not listed keep pydantic's text, its ``Input
     should be`` said as ``expected``."""
+    ctx = e.get("ctx") or {}
     template = _MESSAGES.get(e["type"])
+    if ctx.get("gt") == 0:  # the bounds of Positive and NonNegative
+        template = "must be positive, got {input}"
+    elif ctx.get("ge") == 0:
+        template = "must not be negative, got {input}"
     if template is not None:
-        fields = {k: _bound(v) for k, v in (e.get("ctx") or {}).items()}
+        fields = {k: _bound(v) for k, v in ctx.items()}
         fields["input"] = excerpt(e.get("input"))
         try:
             return template.format(**fields)

@@ -506,7 +506,7 @@ def test_two_modules_of_one_type_need_their_own_topics(tmp_path, capsys):
 
 BAD_PARAMS = {  # module entry edit -> (key, words of the message)
     "typo": ({"los_b": {"lookahed": 3}}, "control.modules.1.lookahed", "unknown key"),
-    "not positive": ({"los_b": {"lookahead": 0}}, "control.modules.1.lookahead", "greater than 0"),
+    "not positive": ({"los_b": {"lookahead": 0}}, "control.modules.1.lookahead", "must be positive, got 0"),
     "not a number": ({"los_b": {"speed": "fast"}}, "control.modules.1.speed", "expected a number"),
     "gain typo": ({"path_controller": {"gains": {"heading": {"kpp": 1}}}},
                   "control.modules.2.gains.heading.kpp", "unknown key"),

@@ -9,10 +9,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from bulletrov.actuators.base import Actuator
-from bulletrov.fields import KeyProblem, Number, Strict, Vec3
+from bulletrov.fields import NonNegative, Positive, Strict, Vec3
 from bulletrov.frames import cross, quat_to_rotation
 
 
@@ -20,18 +20,9 @@ class TetherParams(Strict):
     anchor_ned: Vec3 = Field(description="the line's fixed end, world NED [m]")
     attach_body: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0],
                               description="the line's end on the vehicle, body FRD from the CO [m]")
-    length: Number = Field(description="unstretched length [m]")
-    stiffness: Number = Field(description="axial stiffness EA / length [N/m]")
-    damping: Number = Field(0.0, description="axial damping while taut [N s/m]")
-
-    @model_validator(mode="after")
-    def _check(self) -> "TetherParams":
-        for key in ("length", "stiffness"):
-            if getattr(self, key) <= 0:
-                raise KeyProblem(key, "must be positive")
-        if self.damping < 0:
-            raise KeyProblem("damping", "must not be negative")
-        return self
+    length: Positive = Field(description="unstretched length [m]")
+    stiffness: Positive = Field(description="axial stiffness EA / length [N/m]")
+    damping: NonNegative = Field(0.0, description="axial damping while taut [N s/m]")
 
 
 class Tether(Actuator):

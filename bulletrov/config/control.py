@@ -10,7 +10,7 @@ from typing import Any
 
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, Number, Strict
+from bulletrov.fields import KeyProblem, NonNegative, Number, Strict
 
 #: the keys of a module entry that are not its parameters
 COMMON_KEYS = {"type", "name", "rate", "inputs", "outputs", "queued"}
@@ -40,11 +40,5 @@ class ControlConfig(Strict):
     switches: list[SwitchConfig] = Field(default_factory=list)
     external: list[str] = Field(default_factory=list, description="topics published from outside the "
                                 "scenario (Simulation.publish, a ROS node): modules may read them")
-    tick_timeout: Number = Field(10.0, description="the longest one module's tick may take [s of wall time]; "
-                                 "0: no limit")
-
-    @model_validator(mode="after")
-    def _check_timeout(self) -> "ControlConfig":
-        if self.tick_timeout < 0:
-            raise KeyProblem("tick_timeout", "must not be negative (0: no limit)")
-        return self
+    tick_timeout: NonNegative = Field(10.0, description="the longest one module's tick may take [s of wall time]; "
+                                      "0: no limit")

@@ -13,7 +13,7 @@ from bulletrov.config.control import ControlConfig
 from bulletrov.config.randomize import RandomizeConfig
 from bulletrov.config.vehicle import VehicleConfig
 from bulletrov.errors import excerpt
-from bulletrov.fields import KeyProblem, Number, Strict, Vec3, Vec6, VecN, seed_problem
+from bulletrov.fields import KeyProblem, NonNegative, Number, Positive, Seed, Strict, Vec3, Vec6, VecN
 from bulletrov.ros.config import RosConfig
 from bulletrov.sensors.config import SensorConfig
 from bulletrov.world.config import WorldConfig
@@ -22,16 +22,8 @@ from bulletrov.world.config import WorldConfig
 class GaussMarkovConfig(Strict):
     """A slowly varying part of the current (first-order Gauss-Markov per horizontal component)."""
 
-    std: Number = Field(description="stationary standard deviation per component [m/s]")
-    time_constant: Number = Field(description="correlation time T [s]")
-
-    @model_validator(mode="after")
-    def _check(self) -> "GaussMarkovConfig":
-        if self.std < 0:
-            raise KeyProblem("std", "must not be negative")
-        if self.time_constant <= 0:
-            raise KeyProblem("time_constant", "must be positive")
-        return self
+    std: NonNegative = Field(description="stationary standard deviation per component [m/s]")
+    time_constant: Positive = Field(description="correlation time T [s]")
 
 
 class CurrentConfig(Strict):
@@ -39,7 +31,7 @@ class CurrentConfig(Strict):
 
     profile: list[Vec3] | None = Field(None, description="rows [depth, north, east] (m, m/s), depths increasing")
     variation: GaussMarkovConfig | None = None
-    update_period: Number = Field(0.1, description="the engines hold the current this long [s]")
+    update_period: Positive = Field(0.1, description="the engines hold the current this long [s]")
 
     @model_validator(mode="after")
     def _check(self) -> "CurrentConfig":
@@ -47,23 +39,17 @@ class CurrentConfig(Strict):
             depths = [row[0] for row in self.profile]
             if not depths or any(b <= a for a, b in zip(depths, depths[1:])):
                 raise KeyProblem("profile", "rows [depth, north, east] with depths increasing")
-        if self.update_period <= 0:
-            raise KeyProblem("update_period", "must be positive")
         return self
 
 
 class EnvironmentConfig(Strict):
-    water_density: Number = 1025.0
-    gravity: Number = 9.81
+    water_density: Positive = 1025.0
+    gravity: NonNegative = 9.81
     current_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     current: CurrentConfig | None = None
 
     @model_validator(mode="after")
     def _check(self) -> "EnvironmentConfig":
-        if self.water_density <= 0:
-            raise KeyProblem("water_density", "must be positive")
-        if self.gravity < 0:
-            raise KeyProblem("gravity", "must not be negative")
         if self.current is not None and self.current.profile is not None and any(self.current_ned):
             raise KeyProblem("current_ned", "give either current_ned or current.profile")
         return self
@@ -83,25 +69,18 @@ MAX_OUTPUT_ROWS = 10_000_000
 
 
 class SimulationConfig(Strict):
-    dt: Number = 0.01
-    duration: Number = 30.0
-    seed: int = 0
+    dt: Positive = 0.01
+    duration: Positive = 30.0
+    seed: Seed = 0
     integrator: Literal["euler", "rk4"] = Field("euler", description="reference engine only")
 
     @model_validator(mode="after")
     def _check(self) -> "SimulationConfig":
-        if self.dt <= 0:
-            raise KeyProblem("dt", f"must be positive, got {self.dt}")
         if self.dt < MIN_DT:
             raise KeyProblem("dt", f"{self.dt:g} s is below the smallest physics step of {MIN_DT:g} s "
                              f"({1 / MIN_DT / 1e3:g} kHz) the models and integrators are made for")
-        if self.duration <= 0:
-            raise KeyProblem("duration", f"must be positive, got {self.duration}")
         if self.duration / self.dt > 1e9:
             raise KeyProblem("duration", "more than 1e9 steps")
-        problem = seed_problem(self.seed)
-        if problem:
-            raise KeyProblem("seed", problem)
         return self
 
 
@@ -154,19 +133,13 @@ def _topics(x: Any) -> bool | list[str]:
 
 
 class OutputConfig(Strict):
-    rate: Number | None = Field(None, description="rows per simulated second; default: every physics step")
+    rate: Positive | None = Field(None, description="rows per simulated second; default: every physics step")
     plots: bool = True
     topics: Annotated[Union[bool, list[str]], BeforeValidator(_topics)] = Field(
         False, description="record the control bus to topics.mcap: true for every topic, or a list of names / "
                            "shell patterns")
     bag: Literal["none", "ros1", "ros2"] = Field("none", description="record the ROS topics of the run: "
                                                  "ros1: run.bag, ros2: rosbag2/ (MCAP)")
-
-    @model_validator(mode="after")
-    def _check(self) -> "OutputConfig":
-        if self.rate is not None and self.rate <= 0:
-            raise KeyProblem("rate", "must be positive")
-        return self
 
 
 #: the sections of one vehicle: with several vehicles (``vehicles:``) they go into each one's entry

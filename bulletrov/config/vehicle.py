@@ -7,8 +7,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from bulletrov.fields import Cubic, KeyProblem, Mat3, Mat6, Mat6xN, Number, ScalarOrVec, Strict, Vec3, VecN, \
-    positive_definite
+from bulletrov.fields import KeyProblem, Mat3, Mat6, Mat6xN, NonNegative, Positive, ScalarOrVec, Strict, Vec3, Vec4, \
+    VecN, positive_definite
 from bulletrov.config.ardusub import ArduSubConfig
 from bulletrov.sensors.config import MountConfig
 
@@ -67,7 +67,7 @@ class CommandModelConfig(Strict):
 
     polynomial: VecN | None = Field(None, description="steady thrust F(c) [N], highest power of c first")
     table: CommandTable | None = None
-    limit: Number = Field(1.0, description="command saturation |c| (normalised)")
+    limit: Positive = Field(1.0, description="command saturation |c| (normalised)")
     dynamics: TransferFunction | None = Field(None, description="thrust / steady thrust; none: instantaneous")
 
     @model_validator(mode="after")
@@ -76,8 +76,6 @@ class CommandModelConfig(Strict):
             raise KeyProblem("polynomial", "give exactly one of 'polynomial' or 'table'")
         if self.polynomial is not None and not self.polynomial:
             raise KeyProblem("polynomial", "needs at least one coefficient")
-        if self.limit <= 0:
-            raise KeyProblem("limit", "must be positive")
         cs = np.linspace(-self.limit, self.limit, 2001)
         f = np.array([self.steady_thrust(float(c)) for c in cs])
         key = "polynomial" if self.polynomial is not None else "table"
@@ -110,8 +108,8 @@ class ThrustersConfig(Strict):
 
     model: Literal["kt", "command"] = "kt"
     diameter: ScalarOrVec | None = Field(None, description="propeller diameter(s) [m]")
-    kt_forward: Cubic | None = Field(None, description="K_T(J) cubic for n > 0, highest power first")
-    kt_reverse: Cubic | None = Field(None, description="K_T(J) cubic for n < 0, highest power first")
+    kt_forward: Vec4 | None = Field(None, description="K_T(J) cubic for n > 0, highest power first")
+    kt_reverse: Vec4 | None = Field(None, description="K_T(J) cubic for n < 0, highest power first")
     advance_velocity: Literal["surge", "axial", "none"] = "surge"
     max_rpm: ScalarOrVec | None = Field(None, description="RPM saturation (one or per thruster)")
     allocation: Mat6xN | None = Field(None, description="6xN thrust allocation matrix T, tau = T f")
@@ -195,12 +193,12 @@ class VehicleConfig(Strict):
     name: str
     base: str | None = None
     urdf: str = Field(description="URDF file (geometry; its inertial is generated from this file)")
-    mass: Number
+    mass: Positive
     inertia_co: Mat3 = Field(description="inertia about the CO [kg m^2], body FRD")
     cog: Vec3
     cob: Vec3
-    buoyancy: Number | None = None
-    volume: Number | None = None
+    buoyancy: NonNegative | None = None
+    volume: NonNegative | None = None
     added_mass: Mat6
     linear_damping: Mat6
     quadratic_damping: Mat6
@@ -212,14 +210,8 @@ class VehicleConfig(Strict):
 
     @model_validator(mode="after")
     def _check_physics(self) -> "VehicleConfig":
-        if self.mass <= 0:
-            raise KeyProblem("mass", f"must be positive, got {self.mass}")
         if (self.buoyancy is None) == (self.volume is None):
             raise KeyProblem("buoyancy", "give exactly one of 'buoyancy' (N) or 'volume' (m^3)")
-        for key in ("buoyancy", "volume"):
-            v = getattr(self, key)
-            if v is not None and v < 0:
-                raise KeyProblem(key, f"must not be negative, got {v}")
         i_co = np.array(self.inertia_co)
         if not np.allclose(i_co, i_co.T, atol=1e-9 * max(1.0, np.abs(i_co).max())):
             raise KeyProblem("inertia_co", "must be symmetric")

@@ -12,12 +12,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, Number, Strict, Vec3, _vector
+from bulletrov.fields import KeyProblem, NonNegative, Number, Positive, Strict, Vec2, Vec3, Vec4, _vector
 
-Positive = Annotated[Number, Field(gt=0)]
-NonNegative = Annotated[Number, Field(ge=0)]
-Vec4 = Annotated[list[float], _vector(4)]
-Vec2 = Annotated[list[float], _vector(2)]
 
 class PathSpec(Strict):
     """``path:`` of a planner: the shape and its keys (unused keys of other shapes are allowed)."""

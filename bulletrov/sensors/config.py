@@ -6,27 +6,23 @@ from typing import Literal, Union
 
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, Number, ScalarOrVec, Strict, Vec3
+from bulletrov.fields import KeyProblem, NonNegative, Number, Positive, ScalarOrVec, Strict, Vec3
 
 
 class NoiseSpec(Strict):
     """Noise of one measured field. ``density`` [unit/sqrt(Hz)] gives std = density sqrt(rate)."""
 
     std: ScalarOrVec = 0.0
-    density: Number | None = None
+    density: NonNegative | None = None
     bias: ScalarOrVec = 0.0
-    random_walk: Number = Field(0.0, description="bias random walk [unit/sqrt(s)]")
-    quantization: Number = 0.0
+    random_walk: NonNegative = Field(0.0, description="bias random walk [unit/sqrt(s)]")
+    quantization: NonNegative = 0.0
 
     @model_validator(mode="after")
     def _check(self) -> "NoiseSpec":
         stds = self.std if isinstance(self.std, list) else [self.std]
         if any(s < 0 for s in stds):
             raise KeyProblem("std", "must not be negative")
-        for key in ("density", "random_walk", "quantization"):
-            v = getattr(self, key)
-            if v is not None and v < 0:
-                raise KeyProblem(key, "must not be negative")
         return self
 
 
@@ -70,18 +66,14 @@ class SensorConfig(Strict):
 
     type: str
     name: str | None = None
-    rate: Number = 10.0
+    rate: Positive = 10.0
     mount: Union[MountConfig, str, None] = None
     noise: Union[dict[str, NoiseSpec], NoiseSpec, None] = None
-    latency: Number = 0.0
+    latency: NonNegative = 0.0
     faults: list[FaultSpec] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _check_common(self) -> "SensorConfig":
-        if self.rate <= 0:
-            raise KeyProblem("rate", f"must be positive, got {self.rate}")
-        if self.latency < 0:
-            raise KeyProblem("latency", "must not be negative")
         if self.name is not None and not self.name.replace("-", "_").isidentifier():
             raise KeyProblem("name", "letters, digits, '_' and '-' only")
         return self

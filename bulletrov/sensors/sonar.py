@@ -22,7 +22,7 @@ import numpy as np
 from bulletrov._pybullet import pb
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, Number, Strict, VecN
+from bulletrov.fields import KeyProblem, NonNegative, Number, Strict, VecN
 from bulletrov.frames import ned_to_enu
 from bulletrov.render.scene import hidden_from_tiny
 from bulletrov.sensors.acoustics import beam_pattern, echo_image, fan_maps, time_varied_gain_db, to_display
@@ -65,7 +65,7 @@ class SonarConfig(SensorConfig):
     range_bins: int | None = None
     beams: int | None = None
     beam_width_deg: Number | None = Field(None, description="horizontal -3 dB width of a beam [deg]")
-    absorption_db_per_m: Number | None = None
+    absorption_db_per_m: NonNegative | None = None
     speckle: bool = True
     noise: SonarNoise | None = None  # type: ignore[assignment]
     dynamic_range_db: Number = Field(50.0, gt=0)
@@ -89,8 +89,6 @@ class SonarConfig(SensorConfig):
             raise KeyProblem("beams", "must be in 2..2048")
         if not 0 < float(self.beam_width_deg or 0) <= self.fov_deg[0]:
             raise KeyProblem("beam_width_deg", "must be positive and at most the horizontal field of view")
-        if float(self.absorption_db_per_m or 0) < 0:
-            raise KeyProblem("absorption_db_per_m", "must not be negative")
         return self
 
 

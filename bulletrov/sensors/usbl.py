@@ -5,9 +5,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
-from bulletrov.fields import KeyProblem, Number, Vec3
+from bulletrov.fields import NonNegative, Number, Positive, Vec3
 from bulletrov.modifiers.noise import GaussianNoise
 from bulletrov.sensors.base import Output, Sensor, Truth
 from bulletrov.sensors.config import SensorConfig
@@ -16,17 +16,9 @@ from bulletrov.sensors.config import SensorConfig
 class UsblConfig(SensorConfig):
     rate: Number = 1.0
     transceiver_ned: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    std_base: Number = Field(0.05, description="position noise std at zero range [m]")
-    std_per_range: Number = Field(0.01, description="added std per metre of slant range (1% of range)")
-    max_range: Number = 1000.0
-
-    @model_validator(mode="after")
-    def _check(self) -> "UsblConfig":
-        if self.std_base < 0 or self.std_per_range < 0:
-            raise KeyProblem("std_per_range", "must not be negative")
-        if self.max_range <= 0:
-            raise KeyProblem("max_range", "must be positive")
-        return self
+    std_base: NonNegative = Field(0.05, description="position noise std at zero range [m]")
+    std_per_range: NonNegative = Field(0.01, description="added std per metre of slant range (1% of range)")
+    max_range: Positive = 1000.0
 
 
 class UsblSensor(Sensor):

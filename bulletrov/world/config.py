@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-from typing import Literal, Union
+from typing import Annotated, Literal, Union
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
-from bulletrov.fields import KeyProblem, Number, Strict, Vec3, VecN, seed_problem
-
-Color = VecN  # RGB or RGBA in 0..1
+from bulletrov.fields import KeyProblem, Number, Positive, Seed, Strict, Vec2, Vec3, VecN
 
 
-def _check_color(c: list[float] | None, key: str) -> None:
-    if c is not None and (len(c) not in (3, 4) or any(v < 0 or v > 1 for v in c)):
-        raise KeyProblem(key, "expected 3 or 4 numbers in 0..1 (RGB or RGBA)")
+def _color(c: list[float]) -> list[float]:
+    if len(c) not in (3, 4) or any(v < 0 or v > 1 for v in c):
+        raise ValueError("expected 3 or 4 numbers in 0..1 (RGB or RGBA)")
+    return c
+
+
+Color = Annotated[VecN, AfterValidator(_color)]  #: RGB or RGBA in 0..1
 
 
 class SeabedConfig(Strict):
@@ -27,8 +29,8 @@ class SeabedConfig(Strict):
     heightmap: str | None = None
     resolution: Number = Field(1.0, description="metres per pixel")
     depth_range: VecN | None = Field(None, description="[shallowest, deepest] depth [m]")
-    center_ne: VecN = Field(default_factory=lambda: [0.0, 0.0])
-    extent: Number = Field(1000.0, description="flat: side of the square bottom [m]")
+    center_ne: Vec2 = Field(default_factory=lambda: [0.0, 0.0])
+    extent: Positive = Field(1000.0, description="flat: side of the square bottom [m]")
     color: Color = Field(default_factory=lambda: [1.0, 1.0, 1.0])
     texture: str | None = Field("sand.png", description="image tiled over the bottom (camera detail); null: none")
     texture_size: Number = Field(4.0, description="metres covered by one tile of the texture")
@@ -51,11 +53,6 @@ class SeabedConfig(Strict):
         if self.depth_range is not None and (len(self.depth_range) != 2 or not 0 <= self.depth_range[0]
                                              < self.depth_range[1]):
             raise KeyProblem("depth_range", "expected [shallowest, deepest] with 0 <= shallowest < deepest")
-        if len(self.center_ne) != 2:
-            raise KeyProblem("center_ne", "expected 2 numbers (north, east)")
-        if self.extent <= 0:
-            raise KeyProblem("extent", "must be positive")
-        _check_color(self.color, "color")
         return self
 
 
@@ -66,11 +63,6 @@ class _Placed(Strict):
     color: Color = Field(default_factory=lambda: [0.45, 0.45, 0.45])
     name: str | None = None
     reflectivity: Number = Field(0.9, ge=0, le=1, description="acoustic (Lambertian) reflectivity for sonars")
-
-    @model_validator(mode="after")
-    def _check_placed(self) -> "_Placed":
-        _check_color(self.color, "color")
-        return self
 
 
 class BoxObstacle(_Placed):
@@ -86,25 +78,13 @@ class BoxObstacle(_Placed):
 
 class CylinderObstacle(_Placed):
     type: Literal["cylinder"]
-    radius: Number
-    length: Number = Field(description="along the object's x axis (forward) [m]")
-
-    @model_validator(mode="after")
-    def _check_size(self) -> "CylinderObstacle":
-        if self.radius <= 0 or self.length <= 0:
-            raise KeyProblem("radius", "radius and length must be positive")
-        return self
+    radius: Positive
+    length: Positive = Field(description="along the object's x axis (forward) [m]")
 
 
 class SphereObstacle(_Placed):
     type: Literal["sphere"]
-    radius: Number
-
-    @model_validator(mode="after")
-    def _check_size(self) -> "SphereObstacle":
-        if self.radius <= 0:
-            raise KeyProblem("radius", "must be positive")
-        return self
+    radius: Positive
 
 
 class MeshObstacle(_Placed):
@@ -120,7 +100,7 @@ class RocksConfig(Strict):
     """Rocks scattered on the seabed (a seeded, reproducible layout)."""
 
     count: int = Field(ge=0)
-    seed: int = 0
+    seed: Seed = 0
     radius: VecN = Field(default_factory=lambda: [0.3, 1.2], description="[min, max] [m]")
     area_ne: list[VecN] = Field(description="[[north_min, east_min], [north_max, east_max]]")
     color: Color = Field(default_factory=lambda: [0.36, 0.34, 0.31])
@@ -132,9 +112,6 @@ class RocksConfig(Strict):
             raise KeyProblem("radius", "expected [min, max] with 0 < min <= max")
         if len(self.area_ne) != 2 or any(len(p) != 2 for p in self.area_ne):
             raise KeyProblem("area_ne", "expected [[north_min, east_min], [north_max, east_max]]")
-        problem = seed_problem(self.seed)
-        if problem:
-            raise KeyProblem("seed", problem)
         return self
 
 
@@ -142,7 +119,7 @@ class PipelineConfig(Strict):
     """A pipeline lying on the seabed along a polyline."""
 
     points_ne: list[VecN] = Field(description="polyline vertices [[north, east], ...]")
-    diameter: Number = 0.5
+    diameter: Positive = 0.5
     color: Color = Field(default_factory=lambda: [0.75, 0.42, 0.12])
     name: str = "pipeline"
     reflectivity: Number = Field(0.9, ge=0, le=1, description="acoustic (Lambertian) reflectivity for sonars")
@@ -151,8 +128,6 @@ class PipelineConfig(Strict):
     def _check(self) -> "PipelineConfig":
         if len(self.points_ne) < 2 or any(len(p) != 2 for p in self.points_ne):
             raise KeyProblem("points_ne", "expected at least 2 points [north, east]")
-        if self.diameter <= 0:
-            raise KeyProblem("diameter", "must be positive")
         return self
 
 
