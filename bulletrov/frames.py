@@ -24,8 +24,6 @@ SQRT_HALF = math.sqrt(0.5)
 R_NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 #: Rotation of FRD vectors into FLU (and back).
 R_FLU_FRD = np.diag([1.0, -1.0, -1.0])
-#: q_ned_enu: a half turn about the axis (1, 1, 0)/sqrt(2) (its own inverse up to sign).
-Q_NED_ENU = np.array([0.0, SQRT_HALF, SQRT_HALF, 0.0])
 #: q_flu_frd: a half turn about x.
 Q_FLU_FRD = np.array([0.0, 1.0, 0.0, 0.0])
 
@@ -204,15 +202,6 @@ def quat_rate_matrix(q: np.ndarray) -> np.ndarray:
     return 0.5 * np.array([[-x, -y, -z], [w, -z, y], [z, w, -x], [-y, x, w]])
 
 
-@kernel
-def kinematics_matrix(q: np.ndarray) -> np.ndarray:
-    """J_q(q) = blockdiag(R(q), T_q(q)), 7x6, with eta_dot = J_q(q) nu (thesis eq. 4.12-4.13)."""
-    j = np.zeros((7, 6))
-    j[0:3, 0:3] = quat_to_rotation(q)
-    j[3:7, 3:6] = quat_rate_matrix(q)
-    return j
-
-
 def euler_ned_from_enu(rpy_enu_flu: np.ndarray) -> np.ndarray:
     """zyx Euler angles of FRD in NED from zyx Euler angles of FLU in ENU (rad).
 
@@ -220,9 +209,6 @@ def euler_ned_from_enu(rpy_enu_flu: np.ndarray) -> np.ndarray:
     """
     q_enu = quat_from_euler(float(rpy_enu_flu[0]), float(rpy_enu_flu[1]), float(rpy_enu_flu[2]))
     return euler_from_quat(quat_ned_frd_from_enu_flu(q_enu))
-
-
-euler_enu_from_ned = euler_ned_from_enu  #: zyx Euler angles of FLU in ENU from those of FRD in NED (the same map)
 
 
 def wrap_angle(a: float) -> float:

@@ -16,7 +16,7 @@ import numpy as np
 
 from bulletrov._jit import kernel
 from bulletrov.frames import cross, skew
-from bulletrov.smallmat import matmul, matvec
+from bulletrov.smallmat import matvec
 
 
 class HydroParams(NamedTuple):
@@ -55,40 +55,8 @@ def inertia_about_cog(mass: float, r_g: np.ndarray, inertia_co: np.ndarray) -> n
 
 
 @kernel
-def coriolis_rigid_body(mass: float, r_g: np.ndarray, inertia_co: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """C_RB(nu) (eq. D.3): [[0, -m S(v1) - m S(v2) S(r_g)], [-m S(v1) + m S(r_g) S(v2), -S(I_co v2)]]."""
-    v1 = nu[:3].copy()
-    v2 = nu[3:].copy()
-    s_v1 = skew(v1)
-    s_v2 = skew(v2)
-    s_rg = skew(r_g)
-    upper = -mass * s_v1 - mass * matmul(s_v2, s_rg)
-    lower = -mass * s_v1 + mass * matmul(s_rg, s_v2)
-    ang = -skew(matvec(inertia_co, v2))
-    c = np.zeros((6, 6))
-    c[:3, 3:] = upper
-    c[3:, :3] = lower
-    c[3:, 3:] = ang
-    return c
-
-
-@kernel
-def coriolis_added_mass(m_a: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
-    """C_A(nu_r) (eq. D.4), including the Munk moment; evaluate at the relative velocity nu_r."""
-    ab = matvec(m_a, nu_r)
-    a = ab[:3].copy()
-    b = ab[3:].copy()
-    s_a = skew(a)
-    c = np.zeros((6, 6))
-    c[:3, 3:] = -s_a
-    c[3:, :3] = -s_a
-    c[3:, 3:] = -skew(b)
-    return c
-
-
-@kernel
 def coriolis_rigid_body_force(mass: float, r_g: np.ndarray, inertia_co: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """C_RB(nu) nu in vector form (Newton-Euler about the CO; equals :func:`coriolis_rigid_body` times nu).
+    """C_RB(nu) nu in vector form (Newton-Euler about the CO; equals C_RB(nu) of eq. D.3 times nu).
 
     [m (w x v + w x (w x r_g)),  w x (I_co w) + m r_g x (w x v)]
     """
@@ -143,28 +111,6 @@ def restoring_force(
     g[:3] = -(f_g + f_b)
     g[3:] = -(cross(r_g, f_g) + cross(r_b, f_b))
     return g
-
-
-@kernel
-def restoring_force_euler(
-    roll: float, pitch: float, weight: float, buoyancy: float, r_g: np.ndarray, r_b: np.ndarray
-) -> np.ndarray:
-    """g(eta) written out in Euler angles exactly as eq. D.7 (used to check :func:`restoring_force`)."""
-    sphi, cphi = math.sin(roll), math.cos(roll)
-    sth, cth = math.sin(pitch), math.cos(pitch)
-    w, b = weight, buoyancy
-    xg, yg, zg = r_g[0], r_g[1], r_g[2]
-    xb, yb, zb = r_b[0], r_b[1], r_b[2]
-    return np.array(
-        [
-            (w - b) * sth,
-            -(w - b) * cth * sphi,
-            -(w - b) * cth * cphi,
-            -(yg * w - yb * b) * cth * cphi + (zg * w - zb * b) * cth * sphi,
-            (zg * w - zb * b) * sth + (xg * w - xb * b) * cth * cphi,
-            -(xg * w - xb * b) * cth * sphi - (yg * w - yb * b) * sth,
-        ]
-    )
 
 
 @kernel

@@ -291,16 +291,6 @@ def motor_params(time_constant: np.ndarray, max_rpm: np.ndarray, dt: float) -> n
 
 
 @kernel
-def thrust_from_rpm(
-    rpm: np.ndarray, nu_r: np.ndarray, tp: ThrusterParams, water_density: float
-) -> np.ndarray:
-    """Thrust [N] per thruster for commanded RPM (saturated) at water-relative body velocity nu_r."""
-    n_rps = saturate_rpm(rpm, tp.max_rpm) / 60.0
-    va = advance_velocities(tp.advance, tp.axis, nu_r)
-    return thrust_from_rps(n_rps, va, tp, water_density)
-
-
-@kernel
 def allocate(allocation: np.ndarray, thrust: np.ndarray) -> np.ndarray:
     """Body wrench tau = T f [N, N m] (eq. 4.8)."""
     tau = np.zeros(6)

@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from bulletrov.errors import ConfigError
-from bulletrov.frames import R_FLU_FRD, euler_from_quat, quat_from_euler, quat_to_rotation, rotation_to_quat
-from bulletrov.urdf_geometry import collision_box_corners, hull_extent  # noqa: F401  (re-exported)
+from bulletrov.frames import R_FLU_FRD, euler_from_quat, rotation_to_quat
 from bulletrov.vehicle import VehicleModel
 
 
@@ -65,22 +64,3 @@ def urdf_text(model: VehicleModel) -> str:
         if fn and not fn.startswith(("/", "package:", "file:")):
             mesh.set("filename", str((path.parent / fn).resolve()))
     return ET.tostring(root, encoding="unicode")
-
-
-def read_inertial(path: str | Path) -> tuple[np.ndarray, float, np.ndarray]:
-    """(origin xyz, mass, inertia matrix in the link axes) of the root link's <inertial> (FLU)."""
-    link = ET.parse(path).getroot().find("link")
-    assert link is not None
-    inertial = link.find("inertial")
-    if inertial is None:
-        raise ConfigError("root link has no <inertial>", path)
-    origin = inertial.find("origin")
-    xyz = np.array([float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()])
-    mass = float(inertial.find("mass").get("value"))  # type: ignore[union-attr]
-    i = inertial.find("inertia")
-    assert i is not None
-    g = lambda k: float(i.get(k, "0"))  # noqa: E731
-    inertia = np.array([[g("ixx"), g("ixy"), g("ixz")], [g("ixy"), g("iyy"), g("iyz")], [g("ixz"), g("iyz"), g("izz")]])
-    rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
-    r = quat_to_rotation(quat_from_euler(rpy[0], rpy[1], rpy[2]))
-    return xyz, mass, r @ inertia @ r.T

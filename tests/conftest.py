@@ -8,7 +8,12 @@ from typing import Any
 import numpy as np
 import pytest
 
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
 from bulletrov.config import load_scenario_dict
+from bulletrov.frames import quat_from_euler, quat_to_rotation
+from bulletrov.thrusters import ThrusterParams, advance_velocities, saturate_rpm, thrust_from_rps
 
 pytest_plugins = ["rosmaster"]  # the ros_env fixture: a real rosmaster for the ROS tests
 from bulletrov.simulation import RunResult, run_scenario
@@ -17,6 +22,28 @@ from bulletrov.simulation import RunResult, run_scenario
 def scenario(**sections: Any):  # type: ignore[no-untyped-def]
     """A scenario from keyword sections (``inputs={...}``, ``simulation={...}``), vehicle Minerva by default."""
     return load_scenario_dict(copy.deepcopy(sections))
+
+
+def thrust_from_rpm(rpm: np.ndarray, nu_r: np.ndarray, tp: ThrusterParams, water_density: float) -> np.ndarray:
+    """Thrust [N] per thruster for commanded RPM (saturated) at water-relative body velocity nu_r."""
+    n_rps = saturate_rpm(rpm, tp.max_rpm) / 60.0
+    return thrust_from_rps(n_rps, advance_velocities(tp.advance, tp.axis, nu_r), tp, water_density)
+
+
+def read_inertial(path: str | Path) -> tuple[np.ndarray, float, np.ndarray]:
+    """(origin xyz, mass, inertia matrix in the link axes) of a URDF's root link <inertial> (FLU)."""
+    inertial = ET.parse(path).getroot().find("link").find("inertial")  # type: ignore[union-attr]
+    assert inertial is not None, f"{path}: the root link has no <inertial>"
+    origin = inertial.find("origin")
+    xyz = np.array([float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()])
+    mass = float(inertial.find("mass").get("value"))  # type: ignore[union-attr]
+    i = inertial.find("inertia")
+    assert i is not None
+    g = lambda k: float(i.get(k, "0"))  # noqa: E731
+    inertia = np.array([[g("ixx"), g("ixy"), g("ixz")], [g("ixy"), g("iyy"), g("iyz")], [g("ixz"), g("iyz"), g("izz")]])
+    rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+    r = quat_to_rotation(quat_from_euler(rpy[0], rpy[1], rpy[2]))
+    return xyz, mass, r @ inertia @ r.T
 
 
 def run(engine: str, **sections: Any) -> RunResult:

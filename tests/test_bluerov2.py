@@ -20,10 +20,10 @@ from bulletrov.errors import ConfigError
 from bulletrov.resources import data_dir
 from bulletrov.simulation import run_scenario
 from bulletrov.stability import max_thrust_wrench
-from bulletrov.urdf import inertial_flu, read_inertial
+from bulletrov.urdf import inertial_flu
 from bulletrov.urdf_geometry import hull_extent
 from bulletrov.config import build_vehicle_model
-from conftest import run, stderr_lines
+from conftest import read_inertial, run, stderr_lines
 from test_engines import assert_engines_agree
 
 ENGINES = ["bullet", "reference"]

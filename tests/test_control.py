@@ -180,7 +180,7 @@ def test_allocation_keeps_the_yaw_moment_when_saturating():
     tau = np.array([80.0, 10.0, 20.0, 0.0, 0.0, 5.0])
     f = alloc.thrusts(tau, np.zeros(6))
     assert np.allclose(MODEL.thrusters.allocation @ f, [80, 10, 20, 0, 0, 5], atol=1e-9)
-    from bulletrov.thrusters import thrust_from_rpm
+    from conftest import thrust_from_rpm
 
     assert np.allclose(thrust_from_rpm(alloc.rpm(tau, np.zeros(6)), np.zeros(6), MODEL.thrusters, 1025.0), f,
                        rtol=1e-6, atol=1e-6)

@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from bulletrov import frames as f
+from bulletrov._pybullet import pb
 from bulletrov.result import compare_results
 from bulletrov.config import load_vehicle
 from bulletrov.engines.bullet import BulletEngine
@@ -62,10 +64,27 @@ def minerva_engine(**vehicle):
     return model, BulletEngine(model, np.zeros(3), 0.01)
 
 
+def spatial_inertia_co(eng: BulletEngine) -> np.ndarray:
+    """6x6 spatial inertia of the Bullet body about the CO in body FRD (compare with M_RB)."""
+    info = pb.getDynamicsInfo(eng.body, -1, physicsClientId=eng.client)
+    mass = info[0]
+    r_q = f.quat_to_rotation(f.quat_from_xyzw(np.array(info[4], dtype=float)))
+    i_com = r_q @ np.diag(info[2]) @ r_q.T  # about the COM, link FLU axes
+    c_frd = f.R_FLU_FRD @ np.array(info[3])
+    i_frd = f.R_FLU_FRD @ i_com @ f.R_FLU_FRD.T
+    s = f.skew(c_frd)
+    m = np.zeros((6, 6))
+    m[:3, :3] = mass * np.eye(3)
+    m[:3, 3:] = -mass * s
+    m[3:, :3] = mass * s
+    m[3:, 3:] = i_frd - mass * s @ s
+    return m
+
+
 def test_bullet_spatial_inertia_equals_m_rb():
     model, eng = minerva_engine()
     try:
-        assert np.max(np.abs(eng.spatial_inertia_co() - model.hydro.m_rb)) < 1e-9
+        assert np.max(np.abs(spatial_inertia_co(eng) - model.hydro.m_rb)) < 1e-9
     finally:
         eng.close()
 
@@ -77,7 +96,7 @@ def test_bullet_spatial_inertia_with_products_of_inertia():
     try:
         m_rb = model.hydro.m_rb
         assert abs(m_rb[0, 5]) > 1 and abs(m_rb[3, 4]) > 1  # the test case really has coupling terms
-        assert np.max(np.abs(eng.spatial_inertia_co() - m_rb)) < 1e-9
+        assert np.max(np.abs(spatial_inertia_co(eng) - m_rb)) < 1e-9
     finally:
         eng.close()
 

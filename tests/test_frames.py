@@ -52,7 +52,7 @@ def test_quaternion_conversion_is_the_frame_change(q_enu_flu, v_flu):
 @given(angle, pitch, angle)
 def test_euler_round_trip(roll, pitch_, yaw):
     rpy = np.array([roll, pitch_, yaw])
-    back = f.euler_ned_from_enu(f.euler_enu_from_ned(rpy))
+    back = f.euler_ned_from_enu(f.euler_ned_from_enu(rpy))  # the map is its own inverse
     assert same_rotation(f.quat_from_euler(*rpy), f.quat_from_euler(*back))
     e = f.euler_from_quat(f.quat_from_euler(roll, pitch_, yaw))
     assert same_rotation(f.quat_from_euler(*e), f.quat_from_euler(roll, pitch_, yaw))
@@ -112,7 +112,10 @@ def test_quaternion_kinematics_integrates_a_constant_rate():
 @given(quat, vec3, vec3)
 def test_kinematics_matrix_is_eq_4_12(q, v, w):
     nu = np.concatenate([v, w])
-    eta_dot = f.kinematics_matrix(q) @ nu
+    j = np.zeros((7, 6))  # J_q(q) = blockdiag(R(q), T_q(q))
+    j[0:3, 0:3] = f.quat_to_rotation(q)
+    j[3:7, 3:6] = f.quat_rate_matrix(q)
+    eta_dot = j @ nu
     assert np.allclose(eta_dot[:3], f.quat_to_rotation(q) @ v)
     assert np.allclose(eta_dot[3:], f.quat_kinematics(q, w), atol=1e-9)
     assert abs(q @ eta_dot[3:]) < 1e-9 * (1 + np.abs(w).max())  # keeps |q| = 1

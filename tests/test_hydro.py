@@ -19,6 +19,35 @@ D_Q = np.diag([292.0, 584.0, 635.0, 84.0, 148.0, 100.0])
 W = M * 9.81
 B = W + 5.0
 
+
+def coriolis_rigid_body(mass: float, r_g: np.ndarray, inertia_co: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """C_RB(nu) (eq. D.3): [[0, -m S(v1) - m S(v2) S(r_g)], [-m S(v1) + m S(r_g) S(v2), -S(I_co v2)]]."""
+    s_v1, s_v2, s_rg = f.skew(nu[:3].copy()), f.skew(nu[3:].copy()), f.skew(r_g)
+    c = np.zeros((6, 6))
+    c[:3, 3:] = -mass * s_v1 - mass * s_v2 @ s_rg
+    c[3:, :3] = -mass * s_v1 + mass * s_rg @ s_v2
+    c[3:, 3:] = -f.skew(inertia_co @ nu[3:])
+    return c
+
+
+def coriolis_added_mass(m_a: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+    """C_A(nu_r) (eq. D.4), including the Munk moment."""
+    ab = m_a @ nu_r
+    c = np.zeros((6, 6))
+    c[:3, 3:] = c[3:, :3] = -f.skew(ab[:3].copy())
+    c[3:, 3:] = -f.skew(ab[3:].copy())
+    return c
+
+
+def restoring_force_euler(roll, pitch, w, b, r_g, r_b):  # type: ignore[no-untyped-def]
+    """g(eta) written out in Euler angles exactly as eq. D.7."""
+    sphi, cphi, sth, cth = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
+    (xg, yg, zg), (xb, yb, zb) = r_g, r_b
+    return np.array([(w - b) * sth, -(w - b) * cth * sphi, -(w - b) * cth * cphi,
+                     -(yg * w - yb * b) * cth * cphi + (zg * w - zb * b) * cth * sphi,
+                     (zg * w - zb * b) * sth + (xg * w - xb * b) * cth * cphi,
+                     -(xg * w - xb * b) * cth * sphi - (yg * w - yb * b) * sth])
+
 nu_st = st.tuples(*[st.floats(-3, 3, allow_nan=False)] * 6).map(np.array)
 
 
@@ -43,7 +72,7 @@ def test_inertia_about_cog_parallel_axis():
 
 @given(nu_st)
 def test_coriolis_rigid_body_matrix_equals_newton_euler(nu):
-    c = h.coriolis_rigid_body(M, R_G, I_CO, nu)
+    c = coriolis_rigid_body(M, R_G, I_CO, nu)
     v, w = nu[:3], nu[3:]
     # Newton-Euler about the CO written out by hand
     f_lin = M * (np.cross(w, v) + np.cross(w, np.cross(w, R_G)))
@@ -55,7 +84,7 @@ def test_coriolis_rigid_body_matrix_equals_newton_euler(nu):
 
 @given(nu_st)
 def test_coriolis_added_mass_skew_and_vector_form(nu):
-    c = h.coriolis_added_mass(M_A, nu)
+    c = coriolis_added_mass(M_A, nu)
     assert np.allclose(c, -c.T)
     assert np.allclose(h.coriolis_added_mass_force(M_A, nu), c @ nu, atol=1e-9)
 
@@ -63,7 +92,7 @@ def test_coriolis_added_mass_skew_and_vector_form(nu):
 def test_munk_moment_golden():
     """Surge + sway only: C_A nu_r = [0, 0, 0, 0, 0, (A11 - A22)(-u v)] = 9 u v in yaw for Minerva."""
     u, v = 0.6, 0.2
-    f_ca = h.coriolis_added_mass(M_A, np.array([u, v, 0, 0, 0, 0])) @ np.array([u, v, 0, 0, 0, 0])
+    f_ca = coriolis_added_mass(M_A, np.array([u, v, 0, 0, 0, 0])) @ np.array([u, v, 0, 0, 0, 0])
     assert np.allclose(f_ca[:5], 0.0)
     assert math.isclose(f_ca[5], (302.0 - 293.0) * u * v, rel_tol=1e-12)
 
@@ -81,7 +110,7 @@ def test_restoring_force_equals_d7(roll, pitch, yaw):
     r = f.quat_to_rotation(f.quat_from_euler(roll, pitch, yaw))
     rg = np.array([0.01, -0.02, 0.15])
     rb = np.array([-0.03, 0.01, -0.12])
-    assert np.allclose(h.restoring_force(r, W, B, rg, rb), h.restoring_force_euler(roll, pitch, W, B, rg, rb),
+    assert np.allclose(h.restoring_force(r, W, B, rg, rb), restoring_force_euler(roll, pitch, W, B, rg, rb),
                        atol=1e-9)
 
 

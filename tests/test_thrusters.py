@@ -8,6 +8,7 @@ from bulletrov import thrusters as th
 from bulletrov.config import load_vehicle
 from bulletrov.config import EnvironmentConfig
 from bulletrov.config import build_vehicle_model
+from conftest import thrust_from_rpm
 
 KT_F = np.array([0.5, -0.66, -0.25, 0.24])
 KT_R = np.array([0.025, -0.28, 0.17, 0.15])
@@ -28,14 +29,14 @@ def test_thrust_golden_bollard_and_moving():
     tp = minerva().thrusters
     rpm = np.array([0.0, 0.0, 0.0, 700.0, -1000.0])
     # at rest: J = 0, K_T(0); thruster 5 in reverse uses the reverse K_T and loss 0.53
-    f0 = th.thrust_from_rpm(rpm, np.zeros(6), tp, RHO)
+    f0 = thrust_from_rpm(rpm, np.zeros(6), tp, RHO)
     n4, n5 = 700 / 60, -1000 / 60
     assert math.isclose(f0[3], 0.24 * RHO * 0.22**4 * n4 * n4 * 0.72, rel_tol=1e-12)
     assert math.isclose(f0[4], -0.15 * RHO * 0.22**4 * n5 * n5 * 0.53, rel_tol=1e-12)
     assert np.all(f0[:3] == 0.0)
     # surging at 0.5 m/s: J = u / (n D) ("surge" advance velocity, thesis ROS model)
     nu = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
-    f1 = th.thrust_from_rpm(rpm, nu, tp, RHO)
+    f1 = thrust_from_rpm(rpm, nu, tp, RHO)
     j4 = 0.5 / (n4 * 0.22)
     assert math.isclose(f1[3], th.kt_cubic(KT_F, j4) * RHO * 0.22**4 * n4 * n4 * 0.72, rel_tol=1e-12)
     assert f1[3] < f0[3]  # thrust falls with advance ratio
@@ -43,8 +44,8 @@ def test_thrust_golden_bollard_and_moving():
 
 def test_saturation():
     tp = minerva().thrusters
-    f_max = th.thrust_from_rpm(np.array([0, 0, 0, 1500.0, 0]), np.zeros(6), tp, RHO)
-    f_over = th.thrust_from_rpm(np.array([0, 0, 0, 5000.0, 0]), np.zeros(6), tp, RHO)
+    f_max = thrust_from_rpm(np.array([0, 0, 0, 1500.0, 0]), np.zeros(6), tp, RHO)
+    f_over = thrust_from_rpm(np.array([0, 0, 0, 5000.0, 0]), np.zeros(6), tp, RHO)
     assert f_over[3] == f_max[3]
     assert np.allclose(th.saturate_rpm(np.array([-9e9, 10.0]), np.array([1500.0, 1500.0])), [-1500, 10])
 

@@ -20,13 +20,18 @@ BLUEROV = build_vehicle_model(load_vehicle("bluerov2_heavy"), POOL)
 BENCHMARK = build_vehicle_model(load_vehicle("bluerov2_heavy_benchmark"), POOL)
 
 
+def closed_loop_poles(axis: tuning.Axis, kp: float, kd: float, ki: float) -> np.ndarray:
+    """Roots of m s^3 + (d + kd) s^2 + (k + kp) s + ki (the PID loop of one axis)."""
+    return np.roots([axis.mass, axis.damping + kd, axis.stiffness + kp, ki])
+
+
 def test_pid_places_the_requested_poles_of_a_mass_damper():
     """m = 10, d = 2, w_n = 1, zeta = 0.8, w_i = 0.1: by hand kp = 10 (1 + 2 0.8 0.1) = 11.6,
     kd = 10 (1.6 + 0.1) - 2 = 15, ki = 10 * 0.1 = 1; poles -0.8 +- 0.6j and -0.1."""
     axis = tuning.Axis(mass=10.0, damping=2.0, force=100.0)
     kp, kd, ki = tuning.place_pid(axis, 1.0, 0.8, 0.1)
     assert (kp, kd, ki) == pytest.approx((11.6, 15.0, 1.0))
-    poles = sorted(tuning.closed_loop_poles(axis, kp, kd, ki), key=lambda p: (p.real, p.imag))
+    poles = sorted(closed_loop_poles(axis, kp, kd, ki), key=lambda p: (p.real, p.imag))
     assert np.allclose(poles, [-0.8 - 0.6j, -0.8 + 0.6j, -0.1])
 
 
@@ -35,7 +40,7 @@ def test_pid_with_a_restoring_stiffness():
     axis = tuning.Axis(mass=1.0, damping=0.0, force=10.0, stiffness=2.0)
     kp, kd, ki = tuning.place_pid(axis, 2.0, 1.0, 0.1)
     assert kp == pytest.approx(2.8) and kd == pytest.approx(4.2) and ki == pytest.approx(0.8)
-    assert np.allclose(np.sort_complex(tuning.closed_loop_poles(axis, kp, kd, ki)), [-2, -2, -0.2], atol=1e-6)
+    assert np.allclose(np.sort_complex(closed_loop_poles(axis, kp, kd, ki)), [-2, -2, -0.2], atol=1e-6)
 
 
 def test_bandwidth_asks_the_thrust_share_for_the_design_step_and_is_capped():

@@ -6,8 +6,9 @@ import pytest
 from bulletrov.config import EnvironmentConfig, load_vehicle
 from bulletrov.errors import ConfigError
 from bulletrov.resources import data_dir
-from bulletrov.urdf import inertial_flu, read_inertial
+from bulletrov.urdf import inertial_flu
 from bulletrov.config import build_vehicle_model
+from conftest import read_inertial
 
 
 def test_minerva_file_matches_reference_data():

@@ -10,7 +10,7 @@ from bulletrov.cli import main
 from bulletrov.config import load_scenario, load_scenario_dict
 from bulletrov.frames import quat_to_rotation
 from bulletrov.simulation import Simulation
-from bulletrov.urdf import collision_box_corners
+from bulletrov.urdf_geometry import collision_box_corners
 from bulletrov.world.seabed import Seabed
 from conftest import scenario, stderr_lines
 

@@ -164,11 +164,6 @@ def place_pi_speed(axis: Axis, w_c: float, w_i: float) -> tuple[float, float]:
     return max(axis.mass * (w_c + w_i) - axis.damping, 0.0), axis.mass * w_c * w_i
 
 
-def closed_loop_poles(axis: Axis, kp: float, kd: float, ki: float) -> np.ndarray:
-    """Roots of m s^3 + (d + kd) s^2 + (k + kp) s + ki (the PID loop of one axis)."""
-    return np.roots([axis.mass, axis.damping + kd, axis.stiffness + kp, ki])
-
-
 def max_bandwidth(thruster_poles: np.ndarray | None, control_rate: float | None) -> float:
     """Cap on w_n [rad/s]: the slowest thruster pole / THRUSTER_MARGIN and 2 pi rate / SAMPLE_MARGIN."""
     cap = math.inf

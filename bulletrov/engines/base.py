@@ -100,10 +100,6 @@ class Engine:
         #: taken since the simulation last collected them (engines without collisions: none)
         self.contacts: list[tuple[float, int, float, float, float, float]] = []
 
-    @property
-    def out_columns(self) -> list[str]:
-        return self.layout.columns
-
     def set_current(self, current_ned: np.ndarray) -> None:
         """The current [m/s NED] from the next step on (written in place: the actuators share the array)."""
         self.current_ned[:] = current_ned

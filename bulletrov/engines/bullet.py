@@ -22,8 +22,8 @@ from bulletrov.actuators.thrust_forces import command_wrench, kt_thruster_step
 from bulletrov.thrusters import MODEL_KT
 from bulletrov.actuators.base import Actuator
 from bulletrov.engines.base import Engine, RenderWorld, SharedWorld
-from bulletrov.frames import R_FLU_FRD, cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
-    quat_to_rotation, quat_to_xyzw, skew
+from bulletrov.frames import cross, flu_to_frd, frd_to_flu, quat_conjugate, quat_from_xyzw, quat_multiply, \
+    quat_to_rotation, quat_to_xyzw
 from bulletrov.smallmat import matvec
 from bulletrov.state import finite_difference_acceleration, velocity_ned
 from bulletrov.modifiers.ned import state_enu_from_ned, state_ned_from_enu
@@ -398,22 +398,6 @@ class BulletEngine(Engine):
                 raise RuntimeError("a vehicle of a shared scene is stepped by the scene")
             return
         self.scene.advance([(rpm, wrench_body)], n, [rows], engines=[self])
-
-    def spatial_inertia_co(self) -> np.ndarray:
-        """6x6 spatial inertia of the Bullet body about the CO in body FRD (compare with M_RB)."""
-        info = pb.getDynamicsInfo(self.body, -1, physicsClientId=self.client)
-        mass = info[0]
-        r_q = quat_to_rotation(quat_from_xyzw(np.array(info[4], dtype=float)))
-        i_com = r_q @ np.diag(info[2]) @ r_q.T  # about the COM, link FLU axes
-        c_frd = R_FLU_FRD @ np.array(info[3])
-        i_frd = R_FLU_FRD @ i_com @ R_FLU_FRD.T
-        s = skew(c_frd)
-        m = np.zeros((6, 6))
-        m[:3, :3] = mass * np.eye(3)
-        m[:3, 3:] = -mass * s
-        m[3:, :3] = mass * s
-        m[3:, 3:] = i_frd - mass * s @ s
-        return m
 
     def close(self) -> None:
         """Disconnect the world when it is this vehicle's own (a shared scene is closed by its owner)."""
