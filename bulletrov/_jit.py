@@ -1,27 +1,17 @@
-"""Compilation of the per-step numerical kernels.
+"""Compilation of the per-step numerical kernels (``frames``, ``hydro``, ``thrusters``, the engines) with
+numba, cached on disk in a folder keyed by a hash of bulletrov's sources (numba's own cache misses a
+changed callee in another module); ``NUMBA_CACHE_DIR`` takes precedence.
 
-The physics step runs millions of times, and NumPy on 6-vectors costs about a microsecond per
-operation; the kernels of ``frames``, ``hydro``, ``thrusters`` and the engines are therefore compiled with
-numba and cached on disk. numba's cache does not notice when a kernel's callee in another module
-changes, so the cache folder is keyed by a hash of bulletrov's sources: a changed source never runs
-stale machine code. ``NUMBA_CACHE_DIR`` still takes precedence.
+Loading numba costs about 0.6 s, more than a short run gains: such a run calls :func:`use_interpreted`
+first and the kernels run as the plain Python they are written as, with the same bits (IEEE operations
+in a fixed order, no fast-math, no BLAS, products rather than ``**`` of an integer, float32 elements read
+as ``np.float64``), which the suite checks. ``BULLETROV_JIT=0`` (or ``BULLETROV_NO_JIT=1``) runs them
+interpreted always, ``BULLETROV_JIT=1`` compiled always.
 
-Loading numba and the cached kernels costs about 0.6 s, more than a run of a thousand steps gains:
-``bulletrov run`` of such a run calls :func:`use_interpreted` before any kernel exists, and the kernels
-then run as the plain Python functions they are written as. The kernels are written so that both ways
-give the same bits (IEEE operations in a fixed order, no fast-math, no BLAS, C-library functions on
-scalars, ``math.pow`` or products rather than ``**`` of an integer, which numba squares; float32 array
-elements read as ``np.float64``: NumPy 2 keeps float32 * a Python float in float32, numba promotes it,
-and numba keeps ``float()`` of a float32 a float32), which the suite checks. ``BULLETROV_JIT=0`` (or ``BULLETROV_NO_JIT=1``) runs them interpreted
-always (debugging, coverage), ``BULLETROV_JIT=1`` compiled always.
-
-Compiling a kernel takes from a fraction of a second to 20 s (the engine's step), and LLVM does it in
-long calls that Python's signal handlers wait for. A kernel called from the main thread is therefore
-compiled on a worker thread while the main thread waits, interruptibly: Ctrl-C or SIGTERM acts at
-once, the kernels finished so far stay in numba's cache (numba writes each one whole, by renaming a
-temporary file, when it is done), and the one in progress is dropped. A run compiles the kernels it
-will need before its loop (:func:`ahead` notes one, :func:`compile_ahead` compiles them), announced
-on stderr by the command (:func:`announce_compiles`) when that takes noticeable time.
+LLVM compiles in long calls that Python's signal handlers wait for, so a kernel called from the main
+thread compiles on a worker thread while the main thread waits interruptibly: Ctrl-C or SIGTERM acts at
+once, and the kernels finished so far stay cached. A run compiles what it needs before its loop
+(:func:`ahead`, :func:`compile_ahead`), announced on stderr by :func:`announce_compiles`.
 """
 
 from __future__ import annotations
@@ -350,26 +340,26 @@ def _njit(**options: Any) -> Callable[[F], F]:
     return lambda func: _interruptible(njit(func))  # type: ignore[no-any-return]
 
 
-def kernel(func: F) -> F:
-    """Compile ``func`` in nopython mode, cached on disk, without fast-math (results stay IEEE); or
-    return it unchanged when the kernels run interpreted."""
-    _fix_mode()
-    return func if _interpreted else _njit()(func)
+def _kernel_decorator(**options: Any) -> Callable[[F], F]:
+    def decorate(func: F) -> F:
+        _fix_mode()
+        return func if _interpreted else _njit(**options)(func)
+
+    return decorate
 
 
-def ieee_kernel(func: F) -> F:
-    """:func:`kernel` with IEEE divisions (numba's ``error_model="numpy"``, as :func:`parallel_kernel`):
-    no zero-divisor check and branch per division, so that LLVM can vectorise loops that divide. The
-    kernel must not divide by zero (then the bits are those of :func:`kernel`)."""
-    _fix_mode()
-    return func if _interpreted else _njit(error_model="numpy")(func)
-
-
-def inline_kernel(func: F) -> F:
-    """:func:`kernel`, inlined into the kernels that call it (numba IR level): a small dispatcher in
-    the per-step path costs no call (about 90 ns per call of a function with ten array arguments)."""
-    _fix_mode()
-    return func if _interpreted else _njit(inline="always")(func)
+#: compile ``func`` in nopython mode, cached on disk, without fast-math (results stay IEEE); unchanged
+#: when the kernels run interpreted
+kernel = _kernel_decorator()
+#: :func:`kernel` with IEEE divisions (numba's ``error_model="numpy"``: no zero-divisor branch, so LLVM
+#: can vectorise loops that divide); the kernel must not divide by zero (then the bits are the same)
+ieee_kernel = _kernel_decorator(error_model="numpy")
+#: :func:`kernel`, inlined into the kernels that call it: a small dispatcher in the per-step path costs
+#: no call (about 90 ns per call of a function with ten array arguments)
+inline_kernel = _kernel_decorator(inline="always")
+#: :func:`kernel` with ``parallel=True``: its ``prange`` loops (:func:`parallel_range`) run over the cores
+#: (``NUMBA_NUM_THREADS``); interpreted, a plain loop. Divisions as :func:`ieee_kernel`.
+parallel_kernel = _kernel_decorator(parallel=True, error_model="numpy")
 
 
 def kernel_interpreted_as(python: Callable[..., Any]) -> Callable[[F], F]:
@@ -382,15 +372,6 @@ def kernel_interpreted_as(python: Callable[..., Any]) -> Callable[[F], F]:
         return python if _interpreted else _njit()(func)  # type: ignore[return-value]
 
     return decorate
-
-
-def parallel_kernel(func: F) -> F:
-    """:func:`kernel` with numba's ``parallel=True``: its ``prange`` loops (:func:`parallel_range`) run
-    over the cores (``NUMBA_NUM_THREADS`` of them); interpreted, a plain loop. Divisions follow IEEE
-    (numba's ``error_model="numpy"``: no zero-divisor check and branch per division; the kernel
-    must not divide by zero, and then the bits are those of the default model)."""
-    _fix_mode()
-    return func if _interpreted else _njit(parallel=True, error_model="numpy")(func)
 
 
 def parallel_range() -> Any:

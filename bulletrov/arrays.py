@@ -50,9 +50,3 @@ class GrowingArray:
         out = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
         self._chunks, self._buf, self._n = [out], np.empty((self.CHUNK, self.width)), 0
         return out.copy()
-
-    def last(self) -> np.ndarray | None:
-        """The newest row (None when empty)."""
-        if self._n:
-            return self._buf[self._n - 1]
-        return self._chunks[-1][-1] if self._chunks else None

@@ -195,22 +195,6 @@ def quat_kinematics(q: np.ndarray, omega_body: np.ndarray) -> np.ndarray:
     return 0.5 * quat_multiply(q, np.array([0.0, omega_body[0], omega_body[1], omega_body[2]]))
 
 
-@kernel
-def quat_rate_matrix(q: np.ndarray) -> np.ndarray:
-    """T_q(q), the 4x3 matrix with q_dot = T_q(q) omega (Fossen 2011 eq. 2.83)."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    return 0.5 * np.array([[-x, -y, -z], [w, -z, y], [z, w, -x], [-y, x, w]])
-
-
-def euler_ned_from_enu(rpy_enu_flu: np.ndarray) -> np.ndarray:
-    """zyx Euler angles of FRD in NED from zyx Euler angles of FLU in ENU (rad).
-
-    The yaw relation is yaw_ned = pi/2 - yaw_enu (wrapped); roll and pitch follow the FLU->FRD flip.
-    """
-    q_enu = quat_from_euler(float(rpy_enu_flu[0]), float(rpy_enu_flu[1]), float(rpy_enu_flu[2]))
-    return euler_from_quat(quat_ned_frd_from_enu_flu(q_enu))
-
-
 def wrap_angle(a: float) -> float:
     """Wrap an angle to (-pi, pi]. Python's float ``%`` (an exact fmod, then + 2 pi below zero; numba
     does the same) gives the same bits compiled and interpreted, unlike atan2(sin, cos), whose

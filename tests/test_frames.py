@@ -18,6 +18,13 @@ quat = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 4).filter(lambda q: sum(
     lambda q: f.quat_normalize(np.array(q)))
 
 
+def euler_ned_from_enu(rpy_enu_flu: np.ndarray) -> np.ndarray:
+    """zyx Euler angles of FRD in NED from those of FLU in ENU (rad): yaw_ned = pi/2 - yaw_enu (wrapped),
+    roll and pitch by the FLU -> FRD flip."""
+    q_enu = f.quat_from_euler(float(rpy_enu_flu[0]), float(rpy_enu_flu[1]), float(rpy_enu_flu[2]))
+    return f.euler_from_quat(f.quat_ned_frd_from_enu_flu(q_enu))
+
+
 def same_rotation(qa: np.ndarray, qb: np.ndarray) -> bool:
     return abs(abs(float(np.dot(qa, qb))) - 1.0) < 1e-9
 
@@ -52,7 +59,7 @@ def test_quaternion_conversion_is_the_frame_change(q_enu_flu, v_flu):
 @given(angle, pitch, angle)
 def test_euler_round_trip(roll, pitch_, yaw):
     rpy = np.array([roll, pitch_, yaw])
-    back = f.euler_ned_from_enu(f.euler_ned_from_enu(rpy))  # the map is its own inverse
+    back = euler_ned_from_enu(euler_ned_from_enu(rpy))  # the map is its own inverse
     assert same_rotation(f.quat_from_euler(*rpy), f.quat_from_euler(*back))
     e = f.euler_from_quat(f.quat_from_euler(roll, pitch_, yaw))
     assert same_rotation(f.quat_from_euler(*e), f.quat_from_euler(roll, pitch_, yaw))
@@ -71,20 +78,20 @@ def test_state_round_trip(q, p, v, w):
 @given(angle)
 def test_level_yaw_golden_relation(yaw_enu):
     """Level vehicle: yaw_NED = pi/2 - yaw_ENU (wrapped), roll = pitch = 0."""
-    rpy = f.euler_ned_from_enu(np.array([0.0, 0.0, yaw_enu]))
+    rpy = euler_ned_from_enu(np.array([0.0, 0.0, yaw_enu]))
     assert abs(rpy[0]) < 1e-9 and abs(rpy[1]) < 1e-9
     assert abs(f.wrap_angle(rpy[2] - (math.pi / 2 - yaw_enu))) < 1e-9
 
 
 def test_golden_values():
     # Heading north in NED = facing +y in ENU = yaw_ENU of 90 deg.
-    assert np.allclose(f.euler_ned_from_enu(np.array([0.0, 0.0, math.pi / 2])), [0, 0, 0], atol=1e-12)
+    assert np.allclose(euler_ned_from_enu(np.array([0.0, 0.0, math.pi / 2])), [0, 0, 0], atol=1e-12)
     # Heading east in NED (yaw 90 deg) = facing +x in ENU (yaw 0).
-    assert np.allclose(f.euler_ned_from_enu(np.array([0.0, 0.0, 0.0])), [0, 0, math.pi / 2], atol=1e-12)
+    assert np.allclose(euler_ned_from_enu(np.array([0.0, 0.0, 0.0])), [0, 0, math.pi / 2], atol=1e-12)
     # Nose up 10 deg: FLU pitch is -10 deg (rotation about the left axis), FRD pitch +10 deg.
-    assert np.allclose(f.euler_ned_from_enu(np.radians([0.0, -10.0, 90.0])), np.radians([0, 10, 0]), atol=1e-12)
+    assert np.allclose(euler_ned_from_enu(np.radians([0.0, -10.0, 90.0])), np.radians([0, 10, 0]), atol=1e-12)
     # Starboard down 5 deg: roll +5 deg in both (the forward axis is shared). MORSE swapped roll and yaw.
-    assert np.allclose(f.euler_ned_from_enu(np.radians([5.0, 0.0, 90.0])), np.radians([5, 0, 0]), atol=1e-12)
+    assert np.allclose(euler_ned_from_enu(np.radians([5.0, 0.0, 90.0])), np.radians([5, 0, 0]), atol=1e-12)
     # Positions: 1 m east, 2 m north, 3 m up -> N 2, E 1, D -3.
     assert np.allclose(f.enu_to_ned(np.array([1.0, 2.0, 3.0])), [2, 1, -3])
     # Quaternion of a 90 deg yaw in NED, as a rotation matrix: x_body (forward) points east.
@@ -114,7 +121,8 @@ def test_kinematics_matrix_is_eq_4_12(q, v, w):
     nu = np.concatenate([v, w])
     j = np.zeros((7, 6))  # J_q(q) = blockdiag(R(q), T_q(q))
     j[0:3, 0:3] = f.quat_to_rotation(q)
-    j[3:7, 3:6] = f.quat_rate_matrix(q)
+    w_, x, y, z = q
+    j[3:7, 3:6] = 0.5 * np.array([[-x, -y, -z], [w_, -z, y], [z, w_, -x], [-y, x, w_]])  # T_q(q), eq. 2.83
     eta_dot = j @ nu
     assert np.allclose(eta_dot[:3], f.quat_to_rotation(q) @ v)
     assert np.allclose(eta_dot[3:], f.quat_kinematics(q, w), atol=1e-9)
