@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Annotated, Any, Union
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, AliasChoices, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 
 from bulletrov.errors import ConfigError, excerpt
 
@@ -154,26 +154,35 @@ def user_key_path(loc: tuple[Any, ...] | list[Any], data: Any = _NO_DATA) -> lis
     return out
 
 
-def keys_at(ann: Any, parts: list[str]) -> set[str]:
-    """The keys a mapping at the dotted path ``parts`` below a field of type ``ann`` (a model) may
-    have (list items by index; every member of a union); empty where that is not a model."""
+def types_at(ann: Any, parts: list[str]) -> list[Any]:
+    """The types a value at the dotted path ``parts`` below a field of type ``ann`` may have (every
+    member of a union; list items by index; a key by any of its names; a free-form mapping takes any
+    key, as ``Any``); empty where there is no such path."""
     import types
     import typing
 
     origin = typing.get_origin(ann)
     if origin is Union or origin is types.UnionType:
-        return set().union(*(keys_at(a, parts) for a in typing.get_args(ann) if a is not type(None)))
+        return [t for a in typing.get_args(ann) if a is not type(None) for t in types_at(a, parts)]
     if origin is typing.Annotated:
-        return keys_at(typing.get_args(ann)[0], parts)
+        return types_at(typing.get_args(ann)[0], parts)
+    if not parts:
+        return [ann]
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        field = ann.model_fields.get(parts[0]) or next(
+            (f for f in ann.model_fields.values()
+             if isinstance(f.validation_alias, AliasChoices) and parts[0] in f.validation_alias.choices), None)
+        return types_at(field.annotation, parts[1:]) if field is not None else []
     if origin is list:
         args = typing.get_args(ann)
-        return keys_at(args[0], parts[1:]) if parts and parts[0].isdigit() and args else set()
-    if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
-        return set()
-    if not parts:
-        return set(ann.model_fields)
-    field = ann.model_fields.get(parts[0])
-    return keys_at(field.annotation, parts[1:]) if field is not None else set()
+        return types_at(args[0] if args else Any, parts[1:]) if parts[0].isdigit() else []
+    return [Any] if origin is dict or ann is Any else []
+
+
+def keys_at(ann: Any, parts: list[str]) -> set[str]:
+    """The keys a mapping at the dotted path ``parts`` below a field of type ``ann`` may have (empty
+    where that is not a model)."""
+    return {k for t in types_at(ann, parts) if isinstance(t, type) and issubclass(t, BaseModel) for k in t.model_fields}
 
 
 def did_you_mean(key: str, known: set[str]) -> str:
