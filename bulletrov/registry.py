@@ -1,16 +1,10 @@
-"""Registries of component classes by the scenario's ``type:`` name: :data:`ENGINES`, :data:`SENSORS`,
-:data:`MODULES` (control modules) and :data:`ACTUATORS`, used by the catalog step of loading
-(:mod:`bulletrov.config.catalog`) and by the building of a run.
+"""Registries of component classes by the scenario's ``type:`` name (:data:`ENGINES`, :data:`SENSORS`,
+:data:`MODULES`, :data:`ACTUATORS`) for the catalog step (:mod:`bulletrov.config.catalog`).
 
-A registry knows its built-in classes by ``"module:Class"`` path, so that listing its names imports
-nothing and a class is imported when first asked for; :meth:`Registry.register` adds a class (a
-third-party sensor, a test's module). Where the kind takes plug-ins, a type ``FILE.py:Class`` (relative
-to the scenario's folder) or ``package.module:Class`` names a class outside the package, imported and
-checked when the scenario loads. Every failure is a one-line :class:`~bulletrov.errors.ConfigError`
-naming the file and the key; an unknown name names the closest known one. A new built-in kind is a
-class in its own file and one line in its table below.
-
-This module imports nothing of bulletrov above :mod:`bulletrov.errors` and :mod:`bulletrov.fields`.
+Built-ins are named by ``"module:Class"`` path and imported when first asked for, so this module
+imports nothing of bulletrov above :mod:`bulletrov.errors` and :mod:`bulletrov.fields`; plug-ins
+(``FILE.py:Class``, ``package.module:Class``) are imported and checked when a scenario loads, every
+failure a one-line :class:`~bulletrov.errors.ConfigError`. A new built-in is one line in its table below.
 """
 
 from __future__ import annotations

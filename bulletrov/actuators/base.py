@@ -1,12 +1,7 @@
-"""Actuators besides the thrusters and the water: force models that add a body wrench each step.
-
-``ThrustForces`` and ``FluidForces`` are fused into each engine's compiled step (they run millions of
-times). Anything else that pushes on the vehicle (a tether, a manipulator's reaction, a towed load) is
-an :class:`Actuator`: one class in a file of this folder (registered in
-:data:`bulletrov.registry.ACTUATORS`) or a plug-in named ``FILE.py:Class`` in the scenario's
-``actuators:`` list. Both engines add its wrench to
-the external wrench before the added-mass solve, so it accelerates the vehicle as any force does, and
-``timeseries.csv``'s ``tau_*`` columns include it.
+"""Actuators besides the thrusters and the water (which are fused into each engine's compiled step):
+a tether, a manipulator's reaction, a towed load. Registered in :data:`bulletrov.registry.ACTUATORS` or
+a ``FILE.py:Class`` plug-in; both engines add its wrench to the external wrench before the added-mass
+solve, and ``timeseries.csv``'s ``tau_*`` columns include it.
 """
 
 from __future__ import annotations

@@ -1,17 +1,11 @@
-"""The catalog step of loading: every ``type:`` of a scenario resolved to its class and every entry
-checked against it, so that a scenario that loads builds, and building only instantiates.
+"""The catalog step of loading: every ``type:`` of a scenario resolved to its class through
+:mod:`bulletrov.registry` and every entry checked against it, so that a scenario that loads builds.
 
-The types are looked up in the registries of :mod:`bulletrov.registry` (:data:`~bulletrov.registry.ENGINES`,
-:data:`~bulletrov.registry.SENSORS`, :data:`~bulletrov.registry.MODULES`, :data:`~bulletrov.registry.ACTUATORS`).
-They name the runtime classes by path: nothing here imports the runtime, the classes a scenario uses
-are imported when it loads.
-
-What is checked: sensor entries by their type's ``Config`` (rate, mount, unique names), actuator
-entries by their ``Params``, control module entries by their class (name, rate, ports, ``Params``
-and :meth:`~bulletrov.control.module.Module.check_settings`, queued ports), and the wiring: every
-topic a module, the thrusters or a switch reads is published by a module, a sensor, the simulation
-(``nav/truth``, ``env/current``) or from outside (``control.external``); with several vehicles a
-topic of another vehicle (``/rov2/...``) is one that vehicle has (:func:`check_foreign_reads`).
+Checked: sensor entries by their type's ``Config``, actuator entries by their ``Params``, module
+entries by their class (name, rate, ports, ``Params``, ``check_settings``, queued ports), and the
+wiring: every topic read is published by a module, a sensor, the simulation (``nav/truth``,
+``env/current``) or from outside (``control.external``), or by another vehicle of the fleet
+(:func:`check_foreign_reads`).
 """
 
 from __future__ import annotations

@@ -1,9 +1,5 @@
-"""Physics engines behind one interface (:class:`~bulletrov.engines.base.Engine`), selected by name.
-
-A new engine is one module with an :class:`Engine` subclass and one line in
-:data:`bulletrov.registry.ENGINES`; the scenario's ``engine:`` key and ``--engine`` take their
-choices from there. Modules load on first use.
-"""
+"""Physics engines behind one interface (:class:`~bulletrov.engines.base.Engine`), selected by name from
+:data:`bulletrov.registry.ENGINES` (loaded on first use)."""
 
 from __future__ import annotations
 

@@ -1,11 +1,5 @@
-"""Sensor framework: declared outputs, mounts, one random stream each, noise/fault modifiers, CSV rows.
-
-A sensor type is a class with ``type_name``, a pydantic ``Config`` (``sensors.config.SensorConfig`` plus
-its own keys), its ``outputs`` (name, shape, unit, frame; checked when the class is defined), default
-noise per output, and :meth:`Sensor.truth`. :meth:`Sensor.sample` passes the truth through the noise and
-fault modifiers and keeps both: each row of ``DIR/sensors/NAME.csv`` is
-``t, measured fields..., valid..., true fields...``; the simulation hands each row to its observers
-(which write the CSV while the run goes) and publishes the measurement on ``sensors/NAME``.
+"""Sensor framework: declared outputs, mounts, one random stream each, noise/fault modifiers, CSV rows
+``t, measured fields..., valid..., true fields...`` (how to add a sensor: docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -121,7 +115,8 @@ class SensorContext:
 
 
 class Sensor:
-    """Base class of every sensor type (see the module docstring)."""
+    """Base class of every sensor type: ``type_name``, a ``Config`` (:class:`SensorConfig` plus its keys),
+    ``outputs`` (checked when the class is defined), ``default_noise`` and :meth:`truth`."""
 
     type_name: ClassVar[str] = ""
     Config: ClassVar[type[SensorConfig]] = SensorConfig
