@@ -40,7 +40,6 @@ from bulletrov.thrusters import ADVANCE_NONE, MODEL_KT, ThrusterParams, command_
 if TYPE_CHECKING:
     from bulletrov.vehicle import VehicleModel
 
-DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 #: the closed loop's bandwidth at most the thrusters' (their slowest pole) over this: the thruster lag
 #: then costs atan(1/4) = 14 deg of phase at w_n
 THRUSTER_MARGIN = 4.0
