@@ -99,6 +99,20 @@ Mat6xN = Annotated[list[list[float]], _matrix(6, None)]
 ScalarOrVec = Annotated[Union[float, list[float]], BeforeValidator(_scalar_or_vector)]
 
 
+def _each(check: Any, message: str) -> Any:
+    """A validator of a number or of each number of a list."""
+    def each(x: float | list[float]) -> float | list[float]:
+        if not all(check(v) for v in (x if isinstance(x, list) else [x])):
+            raise ValueError(message)
+        return x
+
+    return AfterValidator(each)
+
+
+PositiveScalarOrVec = Annotated[ScalarOrVec, _each(lambda v: v > 0, "must be positive")]
+NonNegativeScalarOrVec = Annotated[ScalarOrVec, _each(lambda v: v >= 0, "must not be negative")]
+
+
 class Strict(BaseModel):
     """Base of every file model: unknown keys are errors."""
 

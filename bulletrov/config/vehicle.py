@@ -7,8 +7,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, Mat3, Mat6, Mat6xN, NonNegative, Positive, ScalarOrVec, Strict, Vec3, Vec4, \
-    VecN, positive_definite
+from bulletrov.fields import KeyProblem, Mat3, Mat6, Mat6xN, NonNegative, NonNegativeScalarOrVec, Positive, \
+    PositiveScalarOrVec, Strict, Vec3, Vec4, VecN, positive_definite
 from bulletrov.config.ardusub import ArduSubConfig
 from bulletrov.sensors.config import MountConfig
 
@@ -107,18 +107,18 @@ class ThrustersConfig(Strict):
     """
 
     model: Literal["kt", "command"] = "kt"
-    diameter: ScalarOrVec | None = Field(None, description="propeller diameter(s) [m]")
+    diameter: PositiveScalarOrVec | None = Field(None, description="propeller diameter(s) [m]")
     kt_forward: Vec4 | None = Field(None, description="K_T(J) cubic for n > 0, highest power first")
     kt_reverse: Vec4 | None = Field(None, description="K_T(J) cubic for n < 0, highest power first")
     advance_velocity: Literal["surge", "axial", "none"] = "surge"
-    max_rpm: ScalarOrVec | None = Field(None, description="RPM saturation (one or per thruster)")
+    max_rpm: PositiveScalarOrVec | None = Field(None, description="RPM saturation (one or per thruster)")
     allocation: Mat6xN | None = Field(None, description="6xN thrust allocation matrix T, tau = T f")
     positions: list[Vec3] | None = Field(None, description="thruster positions, body FRD at the CO [m] (N rows)")
     directions: list[Vec3] | None = Field(None, description="thrust directions, body FRD (N rows, normalised)")
     loss_forward: VecN | None = Field(None, description="thrust-loss factor per thruster for n > 0 (default 1)")
     loss_reverse: VecN | None = Field(None, description="thrust-loss factor per thruster for n < 0 (default 1)")
-    time_constant: ScalarOrVec = Field(0.0, description="first-order lag of the shaft speed behind the "
-                                                        "command [s] (one or per thruster); 0: none, as the thesis")
+    time_constant: NonNegativeScalarOrVec = Field(0.0, description="first-order lag of the shaft speed behind "
+                                                  "the command [s] (one or per thruster); 0: none, as the thesis")
     command: CommandModelConfig | None = Field(None, description="the command model (with model: command)")
 
     @property
@@ -147,24 +147,10 @@ class ThrustersConfig(Strict):
                     raise KeyProblem(key, "missing required key (thruster model 'kt')")
         elif self.command is None:
             raise KeyProblem("command", "missing required key (thruster model 'command')")
-        for key in ("loss_forward", "loss_reverse"):
+        for key in ("loss_forward", "loss_reverse", "diameter", "max_rpm", "time_constant"):
             val = getattr(self, key)
-            if val is not None and len(val) != n:
-                raise KeyProblem(key, f"{len(val)} values for {n} thrusters")
-        for key in ("diameter", "max_rpm"):
-            val = getattr(self, key)
-            if val is None:
-                continue
-            vals = val if isinstance(val, list) else [val]
             if isinstance(val, list) and len(val) != n:
                 raise KeyProblem(key, f"{len(val)} values for {n} thrusters")
-            if any(v <= 0 for v in vals):
-                raise KeyProblem(key, "must be positive")
-        tc = self.time_constant if isinstance(self.time_constant, list) else [self.time_constant]
-        if isinstance(self.time_constant, list) and len(tc) != n:
-            raise KeyProblem("time_constant", f"{len(tc)} values for {n} thrusters")
-        if any(v < 0 for v in tc):
-            raise KeyProblem("time_constant", "must not be negative")
         return self
 
     def per_thruster(self, key: str) -> np.ndarray:

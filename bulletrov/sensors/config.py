@@ -6,24 +6,18 @@ from typing import Literal, Union
 
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, NonNegative, Number, Positive, ScalarOrVec, Strict, Vec3
+from bulletrov.fields import KeyProblem, NonNegative, NonNegativeScalarOrVec, Number, Positive, ScalarOrVec, Strict, \
+    Vec3
 
 
 class NoiseSpec(Strict):
     """Noise of one measured field. ``density`` [unit/sqrt(Hz)] gives std = density sqrt(rate)."""
 
-    std: ScalarOrVec = 0.0
+    std: NonNegativeScalarOrVec = 0.0
     density: NonNegative | None = None
     bias: ScalarOrVec = 0.0
     random_walk: NonNegative = Field(0.0, description="bias random walk [unit/sqrt(s)]")
     quantization: NonNegative = 0.0
-
-    @model_validator(mode="after")
-    def _check(self) -> "NoiseSpec":
-        stds = self.std if isinstance(self.std, list) else [self.std]
-        if any(s < 0 for s in stds):
-            raise KeyProblem("std", "must not be negative")
-        return self
 
 
 class FaultSpec(Strict):
