@@ -35,9 +35,6 @@ from bulletrov.control import ekf_math as em
 from bulletrov.control.module import Module, ModuleContext, NavState
 from bulletrov.control.params import EkfParams
 
-MODELS = em.MODELS
-WITHOUT_LOCK = em.WITHOUT_LOCK
-
 
 class Ekf(Module):
     """Publishes ``nav/estimate`` (a :class:`NavState`) from the sensor topics listed in ``sensors``.
@@ -74,7 +71,7 @@ class Ekf(Module):
                        for s in context.sensors}
         self._std = {(kind, field): np.asarray(self.settings.measurement_std.get(kind, {}).get(field, model[2]),
                                                dtype=float)
-                     for kind, fields in MODELS.items() for field, model in fields.items()}
+                     for kind, fields in em.MODELS.items() for field, model in fields.items()}
         self._t: float | None = None
         # one input port per sensor topic
         self.ports = {f"sensor_{i}": topic for i, topic in enumerate(self.settings.sensors)}
@@ -93,8 +90,8 @@ class Ekf(Module):
                age: float = 0.0) -> None:
         """Correct with the fields of one sensor sample (``kind`` is the sensor type) taken ``age`` [s] ago."""
         r, r_bs = self.mounts.get(topic, (np.zeros(3), np.eye(3)))
-        for field, (model, is_angle, _) in MODELS.get(kind, {}).items():
-            if field not in values or not (valid or (kind, field) in WITHOUT_LOCK):
+        for field, (model, is_angle, _) in em.MODELS.get(kind, {}).items():
+            if field not in values or not (valid or (kind, field) in em.WITHOUT_LOCK):
                 continue
             z = np.asarray(values[field], dtype=float).ravel()
             if not np.all(np.isfinite(z)):

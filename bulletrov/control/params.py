@@ -240,7 +240,7 @@ class EkfParams(Strict):
     sensors: list[str] = Field(default_factory=list)  #: sensor topics, e.g. sensors/pose
     process_noise: ProcessNoise = Field(default_factory=ProcessNoise)
     #: per sensor type and field, a std or one per component, e.g. {pose: {position: 0.2}};
-    #: default: the filter's values (bulletrov.control.estimators.MODELS)
+    #: default: the filter's values (bulletrov.control.ekf_math.MODELS)
     measurement_std: dict[str, dict[str, Positive | list[Positive]]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
