@@ -134,21 +134,18 @@ class DpParams(Strict):
 
 
 
-class HeadingGains(Strict):
+class DepthGains(Strict):
     """A key left out is derived from the vehicle model (the controller's ``design``)."""
 
-    kp: NonNegative | None = None  #: [N m / rad]
-    ki: NonNegative | None = None  #: [N m / (rad s)]
-    kd: NonNegative | None = None  #: [N m s / rad]
-    limit: NonNegative | None = None  #: |ki int e| bound [N m]
+    kp: NonNegative | None = None  #: [N / m] (heading: [N m / rad])
+    ki: NonNegative | None = None  #: [N / (m s)] (heading: [N m / (rad s)])
+    #: [N s / m] on the heave velocity w (0: the thesis' PI, eq. 4.27; heading: [N m s / rad] on r)
+    kd: NonNegative | None = None
+    limit: NonNegative | None = None  #: |ki int e| bound [N] (heading: [N m])
+
+
+class HeadingGains(DepthGains):
     band_deg: Positive = 10.0  #: integrate only within this heading error [deg]
-
-
-class DepthGains(Strict):
-    kp: NonNegative | None = None  #: [N / m]
-    ki: NonNegative | None = None  #: [N / (m s)]
-    kd: NonNegative | None = None  #: [N s / m] on the heave velocity w (0: the thesis' PI, eq. 4.27)
-    limit: NonNegative | None = None  #: [N]
 
 
 class SpeedGains(Strict):
