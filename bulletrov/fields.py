@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Annotated, Any, Union
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
+from pydantic import AfterValidator, AliasChoices, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 
 from bulletrov.errors import ConfigError, excerpt
 
@@ -22,6 +22,13 @@ def seed_problem(seed: int) -> str | None:
     if not 0 <= seed < SEED_END:
         return f"a seed is a whole number from 0 to 2^63 - 1 ({SEED_END - 1}), got {excerpt(seed)}"
     return None
+
+
+def _seed(seed: int) -> int:
+    problem = seed_problem(seed)
+    if problem:
+        raise ValueError(problem)
+    return seed
 
 
 def _number(x: Any) -> float:
@@ -78,14 +85,32 @@ def _scalar_or_vector(x: Any) -> float | list[float]:
 
 
 Number = Annotated[float, BeforeValidator(_number)]
+Positive = Annotated[Number, Field(gt=0)]  #: a number > 0 ("must be positive, got 0")
+NonNegative = Annotated[Number, Field(ge=0)]  #: a number >= 0 ("must not be negative, got -1")
+Seed = Annotated[int, AfterValidator(_seed)]
+Vec2 = Annotated[list[float], _vector(2)]
 Vec3 = Annotated[list[float], _vector(3)]
+Vec4 = Annotated[list[float], _vector(4)]
 Vec6 = Annotated[list[float], _vector(6)]
 VecN = Annotated[list[float], _vector(None)]
 Mat3 = Annotated[list[list[float]], _matrix(3, 3)]
 Mat6 = Annotated[list[list[float]], BeforeValidator(_diag_or_matrix6)]
 Mat6xN = Annotated[list[list[float]], _matrix(6, None)]
 ScalarOrVec = Annotated[Union[float, list[float]], BeforeValidator(_scalar_or_vector)]
-Cubic = Annotated[list[float], _vector(4)]
+
+
+def _each(check: Any, message: str) -> Any:
+    """A validator of a number or of each number of a list."""
+    def each(x: float | list[float]) -> float | list[float]:
+        if not all(check(v) for v in (x if isinstance(x, list) else [x])):
+            raise ValueError(message)
+        return x
+
+    return AfterValidator(each)
+
+
+PositiveScalarOrVec = Annotated[ScalarOrVec, _each(lambda v: v > 0, "must be positive")]
+NonNegativeScalarOrVec = Annotated[ScalarOrVec, _each(lambda v: v >= 0, "must not be negative")]
 
 
 class Strict(BaseModel):
@@ -143,26 +168,35 @@ def user_key_path(loc: tuple[Any, ...] | list[Any], data: Any = _NO_DATA) -> lis
     return out
 
 
-def keys_at(ann: Any, parts: list[str]) -> set[str]:
-    """The keys a mapping at the dotted path ``parts`` below a field of type ``ann`` (a model) may
-    have (list items by index; every member of a union); empty where that is not a model."""
+def types_at(ann: Any, parts: list[str]) -> list[Any]:
+    """The types a value at the dotted path ``parts`` below a field of type ``ann`` may have (every
+    member of a union; list items by index; a key by any of its names; a free-form mapping takes any
+    key, as ``Any``); empty where there is no such path."""
     import types
     import typing
 
     origin = typing.get_origin(ann)
     if origin is Union or origin is types.UnionType:
-        return set().union(*(keys_at(a, parts) for a in typing.get_args(ann) if a is not type(None)))
+        return [t for a in typing.get_args(ann) if a is not type(None) for t in types_at(a, parts)]
     if origin is typing.Annotated:
-        return keys_at(typing.get_args(ann)[0], parts)
+        return types_at(typing.get_args(ann)[0], parts)
+    if not parts:
+        return [ann]
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        field = ann.model_fields.get(parts[0]) or next(
+            (f for f in ann.model_fields.values()
+             if isinstance(f.validation_alias, AliasChoices) and parts[0] in f.validation_alias.choices), None)
+        return types_at(field.annotation, parts[1:]) if field is not None else []
     if origin is list:
         args = typing.get_args(ann)
-        return keys_at(args[0], parts[1:]) if parts and parts[0].isdigit() and args else set()
-    if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
-        return set()
-    if not parts:
-        return set(ann.model_fields)
-    field = ann.model_fields.get(parts[0])
-    return keys_at(field.annotation, parts[1:]) if field is not None else set()
+        return types_at(args[0] if args else Any, parts[1:]) if parts[0].isdigit() else []
+    return [Any] if origin is dict or ann is Any else []
+
+
+def keys_at(ann: Any, parts: list[str]) -> set[str]:
+    """The keys a mapping at the dotted path ``parts`` below a field of type ``ann`` may have (empty
+    where that is not a model)."""
+    return {k for t in types_at(ann, parts) if isinstance(t, type) and issubclass(t, BaseModel) for k in t.model_fields}
 
 
 def did_you_mean(key: str, known: set[str]) -> str:
@@ -217,9 +251,14 @@ def _in_our_words(e: Any, msg: str) -> str:
     """A pydantic error message (``Input should be less than or equal to 4096``) in the project's
     words (``must be at most 4096, got 5000``); types not listed keep pydantic's text, its ``Input
     should be`` said as ``expected``."""
+    ctx = e.get("ctx") or {}
     template = _MESSAGES.get(e["type"])
+    if ctx.get("gt") == 0:  # the bounds of Positive and NonNegative
+        template = "must be positive, got {input}"
+    elif ctx.get("ge") == 0:
+        template = "must not be negative, got {input}"
     if template is not None:
-        fields = {k: _bound(v) for k, v in (e.get("ctx") or {}).items()}
+        fields = {k: _bound(v) for k, v in ctx.items()}
         fields["input"] = excerpt(e.get("input"))
         try:
             return template.format(**fields)

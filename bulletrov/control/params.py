@@ -12,12 +12,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from bulletrov.fields import KeyProblem, Number, Strict, Vec3, _vector
+from bulletrov.fields import KeyProblem, NonNegative, Number, Positive, Strict, Vec2, Vec3, Vec4, _vector
 
-Positive = Annotated[Number, Field(gt=0)]
-NonNegative = Annotated[Number, Field(ge=0)]
-Vec4 = Annotated[list[float], _vector(4)]
-Vec2 = Annotated[list[float], _vector(2)]
 
 class PathSpec(Strict):
     """``path:`` of a planner: the shape and its keys (unused keys of other shapes are allowed)."""
@@ -138,21 +134,18 @@ class DpParams(Strict):
 
 
 
-class HeadingGains(Strict):
+class DepthGains(Strict):
     """A key left out is derived from the vehicle model (the controller's ``design``)."""
 
-    kp: NonNegative | None = None  #: [N m / rad]
-    ki: NonNegative | None = None  #: [N m / (rad s)]
-    kd: NonNegative | None = None  #: [N m s / rad]
-    limit: NonNegative | None = None  #: |ki int e| bound [N m]
+    kp: NonNegative | None = None  #: [N / m] (heading: [N m / rad])
+    ki: NonNegative | None = None  #: [N / (m s)] (heading: [N m / (rad s)])
+    #: [N s / m] on the heave velocity w (0: the thesis' PI, eq. 4.27; heading: [N m s / rad] on r)
+    kd: NonNegative | None = None
+    limit: NonNegative | None = None  #: |ki int e| bound [N] (heading: [N m])
+
+
+class HeadingGains(DepthGains):
     band_deg: Positive = 10.0  #: integrate only within this heading error [deg]
-
-
-class DepthGains(Strict):
-    kp: NonNegative | None = None  #: [N / m]
-    ki: NonNegative | None = None  #: [N / (m s)]
-    kd: NonNegative | None = None  #: [N s / m] on the heave velocity w (0: the thesis' PI, eq. 4.27)
-    limit: NonNegative | None = None  #: [N]
 
 
 class SpeedGains(Strict):
@@ -244,7 +237,7 @@ class EkfParams(Strict):
     sensors: list[str] = Field(default_factory=list)  #: sensor topics, e.g. sensors/pose
     process_noise: ProcessNoise = Field(default_factory=ProcessNoise)
     #: per sensor type and field, a std or one per component, e.g. {pose: {position: 0.2}};
-    #: default: the filter's values (bulletrov.control.estimators.MODELS)
+    #: default: the filter's values (bulletrov.control.ekf_math.MODELS)
     measurement_std: dict[str, dict[str, Positive | list[Positive]]] = Field(default_factory=dict)
 
     @model_validator(mode="after")

@@ -40,7 +40,6 @@ from bulletrov.thrusters import ADVANCE_NONE, MODEL_KT, ThrusterParams, command_
 if TYPE_CHECKING:
     from bulletrov.vehicle import VehicleModel
 
-DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 #: the closed loop's bandwidth at most the thrusters' (their slowest pole) over this: the thruster lag
 #: then costs atan(1/4) = 14 deg of phase at w_n
 THRUSTER_MARGIN = 4.0
@@ -162,11 +161,6 @@ def place_pi_speed(axis: Axis, w_c: float, w_i: float) -> tuple[float, float]:
     """(kp, ki) of a speed PI on m v' + d v = u with real closed-loop poles -w_c and -w_i:
     kp = m (w_c + w_i) - d (not below 0), ki = m w_c w_i."""
     return max(axis.mass * (w_c + w_i) - axis.damping, 0.0), axis.mass * w_c * w_i
-
-
-def closed_loop_poles(axis: Axis, kp: float, kd: float, ki: float) -> np.ndarray:
-    """Roots of m s^3 + (d + kd) s^2 + (k + kp) s + ki (the PID loop of one axis)."""
-    return np.roots([axis.mass, axis.damping + kd, axis.stiffness + kp, ki])
 
 
 def max_bandwidth(thruster_poles: np.ndarray | None, control_rate: float | None) -> float:
