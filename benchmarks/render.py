@@ -13,12 +13,24 @@ view, auto exposure and the uint8 image). Then the sonar (Oculus M750d-like: 512
 over the same seabed: the ping alone, and with its PNG and .npy written. The physics steps between
 frames are not timed.
 
+For GL it also prints the processor time of one frame per thread, which a loaded machine disturbs
+less than the wall clock: the loop thread's (the whole render call: pose, set-up, draw calls, waiting
+excluded, readback, exposure), llvmpipe's threads' (rasterising and shading, from Linux's
+``/proc/self/task/*/schedstat``) and a writer thread's PNG, their sum and the frames/s that sum
+allows at best on this machine's cores (every core busy all the time, nothing else running). With
+``--raster-parts`` it splits llvmpipe's time by drawing the same frames, interleaved in this process,
+with reduced camera shaders (not the product's images, a measurement only): without the texture,
+without the water model (surface colour and range only), and with a flat colour and the range (what
+rasterising the triangles costs without shading).
+
     python benchmarks/render.py [--frames 50] [--renderers gl tiny] [--sizes 320x240 640x480] [--no-sonar]
+                                [--raster-parts]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -31,6 +43,27 @@ from bulletrov.config import load_scenario_dict
 from bulletrov.resources import data_dir
 from bulletrov.sensors.base import Truth
 from bulletrov.simulation import Simulation
+
+
+def thread_cpu(prefix: str) -> float | None:
+    """Processor seconds so far of this process's threads whose name starts with ``prefix`` (from
+    Linux's ``/proc/self/task/*/schedstat``), None where there is no such file."""
+    total, found = 0, False
+    try:
+        tasks = os.listdir("/proc/self/task")
+    except OSError:
+        return None
+    for tid in tasks:
+        try:
+            with open(f"/proc/self/task/{tid}/comm") as f:
+                if not f.read().startswith(prefix):
+                    continue
+            with open(f"/proc/self/task/{tid}/schedstat") as f:
+                total += int(f.read().split()[0])  # nanoseconds on a processor
+            found = True
+        except (OSError, ValueError, IndexError):
+            continue
+    return total * 1e-9 if found else None
 
 
 def _scenario(sensor: dict):  # type: ignore[no-untyped-def]
@@ -101,9 +134,27 @@ def _timed(func, into: list[float]):  # type: ignore[no-untyped-def]
     return timed
 
 
+def _render_cpu(sim: Simulation, n: int, every: int) -> tuple[float, float | None]:
+    """Processor seconds per frame of ``CameraSensor.render``: the loop thread's (median) and
+    llvmpipe's threads' (mean; None without schedstat)."""
+    sensor = sim.sensors[0]
+    loop: list[float] = []
+    lp0 = thread_cpu("llvmpipe")
+
+    def call(s, t):  # type: ignore[no-untyped-def]
+        c0 = time.thread_time()
+        s.render(t)
+        loop.append(time.thread_time() - c0)
+
+    _frames(sim, n, every, call)
+    lp1 = thread_cpu("llvmpipe")
+    return statistics.median(loop), (lp1 - lp0) / n if lp0 is not None and lp1 is not None else None
+
+
 def camera(renderer: str, width: int, height: int, frames: int, out: Path) -> dict[str, float]:
     """Medians [s]: render, end to end (per frame), cpu (per frame, every thread), png (one frame's
-    files on a writer thread) and, for GL, the render's phases."""
+    files on a writer thread) and, for GL, the render's phases and the processor time per frame of
+    the loop thread (``loop cpu``) and of llvmpipe's threads (``raster cpu``)."""
     cam = {"type": "camera", "name": "front", "mount": "camera", "rate": 1, "width": width, "height": height,
            "water": "ocean", "renderer": renderer}
     with Simulation(_scenario(cam), engine="bullet") as sim:
@@ -119,6 +170,10 @@ def camera(renderer: str, width: int, height: int, frames: int, out: Path) -> di
             res.update({k: statistics.median(v) for k, v in gl.timings.items()})
             res["pose + exposure"] = res["render"] - sum(res[k] for k in gl.timings)
             gl.timings = None
+            loop, raster = _render_cpu(sim, frames, 5)
+            res["loop cpu"] = loop
+            if raster is not None:
+                res["raster cpu"] = raster
         res["whole"], res["cpu"], res["png"] = _throughput(sim, frames, 5, out / f"{renderer}_{width}")
         return res
 
@@ -136,6 +191,67 @@ def sonar(frames: int, out: Path) -> tuple[float, float, str]:
 
 PHASES = ("setup", "draw", "raster", "readback", "pose + exposure")
 
+#: --raster-parts: the camera shader's last lines replaced (a measurement, not the product's images);
+#: every uniform and input stays in use (times 1e-30), so that the renderer's set-up is unchanged
+_SHADE = "out_radiance = vec4(J * irr * trans + b_inf * (vec3(1.0) - trans) + back, r);"
+_KEEP = ("1e-30 * (c + kd + b_inf + b + sun + lamp_power + lamp_range + light_dir + ambient + diffuse"
+         " + v_normal + vec3(v_uv, v_color.a))")
+RASTER_PARTS = {
+    "as shipped": {},
+    "no texture": {"if (v_color.a > 0.5) albedo *= texture(tex, v_uv).rgb;":
+                   "albedo += 1e-30 * vec3(textureSize(tex, 0), v_uv.x + v_color.a);"},
+    "no water model": {_SHADE: f"out_radiance = vec4(J + {_KEEP}, r);"},
+    "flat colour": {_SHADE: f"out_radiance = vec4(v_color.rgb + 1e-30 * J + {_KEEP}, r);",
+                    "if (v_color.a > 0.5) albedo *= texture(tex, v_uv).rgb;":
+                    "albedo += 1e-30 * vec3(textureSize(tex, 0), v_uv.x);"},
+}
+
+
+def raster_parts(width: int, height: int, frames: int) -> dict[str, float] | None:
+    """llvmpipe's processor seconds per frame (median) of the camera pass for each shader of
+    :data:`RASTER_PARTS`, the same frames drawn by each in turn (order alternating); None without
+    schedstat."""
+    from bulletrov.frames import ned_to_enu
+    from bulletrov._pybullet import pb
+    from bulletrov.render.gl import GLRenderer
+    from bulletrov.render.scene import scene_of_world
+    from bulletrov.sensors.underwater import shading_terms
+
+    if not os.path.isdir("/proc/self/task"):
+        return None
+    cam = {"type": "camera", "name": "front", "mount": "camera", "rate": 1, "width": width, "height": height,
+           "water": "ocean", "renderer": "gl"}
+    with Simulation(_scenario(cam), engine="bullet") as sim:
+        sensor = sim.sensors[0]
+        renderers = {}
+        for name, edits in RASTER_PARTS.items():
+            source = GLRenderer.camera_fragment
+            for old, new in edits.items():
+                assert old in source, f"--raster-parts: the camera shader has no {old!r}"
+                source = source.replace(old, new)
+            cls = type("Variant", (GLRenderer,), {"camera_fragment": source})
+            renderers[name] = cls(scene_of_world(sensor.ctx.render), width, height, hide_body=sensor.hidden_body)
+        spent: dict[str, list[float]] = {name: [] for name in renderers}
+        try:
+            for i in range(frames):
+                sim.step(5)
+                truth = Truth(sim.t, sim.engine.sample(np.zeros(sim.model.n_thrusters), np.zeros(6)).copy(),
+                              sim.model.n_thrusters)
+                p, r_cam = sensor.camera_pose(truth)
+                eye = ned_to_enu(p)
+                view = pb.computeViewMatrix(eye.tolist(), ned_to_enu(p + r_cam[:, 0]).tolist(),
+                                            ned_to_enu(-r_cam[:, 2]).tolist(), physicsClientId=sensor.client)
+                terms = shading_terms(sensor.water, float(p[2]), sensor.cfg.lamps.power, sensor.cfg.lamps.range)
+                names = list(renderers) if i % 2 else list(renderers)[::-1]
+                for name in names:
+                    c0 = thread_cpu("llvmpipe")
+                    renderers[name].camera(view, sensor.projection, eye, terms)
+                    spent[name].append(thread_cpu("llvmpipe") - c0)  # type: ignore[operator]
+        finally:
+            for r in renderers.values():
+                r.release()
+        return {name: statistics.median(v[2:]) for name, v in spent.items()}
+
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -143,6 +259,8 @@ def main() -> None:
     ap.add_argument("--renderers", nargs="+", default=["gl", "tiny"], choices=["gl", "tiny"])
     ap.add_argument("--sizes", nargs="+", default=["320x240", "640x480"], help="WxH")
     ap.add_argument("--no-sonar", action="store_true")
+    ap.add_argument("--raster-parts", action="store_true",
+                    help="split llvmpipe's processor time by drawing with reduced camera shaders")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         out = Path(d)
@@ -157,6 +275,18 @@ def main() -> None:
                       f"{f['png'] * 1e3:.2f} ms")
                 if r == "gl" and "setup" in f:
                     print("        render phases (ms): " + ", ".join(f"{k} {f[k] * 1e3:.2f}" for k in PHASES))
+                if r == "gl" and "raster cpu" in f:
+                    total = f["loop cpu"] + f["raster cpu"] + f["png"]
+                    cores = os.cpu_count() or 1
+                    print(f"        processor time per frame (ms): loop thread {f['loop cpu'] * 1e3:.2f}, "
+                          f"llvmpipe's threads {f['raster cpu'] * 1e3:.2f}, PNG on a writer thread "
+                          f"{f['png'] * 1e3:.2f}: {total * 1e3:.2f} in all, so at best {cores / total:.0f} "
+                          f"frames/s on {cores} cores")
+            if args.raster_parts and "gl" in args.renderers:
+                parts = raster_parts(w, h, args.frames)
+                if parts:
+                    print(f"  {w}x{h} llvmpipe's processor time per frame by camera shader (ms, same frames, "
+                          f"interleaved): " + ", ".join(f"{k} {v * 1e3:.2f}" for k, v in parts.items()))
             if len(res) == 2:
                 print(f"  {w}x{h} GL / TinyRenderer: {res['tiny']['render'] / res['gl']['render']:.1f}x render, "
                       f"{res['tiny']['whole'] / res['gl']['whole']:.1f}x end to end")

@@ -182,6 +182,9 @@ class GLRenderer:
     order as drawing every cell whole, less those that could not touch a pixel, so the same image.
     Each moving link is one draw with its pose."""
 
+    #: the camera pass's fragment shader (a benchmark swaps it to see what the shading costs)
+    camera_fragment: str = _CAMERA_FRAGMENT
+
     def __init__(self, scene: Scene, width: int, height: int, ctx: Any = None, hide_body: int | None = None) -> None:
         import moderngl
 
@@ -198,7 +201,7 @@ class GLRenderer:
 
     def _build(self, scene: Scene) -> None:
         ctx = self.ctx
-        self._camera_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_CAMERA_FRAGMENT)
+        self._camera_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=self.camera_fragment)
         self._geometry_prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_GEOMETRY_FRAGMENT)
         self._textures: dict[str, Any] = {}
         batches: dict[tuple, _Batch] = {}
