@@ -186,6 +186,8 @@ def _off_main_thread(work: Callable[..., Any], *args: Any) -> Any:
     except BaseException as e:
         global _interrupted_compile
         _interrupted_compile = e
+        if _display is not None:  # the worker's compile goes on, unannounced
+            _display.silenced = True
         raise
     if "error" in box:
         raise box["error"]
@@ -249,6 +251,7 @@ class _CompileDisplay:
         self.tty = bool(getattr(stream, "isatty", lambda: False)())
         self._width = 0
         self._listening = False
+        self.silenced = False  #: the run was interrupted: a compile left on its worker says nothing
 
     def listen(self) -> None:
         """Hear numba's compiles (once numba is loaded: also called when it is)."""
@@ -265,14 +268,14 @@ class _CompileDisplay:
 
     def _started(self) -> None:
         self.active = True
-        if not self.shown:
+        if not self.shown and not self.silenced:
             self.shown = True
             self._write(end="" if self.tty else "\n")
 
     def _ended(self) -> None:
         self.active = False
         self.done += 1
-        if self.tty:
+        if self.tty and not self.silenced:
             self._write(end="")
 
     def set_pending(self, n: int) -> None:
