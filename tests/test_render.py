@@ -266,8 +266,8 @@ def test_culling_the_seabed_leaves_out_triangles_and_not_one_bit_of_the_images()
             whole.release()
 
 
-def test_exposure_and_range_in_one_pass_are_expose_and_the_range_image():
-    from bulletrov.sensors.underwater import expose, expose_with_range
+def test_exposure_and_range_in_one_pass_are_the_exposed_image_and_the_range_image():
+    from bulletrov.sensors.underwater import auto_gain, expose_with_range
 
     rs = np.random.default_rng(1)
     img = (rs.random((48, 64, 4), dtype=np.float32) * 1.3 - 0.1).astype(np.float32)
@@ -275,5 +275,7 @@ def test_exposure_and_range_in_one_pass_are_expose_and_the_range_image():
     img[0, 0, 3] = np.nan
     for gain in (None, 2.5):
         rgb, rng = expose_with_range(img, gain)
-        assert np.array_equal(rgb, expose(img, gain))
+        g = np.float32(auto_gain(img) if gain is None else gain)  # the float32 product, rounded to uint8
+        want = (255.0 * np.clip((img[..., :3] * g).astype(np.float64), 0, 1) + 0.5).astype(np.uint8)
+        assert np.array_equal(rgb, want)
         assert rng.dtype == np.float32 and np.array_equal(rng, np.where(img[..., 3] > 0.0, img[..., 3], math.inf))

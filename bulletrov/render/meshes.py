@@ -35,10 +35,6 @@ class Mesh:
         centre = 0.5 * (lo + hi)
         return centre.astype(float), float(np.linalg.norm(self.vertices - centre, axis=1).max())
 
-    def interleaved(self) -> np.ndarray:
-        """(n, 8) float32 rows x y z nx ny nz u v, for a vertex buffer."""
-        return np.ascontiguousarray(np.hstack([self.vertices, self.normals, self.uvs]), dtype=np.float32)
-
 
 def box(size: np.ndarray | list[float]) -> Mesh:
     """A box with edge lengths ``size`` (x, y, z) [m], centred on the origin; flat-shaded faces."""

@@ -132,16 +132,10 @@ def underwater(rgba: np.ndarray, axial_distance: np.ndarray, hit: np.ndarray, ra
     return _to_uint8(out, np.float32(gain))
 
 
-def expose(radiance: np.ndarray, exposure: float | None = None) -> np.ndarray:
-    """uint8 (h, w, 3) of a linear float32 image (h, w, 4: RGB and one channel ignored), with a fixed
-    gain or auto exposure (None)."""
-    gain = exposure if exposure is not None else auto_gain(radiance)
-    return _rgb_to_uint8(radiance, np.float32(gain))
-
-
 def expose_with_range(radiance: np.ndarray, exposure: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`expose` of the first 3 channels of ``radiance`` (h, w, 4) and its 4th, the range [m] with
-    0 for no hit, as float32 (h, w) with inf there, in one pass over the image."""
+    """uint8 (h, w, 3) of the first 3 channels of the linear float32 ``radiance`` (h, w, 4), with a fixed
+    gain or auto exposure (None), and its 4th, the range [m] with 0 for no hit, as float32 (h, w) with
+    inf there, in one pass over the image."""
     gain = exposure if exposure is not None else auto_gain(radiance)
     return _rgb_to_uint8_and_range(radiance, np.float32(gain))
 
@@ -159,23 +153,11 @@ def _rgb_to_uint8_and_range(img: np.ndarray, gain: np.float32) -> tuple[np.ndarr
     rng = np.empty(h * w, dtype=np.float32)
     for p in range(h * w):
         for k in range(3):
-            v = np.float64(src[4 * p + k] * gain)  # as _rgb_to_uint8
+            v = np.float64(src[4 * p + k] * gain)  # the float32 product, then float64 (as _to_uint8)
             out[3 * p + k] = np.uint8(255.0 * min(max(v, 0.0), 1.0) + 0.5)
         r = src[4 * p + 3]
         rng[p] = r if r > 0.0 else np.float32(np.inf)  # (NaN too, as np.where(r > 0, r, inf))
     return out.reshape(h, w, 3), rng.reshape(h, w)
-
-
-@kernel
-def _rgb_to_uint8(img: np.ndarray, gain: np.float32) -> np.ndarray:
-    h, w, _ = img.shape
-    out = np.empty((h, w, 3), dtype=np.uint8)
-    for i in range(h):
-        for j in range(w):
-            for k in range(3):
-                v = np.float64(img[i, j, k] * gain)  # the float32 product, then float64 (both ways)
-                out[i, j, k] = np.uint8(255.0 * min(max(v, 0.0), 1.0) + 0.5)
-    return out
 
 
 @kernel
