@@ -13,10 +13,11 @@ import signal
 import sys
 import threading
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
+from bulletrov.observer import Observer, RunEnd, Rows, VehicleView
 from bulletrov.recording import folder
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
@@ -168,8 +169,6 @@ def cmd_run(args: argparse.Namespace) -> int:
                                               overwrite=args.overwrite)
     first = next(iter(per_vehicle))
     if not args.no_progress:
-        from bulletrov.recording.progress import ProgressBar
-
         per_vehicle[first].append(ProgressBar())
     live = None
     if args.live:
@@ -201,6 +200,27 @@ def cmd_run(args: argparse.Namespace) -> int:
     if viewer is not None:
         keep_open(viewer)
     return code
+
+
+class ProgressBar(Observer):
+    """A progress bar on stderr (tqdm) of the steps done, for runs that take more than 2 s of wall time."""
+
+    def __init__(self) -> None:
+        self._bar: Any = None
+
+    def on_start(self, sim: VehicleView) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=sim.steps, unit="step", unit_scale=True, delay=2.0, mininterval=0.5, leave=False,
+                         desc="simulating")
+
+    def on_rows(self, sim: VehicleView, rows: Rows) -> None:
+        self._bar.update(len(rows))
+
+    def on_end(self, sim: VehicleView, end: RunEnd) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def _end_of_run(run, out: Path, several: bool) -> int:  # type: ignore[no-untyped-def]

@@ -1,16 +1,11 @@
-"""Several vehicles in one world: a :class:`Fleet` steps them together.
+"""Several vehicles in one world: a :class:`Fleet` steps them together (the loop of
+:mod:`bulletrov.world_run`).
 
-Each vehicle is a :class:`~bulletrov.vehicle_run.VehicleRun`, as the one vehicle of a
-:class:`~bulletrov.simulation.Simulation` is (its sensors, control system, inputs, observers and output
-folder), with its engine on the world the fleet owns, where the vehicles collide with each other and
-with the world's bodies, and its sensors see the others. The loop (and the order of a step) is
-:mod:`bulletrov.world_run`'s. The bus is shared and namespaced per vehicle, as ROS names are: a
-vehicle's modules publish and read ``nav/truth`` as ``NAME/nav/truth``; a module reads another
-vehicle's topic by its absolute name (``/rov1/nav/truth``).
-
-The first vehicle draws its random streams from the scenario's seed (a fleet of one is the
-single-vehicle run, byte for byte), the others from the seed and their place in the list; the
-current's variation is the water's, one for all.
+Each vehicle is a :class:`~bulletrov.vehicle_run.VehicleRun` with its engine on the fleet's world, where
+the vehicles collide and see each other. The bus is shared and namespaced per vehicle, as ROS names are
+(``rov1/nav/truth``; another vehicle's topic by its absolute name, ``/rov1/nav/truth``). The first
+vehicle's random streams come from the scenario's seed (a fleet of one is the single-vehicle run, byte
+for byte), the others' from the seed and their place in the list.
 """
 
 from __future__ import annotations
@@ -25,14 +20,9 @@ from bulletrov.observer import Observer
 from bulletrov.result import RunResult
 from bulletrov.simulation import _override_list
 from bulletrov.vehicle_run import VehicleRun, vehicle_seed
-from bulletrov.world_run import WORLD_HOOKS, FleetContact, WorldRun
+from bulletrov.world_run import FleetContact, WorldRun
 
-__all__ = ["FLEET_HOOKS", "Fleet", "FleetContact", "FleetVehicle", "vehicle_seed"]
-
-#: the hooks a fleet's own observers hear (a vehicle's observers hear all of :data:`bulletrov.observer.HOOKS`)
-FLEET_HOOKS = WORLD_HOOKS
-#: one vehicle of a fleet (the name it had before runs of one and several vehicles became one loop)
-FleetVehicle = VehicleRun
+__all__ = ["Fleet", "FleetContact", "vehicle_seed"]
 
 
 class Fleet(WorldRun):
@@ -50,12 +40,9 @@ class Fleet(WorldRun):
     engine, gui, keep
         As for :class:`~bulletrov.simulation.Simulation` (the engine of every vehicle).
     output_dir
-        The run's folder (``DIR/NAME/`` per vehicle): cameras hand their frames to the observers.
-    observers
-        Observers of the fleet (they hear :data:`FLEET_HOOKS`: the start, every contact with both bodies
-        named, the end).
-    vehicle_observers
-        Observers per vehicle name (they hear that vehicle's run, as a single vehicle's observers do).
+        The run's folder (``DIR/NAME/`` per vehicle).
+    observers, vehicle_observers
+        Observers of the fleet (they hear :data:`bulletrov.world_run.WORLD_HOOKS`) and per vehicle name.
     """
 
     def __init__(self, scenario: FleetScenario, engine: str | None = None, gui: bool = False,
@@ -95,10 +82,6 @@ class Fleet(WorldRun):
         except KeyError:
             raise KeyError(f"no vehicle named {name!r} (vehicles: {', '.join(self.vehicles)})") from None
 
-    @property
-    def names(self) -> list[str]:
-        return list(self.vehicles)
-
     # -- the step API -------------------------------------------------------------------------------
     def states(self) -> dict[str, NavState]:
         """The true state of every vehicle, by name."""
@@ -120,7 +103,6 @@ class Fleet(WorldRun):
         return {name: v.result() for name, v in self.vehicles.items()}
 
     def reset(self, seed: int | None = None) -> dict[str, NavState]:
-        """Every vehicle back to its initial state (see :meth:`Simulation.reset`); ``seed`` reseeds all.
-        Returns :meth:`states`."""
+        """Every vehicle back to its initial state (see :meth:`Simulation.reset`); returns :meth:`states`."""
         self.restart(seed)
         return self.states()

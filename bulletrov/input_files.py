@@ -1,16 +1,10 @@
 """Input files checked by kind and size before they are read.
 
-Every file the user names (a scenario, vehicle or world file, a heightmap, a seabed texture) is
-opened through :func:`open_input`: it is looked up with one ``stat`` (following symbolic links) and
-refused unless it is a regular file within the size limit of its kind, before it is opened; then it
-is opened without blocking (a named pipe swapped in meanwhile cannot stall the open), checked again on
-the open descriptor, and read through :func:`read_limited`, which never reads more than the limit (a
-file that grows after the check is refused too). Every refusal is a one-line
+Every file the user names is opened through :func:`open_input`: refused after one ``stat`` unless it
+is a regular file within the size limit of its kind (the README's "Scenario files" states them), then
+opened without blocking (a FIFO swapped in cannot stall it), checked again on the descriptor and read
+through :func:`read_limited`, never beyond the limit. Every refusal is a one-line
 :class:`~bulletrov.errors.ConfigError` naming the file.
-
-The limits below (a real scenario is a few kilobytes, the largest shipped one 1.5 KB; the shipped
-terrain is 129 x 129 pixels, its texture 256 x 256) are the ones the README's "Scenario files"
-section states.
 """
 
 from __future__ import annotations
@@ -141,9 +135,8 @@ def check_pixels(width: int, height: int, max_pixels: int, path: Path) -> None:
 
 
 def open_image(f: BinaryIO, path: Path, max_pixels: int, what: str = "image") -> "Image":
-    """The image of an open input file, its header read and its size checked against ``max_pixels``,
-    not yet decoded; Pillow's own warnings are kept off stderr (decode it
-    under :func:`quiet_pillow` too)."""
+    """The image of an open input file, its size checked against ``max_pixels``, not yet decoded
+    (decode it under :func:`quiet_pillow` too)."""
     from PIL import Image as pil, UnidentifiedImageError
 
     with quiet_pillow():
@@ -163,8 +156,7 @@ def open_image(f: BinaryIO, path: Path, max_pixels: int, what: str = "image") ->
 
 @contextmanager
 def quiet_pillow() -> Iterator[None]:
-    """Pillow's warnings (a decompression bomb, odd chunks) silenced: the limits here are checked
-    with the project's own messages."""
+    """Pillow's warnings silenced: the limits here are checked with the project's own messages."""
     import warnings
 
     with warnings.catch_warnings():

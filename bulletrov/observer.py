@@ -1,26 +1,11 @@
 """Observers: what receives a run while it goes (recorders, plots, a live view, a ROS bridge, yours).
 
-An observer implements any of the hooks below; the run calls only the hooks a class overrides. An
-observer of a vehicle (attached to a :class:`~bulletrov.simulation.Simulation`, or to one vehicle of a
-fleet) gets, as its first argument, that vehicle as a :class:`VehicleView`: what an observer may read
-(``sim.t``, ``sim.state``, ``sim.bus``, ``sim.scenario``, ``sim.sensors``, ...), nothing it could
-step or change the run with. An observer of a run of several vehicles gets a :class:`RunView` and hears
-:data:`bulletrov.world_run.WORLD_HOOKS` (every vehicle's rows of a block, contacts with both bodies named).
-
-==============  ===========================================================================
-on_start        the first step of a run (or of a run after ``reset()``) is about to be taken
-on_rows         a block of consecutive samples, one per physics step (:class:`Rows`)
-on_tick         the control modules have stepped (the bus holds their outputs)
-on_sensor       a sensor delivered a measurement (its CSV row: t, measured, valid, true)
-on_frame        a camera took an image (t, RGB, range)
-on_contacts     contact points of the steps just taken
-on_current      the current changed (varying currents, per update period)
-on_end          the run ended (:class:`RunEnd`: ok, error, interrupted, reset, ended)
-==============  ===========================================================================
-
-``on_rows`` is how an observer sees every step: ``rows.data[i]`` is the sample at the start of step
-``rows.k0 + i`` (laid out as :class:`bulletrov.sample.SampleLayout` says); the array is reused after
-the call, so copy what you keep.
+An observer implements any of the hooks of :class:`Observer`; the run calls only those a class
+overrides. An observer of a vehicle gets that vehicle as a :class:`VehicleView` (``sim.t``,
+``sim.state``, ``sim.bus``, ``sim.scenario``, ``sim.sensors``, ...: nothing to step or change the run
+with); an observer of a run of several vehicles gets a :class:`RunView` and hears
+:data:`bulletrov.world_run.WORLD_HOOKS`. ``on_rows`` sees every step: ``rows.data[i]`` is the sample at
+the start of step ``rows.k0 + i`` (:class:`bulletrov.sample.SampleLayout`), reused after the call.
 """
 
 from __future__ import annotations
@@ -156,8 +141,7 @@ class RunView(ClockView, Protocol):
 
 
 def tell_end(hooks: list[Callable[..., None]], view: Any, end: RunEnd, errors: list[str]) -> None:
-    """Every ``on_end`` hook hears ``end`` whatever another one does (one broken observer must not cost
-    the others their files); the failures are appended to ``errors``."""
+    """Every ``on_end`` hook hears ``end`` whatever another one does; the failures go to ``errors``."""
     for fn in hooks:
         try:
             fn(view, end)
@@ -171,13 +155,13 @@ class Observer:
     """Base class of observers; every hook does nothing unless overridden (see the module docstring)."""
 
     def on_start(self, sim: "VehicleView") -> None:
-        """The run starts: open files, subscribe to bus topics."""
+        """The first step of a run (or of a run after ``reset()``) is about to be taken."""
 
     def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
-        """Samples of the steps just taken."""
+        """Samples of the steps just taken (copy what you keep)."""
 
     def on_tick(self, sim: "VehicleView", t: float) -> None:
-        """The control modules stepped at simulated time t [s]."""
+        """The control modules stepped at simulated time t [s] (the bus holds their outputs)."""
 
     def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
         """``sensor`` delivered a measurement; ``row`` is its CSV row (``sensor.header()``)."""
@@ -189,10 +173,10 @@ class Observer:
         """(t, other body, contact point NED [m] on it, normal force [N]) per contact point."""
 
     def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
-        """The current [m/s NED] in force from time t on."""
+        """The current [m/s NED] in force from time t on (varying currents, per update period)."""
 
     def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
-        """The run ended: finish files (also after an error or an interrupt)."""
+        """The run ended (:class:`RunEnd`: ok, error, interrupted, reset, ended): finish files."""
 
 
 def overrides(obs: Any, hook: str) -> bool:

@@ -52,15 +52,9 @@ def shipped_names(kind: str) -> list[str]:
 
 
 def scenario_file(ref: str | Path) -> Path:
-    """The file of a scenario argument: a path (whatever is there: a folder or a FIFO is refused when
-    it is read, by :mod:`bulletrov.input_files`), or the name of a shipped scenario (``demo``; a bare
-    name that is a regular file here is that file).
-
-    Raises
-    ------
-    ConfigError
-        A bare name (no suffix, no folder) that is neither there nor a shipped scenario, listing them.
-    """
+    """The file of a scenario argument: a path (checked when it is read, :mod:`bulletrov.input_files`),
+    or the name of a shipped scenario (``demo``; a bare name that is a file here is that file). A bare
+    name that is neither is a ConfigError listing the shipped ones."""
     import os
 
     from bulletrov.errors import ConfigError

@@ -1,14 +1,8 @@
 """One vehicle: a scenario on one engine, stepped from outside or run to its end.
 
-``Simulation`` is driven from outside (:meth:`~Simulation.step`, :meth:`~Simulation.set_rpm`,
-:meth:`~Simulation.publish`, :meth:`~Simulation.reset`); ``bulletrov run`` is one driver of it
-(:meth:`~Simulation.run`), a ROS node, a Gymnasium environment or a test harness are others. What the
-run produces goes to observers (:mod:`bulletrov.observer`) while it goes; the loop knows them by
-that interface only.
-
-It is the loop of :mod:`bulletrov.world_run` (the order of a step is told there) over a world of one
-vehicle (several vehicles: :class:`bulletrov.fleet.Fleet`), with the vehicle's own API
-(:class:`~bulletrov.vehicle_run.VehicleRun`) on the simulation itself.
+The loop of :mod:`bulletrov.world_run` over a world of one vehicle (several:
+:class:`bulletrov.fleet.Fleet`), with the vehicle's API (:class:`~bulletrov.vehicle_run.VehicleRun`)
+on the simulation itself. What the run produces goes to observers (:mod:`bulletrov.observer`).
 """
 
 from __future__ import annotations
@@ -68,16 +62,13 @@ class Simulation(WorldRun):
     gui
         Open PyBullet's GUI (needs a display; Bullet engine only).
     output_dir
-        The run's folder: cameras hand their frames to the observers instead of keeping them in memory.
-        The files are written by observers (:meth:`from_file` with ``out`` attaches the standard ones,
-        camera and sonar images included).
+        The run's folder: cameras hand their frames to the observers instead of keeping them in memory
+        (:meth:`from_file` with ``out`` attaches the observers that write it).
     observers
-        Observers to attach (:meth:`attach` adds more before the first step). They hear every hook of
-        :data:`bulletrov.observer.HOOKS` with the vehicle (:class:`~bulletrov.vehicle_run.VehicleRun`)
-        as what they read.
+        Observers of the vehicle (:meth:`attach` adds more before the first step).
     keep
         Keep the run in memory for :meth:`run`'s :class:`~bulletrov.result.RunResult` (rows at the
-        scenario's output rate). Long runs from the command line stream to files instead.
+        scenario's output rate).
     """
 
     hooks = HOOKS
@@ -139,8 +130,7 @@ class Simulation(WorldRun):
 
     # -- the run ------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> NavState:
-        """Back to the initial state, ``seed`` reseeding every random stream (see
-        :meth:`~bulletrov.world_run.WorldRun.restart`); returns :attr:`state`."""
+        """Back to the initial state (:meth:`~bulletrov.world_run.WorldRun.restart`); returns :attr:`state`."""
         self.restart(seed)
         return self.state
 
@@ -155,8 +145,7 @@ class Simulation(WorldRun):
         return self.result()
 
     def result(self) -> RunResult:
-        """The run in memory (rows only with ``keep=True``); ends the run if it has not ended (a run
-        not started has no rows)."""
+        """The run in memory (:meth:`~bulletrov.vehicle_run.VehicleRun.result`)."""
         return self.vehicle.result()
 
 

@@ -1,8 +1,5 @@
-"""One vehicle of a run: its model, its engine (a body in the run's world), sensors, control system,
-inputs and observers. :class:`~bulletrov.world_run.WorldRun` steps every vehicle of its world through
-the public methods here (:meth:`VehicleRun.before_block`, :meth:`after_block`, :meth:`finish_row`,
-:meth:`end`); a run of one vehicle is a world of one (the order of a step: :mod:`bulletrov.world_run`).
-"""
+"""One vehicle of a run: its model, engine (a body in the run's world), sensors, control system, inputs
+and observers, stepped by :class:`~bulletrov.world_run.WorldRun` through its public methods."""
 
 from __future__ import annotations
 
@@ -14,7 +11,6 @@ import numpy as np
 from bulletrov.config import Scenario
 from bulletrov.control.bus import Bus, BusView
 from bulletrov.control.module import NavState
-from bulletrov import preflight
 from bulletrov.current import CurrentModel
 from bulletrov.engines import create_engine
 from bulletrov.engines.base import Engine, SharedWorld
@@ -25,6 +21,7 @@ from bulletrov.observer import HOOKS, Observer, RunEnd, Rows, overrides, tell_en
 from bulletrov.result import ResultRecorder, RunResult, empty_result
 from bulletrov.sample import SampleLayout
 from bulletrov.sensors.base import Sensor, SensorContext, Truth
+from bulletrov.stability import STEP_MARGIN, is_stable, stable_step
 from bulletrov.state import first_unphysical_row, make_state
 from bulletrov.urdf_geometry import hull_box_frd
 from bulletrov.config import build_vehicle_model
@@ -45,8 +42,7 @@ class SimulationDiverged(BulletrovError):
 
 
 def first_unphysical(x: np.ndarray) -> tuple[int, str] | None:
-    """(row, cause) of the first of the 13-states ``x`` (rows, 13) that is non-finite or beyond
-    :data:`LIMITS`; None when all are physical (a compiled scan: well under a microsecond a block)."""
+    """(row, cause) of the first 13-state of ``x`` (rows, 13) non-finite or beyond :data:`LIMITS`, or None."""
     i = first_unphysical_row(x, LIMITS["distance"], LIMITS["speed"], LIMITS["rate"])
     if i < 0:
         return None
@@ -59,6 +55,45 @@ def first_unphysical(x: np.ndarray) -> tuple[int, str] | None:
     if rate > LIMITS["rate"]:
         return i, f"a turn rate of {rate:.3g} rad/s (limit {LIMITS['rate']:g} rad/s)"
     return i, f"{dist:.3g} m from the origin (limit {LIMITS['distance']:g} m)"
+
+
+# -- checks before the run starts: each a one-line ConfigError naming the key ----------------------
+def check_step_is_stable(model: VehicleModel, cfg: Any, engine_name: str, dt: float, label: Path | str) -> None:
+    """A ConfigError naming ``simulation.dt`` when ``dt`` [s] exceeds the stable step of the vehicle and the
+    integrator (:mod:`bulletrov.stability`, with :data:`STEP_MARGIN` for what the linear model leaves out)."""
+    integrator = cfg.simulation.integrator if engine_name == "reference" else "euler"
+    current = CurrentModel.from_config(cfg.environment, 0).max_speed()
+    hydro, thrusters, rho = model.hydro, model.thrusters, model.water_density
+    if is_stable(hydro, thrusters, rho, dt / STEP_MARGIN, current, integrator):
+        return
+    limit = stable_step(hydro, thrusters, rho, current, integrator)
+    raise ConfigError(f"{dt:g} s is beyond the stable step of vehicle {model.name} with the "
+                      f"{integrator} integrator: at most {STEP_MARGIN * limit.dt:.3g} s ({STEP_MARGIN:.0%} of "
+                      f"{limit.dt:.3g} s, where its {limit.dof} mode starts to grow)", label, "simulation.dt")
+
+
+def check_start_above_seabed(model: VehicleModel, initial: Any, seabed: Seabed, label: Path | str,
+                             tolerance: float = 0.01) -> None:
+    """A ConfigError naming ``initial.position_ned`` when the hull starts inside the seabed (its lowest
+    point, level, deeper than the bottom below the CO by more than ``tolerance`` [m])."""
+    north, east, down = (float(v) for v in initial.position_ned)
+    bottom = float(np.asarray(seabed.depth_at(north, east)))
+    lowest = down + float(model.hydro.hull_bottom)
+    if np.isfinite(bottom) and lowest > bottom + tolerance:
+        raise ConfigError(f"the vehicle starts {lowest - bottom:.2f} m inside the seabed (the bottom is at "
+                          f"{bottom:.2f} m there, the hull reaches {lowest:.2f} m)", label, "initial.position_ned")
+
+
+def check_start_clear_of_bodies(engine: Engine, x0: np.ndarray, label: Path | str, tolerance: float = 0.01) -> None:
+    """A ConfigError naming ``initial.position_ned`` when the hull, put at ``x0``, starts inside a world
+    body (an obstacle, a rock, the pipeline, a vehicle listed before it) by more than ``tolerance`` [m];
+    engines without collision geometry see none. The seabed has its own check above."""
+    engine.reset(x0)
+    inside = [(name, depth) for name, depth in engine.overlaps() if name != "seabed" and depth > tolerance]
+    if inside:
+        name, depth = inside[0]
+        others = f" (and {len(inside) - 1} more)" if len(inside) > 1 else ""
+        raise ConfigError(f"the vehicle starts {depth:.2f} m inside {name}{others}", label, "initial.position_ned")
 
 
 def vehicle_seed(seed: int, index: int) -> int:
@@ -90,22 +125,18 @@ class Run(Protocol):
 
 
 class VehicleRun:
-    """One vehicle of a :class:`~bulletrov.world_run.WorldRun`: its state (:attr:`state`), inputs
-    (:meth:`set_rpm`, :meth:`set_wrench`), bus (:meth:`publish`), sensors, control and observers
-    (:meth:`attach`: they hear :data:`bulletrov.observer.HOOKS` with this vehicle as their view).
+    """One vehicle of a :class:`~bulletrov.world_run.WorldRun`: its state, inputs, bus, sensors, control and
+    observers (they hear :data:`bulletrov.observer.HOOKS` with this vehicle as their view).
 
     Parameters
     ----------
     run
         The run it belongs to (it owns the world, the bus, the clock and the seed).
-    name, index
-        The vehicle's name (its bus namespace and output folder among several) and place in the list.
-    scenario
-        The vehicle's scenario (the shared sections and its own).
-    shared_scene
-        Build the engine on the run's world (several vehicles), else on a world of its own.
-    namespaced
-        Its topics under its name on the run's bus (several vehicles), else the bus itself.
+    name, index, scenario
+        The vehicle's name (its bus namespace and output folder among several), place in the list and
+        scenario (the shared sections and its own).
+    shared_scene, namespaced
+        With several vehicles: the engine on the run's world, the topics under its name on the run's bus.
     """
 
     hooks = HOOKS
@@ -127,15 +158,15 @@ class VehicleRun:
             self.stride = steps_per_period(cfg.output.rate, self.dt, scenario.label, "output.rate")
         self.engine_name = run.engine_name
         self.output_dir = output_dir
-        preflight.check_step_is_stable(self.model, cfg, self.engine_name, self.dt, scenario.label)
+        check_step_is_stable(self.model, cfg, self.engine_name, self.dt, scenario.label)
         self.seabed: Seabed = run.seabed
         self.engine: Engine = self._create_engine(gui, run.world if shared_scene else None)
         run.world.add(self.engine, name)
         ini = cfg.initial
         self.x0 = make_state(np.array(ini.position_ned), np.radians(ini.euler_deg), np.array(ini.velocity_body))
         try:
-            preflight.check_start_above_seabed(self.model, cfg.initial, self.seabed, scenario.label)
-            preflight.check_start_clear_of_bodies(self.engine, self.x0, scenario.label)
+            check_start_above_seabed(self.model, cfg.initial, self.seabed, scenario.label)
+            check_start_clear_of_bodies(self.engine, self.x0, scenario.label)
         except ConfigError:
             self.engine.close()
             raise
@@ -152,7 +183,6 @@ class VehicleRun:
 
     # -- building -----------------------------------------------------------------------------------
     def _create_engine(self, gui: bool, scene: SharedWorld | None) -> Engine:
-        """The engine of this vehicle, on the run's world (``scene``) or on a world of its own."""
         scenario, cfg = self.scenario, self.scenario.config
         extra = {"scene": scene} if scene is not None else {}
         return create_engine(
@@ -162,8 +192,7 @@ class VehicleRun:
             **extra)
 
     def build_episode(self, world_seed: int, bus: Bus) -> None:
-        """Sensors, control system, current and inputs at their initial state: the vehicle's random
-        streams from ``world_seed`` and its place (:func:`vehicle_seed`), the current's from the water's."""
+        """Sensors, control system, current and inputs at their initial state, seeded from ``world_seed``."""
         cfg = self.scenario.config
         self.seed = vehicle_seed(world_seed, self.index)  #: the seed of this vehicle's random streams
         self.bus: Bus | BusView = BusView(bus, self.name) if self.namespaced else bus
@@ -198,7 +227,7 @@ class VehicleRun:
         return build_control(cfg, plan, self.scenario.label, ctx, self.bus)
 
     def _raycast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
-        """Ray casts for sensors: world bodies on Bullet, the seabed function elsewhere."""
+        """Ray casts for sensors (NED): world bodies on Bullet, the seabed function elsewhere."""
         if self.engine.casts_rays:
             return self.engine.raycast_ned(origins, dirs, max_range)
         return np.array([self.seabed.raycast(o, d, max_range) for o, d in zip(origins, dirs)])
@@ -231,7 +260,6 @@ class VehicleRun:
         return observer
 
     def notify(self, hook: str, *args: Any) -> None:
-        """Every observer of this vehicle that implements ``hook`` hears it."""
         for fn in self._hooks[hook]:
             fn(self, *args)
 
@@ -268,8 +296,8 @@ class VehicleRun:
 
     # -- the step API of one vehicle ------------------------------------------------------------------
     def set_rpm(self, rpm: Sequence[float]) -> None:
-        """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``; a
-        control system's thruster topic still takes precedence while it publishes)."""
+        """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``: a
+        control system's thruster topic takes precedence)."""
         rpm = np.asarray(rpm, dtype=float)
         if rpm.shape != (self.model.n_thrusters,) or not np.all(np.isfinite(rpm)):
             raise ValueError(f"set_rpm: expected {self.model.n_thrusters} finite values, got {rpm.shape}")
@@ -287,8 +315,7 @@ class VehicleRun:
         self.bus.publish(topic, value, self.t, "api")
 
     def result(self) -> RunResult:
-        """This vehicle's run in memory (rows only with ``keep=True``); ends the run if it has not ended
-        (a run not started has no rows)."""
+        """This vehicle's run in memory (rows only with ``keep=True``); ends the run if it has not ended."""
         if self.world_run.end is None:
             self.world_run.close_run()
         end = self._ended
@@ -305,7 +332,7 @@ class VehicleRun:
         return [lambda: (self.engine.advance(rpm, wrench, 0, self.rows), self.engine.sample(rpm, wrench))]
 
     def start(self) -> None:
-        """The first step is about to be taken (the kernels are compiled): the observers start."""
+        """The first step is about to be taken: the observers start."""
         rpm, wrench = self.inputs.at_step(self.k)
         self.engine.sample(rpm, wrench)
         self.notify("on_start")
@@ -316,12 +343,10 @@ class VehicleRun:
         return (self._rpm_control if self._rpm_control is not None else rpm), wrench
 
     def publish_truth(self, k: int) -> None:
-        """The true state on ``nav/truth`` at step ``k`` (publisher ``simulation``)."""
         t = k * self.dt
         self.bus.publish("nav/truth", NavState.from_state(self.engine.state_ned(), t), t, "simulation")
 
     def ticks_at(self, k: int) -> bool:
-        """Whether its control system ticks at step ``k``."""
         return self.control is not None and self.control.due(k)
 
     def _sample_sensors(self, k: int, rpm: np.ndarray, wrench: np.ndarray) -> None:
@@ -346,15 +371,15 @@ class VehicleRun:
                     self.bus.publish(f"sensors/{sensor.name}", image, t, sensor.name, stamp=image[0])
 
     def _update_current(self, k: int) -> None:
-        """Set the current for the next update period from the model at the vehicle's depth."""
+        """The current of the next update period, at the vehicle's depth."""
         t = k * self.dt
         c = self.current.at(t, float(self.engine.state_ned()[2]))
         self.engine.set_current(c)
         self.notify("on_current", t, c)
 
     def before_block(self, k: int, m: int) -> tuple[np.ndarray, np.ndarray, int]:
-        """The events of step ``k`` (current update, due sensors, a control tick) and the inputs they
-        leave; ``m`` cut to the steps until the next event (the block of constant input)."""
+        """The events of step ``k`` (current, sensors, control) and the inputs they leave; ``m`` cut to the
+        steps until the next event."""
         rpm, wrench = self.inputs_at(k)
         m = min(m, self.inputs.steps_to_change(k))
         if self.current.varies:
@@ -379,8 +404,7 @@ class VehicleRun:
         return rpm, wrench, m
 
     def after_block(self, k: int, m: int) -> None:
-        """The ``m`` steps from ``k`` are taken (samples in :attr:`rows`): observers hear them and the
-        contacts of the block."""
+        """The ``m`` steps from ``k`` are taken (in :attr:`rows`): observers hear them and their contacts."""
         rows_hooks = self._hooks["on_rows"]
         if rows_hooks and m:
             block_rows = Rows(k, self.dt, self.rows[:m])
@@ -410,9 +434,7 @@ class VehicleRun:
         self.notify("on_rows", Rows(k, self.dt, self.rows[:1]))
 
     def end(self, end: RunEnd) -> None:
-        """The run ended: the control system closes, every observer hears ``end`` whatever another one
-        does (one broken observer must not cost the others their files; failures go to
-        :attr:`observer_errors`)."""
+        """The run ended: the control system closes, every observer hears ``end`` (see :func:`tell_end`)."""
         if self._ended is not None:
             return
         if self.control is not None:

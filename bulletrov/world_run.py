@@ -1,18 +1,10 @@
-"""The one loop: the vehicles of a world stepped together at fixed physics steps, from outside
-(:meth:`WorldRun.step`) or to the end of the scenario (:meth:`WorldRun.run`).
+"""The one loop: the vehicles of a world (:class:`~bulletrov.vehicle_run.VehicleRun` each) stepped
+together at fixed physics steps, from outside (:meth:`WorldRun.step`) or to the end of the scenario.
 
-A run of one vehicle (:class:`~bulletrov.simulation.Simulation`) and of several
-(:class:`~bulletrov.fleet.Fleet`) are this loop over each vehicle's
-:class:`~bulletrov.vehicle_run.VehicleRun`; several share one world and one bus, namespaced per vehicle
-(``rov1/nav/truth``).
-
-Within a physics step k, in this order: with several vehicles, when some control system is due, every
-vehicle's truth on ``NAME/nav/truth`` (one vehicle publishes its own at its tick); then each vehicle in
-the order listed: its current, its due sensors, its due modules; then the world advances every vehicle
-in lockstep, in blocks of constant input up to the next event of any vehicle (at most
-:data:`~bulletrov.vehicle_run.BLOCK` steps). After each block every vehicle's observers hear its
-samples and contacts, then the run's observers (:data:`WORLD_HOOKS`) hear every vehicle's. Ctrl-C and
-SIGTERM are held to the end of a block (:mod:`bulletrov.signals`).
+The order of a step is drawn in docs/architecture.md ("One step"): in blocks of constant input up to
+the next event of any vehicle (at most :data:`~bulletrov.vehicle_run.BLOCK` steps), each vehicle's
+observers, then the run's (:data:`WORLD_HOOKS`), hearing a block after it; Ctrl-C and SIGTERM held to
+the end of a block (:mod:`bulletrov.signals`).
 """
 
 from __future__ import annotations
@@ -60,13 +52,9 @@ class WorldRun:
     members
         (name, scenario) of each vehicle, in order.
     several
-        The vehicles share the world and a namespaced bus (a scenario with ``vehicles:``); else there
-        is one vehicle with a world and a bus of its own.
-    engine, gui, keep
-        Engine name overriding the scenario's; PyBullet's GUI; keep each vehicle's rows in memory.
-    output_dir
-        The run's folder (one vehicle: ``DIR``, several: ``DIR/NAME`` each): cameras then hand their frames
-        to the observers (the run folder's write them) instead of keeping them in memory.
+        The vehicles share the world and a namespaced bus (``vehicles:``); else one vehicle has its own.
+    engine, gui, output_dir, keep
+        As for :class:`~bulletrov.simulation.Simulation` (several vehicles: ``DIR/NAME`` each).
     observers, vehicle_observers
         The run's observers (:data:`WORLD_HOOKS`) and each vehicle's, by name.
     """
@@ -139,8 +127,7 @@ class WorldRun:
 
     @property
     def observer_errors(self) -> list[str]:
-        """Observers that failed to finish (their files may be short): the run's, then each vehicle's
-        (named by its vehicle when there are several)."""
+        """Observers that failed to finish (their files may be short): the run's, then each vehicle's."""
         errors = list(self._observer_errors)
         for v in self.vehicles.values():
             errors.extend(f"{v.name}: {p}" if self.several else p for p in v.observer_errors)
@@ -168,9 +155,8 @@ class WorldRun:
         return self._wall
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps (sensors, modules, switches and observers as in a run). An error
-        inside ends the run (observers keep what it did) and is raised. Ctrl-C within a call of more
-        than one step is held until the block of steps in progress is done (a second one acts at once)."""
+        """Advance ``n`` physics steps. An error inside ends the run (observers keep what it did) and is
+        raised; Ctrl-C within a call of several steps is held to the end of a block (a second acts at once)."""
         if n < 0:
             raise ValueError(f"step: n must be >= 0, got {n}")
         if self._ended is not None:
@@ -178,14 +164,13 @@ class WorldRun:
         self._go(self.k + n, DeferredSignals() if n > 1 else NoSignals(), reraise=True)
 
     def _run_to_end(self, realtime: bool) -> None:
-        """The rest of the scenario, then the end of the run (a failure ends it; Ctrl-C is raised again)."""
+        """The rest of the scenario, then the end of the run (Ctrl-C is raised again)."""
         if self._ended is None:
             self._go(self.steps, DeferredSignals(), reraise=False, realtime=realtime, finish=True)
 
     def _go(self, target: int, signals: DeferredSignals | NoSignals, reraise: bool, realtime: bool = False,
             finish: bool = False) -> None:
-        """Step to ``target`` with ``signals`` held to the end of a block (then, with ``finish``, end the
-        run); a failure ends the run and, with ``reraise``, is raised."""
+        """Step to ``target`` (then, with ``finish``, end the run); a failure ends it and, with ``reraise``, is raised."""
         self._start()
         self._held_signal = False
         with ending_on_failure(self._end, reraise=reraise, interrupted=self._end_interrupted), signals:
@@ -196,31 +181,27 @@ class WorldRun:
                 self._finish()
 
     def close_run(self, status: str = "ok") -> None:
-        """End the run where it is: the sample at :attr:`t` is each vehicle's last row; observers finish.
-        A run that has not taken a step has nothing to finish (its observers never started). ``status``:
-        how the summary names a clean end (``ok``; ``ended`` for a driver whose other side stopped,
-        e.g. ArduSub SITL)."""
+        """End the run where it is: the sample at :attr:`t` is each vehicle's last row; observers finish
+        (a run not started has nothing to finish). ``status``: ``ok``, or ``ended`` for a driver whose
+        other side stopped (ArduSub SITL)."""
         if self._ended is None and self.started:
             with ending_on_failure(self._end, reraise=False):
                 self._finish(status)
 
     def fail(self, error: str) -> None:
-        """End the run with an error found outside the loop (a driver that gave up, e.g. an external
-        controller that stopped answering): status ``error``, observers finish, the log is kept."""
+        """End the run with an error found outside the loop (a driver that gave up): status ``error``."""
         if self._ended is None:
             self._end("error", error)
 
     def interrupt(self) -> None:
-        """End the run as interrupted (a driver that caught Ctrl-C or SIGTERM between two calls of
-        :meth:`step`): status ``interrupted``, observers finish."""
+        """End the run as interrupted (a driver caught Ctrl-C or SIGTERM between two calls of :meth:`step`)."""
         if self._ended is None and self.started:
             self._end("interrupted")
 
     def restart(self, seed: int | None = None) -> None:
-        """Back to the initial state; sensors, modules, current and inputs start anew. ``seed`` (an
-        int) reseeds every random stream; None keeps the current seed. Observers of a run already started
-        hear its end (status ``reset``) and start again with the next step. A seed outside the rule of
-        ``simulation.seed`` (0 <= seed < 2^63) is a ValueError, the run in progress untouched."""
+        """Back to the initial state; sensors, modules, current and inputs start anew, ``seed`` (None:
+        the current one) reseeding every random stream. Observers of a run already started hear its end
+        (status ``reset``) and start again. A seed outside 0 <= seed < 2^63 is a ValueError."""
         if seed is not None:  # (checked before the run in progress ends)
             if isinstance(seed, bool) or int(seed) != seed:
                 raise ValueError(f"reset: a seed is a whole number, got {seed!r}")
@@ -281,8 +262,7 @@ class WorldRun:
                 v.start()
 
     def _publish_truths(self, k: int) -> None:
-        """Every vehicle's truth on NAME/nav/truth, when some control system ticks at step k (several
-        vehicles: a module may read another's; one vehicle's control system publishes its own)."""
+        """Every vehicle's truth on NAME/nav/truth when some control system ticks at step k."""
         members = self.vehicles.values()
         if any(v.ticks_at(k) for v in members):
             for v in members:
@@ -343,8 +323,8 @@ class WorldRun:
             self._notify("on_contacts", found)
 
     def _between_blocks(self, realtime: bool, t0: float, k_start: int) -> None:
-        """After a block of steps: a held Ctrl-C or SIGTERM acts now; with ``realtime`` the loop waits
-        for the wall clock (which runs from ``t0``, at step ``k_start``) and keeps its largest lag."""
+        """A held Ctrl-C or SIGTERM acts now; with ``realtime`` wait for the wall clock (from ``t0`` at
+        step ``k_start``), keeping the largest lag."""
         if self._signals.pending:
             self._held_signal = True  # delivered here, between two blocks: the run is at a step
             self._signals.deliver()
@@ -367,9 +347,8 @@ class WorldRun:
         self._end(status)
 
     def _end_interrupted(self) -> None:
-        """The end of a run that Ctrl-C or SIGTERM stopped. A signal held until its block of steps was
-        done leaves the run at a step: the sample at :attr:`t` is then the last row, as with
-        :meth:`close_run` (a second signal acts at once, inside a block, where there is no such sample)."""
+        """The end of a run that Ctrl-C or SIGTERM stopped; a signal held to the end of a block leaves the
+        run at a step, whose sample is then the last row (as with :meth:`close_run`)."""
         if self._held_signal and self._ended is None:
             try:
                 self._finish_rows()
@@ -378,8 +357,7 @@ class WorldRun:
         self._end("interrupted")
 
     def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:
-        """The end of the run: every vehicle's observers hear it, then the run's (whatever another one
-        does: failures go to :attr:`observer_errors`)."""
+        """Every vehicle's observers hear the end, then the run's (failures go to :attr:`observer_errors`)."""
         if self._ended is not None:
             return
         end = RunEnd(status=status, steps=self.k, t=self.t, wall_time=self._wall, error=error,
@@ -392,7 +370,7 @@ class WorldRun:
 
     @contextlib.contextmanager
     def _timing_compiles(self) -> Iterator[None]:
-        """While inside, the time numba spends compiling (or loading) kernels goes to the run's compile time."""
+        """While inside, numba's compiling (or loading) time goes to the run's compile time."""
         _listen_to_compiles()
         _stepping.append(self)
         try:
@@ -407,8 +385,7 @@ _listening = False
 
 
 def _listen_to_compiles() -> None:
-    """One listener for the process (registering one per call of ``step`` would cost 13 us): it times
-    a compilation for the run inside its loop, if any."""
+    """One listener for the process (one per call of ``step`` would cost 13 us) timing compilations."""
     global _listening
     if _listening or "numba" not in sys.modules:
         return

@@ -1,26 +1,16 @@
 """Reading YAML input safely: scenario, vehicle and world files, ``--set`` and ``--vary`` values.
 
-PyBullet aside, every input file goes through :func:`read_mapping` and every command-line value
-through :func:`loads`. Compared with ``yaml.safe_load``:
+Every input file goes through :func:`read_mapping` and every command-line value through :func:`loads`
+(libyaml's C loader where PyYAML has it). Compared with ``yaml.safe_load``: scientific notation is a
+float (``5e-4``, as YAML 1.2); a key given twice is an error naming its line; an empty file or a
+document that is not a mapping is an error; a file is refused by kind and size before it is opened
+(:mod:`bulletrov.input_files`); aliases expanding to more than :data:`ALIAS_BUDGET` extra nodes,
+recursive aliases and nesting deeper than :data:`MAX_DEPTH` are refused on the composed node graph,
+before any Python value is built. Every failure is a one-line :class:`~bulletrov.errors.ConfigError`.
 
-- numbers in scientific notation are floats, as YAML 1.2 reads them (``5e-4``, ``1e3``, ``1.0e9``,
-  ``-1.5E+2``); PyYAML's YAML 1.1 resolver reads them as strings;
-- a key given twice in one mapping is an error (naming the key and its line), not "last one wins";
-- an empty file, and a document that is not a mapping, are errors;
-- a file is refused by kind and size before it is opened (:mod:`bulletrov.input_files`: a regular
-  file of at most :data:`MAX_FILE_BYTES`), and never read beyond that;
-- documents whose aliases would expand to more than :data:`ALIAS_BUDGET` extra nodes (an "alias
-  bomb"), recursive aliases and nesting deeper than :data:`MAX_DEPTH` are refused after composing
-  the node graph (which stays as small as the text) and before building any Python value.
-
-libyaml's C loader is used where PyYAML has it. Every failure is a one-line
-:class:`~bulletrov.errors.ConfigError`; values appear in messages only as short excerpts.
-
-A text is parsed once per process: :func:`read_mapping` reads the file (checked, bounded: cheap)
-and keeps the documents (or the errors) of the last few texts it parsed, by the text, giving the kept
-one for the same text again. So the kernel choice of :mod:`bulletrov.run_size` (before the heavy
-imports) and the loader parse a scenario once, and a sweep's checks of thousands of runs parse the
-vehicle and world files once; a file that changed is parsed anew.
+A text is parsed once per process: :func:`read_mapping` keeps the documents (or errors) of the last
+few texts it parsed, by the text, so the kernel choice of :mod:`bulletrov.run_size` and the loader parse
+a scenario once, and a sweep's checks parse the vehicle and world files once.
 """
 
 from __future__ import annotations
@@ -75,12 +65,8 @@ def _line(node: Node) -> str:
 
 
 def _check_graph(root: Node) -> None:
-    """Refuse duplicate keys, recursive aliases, deep nesting and alias expansion beyond the budget.
-
-    Aliases compose to shared nodes, so the graph is as small as the text; its size and depth with
-    every alias expanded are counted here without expanding anything (each mapping and list once;
-    scalars per occurrence: an alias of a scalar adds one node, as the scalar written out would).
-    """
+    """Refuse duplicate keys, recursive aliases, deep nesting and alias expansion beyond the budget:
+    the size and depth with every alias expanded, counted without expanding (each collection once)."""
     size: dict[int, int] = {}    # id(collection) -> nodes in its subtree, aliases expanded
     height: dict[int, int] = {}  # id(collection) -> levels of its subtree, aliases expanded
     on_path: set[int] = set()    # the collection being walked and its ancestors
@@ -163,18 +149,9 @@ _kept: OrderedDict[str, dict[str, Any] | ConfigError] = OrderedDict()
 
 
 def read_mapping(path: Path, what: str = "input file") -> dict[str, Any]:
-    """Read a YAML file that holds one mapping (a scenario, vehicle or world file).
-
-    ``what`` names the kind of file in messages. The mapping is shared with later reads of the same
-    text (see the module docstring): the caller must not change it (copy it first).
-
-    Raises
-    ------
-    ConfigError
-        Naming the file: not found, not a regular file (a folder, a FIFO, a device), unreadable, too
-        large, not UTF-8, empty, not a mapping, a syntax error, a duplicate key (with its line), an
-        alias expansion beyond the budget.
-    """
+    """Read a YAML file that holds one mapping (a scenario, vehicle or world file); ``what`` names the
+    kind of file in messages. The mapping is shared with later reads of the same text: do not change it.
+    Every problem is a ConfigError naming the file."""
     text = read_input_text(path, MAX_FILE_BYTES, what)
     doc = _kept.get(text)
     if doc is not None:

@@ -42,7 +42,7 @@ LAYERS: list[tuple[str, list[str]]] = [
                  "bulletrov.urdf"]),
     ("components", ["bulletrov.control.*", "bulletrov.sensors.*"]),
     ("run", ["bulletrov.observer", "bulletrov.signals", "bulletrov.inputs", "bulletrov.trace", "bulletrov.result",
-             "bulletrov.preflight", "bulletrov.vehicle_run", "bulletrov.world_run"]),
+             "bulletrov.vehicle_run", "bulletrov.world_run"]),
     ("recording", ["bulletrov.recording.*", "bulletrov.ros.topics", "bulletrov.ros.bag"]),
     ("facade", ["bulletrov", "bulletrov.simulation", "bulletrov.fleet", "bulletrov.runs", "bulletrov.recording.outputs",
                 "bulletrov.recording.fleet_folder"]),

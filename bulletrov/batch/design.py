@@ -179,16 +179,11 @@ class Design:
         cols = [v.distribution.from_unit(u[:, j]) for j, v in enumerate(ranged)]  # type: ignore[union-attr]
         return [{v.key: float(cols[j][i]) for j, v in enumerate(ranged)} for i in range(len(u))]
 
-    def points(self) -> list[dict[str, Any]]:
-        """The values of every run but the seed: {key: value} in ``--vary`` order."""
-        return [values for values, _ in _points(self)]
-
     def representatives(self, limit: int | None = None) -> list[tuple[dict[str, Any], int | None]]:
-        """(values, seed) of runs that show the values the design gives each key: the first run;
-        each grid value with the other keys at their first (at most ``limit`` runs in all: the
-        budget shared among the axes, the short ones whole, spread evenly over the long ones with
-        their last value among them); the smallest and largest sample of each range; the smallest
-        and largest seed. Checking these checks the design by its shape rather than its product."""
+        """(values, seed) of runs that show every value the design gives each key: the first run; each
+        grid value with the other keys at their first (at most ``limit`` runs in all, the short axes
+        whole, the long ones spread evenly); each range's smallest and largest sample; the smallest and
+        largest seed. Checking these checks the design by its shape rather than its product."""
         grid = [v for v in self.varies if v.values is not None]
         drawn = self._drawn()
         seed0 = self.seeds[0]
@@ -234,8 +229,8 @@ class PlannedRun:
 
 
 def _points(design: Design) -> Iterator[tuple[dict[str, Any], list[str]]]:
-    """(values, their override texts) of every point of the design, in order (the grid, then the
-    samples); each value is turned into text once, however many runs share it."""
+    """(values, their override texts) of every point of the design (the grid, then the samples), each
+    value turned into text once."""
     grid = [v for v in design.varies if v.values is not None]
     grid_text = [[f"{v.key}={dump(x)}" for x in v.values] for v in grid]  # type: ignore[union-attr]
     drawn = design._drawn()
@@ -251,8 +246,7 @@ def _points(design: Design) -> Iterator[tuple[dict[str, Any], list[str]]]:
 
 
 def iter_plan(design: Design) -> Iterator[PlannedRun]:
-    """Every run of the design, in a fixed order (grid, then samples, then seeds), made as they are
-    asked for: a sweep of a million runs starts with its first at once, in little memory."""
+    """Every run of the design, in a fixed order (grid, then samples, then seeds), made as asked for."""
     seeds = [(s, None if s is None else f"simulation.seed={s}") for s in design.seeds]
     index = 0
     for values, texts in _points(design):

@@ -2,17 +2,14 @@
 missing runs on Dask, stream their rows into batch.csv, and write the report.
 
 The design is checked by its shape before anything is written: the scenario with each value of each
-``--vary`` (the other keys at their first value; a range by its smallest and largest sample) and
-the smallest and largest seed: as many loads as the axes have values, not as the product has runs,
-and at most :data:`MAX_CHECKS` of them (short axes whole, long ones by values spread evenly over
-them) so that the first run starts within seconds. A value left unchecked, or a combination that is bad only together (two values fine
-alone), fails its own run, reported in its row. The runs are made as they are submitted, a few per
-worker ahead, so the first starts at once and memory stays flat.
+``--vary`` (the other keys at their first value) and the smallest and largest seed, at most
+:data:`MAX_CHECKS` loads (long axes by values spread evenly), so the first run starts within seconds;
+a value left unchecked, or a combination bad only together, fails its own run, in its row. The runs are
+made as they are submitted, a few per worker ahead, so memory stays flat.
 
-Files in the folder: ``batch.csv`` (one row per finished run, appended as it finishes; in run order
-once the sweep is complete), ``batch.json`` (the sweep and its status from the start; counts and
-statistics at the end or on an interrupt), ``batch_FIGURE.png`` (the report plots), and with
-``keep_runs`` each run's own folder ``run_NNN/``.
+Files: ``batch.csv`` (a row per finished run, appended; in run order once complete), ``batch.json``
+(the sweep and its status; counts and statistics at the end), ``batch_FIGURE.png`` (the report plots)
+and with ``keep_runs`` each run's folder ``run_NNN/``.
 """
 
 from __future__ import annotations
@@ -38,8 +35,8 @@ MAX_CHECKS = 200
 
 @dataclass
 class SweepOutcome:
-    """What a sweep did: every finished row (this call's and a resumed one's, as in batch.csv), the
-    runs planned, the runs this call submitted, and the interrupt that stopped it (None: complete)."""
+    """Every finished row (as in batch.csv), the runs planned, the runs this call submitted, and the
+    interrupt that stopped it (None: complete)."""
 
     rows: list[dict[str, Any]]
     planned: int
@@ -48,8 +45,7 @@ class SweepOutcome:
 
 
 def _validated(scenario: str, overrides: list[str], design: Design) -> tuple[dict[str, Any], Path]:
-    """The scenario's raw content and file, read once; the design checked by its shape (see the
-    module docstring): a ConfigError before anything is written."""
+    """The scenario's raw content and file, read once; the design checked by its shape."""
     from bulletrov.config.loading import load_scenario_dict, read_yaml, scenario_path
 
     file = scenario_path(scenario)
@@ -95,8 +91,8 @@ def _open(out: Path, resume: bool, overwrite: bool) -> None:
 
 
 def _warm_kernels(raw: dict[str, Any], file: Path, overrides: list[str], notice: Callable[[], None] | None) -> None:
-    """On a cold kernel cache, compile the kernels once here, in a short run of the first planned
-    scenario, before the local workers are forked (they inherit them instead of each compiling)."""
+    """On a cold kernel cache, compile the kernels here (a short run of the first planned scenario)
+    before the local workers are forked, which inherit them."""
     from bulletrov._jit import cache_is_warm
     from bulletrov.batch.task import run_task
 
@@ -111,11 +107,10 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
               scheduler: str | None = None, keep_runs: bool = False, progress: bool = True,
               overwrite: bool = False, resume: bool = False, plots: bool = True,
               notice: Callable[[], None] | None = None, engine: str | None = None) -> SweepOutcome:
-    """Run the sweep (see the module docstring). Bad input is a ConfigError before anything is
-    submitted or written; an interrupt (Ctrl-C, SIGTERM) ends it with the finished rows kept.
-    ``notice`` is called before the kernels of a new version are compiled (once, on a cold cache).
-    ``engine="batched"``: the runs the batched engine can take run first, as one batch in this
-    process (:mod:`bulletrov.batch.batched`); the others on Dask."""
+    """Run the sweep. Bad input is a ConfigError before anything is written; an interrupt (Ctrl-C,
+    SIGTERM) ends it with the finished rows kept. ``notice`` is called before kernels are compiled on a
+    cold cache. ``engine="batched"``: the runs the batched engine can take run first, in this process
+    (:mod:`bulletrov.batch.batched`), the others on Dask."""
     import bulletrov
     from bulletrov.batch import dask_exec
 

@@ -1,16 +1,7 @@
 """Gymnasium environments of bulletrov scenarios (the optional extra: ``pip install 'bulletrov[gym]'``).
 
-Importing this package registers the environments (``gymnasium.make`` also imports it for an id
-written ``"bulletrov.gym:bulletrov/StationKeeping-v0"``):
-
-=============================  ==========================================================
-``bulletrov/ScenarioEnv-v0``   any scenario and task (``scenario=``, ``task=``, ...)
-``bulletrov/StationKeeping-v0`` ``dp_current``: hold the DP setpoint against the current
-``bulletrov/PathFollowing-v0``  ``lawnmower_current_los_b``: follow the planner's lawn mower
-``bulletrov/DepthHold-v0``      ``dp_current``: go from 5 m down to 8 m and hold it
-=============================  ==========================================================
-
-See ``docs/gymnasium.md``.
+Importing this package registers the environments of :data:`ENV_IDS` (``gymnasium.make`` also imports
+it for an id written ``"bulletrov.gym:bulletrov/StationKeeping-v0"``). See ``docs/gymnasium.md``.
 """
 
 from __future__ import annotations

@@ -1,12 +1,8 @@
 """``ScenarioEnv``: a scenario as a Gymnasium environment, on the step API of :class:`~bulletrov.Simulation`.
 
-Each ``step(action)`` holds the action for one control period (``action_period``, a whole number of
-physics steps): the RPM it stands for goes to :meth:`Simulation.set_rpm`, then :meth:`Simulation.step`
-takes the period's physics steps (sensors, remaining modules, the current as in a run). The agent is
-the thrusters' only driver: modules that drive them (with an ``rpm`` output port, or publishing on the
-thruster topic or a switch's) are dropped from the scenario, with the switches of the thrusters and of
-the dropped modules, and the open-loop RPM of ``inputs`` (its wrench stays, as a disturbance). Planners,
-guidance, estimators and plug-ins without an ``rpm`` port keep running on the bus (``env.sim.bus``).
+Each ``step(action)`` holds the action's RPM (:meth:`Simulation.set_rpm`) for one control period of
+physics steps. The agent is the thrusters' only driver (:func:`agent_overrides`; the wrench of
+``inputs`` stays, as a disturbance); the other modules keep running on the bus (``env.sim.bus``).
 """
 
 from __future__ import annotations
@@ -129,9 +125,8 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
 
     # -- gymnasium API ------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
-        """Back to the scenario's initial state. ``seed`` reseeds every random stream of the simulation
-        (:meth:`Simulation.reset`): the same seed gives the same episode for the same actions. Without
-        one the next seed is drawn from the environment's generator."""
+        """Back to the scenario's initial state; ``seed`` (None: drawn from the environment's generator)
+        reseeds every random stream: the same seed gives the same episode for the same actions."""
         super().reset(seed=seed)
         sim_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
         self.sim.reset(seed=sim_seed)
@@ -176,7 +171,6 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
 
     # -- glue ---------------------------------------------------------------------------------------
     def _rpm(self, a: np.ndarray) -> np.ndarray:
-        """RPM per thruster for a normalised action."""
         if self._allocator is None:
             return a * self.max_rpm
         x = self.sim.engine.state_ned()
@@ -237,7 +231,7 @@ def agent_overrides(scenario: Scenario) -> list[tuple[str, Any]]:
 
 
 def _period_steps(action_period: Any, dt: float) -> int:
-    """Physics steps of one control period; ValueError naming ``action_period`` unless a whole number."""
+    """Physics steps of one control period (ValueError unless a whole number)."""
     if isinstance(action_period, bool) or not isinstance(action_period, (int, float)) or \
             not math.isfinite(action_period) or action_period <= 0:
         raise ValueError(f"action_period: expected a positive number of seconds, got {action_period!r}")
@@ -264,7 +258,6 @@ def _make_task(task: str | Task, kwargs: Mapping[str, Any] | None) -> Task:
 
 
 def _sensor_space(sensors: list[Sensor]) -> spaces.Dict:
-    """The Dict space of ``observation="sensors"``."""
     entries: dict[str, spaces.Space] = {}
     for s in sensors:
         if isinstance(s, CameraSensor):

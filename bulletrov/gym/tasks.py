@@ -1,13 +1,8 @@
 """Tasks: what an agent is asked to do in a scenario, as its observation, reward and termination.
 
-A task is a small class (subclass :class:`Task`): :meth:`Task.setup` reads what it needs from the
-simulation once (a setpoint, the path), :meth:`Task.reset` starts an episode, and each control period
-the environment asks it for the :meth:`~Task.observation`, the :meth:`~Task.reward` of the action just
-held and whether the episode is :meth:`~Task.terminated`. The math lives in :mod:`bulletrov.gym.rewards`.
-
-The state observation of every task starts with the 12 navigation states of the truth (``STATE``:
-north, east, down [m], roll, pitch, yaw [rad], u, v, w [m/s], p, q, r [rad/s], NED/FRD at the CO),
-followed by the task's own ``features`` (errors to its goal), as float32.
+A task subclasses :class:`Task` (the math lives in :mod:`bulletrov.gym.rewards`). Its state observation
+starts with the 12 navigation states of the truth (``STATE``: north, east, down [m], roll, pitch, yaw
+[rad], u, v, w [m/s], p, q, r [rad/s], NED/FRD at the CO), then its own ``features``, as float32.
 """
 
 from __future__ import annotations
@@ -27,8 +22,7 @@ if TYPE_CHECKING:
 
 
 class ScenarioEnv(Protocol):
-    """What a task reads of its environment (:class:`bulletrov.gym.env.ScenarioEnv` is one): the
-    scenario as loaded and the simulation that runs, as an observer sees it."""
+    """What a task reads of its environment (:class:`bulletrov.gym.env.ScenarioEnv` is one)."""
 
     @property
     def scenario(self) -> "Scenario": ...
@@ -206,7 +200,6 @@ class PathFollowing(Task):
         self.cumulative = rewards.path_lengths(self.path)
         self.length = float(self.cumulative[-1])  #: [m]
         self._segment = 0
-        self._along = 0.0
         self._nav: NavState | None = None
         self._point = rewards.locate_on_path(self.path, self.cumulative, np.asarray(sim.x0[0:3]), 0)
         self._along = self._point.along
@@ -248,9 +241,8 @@ TASKS: dict[str, type[Task]] = {cls.name: cls for cls in (Task, StationKeeping, 
 
 def _dp_setpoint(scenario: Any) -> dict[str, Any]:
     """The setpoint of the scenario's first DP module entry (as written; empty without one)."""
-    entry = dp_entry(scenario)
-    sp = (entry or {}).get("setpoint") or (entry or {}).get("params", {}).get("setpoint") or {}
-    return dict(sp)
+    entry = dp_entry(scenario) or {}
+    return dict(entry.get("setpoint") or entry.get("params", {}).get("setpoint") or {})
 
 
 def dp_entry(scenario: Any) -> dict[str, Any] | None:

@@ -12,14 +12,15 @@ from __future__ import annotations
 
 import csv
 import json
+import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Sequence
 
 from bulletrov._jit import kernels_mode
 from bulletrov.recording.contacts import ContactsWriter
+from bulletrov.recording.csvfast import format_block
 from bulletrov.recording.images import ImageFiles
 from bulletrov.recording.metrics import ControlFigures
-from bulletrov.recording.sensor_files import SensorFiles
 from bulletrov.recording.timeseries import TimeseriesWriter
 
 import numpy as np
@@ -42,6 +43,68 @@ def has_world_bodies(scenario: Scenario) -> bool:
     return bool(w.seabed is not None or w.obstacles or w.rocks or w.pipelines)
 
 
+FLUSH_PERIOD = 0.5  #: [s] of wall time between writes to disk
+
+
+class CsvStream:
+    """A CSV file written while the run goes: numeric rows (``%.10g``) under a header line, written in
+    blocks and flushed at least every :data:`FLUSH_PERIOD`, so a killed run keeps all but its last moments."""
+
+    def __init__(self, path: Path, header: Sequence[str]) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._f = open(self.path, "wb")
+        self._f.write((",".join(header) + "\n").encode())
+        self._width = len(header)
+        self._pending: list[Sequence[float]] = []
+        self._last = time.perf_counter()
+        self.rows = 0
+
+    def append(self, row: Sequence[float]) -> None:
+        self._pending.append(row)
+        self.rows += 1
+        if len(self._pending) >= 4096 or time.perf_counter() - self._last >= FLUSH_PERIOD:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._pending:
+            self._f.write(format_block(np.array(self._pending, dtype=float).reshape(-1, self._width)))
+            self._pending.clear()
+        self._f.flush()
+        self._last = time.perf_counter()
+
+    def close(self) -> None:
+        if not self._f.closed:
+            self.flush()
+            self._f.close()
+
+
+class SensorFiles(Observer):
+    """One CSV per sensor: t, measured outputs, validity, then the truth (``Sensor.header()``)."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+        self._streams: dict[str, CsvStream] = {}
+        self.samples: dict[str, int] = {}  #: delivered samples (frames) per sensor, at the end
+
+    def on_start(self, sim: "VehicleView") -> None:
+        self._streams = {}
+        self.samples = {}
+        for s in sim.sensors:
+            if s.has_rows:
+                self._streams[s.name] = CsvStream(self.folder / "sensors" / f"{s.name}.csv", s.header())
+
+    def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
+        self._streams[sensor.name].append(row)
+
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
+        for stream in self._streams.values():
+            stream.close()
+        for s in sim.sensors:
+            s.finish(self.folder)  # a camera's render context
+            self.samples[s.name] = s.count
+
+
 class CurrentWriter(Observer):
     """``current.csv``: t and the current NED at each update (varying currents only)."""
 
@@ -51,8 +114,6 @@ class CurrentWriter(Observer):
 
     def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
         if self.stream is None:
-            from bulletrov.recording.csvstream import CsvStream
-
             self.stream = CsvStream(self.path, ["t", "current_north", "current_east", "current_down"])
         self.stream.append((t, float(current_ned[0]), float(current_ned[1]), float(current_ned[2])))
 

@@ -1,15 +1,10 @@
 """Record the control bus to ``DIR/topics.mcap`` (the thesis' wish for rosbag, section 8.8).
 
-Every message published on a recorded topic becomes an MCAP message with JSON encoding and a JSON
-schema inferred from the first message, stamped with the simulated time, so that Foxglove (or the
-``mcap`` library, or ``bulletrov topics``) can plot any topic after the run: guidance, each
-controller's RPM and wrench, ``nav/truth`` against ``nav/estimate``, sensor samples. Sensor topics
-carry ``(stamp, values, valid)``: a sample is recorded once, when it is new. A large message that did
-not change since the last one on its topic (a path republished every tick) is recorded once per change.
-
-The file is written while the run goes (a chunk at least every second of wall time) and finished at
-the end, also after an error or an interrupt; a file cut short (the process was killed) still gives
-every message of its complete chunks to :func:`read_topics`.
+Every message on a recorded topic becomes an MCAP message (JSON, with a JSON schema inferred from the
+first message) stamped with the simulated time, for Foxglove, the ``mcap`` library or ``bulletrov
+topics``. A sensor sample is recorded once, when it is new; a large message that did not change (a path
+republished every tick) once per change. The file is written in chunks while the run goes (at least
+every second); a file cut short still gives its complete chunks to :func:`read_topics`.
 """
 
 from __future__ import annotations

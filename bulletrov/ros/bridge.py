@@ -1,27 +1,18 @@
 """The simulation as a ROS 1 node (``bulletrov ros``): the run's topics published live (with /clock),
 thruster commands and mapped bus topics subscribed, optional lockstep with an external controller.
 
-Commands arrive on rospy's threads and are applied by the loop between two periods of simulated time
-(``ros.sync_period``), so a command takes effect at a period boundary: with ``--sync`` the loop
-publishes the odometry at the boundary and steps the period only after a command for it arrived
-(deterministic for a controller that answers each odometry message), without it the loop runs as
-fast as it can (or paced to the wall clock with ``--realtime``) and applies what has arrived.
-A command older than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench).
+Commands arrive on rospy's threads and are applied by the loop at the boundaries of periods of simulated
+time (``ros.sync_period``): with ``--sync`` the loop publishes the odometry at the boundary and steps the
+period only after a command for it arrived; without it the loop applies what has arrived. A command older
+than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench). A run is one node:
+one :class:`RosLink` (registration, publishers, outboxes, /clock) and a :class:`RosNode` per vehicle.
 
-A run is one node, of one vehicle or several: one :class:`RosLink` (registration, publishers, outboxes,
-/clock) and a :class:`RosNode` per vehicle on it, attached to that vehicle (several: its topics under
-``NS/NAME``), with its own commands and command timeout (:func:`run_bridge`).
-
-Publishing: each message is serialised once, by :mod:`bulletrov.ros.wire` (genpy's bytes, the
-publisher's ``seq`` in the header), into its topic's outbox; the outboxes go out at the end of a period
-of the loop (each period with ``--realtime``, else once :data:`FLUSH_INTERVAL` of wall time has passed)
-and before each wait of ``--sync``, one TCPROS write per subscriber connection with the messages since
-the last one in it (TCPROS frames are length-prefixed, so this is the stream rospy would
-write message by message). The writes are synchronous, in the loop's thread, under rospy's own publish
-lock of the topic: a subscriber that does not keep up slows the run down, the node drops nothing (the
-subscriber's own queue may: rosbag record keeps 100 messages a topic).
-(rospy's ``Publisher.publish`` with a queue hands each message to the connection's thread and yields the
-interpreter to it: about 100 us a message on two shared cores, more than a physics step.)
+Publishing: each message is serialised once (:mod:`bulletrov.ros.wire`) into its topic's outbox; the
+outboxes go out at the end of a period (each period with ``--realtime``, else once
+:data:`FLUSH_INTERVAL` of wall time has passed) and before each wait of ``--sync``, one TCPROS write per
+connection (length-prefixed frames: the stream rospy would write message by message), in the loop's
+thread under rospy's publish lock: a slow subscriber slows the run, the node drops nothing. (rospy's
+queued ``publish`` yields to the connection's thread: about 100 us a message, more than a physics step.)
 """
 
 from __future__ import annotations
@@ -155,9 +146,8 @@ class RosLink:
         self.connected = True
 
     def _drop_own_clock(self) -> None:
-        """This node makes /clock: rospy, started with /use_sim_time already set (by an earlier run),
-        subscribed to it and would receive every clock message it sends (a thread deserialising 50 a
-        second); it reads no ROS time, so that subscription goes."""
+        """This node makes /clock and reads no ROS time: rospy's own subscription to it (made when
+        /use_sim_time was already set) would deserialise every clock message it sends."""
         from rospy.impl import simtime
 
         sub = getattr(simtime, "_clock_sub", None)
@@ -192,8 +182,8 @@ class RosLink:
         return box
 
     def wants(self, topic: str) -> bool:
-        """A topic not published yet is wanted (its first message makes the publisher); then only while
-        a subscriber is connected to it or to a topic below it."""
+        """A topic not published yet (its first message makes the publisher), or with a subscriber on it
+        or below it."""
         if self.closed:
             return False
         impls = self._below.get(topic)
@@ -228,8 +218,7 @@ class RosLink:
             box.flush()
 
     def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
-        """A latched message; the transforms of a static TFMessage topic accumulate (each vehicle of a
-        fleet adds its own), so its latched message carries all of them."""
+        """A latched message; a static TFMessage topic's transforms accumulate (one per vehicle)."""
         if type_name == "tf2_msgs/TFMessage":
             fields = {"transforms": cv.merge_transforms(self._statics.setdefault(topic, {}), fields["transforms"])}
         self.publisher(topic, type_name, latch=True).publish(self.builder.build(type_name, fields))
@@ -272,8 +261,7 @@ class RosNode(RosTopics):
 
     # -- ROS graph --------------------------------------------------------------------------------------
     def connect(self, name: str = "bulletrov") -> None:
-        """Register with the ROS master (a ConfigError when none answers at ROS_MASTER_URI) and subscribe
-        to the commands."""
+        """Register with the ROS master (:meth:`RosLink.connect`) and subscribe to the commands."""
         self.link.connect(name)
         self.subscribe_commands()
 
@@ -374,16 +362,14 @@ class RosNode(RosTopics):
 
 # -- the bridge of a run: one vehicle or several --------------------------------------------------------------
 def follows_ros(sim: "VehicleView") -> bool:
-    """Whether a vehicle's thrusters follow ROS: it has no control system driving them (no control
-    section, or one without ``control.thrusters``), or its thruster topic is fed from ROS (one of its
-    ``ros.subscribe`` entries)."""
+    """Whether a vehicle's thrusters follow ROS: no control system drives them, or their topic is fed
+    from ROS (``ros.subscribe``)."""
     cfg = sim.scenario.config
     return cfg.control is None or cfg.control.thrusters is None or cfg.control.thrusters in cfg.ros.subscribe
 
 
 def lockstep_vehicles(fleet: "WorldRun") -> list[str]:
-    """The vehicles ``--sync`` waits for: every vehicle whose thrusters follow ROS (:func:`follows_ros`),
-    a ConfigError when there is none among several; one vehicle's commands are always waited for."""
+    """The vehicles ``--sync`` waits for: those whose thrusters follow ROS (one vehicle: always it)."""
     if not fleet.several:
         return list(fleet.vehicles)
     waited = [name for name, v in fleet.vehicles.items() if follows_ros(v)]
@@ -395,8 +381,7 @@ def lockstep_vehicles(fleet: "WorldRun") -> list[str]:
 
 
 def vehicle_nodes(fleet: "WorldRun", link: RosLink | None = None) -> dict[str, RosNode]:
-    """One :class:`RosNode` per vehicle of the run, all on one :class:`RosLink` (attach each to its
-    vehicle); the first vehicle's publishes /clock; contacts name another vehicle by its base_link frame."""
+    """One :class:`RosNode` per vehicle, on one :class:`RosLink`; the first vehicle's publishes /clock."""
     link = link if link is not None else RosLink()
     nodes = {name: RosNode(v.scenario.config.ros, v.model.n_thrusters, link) for name, v in fleet.vehicles.items()}
     frames = {name: f"{n.name}/base_link" for name, n in nodes.items()}
@@ -408,12 +393,9 @@ def vehicle_nodes(fleet: "WorldRun", link: RosLink | None = None) -> dict[str, R
 
 def run_bridge(fleet: "WorldRun", nodes: dict[str, RosNode], sync: bool = False, realtime: bool = False,
                wait: bool = False) -> None:
-    """Drive the run to its end as one ROS node with a :class:`RosNode` per vehicle (attached to it; the
-    run's own errors end it and are raised).
-
-    ``--sync``: at each boundary the clock and every vehicle's odometry go out, and the period is stepped
-    once a command arrived for every vehicle whose thrusters follow ROS (:func:`lockstep_vehicles`);
-    ``--wait``: the run starts once a command arrived for any vehicle."""
+    """Drive the run to its end as one ROS node with a :class:`RosNode` attached to each vehicle.
+    ``sync``: each period waits for a command for every :func:`lockstep_vehicles`; ``wait``: the run
+    starts once a command arrived for any vehicle."""
     first = next(iter(nodes.values()))
     ros, link = first.ros, first.link  # (the node's keys are the same for every vehicle)
     label = fleet.label
@@ -458,8 +440,7 @@ def _publish_boundary(fleet: "WorldRun", nodes: dict[str, RosNode]) -> None:
 
 def _wait_for(nodes: dict[str, RosNode], seen: dict[str, int], names: list[str], timeout: float, what: str,
               every: bool = True) -> None:
-    """Until a command arrived for every vehicle of ``names`` (``every=False``: for one of them) since
-    ``seen``; a CommandTimeout naming the topics of those still waited for."""
+    """Until a command arrived since ``seen`` for every vehicle of ``names`` (``every=False``: for one)."""
     first = next(iter(nodes.values()))
     test = all if every else any
 

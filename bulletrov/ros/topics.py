@@ -1,20 +1,7 @@
 """What a run says on ROS topics: one observer that turns the simulation's events into ROS messages
-(the topic table of docs/ros.md) and hands them to an emitter: the live node publishes them, the bag
-recorder writes them. Both therefore carry the same topics, types and stamps.
-
-=================================  ========================================  ========================
-topic                              type                                      when
-=================================  ========================================  ========================
-/clock                             rosgraph_msgs/Clock                       live only, every step
-NS/odom                            nav_msgs/Odometry (odom ENU, base_link)   ``ros.rate``
-/tf                                tf2_msgs/TFMessage odom -> NS/base_link   ``ros.rate``
-/tf_static                         tf2_msgs/TFMessage (NED/FRD, sensors)     once, latched
-NS/thrusters/rpm_applied           std_msgs/Float64MultiArray                ``ros.rate``
-NS/sensors/NAME                    by sensor type (see ``SENSOR_TOPICS``)    as delivered
-NS/contacts                        gazebo_msgs/ContactsState (odom)          each step in contact
-NS/current                         geometry_msgs/Vector3Stamped (odom ENU)   when it changes
-bus topics in ``ros.publish``      by value (see :func:`bus_message`)        as published
-=================================  ========================================  ========================
+(the topic table of docs/ros.md; sensors by ``SENSOR_TOPICS``, bus topics by :func:`bus_message`) and
+hands them to an emitter: the live node publishes them, the bag recorder writes them, with the same
+topics, types and stamps.
 """
 
 from __future__ import annotations
