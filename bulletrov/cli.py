@@ -432,8 +432,7 @@ _ONE_RUN_COMMANDS = ("run", "compare", "graph")
 
 
 def _choose_kernels(args: argparse.Namespace) -> None:
-    """Interpreted kernels for a short run (the same results, without loading numba: see
-    :mod:`bulletrov._jit`); compiled ones otherwise, or when this process has made kernels already."""
+    """Interpreted kernels for a short run (the same results without loading numba: :mod:`bulletrov._jit`)."""
     if args.command not in _ONE_RUN_COMMANDS or getattr(args, "gui", False):
         return
     from bulletrov.run_size import run_size
@@ -446,8 +445,7 @@ def _choose_kernels(args: argparse.Namespace) -> None:
 
 
 def _check_scenario_file(args: argparse.Namespace) -> None:
-    """Refuse the scenario argument by kind and size (one stat, see :mod:`bulletrov.input_files`)
-    before anything heavy loads: a folder, a FIFO, a device or an oversized file is exit 2 at once."""
+    """Refuse the scenario argument by kind and size (:mod:`bulletrov.input_files`) before anything heavy loads."""
     ref = getattr(args, "scenario", None)
     if ref is None:
         return
@@ -458,9 +456,8 @@ def _check_scenario_file(args: argparse.Namespace) -> None:
 
 
 def _prestart_plots(argv: Sequence[str]) -> None:
-    """Start the plot helper of a ``bulletrov run`` before anything else loads: matplotlib takes about
-    0.35 s to import, on the other core (see :mod:`bulletrov.recording.plot_process`). Read from the
-    raw arguments, before they are parsed; a run that turns out to draw nothing ends it at once."""
+    """Start the plot helper of a ``bulletrov run`` (matplotlib: 0.35 s to import, on the other core) from
+    the raw arguments, before anything else loads; a run that draws nothing ends it."""
     if argv[:1] == ["run"] and not {"--no-plots", "-h", "--help"} & set(argv):
         import numpy  # noqa: F401 - both need it: the helper inherits it (0.05-0.1 s less on its path)
 
@@ -505,9 +502,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _leave_compiling() -> None:
-    """After Ctrl-C stopped a compilation the command ends at once, its output flushed: the
-    compilation may still run on its worker thread (numba keeps only whole cache files), and the
-    interpreter's own end would spend a second or two collecting the compiler's objects."""
+    """After Ctrl-C stopped a compilation the command ends at once, output flushed (the compilation may
+    still run on its thread, and the interpreter's end would spend seconds collecting its objects)."""
     from bulletrov._jit import compile_was_interrupted, compiling
 
     if compile_was_interrupted() is not None or compiling():

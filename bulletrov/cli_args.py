@@ -13,16 +13,13 @@ import sys
 from pathlib import Path
 from typing import Callable, NoReturn
 
+from bulletrov.cli_common import EXIT_BAD_INPUT
 from bulletrov.errors import excerpt
-
-EXIT_BAD_INPUT = 2
 
 
 class ArgumentParser(argparse.ArgumentParser):
-    """An ArgumentParser that reports a bad command line as one line on stderr and exits with 2.
-
-    Sub-command parsers made with ``add_subparsers().add_parser`` are of the same class.
-    """
+    """An ArgumentParser that reports a bad command line as one line on stderr and exits with 2 (its
+    sub-command parsers too)."""
 
     def error(self, message: str) -> NoReturn:
         # argparse says "argument --steps: ..." (or "argument -o/--out: ..."); name the option alone.
@@ -78,20 +75,13 @@ port_number = _int_in(0, 65535, "a port number in 0..65535")  #: ``--port`` (0: 
 
 
 def finite_times(text: str) -> str:
-    """Comma-separated simulated times [s], each finite and >= 0 (``capture --at 5,10.5,30``).
-
-    Returns the text unchanged (the command splits it); only checks it.
-    """
-    parts = [p.strip() for p in text.split(",") if p.strip()]
+    """Comma-separated simulated times [s], each as :func:`finite_time` takes it (``capture --at
+    5,10.5,30``); the text unchanged (the command splits it)."""
+    parts = [p for p in text.split(",") if p.strip()]
     if not parts:
         raise argparse.ArgumentTypeError("expected comma-separated times in seconds, got none")
     for p in parts:
-        try:
-            t = float(p)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected comma-separated times in seconds, got {excerpt(p)}") from None
-        if not math.isfinite(t) or t < 0:
-            raise argparse.ArgumentTypeError(f"a time must be a finite number of seconds >= 0, got {excerpt(p)}")
+        finite_time(p)
     return text
 
 
@@ -120,8 +110,7 @@ def _name_max(path: Path) -> int:
 
 
 def out_path(text: str) -> Path:
-    """An output path (``--out``): not empty, each name in it no longer than its file system allows
-    (checked here, before anything is loaded, rather than failing when the folder is made)."""
+    """An output path (``--out``): not empty, each name in it no longer than its file system allows."""
     import os
 
     if not text.strip():

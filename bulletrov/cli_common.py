@@ -51,16 +51,14 @@ def plot_title(scenario: "Scenario") -> str:
 
 
 def notice_compiling() -> None:
-    """From now on one line on stderr while kernels compile (a first run of this version, or a kernel
-    new to the cache), with the kernels done out of those known: see :func:`bulletrov._jit.announce_compiles`."""
+    """From now on one line on stderr while kernels compile (:func:`bulletrov._jit.announce_compiles`)."""
     from bulletrov._jit import announce_compiles
 
     announce_compiles()
 
 
 def report_end(end: "RunEnd | None", observer_errors: list[str], out: Path) -> int | None:
-    """The lines on stderr of a run's end (outputs not finished, an error that stopped it); the exit
-    code when an error stopped it (None otherwise: outputs not finished are exit 1 after the summary line)."""
+    """The lines on stderr of a run's end (outputs not finished, an error); the exit code of an error, else None."""
     for problem in observer_errors:
         print(f"bulletrov: an output was not finished: {problem}", file=sys.stderr)
     assert end is not None
@@ -78,8 +76,7 @@ def speed_text(factor: float | None) -> str:
 
 
 def end_line(engine: str, end: "RunEnd", out: Path, what: str = "") -> str:
-    """The last line of a run: ``bullet: [what, ]N steps, T s simulated in W s (Fx real time) -> OUT``,
-    with the largest lag of a paced run."""
+    """The last line of a run: ``bullet: [what, ]N steps, T s simulated in W s (Fx real time) -> OUT``."""
     msg = (f"{engine}: {what + ', ' if what else ''}{end.steps} steps, {end.t:g} s simulated in "
            f"{end.wall_time:.2f} s ({speed_text(end.real_time_factor or None)} real time) -> {out}")
     if end.max_lag is not None:

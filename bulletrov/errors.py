@@ -12,8 +12,7 @@ MESSAGE_CHARS = 600
 
 
 def excerpt(value: Any, limit: int = EXCERPT_CHARS, quote: bool = True) -> str:
-    """A value for an error message: its ``repr`` (or ``str`` when ``quote`` is false), cut to
-    ``limit`` characters with an ellipsis, so that no message echoes a whole large value."""
+    """A value for an error message: its ``repr`` (``str`` unless ``quote``) cut to ``limit`` characters."""
     text = repr(value) if quote else str(value)
     text = " ".join(text.split())
     return text if len(text) <= limit else text[:limit - 3] + "..."
@@ -26,10 +25,7 @@ class BulletrovError(Exception):
 
 
 class ConfigError(BulletrovError):
-    """Bad input: a file that cannot be read, or a key with a wrong value.
-
-    ``str(err)`` is one line: ``FILE: KEY: MESSAGE`` (parts that are unknown are left out).
-    """
+    """Bad input; ``str(err)`` is one line: ``FILE: KEY: MESSAGE`` (parts that are unknown left out)."""
 
     def __init__(self, message: str, file: str | Path | None = None, key: str | None = None) -> None:
         self.message = message

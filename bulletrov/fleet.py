@@ -18,7 +18,7 @@ from bulletrov.control.module import NavState
 from bulletrov.errors import ConfigError
 from bulletrov.observer import Observer
 from bulletrov.result import RunResult
-from bulletrov.simulation import _override_list
+from bulletrov.simulation import _folder_first, _override_list
 from bulletrov.vehicle_run import VehicleRun, vehicle_seed
 from bulletrov.world_run import FleetContact, WorldRun
 
@@ -62,15 +62,8 @@ class Fleet(WorldRun):
         scenario = load_any(path, _override_list(overrides))
         if not isinstance(scenario, FleetScenario):
             raise ConfigError("lists one vehicle (no 'vehicles:'): use bulletrov.Simulation", scenario.label)
-        observers = list(kwargs.pop("observers", ()))
-        vehicle_observers = {name: list(obs) for name, obs in kwargs.pop("vehicle_observers", {}).items()}
-        if out is not None:
-            from bulletrov.recording.fleet_folder import fleet_folders
-
-            folder, members = fleet_folders(Path(out), scenario, plots=plots and scenario.config.output.plots)
-            observers.insert(0, folder)
-            for name, obs in members.items():
-                vehicle_observers.setdefault(name, []).insert(0, obs)
+        observers, vehicle_observers = _folder_first(scenario, out, plots, False, kwargs.pop("observers", ()),
+                                                     kwargs.pop("vehicle_observers", {}))
         return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
                    vehicle_observers=vehicle_observers, **kwargs)
 

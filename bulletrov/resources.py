@@ -15,11 +15,8 @@ _PACKAGE = Path(__file__).resolve().parent
 
 
 def _from_import_system(kind: str) -> Path | None:
-    """The folder the import system knows for ``bulletrov.data.<kind>`` (a namespace package).
-
-    ``resources.files`` gives a ``MultiplexedPath`` for a namespace package, whose ``str()`` is not a
-    path: take the first of its real folders.
-    """
+    """The folder the import system knows for ``bulletrov.data.<kind>`` (a namespace package: the first
+    real folder of its ``MultiplexedPath``)."""
     try:
         root = resources.files(f"bulletrov.data.{kind}")
     except (ModuleNotFoundError, ValueError, TypeError):

@@ -65,8 +65,7 @@ class RunResult:
         return self.data[:, self.columns.index(name)]
 
     def euler(self) -> np.ndarray:
-        """(rows, 3) roll, pitch, yaw [rad] (zyx, FRD in NED); computed once (a helper process that
-        receives the result then needs no compiled kernel)."""
+        """(rows, 3) roll, pitch, yaw [rad] (zyx, FRD in NED); computed once (the plot helper needs no kernel)."""
         cached = self.__dict__.get("_euler")
         if cached is None or len(cached) != len(self.data):
             cached = euler_from_quats(np.ascontiguousarray(self.data[:, self.layout.q_ned_frd]))
@@ -78,8 +77,8 @@ class RunResult:
 
 
 def compare_results(a: RunResult, b: RunResult) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
-    """(times, differences a - b per state of :data:`STATE_NAMES` (angles wrapped to [-pi, pi)), largest
-    |difference| per state) of two runs of one scenario, row by row over the rows both have."""
+    """(times, a - b per state of :data:`STATE_NAMES` (angles wrapped to [-pi, pi)), largest |a - b| per
+    state) of two runs of one scenario, over the rows both have."""
     rows = min(a.data.shape[0], b.data.shape[0])
     sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
     sb = np.column_stack([b.data[:rows, 0:3], b.euler()[:rows], b.data[:rows, 7:13]])
@@ -97,11 +96,9 @@ def final_state(row: np.ndarray, layout: SampleLayout) -> dict[str, float]:
 
 
 class ResultRecorder(Observer):
-    """Keeps a run in memory as a :class:`RunResult`: every ``stride``-th row (the scenario's
-    ``output.rate`` by default), contacts, the control trace and the current. Memory grows with the run
-    (about 37 floats a row) unless ``max_rows`` is given: then every other row is dropped (and the
-    stride doubled) whenever more are kept, so a plot of any run costs the same (long runs stream to
-    files: ``bulletrov.recording``). ``details=False`` keeps no contact points and sensor rows."""
+    """Keeps a run in memory as a :class:`RunResult`: every ``stride``-th row (default ``output.rate``),
+    contacts, the control trace and the current. With ``max_rows`` every other row is dropped (the stride
+    doubled) whenever more are kept; ``details=False`` keeps no contact points and sensor rows."""
 
     def __init__(self, stride: int | None = None, max_rows: int | None = None, details: bool = True,
                  trace: ControlTrace | None = None) -> None:

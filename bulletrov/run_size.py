@@ -1,10 +1,8 @@
 """How big a run a scenario file asks for, read before anything heavy is imported.
 
-``bulletrov run`` uses this to decide whether the run is short enough for interpreted kernels (see
-:mod:`bulletrov._jit`). It reads the file with the project's loader (checked by kind and size first,
-parsed once: the loader gets the same document, see :mod:`bulletrov.yamlio`) and applies the
-``--set`` overrides to a copy without validating them: the decision only affects speed, never results,
-and the loader reports any mistake afterwards.
+``bulletrov run`` uses this to choose interpreted kernels for a short run (:mod:`bulletrov._jit`). The file
+is read with the project's loader (parsed once: :mod:`bulletrov.yamlio`) and the ``--set`` overrides applied
+to a copy unchecked: the choice affects speed only, and the loader reports any mistake afterwards.
 """
 
 from __future__ import annotations
@@ -36,8 +34,7 @@ class RunSize:
 
 
 def _set(raw: Any, parts: list[str], value: Any) -> Any:
-    """``raw`` with the dotted key ``parts`` set to ``value``: the containers along the path copied,
-    the rest shared (the document read stays as it is, for the loader)."""
+    """``raw`` with the dotted key ``parts`` set to ``value`` (the containers along the path copied)."""
     if not parts:
         return value
     head, rest = parts[0], parts[1:]
@@ -56,8 +53,7 @@ def _imaging(sensors: Any) -> bool:
 
 
 def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
-    """The size of the run of a scenario file (or shipped scenario name) with ``KEY=VALUE`` overrides;
-    None when the file cannot be read this simply (the loader will say why, or it is simply big)."""
+    """The size of a scenario's run with ``KEY=VALUE`` overrides; None when it cannot be read this simply."""
     from bulletrov.resources import scenario_file
     from bulletrov.yamlio import loads, read_mapping
 

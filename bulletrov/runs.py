@@ -14,7 +14,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from bulletrov.config import FleetScenario, Scenario, load_any
 from bulletrov.fleet import Fleet
 from bulletrov.observer import Observer
-from bulletrov.simulation import Simulation, _override_list
+from bulletrov.simulation import Simulation, _folder_first, _override_list
 
 __all__ = ["build", "load"]
 
@@ -47,15 +47,7 @@ def load(path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None =
     """Load a scenario file (or a shipped scenario's name) with overrides as its run (see :func:`build`);
     with ``out`` the run writes the folder ``bulletrov run --out`` writes, streamed while it goes."""
     scenario = load_any(path, _override_list(overrides))
-    observers = list(kwargs.pop("observers", ()))
-    per_vehicle = {name: list(obs) for name, obs in kwargs.pop("vehicle_observers", {}).items()}
-    if out is not None:
-        from bulletrov.recording.fleet_folder import folder_observers
-
-        top, members = folder_observers(Path(out), scenario, plots=plots and scenario.config.output.plots,
-                                        overwrite=overwrite)
-        observers = top + observers
-        for name, obs in members.items():
-            per_vehicle[name] = obs + per_vehicle.get(name, [])
+    observers, per_vehicle = _folder_first(scenario, out, plots, overwrite, kwargs.pop("observers", ()),
+                                           kwargs.pop("vehicle_observers", {}))
     return build(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
                  vehicle_observers=per_vehicle, **kwargs)

@@ -158,6 +158,23 @@ def _override_list(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[
     return [str(o) for o in overrides]
 
 
+def _folder_first(scenario: Any, out: str | Path | None, plots: bool, overwrite: bool,
+                  observers: Iterable[Observer], vehicle_observers: Mapping[str, Iterable[Observer]],
+                  ) -> tuple[list[Observer], dict[str, list[Observer]]]:
+    """(the run's, each vehicle's) observers given, those that write the run folder ``out`` first."""
+    run_observers = list(observers)
+    per_vehicle = {name: list(obs) for name, obs in vehicle_observers.items()}
+    if out is not None:
+        from bulletrov.recording.fleet_folder import folder_observers
+
+        top, members = folder_observers(Path(out), scenario, plots=plots and scenario.config.output.plots,
+                                        overwrite=overwrite)
+        run_observers = top + run_observers
+        for name, obs in members.items():
+            per_vehicle[name] = obs + per_vehicle.get(name, [])
+    return run_observers, per_vehicle
+
+
 def _plain(value: Any) -> Any:
     """NumPy scalars and arrays (a sweep's values) as the Python values a scenario file would give."""
     if isinstance(value, np.ndarray | np.generic):

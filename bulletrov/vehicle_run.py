@@ -59,8 +59,7 @@ def first_unphysical(x: np.ndarray) -> tuple[int, str] | None:
 
 # -- checks before the run starts: each a one-line ConfigError naming the key ----------------------
 def check_step_is_stable(model: VehicleModel, cfg: Any, engine_name: str, dt: float, label: Path | str) -> None:
-    """A ConfigError naming ``simulation.dt`` when ``dt`` [s] exceeds the stable step of the vehicle and the
-    integrator (:mod:`bulletrov.stability`, with :data:`STEP_MARGIN` for what the linear model leaves out)."""
+    """A ConfigError naming ``simulation.dt`` beyond the stable step of the vehicle (:mod:`bulletrov.stability`)."""
     integrator = cfg.simulation.integrator if engine_name == "reference" else "euler"
     current = CurrentModel.from_config(cfg.environment, 0).max_speed()
     hydro, thrusters, rho = model.hydro, model.thrusters, model.water_density
@@ -74,8 +73,7 @@ def check_step_is_stable(model: VehicleModel, cfg: Any, engine_name: str, dt: fl
 
 def check_start_above_seabed(model: VehicleModel, initial: Any, seabed: Seabed, label: Path | str,
                              tolerance: float = 0.01) -> None:
-    """A ConfigError naming ``initial.position_ned`` when the hull starts inside the seabed (its lowest
-    point, level, deeper than the bottom below the CO by more than ``tolerance`` [m])."""
+    """A ConfigError naming ``initial.position_ned`` when the level hull starts below the seabed (``tolerance`` [m])."""
     north, east, down = (float(v) for v in initial.position_ned)
     bottom = float(np.asarray(seabed.depth_at(north, east)))
     lowest = down + float(model.hydro.hull_bottom)
@@ -85,9 +83,8 @@ def check_start_above_seabed(model: VehicleModel, initial: Any, seabed: Seabed, 
 
 
 def check_start_clear_of_bodies(engine: Engine, x0: np.ndarray, label: Path | str, tolerance: float = 0.01) -> None:
-    """A ConfigError naming ``initial.position_ned`` when the hull, put at ``x0``, starts inside a world
-    body (an obstacle, a rock, the pipeline, a vehicle listed before it) by more than ``tolerance`` [m];
-    engines without collision geometry see none. The seabed has its own check above."""
+    """A ConfigError naming ``initial.position_ned`` when the hull at ``x0`` starts inside a world body (an
+    obstacle, a rock, a vehicle listed before it; not the seabed) by more than ``tolerance`` [m]."""
     engine.reset(x0)
     inside = [(name, depth) for name, depth in engine.overlaps() if name != "seabed" and depth > tolerance]
     if inside:
@@ -378,8 +375,7 @@ class VehicleRun:
         self.notify("on_current", t, c)
 
     def before_block(self, k: int, m: int) -> tuple[np.ndarray, np.ndarray, int]:
-        """The events of step ``k`` (current, sensors, control) and the inputs they leave; ``m`` cut to the
-        steps until the next event."""
+        """The events of step ``k`` and the inputs they leave; ``m`` cut to the steps until the next event."""
         rpm, wrench = self.inputs_at(k)
         m = min(m, self.inputs.steps_to_change(k))
         if self.current.varies:

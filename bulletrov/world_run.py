@@ -170,7 +170,7 @@ class WorldRun:
 
     def _go(self, target: int, signals: DeferredSignals | NoSignals, reraise: bool, realtime: bool = False,
             finish: bool = False) -> None:
-        """Step to ``target`` (then, with ``finish``, end the run); a failure ends it and, with ``reraise``, is raised."""
+        """Step to ``target`` (then, with ``finish``, end the run); a failure ends it (raised with ``reraise``)."""
         self._start()
         self._held_signal = False
         with ending_on_failure(self._end, reraise=reraise, interrupted=self._end_interrupted), signals:
@@ -305,8 +305,7 @@ class WorldRun:
             self._wall = wall0 + time.perf_counter() - t0
 
     def _contacts(self) -> None:
-        """The run's observers hear the contacts of the block with both bodies named (a contact between
-        two vehicles once, from the one listed first)."""
+        """The run's observers hear the block's contacts, both bodies named (two vehicles' once)."""
         if not self._hooks["on_contacts"]:
             return
         order = {name: i for i, name in enumerate(self.vehicles)}
@@ -323,8 +322,7 @@ class WorldRun:
             self._notify("on_contacts", found)
 
     def _between_blocks(self, realtime: bool, t0: float, k_start: int) -> None:
-        """A held Ctrl-C or SIGTERM acts now; with ``realtime`` wait for the wall clock (from ``t0`` at
-        step ``k_start``), keeping the largest lag."""
+        """A held Ctrl-C or SIGTERM acts now; with ``realtime`` wait for the wall clock (from ``t0``)."""
         if self._signals.pending:
             self._held_signal = True  # delivered here, between two blocks: the run is at a step
             self._signals.deliver()
@@ -347,8 +345,7 @@ class WorldRun:
         self._end(status)
 
     def _end_interrupted(self) -> None:
-        """The end of a run that Ctrl-C or SIGTERM stopped; a signal held to the end of a block leaves the
-        run at a step, whose sample is then the last row (as with :meth:`close_run`)."""
+        """The end of a run Ctrl-C or SIGTERM stopped (held to a block's end: the last row as :meth:`close_run`)."""
         if self._held_signal and self._ended is None:
             try:
                 self._finish_rows()

@@ -10,11 +10,15 @@ import pytest
 import yaml
 
 from bulletrov.cli import main
-from bulletrov.recording.timeseries import read_timeseries
 from conftest import stderr_lines
 
 ROOT = Path(__file__).resolve().parent.parent
 CONTRACT = ["t", "north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
+
+
+def read_timeseries(path: Path) -> tuple[list[str], np.ndarray]:
+    """(header, rows) of a timeseries.csv."""
+    return path.read_text().split("\n", 1)[0].split(","), np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
 
 
 def write(path: Path, data) -> Path:

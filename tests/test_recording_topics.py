@@ -90,14 +90,22 @@ def test_topics_command(tmp_path, capsys):
 def test_path_following_figures_of_a_made_up_run():
     """A track 0.3 m beside a 20 m straight path, 1 deg off in heading and 0.1 m too deep, ending at
     x = 19.95 m; the guidance switches to the last leg at t = 20 s."""
-    from bulletrov.recording.metrics import path_following
+    from bulletrov.recording.metrics import PathFollowing
+
+    def path_following(t, track, path, log):  # the truth at each tick: depth 5.1 m, yaw 0
+        acc = PathFollowing(0.1)
+        acc.set_path(path)
+        for row in log:
+            acc.tick(float(row[0]), row[1:6], 5.1, 0.0)
+        acc.rows(t, track[:, 0], track[:, 1])
+        return acc.figures()
 
     t = np.arange(0.0, 40.0, 0.1)
     track = np.column_stack([0.5 * t, np.full(len(t), 0.3), np.full(len(t), 5.1)])
     path = np.array([[0.0, 0.0, 5.0], [10.0, 0.0, 5.0], [20.0, 0.0, 5.0]])
     log = np.column_stack([t, np.full(len(t), math.radians(1.0)), np.full(len(t), 5.0), np.full(len(t), 0.5),
                            np.where(t < 20, 1, 2), np.full(len(t), 0.3)])
-    f = path_following(t, track, np.zeros(len(t)), path, log)
+    f = path_following(t, track, path, log)
     assert math.isclose(f["rms_distance_to_path"], 0.3, rel_tol=1e-9)
     assert math.isclose(f["max_distance_to_path"], 0.3, rel_tol=1e-9)
     assert math.isclose(f["mean_abs_cross_track"], 0.3, rel_tol=1e-9)
@@ -107,7 +115,7 @@ def test_path_following_figures_of_a_made_up_run():
     assert math.isclose(f["time_at_closest"], 39.9, abs_tol=1e-9)
     # never on the last leg: the whole run counts, and it says so
     log[:, 4] = 1
-    assert not path_following(t, track, np.zeros(len(t)), path, log)["reached_last_leg"]
+    assert not path_following(t, track, path, log)["reached_last_leg"]
 
 
 def test_live_view_redraws_while_running(tmp_path):

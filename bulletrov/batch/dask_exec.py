@@ -2,9 +2,8 @@
 loop that submits the runs and hands each finished one on as it arrives.
 
 Resilience is Dask's: a task whose worker dies is re-run on another (up to the scheduler's
-``distributed.scheduler.allowed-failures``, 3 by default; a run that kills every worker it lands on
-ends as ``KilledWorker`` in its row). A run that fails by itself does not raise (see
-:mod:`bulletrov.batch.task`), so it is never retried.
+``allowed-failures``; then ``KilledWorker`` in its row). A run that fails by itself does not raise
+(:mod:`bulletrov.batch.task`), so it is never retried.
 """
 
 from __future__ import annotations
@@ -65,10 +64,8 @@ class Connection:
 
 
 def connect(scheduler: str | None, jobs: int) -> Connection:
-    """A client of the scheduler at ``scheduler``, or of a new local cluster of ``jobs`` worker
-    processes with one thread each. On Linux the local workers are forked from this process (Dask's
-    ``distributed.worker.multiprocessing-method``, set in this process's Dask config), so they start
-    with bulletrov already imported."""
+    """A client of the scheduler at ``scheduler``, or of a new local cluster of ``jobs`` one-thread worker
+    processes (on Linux forked from this process, so they start with bulletrov imported)."""
     from distributed import Client, LocalCluster
 
     _quiet()
@@ -111,11 +108,9 @@ def threads(client: "Client") -> int:
 def run_all(client: "Client", specs: Iterable[tuple[Any, RunSpec]]) -> Iterator[tuple[Any, TaskResult]]:
     """Submit the (tag, spec) pairs and yield (tag, result) as each run finishes, in any order.
 
-    The specs are taken as they are needed: at most :data:`AHEAD_PER_THREAD` per worker thread (and
-    :data:`AHEAD_MIN`) are submitted and not finished at any time, so a sweep of a million runs starts
-    its first at once and neither the client nor the scheduler holds them all. A task Dask could not
-    complete (its workers kept dying, or it raised outside the run) comes back as an error row.
-    Closing the generator early (Ctrl-C) cancels the runs still pending.
+    The specs are taken as needed: at most :data:`AHEAD_PER_THREAD` per worker thread (and
+    :data:`AHEAD_MIN`) are pending at any time, so neither client nor scheduler holds a million runs. A
+    task Dask could not complete comes back as an error row; closing the generator cancels the pending.
     """
     from distributed import as_completed
 

@@ -1,9 +1,5 @@
 """The sweep report: ``batch.json`` (what was swept, counts, statistics per figure of merit) and
-``batch_FIGURE.png`` per figure (the figure against each varied parameter, and its histogram).
-
-Plots use matplotlib's Agg canvas without pyplot (no global state, no display), like
-:mod:`bulletrov.recording.plots`.
-"""
+``batch_FIGURE.png`` per figure (against each varied parameter, and its histogram; Agg, no pyplot)."""
 
 from __future__ import annotations
 

@@ -1,8 +1,7 @@
 """``batch.csv`` (pure file logic): rows appended and flushed as runs finish, read back for ``--resume``.
 
-The header is written once; each finished run appends one row and flushes it, so an interrupted or
-killed sweep keeps every row it finished (at most the last line is cut by ``kill -9``: reading drops
-it). When the sweep completes, the file is rewritten in run order (atomically).
+Each finished run appends one row and flushes it, so a killed sweep keeps every row it finished (a
+last line cut short is dropped on reading). A complete sweep's file is rewritten in run order, atomically.
 """
 
 from __future__ import annotations

@@ -1,9 +1,8 @@
 """One run of a sweep as a pure task: the scenario's content, its overrides in; its row (and files) out.
 
-:func:`run_task` is what a Dask worker executes. It never raises for a run that fails by itself (bad
-input found on the worker, a diverged run, a plug-in that raised): the failure is the row's status
-and error, so the scheduler does not retry it. Only the death of the worker's process loses a task,
-and that is what Dask's resilience re-runs elsewhere.
+:func:`run_task` is what a Dask worker executes. It never raises for a run that fails by itself: the
+failure is the row's status and error, so the scheduler does not retry it (only a worker's death loses
+a task, and Dask re-runs it elsewhere).
 """
 
 from __future__ import annotations
@@ -25,12 +24,9 @@ ROW_COLUMNS = ("status", "error", "real_time_factor", *FIGURES, *FINAL)
 
 @dataclass(frozen=True)
 class RunSpec:
-    """Everything a worker needs for one run.
-
-    ``raw`` is the scenario file's content as the client read it, so the worker does not need the
-    file itself; ``file`` (absolute, as on the client) labels errors and anchors the relative paths
-    of the files it refers to (vehicle, world, plug-ins), which the worker must see at that path.
-    """
+    """Everything a worker needs for one run: ``raw``, the scenario file's content as the client read it;
+    ``file`` (absolute, as on the client) labels errors and anchors the relative paths of the files it
+    names (vehicle, world, plug-ins), which the worker must see at that path."""
 
     raw: dict[str, Any]
     file: str

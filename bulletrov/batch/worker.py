@@ -1,7 +1,5 @@
 """Preloaded by the worker processes of the embedded cluster: a terminal's Ctrl-C reaches the whole
-process group, and only the client should answer it (it cancels the runs and closes the cluster);
-a worker that took the signal itself would die printing a traceback.
-
+process group, and only the client should answer it (a worker would die printing a traceback).
 Importing this module imports what a run needs, so that workers forked from the client start with it.
 """
 

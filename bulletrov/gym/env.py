@@ -38,29 +38,26 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
     scenario
         A scenario file or the name of a shipped scenario (``"dp_current"``).
     task
-        What the agent is asked to do: a :class:`~bulletrov.gym.tasks.Task` instance, or the name of a
-        shipped task (``station_keeping``, ``path_following``, ``depth_hold``, ``none``), built with
-        ``task_kwargs``.
+        A :class:`~bulletrov.gym.tasks.Task`, or the name of a shipped one (:data:`~bulletrov.gym.TASKS`)
+        built with ``task_kwargs``.
     overrides
         Dotted scenario keys, as :meth:`Simulation.from_file` takes them (``{"simulation.duration": 60}``).
     action
         ``"rpm"``: one value per thruster in [-1, 1], times the vehicle's ``max_rpm``. ``"wrench"``: a
         body wrench X Y Z K M N (FRD at the CO) in [-1, 1], times :attr:`wrench_scale` (the most each
-        axis can get from the thrusters at rest [N, N m]; 0 for an axis they cannot reach), turned into
-        RPM by the controllers' :class:`ThrustAllocator` at the water-relative velocity, once per period.
-        Values outside [-1, 1] are clipped.
+        axis gets from the thrusters at rest [N, N m]), turned into RPM by the controllers'
+        :class:`ThrustAllocator` once per period. Values outside [-1, 1] are clipped.
     action_period
-        Seconds of simulated time each action is held (a whole number of physics steps; 0.1 s: 10 Hz).
+        Seconds of simulated time each action is held (a whole number of physics steps).
     observation
-        ``"state"``: the task's observation (a float32 Box: the 12 true navigation states and the
-        task's features, :mod:`bulletrov.gym.tasks`). ``"sensors"``: a Dict of the scenario's sensors,
-        the newest measurement of each (per sensor a Dict of its outputs, ``valid`` and ``age`` [s]
-        since it was taken; zeros before the first), a camera as a uint8 image (height, width, 3).
+        ``"state"``: the task's float32 Box (the 12 true navigation states and the task's features).
+        ``"sensors"``: a Dict of each sensor's newest measurement (a Dict of its outputs, ``valid`` and
+        ``age`` [s]; zeros before the first; a camera as a uint8 image (height, width, 3)).
     engine
         Engine name overriding the scenario's (``bullet`` or ``reference``).
 
-    The episode is truncated at the scenario's duration (the last period is shortened to end there) and
-    terminated when the task says so or the state diverges (``info["diverged"]`` says why).
+    The episode is truncated at the scenario's duration and terminated when the task says so or the
+    state diverges (``info["diverged"]`` says why).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}

@@ -22,8 +22,7 @@ def contact_lines(contacts: Sequence[Contact]) -> str:
 
 
 class ContactSummary:
-    """Counts for summary.json, kept as contacts arrive: points, steps in contact, first contact time,
-    bodies touched, the largest normal force."""
+    """Counts for summary.json: points, steps in contact, first contact time, bodies, the largest force."""
 
     def __init__(self) -> None:
         self.points = 0

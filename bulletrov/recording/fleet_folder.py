@@ -1,10 +1,8 @@
 """The output folder of a run, of one vehicle or several (:func:`folder_observers`, the one way every
-driver gets it).
-
-One vehicle: its :class:`~bulletrov.recording.outputs.RunFolder` writes ``DIR``. Several: ``DIR/NAME/``
-per vehicle (what ``bulletrov run`` writes for one vehicle: timeseries, sensors, control figures, its own
-summary and plots) and, at the top (:class:`FleetFolder`), ``scenario.resolved.yaml``, ``contacts.csv``
-(both bodies named), ``topics.mcap`` (the whole bus) and ``summary.json`` with an entry per vehicle."""
+driver gets it). One vehicle: its :class:`~bulletrov.recording.outputs.RunFolder` writes ``DIR``.
+Several: a ``RunFolder`` per vehicle in ``DIR/NAME/`` and, at the top (:class:`FleetFolder`),
+``scenario.resolved.yaml``, ``contacts.csv`` (both bodies named), ``topics.mcap`` (the whole bus) and
+``summary.json`` with an entry per vehicle."""
 
 from __future__ import annotations
 
@@ -29,8 +27,7 @@ HEADER = ["t", "body_a", "body_b", "north", "east", "down", "normal_force"]
 
 def folder_observers(out: Path, scenario: Scenario | FleetScenario, plots: bool = True, overwrite: bool = False,
                      ) -> tuple[list[Observer], dict[str, list[Observer]]]:
-    """The observers that write the run folder ``out``: (the run's, each vehicle's by name), to attach as
-    :class:`~bulletrov.world_run.WorldRun`'s ``observers`` and ``vehicle_observers``."""
+    """The observers that write the run folder ``out``: (the run's, each vehicle's by name)."""
     if isinstance(scenario, FleetScenario):
         top, members = fleet_folders(out, scenario, plots=plots, overwrite=overwrite)
         return [top], {name: [m] for name, m in members.items()}
@@ -85,8 +82,7 @@ PAIRS_UP_TO = 12
 
 class Separations:
     """The closest approaches of the vehicles (distance between their COs [m], and when), at the output
-    rate: of every pair for up to :data:`PAIRS_UP_TO` vehicles; for more, of each vehicle to whichever
-    other came nearest it (a KD-tree per row: no work per pair)."""
+    rate: of every pair up to :data:`PAIRS_UP_TO` vehicles, else of each to its nearest (a KD-tree per row)."""
 
     def __init__(self, stride: int) -> None:
         self.stride = stride

@@ -2,10 +2,8 @@
 shared by two runs at once.
 
 A run folder holds a marker file (:data:`MARKER`) and, while a run writes it, a lock (:data:`LOCK`)
-with the writer's process id. Preparing a folder: a path that is a file, or cannot be created or
-written, is a ConfigError naming it; a folder locked by a living process is refused; a folder with
-an earlier run (the marker, or the ``scenario.resolved.yaml`` of an older version) is emptied; a
-non-empty folder that is not a run is refused unless ``overwrite``.
+with the writer's process id. A folder locked by a living process is refused, one with an earlier run
+emptied, a non-empty one that is not a run refused unless ``overwrite``.
 """
 
 from __future__ import annotations
@@ -38,8 +36,7 @@ def _locked_by(folder: Path) -> int | None:
 
 
 def prepare(folder: Path, overwrite: bool = False, key: str = "--out", marker: bool = True) -> None:
-    """Make ``folder`` an empty run folder locked by this process (see the module docstring);
-    ``marker=False`` leaves no marker (``bulletrov capture``: its folder holds ``camera/`` only)."""
+    """Make ``folder`` an empty run folder locked by this process; ``marker=False``: no marker (capture)."""
     folder = Path(folder)
     where = "command line"
     try:
@@ -81,8 +78,7 @@ def prepare(folder: Path, overwrite: bool = False, key: str = "--out", marker: b
 
 
 def reopen(folder: Path, key: str = "--out") -> None:
-    """Lock an existing run folder to go on writing it, keeping its contents (``batch --resume``):
-    refused when it is not a bulletrov run folder or a living process holds its lock."""
+    """Lock an existing run folder to go on writing it, keeping its contents (``batch --resume``)."""
     folder = Path(folder)
     where = "command line"
     if not (folder / MARKER).is_file():
@@ -107,8 +103,7 @@ def release(folder: Path) -> None:
 
 
 def abandon(folder: Path) -> None:
-    """Undo :func:`prepare` after bad input found later: the marker and lock go, and the folder too
-    when nothing else is in it."""
+    """Undo :func:`prepare` after bad input found later (the folder goes too when nothing else is in it)."""
     folder = Path(folder)
     release(folder)
     try:

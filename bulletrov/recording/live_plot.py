@@ -1,8 +1,6 @@
 """Live trajectory view while a run goes on (the thesis' wish, section 8.1): the north-east track over
-the path, depth and the active waypoint, redrawn into a PNG at most once per ``period`` of wall time.
-
-The PNG is replaced atomically (written beside and renamed), so an image viewer that reloads on change
-never shows half a file. Headless: no display is needed.
+the path and the depth, redrawn into a PNG at most once per ``period`` of wall time, replaced atomically
+(an image viewer that reloads on change never shows half a file). Headless.
 """
 
 from __future__ import annotations
@@ -81,8 +79,7 @@ class LiveView:
 
 
 class LiveObserver(Observer):
-    """Feeds a :class:`LiveView` while the run goes: the track (at most ``max_points`` points, thinned
-    as it grows) and the path of the control system."""
+    """Feeds a :class:`LiveView` the track (at most ``max_points`` points) and the control system's path."""
 
     def __init__(self, view: LiveView, max_points: int = 5000) -> None:
         self.view = view

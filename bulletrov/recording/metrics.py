@@ -26,7 +26,7 @@ SAMPLE_PERIOD = 0.1  #: [s] the track is compared with the path at this period (
 
 
 class PathFollowing:
-    """The figures of :func:`path_following`, accumulated row block by row block and tick by tick
+    """Path-following figures (:meth:`figures`), accumulated row block by row block and tick by tick
     (memory: one row per ``SAMPLE_PERIOD`` and per tick, not per physics step)."""
 
     def __init__(self, row_dt: float) -> None:
@@ -108,29 +108,8 @@ class PathFollowing:
         }
 
 
-def path_following(times: np.ndarray, track_ned: np.ndarray, yaw: np.ndarray, path_ned: np.ndarray,
-                   log: np.ndarray) -> dict[str, Any]:
-    """Figures of a run with a planner, from whole arrays (:class:`PathFollowing` does it on the go).
-
-    ``times`` (rows,) [s], ``track_ned`` (rows, 3) CO positions, ``yaw`` (rows,) [rad], ``path_ned``
-    (n, 3) waypoints, ``log`` (ticks, 6): t, heading_desired, depth_desired, speed_desired, waypoint
-    index, cross-track error (the control trace). The truth at each tick is interpolated from the rows.
-    """
-    row_dt = float(times[1] - times[0]) if len(times) > 1 else 1.0
-    acc = PathFollowing(row_dt)
-    acc.set_path(path_ned)
-    if log.size:
-        down = np.interp(log[:, 0], times, track_ned[:, 2])
-        yaw_t = np.interp(log[:, 0], times, np.unwrap(yaw))
-        for row, z, psi in zip(log, down, yaw_t):
-            acc.tick(float(row[0]), row[1:6], float(z), float(psi))
-    acc.rows(np.asarray(times, dtype=float), track_ned[:, 0], track_ned[:, 1])
-    return acc.figures()
-
-
 def navigation_error(times: np.ndarray, track_ned: np.ndarray, nav_log: np.ndarray) -> dict[str, float]:
-    """RMS / largest horizontal and RMS vertical error [m] of the position the loop navigated by
-    (``nav_log`` rows t, north, east, down) against the true track (interpolated at its times)."""
+    """RMS / largest horizontal and RMS vertical error [m] of ``nav_log`` (t, north, east, down) against the track."""
     truth = np.column_stack([np.interp(nav_log[:, 0], times, track_ned[:, i]) for i in range(3)])
     err = nav_log[:, 1:4] - truth
     horizontal = np.hypot(err[:, 0], err[:, 1])
@@ -140,8 +119,7 @@ def navigation_error(times: np.ndarray, track_ned: np.ndarray, nav_log: np.ndarr
 
 
 class ControlFigures(Observer):
-    """The ``control`` entry of summary.json, kept while the run goes (needs the run's ControlTrace,
-    which must hear each tick first)."""
+    """The ``control`` entry of summary.json, kept while the run goes (after the run's ControlTrace)."""
 
     def __init__(self, trace: ControlTrace) -> None:
         self.trace = trace

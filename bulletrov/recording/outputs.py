@@ -1,11 +1,8 @@
 """The output folder of a run (the files are listed in the README, "Outputs"), written while it goes.
 
 :class:`RunFolder` is one observer made of the recorders a scenario asks for: ``scenario.resolved.yaml``
-at the start; ``timeseries.csv``, ``sensors/NAME.csv``, ``contacts.csv``, ``current.csv``, ``topics.mcap``
-and the camera and sonar images (:mod:`~bulletrov.recording.images`) streamed; ``summary.json``,
-``path.csv`` and the plots at the end (also after an error or an interrupt, with the status saying so).
-Plots draw a decimated copy of the run (at most ``PLOT_ROWS`` rows), so they cost the same for a run of
-a minute or a day.
+at the start; timeseries, sensor CSVs, contacts, current, topics and images streamed; ``summary.json``,
+``path.csv`` and the plots (of at most ``PLOT_ROWS`` rows) at the end, also after an error or interrupt.
 """
 
 from __future__ import annotations

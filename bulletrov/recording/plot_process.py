@@ -1,11 +1,9 @@
 """Plots drawn in a helper process, so that importing matplotlib overlaps the run and the figures
 render on the other core.
 
-The helper is forked when the run starts (it imports matplotlib while the simulation goes), receives
-the run's decimated rows at the end, writes the PNGs and answers; the run waits for that answer, so
-the files exist when the command returns. It ignores Ctrl-C (the run finishes its outputs and then
-asks for the plots) and exits when the run goes away. Where fork is not available the plots are
-drawn in the run's own process.
+The helper is forked when the run starts, receives the run's decimated rows at the end, writes the PNGs
+and answers (the files exist when the command returns). It ignores Ctrl-C (the run finishes its outputs,
+then asks for the plots) and exits when the run goes away. Without fork the run draws them itself.
 """
 
 from __future__ import annotations
@@ -23,20 +21,16 @@ if TYPE_CHECKING:
 TIMEOUT = 300.0  #: [s] the longest the run waits for its plots
 
 
-def draw(out: Path, label: str, result: "RunResult") -> None:
-    """plot.png (and control.png with a control section) of a run."""
-    from bulletrov.recording.plots import plot_control, plot_run
+def draw(out: Path, label: str, result: "RunResult | dict[str, RunResult]") -> None:
+    """plot.png (and control.png with a control section) of a run; fleet.png of several (a dict by name)."""
+    from bulletrov.recording.plots import plot_control, plot_fleet, plot_run
 
+    if isinstance(result, dict):
+        plot_fleet(result, out / "fleet.png", title=label)
+        return
     plot_run(result, out / "plot.png", title=f"{label} ({result.engine})")
     if result.control_log is not None:
         plot_control(result, out / "control.png", title=f"{label} ({result.engine})")
-
-
-def draw_fleet(out: Path, label: str, results: "dict[str, RunResult]") -> None:
-    """fleet.png: every vehicle of a run together."""
-    from bulletrov.recording.plots import plot_fleet
-
-    plot_fleet(results, out / "fleet.png", title=label)
 
 
 def _warm_up() -> None:
@@ -78,10 +72,7 @@ def _serve(conn: Any, parent_end: Any) -> None:
     except (EOFError, OSError):
         return
     try:
-        if isinstance(result, dict):  # several vehicles: their overview
-            draw_fleet(out, label, result)
-        else:
-            draw(out, label, result)
+        draw(out, label, result)
         conn.send(None)
     except Exception as e:  # noqa: BLE001 - reported by the run
         conn.send(f"{type(e).__name__}: {e}")
@@ -105,7 +96,6 @@ def discard_spare() -> None:
     if _spare is not None:
         _spare.close()
         _spare = None
-
 
 
 def take() -> "PlotProcess":
@@ -133,8 +123,7 @@ class PlotProcess:
         """Write the plots of a run, or the overview of several vehicles' runs (a dict by name), in the
         helper when there is one; raises RuntimeError if that failed."""
         if self._proc is None:
-            draw_fleet(out, label, result) if isinstance(result, dict) else draw(out, label, result)
-            return
+            return draw(out, label, result)
         self._used = True
         for r in (result.values() if isinstance(result, dict) else [result]):
             r.euler()  # computed here, where the kernels are loaded (the helper never loads numba)

@@ -1,11 +1,9 @@
 """Plots of a run (``plot.png``), of its control system (``control.png``), of several vehicles of one
-world (``fleet.png``) and of an engine comparison (``compare.png``), drawn on matplotlib's Agg canvas
-without pyplot.
+world (``fleet.png``) and of an engine comparison (``compare.png``), on matplotlib's Agg canvas.
 
-What each panel draws comes from the pure functions of :mod:`bulletrov.recording.plot_series`. Every
-figure is made by a ``*_figure`` function that returns it (the tests read its lines back) and saved by
-the ``plot_*`` function of the same name. Each axis carries a label (``ax.get_label()``: "track",
-"attitude", "yaw", ...) by which it is found.
+What each panel draws comes from :mod:`bulletrov.recording.plot_series` (pure). A ``*_figure`` function
+returns each figure (the tests read its lines back, finding axes by label: :func:`axis`), the ``plot_*``
+function of the same name saves it.
 """
 
 from __future__ import annotations
@@ -39,8 +37,7 @@ FIGURE_KINDS = ("run", "control", "fleet")  #: what :func:`prepare_figure` makes
 
 def prepare_figure(kind: str | None = None) -> None:
     """Make the empty figure of plot.png ("run"), control.png ("control") or fleet.png ("fleet"; None:
-    all three) now, its axes and ticks (the plot helper does, on the other core while the run goes;
-    what the run then needs is taken)."""
+    all three) now, axes and ticks (the plot helper does, while the run goes)."""
     panels = {"run": RUN_PANELS, "control": CONTROL_PANELS, "fleet": FLEET_PANELS}
     for name in (FIGURE_KINDS if kind is None else (kind,)):
         if name not in _ready:
@@ -62,9 +59,8 @@ def _take(kind: str, panels: list[list[str]], **margins: float) -> tuple[Any, di
 
 
 def _rc() -> Any:
-    """Titles at a fixed height (with no tick labels on top, matplotlib's search for the clear place
-    measures every axis, a fifth of the drawing time, to find the same place) and tick labels without
-    an offset (a depth held at 5 m reads 4.999, not +4.999 and -0.001)."""
+    """Titles at a fixed height (matplotlib's search for a clear place costs a fifth of the drawing
+    time) and tick labels without an offset (a depth held at 5 m reads 4.999, not +4.999 and -0.001)."""
     import matplotlib
 
     return matplotlib.rc_context({"axes.titley": 1.0, "axes.formatter.useoffset": False})
@@ -206,19 +202,14 @@ def compare_figure(a: "RunResult", b: "RunResult", title: str = "") -> Any:
     draw_track(ax["track"], b.data[:, 0], b.data[:, 1], label=b.engine, ls="--")
     ax["track"].set(xlabel="east [m]", ylabel="north [m]", title="track (north-east; o start, X end)")
     what = f"{a.engine} - {b.engine}"
-    for i, name in enumerate(("north", "east", "down")):
-        ax["position"].plot(t, shown[:, i], label=name)
-    ax["position"].plot(t, np.hypot(shown[:, 0], shown[:, 1]), "k:", lw=1, label="horizontal distance")
-    ax["position"].set(xlabel="t [s]", ylabel="[cm]", title=f"position difference ({what})")
-    for i, name in enumerate(("roll", "pitch", "yaw")):
-        ax["attitude"].plot(t, shown[:, 3 + i], label=name)
-    ax["attitude"].set(xlabel="t [s]", ylabel="[deg]", title=f"attitude difference ({what})")
-    for i, name in enumerate(("u", "v", "w")):
-        ax["velocity"].plot(t, shown[:, 6 + i], label=name)
-    ax["velocity"].set(xlabel="t [s]", ylabel="[cm/s]", title=f"body velocity difference ({what})")
-    for i, name in enumerate(("p", "q", "r")):
-        ax["rate"].plot(t, shown[:, 9 + i], label=name)
-    ax["rate"].set(xlabel="t [s]", ylabel="[deg/s]", title=f"angular velocity difference ({what})")
+    quantities = [("position", "[cm]", "position"), ("attitude", "[deg]", "attitude"),
+                  ("velocity", "[cm/s]", "body velocity"), ("rate", "[deg/s]", "angular velocity")]
+    for j, (panel, unit, quantity) in enumerate(quantities):  # STATE_NAMES three by three
+        for i in range(3 * j, 3 * j + 3):
+            ax[panel].plot(t, shown[:, i], label=STATE_NAMES[i])
+        if panel == "position":
+            ax[panel].plot(t, np.hypot(shown[:, 0], shown[:, 1]), "k:", lw=1, label="horizontal distance")
+        ax[panel].set(xlabel="t [s]", ylabel=unit, title=f"{quantity} difference ({what})")
     _draw_thrusters(ax["thrusters"], a)
     ax["thrusters"].set_title(f"{ax['thrusters'].get_title()} (the inputs of both)")
     _finish(ax)
@@ -313,11 +304,10 @@ def nearest_distances(points: np.ndarray) -> np.ndarray:
 
 
 def fleet_figure(results: "dict[str, RunResult]", title: str = "") -> Any:
-    """Several vehicles of one world: their north-east tracks together (o start, X end), depth, speed
-    over ground, and how close they come (the vehicles' decimated rows, on the first one's times): for
-    two the distance between them, for up to :data:`LEGEND_UP_TO` each one's distance to its nearest
-    other, for more the closest two and the median of those distances. One line per vehicle (never
-    per pair): time and memory linear in the vehicles (the distances n log n, by a KD-tree)."""
+    """Several vehicles of one world: north-east tracks (o start, X end), depth, speed over ground, and
+    how close they come (on the first one's times): for two the distance between them, for up to
+    :data:`LEGEND_UP_TO` each one's distance to its nearest other, for more the closest two and the
+    median. One line per vehicle, never per pair (the distances n log n, by a KD-tree)."""
     fig, ax = _take("fleet", FLEET_PANELS, **FLEET_MARGINS)
     track, depth, speed, gap = ax["track"], ax["depth"], ax["speed"], ax["gap"]
     names = list(results)

@@ -24,8 +24,6 @@ if TYPE_CHECKING:
 
 WRENCH_COLUMNS = ["tau_X", "tau_Y", "tau_Z", "tau_K", "tau_M", "tau_N"]
 QUAT_COLUMNS = ["q_w", "q_x", "q_y", "q_z"]
-#: with a control system: the active guidance (nan while none, e.g. under DP)
-CONTROL_COLUMNS = GUIDANCE_COLUMNS
 FLUSH_PERIOD = 0.5  #: [s] of wall time between flushes to disk (a killed run loses at most this much)
 
 
@@ -35,7 +33,7 @@ def header(n_thrusters: int, control: bool, command_name: str = "rpm") -> list[s
     attitude quaternion (+ guidance columns)."""
     return (["t"] + STATE_NAMES + [f"{command_name}_{i + 1}" for i in range(n_thrusters)]
             + [f"thrust_{i + 1}" for i in range(n_thrusters)] + WRENCH_COLUMNS + QUAT_COLUMNS
-            + (CONTROL_COLUMNS if control else []))
+            + (GUIDANCE_COLUMNS if control else []))
 
 
 def table(times: np.ndarray, data: np.ndarray, layout: SampleLayout, guidance: np.ndarray | None = None
@@ -99,7 +97,8 @@ class TimeseriesWriter(Observer):
             return
         guidance = None
         if self._control:
-            guidance = np.broadcast_to(self.trace.latest, (len(steps), len(CONTROL_COLUMNS)))  # type: ignore[union-attr]
+            latest = self.trace.latest  # type: ignore[union-attr]
+            guidance = np.broadcast_to(latest, (len(steps), len(GUIDANCE_COLUMNS)))
         block = table(steps * rows.dt, data, self._layout, guidance)  # a copy: the rows' buffer is reused
         self.rows += len(steps)
         self._collect(self.MAX_QUEUED - 1)
@@ -146,9 +145,3 @@ def write_timeseries(result: RunResult, path: Path) -> None:
         f.write((",".join(header(layout.n_thrusters, guidance is not None, layout.command_name)) + "\n").encode())
         f.write(format_block(table(result.times, result.data, layout, guidance)))
 
-
-def read_timeseries(path: Path) -> tuple[list[str], np.ndarray]:
-    """(header, rows) of a timeseries.csv."""
-    with open(path) as f:
-        head = f.readline().strip().split(",")
-    return head, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)

@@ -21,22 +21,17 @@ class RosConfig(Strict):
     """``ros:`` of a scenario: what the bridge publishes and subscribes besides its standard topics."""
 
     namespace: str = Field("/rov", description="topics of this vehicle: NS/odom, NS/sensors/NAME, NS/thrusters/rpm")
-    rate: Number = Field(50.0, description="odometry and tf rate [Hz] (must divide the physics step)")
-    command_timeout: Number = Field(1.0, description="thrusters stop this long after the last command "
-                                                     "[s simulated]; 0: never")
-    sync_period: Number = Field(0.1, description="--sync: simulated time per external command [s]")
-    sync_timeout: Number = Field(10.0, description="--sync: wall time to wait for a command [s]")
+    rate: Number = Field(50.0, gt=0, description="odometry and tf rate [Hz] (must divide the physics step)")
+    command_timeout: Number = Field(1.0, ge=0, description="thrusters stop this long after the last command "
+                                                           "[s simulated]; 0: never")
+    sync_period: Number = Field(0.1, gt=0, description="--sync: simulated time per external command [s]")
+    sync_timeout: Number = Field(10.0, gt=0, description="--sync: wall time to wait for a command [s]")
     publish: dict[str, str] = Field(default_factory=dict, description="bus topic -> ROS topic")
     subscribe: dict[str, str] = Field(default_factory=dict, description="bus topic -> ROS topic")
 
     @model_validator(mode="after")
     def _check(self) -> "RosConfig":
         check_ros_name(self.namespace, "namespace")
-        for key in ("rate", "sync_period", "sync_timeout"):
-            if getattr(self, key) <= 0:
-                raise KeyProblem(key, "must be positive")
-        if self.command_timeout < 0:
-            raise KeyProblem("command_timeout", "must not be negative (0: never)")
         for section in ("publish", "subscribe"):
             for bus_topic, ros_topic in getattr(self, section).items():
                 check_ros_name(ros_topic, f"{section}.{bus_topic}")

@@ -1,12 +1,10 @@
 """``bulletrov control SCENARIO``: the scenario's control modules alone, as a ROS 1 node on live topics
 (no physics): the thesis' step from the simulator to the vehicle, with the same module classes.
 
-It subscribes to ``NS/odom`` (the vehicle's navigation, as ``nav/truth``) and to the scenario's sensor
-topics (``NS/sensors/NAME``, as ``sensors/NAME``), ticks the modules on the odometry's time stamps (a
-tick at every stamp on a module's period: with ``rosbag play`` of a recorded run the modules tick
-exactly where they ticked in the run), and publishes the RPM of the thruster topic on
-``NS/thrusters/rpm``, plus the ``ros.publish`` entries. It ends after ``--duration`` of ROS time, or
-``--idle`` seconds of wall time without odometry, or on Ctrl-C.
+It subscribes to ``NS/odom`` (as ``nav/truth``) and the sensor topics (``NS/sensors/NAME``), ticks the
+modules on the odometry's stamps (with ``rosbag play`` of a run they tick where they ticked in it), and
+publishes the thruster topic's RPM on ``NS/thrusters/rpm`` and the ``ros.publish`` entries. It ends after
+``--duration`` of ROS time, ``--idle`` seconds of wall time without odometry, or on Ctrl-C.
 """
 
 from __future__ import annotations

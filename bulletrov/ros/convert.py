@@ -1,14 +1,10 @@
 """Simulation data as ROS message fields (pure: no ROS import; plain nested dicts of ROS field names).
 
-Frames follow REP-103/105 as MAVROS does for ArduSub: the world frame ``odom`` is ENU, the body frame
-``NAME/base_link`` is FLU; the NED and FRD frames of the simulator are published beside them as static
-transforms ``odom_ned`` (child of ``odom``) and ``NAME/base_link_frd`` (child of ``NAME/base_link``).
-A sensor's measurements are in its own frame ``NAME/SENSOR_link``: the sensor's axes (x forward, z down,
-as mounted) turned to x forward, y left, z up, the ROS convention for sensor frames.
-
-Every builder returns ``(type_name, fields)``: ``type_name`` like ``nav_msgs/Odometry``; ``fields`` a
-dict that :mod:`bulletrov.ros.messages` turns into a rospy or a rosbags message. Stamps are simulated
-seconds (float); the message layer splits them into secs/nsecs.
+Frames follow REP-103/105 as MAVROS does for ArduSub: ``odom`` is ENU, ``NAME/base_link`` FLU, with the
+simulator's NED and FRD frames beside them as static transforms (``odom_ned``, ``NAME/base_link_frd``).
+A sensor's measurements are in its frame ``NAME/SENSOR_link`` (its mounted axes turned to x forward,
+y left, z up). Every builder returns ``(type_name, fields)``, ``fields`` a dict that
+:mod:`bulletrov.ros.messages` turns into a message; stamps are simulated seconds (float).
 """
 
 from __future__ import annotations

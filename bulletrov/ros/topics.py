@@ -107,13 +107,11 @@ class RosTopics(Observer):
         self.emit(topic, type_name, fields, 0.0)
 
     def wants(self, topic: str) -> bool:
-        """Whether messages on ``topic`` (or on topics below it) go anywhere: the live node builds
-        nothing for a topic nobody subscribes to, as ROS nodes do; a bag wants everything."""
+        """Whether messages on ``topic`` (or below it) go anywhere (the live node: a subscriber; a bag: all)."""
         return True
 
     def standard_topics(self, sim: "VehicleView") -> list[tuple[str, str]]:
-        """(topic, type) of every topic of the table known before the run (the live node advertises
-        them at its start; the ``ros.publish`` entries take the type of their first bus value)."""
+        """(topic, type) of every topic known before the run (``ros.publish`` entries: not before)."""
         out = [("/clock", "rosgraph_msgs/Clock")] if self.clock else []
         out += [(self.ros.topic("odom"), "nav_msgs/Odometry"), ("/tf", "tf2_msgs/TFMessage"),
                 (self.ros.topic("thrusters/rpm_applied"), "std_msgs/Float64MultiArray"),
@@ -200,9 +198,8 @@ class RosTopics(Observer):
                                                          float(cfg.fov_deg)), t)  # type: ignore[attr-defined]
 
     def _sonar(self, sensor: "Sensor", message: tuple[float, dict[str, np.ndarray], bool]) -> None:
-        """A sonar's ping: ``image`` its (range bins x beams) echo intensity, 32FC1 (row 0 the nearest
-        bin, column 0 the port-most beam; bins and bearings in the sonar's config), ``image_fan`` the
-        fan-shaped picture of DIR/sensors/sonar/ (mono8, forward up)."""
+        """A sonar's ping: ``image`` its (range bins x beams) echo intensity, 32FC1 (row 0 the nearest bin,
+        column 0 the port-most beam), ``image_fan`` the fan picture of DIR/sensors/sonar/ (mono8)."""
         base = self.ros.topic(f"sensors/{sensor.name}")
         if not self.wants(base):
             return
@@ -237,8 +234,7 @@ def noise_variance(sensor: "Sensor", field: str) -> np.ndarray:
 
 def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], valid: bool, name: str,
                     topic: str, variance: Any = noise_variance) -> list[tuple[str, str, cv.Fields]]:
-    """The ROS messages of one delivered measurement: [(topic, type, fields)]; ``variance(sensor, field)``
-    gives the noise variances for the covariances."""
+    """The ROS messages of one delivered measurement: [(topic, type, fields)] (``variance``: for covariances)."""
     frame = f"{name}/{sensor.name}_link"
     kind = sensor.type_name
     if kind == "imu":
@@ -247,16 +243,14 @@ def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], v
     if kind == "depth":
         return [(topic, *cv.fluid_pressure(t, frame, float(values["pressure"][0]), float(variance(sensor, "pressure")[0]))),
                 (f"{topic}/depth", "std_msgs/Float64", {"data": float(values["depth"][0])})]
-    if kind == "dvl":
+    if kind in ("dvl", "altimeter"):
         cfg = sensor.cfg
+        altitude = cv.range_msg(t, frame, float(values["altitude"][0]), float(getattr(cfg, "min_range", 0.0)),
+                                float(getattr(cfg, "max_range", 100.0)))
+        if kind == "altimeter":
+            return [(topic, *altitude)]
         return [(topic, *cv.twist_with_covariance(t, frame, values["velocity"], variance(sensor, "velocity"))),
-                (f"{topic}/altitude", *cv.range_msg(t, frame, float(values["altitude"][0]),
-                                                    float(getattr(cfg, "min_range", 0.0)),
-                                                    float(getattr(cfg, "max_range", 100.0))))]
-    if kind == "altimeter":
-        cfg = sensor.cfg
-        return [(topic, *cv.range_msg(t, frame, float(values["altitude"][0]), float(getattr(cfg, "min_range", 0.0)),
-                                      float(getattr(cfg, "max_range", 100.0))))]
+                (f"{topic}/altitude", *altitude)]
     if kind == "heading":
         return [(topic, *cv.heading(t, frame, values["attitude"], variance(sensor, "attitude")))]
     if kind == "usbl":

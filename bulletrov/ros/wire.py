@@ -1,13 +1,10 @@
 """The ROS 1 wire format (TCPROS and ROS 1 bags) of the field dicts of :mod:`bulletrov.ros.convert`,
-without ROS: one serialising function per message type, generated once from the type's message
-definition (genpy's full text, shipped in ``ros1_msgdefs.json``), with the fixed-size runs of numbers
-packed by one precompiled :class:`struct.Struct` each. The bytes are genpy's for the same values (tested
-field by field against genpy's ``serialize`` where ROS is installed).
+without ROS: one serialising function per message type, generated once from its definition (genpy's full
+text, in ``ros1_msgdefs.json``), fixed-size runs of numbers packed by one :class:`struct.Struct` each;
+genpy's bytes for the same values (tested against genpy where ROS is installed).
 
-Conventions of the field dicts (as :class:`bulletrov.ros.messages.RospyBuilder` reads them): a missing
-field takes its type's default (0, "", empty, a message of defaults); ``time`` and ``duration`` fields are
-float seconds, rounded to the nanosecond; ``uint8[]`` takes bytes (or numbers). The top-level header's
-``seq`` is the argument ``seq`` (a ROS 1 publisher numbers its messages there; genpy's ``_has_header``).
+A missing field takes its type's default; ``time`` and ``duration`` fields are float seconds, rounded to
+the nanosecond; ``uint8[]`` takes bytes (or numbers); the top-level header's ``seq`` is the argument ``seq``.
 """
 
 from __future__ import annotations
