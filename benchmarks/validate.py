@@ -11,7 +11,7 @@ import numpy as np
 
 from bulletrov.result import compare_results
 from bulletrov.config import load_scenario_dict
-from bulletrov.simulation import run_scenario
+from bulletrov.simulation import Simulation
 
 TABLE_5_3 = {50: 0.37, 100: 0.54, 150: 0.67, 200: 0.78, 250: 0.88, 300: 0.97}
 CASES = {
@@ -24,7 +24,8 @@ CASES = {
 
 
 def run(engine: str, **sections):  # type: ignore[no-untyped-def]
-    return run_scenario(load_scenario_dict(sections), engine=engine)
+    with Simulation(load_scenario_dict(sections), engine=engine) as sim:
+        return sim.run()
 
 
 def main() -> None:

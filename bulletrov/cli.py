@@ -7,6 +7,7 @@ Exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); 1 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import signal
@@ -24,8 +25,7 @@ from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
                                   out_dir as _out_dir, end_line, fleet_label, plot_title, report_end)
 
-# The scenario models, engines and kernels load inside the commands, after main() has chosen how the
-# kernels run (see _choose_kernels).
+# The scenario models, engines and kernels load inside the commands, after _choose_kernels.
 
 MAX_ROWS_PRINTED = 100  #: a batch prints its table up to this many runs (batch.csv has them all)
 
@@ -196,10 +196,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         if viewer is not None:
             viewer.close()
         raise
-    code = _end_of_run(run, out, several)
+    end = run.end
+    code = report_end(end, run.observer_errors, out)
+    if code is None and end is not None:
+        print(end_line(run.engine_name, end, out, fleet_label(list(run.vehicles)) if several else ""))
+        code = EXIT_BUG if run.observer_errors else EXIT_OK
     if viewer is not None:
         keep_open(viewer)
-    return code
+    return EXIT_BUG if code is None else code
 
 
 class ProgressBar(Observer):
@@ -221,15 +225,6 @@ class ProgressBar(Observer):
         if self._bar is not None:
             self._bar.close()
             self._bar = None
-
-
-def _end_of_run(run, out: Path, several: bool) -> int:  # type: ignore[no-untyped-def]
-    end = run.end
-    code = report_end(end, run.observer_errors, out)
-    if code is not None or end is None:
-        return EXIT_BUG if code is None else code
-    print(end_line(run.engine_name, end, out, fleet_label(list(run.vehicles)) if several else ""))
-    return EXIT_BUG if run.observer_errors else EXIT_OK
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -284,8 +279,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_capture(args: argparse.Namespace) -> int:
-    """Frames of every camera of the scenario (or of a default camera on the vehicle's ``camera``
-    mount) at the requested times, into DIR/camera/; the simulation stops after the last one."""
+    """Frames of every camera (or of a default one on the ``camera`` mount) at the given times, in DIR/camera/."""
     from bulletrov.config import load_scenario
     from bulletrov.simulation import Simulation
 
@@ -467,8 +461,7 @@ def _prestart_plots(argv: Sequence[str]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command (``argv``: its arguments, as from Python; None: the process's own, as the
-    ``bulletrov`` command, which then also chooses how the kernels run for the whole process)."""
+    """The command (``argv``: its arguments; None: the process's own, choosing how the kernels run too)."""
     command = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     if command:
@@ -510,10 +503,8 @@ def _leave_compiling() -> None:
         import os
 
         for stream in (sys.stdout, sys.stderr):
-            try:
+            with contextlib.suppress(OSError, ValueError):
                 stream.flush()
-            except (OSError, ValueError):
-                pass
         os._exit(EXIT_SIGTERM if isinstance(compile_was_interrupted(), Terminated) else EXIT_SIGINT)
 
 

@@ -18,8 +18,7 @@ from bulletrov.errors import excerpt
 
 
 class ArgumentParser(argparse.ArgumentParser):
-    """An ArgumentParser that reports a bad command line as one line on stderr and exits with 2 (its
-    sub-command parsers too)."""
+    """An ArgumentParser (and sub-command parser) reporting a bad command line in one line, exit code 2."""
 
     def error(self, message: str) -> NoReturn:
         # argparse says "argument --steps: ..." (or "argument -o/--out: ..."); name the option alone.
@@ -75,8 +74,7 @@ port_number = _int_in(0, 65535, "a port number in 0..65535")  #: ``--port`` (0: 
 
 
 def finite_times(text: str) -> str:
-    """Comma-separated simulated times [s], each as :func:`finite_time` takes it (``capture --at
-    5,10.5,30``); the text unchanged (the command splits it)."""
+    """Comma-separated simulated times [s], each a :func:`finite_time` (``--at 5,10.5``); the text unchanged."""
     parts = [p for p in text.split(",") if p.strip()]
     if not parts:
         raise argparse.ArgumentTypeError("expected comma-separated times in seconds, got none")

@@ -26,8 +26,7 @@ def out_dir(args: argparse.Namespace, scenario: "Scenario") -> Path:
 
 
 def interrupted(e: KeyboardInterrupt, sim, out: Path | None) -> int:  # type: ignore[no-untyped-def]
-    """One line on stderr and the exit code of an interrupted run (its outputs are finished). A run
-    stopped before its first step (while its kernels compiled) has written nothing: its folder goes."""
+    """One line on stderr and the exit code of an interrupted run (one stopped before its first step: no folder)."""
     from bulletrov._jit import compile_was_interrupted
 
     what = "terminated" if isinstance(e, Terminated) else "interrupted"
@@ -69,8 +68,7 @@ def report_end(end: "RunEnd | None", observer_errors: list[str], out: Path) -> i
 
 
 def speed_text(factor: float | None) -> str:
-    """A real-time factor for a run's last line: whole numbers from 10 on (``312x``), two significant
-    digits below (``0.49x``, ``4.2x``), ``inf`` for a run that took no measurable time."""
+    """A real-time factor for a run's last line: ``312x``; two significant digits below 10 (``0.49x``)."""
     f = float("inf") if factor is None else float(factor)
     return f"{f:.0f}x" if f >= 10 or f == 0 else f"{f:.2g}x"
 

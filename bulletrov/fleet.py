@@ -37,10 +37,8 @@ class Fleet(WorldRun):
     ----------
     scenario
         A loaded scenario of several vehicles (:func:`bulletrov.config.load_any`), or see :meth:`from_file`.
-    engine, gui, keep
-        As for :class:`~bulletrov.simulation.Simulation` (the engine of every vehicle).
-    output_dir
-        The run's folder (``DIR/NAME/`` per vehicle).
+    engine, gui, keep, output_dir
+        As for :class:`~bulletrov.simulation.Simulation` (the folder: ``DIR/NAME/`` per vehicle).
     observers, vehicle_observers
         Observers of the fleet (they hear :data:`bulletrov.world_run.WORLD_HOOKS`) and per vehicle name.
     """
@@ -57,8 +55,7 @@ class Fleet(WorldRun):
     def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
                   out: str | Path | None = None, engine: str | None = None, plots: bool = True,
                   **kwargs: Any) -> "Fleet":
-        """Load a scenario of several vehicles (a file or a shipped scenario's name) with overrides, as
-        ``bulletrov run``; with ``out`` the run writes the folder ``bulletrov run --out`` writes."""
+        """Load a scenario of several vehicles with overrides, as :meth:`Simulation.from_file` does one."""
         scenario = load_any(path, _override_list(overrides))
         if not isinstance(scenario, FleetScenario):
             raise ConfigError("lists one vehicle (no 'vehicles:'): use bulletrov.Simulation", scenario.label)

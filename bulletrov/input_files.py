@@ -76,8 +76,7 @@ def _check(st: os.stat_result, path: Path, max_bytes: int, what: str) -> None:
 
 
 def check_input(path: Path, max_bytes: int, what: str = "input file") -> os.stat_result:
-    """Refuse ``path`` unless it is a regular file (symbolic links followed) of at most ``max_bytes``,
-    without opening it; its ``stat``. ``what`` names the kind in messages (``heightmap``)."""
+    """Refuse ``path`` unless it is a regular file of at most ``max_bytes``, without opening it; its ``stat``."""
     try:
         st = os.stat(path)
     except OSError as e:
@@ -135,8 +134,7 @@ def check_pixels(width: int, height: int, max_pixels: int, path: Path) -> None:
 
 
 def open_image(f: BinaryIO, path: Path, max_pixels: int, what: str = "image") -> "Image":
-    """The image of an open input file, its size checked against ``max_pixels``, not yet decoded
-    (decode it under :func:`quiet_pillow` too)."""
+    """The image of an open input file, its size checked, not yet decoded (decode it under :func:`quiet_pillow`)."""
     from PIL import Image as pil, UnidentifiedImageError
 
     with quiet_pillow():

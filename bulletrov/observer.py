@@ -44,11 +44,6 @@ class Rows:
     def steps(self) -> np.ndarray:
         return np.arange(self.k0, self.k0 + self.data.shape[0])
 
-    @property
-    def times(self) -> np.ndarray:
-        """Simulated time of each sample [s] (step index times dt, as the CSV writes it)."""
-        return self.steps * self.dt
-
     def every(self, stride: int) -> tuple[np.ndarray, np.ndarray]:
         """(steps, rows) of the samples whose step is a multiple of ``stride`` (rows: a view for 1)."""
         if stride == 1:
@@ -96,8 +91,7 @@ class ClockView(Protocol):
     @property
     def done(self) -> bool: ...
     @property
-    def vehicle_names(self) -> tuple[str, ...]:
-        """Every vehicle's name (a vehicle's view: when it is one of several, else empty)."""
+    def vehicle_names(self) -> tuple[str, ...]: ...  # every vehicle's (a vehicle's view: empty when alone)
 
 
 class VehicleView(ClockView, Protocol):
@@ -112,11 +106,9 @@ class VehicleView(ClockView, Protocol):
     @property
     def layout(self) -> "SampleLayout": ...
     @property
-    def stride(self) -> int:
-        """Physics steps per output row (``output.rate``)."""
+    def stride(self) -> int: ...  # physics steps per output row (output.rate)
     @property
-    def x0(self) -> np.ndarray:
-        """The initial 13-state (NED)."""
+    def x0(self) -> np.ndarray: ...  # the initial 13-state (NED)
     @property
     def sensors(self) -> "list[Sensor]": ...
     @property

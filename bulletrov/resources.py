@@ -1,8 +1,7 @@
 """Locations of the data shipped with the package (urdf, vehicles, worlds, scenarios).
 
-A wheel (or ``pip install .``) installs them as ``bulletrov/data/<kind>/`` beside the code; an
-editable install or a source checkout has them at the top of the repository (``urdf/``,
-``vehicles/``, ``worlds/``, ``scenarios/``), next to the ``bulletrov/`` folder.
+A wheel installs them as ``bulletrov/data/<kind>/`` beside the code; an editable install or a source
+checkout has them at the top of the repository, next to the ``bulletrov/`` folder.
 """
 
 from __future__ import annotations
@@ -15,8 +14,7 @@ _PACKAGE = Path(__file__).resolve().parent
 
 
 def _from_import_system(kind: str) -> Path | None:
-    """The folder the import system knows for ``bulletrov.data.<kind>`` (a namespace package: the first
-    real folder of its ``MultiplexedPath``)."""
+    """The folder the import system knows for ``bulletrov.data.<kind>`` (its ``MultiplexedPath``'s first)."""
     try:
         root = resources.files(f"bulletrov.data.{kind}")
     except (ModuleNotFoundError, ValueError, TypeError):
@@ -49,9 +47,8 @@ def shipped_names(kind: str) -> list[str]:
 
 
 def scenario_file(ref: str | Path) -> Path:
-    """The file of a scenario argument: a path (checked when it is read, :mod:`bulletrov.input_files`),
-    or the name of a shipped scenario (``demo``; a bare name that is a file here is that file). A bare
-    name that is neither is a ConfigError listing the shipped ones."""
+    """The file of a scenario argument: a path (checked when read), or a shipped scenario's name (``demo``;
+    a bare name that is a file here is that file; neither: a ConfigError listing the shipped ones)."""
     import os
 
     from bulletrov.errors import ConfigError

@@ -22,8 +22,7 @@ STATE_NAMES = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "
 
 @dataclass
 class RunResult:
-    """The sampled rows (laid out as :class:`bulletrov.sample.SampleLayout`), how the run ended, and
-    what the control system and the world produced."""
+    """The sampled rows (:class:`bulletrov.sample.SampleLayout`), how the run ended, what control produced."""
 
     engine: str
     columns: list[str]  #: sample columns (north, east, down, q_w.., u.., rpm_i, thrust_i, tau_*, accelerations)
@@ -37,7 +36,7 @@ class RunResult:
     error: str | None = None  #: set when the run stopped early
     error_is_config: bool = False  #: the stop was a configuration error (a module broke its contract)
     max_lag: float | None = None  #: with realtime pacing: largest lag behind the wall clock [s]
-    #: contact points: (t, other body name, north, east, down of the point on the other body, normal force)
+    #: contact points: (t, other body, north, east, down of the point on it, normal force)
     contacts: list[tuple[float, str, float, float, float, float]] = field(default_factory=list)
     control_log: np.ndarray | None = None  #: per tick: t + the guidance columns (None without control)
     control_truth: np.ndarray | None = None  #: per tick: t, true north, east, down, yaw
@@ -77,8 +76,7 @@ class RunResult:
 
 
 def compare_results(a: RunResult, b: RunResult) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
-    """(times, a - b per state of :data:`STATE_NAMES` (angles wrapped to [-pi, pi)), largest |a - b| per
-    state) of two runs of one scenario, over the rows both have."""
+    """(times, a - b per state of :data:`STATE_NAMES` (angles wrapped), largest |a - b| per state) of two runs."""
     rows = min(a.data.shape[0], b.data.shape[0])
     sa = np.column_stack([a.data[:rows, 0:3], a.euler()[:rows], a.data[:rows, 7:13]])
     sb = np.column_stack([b.data[:rows, 0:3], b.euler()[:rows], b.data[:rows, 7:13]])
@@ -96,9 +94,8 @@ def final_state(row: np.ndarray, layout: SampleLayout) -> dict[str, float]:
 
 
 class ResultRecorder(Observer):
-    """Keeps a run in memory as a :class:`RunResult`: every ``stride``-th row (default ``output.rate``),
-    contacts, the control trace and the current. With ``max_rows`` every other row is dropped (the stride
-    doubled) whenever more are kept; ``details=False`` keeps no contact points and sensor rows."""
+    """Keeps a run in memory as a :class:`RunResult` (every ``stride``-th row; beyond ``max_rows`` every other
+    row dropped and the stride doubled); ``details=False`` keeps no contact points and sensor rows."""
 
     def __init__(self, stride: int | None = None, max_rows: int | None = None, details: bool = True,
                  trace: ControlTrace | None = None) -> None:

@@ -11,8 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-#: an interpreted physics step of one vehicle costs about 0.3 ms (the compiled one about 10 us), and
-#: loading numba and the cached kernels about 0.6 s: below this many vehicle-steps interpreted wins
+#: below this many vehicle-steps interpreted kernels win (0.3 ms a step; compiled 10 us, after 0.6 s to load)
 INTERPRETED_MAX_STEPS = 1000
 #: sensors whose per-pixel kernels are slow interpreted (an image is 10^5 pixels)
 IMAGING_SENSORS = frozenset({"camera", "depth_camera", "sonar"})
@@ -47,11 +46,6 @@ def _set(raw: Any, parts: list[str], value: Any) -> Any:
     return out
 
 
-def _imaging(sensors: Any) -> bool:
-    return isinstance(sensors, list) and any(isinstance(s, dict) and s.get("type") in IMAGING_SENSORS
-                                             for s in sensors)
-
-
 def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
     """The size of a scenario's run with ``KEY=VALUE`` overrides; None when it cannot be read this simply."""
     from bulletrov.resources import scenario_file
@@ -66,7 +60,9 @@ def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
         dt, duration = float(sim.get("dt", DEFAULT_DT)), float(sim.get("duration", DEFAULT_DURATION))
         vehicles = raw.get("vehicles")
         entries = vehicles if isinstance(vehicles, list) else [raw]
-        imaging = any(_imaging(e.get("sensors")) for e in entries if isinstance(e, dict))
+        sensors = [s for e in entries if isinstance(e, dict) and isinstance(e.get("sensors"), list)
+                   for s in e["sensors"]]
+        imaging = any(isinstance(s, dict) and s.get("type") in IMAGING_SENSORS for s in sensors)
         return RunSize(steps=int(round(duration / dt)), vehicles=max(len(entries), 1), imaging=imaging)
     except Exception:  # noqa: BLE001 - anything odd: no guess (compiled kernels, the loader checks)
         return None

@@ -1,9 +1,6 @@
-"""A scenario of one vehicle or several, built or loaded as the run it describes: the one entry point of
-the drivers (``bulletrov run``, the ROS bridge, scripts).
-
-``load("demo")`` is a :class:`~bulletrov.simulation.Simulation` and ``load("two_rovs_collide")`` a
-:class:`~bulletrov.fleet.Fleet`: both are :class:`~bulletrov.world_run.WorldRun`, the one loop, with the
-same ``step``, ``run``, ``close_run``, ``end``, ``observer_errors`` and ``vehicles``.
+"""A scenario of one vehicle or several as the run it describes, the one entry point of the drivers:
+``load("demo")`` is a :class:`~bulletrov.simulation.Simulation`, ``load("two_rovs_collide")`` a
+:class:`~bulletrov.fleet.Fleet`, both a :class:`~bulletrov.world_run.WorldRun` (the one loop).
 """
 
 from __future__ import annotations
@@ -23,10 +20,7 @@ def build(scenario: Scenario | FleetScenario, engine: str | None = None, gui: bo
           output_dir: Path | None = None, observers: Iterable[Observer] = (),
           vehicle_observers: Mapping[str, Iterable[Observer]] | None = None, keep: bool = True,
           ) -> Simulation | Fleet:
-    """The run of a loaded scenario: a :class:`Simulation` of its one vehicle or a :class:`Fleet`.
-
-    ``observers`` hear the run (:data:`bulletrov.world_run.WORLD_HOOKS`; one vehicle: none may be
-    given), ``vehicle_observers`` each vehicle by name (one vehicle: its name is its vehicle file's)."""
+    """The run of a loaded scenario (a :class:`Simulation` or a :class:`Fleet`), its and each vehicle's observers."""
     per_vehicle = {name: list(obs) for name, obs in (vehicle_observers or {}).items()}
     if isinstance(scenario, FleetScenario):
         return Fleet(scenario, engine=engine, gui=gui, output_dir=output_dir, observers=observers,
@@ -44,8 +38,7 @@ def build(scenario: Scenario | FleetScenario, engine: str | None = None, gui: bo
 def load(path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
          out: str | Path | None = None, engine: str | None = None, plots: bool = True, overwrite: bool = False,
          **kwargs: Any) -> Simulation | Fleet:
-    """Load a scenario file (or a shipped scenario's name) with overrides as its run (see :func:`build`);
-    with ``out`` the run writes the folder ``bulletrov run --out`` writes, streamed while it goes."""
+    """Load a scenario with overrides as its run (:func:`build`), as :meth:`Simulation.from_file` does."""
     scenario = load_any(path, _override_list(overrides))
     observers, per_vehicle = _folder_first(scenario, out, plots, overwrite, kwargs.pop("observers", ()),
                                            kwargs.pop("vehicle_observers", {}))

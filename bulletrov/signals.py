@@ -15,9 +15,8 @@ from bulletrov.errors import BulletrovError
 @contextlib.contextmanager
 def ending_on_failure(end: Callable[..., None], reraise: bool,
                       interrupted: Callable[[], None] | None = None) -> Iterator[None]:
-    """A failure inside ends the run (``end(status, error, error_is_config)``: the outputs keep what it
-    did, the end says why; Ctrl-C: ``interrupted()``, or ``end("interrupted")``); Ctrl-C is raised
-    again, errors only with ``reraise``."""
+    """A failure inside ends the run (``end(status, error, error_is_config)``; Ctrl-C: ``interrupted()`` or
+    ``end("interrupted")``); Ctrl-C is raised again, errors only with ``reraise``."""
     try:
         yield
     except KeyboardInterrupt:
@@ -35,8 +34,7 @@ def ending_on_failure(end: Callable[..., None], reraise: bool,
 
 class DeferredSignals:
     """While the loop runs (in the main thread), SIGINT and a SIGTERM that Python handles are held and
-    delivered between two blocks of steps, so that every observer has heard the same steps when the
-    run stops; outside the loop they act as before."""
+    delivered between two blocks of steps, so that every observer has heard the same steps."""
 
     SIGNALS = tuple(s for s in (getattr(signal, "SIGINT", None), getattr(signal, "SIGTERM", None)) if s is not None)
 

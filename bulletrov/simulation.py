@@ -28,8 +28,7 @@ if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
     from bulletrov.vehicle import VehicleModel
 
-__all__ = ["BLOCK", "LIMITS", "RunEnded", "RunResult", "Simulation", "SimulationDiverged", "first_unphysical",
-           "run_scenario"]
+__all__ = ["BLOCK", "LIMITS", "RunEnded", "RunResult", "Simulation", "SimulationDiverged", "first_unphysical"]
 
 
 T = TypeVar("T")
@@ -57,18 +56,15 @@ class Simulation(WorldRun):
     ----------
     scenario
         A loaded scenario (:func:`bulletrov.config.load_scenario`), or see :meth:`from_file`.
-    engine
-        Engine name overriding the scenario's ``engine``.
-    gui
-        Open PyBullet's GUI (needs a display; Bullet engine only).
+    engine, gui
+        Engine name overriding the scenario's ``engine``; open PyBullet's GUI (needs a display).
     output_dir
         The run's folder: cameras hand their frames to the observers instead of keeping them in memory
         (:meth:`from_file` with ``out`` attaches the observers that write it).
     observers
         Observers of the vehicle (:meth:`attach` adds more before the first step).
     keep
-        Keep the run in memory for :meth:`run`'s :class:`~bulletrov.result.RunResult` (rows at the
-        scenario's output rate).
+        Keep the run in memory for :meth:`run`'s :class:`~bulletrov.result.RunResult` (at ``output.rate``).
     """
 
     hooks = HOOKS
@@ -86,21 +82,14 @@ class Simulation(WorldRun):
     def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
                   out: str | Path | None = None, engine: str | None = None, plots: bool = True,
                   **kwargs: Any) -> "Simulation":
-        """Load a scenario file (or a shipped scenario's name) with overrides, as ``bulletrov run``.
-
-        ``overrides`` takes the dotted keys of ``--set`` (``{"simulation.duration": 60}`` or
-        ``["simulation.duration=60"]``), checked the same way. With ``out`` the run writes the folder
-        ``bulletrov run --out`` writes (streamed while it goes); ``out=None`` writes nothing.
-        """
-        sets = _override_list(overrides)
-        scenario = load_scenario(path, sets)
-        observers = list(kwargs.pop("observers", ()))
-        if out is not None:
-            from bulletrov.recording.outputs import RunFolder
-
-            observers.append(RunFolder(Path(out), scenario, plots=plots and scenario.config.output.plots))
-        return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
-                   **kwargs)
+        """Load a scenario file (or a shipped scenario's name) with overrides, as ``bulletrov run``:
+        ``overrides`` the dotted keys of ``--set`` (``{"simulation.duration": 60}`` or
+        ``["simulation.duration=60"]``); with ``out`` the run writes the folder ``bulletrov run --out`` writes."""
+        scenario = load_scenario(path, _override_list(overrides))
+        name = scenario.vehicle.name
+        _, observers = _folder_first(scenario, out, plots, False, (), {name: kwargs.pop("observers", ())})
+        return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None,
+                   observers=observers[name], **kwargs)
 
     # -- the vehicle --------------------------------------------------------------------------------
     def attach(self, observer: Observer) -> Observer:
@@ -122,8 +111,7 @@ class Simulation(WorldRun):
     #: the true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`
     state: "_OfVehicle[NavState]" = _OfVehicle()
 
-    #: the vehicle's step API (:class:`~bulletrov.vehicle_run.VehicleRun`): open-loop RPM, the external
-    #: body wrench, a message on the bus now
+    #: the vehicle's step API (:class:`~bulletrov.vehicle_run.VehicleRun`): RPM, body wrench, a bus message
     set_rpm: "_OfVehicle[Callable[[Sequence[float]], None]]" = _OfVehicle()
     set_wrench: "_OfVehicle[Callable[[Sequence[float]], None]]" = _OfVehicle()
     publish: "_OfVehicle[Callable[[str, Any], None]]" = _OfVehicle()
@@ -135,12 +123,8 @@ class Simulation(WorldRun):
         return self.state
 
     def run(self, realtime: bool = False) -> RunResult:
-        """The rest of the scenario, then the end of the run (what ``bulletrov run`` does).
-
-        A failure inside the loop stops the run; the outputs keep what it did and the result says why
-        (``error``). With ``realtime`` the loop is paced to the wall clock (in 10 ms slices of simulated
-        time). Ctrl-C ends the run (status ``interrupted``, outputs finished) and is raised again.
-        """
+        """The rest of the scenario, then the end of the run (a failure: the result's ``error``; ``realtime``:
+        paced to the wall clock; Ctrl-C: status ``interrupted``, outputs finished, raised again)."""
         self._run_to_end(realtime)
         return self.result()
 
@@ -185,8 +169,3 @@ def _plain(value: Any) -> Any:
         return [_plain(v) for v in value]
     return value
 
-
-def run_scenario(scenario: Scenario, engine: str | None = None, **kwargs: object) -> RunResult:
-    """Build, run and close a simulation of ``scenario`` (the result kept in memory)."""
-    with Simulation(scenario, engine=engine) as sim:
-        return sim.run(**kwargs)  # type: ignore[arg-type]

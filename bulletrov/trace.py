@@ -19,9 +19,8 @@ GUIDANCE_COLUMNS = ["heading_desired", "depth_desired", "speed_desired", "waypoi
 
 
 class ControlTrace(Observer):
-    """Records, at every control tick, ``t, heading_d, depth_d, speed_d, waypoint index, cross-track``
-    (:attr:`log`), the true pose (:attr:`truth`: t, north, east, down, yaw), the position the loop
-    navigated by when it is an estimate (:attr:`nav`: t, north, east, down), and the path."""
+    """Records at every control tick the guidance (:attr:`log`), the true pose (:attr:`truth`), the
+    estimate the loop navigated by (:attr:`nav`), and the path."""
 
     def __init__(self) -> None:
         self._log = GrowingArray(6)

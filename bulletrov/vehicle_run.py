@@ -83,8 +83,7 @@ def check_start_above_seabed(model: VehicleModel, initial: Any, seabed: Seabed, 
 
 
 def check_start_clear_of_bodies(engine: Engine, x0: np.ndarray, label: Path | str, tolerance: float = 0.01) -> None:
-    """A ConfigError naming ``initial.position_ned`` when the hull at ``x0`` starts inside a world body (an
-    obstacle, a rock, a vehicle listed before it; not the seabed) by more than ``tolerance`` [m]."""
+    """A ConfigError naming ``initial.position_ned`` when the hull at ``x0`` starts inside a world body."""
     engine.reset(x0)
     inside = [(name, depth) for name, depth in engine.overlaps() if name != "seabed" and depth > tolerance]
     if inside:
@@ -130,8 +129,7 @@ class VehicleRun:
     run
         The run it belongs to (it owns the world, the bus, the clock and the seed).
     name, index, scenario
-        The vehicle's name (its bus namespace and output folder among several), place in the list and
-        scenario (the shared sections and its own).
+        The vehicle's name (its namespace and folder among several), place in the list and scenario.
     shared_scene, namespaced
         With several vehicles: the engine on the run's world, the topics under its name on the run's bus.
     """
@@ -293,8 +291,7 @@ class VehicleRun:
 
     # -- the step API of one vehicle ------------------------------------------------------------------
     def set_rpm(self, rpm: Sequence[float]) -> None:
-        """Open-loop RPM per thruster from the next step on, held until changed (as ``inputs.rpm``: a
-        control system's thruster topic takes precedence)."""
+        """Open-loop RPM per thruster from the next step on, as ``inputs.rpm`` (the control system's first)."""
         rpm = np.asarray(rpm, dtype=float)
         if rpm.shape != (self.model.n_thrusters,) or not np.all(np.isfinite(rpm)):
             raise ValueError(f"set_rpm: expected {self.model.n_thrusters} finite values, got {rpm.shape}")

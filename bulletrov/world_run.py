@@ -29,11 +29,9 @@ from bulletrov.vehicle_run import BLOCK, SimulationDiverged, VehicleRun, first_u
 from bulletrov.world.config import WorldConfig
 from bulletrov.world.seabed import Seabed
 
-#: the hooks a run's own observers hear (a vehicle's observers hear all of :data:`bulletrov.observer.HOOKS`):
-#: ``on_rows(run, {name: Rows})`` with every vehicle's samples of a block, ``on_contacts(run, [FleetContact])``
+#: the hooks a run's own observers hear: ``on_rows(run, {name: Rows})``, ``on_contacts(run, [FleetContact])``
 WORLD_HOOKS = ("on_start", "on_rows", "on_contacts", "on_end")
-#: a contact in a world of several vehicles: (t [s], vehicle, other body, contact point on the other body
-#: NED [m], normal force [N])
+#: a contact in a world of several vehicles: (t [s], vehicle, other body, point on it NED [m], normal force [N])
 FleetContact = tuple[float, str, str, float, float, float, float]
 
 
@@ -46,11 +44,8 @@ class WorldRun:
 
     Parameters
     ----------
-    label, config, world
-        The scenario's label (errors name it), its shared configuration (``simulation``, ``engine``)
-        and its world description.
-    members
-        (name, scenario) of each vehicle, in order.
+    label, config, world, members
+        The scenario's label (errors name it), shared configuration, world, and (name, scenario) per vehicle.
     several
         The vehicles share the world and a namespaced bus (``vehicles:``); else one vehicle has its own.
     engine, gui, output_dir, keep
@@ -116,11 +111,6 @@ class WorldRun:
         self._hooks = {h: [getattr(o, h) for o in self._observers if overrides(o, h)] for h in self.hooks}
         return observer
 
-    @property
-    def observers(self) -> list[Observer]:
-        """The run's observers, in the order they hear each event."""
-        return self._observers
-
     def _notify(self, hook: str, *args: Any) -> None:
         for fn in self._hooks[hook]:
             fn(self, *args)
@@ -155,8 +145,7 @@ class WorldRun:
         return self._wall
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps. An error inside ends the run (observers keep what it did) and is
-        raised; Ctrl-C within a call of several steps is held to the end of a block (a second acts at once)."""
+        """Advance ``n`` physics steps; an error inside ends the run and is raised (Ctrl-C: at a block's end)."""
         if n < 0:
             raise ValueError(f"step: n must be >= 0, got {n}")
         if self._ended is not None:
@@ -181,9 +170,7 @@ class WorldRun:
                 self._finish()
 
     def close_run(self, status: str = "ok") -> None:
-        """End the run where it is: the sample at :attr:`t` is each vehicle's last row; observers finish
-        (a run not started has nothing to finish). ``status``: ``ok``, or ``ended`` for a driver whose
-        other side stopped (ArduSub SITL)."""
+        """End the run where it is (the sample at :attr:`t` the last row); ``status``: ``ok``, ``ended`` (SITL)."""
         if self._ended is None and self.started:
             with ending_on_failure(self._end, reraise=False):
                 self._finish(status)
@@ -199,9 +186,8 @@ class WorldRun:
             self._end("interrupted")
 
     def restart(self, seed: int | None = None) -> None:
-        """Back to the initial state; sensors, modules, current and inputs start anew, ``seed`` (None:
-        the current one) reseeding every random stream. Observers of a run already started hear its end
-        (status ``reset``) and start again. A seed outside 0 <= seed < 2^63 is a ValueError."""
+        """Back to the initial state, ``seed`` (None: the current one; 0 <= seed < 2^63) reseeding every random
+        stream; observers of a run already started hear its end (status ``reset``) and start again."""
         if seed is not None:  # (checked before the run in progress ends)
             if isinstance(seed, bool) or int(seed) != seed:
                 raise ValueError(f"reset: a seed is a whole number, got {seed!r}")
@@ -347,10 +333,8 @@ class WorldRun:
     def _end_interrupted(self) -> None:
         """The end of a run Ctrl-C or SIGTERM stopped (held to a block's end: the last row as :meth:`close_run`)."""
         if self._held_signal and self._ended is None:
-            try:
+            with contextlib.suppress(Exception):  # the run ends interrupted all the same, its log kept
                 self._finish_rows()
-            except Exception:  # noqa: BLE001 - the run ends interrupted all the same, its log kept
-                pass
         self._end("interrupted")
 
     def _end(self, status: str, error: str | None = None, error_is_config: bool = False) -> None:

@@ -36,8 +36,7 @@ MAX_DEPTH = 64
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 _FLOAT_TAG = "tag:yaml.org,2002:float"
 
-# YAML 1.2 core-schema floats (the exponent's sign optional, a dot optional when there is an exponent),
-# plus YAML 1.1's underscores, base 60 and the .inf/.nan spellings that PyYAML already accepts.
+# YAML 1.2 core-schema floats, plus YAML 1.1's underscores, base 60 and .inf/.nan spellings (as PyYAML's)
 _FLOAT = re.compile(r"""^(?:
      [-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
     |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
@@ -149,9 +148,8 @@ _kept: OrderedDict[str, dict[str, Any] | ConfigError] = OrderedDict()
 
 
 def read_mapping(path: Path, what: str = "input file") -> dict[str, Any]:
-    """Read a YAML file that holds one mapping (a scenario, vehicle or world file); ``what`` names the
-    kind of file in messages. The mapping is shared with later reads of the same text: do not change it.
-    Every problem is a ConfigError naming the file."""
+    """Read a YAML file of one mapping (``what`` names the kind in its ConfigErrors); the mapping is shared
+    with later reads of the same text: do not change it."""
     text = read_input_text(path, MAX_FILE_BYTES, what)
     doc = _kept.get(text)
     if doc is not None:

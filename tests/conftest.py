@@ -11,7 +11,13 @@ import pytest
 from bulletrov.config import load_scenario_dict
 
 pytest_plugins = ["rosmaster"]  # the ros_env fixture: a real rosmaster for the ROS tests
-from bulletrov.simulation import RunResult, run_scenario
+from bulletrov.simulation import RunResult, Simulation
+
+
+def run_scenario(sc: Any, engine: str | None = None) -> RunResult:
+    """Build, run and close a simulation of ``sc`` (the result kept in memory)."""
+    with Simulation(sc, engine=engine) as sim:
+        return sim.run()
 
 
 def scenario(**sections: Any):  # type: ignore[no-untyped-def]

@@ -10,7 +10,7 @@ from bulletrov.config import EnvironmentConfig, load_scenario, load_vehicle
 from bulletrov.control.ardusub import VECTORED_6DOF, ArduSub, full_stick_wrenches, mix, motor_directions
 from bulletrov.control.messages import PilotCommand
 from bulletrov.control.module import ModuleContext
-from bulletrov.simulation import run_scenario
+from conftest import run_scenario
 from bulletrov.config import build_vehicle_model
 
 HEAVY = build_vehicle_model(load_vehicle("bluerov2_heavy_benchmark"), EnvironmentConfig(water_density=1000, gravity=9.82))

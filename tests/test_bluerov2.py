@@ -18,7 +18,7 @@ from bulletrov.control.allocation import ThrustAllocator
 from bulletrov.control.paths import distance_to_path
 from bulletrov.errors import ConfigError
 from bulletrov.resources import data_dir
-from bulletrov.simulation import run_scenario
+from conftest import run_scenario
 from bulletrov.stability import max_thrust_wrench
 from bulletrov.urdf import inertial_flu, read_inertial
 from bulletrov.urdf_geometry import hull_extent

@@ -64,8 +64,7 @@ class Connection:
 
 
 def connect(scheduler: str | None, jobs: int) -> Connection:
-    """A client of the scheduler at ``scheduler``, or of a new local cluster of ``jobs`` one-thread worker
-    processes (on Linux forked from this process, so they start with bulletrov imported)."""
+    """A client of ``scheduler``, or of a new local cluster of ``jobs`` one-thread workers (forked on Linux)."""
     from distributed import Client, LocalCluster
 
     _quiet()
@@ -108,8 +107,7 @@ def threads(client: "Client") -> int:
 def run_all(client: "Client", specs: Iterable[tuple[Any, RunSpec]]) -> Iterator[tuple[Any, TaskResult]]:
     """Submit the (tag, spec) pairs and yield (tag, result) as each run finishes, in any order.
 
-    The specs are taken as needed: at most :data:`AHEAD_PER_THREAD` per worker thread (and
-    :data:`AHEAD_MIN`) are pending at any time, so neither client nor scheduler holds a million runs. A
+    At most :data:`AHEAD_PER_THREAD` per worker thread (and :data:`AHEAD_MIN`) are pending at any time. A
     task Dask could not complete comes back as an error row; closing the generator cancels the pending.
     """
     from distributed import as_completed

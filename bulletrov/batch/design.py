@@ -1,8 +1,8 @@
 """Designs of a sweep (pure): which runs a batch makes, and the stable key of each run.
 
-A ``--vary`` is either a list of values (``KEY=[v1, v2, ...]``, a grid axis) or a distribution
-(``KEY=uniform(a, b)``, ``KEY=normal(mu, sigma)``, sampled ``--samples N`` times, randomly or by Latin
-hypercube). The runs are the cartesian product of the grid axes, the sample points and the seeds.
+A ``--vary`` is a list of values (``KEY=[v1, v2, ...]``, a grid axis) or a distribution sampled
+``--samples N`` times (``KEY=uniform(a, b)``, ``KEY=normal(mu, sigma)``); the runs are the product of
+the grid axes, the sample points and the seeds.
 """
 
 from __future__ import annotations
@@ -112,8 +112,7 @@ def parse_seeds(text: str | None) -> list[int | None]:
 
 
 def unit_samples(design: str, samples: int, dims: int, seed: int) -> np.ndarray:
-    """``samples`` x ``dims`` points in the open unit cube: independent uniform (``random``) or a Latin
-    hypercube (``lhs``: each axis cut into ``samples`` equal strata, exactly one point in each)."""
+    """``samples`` x ``dims`` points in the open unit cube: independent uniform (``random``) or Latin hypercube."""
     if design == "random":
         rng = np.random.default_rng(seed)
         u = rng.random((samples, dims))
@@ -137,8 +136,7 @@ def run_key(overrides: list[str]) -> str:
 
 @dataclass(frozen=True)
 class Design:
-    """What a sweep varies: grid axes and sampled ranges (``--vary``), ``samples`` points drawn by
-    ``design`` from ``seed``, and the seeds of ``--seeds`` (None: the scenario's own)."""
+    """What a sweep varies: ``--vary`` axes and ranges (``samples`` points by ``design``), and the seeds."""
 
     varies: tuple[Vary, ...]
     seeds: tuple[int | None, ...] = (None,)
@@ -180,10 +178,9 @@ class Design:
         return [{v.key: float(cols[j][i]) for j, v in enumerate(ranged)} for i in range(len(u))]
 
     def representatives(self, limit: int | None = None) -> list[tuple[dict[str, Any], int | None]]:
-        """(values, seed) of runs that show every value the design gives each key: the first run; each
-        grid value with the other keys at their first (at most ``limit`` runs in all, the short axes
-        whole, the long ones spread evenly); each range's smallest and largest sample; the smallest and
-        largest seed. Checking these checks the design by its shape rather than its product."""
+        """(values, seed) of runs showing every value the design gives each key (checking these checks it by
+        its shape, not its product): the first run; each grid value with the other keys at their first (at
+        most ``limit`` runs, long axes spread evenly); each range's extremes; the smallest and largest seed."""
         grid = [v for v in self.varies if v.values is not None]
         drawn = self._drawn()
         seed0 = self.seeds[0]
@@ -229,8 +226,7 @@ class PlannedRun:
 
 
 def _points(design: Design) -> Iterator[tuple[dict[str, Any], list[str]]]:
-    """(values, their override texts) of every point of the design (the grid, then the samples), each
-    value turned into text once."""
+    """(values, their override texts) of every point of the design (the grid, then the samples)."""
     grid = [v for v in design.varies if v.values is not None]
     grid_text = [[f"{v.key}={dump(x)}" for x in v.values] for v in grid]  # type: ignore[union-attr]
     drawn = design._drawn()

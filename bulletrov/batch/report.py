@@ -41,8 +41,7 @@ def _axis(cells: list[Any]) -> tuple[np.ndarray, list[str] | None]:
 
 
 def plot_report(out: Path, rows: list[dict[str, Any]], varied: list[str], title: str = "") -> list[Path]:
-    """One PNG per figure of merit: a scatter against each varied parameter, then a histogram of the
-    figure over the runs. Returns the files written."""
+    """One PNG per figure of merit (against each varied parameter, and its histogram); the files written."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

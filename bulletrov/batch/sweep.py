@@ -7,9 +7,8 @@ The design is checked by its shape before anything is written: the scenario with
 a value left unchecked, or a combination bad only together, fails its own run, in its row. The runs are
 made as they are submitted, a few per worker ahead, so memory stays flat.
 
-Files: ``batch.csv`` (a row per finished run, appended; in run order once complete), ``batch.json``
-(the sweep and its status; counts and statistics at the end), ``batch_FIGURE.png`` (the report plots)
-and with ``keep_runs`` each run's folder ``run_NNN/``.
+Files: ``batch.csv`` (a row per finished run), ``batch.json`` (the sweep, its status and statistics),
+``batch_FIGURE.png`` (the report plots) and with ``keep_runs`` each run's folder ``run_NNN/``.
 """
 
 from __future__ import annotations
@@ -35,8 +34,7 @@ MAX_CHECKS = 200
 
 @dataclass
 class SweepOutcome:
-    """Every finished row (as in batch.csv), the runs planned, the runs this call submitted, and the
-    interrupt that stopped it (None: complete)."""
+    """Every finished row, the runs planned, the runs this call submitted, the interrupt (None: complete)."""
 
     rows: list[dict[str, Any]]
     planned: int
@@ -91,8 +89,7 @@ def _open(out: Path, resume: bool, overwrite: bool) -> None:
 
 
 def _warm_kernels(raw: dict[str, Any], file: Path, overrides: list[str], notice: Callable[[], None] | None) -> None:
-    """On a cold kernel cache, compile the kernels here (a short run of the first planned scenario)
-    before the local workers are forked, which inherit them."""
+    """On a cold kernel cache, compile the kernels here before the local workers are forked (they inherit them)."""
     from bulletrov._jit import cache_is_warm
     from bulletrov.batch.task import run_task
 
@@ -107,10 +104,9 @@ def run_batch(scenario: str, overrides: list[str], design: Design, out: Path, jo
               scheduler: str | None = None, keep_runs: bool = False, progress: bool = True,
               overwrite: bool = False, resume: bool = False, plots: bool = True,
               notice: Callable[[], None] | None = None, engine: str | None = None) -> SweepOutcome:
-    """Run the sweep. Bad input is a ConfigError before anything is written; an interrupt (Ctrl-C,
-    SIGTERM) ends it with the finished rows kept. ``notice`` is called before kernels are compiled on a
-    cold cache. ``engine="batched"``: the runs the batched engine can take run first, in this process
-    (:mod:`bulletrov.batch.batched`), the others on Dask."""
+    """Run the sweep: bad input is a ConfigError before anything is written, an interrupt keeps the finished
+    rows; ``notice`` before kernels are compiled; ``engine="batched"``: the runs the batched engine can take
+    first, in this process (:mod:`bulletrov.batch.batched`), the others on Dask."""
     import bulletrov
     from bulletrov.batch import dask_exec
 

@@ -94,8 +94,7 @@ def figures_of(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def statistics(rows: list[dict[str, Any]], keys: Iterable[str] | None = None) -> dict[str, dict[str, float]]:
-    """Count, mean, standard deviation, min, 5th percentile, median, 95th percentile and max of each
-    numeric figure over the runs that have it (runs of any status that got that far)."""
+    """Count, mean, std, min, p05, median, p95 and max of each numeric figure over the runs that have it."""
     out = {}
     for key in keys if keys is not None else (*FIGURES, *FINAL, "real_time_factor"):
         vals = np.array([x for x in (number(r.get(key)) for r in rows) if x is not None])

@@ -24,9 +24,8 @@ ROW_COLUMNS = ("status", "error", "real_time_factor", *FIGURES, *FINAL)
 
 @dataclass(frozen=True)
 class RunSpec:
-    """Everything a worker needs for one run: ``raw``, the scenario file's content as the client read it;
-    ``file`` (absolute, as on the client) labels errors and anchors the relative paths of the files it
-    names (vehicle, world, plug-ins), which the worker must see at that path."""
+    """Everything a worker needs for one run: ``raw``, the scenario's content as the client read it; ``file``
+    (absolute) labels errors and anchors the relative paths it names (the worker must see them there)."""
 
     raw: dict[str, Any]
     file: str
@@ -37,8 +36,7 @@ class RunSpec:
 
 @dataclass
 class TaskResult:
-    """A task's answer: the row (:data:`ROW_COLUMNS`) and, with ``keep_files``, the run folder as
-    {relative path: bytes}."""
+    """A task's answer: the row (:data:`ROW_COLUMNS`), with ``keep_files`` the run folder {path: bytes}."""
 
     row: dict[str, Any]
     files: dict[str, bytes] | None = None

@@ -19,8 +19,7 @@ __all__ = ["ScenarioEnv", "DPPolicy", "Task", "StationKeeping", "PathFollowing",
            "ENV_IDS", "register"]
 
 ENTRY_POINT = "bulletrov.gym.env:ScenarioEnv"
-#: ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``: N sub-environments on the
-#: batched engine (:class:`bulletrov.gym.vector.BatchedScenarioEnv`)
+#: ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``: the batched engine's
 VECTOR_ENTRY_POINT = "bulletrov.gym.vector:make_vector"
 #: registered ids and their default arguments
 ENV_IDS: dict[str, dict[str, object]] = {

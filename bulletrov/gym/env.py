@@ -51,10 +51,10 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
         Seconds of simulated time each action is held (a whole number of physics steps).
     observation
         ``"state"``: the task's float32 Box (the 12 true navigation states and the task's features).
-        ``"sensors"``: a Dict of each sensor's newest measurement (a Dict of its outputs, ``valid`` and
-        ``age`` [s]; zeros before the first; a camera as a uint8 image (height, width, 3)).
+        ``"sensors"``: a Dict of each sensor's newest measurement (its outputs, ``valid``, ``age`` [s]; zeros
+        before the first; a camera's uint8 image).
     engine
-        Engine name overriding the scenario's (``bullet`` or ``reference``).
+        Engine name overriding the scenario's.
 
     The episode is truncated at the scenario's duration and terminated when the task says so or the
     state diverges (``info["diverged"]`` says why).
@@ -122,8 +122,7 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
 
     # -- gymnasium API ------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
-        """Back to the scenario's initial state; ``seed`` (None: drawn from the environment's generator)
-        reseeds every random stream: the same seed gives the same episode for the same actions."""
+        """Back to the initial state; ``seed`` (None: drawn from the generator) reseeds every random stream."""
         super().reset(seed=seed)
         sim_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
         self.sim.reset(seed=sim_seed)
@@ -207,8 +206,7 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
 
 def agent_overrides(scenario: Scenario) -> list[tuple[str, Any]]:
     """Overrides that make the agent the thrusters' only driver: the modules that drive them (an ``rpm``
-    output port, or publishing on the thruster topic or a switch's) dropped, with the thruster switches
-    and the switches of dropped modules, and the open-loop RPM (``inputs.rpm`` and the schedule's)."""
+    port, or the thruster topic or a switch's) dropped, with their switches, and the open-loop RPM."""
     cfg = scenario.config
     sets: list[tuple[str, Any]] = []
     if cfg.control is not None and scenario.plan is not None:

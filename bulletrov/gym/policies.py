@@ -14,12 +14,8 @@ from bulletrov.gym.tasks import StationKeeping, dp_entry, nav_from_observation
 
 
 class DPPolicy:
-    """The DP module of eq. 4.24 (the scenario's ``type: dp`` entry, its gains and setpoint; without one
-    the defaults, holding the task's setpoint for station keeping) as a policy: a state observation ->
-    the normalised action of the environment (RPM or wrench, as ``env`` takes them).
-
-    The module keeps its integrators between calls: call :meth:`reset` after each ``env.reset()``.
-    """
+    """The DP module of eq. 4.24 (the scenario's ``type: dp`` entry, else defaults) as a policy: observation
+    -> normalised action. It keeps its integrators: call :meth:`reset` after each ``env.reset()``."""
 
     def __init__(self, env: Any) -> None:
         u: ScenarioEnv = env.unwrapped

@@ -12,9 +12,8 @@ from bulletrov.frames import wrap_angle
 
 
 def effort(action: np.ndarray) -> float:
-    """Mean square of a normalised action (0 at rest, 1 at full command on every channel): the squares
-    summed in order from 0.0 (not BLAS, whose order depends on the build), so that the batched
-    environments give the same bits."""
+    """Mean square of a normalised action (0 at rest, 1 at full command), summed in order from 0.0 (not
+    BLAS, whose order depends on the build) so that the batched environments give the same bits."""
     a = np.asarray(action, dtype=float).ravel()
     total = 0.0
     for v in a.tolist():
@@ -29,8 +28,7 @@ def pose_error(p_ned: np.ndarray, yaw: float, setpoint_ned: np.ndarray, heading:
 
 
 def station_keeping_reward(error: np.ndarray, effort_: float, w_heading: float = 1.0, w_effort: float = 0.1) -> float:
-    """-(|position error| [m] + w_heading |heading error| [rad] + w_effort effort), ``error`` as
-    :func:`pose_error` gives it."""
+    """-(|position error| [m] + w_heading |heading error| [rad] + w_effort effort) of a :func:`pose_error`."""
     return -(math.sqrt(squared_distance(error)) + w_heading * abs(float(error[3])) + w_effort * effort_)
 
 

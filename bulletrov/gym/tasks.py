@@ -40,20 +40,15 @@ def nav_from_observation(obs: np.ndarray, t: float = 0.0) -> NavState:
 
 
 class Task:
-    """Base class of a task. Subclasses set ``name`` and ``features`` and override what they need.
-
-    ``features`` names the entries the task appends to the 12 states; :meth:`observation` fills them
-    from :meth:`feature_values`. The base task asks for nothing: reward 0, never terminated (the
-    episode ends by truncation at the scenario's duration).
-    """
+    """Base class of a task: subclasses set ``name`` and ``features`` (appended to the 12 states, from
+    :meth:`feature_values`) and override what they need; the base task's reward is 0, never terminated."""
 
     name: ClassVar[str] = "none"
     features: ClassVar[tuple[str, ...]] = ()
 
     def setup(self, env: "ScenarioEnv") -> None:
-        """Once, after the simulation is built: read setpoints or the path from ``env.sim`` (what runs)
-        or ``env.scenario`` (the scenario as loaded, with the controllers the environment dropped).
-        Raise ValueError for a scenario the task cannot run on."""
+        """Once, after the simulation is built: read setpoints or the path from ``env.sim`` or
+        ``env.scenario`` (as loaded, with its controllers); ValueError for a scenario it cannot run on."""
         self.env = env
 
     def reset(self, env: "ScenarioEnv") -> None:
@@ -86,9 +81,8 @@ class Task:
 
 
 class StationKeeping(Task):
-    """Hold a position and heading (``setpoint_ned``, ``heading_deg``; default: the setpoint of the
-    scenario's DP module, else the initial pose). Reward :func:`rewards.station_keeping_reward`;
-    terminated beyond ``max_distance`` [m] from the setpoint."""
+    """Hold a position and heading (default: the scenario's DP setpoint, else the initial pose). Reward
+    :func:`rewards.station_keeping_reward`; terminated beyond ``max_distance`` [m] from the setpoint."""
 
     name = "station_keeping"
     features = ("error_north", "error_east", "error_down", "error_heading")
@@ -135,8 +129,7 @@ class StationKeeping(Task):
 
 
 class DepthHold(Task):
-    """Hold a depth (``depth`` [m]; default: the initial depth). Reward :func:`rewards.depth_reward`;
-    terminated beyond ``max_error`` [m] from it."""
+    """Hold a depth (``depth`` [m]; default: the initial one); :func:`rewards.depth_reward`, ``max_error`` [m]."""
 
     name = "depth_hold"
     features = ("error_depth",)
@@ -168,10 +161,8 @@ class DepthHold(Task):
 
 
 class PathFollowing(Task):
-    """Follow the path of the scenario's planner module from its start to its end. Reward
-    :func:`rewards.path_reward` (progress along the path minus cross-track and depth errors);
-    terminated at the end of the path (within ``end_tolerance`` [m] of its length) or beyond
-    ``max_cross_track`` [m] from it."""
+    """Follow the path of the scenario's planner module. Reward :func:`rewards.path_reward`; terminated
+    within ``end_tolerance`` [m] of its end or beyond ``max_cross_track`` [m] from it."""
 
     name = "path_following"
     features = ("cross_track", "error_heading", "error_depth", "remaining")

@@ -16,11 +16,6 @@ HEADER = ["t", "other_body", "north", "east", "down", "normal_force"]
 Contact = tuple[float, str, float, float, float, float]
 
 
-def contact_lines(contacts: Sequence[Contact]) -> str:
-    """CSV lines: t [s], other body, contact point on it (NED [m]), normal force [N]."""
-    return "".join(f"{t:.10g},{body},{n:.10g},{e:.10g},{d:.10g},{fn:.10g}\n" for t, body, n, e, d, fn in contacts)
-
-
 class ContactSummary:
     """Counts for summary.json: points, steps in contact, first contact time, bodies, the largest force."""
 
@@ -65,8 +60,9 @@ class ContactsWriter(Observer):
 
     def on_contacts(self, sim: "VehicleView", contacts: list[Contact]) -> None:
         self.summary.add(contacts)
-        if self._f is not None:
-            self._f.write(contact_lines(contacts))
+        if self._f is not None:  # t [s], other body, contact point on it (NED [m]), normal force [N]
+            self._f.write("".join(f"{t:.10g},{body},{n:.10g},{e:.10g},{d:.10g},{fn:.10g}\n"
+                                  for t, body, n, e, d, fn in contacts))
             if time.perf_counter() - self._last >= 0.5:
                 self._f.flush()
                 self._last = time.perf_counter()

@@ -75,14 +75,12 @@ class ContactPairs:
         return [{"body_a": a, "body_b": b, **v} for (a, b), v in self.pairs.items()]
 
 
-#: fleets of up to this many vehicles have the closest approach of every pair in summary.json (66
-#: pairs); larger ones that of each vehicle to its nearest other (each pair once), found in n log n time
+#: fleets of up to this many vehicles have every pair's closest approach in summary.json, larger ones each one's
 PAIRS_UP_TO = 12
 
 
 class Separations:
-    """The closest approaches of the vehicles (distance between their COs [m], and when), at the output
-    rate: of every pair up to :data:`PAIRS_UP_TO` vehicles, else of each to its nearest (a KD-tree per row)."""
+    """The closest approaches of the vehicles' COs [m] and when: per pair (per vehicle beyond :data:`PAIRS_UP_TO`)."""
 
     def __init__(self, stride: int) -> None:
         self.stride = stride

@@ -8,6 +8,7 @@ emptied, a non-empty one that is not a run refused unless ``overwrite``.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 from pathlib import Path
@@ -95,19 +96,15 @@ def reopen(folder: Path, key: str = "--out") -> None:
 def release(folder: Path) -> None:
     """Remove this process's lock from ``folder``."""
     lock = Path(folder) / LOCK
-    try:
+    with contextlib.suppress(OSError, IndexError):
         if lock.read_text().split()[0] == str(os.getpid()):
             lock.unlink()
-    except (OSError, IndexError):
-        pass
 
 
 def abandon(folder: Path) -> None:
     """Undo :func:`prepare` after bad input found later (the folder goes too when nothing else is in it)."""
     folder = Path(folder)
     release(folder)
-    try:
+    with contextlib.suppress(OSError):
         (folder / MARKER).unlink(missing_ok=True)
         folder.rmdir()
-    except OSError:
-        pass

@@ -16,9 +16,8 @@ ROW_HEIGHT = 1.1
 
 
 def layered_layout(edges: list[tuple[str, str]], sweeps: int = 4) -> dict[str, tuple[float, float]]:
-    """Positions of a directed graph in layers (a Sugiyama-style sketch): each node one layer right of
-    its furthest predecessor, then the nodes of each layer ordered by the mean row of their neighbours
-    in the previous layer, sweeping forwards and backwards to cut crossings. Cycles are cut off."""
+    """Positions of a directed graph in layers (Sugiyama-style): each node one layer right of its furthest
+    predecessor, each layer ordered by its neighbours' mean row, sweeping both ways; cycles cut off."""
     nodes = sorted({n for e in edges for n in e})
     layer = {n: 0 for n in nodes}
     for _ in range(len(nodes)):  # longest path; at most len(nodes) rounds (a cycle stops growing there)
@@ -62,7 +61,6 @@ def draw_graph(control: ControlSystem, path: Path, title: str = "") -> None:
     pub, sub, active = control.graph()
     thr = control.thruster_topic
     if thr:
-        pub = pub + ([] if any(t == thr for _, t in pub) else [])
         sub = sub + [(thr, "thrusters")]
         active |= {"thrusters"}
     pos = layered_layout(pub + sub)

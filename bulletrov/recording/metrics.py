@@ -1,9 +1,8 @@
 """Path-following figures of a control run, for ``summary.json`` and benchmarks, kept while the run goes.
 
 The run counts until the vehicle is closest to the last waypoint after the guidance first steered
-towards it (so a closed path, which ends where it starts, is not cut short). The track is compared
-with the path every ``SAMPLE_PERIOD`` (or at the rows' own period); depth, heading and cross-track
-errors are taken at the control ticks, against the truth at that instant.
+towards it (a closed path is not cut short). The track is compared with the path every
+``SAMPLE_PERIOD``; depth, heading and cross-track errors at the control ticks, against the truth.
 """
 
 from __future__ import annotations
@@ -26,8 +25,7 @@ SAMPLE_PERIOD = 0.1  #: [s] the track is compared with the path at this period (
 
 
 class PathFollowing:
-    """Path-following figures (:meth:`figures`), accumulated row block by row block and tick by tick
-    (memory: one row per ``SAMPLE_PERIOD`` and per tick, not per physics step)."""
+    """Path-following figures (:meth:`figures`) accumulated block by block (a row per ``SAMPLE_PERIOD``)."""
 
     def __init__(self, row_dt: float) -> None:
         self.row_dt = float(row_dt)
@@ -75,9 +73,8 @@ class PathFollowing:
         self._rows += n
 
     def figures(self) -> dict[str, Any]:
-        """RMS / largest horizontal distance to the path [m], mean |cross-track| [m], RMS depth and
-        heading errors [m, deg], the closest approach to the last waypoint [m] and when [s], and
-        whether the guidance reached the last leg."""
+        """RMS / largest distance to the path [m], mean |cross-track| [m], RMS depth and heading errors [m,
+        deg], the closest approach to the last waypoint [m] and when [s], whether it reached the last leg."""
         assert self.path is not None
         if self._best[2] >= 0:
             closest, t_end, end = self._best

@@ -35,17 +35,11 @@ if TYPE_CHECKING:
 PLOT_ROWS = 4000  #: rows the plots draw at most (a screen shows no more)
 
 
-def has_world_bodies(scenario: Scenario) -> bool:
-    w = scenario.world
-    return bool(w.seabed is not None or w.obstacles or w.rocks or w.pipelines)
-
-
 FLUSH_PERIOD = 0.5  #: [s] of wall time between writes to disk
 
 
 class CsvStream:
-    """A CSV file written while the run goes: numeric rows (``%.10g``) under a header line, written in
-    blocks and flushed at least every :data:`FLUSH_PERIOD`, so a killed run keeps all but its last moments."""
+    """A CSV file written while the run goes: numeric rows (``%.10g``), flushed every :data:`FLUSH_PERIOD`."""
 
     def __init__(self, path: Path, header: Sequence[str]) -> None:
         self.path = Path(path)
@@ -121,8 +115,7 @@ class CurrentWriter(Observer):
 
 
 class RunFolder(Observer):
-    """Everything ``bulletrov run --out DIR`` writes, as one observer (see the module docstring).
-    With ``out=None`` nothing is written: :attr:`summary` is all it keeps (batch rows)."""
+    """Everything ``bulletrov run --out DIR`` writes, as one observer (``out=None``: :attr:`summary` only)."""
 
     def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True, overwrite: bool = False,
                  bag: Observer | None = None, contacts: bool | None = None) -> None:
@@ -136,7 +129,8 @@ class RunFolder(Observer):
         self.sensor_files: SensorFiles | None = None
         self.images: ImageFiles | None = None
         if contacts is None:  # bodies to touch: the world's (one of several vehicles: the others too)
-            contacts = has_world_bodies(scenario)
+            w = scenario.world
+            contacts = bool(w.seabed is not None or w.obstacles or w.rocks or w.pipelines)
         self.contacts = ContactsWriter(self.out / "contacts.csv" if self.out else None) if contacts else None
         self.current: CurrentWriter | None = None
         self.topics: Observer | None = None
@@ -286,8 +280,7 @@ def summary_head(label: str, run: "ClockView", end: RunEnd, vehicle: str | None 
 
 
 def write_table(path: Path, rows: list[dict], digits: int = 10) -> None:
-    """Rows of {column: value} as CSV (columns in order of first appearance; None empty; floats with
-    ``digits`` significant digits)."""
+    """Rows of {column: value} as CSV (columns in order of first appearance; None empty; ``digits`` digits)."""
     columns = list(dict.fromkeys(k for r in rows for k in r))
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=columns)

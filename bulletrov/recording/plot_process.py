@@ -34,8 +34,7 @@ def draw(out: Path, label: str, result: "RunResult | dict[str, RunResult]") -> N
 
 
 def _warm_up() -> None:
-    """Import matplotlib and draw a small throw-away figure: loads the fonts and the caches that the
-    first real figure would otherwise pay for, off the run's path."""
+    """Import matplotlib and draw a throw-away figure (the fonts and caches the first real one would load)."""
     import io
 
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -82,8 +81,7 @@ _spare: "PlotProcess | None" = None
 
 
 def prestart() -> None:
-    """Start a helper now, for the next run to take (``bulletrov run`` calls this before it loads the
-    scenario, so matplotlib loads while the scenario and the engine do)."""
+    """Start a helper now, for the next run to take (matplotlib loads while the scenario and the engine do)."""
     global _spare
     if _spare is None:
         _spare = PlotProcess()
@@ -120,8 +118,7 @@ class PlotProcess:
             child.close()
 
     def draw(self, out: Path, label: str, result: "RunResult | dict[str, RunResult]") -> None:
-        """Write the plots of a run, or the overview of several vehicles' runs (a dict by name), in the
-        helper when there is one; raises RuntimeError if that failed."""
+        """:func:`draw` in the helper when there is one; RuntimeError if that failed."""
         if self._proc is None:
             return draw(out, label, result)
         self._used = True

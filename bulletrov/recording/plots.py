@@ -36,8 +36,7 @@ FIGURE_KINDS = ("run", "control", "fleet")  #: what :func:`prepare_figure` makes
 
 
 def prepare_figure(kind: str | None = None) -> None:
-    """Make the empty figure of plot.png ("run"), control.png ("control") or fleet.png ("fleet"; None:
-    all three) now, axes and ticks (the plot helper does, while the run goes)."""
+    """Make the empty figure of plot.png, control.png or fleet.png (``kind``; None: all three) now."""
     panels = {"run": RUN_PANELS, "control": CONTROL_PANELS, "fleet": FLEET_PANELS}
     for name in (FIGURE_KINDS if kind is None else (kind,)):
         if name not in _ready:
@@ -77,8 +76,7 @@ def _new_figure(**margins: float) -> Any:
 
 
 def _grid(fig: Any, labels: list[list[str]]) -> dict[str, Any]:
-    """Axes of a 2 x 3 figure by label; a cell whose label holds ``/`` is split into two axes stacked
-    (sharing t), labelled by its two parts."""
+    """Axes of a 2 x 3 figure by label; a cell labelled ``top/bottom`` holds two axes stacked (sharing t)."""
     axes: dict[str, Any] = {}
     with _rc():
         outer = fig.add_gridspec(len(labels), len(labels[0]))
@@ -139,25 +137,20 @@ def _yaw_axis(ax: Any, what: str = "yaw") -> None:
     ax.set(xlabel="t [s]", ylabel=f"{what} [deg]", ylim=(-190.0, 190.0), yticks=[-180, -90, 0, 90, 180])
 
 
-def _command_axis(command_name: str) -> dict[str, str]:
-    """Axis label and title of the thruster-command panel (RPM, or the normalised command)."""
-    if command_name == "rpm":
-        return {"ylabel": "[RPM]", "title": "thruster RPM"}
-    return {"ylabel": "[-]", "title": "thruster command (normalised)"}
-
-
 def _draw_thrusters(ax: Any, r: "RunResult") -> None:
     rpm = r.data[:, r.layout.rpm]
     cmd = r.layout.command_name
     for i in range(r.n_thrusters):
         ax.plot(r.times, rpm[:, i], label=f"{cmd}_{i + 1}")
-    ax.set(xlabel="t [s]", **_command_axis(cmd))
+    if cmd == "rpm":
+        ax.set(xlabel="t [s]", ylabel="[RPM]", title="thruster RPM")
+    else:
+        ax.set(xlabel="t [s]", ylabel="[-]", title="thruster command (normalised)")
 
 
 # -- plot.png ---------------------------------------------------------------------------------------
 def run_figure(result: "RunResult", title: str = "") -> Any:
-    """plot.png of one run: north-east track (o start, X end), depth, roll and pitch, yaw (wrapped),
-    body velocities, angular rates [deg/s], thruster commands."""
+    """plot.png of one run: track, depth, roll and pitch, yaw, body velocities, angular rates, thrusters."""
     fig, ax = _take("run", RUN_PANELS)
     t, d = result.times, result.data
     draw_track(ax["track"], d[:, 0], d[:, 1])
@@ -188,9 +181,8 @@ COMPARE_PANELS = [["track", "position", "attitude"], ["velocity", "rate", "thrus
 
 
 def compare_figure(a: "RunResult", b: "RunResult", title: str = "") -> Any:
-    """compare.png: both tracks over each other, then the differences ``a - b`` (rows both runs have,
-    angles wrapped): position [cm] with its horizontal distance, attitude [deg], body velocities
-    [cm/s], angular rates [deg/s]; and the thruster commands of ``a`` (both runs get the same inputs)."""
+    """compare.png: both tracks, then the differences ``a - b`` (angles wrapped) of position [cm], attitude
+    [deg], body velocities [cm/s] and angular rates [deg/s]; the thruster commands (both runs' inputs)."""
     from bulletrov.result import STATE_NAMES, compare_results
 
     fig = _new_figure()
@@ -226,10 +218,8 @@ def plot_compare(a: "RunResult", b: "RunResult", path: Path, title: str = "") ->
 
 
 def control_figure(result: "RunResult", title: str = "") -> Any:
-    """control.png: the trajectory over the path (thesis Fig. 5.21 style; o start, X end), the
-    cross-track error per path segment (the line broken at each waypoint switch, dotted lines there)
-    with the true distance to the whole path beside it, heading (wrapped), depth and speed against
-    their desired values, thruster commands."""
+    """control.png: the trajectory over the path (thesis Fig. 5.21 style), the cross-track error per
+    segment (:func:`draw_cross_track`), heading, depth and speed against their desired values, thrusters."""
     from bulletrov.recording.timeseries import hold
 
     fig, ax = _take("control", CONTROL_PANELS)
@@ -267,8 +257,7 @@ def control_figure(result: "RunResult", title: str = "") -> Any:
 
 def draw_cross_track(ax: Any, t: np.ndarray, cross_track: np.ndarray, index: np.ndarray,
                      distance: np.ndarray | None) -> None:
-    """The cross-track error per segment (one line, broken at each waypoint switch; a dotted line at
-    each switch) and, where given, the distance to the whole path (grey)."""
+    """The cross-track error per segment (broken and dotted at each switch), the distance to the path (grey)."""
     even, odd = series.cross_track_by_parity(t, cross_track, index)
     ax.plot(*even, color="C0", label="_cross-track, even segments")
     ax.plot(*odd, color="C1", label="_cross-track, odd segments")
@@ -293,8 +282,7 @@ LEGEND_UP_TO = 12
 
 
 def nearest_distances(points: np.ndarray) -> np.ndarray:
-    """(times, vehicles): the distance of each vehicle to its nearest other, from ``points`` (times,
-    vehicles, dims), by a KD-tree per time (n log n in the vehicles, not n^2)."""
+    """(times, vehicles): each vehicle's distance to its nearest other in ``points`` (times, vehicles, dims)."""
     from scipy.spatial import cKDTree
 
     out = np.empty(points.shape[:2])
@@ -304,10 +292,9 @@ def nearest_distances(points: np.ndarray) -> np.ndarray:
 
 
 def fleet_figure(results: "dict[str, RunResult]", title: str = "") -> Any:
-    """Several vehicles of one world: north-east tracks (o start, X end), depth, speed over ground, and
-    how close they come (on the first one's times): for two the distance between them, for up to
-    :data:`LEGEND_UP_TO` each one's distance to its nearest other, for more the closest two and the
-    median. One line per vehicle, never per pair (the distances n log n, by a KD-tree)."""
+    """Several vehicles of one world: tracks, depth, speed over ground, and how close they come: for two
+    their distance, up to :data:`LEGEND_UP_TO` each one's to its nearest, beyond the closest two and the
+    median. One line per vehicle, never per pair."""
     fig, ax = _take("fleet", FLEET_PANELS, **FLEET_MARGINS)
     track, depth, speed, gap = ax["track"], ax["depth"], ax["speed"], ax["gap"]
     names = list(results)

@@ -29,8 +29,7 @@ FLUSH_PERIOD = 0.5  #: [s] of wall time between flushes to disk (a killed run lo
 
 def header(n_thrusters: int, control: bool, command_name: str = "rpm") -> list[str]:
     """Columns of timeseries.csv: t, CO pose NED + zyx Euler [rad], body FRD velocities, rpm_1..N (or
-    command_1..N for a command-model vehicle), thrust_1..N [N], the external body wrench [N, N m], the
-    attitude quaternion (+ guidance columns)."""
+    command_1..N), thrust_1..N [N], the external body wrench [N, N m], the quaternion (+ guidance)."""
     return (["t"] + STATE_NAMES + [f"{command_name}_{i + 1}" for i in range(n_thrusters)]
             + [f"thrust_{i + 1}" for i in range(n_thrusters)] + WRENCH_COLUMNS + QUAT_COLUMNS
             + (GUIDANCE_COLUMNS if control else []))
@@ -60,14 +59,10 @@ ahead(euler_from_quats, np.zeros((1, 4)))  # table()'s, compiled before the loop
 
 
 class TimeseriesWriter(Observer):
-    """Streams ``timeseries.csv``: every ``output.rate`` row as the loop produces it, flushed to disk at
-    least every :data:`FLUSH_PERIOD` of wall time. With a control system, the guidance columns hold
-    the values of the latest tick (``trace``). The rows are formatted and written on a thread of
-    their own, block after block in order, while the loop goes on: the compiled formatter releases
-    the GIL (2-3 us per row, otherwise on the loop's path)."""
+    """Streams ``timeseries.csv`` (the guidance columns: the latest tick's, from ``trace``), formatted and
+    written on a thread of its own block after block, flushed at least every :data:`FLUSH_PERIOD`."""
 
-    #: blocks waiting for the writer before the loop waits for it (what ``kill -9`` can lose on top of
-    #: the flush period: the writer formats a block of 1000 rows in about 3 ms, the loop steps it in 12)
+    #: blocks queued for the writer before the loop waits for it (a 1000-row block: 3 ms to write, 12 to step)
     MAX_QUEUED = 2
 
     def __init__(self, path: Path, trace: ControlTrace | None = None) -> None:

@@ -34,8 +34,7 @@ UNCHANGED_LIMIT = 512
 
 
 def encode(value: Any) -> Any:
-    """A JSON-compatible form of a bus payload (dataclasses and dicts as objects, arrays as lists;
-    non-finite numbers as null)."""
+    """A JSON-compatible form of a bus payload (objects, lists; non-finite numbers as null)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: encode(getattr(value, f.name)) for f in dataclasses.fields(value) if f.name != "path"}
     if isinstance(value, dict):
@@ -55,12 +54,6 @@ def encode(value: Any) -> Any:
     if value is None or isinstance(value, str):
         return value
     return repr(value)
-
-
-def sensor_sample(msg: tuple[float, dict[str, Any], bool]) -> dict[str, Any]:
-    """A sensor topic's ``(stamp, values, valid)`` as one object."""
-    stamp, values, valid = msg
-    return {"stamp": float(stamp), **{k: encode(v) for k, v in values.items()}, "valid": bool(valid)}
 
 
 def json_schema(obj: Any) -> dict[str, Any]:
@@ -112,7 +105,8 @@ class TopicRecorder:
             if self._last.get(topic) == value[0]:
                 return
             self._last[topic] = value[0]
-            obj = sensor_sample(value)
+            stamp, values, valid = value  # a sensor's sample as one object
+            obj = {"stamp": float(stamp), **{k: encode(v) for k, v in values.items()}, "valid": bool(valid)}
         else:
             obj = encode(value)
             if not isinstance(obj, dict):
@@ -173,8 +167,7 @@ class TopicObserver(Observer):
 
 
 def read_topics(path: Path, topics: list[str] | None = None) -> dict[str, list[tuple[float, dict[str, Any]]]]:
-    """{topic: [(t [s], message), ...]} of a recorded file; of a file cut short, every message up to
-    where it breaks off (ValueError when not even its start is MCAP)."""
+    """{topic: [(t [s], message), ...]} of a recorded file (cut short: up to where it breaks off)."""
     out: dict[str, list[tuple[float, dict[str, Any]]]] = {}
     try:
         with open(path, "rb") as f:

@@ -1,8 +1,6 @@
-"""ROS bags of a run, written with rosbags while it goes (no ROS needed): ``DIR/run.bag`` (ROS 1, no
-compression: Debian's ``rosbag play`` rejects rosbags' LZ4) or ``DIR/rosbag2/`` (ROS 2, MCAP storage,
-``metadata.yaml``). The topics, types and stamps are the live node's (:mod:`bulletrov.ros.topics`),
-without /clock (``rosbag play --clock`` makes one). Several vehicles write one bag: each vehicle's
-:class:`BagRecorder` into the fleet's :class:`BagFile`, its topics under its namespace.
+"""ROS bags of a run, written with rosbags while it goes (no ROS needed): ``DIR/run.bag`` (ROS 1,
+uncompressed: Debian's ``rosbag play`` rejects rosbags' LZ4) or ``DIR/rosbag2/`` (ROS 2, MCAP), with the
+live node's topics (:mod:`bulletrov.ros.topics`) but /clock. Several vehicles write one :class:`BagFile`.
 """
 
 from __future__ import annotations
@@ -29,9 +27,7 @@ def _require_rosbags() -> None:
 
 
 class BagFile:
-    """One bag in ``folder`` (``run.bag`` or ``rosbag2/``): its writer, its connections, its messages.
-    The transforms of a latched TFMessage topic (``/tf_static``) accumulate: each message written there
-    carries every static transform so far, so the last one (what ``rosbag play`` latches) has them all."""
+    """One bag in ``folder``; each message on ``/tf_static`` carries every static transform so far."""
 
     def __init__(self, folder: Path, kind: str = "ros1") -> None:
         _require_rosbags()
@@ -89,8 +85,7 @@ class BagFile:
             msg = self.builder.build(type_name, fields)
             data = (self.store.serialize_ros1(msg, msgtype) if self.kind == "ros1"
                     else self.store.serialize_cdr(msg, msgtype))
-        # (the record time of a message at t = 0 is 1 ns: rosbag play's views start at ros::TIME_MIN, 1 ns,
-        # and would skip it; the header stamps stay the simulated times)
+        # (a message at t = 0 is recorded at 1 ns: rosbag play starts at ros::TIME_MIN and would skip it)
         self._writer.write(conn, max(1, int(round(t * 1e9))), data)
         self.count += 1
 
@@ -107,8 +102,7 @@ class BagFile:
 
 
 class BagRecorder(RosTopics):
-    """Writes every ROS message of one vehicle's run into a ROS 1 or ROS 2 bag in ``folder``, or, given
-    ``file``, into that bag (a fleet's, opened and closed by its owner)."""
+    """Writes every ROS message of one vehicle's run into a bag in ``folder``, or into ``file`` (a fleet's)."""
 
     def __init__(self, folder: Path, ros: RosConfig, kind: str = "ros1", file: BagFile | None = None) -> None:
         _require_rosbags()
@@ -139,8 +133,7 @@ class BagRecorder(RosTopics):
 
 
 class FleetBag(Observer):
-    """The fleet's side of its one bag: opens it when the run starts (before the vehicles' recorders
-    write), closes it when the run ends (after them)."""
+    """The fleet's side of its one bag: opened before the vehicles' recorders write, closed after them."""
 
     def __init__(self, file: BagFile) -> None:
         self.file = file

@@ -17,6 +17,7 @@ queued ``publish`` yields to the connection's thread: about 100 us a message, mo
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import threading
 import time
@@ -47,8 +48,7 @@ class CommandTimeout(BulletrovError):
 
 
 def ros_to_bus(msg: Any, type_name: str) -> Any:
-    """A ROS message as a bus value: Float64MultiArray -> array, Float64 -> float, String -> str,
-    WrenchStamped (base_link FLU) -> body wrench FRD (6,), Odometry -> NavState (NED/FRD)."""
+    """A ROS message as a bus value (a WrenchStamped as the body wrench FRD, an Odometry as a NavState)."""
     from bulletrov.control.module import NavState
 
     if type_name == "std_msgs/Float64MultiArray":
@@ -65,14 +65,12 @@ def ros_to_bus(msg: Any, type_name: str) -> Any:
 
 _LENGTH = struct.Struct("<I")
 #: free-running, the outboxes go out at the end of a period once this much wall time [s] has passed
-#: since they last did (fewer, larger writes when periods take less; paced or in lockstep: each period)
 FLUSH_INTERVAL = 0.01
 
 
 @dataclass
 class Outbox:
-    """One published topic: its rospy publisher (registration, connections, lock), its serialiser, the
-    header numbering, and the framed messages not yet written."""
+    """One published topic: its rospy publisher, serialiser, header numbering and messages not yet written."""
 
     publisher: Any
     serialize: Serializer
@@ -106,16 +104,13 @@ class Outbox:
         finally:
             impl.release()
         for c in bad:
-            try:
+            with contextlib.suppress(Exception):
                 c.close()
-            except Exception:
-                pass
         return len(data)
 
 
 class RosLink:
-    """The node's side of the ROS graph: its registration, its publishers and their outboxes (shared by the
-    vehicles of a fleet, each a :class:`RosNode` on it), and the condition the commands are waited on."""
+    """The node's side of the ROS graph (shared by a fleet's nodes): registration, publishers, outboxes."""
 
     def __init__(self) -> None:
         self.rospy = import_rospy()
@@ -146,8 +141,7 @@ class RosLink:
         self.connected = True
 
     def _drop_own_clock(self) -> None:
-        """This node makes /clock and reads no ROS time: rospy's own subscription to it (made when
-        /use_sim_time was already set) would deserialise every clock message it sends."""
+        """Drop rospy's subscription to /clock (this node makes it and reads no ROS time)."""
         from rospy.impl import simtime
 
         sub = getattr(simtime, "_clock_sub", None)
@@ -182,8 +176,7 @@ class RosLink:
         return box
 
     def wants(self, topic: str) -> bool:
-        """A topic not published yet (its first message makes the publisher), or with a subscriber on it
-        or below it."""
+        """A topic not published yet, or with a subscriber on it or below it."""
         if self.closed:
             return False
         impls = self._below.get(topic)
@@ -240,8 +233,7 @@ class RosLink:
 
 
 class RosNode(RosTopics):
-    """The live bridge of one vehicle: publishes what :class:`RosTopics` produces through its
-    :class:`RosLink` (its own, or the fleet's), takes that vehicle's commands from ROS."""
+    """The live bridge of one vehicle: its :class:`RosTopics` through a :class:`RosLink`, its commands from ROS."""
 
     clock = True
 
@@ -362,8 +354,7 @@ class RosNode(RosTopics):
 
 # -- the bridge of a run: one vehicle or several --------------------------------------------------------------
 def follows_ros(sim: "VehicleView") -> bool:
-    """Whether a vehicle's thrusters follow ROS: no control system drives them, or their topic is fed
-    from ROS (``ros.subscribe``)."""
+    """Whether a vehicle's thrusters follow ROS: no control system drives them, or ROS feeds their topic."""
     cfg = sim.scenario.config
     return cfg.control is None or cfg.control.thrusters is None or cfg.control.thrusters in cfg.ros.subscribe
 
@@ -393,9 +384,8 @@ def vehicle_nodes(fleet: "WorldRun", link: RosLink | None = None) -> dict[str, R
 
 def run_bridge(fleet: "WorldRun", nodes: dict[str, RosNode], sync: bool = False, realtime: bool = False,
                wait: bool = False) -> None:
-    """Drive the run to its end as one ROS node with a :class:`RosNode` attached to each vehicle.
-    ``sync``: each period waits for a command for every :func:`lockstep_vehicles`; ``wait``: the run
-    starts once a command arrived for any vehicle."""
+    """Drive the run to its end as one ROS node with a :class:`RosNode` attached to each vehicle (``sync``:
+    each period waits for the :func:`lockstep_vehicles`; ``wait``: the run waits for a first command)."""
     first = next(iter(nodes.values()))
     ros, link = first.ros, first.link  # (the node's keys are the same for every vehicle)
     label = fleet.label

@@ -48,8 +48,7 @@ def quaternion(q_wxyz: np.ndarray) -> Fields:
 
 
 def diagonal_covariance(variances: Any, size: int = 3) -> tuple[float, ...]:
-    """Row-major size x size covariance with ``variances`` on the diagonal (-1 in the first element
-    means unknown, as sensor_msgs says; NaN variances become -1)."""
+    """Row-major size x size covariance of diagonal ``variances`` (NaN: unknown, -1 first, as sensor_msgs)."""
     if isinstance(variances, (int, float)):
         return _diagonal((float(variances),) * size)
     v = np.asarray(variances, dtype=float).ravel().tolist()
@@ -78,8 +77,7 @@ def sensor_rotation_flu(r_body_sensor: np.ndarray) -> np.ndarray:
 
 # -- state ---------------------------------------------------------------------------------------------
 def odometry(t: float, x: np.ndarray, name: str, pose_var: float = 0.0, twist_var: float = 0.0) -> tuple[str, Fields]:
-    """nav_msgs/Odometry of the 13-state ``x`` (p NED, q NED/FRD, nu FRD): pose in ``odom`` (ENU),
-    twist in ``NAME/base_link`` (FLU)."""
+    """nav_msgs/Odometry of the 13-state ``x``: pose in ``odom`` (ENU), twist in ``NAME/base_link`` (FLU)."""
     q_enu_flu = quat_enu_flu_from_ned_frd(np.ascontiguousarray(x[3:7]))
     return "nav_msgs/Odometry", {
         "header": header(t, "odom"), "child_frame_id": f"{name}/base_link",
@@ -111,8 +109,7 @@ def body_transform(t: float, x: np.ndarray, name: str) -> Fields:
 
 
 def static_transforms(name: str, mounts: dict[str, tuple[np.ndarray, np.ndarray]]) -> list[Fields]:
-    """The NED/FRD frames beside the ROS ones, and each sensor's frame in base_link (mount position FRD
-    [m], rotation body <- sensor)."""
+    """The NED/FRD frames beside the ROS ones, and each sensor's frame (position FRD [m], R body <- sensor)."""
     out = [transform(0.0, "odom", "odom_ned", [0, 0, 0], Q_ENU_NED),
            transform(0.0, f"{name}/base_link", f"{name}/base_link_frd", [0, 0, 0], Q_FLU_FRD)]
     for sensor, (position, r_body_sensor) in mounts.items():
@@ -122,8 +119,7 @@ def static_transforms(name: str, mounts: dict[str, tuple[np.ndarray, np.ndarray]
 
 
 def merge_transforms(known: dict[str, Fields], transforms: list[Fields]) -> list[Fields]:
-    """Add ``transforms`` to ``known`` (by child frame, in order; a frame given again keeps its place and
-    takes the new value); all of them (a latched TFMessage carries every static transform so far)."""
+    """Add ``transforms`` to ``known`` (by child frame: a frame given again takes the new value); all of them."""
     for tf in transforms:
         known[tf["child_frame_id"]] = tf
     return list(known.values())
@@ -136,8 +132,7 @@ def clock(t: float) -> tuple[str, Fields]:
 # -- sensors -------------------------------------------------------------------------------------------
 def imu(t: float, frame: str, specific_force: np.ndarray, angular_rate: np.ndarray, accel_var: Any,
         gyro_var: Any) -> tuple[str, Fields]:
-    """sensor_msgs/Imu without orientation (covariance[0] = -1): specific force and rate in the
-    sensor frame turned to FLU."""
+    """sensor_msgs/Imu without orientation: specific force and rate in the sensor frame turned to FLU."""
     return "sensor_msgs/Imu", {
         "header": header(t, frame), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
         "orientation_covariance": [-1.0] + [0.0] * 8,
@@ -188,12 +183,8 @@ def point(t: float, frame: str, p_enu: Any) -> tuple[str, Fields]:
 
 
 def contacts_state(t: float, name: str, contacts: list[tuple[str, list[float], float]]) -> tuple[str, Fields]:
-    """gazebo_msgs/ContactsState (the contact message of ROS 1 simulators: Gazebo's bumper plug-in) of
-    one step's contacts ``[(other body, point ENU [m], normal force [N])]``: one ContactState per body
-    touched, ``collision1_name`` the vehicle (``NAME/base_link``), ``collision2_name`` the body, its
-    points in ``odom``. The engine reports a point's normal force but not its direction: the normal
-    forces go in ``info`` (``normal_force_N: f1 f2 ...``, one per point); wrenches, normals and depths
-    are empty."""
+    """gazebo_msgs/ContactsState of one step's contacts ``[(other body, point ENU [m], normal force [N])]``: a
+    ContactState per body touched, the normal forces (no direction) in ``info`` (``normal_force_N: f1 ...``)."""
     bodies: dict[str, list[tuple[list[float], float]]] = {}
     for body, p_enu, force in contacts:
         bodies.setdefault(body, []).append((p_enu, force))
@@ -221,8 +212,7 @@ def float_array(values: Any) -> tuple[str, Fields]:
 
 
 def image(t: float, frame: str, pixels: np.ndarray) -> tuple[str, Fields]:
-    """sensor_msgs/Image of an (h, w, 3) uint8 array (rgb8), an (h, w) uint8 one (mono8) or an (h, w)
-    float one (32FC1, little-endian)."""
+    """sensor_msgs/Image of an (h, w, 3) uint8 array (rgb8), (h, w) uint8 (mono8) or (h, w) float (32FC1)."""
     h, w = int(pixels.shape[0]), int(pixels.shape[1])
     if pixels.ndim == 3:
         encoding, data, step = "rgb8", np.ascontiguousarray(pixels, dtype=np.uint8), 3 * w

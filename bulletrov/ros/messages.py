@@ -2,8 +2,7 @@
 live node, rosbags dataclasses for bags written without ROS.
 
 Field names are matched exactly, then case-insensitively (ROS 2's CameraInfo spells ``K`` as ``k``);
-stamps are float seconds, split here into seconds and nanoseconds; a ``seq`` of a ROS 1 header is left 0
-(rospy overwrites it anyway).
+stamps are float seconds, split here; a ROS 1 header's ``seq`` is left 0 (rospy overwrites it).
 """
 
 from __future__ import annotations
@@ -26,8 +25,7 @@ def _lookup(fields: Fields, name: str) -> Any:
 
 # -- rospy -----------------------------------------------------------------------------------------------
 class RospyBuilder:
-    """rospy messages: ``build("nav_msgs/Odometry", fields)``. Each type's slots are looked at once and
-    kept as a plan of (slot, converter)."""
+    """rospy messages: ``build("nav_msgs/Odometry", fields)`` (each type's slots planned once)."""
 
     def __init__(self) -> None:
         import genpy
@@ -138,7 +136,6 @@ class RosbagsBuilder:
 
         self.store = store
         self._nodetype = Nodetype
-        self._factories: dict[str, Callable[[Fields], Any]] = {}
 
     @staticmethod
     def full_name(type_name: str) -> str:

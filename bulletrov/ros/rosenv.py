@@ -1,13 +1,13 @@
 """Finding ROS 1 (rospy) for the live bridge.
 
-ROS 1 comes from Debian's packages (``python3-rospy`` and friends, see docs/ros.md), installed for the
-system's Python 3 in ``/usr/lib/python3/dist-packages``. A virtual environment of the same Python
-version does not see them; then that folder is appended to ``sys.path`` (after the environment's own
-packages, so pip's numpy stays in front). ``BULLETROV_SYSTEM_ROS=0`` turns that off.
+ROS 1 comes from Debian's packages (docs/ros.md) in ``/usr/lib/python3/dist-packages``, which a virtual
+environment of the same Python does not see: that folder is then appended to ``sys.path`` (after the
+environment's own packages). ``BULLETROV_SYSTEM_ROS=0`` turns that off.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -22,8 +22,7 @@ APT_LINE = ("apt-get install -y --no-install-recommends python3-roslaunch python
 
 
 def check_master_uri() -> None:
-    """A ConfigError naming ``ROS_MASTER_URI`` unless it is unset (rospy's default, port 11311 of this
-    host) or ``http://HOST[:PORT]`` with a port in 1..65535 (rosgraph would raise a ValueError)."""
+    """A ConfigError naming ``ROS_MASTER_URI`` unless it is unset or ``http://HOST[:PORT]`` (port 1..65535)."""
     from urllib.parse import urlsplit
 
     uri = os.environ.get("ROS_MASTER_URI")
@@ -42,21 +41,17 @@ def check_master_uri() -> None:
 def import_rospy() -> ModuleType:
     """rospy, or a ConfigError saying what to install (or that ``ROS_MASTER_URI`` is malformed)."""
     check_master_uri()
-    try:
+    with contextlib.suppress(ImportError):
         import rospy
 
         return rospy
-    except ImportError:
-        pass
     use_system = os.environ.get("BULLETROV_SYSTEM_ROS", "1") not in ("0", "")
     if use_system and (SYSTEM_PACKAGES / "rospy").is_dir() and sys.version_info[:2] == _system_python():
         sys.path.append(str(SYSTEM_PACKAGES))
-        try:
+        with contextlib.suppress(ImportError):
             import rospy
 
             return rospy
-        except ImportError:
-            pass
     raise ConfigError(f"needs ROS 1 (rospy): on Debian, {APT_LINE}; then pip install 'bulletrov[ros]'",
                       "command line", "ros")
 

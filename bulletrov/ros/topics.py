@@ -24,8 +24,7 @@ if TYPE_CHECKING:
     from bulletrov.observer import VehicleView
 
 
-#: the topics of a sensor by its type, below ``NS/sensors/NAME``: (suffix, message type); a plug-in
-#: sensor's measurement goes out as one std_msgs/Float64MultiArray (:func:`sensor_messages` makes them)
+#: the topics of a sensor by its type, below ``NS/sensors/NAME``: (suffix, message type) (:func:`sensor_messages`)
 SENSOR_TOPICS: dict[str, tuple[tuple[str, str], ...]] = {
     "imu": (("", "sensor_msgs/Imu"),),
     "depth": (("", "sensor_msgs/FluidPressure"), ("/depth", "std_msgs/Float64")),
@@ -54,9 +53,8 @@ def nav_state_odometry(state: NavState, name: str, frame: str = "odom") -> tuple
 
 
 def bus_message(value: Any, t: float, name: str) -> tuple[str, cv.Fields]:
-    """A bus value as a ROS message: NavState -> nav_msgs/Odometry, a number -> std_msgs/Float64, numbers
-    (an array, a list, a dataclass of numbers) -> std_msgs/Float64MultiArray (a dataclass's field names as
-    the dimension labels), a path (waypoints) -> nav_msgs/Path, anything else -> std_msgs/String."""
+    """A bus value as a ROS message: NavState -> Odometry, a number -> Float64, numbers (arrays, a dataclass's
+    fields as labels) -> Float64MultiArray, waypoints -> nav_msgs/Path, anything else -> String."""
     if isinstance(value, NavState):
         return nav_state_odometry(value, name)
     if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
@@ -93,8 +91,7 @@ class RosTopics(Observer):
         self.ros = ros
         self.name = ros.vehicle
         self.stride = 1
-        #: the names of the bodies this vehicle touches as its contacts name them (in a fleet: another
-        #: vehicle's name -> its ``NAME/base_link``); bodies not listed keep their names (``seabed``)
+        #: contact body names as ROS names them (a fleet: another vehicle's name -> ``NAME/base_link``)
         self.body_names: dict[str, str] = {}
 
     # -- to implement ---------------------------------------------------------------------------------

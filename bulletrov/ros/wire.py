@@ -34,8 +34,7 @@ _STRING_CONSTANT = re.compile(r"^string\s+\w+\s*=")
 
 @functools.cache
 def ros1_definitions() -> dict[str, dict[str, str]]:
-    """The ROS 1 (Noetic) message definitions of the types a run sends, as genpy spells them (taken from
-    Debian's ROS packages; gazebo_msgs from gazebo_ros_pkgs): ``{type: {full_text, md5sum}}``."""
+    """The ROS 1 (Noetic) definitions of the types a run sends (genpy's): ``{type: {full_text, md5sum}}``."""
     return json.loads((Path(__file__).parent / "ros1_msgdefs.json").read_text())
 
 
@@ -82,8 +81,7 @@ def parse_definitions(full_text: str, type_name: str) -> dict[str, list[Field]]:
 
 
 def split_stamp(t: float) -> tuple[int, int]:
-    """(seconds, nanoseconds in [0, 1e9)) of a time or a duration [s], rounded to the nanosecond (genpy's
-    canonical form)."""
+    """(seconds, nanoseconds in [0, 1e9)) of a time or a duration [s], rounded to the nanosecond."""
     ns = int(round(float(t) * 1e9))
     return ns // 1_000_000_000, ns % 1_000_000_000
 
@@ -114,8 +112,7 @@ _EMPTY: Fields = {}
 
 
 class _Generator:
-    """Writes the source of one type's serialising function: fixed-size runs are collected as
-    (struct code, expression) and packed at once; strings and arrays end a run."""
+    """Writes the source of one type's serialising function (fixed-size runs packed at once)."""
 
     def __init__(self, types: dict[str, list[Field]], namespace: dict[str, Any]) -> None:
         self.types = types
