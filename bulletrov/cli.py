@@ -7,24 +7,25 @@ Exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); 1 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import signal
 import sys
 import threading
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 from bulletrov.engines import ENGINES
 from bulletrov.errors import ConfigError, Terminated
+from bulletrov.observer import Observer, RunEnd, Rows, VehicleView
 from bulletrov.recording import folder
 
 from bulletrov.cli_common import (EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM,  # noqa: F401
                                   interrupted as _interrupted, notice_compiling as _notice_compiling,
                                   out_dir as _out_dir, end_line, fleet_label, plot_title, report_end)
 
-# The scenario models, engines and kernels load inside the commands, after main() has chosen how the
-# kernels run (see _choose_kernels).
+# The scenario models, engines and kernels load inside the commands, after _choose_kernels.
 
 MAX_ROWS_PRINTED = 100  #: a batch prints its table up to this many runs (batch.csv has them all)
 
@@ -168,8 +169,6 @@ def cmd_run(args: argparse.Namespace) -> int:
                                               overwrite=args.overwrite)
     first = next(iter(per_vehicle))
     if not args.no_progress:
-        from bulletrov.recording.progress import ProgressBar
-
         per_vehicle[first].append(ProgressBar())
     live = None
     if args.live:
@@ -197,19 +196,35 @@ def cmd_run(args: argparse.Namespace) -> int:
         if viewer is not None:
             viewer.close()
         raise
-    code = _end_of_run(run, out, several)
-    if viewer is not None:
-        keep_open(viewer)
-    return code
-
-
-def _end_of_run(run, out: Path, several: bool) -> int:  # type: ignore[no-untyped-def]
     end = run.end
     code = report_end(end, run.observer_errors, out)
-    if code is not None or end is None:
-        return EXIT_BUG if code is None else code
-    print(end_line(run.engine_name, end, out, fleet_label(list(run.vehicles)) if several else ""))
-    return EXIT_BUG if run.observer_errors else EXIT_OK
+    if code is None and end is not None:
+        print(end_line(run.engine_name, end, out, fleet_label(list(run.vehicles)) if several else ""))
+        code = EXIT_BUG if run.observer_errors else EXIT_OK
+    if viewer is not None:
+        keep_open(viewer)
+    return EXIT_BUG if code is None else code
+
+
+class ProgressBar(Observer):
+    """A progress bar on stderr (tqdm) of the steps done, for runs that take more than 2 s of wall time."""
+
+    def __init__(self) -> None:
+        self._bar: Any = None
+
+    def on_start(self, sim: VehicleView) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=sim.steps, unit="step", unit_scale=True, delay=2.0, mininterval=0.5, leave=False,
+                         desc="simulating")
+
+    def on_rows(self, sim: VehicleView, rows: Rows) -> None:
+        self._bar.update(len(rows))
+
+    def on_end(self, sim: VehicleView, end: RunEnd) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -264,8 +279,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_capture(args: argparse.Namespace) -> int:
-    """Frames of every camera of the scenario (or of a default camera on the vehicle's ``camera``
-    mount) at the requested times, into DIR/camera/; the simulation stops after the last one."""
+    """Frames of every camera (or of a default one on the ``camera`` mount) at the given times, in DIR/camera/."""
     from bulletrov.config import load_scenario
     from bulletrov.simulation import Simulation
 
@@ -412,8 +426,7 @@ _ONE_RUN_COMMANDS = ("run", "compare", "graph")
 
 
 def _choose_kernels(args: argparse.Namespace) -> None:
-    """Interpreted kernels for a short run (the same results, without loading numba: see
-    :mod:`bulletrov._jit`); compiled ones otherwise, or when this process has made kernels already."""
+    """Interpreted kernels for a short run (the same results without loading numba: :mod:`bulletrov._jit`)."""
     if args.command not in _ONE_RUN_COMMANDS or getattr(args, "gui", False):
         return
     from bulletrov.run_size import run_size
@@ -426,8 +439,7 @@ def _choose_kernels(args: argparse.Namespace) -> None:
 
 
 def _check_scenario_file(args: argparse.Namespace) -> None:
-    """Refuse the scenario argument by kind and size (one stat, see :mod:`bulletrov.input_files`)
-    before anything heavy loads: a folder, a FIFO, a device or an oversized file is exit 2 at once."""
+    """Refuse the scenario argument by kind and size (:mod:`bulletrov.input_files`) before anything heavy loads."""
     ref = getattr(args, "scenario", None)
     if ref is None:
         return
@@ -438,9 +450,8 @@ def _check_scenario_file(args: argparse.Namespace) -> None:
 
 
 def _prestart_plots(argv: Sequence[str]) -> None:
-    """Start the plot helper of a ``bulletrov run`` before anything else loads: matplotlib takes about
-    0.35 s to import, on the other core (see :mod:`bulletrov.recording.plot_process`). Read from the
-    raw arguments, before they are parsed; a run that turns out to draw nothing ends it at once."""
+    """Start the plot helper of a ``bulletrov run`` (matplotlib: 0.35 s to import, on the other core) from
+    the raw arguments, before anything else loads; a run that draws nothing ends it."""
     if argv[:1] == ["run"] and not {"--no-plots", "-h", "--help"} & set(argv):
         import numpy  # noqa: F401 - both need it: the helper inherits it (0.05-0.1 s less on its path)
 
@@ -450,8 +461,7 @@ def _prestart_plots(argv: Sequence[str]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command (``argv``: its arguments, as from Python; None: the process's own, as the
-    ``bulletrov`` command, which then also chooses how the kernels run for the whole process)."""
+    """The command (``argv``: its arguments; None: the process's own, choosing how the kernels run too)."""
     command = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     if command:
@@ -485,19 +495,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _leave_compiling() -> None:
-    """After Ctrl-C stopped a compilation the command ends at once, its output flushed: the
-    compilation may still run on its worker thread (numba keeps only whole cache files), and the
-    interpreter's own end would spend a second or two collecting the compiler's objects."""
+    """After Ctrl-C stopped a compilation the command ends at once, output flushed (the compilation may
+    still run on its thread, and the interpreter's end would spend seconds collecting its objects)."""
     from bulletrov._jit import compile_was_interrupted, compiling
 
     if compile_was_interrupted() is not None or compiling():
         import os
 
         for stream in (sys.stdout, sys.stderr):
-            try:
+            with contextlib.suppress(OSError, ValueError):
                 stream.flush()
-            except (OSError, ValueError):
-                pass
         os._exit(EXIT_SIGTERM if isinstance(compile_was_interrupted(), Terminated) else EXIT_SIGINT)
 
 

@@ -1,8 +1,7 @@
 """Locations of the data shipped with the package (urdf, vehicles, worlds, scenarios).
 
-A wheel (or ``pip install .``) installs them as ``bulletrov/data/<kind>/`` beside the code; an
-editable install or a source checkout has them at the top of the repository (``urdf/``,
-``vehicles/``, ``worlds/``, ``scenarios/``), next to the ``bulletrov/`` folder.
+A wheel installs them as ``bulletrov/data/<kind>/`` beside the code; an editable install or a source
+checkout has them at the top of the repository, next to the ``bulletrov/`` folder.
 """
 
 from __future__ import annotations
@@ -15,11 +14,7 @@ _PACKAGE = Path(__file__).resolve().parent
 
 
 def _from_import_system(kind: str) -> Path | None:
-    """The folder the import system knows for ``bulletrov.data.<kind>`` (a namespace package).
-
-    ``resources.files`` gives a ``MultiplexedPath`` for a namespace package, whose ``str()`` is not a
-    path: take the first of its real folders.
-    """
+    """The folder the import system knows for ``bulletrov.data.<kind>`` (its ``MultiplexedPath``'s first)."""
     try:
         root = resources.files(f"bulletrov.data.{kind}")
     except (ModuleNotFoundError, ValueError, TypeError):
@@ -52,15 +47,8 @@ def shipped_names(kind: str) -> list[str]:
 
 
 def scenario_file(ref: str | Path) -> Path:
-    """The file of a scenario argument: a path (whatever is there: a folder or a FIFO is refused when
-    it is read, by :mod:`bulletrov.input_files`), or the name of a shipped scenario (``demo``; a bare
-    name that is a regular file here is that file).
-
-    Raises
-    ------
-    ConfigError
-        A bare name (no suffix, no folder) that is neither there nor a shipped scenario, listing them.
-    """
+    """The file of a scenario argument: a path (checked when read), or a shipped scenario's name (``demo``;
+    a bare name that is a file here is that file; neither: a ConfigError listing the shipped ones)."""
     import os
 
     from bulletrov.errors import ConfigError

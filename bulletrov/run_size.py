@@ -1,10 +1,8 @@
 """How big a run a scenario file asks for, read before anything heavy is imported.
 
-``bulletrov run`` uses this to decide whether the run is short enough for interpreted kernels (see
-:mod:`bulletrov._jit`). It reads the file with the project's loader (checked by kind and size first,
-parsed once: the loader gets the same document, see :mod:`bulletrov.yamlio`) and applies the
-``--set`` overrides to a copy without validating them: the decision only affects speed, never results,
-and the loader reports any mistake afterwards.
+``bulletrov run`` uses this to choose interpreted kernels for a short run (:mod:`bulletrov._jit`). The file
+is read with the project's loader (parsed once: :mod:`bulletrov.yamlio`) and the ``--set`` overrides applied
+to a copy unchecked: the choice affects speed only, and the loader reports any mistake afterwards.
 """
 
 from __future__ import annotations
@@ -13,8 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-#: an interpreted physics step of one vehicle costs about 0.3 ms (the compiled one about 10 us), and
-#: loading numba and the cached kernels about 0.6 s: below this many vehicle-steps interpreted wins
+#: below this many vehicle-steps interpreted kernels win (0.3 ms a step; compiled 10 us, after 0.6 s to load)
 INTERPRETED_MAX_STEPS = 1000
 #: sensors whose per-pixel kernels are slow interpreted (an image is 10^5 pixels)
 IMAGING_SENSORS = frozenset({"camera", "depth_camera", "sonar"})
@@ -36,8 +33,7 @@ class RunSize:
 
 
 def _set(raw: Any, parts: list[str], value: Any) -> Any:
-    """``raw`` with the dotted key ``parts`` set to ``value``: the containers along the path copied,
-    the rest shared (the document read stays as it is, for the loader)."""
+    """``raw`` with the dotted key ``parts`` set to ``value`` (the containers along the path copied)."""
     if not parts:
         return value
     head, rest = parts[0], parts[1:]
@@ -50,14 +46,8 @@ def _set(raw: Any, parts: list[str], value: Any) -> Any:
     return out
 
 
-def _imaging(sensors: Any) -> bool:
-    return isinstance(sensors, list) and any(isinstance(s, dict) and s.get("type") in IMAGING_SENSORS
-                                             for s in sensors)
-
-
 def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
-    """The size of the run of a scenario file (or shipped scenario name) with ``KEY=VALUE`` overrides;
-    None when the file cannot be read this simply (the loader will say why, or it is simply big)."""
+    """The size of a scenario's run with ``KEY=VALUE`` overrides; None when it cannot be read this simply."""
     from bulletrov.resources import scenario_file
     from bulletrov.yamlio import loads, read_mapping
 
@@ -70,7 +60,9 @@ def run_size(scenario: str | Path, overrides: list[str]) -> RunSize | None:
         dt, duration = float(sim.get("dt", DEFAULT_DT)), float(sim.get("duration", DEFAULT_DURATION))
         vehicles = raw.get("vehicles")
         entries = vehicles if isinstance(vehicles, list) else [raw]
-        imaging = any(_imaging(e.get("sensors")) for e in entries if isinstance(e, dict))
+        sensors = [s for e in entries if isinstance(e, dict) and isinstance(e.get("sensors"), list)
+                   for s in e["sensors"]]
+        imaging = any(isinstance(s, dict) and s.get("type") in IMAGING_SENSORS for s in sensors)
         return RunSize(steps=int(round(duration / dt)), vehicles=max(len(entries), 1), imaging=imaging)
     except Exception:  # noqa: BLE001 - anything odd: no guess (compiled kernels, the loader checks)
         return None

@@ -1,14 +1,8 @@
 """One vehicle: a scenario on one engine, stepped from outside or run to its end.
 
-``Simulation`` is driven from outside (:meth:`~Simulation.step`, :meth:`~Simulation.set_rpm`,
-:meth:`~Simulation.publish`, :meth:`~Simulation.reset`); ``bulletrov run`` is one driver of it
-(:meth:`~Simulation.run`), a ROS node, a Gymnasium environment or a test harness are others. What the
-run produces goes to observers (:mod:`bulletrov.observer`) while it goes; the loop knows them by
-that interface only.
-
-It is the loop of :mod:`bulletrov.world_run` (the order of a step is told there) over a world of one
-vehicle (several vehicles: :class:`bulletrov.fleet.Fleet`), with the vehicle's own API
-(:class:`~bulletrov.vehicle_run.VehicleRun`) on the simulation itself.
+The loop of :mod:`bulletrov.world_run` over a world of one vehicle (several:
+:class:`bulletrov.fleet.Fleet`), with the vehicle's API (:class:`~bulletrov.vehicle_run.VehicleRun`)
+on the simulation itself. What the run produces goes to observers (:mod:`bulletrov.observer`).
 """
 
 from __future__ import annotations
@@ -34,8 +28,7 @@ if TYPE_CHECKING:
     from bulletrov.sensors.base import Sensor
     from bulletrov.vehicle import VehicleModel
 
-__all__ = ["BLOCK", "LIMITS", "RunEnded", "RunResult", "Simulation", "SimulationDiverged", "first_unphysical",
-           "run_scenario"]
+__all__ = ["BLOCK", "LIMITS", "RunEnded", "RunResult", "Simulation", "SimulationDiverged", "first_unphysical"]
 
 
 T = TypeVar("T")
@@ -63,21 +56,15 @@ class Simulation(WorldRun):
     ----------
     scenario
         A loaded scenario (:func:`bulletrov.config.load_scenario`), or see :meth:`from_file`.
-    engine
-        Engine name overriding the scenario's ``engine``.
-    gui
-        Open PyBullet's GUI (needs a display; Bullet engine only).
+    engine, gui
+        Engine name overriding the scenario's ``engine``; open PyBullet's GUI (needs a display).
     output_dir
-        The run's folder: cameras hand their frames to the observers instead of keeping them in memory.
-        The files are written by observers (:meth:`from_file` with ``out`` attaches the standard ones,
-        camera and sonar images included).
+        The run's folder: cameras hand their frames to the observers instead of keeping them in memory
+        (:meth:`from_file` with ``out`` attaches the observers that write it).
     observers
-        Observers to attach (:meth:`attach` adds more before the first step). They hear every hook of
-        :data:`bulletrov.observer.HOOKS` with the vehicle (:class:`~bulletrov.vehicle_run.VehicleRun`)
-        as what they read.
+        Observers of the vehicle (:meth:`attach` adds more before the first step).
     keep
-        Keep the run in memory for :meth:`run`'s :class:`~bulletrov.result.RunResult` (rows at the
-        scenario's output rate). Long runs from the command line stream to files instead.
+        Keep the run in memory for :meth:`run`'s :class:`~bulletrov.result.RunResult` (at ``output.rate``).
     """
 
     hooks = HOOKS
@@ -95,21 +82,14 @@ class Simulation(WorldRun):
     def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None,
                   out: str | Path | None = None, engine: str | None = None, plots: bool = True,
                   **kwargs: Any) -> "Simulation":
-        """Load a scenario file (or a shipped scenario's name) with overrides, as ``bulletrov run``.
-
-        ``overrides`` takes the dotted keys of ``--set`` (``{"simulation.duration": 60}`` or
-        ``["simulation.duration=60"]``), checked the same way. With ``out`` the run writes the folder
-        ``bulletrov run --out`` writes (streamed while it goes); ``out=None`` writes nothing.
-        """
-        sets = _override_list(overrides)
-        scenario = load_scenario(path, sets)
-        observers = list(kwargs.pop("observers", ()))
-        if out is not None:
-            from bulletrov.recording.outputs import RunFolder
-
-            observers.append(RunFolder(Path(out), scenario, plots=plots and scenario.config.output.plots))
-        return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None, observers=observers,
-                   **kwargs)
+        """Load a scenario file (or a shipped scenario's name) with overrides, as ``bulletrov run``:
+        ``overrides`` the dotted keys of ``--set`` (``{"simulation.duration": 60}`` or
+        ``["simulation.duration=60"]``); with ``out`` the run writes the folder ``bulletrov run --out`` writes."""
+        scenario = load_scenario(path, _override_list(overrides))
+        name = scenario.vehicle.name
+        _, observers = _folder_first(scenario, out, plots, False, (), {name: kwargs.pop("observers", ())})
+        return cls(scenario, engine=engine, output_dir=Path(out) if out is not None else None,
+                   observers=observers[name], **kwargs)
 
     # -- the vehicle --------------------------------------------------------------------------------
     def attach(self, observer: Observer) -> Observer:
@@ -131,32 +111,25 @@ class Simulation(WorldRun):
     #: the true state of the CO: p_ned [m], euler [rad], nu (body FRD) at :attr:`t`
     state: "_OfVehicle[NavState]" = _OfVehicle()
 
-    #: the vehicle's step API (:class:`~bulletrov.vehicle_run.VehicleRun`): open-loop RPM, the external
-    #: body wrench, a message on the bus now
+    #: the vehicle's step API (:class:`~bulletrov.vehicle_run.VehicleRun`): RPM, body wrench, a bus message
     set_rpm: "_OfVehicle[Callable[[Sequence[float]], None]]" = _OfVehicle()
     set_wrench: "_OfVehicle[Callable[[Sequence[float]], None]]" = _OfVehicle()
     publish: "_OfVehicle[Callable[[str, Any], None]]" = _OfVehicle()
 
     # -- the run ------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> NavState:
-        """Back to the initial state, ``seed`` reseeding every random stream (see
-        :meth:`~bulletrov.world_run.WorldRun.restart`); returns :attr:`state`."""
+        """Back to the initial state (:meth:`~bulletrov.world_run.WorldRun.restart`); returns :attr:`state`."""
         self.restart(seed)
         return self.state
 
     def run(self, realtime: bool = False) -> RunResult:
-        """The rest of the scenario, then the end of the run (what ``bulletrov run`` does).
-
-        A failure inside the loop stops the run; the outputs keep what it did and the result says why
-        (``error``). With ``realtime`` the loop is paced to the wall clock (in 10 ms slices of simulated
-        time). Ctrl-C ends the run (status ``interrupted``, outputs finished) and is raised again.
-        """
+        """The rest of the scenario, then the end of the run (a failure: the result's ``error``; ``realtime``:
+        paced to the wall clock; Ctrl-C: status ``interrupted``, outputs finished, raised again)."""
         self._run_to_end(realtime)
         return self.result()
 
     def result(self) -> RunResult:
-        """The run in memory (rows only with ``keep=True``); ends the run if it has not ended (a run
-        not started has no rows)."""
+        """The run in memory (:meth:`~bulletrov.vehicle_run.VehicleRun.result`)."""
         return self.vehicle.result()
 
 
@@ -169,6 +142,23 @@ def _override_list(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[
     return [str(o) for o in overrides]
 
 
+def _folder_first(scenario: Any, out: str | Path | None, plots: bool, overwrite: bool,
+                  observers: Iterable[Observer], vehicle_observers: Mapping[str, Iterable[Observer]],
+                  ) -> tuple[list[Observer], dict[str, list[Observer]]]:
+    """(the run's, each vehicle's) observers given, those that write the run folder ``out`` first."""
+    run_observers = list(observers)
+    per_vehicle = {name: list(obs) for name, obs in vehicle_observers.items()}
+    if out is not None:
+        from bulletrov.recording.fleet_folder import folder_observers
+
+        top, members = folder_observers(Path(out), scenario, plots=plots and scenario.config.output.plots,
+                                        overwrite=overwrite)
+        run_observers = top + run_observers
+        for name, obs in members.items():
+            per_vehicle[name] = obs + per_vehicle.get(name, [])
+    return run_observers, per_vehicle
+
+
 def _plain(value: Any) -> Any:
     """NumPy scalars and arrays (a sweep's values) as the Python values a scenario file would give."""
     if isinstance(value, np.ndarray | np.generic):
@@ -179,8 +169,3 @@ def _plain(value: Any) -> Any:
         return [_plain(v) for v in value]
     return value
 
-
-def run_scenario(scenario: Scenario, engine: str | None = None, **kwargs: object) -> RunResult:
-    """Build, run and close a simulation of ``scenario`` (the result kept in memory)."""
-    with Simulation(scenario, engine=engine) as sim:
-        return sim.run(**kwargs)  # type: ignore[arg-type]

@@ -1,9 +1,5 @@
 """The sweep report: ``batch.json`` (what was swept, counts, statistics per figure of merit) and
-``batch_FIGURE.png`` per figure (the figure against each varied parameter, and its histogram).
-
-Plots use matplotlib's Agg canvas without pyplot (no global state, no display), like
-:mod:`bulletrov.recording.plots`.
-"""
+``batch_FIGURE.png`` per figure (against each varied parameter, and its histogram; Agg, no pyplot)."""
 
 from __future__ import annotations
 
@@ -45,8 +41,7 @@ def _axis(cells: list[Any]) -> tuple[np.ndarray, list[str] | None]:
 
 
 def plot_report(out: Path, rows: list[dict[str, Any]], varied: list[str], title: str = "") -> list[Path]:
-    """One PNG per figure of merit: a scatter against each varied parameter, then a histogram of the
-    figure over the runs. Returns the files written."""
+    """One PNG per figure of merit (against each varied parameter, and its histogram); the files written."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

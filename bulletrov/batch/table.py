@@ -1,8 +1,7 @@
 """``batch.csv`` (pure file logic): rows appended and flushed as runs finish, read back for ``--resume``.
 
-The header is written once; each finished run appends one row and flushes it, so an interrupted or
-killed sweep keeps every row it finished (at most the last line is cut by ``kill -9``: reading drops
-it). When the sweep completes, the file is rewritten in run order (atomically).
+Each finished run appends one row and flushes it, so a killed sweep keeps every row it finished (a
+last line cut short is dropped on reading). A complete sweep's file is rewritten in run order, atomically.
 """
 
 from __future__ import annotations
@@ -95,8 +94,7 @@ def figures_of(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def statistics(rows: list[dict[str, Any]], keys: Iterable[str] | None = None) -> dict[str, dict[str, float]]:
-    """Count, mean, standard deviation, min, 5th percentile, median, 95th percentile and max of each
-    numeric figure over the runs that have it (runs of any status that got that far)."""
+    """Count, mean, std, min, p05, median, p95 and max of each numeric figure over the runs that have it."""
     out = {}
     for key in keys if keys is not None else (*FIGURES, *FINAL, "real_time_factor"):
         vals = np.array([x for x in (number(r.get(key)) for r in rows) if x is not None])

@@ -1,16 +1,7 @@
 """Gymnasium environments of bulletrov scenarios (the optional extra: ``pip install 'bulletrov[gym]'``).
 
-Importing this package registers the environments (``gymnasium.make`` also imports it for an id
-written ``"bulletrov.gym:bulletrov/StationKeeping-v0"``):
-
-=============================  ==========================================================
-``bulletrov/ScenarioEnv-v0``   any scenario and task (``scenario=``, ``task=``, ...)
-``bulletrov/StationKeeping-v0`` ``dp_current``: hold the DP setpoint against the current
-``bulletrov/PathFollowing-v0``  ``lawnmower_current_los_b``: follow the planner's lawn mower
-``bulletrov/DepthHold-v0``      ``dp_current``: go from 5 m down to 8 m and hold it
-=============================  ==========================================================
-
-See ``docs/gymnasium.md``.
+Importing this package registers the environments of :data:`ENV_IDS` (``gymnasium.make`` also imports
+it for an id written ``"bulletrov.gym:bulletrov/StationKeeping-v0"``). See ``docs/gymnasium.md``.
 """
 
 from __future__ import annotations
@@ -28,8 +19,7 @@ __all__ = ["ScenarioEnv", "DPPolicy", "Task", "StationKeeping", "PathFollowing",
            "ENV_IDS", "register"]
 
 ENTRY_POINT = "bulletrov.gym.env:ScenarioEnv"
-#: ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``: N sub-environments on the
-#: batched engine (:class:`bulletrov.gym.vector.BatchedScenarioEnv`)
+#: ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``: the batched engine's
 VECTOR_ENTRY_POINT = "bulletrov.gym.vector:make_vector"
 #: registered ids and their default arguments
 ENV_IDS: dict[str, dict[str, object]] = {

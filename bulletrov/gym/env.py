@@ -1,12 +1,8 @@
 """``ScenarioEnv``: a scenario as a Gymnasium environment, on the step API of :class:`~bulletrov.Simulation`.
 
-Each ``step(action)`` holds the action for one control period (``action_period``, a whole number of
-physics steps): the RPM it stands for goes to :meth:`Simulation.set_rpm`, then :meth:`Simulation.step`
-takes the period's physics steps (sensors, remaining modules, the current as in a run). The agent is
-the thrusters' only driver: modules that drive them (with an ``rpm`` output port, or publishing on the
-thruster topic or a switch's) are dropped from the scenario, with the switches of the thrusters and of
-the dropped modules, and the open-loop RPM of ``inputs`` (its wrench stays, as a disturbance). Planners,
-guidance, estimators and plug-ins without an ``rpm`` port keep running on the bus (``env.sim.bus``).
+Each ``step(action)`` holds the action's RPM (:meth:`Simulation.set_rpm`) for one control period of
+physics steps. The agent is the thrusters' only driver (:func:`agent_overrides`; the wrench of
+``inputs`` stays, as a disturbance); the other modules keep running on the bus (``env.sim.bus``).
 """
 
 from __future__ import annotations
@@ -42,29 +38,26 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
     scenario
         A scenario file or the name of a shipped scenario (``"dp_current"``).
     task
-        What the agent is asked to do: a :class:`~bulletrov.gym.tasks.Task` instance, or the name of a
-        shipped task (``station_keeping``, ``path_following``, ``depth_hold``, ``none``), built with
-        ``task_kwargs``.
+        A :class:`~bulletrov.gym.tasks.Task`, or the name of a shipped one (:data:`~bulletrov.gym.TASKS`)
+        built with ``task_kwargs``.
     overrides
         Dotted scenario keys, as :meth:`Simulation.from_file` takes them (``{"simulation.duration": 60}``).
     action
         ``"rpm"``: one value per thruster in [-1, 1], times the vehicle's ``max_rpm``. ``"wrench"``: a
         body wrench X Y Z K M N (FRD at the CO) in [-1, 1], times :attr:`wrench_scale` (the most each
-        axis can get from the thrusters at rest [N, N m]; 0 for an axis they cannot reach), turned into
-        RPM by the controllers' :class:`ThrustAllocator` at the water-relative velocity, once per period.
-        Values outside [-1, 1] are clipped.
+        axis gets from the thrusters at rest [N, N m]), turned into RPM by the controllers'
+        :class:`ThrustAllocator` once per period. Values outside [-1, 1] are clipped.
     action_period
-        Seconds of simulated time each action is held (a whole number of physics steps; 0.1 s: 10 Hz).
+        Seconds of simulated time each action is held (a whole number of physics steps).
     observation
-        ``"state"``: the task's observation (a float32 Box: the 12 true navigation states and the
-        task's features, :mod:`bulletrov.gym.tasks`). ``"sensors"``: a Dict of the scenario's sensors,
-        the newest measurement of each (per sensor a Dict of its outputs, ``valid`` and ``age`` [s]
-        since it was taken; zeros before the first), a camera as a uint8 image (height, width, 3).
+        ``"state"``: the task's float32 Box (the 12 true navigation states and the task's features).
+        ``"sensors"``: a Dict of each sensor's newest measurement (its outputs, ``valid``, ``age`` [s]; zeros
+        before the first; a camera's uint8 image).
     engine
-        Engine name overriding the scenario's (``bullet`` or ``reference``).
+        Engine name overriding the scenario's.
 
-    The episode is truncated at the scenario's duration (the last period is shortened to end there) and
-    terminated when the task says so or the state diverges (``info["diverged"]`` says why).
+    The episode is truncated at the scenario's duration and terminated when the task says so or the
+    state diverges (``info["diverged"]`` says why).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -129,9 +122,7 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
 
     # -- gymnasium API ------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
-        """Back to the scenario's initial state. ``seed`` reseeds every random stream of the simulation
-        (:meth:`Simulation.reset`): the same seed gives the same episode for the same actions. Without
-        one the next seed is drawn from the environment's generator."""
+        """Back to the initial state; ``seed`` (None: drawn from the generator) reseeds every random stream."""
         super().reset(seed=seed)
         sim_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
         self.sim.reset(seed=sim_seed)
@@ -176,7 +167,6 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
 
     # -- glue ---------------------------------------------------------------------------------------
     def _rpm(self, a: np.ndarray) -> np.ndarray:
-        """RPM per thruster for a normalised action."""
         if self._allocator is None:
             return a * self.max_rpm
         x = self.sim.engine.state_ned()
@@ -216,8 +206,7 @@ class ScenarioEnv(gymnasium.Env, EzPickle):
 
 def agent_overrides(scenario: Scenario) -> list[tuple[str, Any]]:
     """Overrides that make the agent the thrusters' only driver: the modules that drive them (an ``rpm``
-    output port, or publishing on the thruster topic or a switch's) dropped, with the thruster switches
-    and the switches of dropped modules, and the open-loop RPM (``inputs.rpm`` and the schedule's)."""
+    port, or the thruster topic or a switch's) dropped, with their switches, and the open-loop RPM."""
     cfg = scenario.config
     sets: list[tuple[str, Any]] = []
     if cfg.control is not None and scenario.plan is not None:
@@ -237,7 +226,7 @@ def agent_overrides(scenario: Scenario) -> list[tuple[str, Any]]:
 
 
 def _period_steps(action_period: Any, dt: float) -> int:
-    """Physics steps of one control period; ValueError naming ``action_period`` unless a whole number."""
+    """Physics steps of one control period (ValueError unless a whole number)."""
     if isinstance(action_period, bool) or not isinstance(action_period, (int, float)) or \
             not math.isfinite(action_period) or action_period <= 0:
         raise ValueError(f"action_period: expected a positive number of seconds, got {action_period!r}")
@@ -264,7 +253,6 @@ def _make_task(task: str | Task, kwargs: Mapping[str, Any] | None) -> Task:
 
 
 def _sensor_space(sensors: list[Sensor]) -> spaces.Dict:
-    """The Dict space of ``observation="sensors"``."""
     entries: dict[str, spaces.Space] = {}
     for s in sensors:
         if isinstance(s, CameraSensor):

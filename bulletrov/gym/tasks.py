@@ -1,13 +1,8 @@
 """Tasks: what an agent is asked to do in a scenario, as its observation, reward and termination.
 
-A task is a small class (subclass :class:`Task`): :meth:`Task.setup` reads what it needs from the
-simulation once (a setpoint, the path), :meth:`Task.reset` starts an episode, and each control period
-the environment asks it for the :meth:`~Task.observation`, the :meth:`~Task.reward` of the action just
-held and whether the episode is :meth:`~Task.terminated`. The math lives in :mod:`bulletrov.gym.rewards`.
-
-The state observation of every task starts with the 12 navigation states of the truth (``STATE``:
-north, east, down [m], roll, pitch, yaw [rad], u, v, w [m/s], p, q, r [rad/s], NED/FRD at the CO),
-followed by the task's own ``features`` (errors to its goal), as float32.
+A task subclasses :class:`Task` (the math lives in :mod:`bulletrov.gym.rewards`). Its state observation
+starts with the 12 navigation states of the truth (``STATE``: north, east, down [m], roll, pitch, yaw
+[rad], u, v, w [m/s], p, q, r [rad/s], NED/FRD at the CO), then its own ``features``, as float32.
 """
 
 from __future__ import annotations
@@ -27,8 +22,7 @@ if TYPE_CHECKING:
 
 
 class ScenarioEnv(Protocol):
-    """What a task reads of its environment (:class:`bulletrov.gym.env.ScenarioEnv` is one): the
-    scenario as loaded and the simulation that runs, as an observer sees it."""
+    """What a task reads of its environment (:class:`bulletrov.gym.env.ScenarioEnv` is one)."""
 
     @property
     def scenario(self) -> "Scenario": ...
@@ -46,20 +40,15 @@ def nav_from_observation(obs: np.ndarray, t: float = 0.0) -> NavState:
 
 
 class Task:
-    """Base class of a task. Subclasses set ``name`` and ``features`` and override what they need.
-
-    ``features`` names the entries the task appends to the 12 states; :meth:`observation` fills them
-    from :meth:`feature_values`. The base task asks for nothing: reward 0, never terminated (the
-    episode ends by truncation at the scenario's duration).
-    """
+    """Base class of a task: subclasses set ``name`` and ``features`` (appended to the 12 states, from
+    :meth:`feature_values`) and override what they need; the base task's reward is 0, never terminated."""
 
     name: ClassVar[str] = "none"
     features: ClassVar[tuple[str, ...]] = ()
 
     def setup(self, env: "ScenarioEnv") -> None:
-        """Once, after the simulation is built: read setpoints or the path from ``env.sim`` (what runs)
-        or ``env.scenario`` (the scenario as loaded, with the controllers the environment dropped).
-        Raise ValueError for a scenario the task cannot run on."""
+        """Once, after the simulation is built: read setpoints or the path from ``env.sim`` or
+        ``env.scenario`` (as loaded, with its controllers); ValueError for a scenario it cannot run on."""
         self.env = env
 
     def reset(self, env: "ScenarioEnv") -> None:
@@ -92,9 +81,8 @@ class Task:
 
 
 class StationKeeping(Task):
-    """Hold a position and heading (``setpoint_ned``, ``heading_deg``; default: the setpoint of the
-    scenario's DP module, else the initial pose). Reward :func:`rewards.station_keeping_reward`;
-    terminated beyond ``max_distance`` [m] from the setpoint."""
+    """Hold a position and heading (default: the scenario's DP setpoint, else the initial pose). Reward
+    :func:`rewards.station_keeping_reward`; terminated beyond ``max_distance`` [m] from the setpoint."""
 
     name = "station_keeping"
     features = ("error_north", "error_east", "error_down", "error_heading")
@@ -141,8 +129,7 @@ class StationKeeping(Task):
 
 
 class DepthHold(Task):
-    """Hold a depth (``depth`` [m]; default: the initial depth). Reward :func:`rewards.depth_reward`;
-    terminated beyond ``max_error`` [m] from it."""
+    """Hold a depth (``depth`` [m]; default: the initial one); :func:`rewards.depth_reward`, ``max_error`` [m]."""
 
     name = "depth_hold"
     features = ("error_depth",)
@@ -174,10 +161,8 @@ class DepthHold(Task):
 
 
 class PathFollowing(Task):
-    """Follow the path of the scenario's planner module from its start to its end. Reward
-    :func:`rewards.path_reward` (progress along the path minus cross-track and depth errors);
-    terminated at the end of the path (within ``end_tolerance`` [m] of its length) or beyond
-    ``max_cross_track`` [m] from it."""
+    """Follow the path of the scenario's planner module. Reward :func:`rewards.path_reward`; terminated
+    within ``end_tolerance`` [m] of its end or beyond ``max_cross_track`` [m] from it."""
 
     name = "path_following"
     features = ("cross_track", "error_heading", "error_depth", "remaining")
@@ -206,7 +191,6 @@ class PathFollowing(Task):
         self.cumulative = rewards.path_lengths(self.path)
         self.length = float(self.cumulative[-1])  #: [m]
         self._segment = 0
-        self._along = 0.0
         self._nav: NavState | None = None
         self._point = rewards.locate_on_path(self.path, self.cumulative, np.asarray(sim.x0[0:3]), 0)
         self._along = self._point.along
@@ -248,9 +232,8 @@ TASKS: dict[str, type[Task]] = {cls.name: cls for cls in (Task, StationKeeping, 
 
 def _dp_setpoint(scenario: Any) -> dict[str, Any]:
     """The setpoint of the scenario's first DP module entry (as written; empty without one)."""
-    entry = dp_entry(scenario)
-    sp = (entry or {}).get("setpoint") or (entry or {}).get("params", {}).get("setpoint") or {}
-    return dict(sp)
+    entry = dp_entry(scenario) or {}
+    return dict(entry.get("setpoint") or entry.get("params", {}).get("setpoint") or {})
 
 
 def dp_entry(scenario: Any) -> dict[str, Any] | None:

@@ -1,25 +1,23 @@
 """The output folder of a run (the files are listed in the README, "Outputs"), written while it goes.
 
 :class:`RunFolder` is one observer made of the recorders a scenario asks for: ``scenario.resolved.yaml``
-at the start; ``timeseries.csv``, ``sensors/NAME.csv``, ``contacts.csv``, ``current.csv``, ``topics.mcap``
-and the camera and sonar images (:mod:`~bulletrov.recording.images`) streamed; ``summary.json``,
-``path.csv`` and the plots at the end (also after an error or an interrupt, with the status saying so).
-Plots draw a decimated copy of the run (at most ``PLOT_ROWS`` rows), so they cost the same for a run of
-a minute or a day.
+at the start; timeseries, sensor CSVs, contacts, current, topics and images streamed; ``summary.json``,
+``path.csv`` and the plots (of at most ``PLOT_ROWS`` rows) at the end, also after an error or interrupt.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Sequence
 
 from bulletrov._jit import kernels_mode
 from bulletrov.recording.contacts import ContactsWriter
+from bulletrov.recording.csvfast import format_block
 from bulletrov.recording.images import ImageFiles
 from bulletrov.recording.metrics import ControlFigures
-from bulletrov.recording.sensor_files import SensorFiles
 from bulletrov.recording.timeseries import TimeseriesWriter
 
 import numpy as np
@@ -37,9 +35,65 @@ if TYPE_CHECKING:
 PLOT_ROWS = 4000  #: rows the plots draw at most (a screen shows no more)
 
 
-def has_world_bodies(scenario: Scenario) -> bool:
-    w = scenario.world
-    return bool(w.seabed is not None or w.obstacles or w.rocks or w.pipelines)
+FLUSH_PERIOD = 0.5  #: [s] of wall time between writes to disk
+
+
+class CsvStream:
+    """A CSV file written while the run goes: numeric rows (``%.10g``), flushed every :data:`FLUSH_PERIOD`."""
+
+    def __init__(self, path: Path, header: Sequence[str]) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._f = open(self.path, "wb")
+        self._f.write((",".join(header) + "\n").encode())
+        self._width = len(header)
+        self._pending: list[Sequence[float]] = []
+        self._last = time.perf_counter()
+        self.rows = 0
+
+    def append(self, row: Sequence[float]) -> None:
+        self._pending.append(row)
+        self.rows += 1
+        if len(self._pending) >= 4096 or time.perf_counter() - self._last >= FLUSH_PERIOD:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._pending:
+            self._f.write(format_block(np.array(self._pending, dtype=float).reshape(-1, self._width)))
+            self._pending.clear()
+        self._f.flush()
+        self._last = time.perf_counter()
+
+    def close(self) -> None:
+        if not self._f.closed:
+            self.flush()
+            self._f.close()
+
+
+class SensorFiles(Observer):
+    """One CSV per sensor: t, measured outputs, validity, then the truth (``Sensor.header()``)."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+        self._streams: dict[str, CsvStream] = {}
+        self.samples: dict[str, int] = {}  #: delivered samples (frames) per sensor, at the end
+
+    def on_start(self, sim: "VehicleView") -> None:
+        self._streams = {}
+        self.samples = {}
+        for s in sim.sensors:
+            if s.has_rows:
+                self._streams[s.name] = CsvStream(self.folder / "sensors" / f"{s.name}.csv", s.header())
+
+    def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
+        self._streams[sensor.name].append(row)
+
+    def on_end(self, sim: "VehicleView", end: RunEnd) -> None:
+        for stream in self._streams.values():
+            stream.close()
+        for s in sim.sensors:
+            s.finish(self.folder)  # a camera's render context
+            self.samples[s.name] = s.count
 
 
 class CurrentWriter(Observer):
@@ -51,8 +105,6 @@ class CurrentWriter(Observer):
 
     def on_current(self, sim: "VehicleView", t: float, current_ned: np.ndarray) -> None:
         if self.stream is None:
-            from bulletrov.recording.csvstream import CsvStream
-
             self.stream = CsvStream(self.path, ["t", "current_north", "current_east", "current_down"])
         self.stream.append((t, float(current_ned[0]), float(current_ned[1]), float(current_ned[2])))
 
@@ -63,8 +115,7 @@ class CurrentWriter(Observer):
 
 
 class RunFolder(Observer):
-    """Everything ``bulletrov run --out DIR`` writes, as one observer (see the module docstring).
-    With ``out=None`` nothing is written: :attr:`summary` is all it keeps (batch rows)."""
+    """Everything ``bulletrov run --out DIR`` writes, as one observer (``out=None``: :attr:`summary` only)."""
 
     def __init__(self, out: Path | None, scenario: Scenario, plots: bool = True, overwrite: bool = False,
                  bag: Observer | None = None, contacts: bool | None = None) -> None:
@@ -78,7 +129,8 @@ class RunFolder(Observer):
         self.sensor_files: SensorFiles | None = None
         self.images: ImageFiles | None = None
         if contacts is None:  # bodies to touch: the world's (one of several vehicles: the others too)
-            contacts = has_world_bodies(scenario)
+            w = scenario.world
+            contacts = bool(w.seabed is not None or w.obstacles or w.rocks or w.pipelines)
         self.contacts = ContactsWriter(self.out / "contacts.csv" if self.out else None) if contacts else None
         self.current: CurrentWriter | None = None
         self.topics: Observer | None = None
@@ -228,8 +280,7 @@ def summary_head(label: str, run: "ClockView", end: RunEnd, vehicle: str | None 
 
 
 def write_table(path: Path, rows: list[dict], digits: int = 10) -> None:
-    """Rows of {column: value} as CSV (columns in order of first appearance; None empty; floats with
-    ``digits`` significant digits)."""
+    """Rows of {column: value} as CSV (columns in order of first appearance; None empty; ``digits`` digits)."""
     columns = list(dict.fromkeys(k for r in rows for k in r))
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=columns)

@@ -24,18 +24,15 @@ if TYPE_CHECKING:
 
 WRENCH_COLUMNS = ["tau_X", "tau_Y", "tau_Z", "tau_K", "tau_M", "tau_N"]
 QUAT_COLUMNS = ["q_w", "q_x", "q_y", "q_z"]
-#: with a control system: the active guidance (nan while none, e.g. under DP)
-CONTROL_COLUMNS = GUIDANCE_COLUMNS
 FLUSH_PERIOD = 0.5  #: [s] of wall time between flushes to disk (a killed run loses at most this much)
 
 
 def header(n_thrusters: int, control: bool, command_name: str = "rpm") -> list[str]:
     """Columns of timeseries.csv: t, CO pose NED + zyx Euler [rad], body FRD velocities, rpm_1..N (or
-    command_1..N for a command-model vehicle), thrust_1..N [N], the external body wrench [N, N m], the
-    attitude quaternion (+ guidance columns)."""
+    command_1..N), thrust_1..N [N], the external body wrench [N, N m], the quaternion (+ guidance)."""
     return (["t"] + STATE_NAMES + [f"{command_name}_{i + 1}" for i in range(n_thrusters)]
             + [f"thrust_{i + 1}" for i in range(n_thrusters)] + WRENCH_COLUMNS + QUAT_COLUMNS
-            + (CONTROL_COLUMNS if control else []))
+            + (GUIDANCE_COLUMNS if control else []))
 
 
 def table(times: np.ndarray, data: np.ndarray, layout: SampleLayout, guidance: np.ndarray | None = None
@@ -62,14 +59,10 @@ ahead(euler_from_quats, np.zeros((1, 4)))  # table()'s, compiled before the loop
 
 
 class TimeseriesWriter(Observer):
-    """Streams ``timeseries.csv``: every ``output.rate`` row as the loop produces it, flushed to disk at
-    least every :data:`FLUSH_PERIOD` of wall time. With a control system, the guidance columns hold
-    the values of the latest tick (``trace``). The rows are formatted and written on a thread of
-    their own, block after block in order, while the loop goes on: the compiled formatter releases
-    the GIL (2-3 us per row, otherwise on the loop's path)."""
+    """Streams ``timeseries.csv`` (the guidance columns: the latest tick's, from ``trace``), formatted and
+    written on a thread of its own block after block, flushed at least every :data:`FLUSH_PERIOD`."""
 
-    #: blocks waiting for the writer before the loop waits for it (what ``kill -9`` can lose on top of
-    #: the flush period: the writer formats a block of 1000 rows in about 3 ms, the loop steps it in 12)
+    #: blocks queued for the writer before the loop waits for it (a 1000-row block: 3 ms to write, 12 to step)
     MAX_QUEUED = 2
 
     def __init__(self, path: Path, trace: ControlTrace | None = None) -> None:
@@ -99,7 +92,8 @@ class TimeseriesWriter(Observer):
             return
         guidance = None
         if self._control:
-            guidance = np.broadcast_to(self.trace.latest, (len(steps), len(CONTROL_COLUMNS)))  # type: ignore[union-attr]
+            latest = self.trace.latest  # type: ignore[union-attr]
+            guidance = np.broadcast_to(latest, (len(steps), len(GUIDANCE_COLUMNS)))
         block = table(steps * rows.dt, data, self._layout, guidance)  # a copy: the rows' buffer is reused
         self.rows += len(steps)
         self._collect(self.MAX_QUEUED - 1)
@@ -146,9 +140,3 @@ def write_timeseries(result: RunResult, path: Path) -> None:
         f.write((",".join(header(layout.n_thrusters, guidance is not None, layout.command_name)) + "\n").encode())
         f.write(format_block(table(result.times, result.data, layout, guidance)))
 
-
-def read_timeseries(path: Path) -> tuple[list[str], np.ndarray]:
-    """(header, rows) of a timeseries.csv."""
-    with open(path) as f:
-        head = f.readline().strip().split(",")
-    return head, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)

@@ -1,15 +1,10 @@
 """Record the control bus to ``DIR/topics.mcap`` (the thesis' wish for rosbag, section 8.8).
 
-Every message published on a recorded topic becomes an MCAP message with JSON encoding and a JSON
-schema inferred from the first message, stamped with the simulated time, so that Foxglove (or the
-``mcap`` library, or ``bulletrov topics``) can plot any topic after the run: guidance, each
-controller's RPM and wrench, ``nav/truth`` against ``nav/estimate``, sensor samples. Sensor topics
-carry ``(stamp, values, valid)``: a sample is recorded once, when it is new. A large message that did
-not change since the last one on its topic (a path republished every tick) is recorded once per change.
-
-The file is written while the run goes (a chunk at least every second of wall time) and finished at
-the end, also after an error or an interrupt; a file cut short (the process was killed) still gives
-every message of its complete chunks to :func:`read_topics`.
+Every message on a recorded topic becomes an MCAP message (JSON, with a JSON schema inferred from the
+first message) stamped with the simulated time, for Foxglove, the ``mcap`` library or ``bulletrov
+topics``. A sensor sample is recorded once, when it is new; a large message that did not change (a path
+republished every tick) once per change. The file is written in chunks while the run goes (at least
+every second); a file cut short still gives its complete chunks to :func:`read_topics`.
 """
 
 from __future__ import annotations
@@ -39,8 +34,7 @@ UNCHANGED_LIMIT = 512
 
 
 def encode(value: Any) -> Any:
-    """A JSON-compatible form of a bus payload (dataclasses and dicts as objects, arrays as lists;
-    non-finite numbers as null)."""
+    """A JSON-compatible form of a bus payload (objects, lists; non-finite numbers as null)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: encode(getattr(value, f.name)) for f in dataclasses.fields(value) if f.name != "path"}
     if isinstance(value, dict):
@@ -60,12 +54,6 @@ def encode(value: Any) -> Any:
     if value is None or isinstance(value, str):
         return value
     return repr(value)
-
-
-def sensor_sample(msg: tuple[float, dict[str, Any], bool]) -> dict[str, Any]:
-    """A sensor topic's ``(stamp, values, valid)`` as one object."""
-    stamp, values, valid = msg
-    return {"stamp": float(stamp), **{k: encode(v) for k, v in values.items()}, "valid": bool(valid)}
 
 
 def json_schema(obj: Any) -> dict[str, Any]:
@@ -117,7 +105,8 @@ class TopicRecorder:
             if self._last.get(topic) == value[0]:
                 return
             self._last[topic] = value[0]
-            obj = sensor_sample(value)
+            stamp, values, valid = value  # a sensor's sample as one object
+            obj = {"stamp": float(stamp), **{k: encode(v) for k, v in values.items()}, "valid": bool(valid)}
         else:
             obj = encode(value)
             if not isinstance(obj, dict):
@@ -178,8 +167,7 @@ class TopicObserver(Observer):
 
 
 def read_topics(path: Path, topics: list[str] | None = None) -> dict[str, list[tuple[float, dict[str, Any]]]]:
-    """{topic: [(t [s], message), ...]} of a recorded file; of a file cut short, every message up to
-    where it breaks off (ValueError when not even its start is MCAP)."""
+    """{topic: [(t [s], message), ...]} of a recorded file (cut short: up to where it breaks off)."""
     out: dict[str, list[tuple[float, dict[str, Any]]]] = {}
     try:
         with open(path, "rb") as f:

@@ -1,31 +1,23 @@
 """The simulation as a ROS 1 node (``bulletrov ros``): the run's topics published live (with /clock),
 thruster commands and mapped bus topics subscribed, optional lockstep with an external controller.
 
-Commands arrive on rospy's threads and are applied by the loop between two periods of simulated time
-(``ros.sync_period``), so a command takes effect at a period boundary: with ``--sync`` the loop
-publishes the odometry at the boundary and steps the period only after a command for it arrived
-(deterministic for a controller that answers each odometry message), without it the loop runs as
-fast as it can (or paced to the wall clock with ``--realtime``) and applies what has arrived.
-A command older than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench).
+Commands arrive on rospy's threads and are applied by the loop at the boundaries of periods of simulated
+time (``ros.sync_period``): with ``--sync`` the loop publishes the odometry at the boundary and steps the
+period only after a command for it arrived; without it the loop applies what has arrived. A command older
+than ``ros.command_timeout`` simulated seconds stops the thrusters (and the wrench). A run is one node:
+one :class:`RosLink` (registration, publishers, outboxes, /clock) and a :class:`RosNode` per vehicle.
 
-A run is one node, of one vehicle or several: one :class:`RosLink` (registration, publishers, outboxes,
-/clock) and a :class:`RosNode` per vehicle on it, attached to that vehicle (several: its topics under
-``NS/NAME``), with its own commands and command timeout (:func:`run_bridge`).
-
-Publishing: each message is serialised once, by :mod:`bulletrov.ros.wire` (genpy's bytes, the
-publisher's ``seq`` in the header), into its topic's outbox; the outboxes go out at the end of a period
-of the loop (each period with ``--realtime``, else once :data:`FLUSH_INTERVAL` of wall time has passed)
-and before each wait of ``--sync``, one TCPROS write per subscriber connection with the messages since
-the last one in it (TCPROS frames are length-prefixed, so this is the stream rospy would
-write message by message). The writes are synchronous, in the loop's thread, under rospy's own publish
-lock of the topic: a subscriber that does not keep up slows the run down, the node drops nothing (the
-subscriber's own queue may: rosbag record keeps 100 messages a topic).
-(rospy's ``Publisher.publish`` with a queue hands each message to the connection's thread and yields the
-interpreter to it: about 100 us a message on two shared cores, more than a physics step.)
+Publishing: each message is serialised once (:mod:`bulletrov.ros.wire`) into its topic's outbox; the
+outboxes go out at the end of a period (each period with ``--realtime``, else once
+:data:`FLUSH_INTERVAL` of wall time has passed) and before each wait of ``--sync``, one TCPROS write per
+connection (length-prefixed frames: the stream rospy would write message by message), in the loop's
+thread under rospy's publish lock: a slow subscriber slows the run, the node drops nothing. (rospy's
+queued ``publish`` yields to the connection's thread: about 100 us a message, more than a physics step.)
 """
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import threading
 import time
@@ -56,8 +48,7 @@ class CommandTimeout(BulletrovError):
 
 
 def ros_to_bus(msg: Any, type_name: str) -> Any:
-    """A ROS message as a bus value: Float64MultiArray -> array, Float64 -> float, String -> str,
-    WrenchStamped (base_link FLU) -> body wrench FRD (6,), Odometry -> NavState (NED/FRD)."""
+    """A ROS message as a bus value (a WrenchStamped as the body wrench FRD, an Odometry as a NavState)."""
     from bulletrov.control.module import NavState
 
     if type_name == "std_msgs/Float64MultiArray":
@@ -74,14 +65,12 @@ def ros_to_bus(msg: Any, type_name: str) -> Any:
 
 _LENGTH = struct.Struct("<I")
 #: free-running, the outboxes go out at the end of a period once this much wall time [s] has passed
-#: since they last did (fewer, larger writes when periods take less; paced or in lockstep: each period)
 FLUSH_INTERVAL = 0.01
 
 
 @dataclass
 class Outbox:
-    """One published topic: its rospy publisher (registration, connections, lock), its serialiser, the
-    header numbering, and the framed messages not yet written."""
+    """One published topic: its rospy publisher, serialiser, header numbering and messages not yet written."""
 
     publisher: Any
     serialize: Serializer
@@ -115,16 +104,13 @@ class Outbox:
         finally:
             impl.release()
         for c in bad:
-            try:
+            with contextlib.suppress(Exception):
                 c.close()
-            except Exception:
-                pass
         return len(data)
 
 
 class RosLink:
-    """The node's side of the ROS graph: its registration, its publishers and their outboxes (shared by the
-    vehicles of a fleet, each a :class:`RosNode` on it), and the condition the commands are waited on."""
+    """The node's side of the ROS graph (shared by a fleet's nodes): registration, publishers, outboxes."""
 
     def __init__(self) -> None:
         self.rospy = import_rospy()
@@ -155,9 +141,7 @@ class RosLink:
         self.connected = True
 
     def _drop_own_clock(self) -> None:
-        """This node makes /clock: rospy, started with /use_sim_time already set (by an earlier run),
-        subscribed to it and would receive every clock message it sends (a thread deserialising 50 a
-        second); it reads no ROS time, so that subscription goes."""
+        """Drop rospy's subscription to /clock (this node makes it and reads no ROS time)."""
         from rospy.impl import simtime
 
         sub = getattr(simtime, "_clock_sub", None)
@@ -192,8 +176,7 @@ class RosLink:
         return box
 
     def wants(self, topic: str) -> bool:
-        """A topic not published yet is wanted (its first message makes the publisher); then only while
-        a subscriber is connected to it or to a topic below it."""
+        """A topic not published yet, or with a subscriber on it or below it."""
         if self.closed:
             return False
         impls = self._below.get(topic)
@@ -228,8 +211,7 @@ class RosLink:
             box.flush()
 
     def emit_static(self, topic: str, type_name: str, fields: cv.Fields) -> None:
-        """A latched message; the transforms of a static TFMessage topic accumulate (each vehicle of a
-        fleet adds its own), so its latched message carries all of them."""
+        """A latched message; a static TFMessage topic's transforms accumulate (one per vehicle)."""
         if type_name == "tf2_msgs/TFMessage":
             fields = {"transforms": cv.merge_transforms(self._statics.setdefault(topic, {}), fields["transforms"])}
         self.publisher(topic, type_name, latch=True).publish(self.builder.build(type_name, fields))
@@ -251,8 +233,7 @@ class RosLink:
 
 
 class RosNode(RosTopics):
-    """The live bridge of one vehicle: publishes what :class:`RosTopics` produces through its
-    :class:`RosLink` (its own, or the fleet's), takes that vehicle's commands from ROS."""
+    """The live bridge of one vehicle: its :class:`RosTopics` through a :class:`RosLink`, its commands from ROS."""
 
     clock = True
 
@@ -272,8 +253,7 @@ class RosNode(RosTopics):
 
     # -- ROS graph --------------------------------------------------------------------------------------
     def connect(self, name: str = "bulletrov") -> None:
-        """Register with the ROS master (a ConfigError when none answers at ROS_MASTER_URI) and subscribe
-        to the commands."""
+        """Register with the ROS master (:meth:`RosLink.connect`) and subscribe to the commands."""
         self.link.connect(name)
         self.subscribe_commands()
 
@@ -374,16 +354,13 @@ class RosNode(RosTopics):
 
 # -- the bridge of a run: one vehicle or several --------------------------------------------------------------
 def follows_ros(sim: "VehicleView") -> bool:
-    """Whether a vehicle's thrusters follow ROS: it has no control system driving them (no control
-    section, or one without ``control.thrusters``), or its thruster topic is fed from ROS (one of its
-    ``ros.subscribe`` entries)."""
+    """Whether a vehicle's thrusters follow ROS: no control system drives them, or ROS feeds their topic."""
     cfg = sim.scenario.config
     return cfg.control is None or cfg.control.thrusters is None or cfg.control.thrusters in cfg.ros.subscribe
 
 
 def lockstep_vehicles(fleet: "WorldRun") -> list[str]:
-    """The vehicles ``--sync`` waits for: every vehicle whose thrusters follow ROS (:func:`follows_ros`),
-    a ConfigError when there is none among several; one vehicle's commands are always waited for."""
+    """The vehicles ``--sync`` waits for: those whose thrusters follow ROS (one vehicle: always it)."""
     if not fleet.several:
         return list(fleet.vehicles)
     waited = [name for name, v in fleet.vehicles.items() if follows_ros(v)]
@@ -395,8 +372,7 @@ def lockstep_vehicles(fleet: "WorldRun") -> list[str]:
 
 
 def vehicle_nodes(fleet: "WorldRun", link: RosLink | None = None) -> dict[str, RosNode]:
-    """One :class:`RosNode` per vehicle of the run, all on one :class:`RosLink` (attach each to its
-    vehicle); the first vehicle's publishes /clock; contacts name another vehicle by its base_link frame."""
+    """One :class:`RosNode` per vehicle, on one :class:`RosLink`; the first vehicle's publishes /clock."""
     link = link if link is not None else RosLink()
     nodes = {name: RosNode(v.scenario.config.ros, v.model.n_thrusters, link) for name, v in fleet.vehicles.items()}
     frames = {name: f"{n.name}/base_link" for name, n in nodes.items()}
@@ -408,12 +384,8 @@ def vehicle_nodes(fleet: "WorldRun", link: RosLink | None = None) -> dict[str, R
 
 def run_bridge(fleet: "WorldRun", nodes: dict[str, RosNode], sync: bool = False, realtime: bool = False,
                wait: bool = False) -> None:
-    """Drive the run to its end as one ROS node with a :class:`RosNode` per vehicle (attached to it; the
-    run's own errors end it and are raised).
-
-    ``--sync``: at each boundary the clock and every vehicle's odometry go out, and the period is stepped
-    once a command arrived for every vehicle whose thrusters follow ROS (:func:`lockstep_vehicles`);
-    ``--wait``: the run starts once a command arrived for any vehicle."""
+    """Drive the run to its end as one ROS node with a :class:`RosNode` attached to each vehicle (``sync``:
+    each period waits for the :func:`lockstep_vehicles`; ``wait``: the run waits for a first command)."""
     first = next(iter(nodes.values()))
     ros, link = first.ros, first.link  # (the node's keys are the same for every vehicle)
     label = fleet.label
@@ -458,8 +430,7 @@ def _publish_boundary(fleet: "WorldRun", nodes: dict[str, RosNode]) -> None:
 
 def _wait_for(nodes: dict[str, RosNode], seen: dict[str, int], names: list[str], timeout: float, what: str,
               every: bool = True) -> None:
-    """Until a command arrived for every vehicle of ``names`` (``every=False``: for one of them) since
-    ``seen``; a CommandTimeout naming the topics of those still waited for."""
+    """Until a command arrived since ``seen`` for every vehicle of ``names`` (``every=False``: for one)."""
     first = next(iter(nodes.values()))
     test = all if every else any
 

@@ -1,20 +1,7 @@
 """What a run says on ROS topics: one observer that turns the simulation's events into ROS messages
-(the topic table of docs/ros.md) and hands them to an emitter: the live node publishes them, the bag
-recorder writes them. Both therefore carry the same topics, types and stamps.
-
-=================================  ========================================  ========================
-topic                              type                                      when
-=================================  ========================================  ========================
-/clock                             rosgraph_msgs/Clock                       live only, every step
-NS/odom                            nav_msgs/Odometry (odom ENU, base_link)   ``ros.rate``
-/tf                                tf2_msgs/TFMessage odom -> NS/base_link   ``ros.rate``
-/tf_static                         tf2_msgs/TFMessage (NED/FRD, sensors)     once, latched
-NS/thrusters/rpm_applied           std_msgs/Float64MultiArray                ``ros.rate``
-NS/sensors/NAME                    by sensor type (see ``SENSOR_TOPICS``)    as delivered
-NS/contacts                        gazebo_msgs/ContactsState (odom)          each step in contact
-NS/current                         geometry_msgs/Vector3Stamped (odom ENU)   when it changes
-bus topics in ``ros.publish``      by value (see :func:`bus_message`)        as published
-=================================  ========================================  ========================
+(the topic table of docs/ros.md; sensors by ``SENSOR_TOPICS``, bus topics by :func:`bus_message`) and
+hands them to an emitter: the live node publishes them, the bag recorder writes them, with the same
+topics, types and stamps.
 """
 
 from __future__ import annotations
@@ -37,8 +24,7 @@ if TYPE_CHECKING:
     from bulletrov.observer import VehicleView
 
 
-#: the topics of a sensor by its type, below ``NS/sensors/NAME``: (suffix, message type); a plug-in
-#: sensor's measurement goes out as one std_msgs/Float64MultiArray (:func:`sensor_messages` makes them)
+#: the topics of a sensor by its type, below ``NS/sensors/NAME``: (suffix, message type) (:func:`sensor_messages`)
 SENSOR_TOPICS: dict[str, tuple[tuple[str, str], ...]] = {
     "imu": (("", "sensor_msgs/Imu"),),
     "depth": (("", "sensor_msgs/FluidPressure"), ("/depth", "std_msgs/Float64")),
@@ -67,9 +53,8 @@ def nav_state_odometry(state: NavState, name: str, frame: str = "odom") -> tuple
 
 
 def bus_message(value: Any, t: float, name: str) -> tuple[str, cv.Fields]:
-    """A bus value as a ROS message: NavState -> nav_msgs/Odometry, a number -> std_msgs/Float64, numbers
-    (an array, a list, a dataclass of numbers) -> std_msgs/Float64MultiArray (a dataclass's field names as
-    the dimension labels), a path (waypoints) -> nav_msgs/Path, anything else -> std_msgs/String."""
+    """A bus value as a ROS message: NavState -> Odometry, a number -> Float64, numbers (arrays, a dataclass's
+    fields as labels) -> Float64MultiArray, waypoints -> nav_msgs/Path, anything else -> String."""
     if isinstance(value, NavState):
         return nav_state_odometry(value, name)
     if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
@@ -106,8 +91,7 @@ class RosTopics(Observer):
         self.ros = ros
         self.name = ros.vehicle
         self.stride = 1
-        #: the names of the bodies this vehicle touches as its contacts name them (in a fleet: another
-        #: vehicle's name -> its ``NAME/base_link``); bodies not listed keep their names (``seabed``)
+        #: contact body names as ROS names them (a fleet: another vehicle's name -> ``NAME/base_link``)
         self.body_names: dict[str, str] = {}
 
     # -- to implement ---------------------------------------------------------------------------------
@@ -120,13 +104,11 @@ class RosTopics(Observer):
         self.emit(topic, type_name, fields, 0.0)
 
     def wants(self, topic: str) -> bool:
-        """Whether messages on ``topic`` (or on topics below it) go anywhere: the live node builds
-        nothing for a topic nobody subscribes to, as ROS nodes do; a bag wants everything."""
+        """Whether messages on ``topic`` (or below it) go anywhere (the live node: a subscriber; a bag: all)."""
         return True
 
     def standard_topics(self, sim: "VehicleView") -> list[tuple[str, str]]:
-        """(topic, type) of every topic of the table known before the run (the live node advertises
-        them at its start; the ``ros.publish`` entries take the type of their first bus value)."""
+        """(topic, type) of every topic known before the run (``ros.publish`` entries: not before)."""
         out = [("/clock", "rosgraph_msgs/Clock")] if self.clock else []
         out += [(self.ros.topic("odom"), "nav_msgs/Odometry"), ("/tf", "tf2_msgs/TFMessage"),
                 (self.ros.topic("thrusters/rpm_applied"), "std_msgs/Float64MultiArray"),
@@ -213,9 +195,8 @@ class RosTopics(Observer):
                                                          float(cfg.fov_deg)), t)  # type: ignore[attr-defined]
 
     def _sonar(self, sensor: "Sensor", message: tuple[float, dict[str, np.ndarray], bool]) -> None:
-        """A sonar's ping: ``image`` its (range bins x beams) echo intensity, 32FC1 (row 0 the nearest
-        bin, column 0 the port-most beam; bins and bearings in the sonar's config), ``image_fan`` the
-        fan-shaped picture of DIR/sensors/sonar/ (mono8, forward up)."""
+        """A sonar's ping: ``image`` its (range bins x beams) echo intensity, 32FC1 (row 0 the nearest bin,
+        column 0 the port-most beam), ``image_fan`` the fan picture of DIR/sensors/sonar/ (mono8)."""
         base = self.ros.topic(f"sensors/{sensor.name}")
         if not self.wants(base):
             return
@@ -250,8 +231,7 @@ def noise_variance(sensor: "Sensor", field: str) -> np.ndarray:
 
 def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], valid: bool, name: str,
                     topic: str, variance: Any = noise_variance) -> list[tuple[str, str, cv.Fields]]:
-    """The ROS messages of one delivered measurement: [(topic, type, fields)]; ``variance(sensor, field)``
-    gives the noise variances for the covariances."""
+    """The ROS messages of one delivered measurement: [(topic, type, fields)] (``variance``: for covariances)."""
     frame = f"{name}/{sensor.name}_link"
     kind = sensor.type_name
     if kind == "imu":
@@ -260,16 +240,14 @@ def sensor_messages(sensor: "Sensor", t: float, values: dict[str, np.ndarray], v
     if kind == "depth":
         return [(topic, *cv.fluid_pressure(t, frame, float(values["pressure"][0]), float(variance(sensor, "pressure")[0]))),
                 (f"{topic}/depth", "std_msgs/Float64", {"data": float(values["depth"][0])})]
-    if kind == "dvl":
+    if kind in ("dvl", "altimeter"):
         cfg = sensor.cfg
+        altitude = cv.range_msg(t, frame, float(values["altitude"][0]), float(getattr(cfg, "min_range", 0.0)),
+                                float(getattr(cfg, "max_range", 100.0)))
+        if kind == "altimeter":
+            return [(topic, *altitude)]
         return [(topic, *cv.twist_with_covariance(t, frame, values["velocity"], variance(sensor, "velocity"))),
-                (f"{topic}/altitude", *cv.range_msg(t, frame, float(values["altitude"][0]),
-                                                    float(getattr(cfg, "min_range", 0.0)),
-                                                    float(getattr(cfg, "max_range", 100.0))))]
-    if kind == "altimeter":
-        cfg = sensor.cfg
-        return [(topic, *cv.range_msg(t, frame, float(values["altitude"][0]), float(getattr(cfg, "min_range", 0.0)),
-                                      float(getattr(cfg, "max_range", 100.0))))]
+                (f"{topic}/altitude", *altitude)]
     if kind == "heading":
         return [(topic, *cv.heading(t, frame, values["attitude"], variance(sensor, "attitude")))]
     if kind == "usbl":

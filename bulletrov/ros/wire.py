@@ -1,13 +1,10 @@
 """The ROS 1 wire format (TCPROS and ROS 1 bags) of the field dicts of :mod:`bulletrov.ros.convert`,
-without ROS: one serialising function per message type, generated once from the type's message
-definition (genpy's full text, shipped in ``ros1_msgdefs.json``), with the fixed-size runs of numbers
-packed by one precompiled :class:`struct.Struct` each. The bytes are genpy's for the same values (tested
-field by field against genpy's ``serialize`` where ROS is installed).
+without ROS: one serialising function per message type, generated once from its definition (genpy's full
+text, in ``ros1_msgdefs.json``), fixed-size runs of numbers packed by one :class:`struct.Struct` each;
+genpy's bytes for the same values (tested against genpy where ROS is installed).
 
-Conventions of the field dicts (as :class:`bulletrov.ros.messages.RospyBuilder` reads them): a missing
-field takes its type's default (0, "", empty, a message of defaults); ``time`` and ``duration`` fields are
-float seconds, rounded to the nanosecond; ``uint8[]`` takes bytes (or numbers). The top-level header's
-``seq`` is the argument ``seq`` (a ROS 1 publisher numbers its messages there; genpy's ``_has_header``).
+A missing field takes its type's default; ``time`` and ``duration`` fields are float seconds, rounded to
+the nanosecond; ``uint8[]`` takes bytes (or numbers); the top-level header's ``seq`` is the argument ``seq``.
 """
 
 from __future__ import annotations
@@ -37,8 +34,7 @@ _STRING_CONSTANT = re.compile(r"^string\s+\w+\s*=")
 
 @functools.cache
 def ros1_definitions() -> dict[str, dict[str, str]]:
-    """The ROS 1 (Noetic) message definitions of the types a run sends, as genpy spells them (taken from
-    Debian's ROS packages; gazebo_msgs from gazebo_ros_pkgs): ``{type: {full_text, md5sum}}``."""
+    """The ROS 1 (Noetic) definitions of the types a run sends (genpy's): ``{type: {full_text, md5sum}}``."""
     return json.loads((Path(__file__).parent / "ros1_msgdefs.json").read_text())
 
 
@@ -85,8 +81,7 @@ def parse_definitions(full_text: str, type_name: str) -> dict[str, list[Field]]:
 
 
 def split_stamp(t: float) -> tuple[int, int]:
-    """(seconds, nanoseconds in [0, 1e9)) of a time or a duration [s], rounded to the nanosecond (genpy's
-    canonical form)."""
+    """(seconds, nanoseconds in [0, 1e9)) of a time or a duration [s], rounded to the nanosecond."""
     ns = int(round(float(t) * 1e9))
     return ns // 1_000_000_000, ns % 1_000_000_000
 
@@ -117,8 +112,7 @@ _EMPTY: Fields = {}
 
 
 class _Generator:
-    """Writes the source of one type's serialising function: fixed-size runs are collected as
-    (struct code, expression) and packed at once; strings and arrays end a run."""
+    """Writes the source of one type's serialising function (fixed-size runs packed at once)."""
 
     def __init__(self, types: dict[str, list[Field]], namespace: dict[str, Any]) -> None:
         self.types = types
