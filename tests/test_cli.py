@@ -98,15 +98,41 @@ def test_compare_writes_differences(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("dt", [0.01, 0.001])
-def test_realtime_keeps_up(tmp_path, capsys, dt):
-    """--realtime paces to the wall clock and never falls behind, up to a 1 kHz loop (how long the run
-    took is the benchmark's business: a wall-time bound in a test flakes under load)."""
+def test_realtime_is_paced_to_the_wall_clock(tmp_path, capsys, dt):
+    """--realtime is never faster than the wall clock, up to a 1 kHz loop (how far it lags on a loaded
+    machine is the benchmark's business: the pacing itself is checked on a clock of the test's own below)."""
     s = short_scenario(tmp_path, simulation={"dt": dt, "duration": 1.0})
     out = tmp_path / "rt"
     assert main(["run", str(s), "--out", str(out), "--no-plots", "--no-progress", "--realtime"]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["wall_time"] >= 0.95  # paced: not faster than the wall clock
-    assert summary["realtime"]["max_lag"] < 0.05
+    assert summary["wall_time"] >= 0.95 and summary["realtime"]["max_lag"] >= 0.0
+
+
+def test_realtime_makes_up_a_stall_and_reports_it_as_the_largest_lag(tmp_path, monkeypatch, capsys):
+    """On a clock the test drives (each reading costs 10 us, one 0.2 s stall 0.3 s in): the run waits
+    for the wall clock, falls 0.2 s behind at the stall, catches up without waiting and ends on time."""
+    import bulletrov.world_run as world_run
+
+    class Clock:
+        now, stalled = 0.0, False
+
+        def perf_counter(self) -> float:
+            self.now += 1e-5
+            if not self.stalled and self.now > 0.3:
+                self.stalled, self.now = True, self.now + 0.2
+            return self.now
+
+        def sleep(self, seconds: float) -> None:
+            self.now += seconds
+
+    monkeypatch.setattr(world_run, "time", Clock())
+    s = short_scenario(tmp_path, simulation={"dt": 0.01, "duration": 1.0})
+    out = tmp_path / "rt"
+    assert main(["run", str(s), "--out", str(out), "--no-plots", "--no-progress", "--realtime"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    # the stall less the block it fell in (10 ms steps), not more: the schedule is absolute
+    assert 0.2 - 0.0105 <= summary["realtime"]["max_lag"] <= 0.2 + 1e-3
+    assert 1.0 <= summary["wall_time"] < 1.01  # paced, and the stall made up by the end
 
 
 # ---- bad input: exit 2, one line naming file and key, no traceback, nothing in --out -------------
