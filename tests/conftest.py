@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import signal
 from typing import Any
 
 import numpy as np
@@ -16,6 +17,12 @@ from bulletrov.frames import quat_from_euler, quat_to_rotation
 from bulletrov.thrusters import ThrusterParams, advance_velocities, saturate_rpm, thrust_from_rps
 
 pytest_plugins = ["rosmaster"]  # the ros_env fixture: a real rosmaster for the ROS tests
+
+# A suite started in the background (`cmd &` in a script, nohup, some CI runners) inherits SIGINT
+# ignored, and an ignored signal stays ignored across exec: the tests' Ctrl-C to a run they started
+# would be lost. With a handler here (in every xdist worker) the runs start with SIGINT at its default.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 from bulletrov.simulation import RunResult, Simulation
 
 
