@@ -2,7 +2,8 @@
 "the bridge costs under 50 us of wall time per SITL frame, so SITL's own speed bounds the run").
 
 A stand-in for SITL in this process sends servo packets over loopback UDP to the bridge's socket and
-reads each reply; the bridge receives, parses, maps the PWM to thruster commands, steps the simulation
+reads each reply (each repeat on a new simulation from the scenario's start: the vehicle dives from the
+surface, in free water, the same seconds for every repeat and either bridge); the bridge receives, parses, maps the PWM to thruster commands, steps the simulation
 one frame, builds the JSON reply and sends it. Timed per frame, on the bridge's side only: from just
 before its ``recvfrom`` (the packet already waiting) to the return of its ``sendto``, minus the time in
 ``Simulation.step``. The stand-in's own send and receive are SITL's side and left out. Servo values
@@ -18,7 +19,7 @@ processes take from it), for bluerov2_ardusub (1 ms steps, IMU at every step, no
 least of the repeats (on a loaded machine, the repeat others disturbed least).
 
 With ``--against REF`` (a git revision of this repository, e.g. ``4f6627b``, the bridge before it was
-made faster) the bridge of REF runs too, on the same simulation, repeat by repeat with this one, and
+made faster) the bridge of REF runs too, repeat by repeat with this one (each on a new simulation), and
 the ratios of this one to it are printed (what holds on a machine others load).
 
     python benchmarks/sitl_bridge.py [--frames 5000] [--repeats 5] [--against REF]
@@ -35,6 +36,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from bulletrov.config import load_scenario
 from bulletrov.simulation import Simulation
@@ -72,6 +74,8 @@ def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> dict
     # the parts: the same work as handle() with a clock between them
     parts = dict.fromkeys(PARTS, 0.0)
     clock = time.perf_counter
+    replies = getattr(bridge, "replies", None)  # (REF's bridges answered on the receiving socket)
+    send = replies.send if replies is not None else bridge.sock.sendto
     for i, raw in enumerate(packets):
         sitl.sendto(servo_packet(1000, first + frames + i, [1500 + (i % 200)] * 8 + [1500] * 8), addr)
         t0 = clock()
@@ -85,7 +89,7 @@ def one_repeat(bridge: Bridge, sim: Simulation, frames: int, first: int) -> dict
         t4 = clock()
         reply = bridge.reply()
         t5 = clock()
-        bridge.sock.sendto(reply, where)
+        send(reply, where)
         t6 = clock()
         for k, dt in zip(PARTS, (t1 - t0, t2 - t1, t3 - t2, t5 - t4, t6 - t5)):
             parts[k] += dt
@@ -113,9 +117,8 @@ class _StepCpu:
         del self.sim.step
 
 
-def old_bridge(ref: str, sim: Simulation, new: Bridge) -> object:
-    """The bridge of git revision ``ref`` (its bridge, protocol and servo modules, loaded from git) for
-    ``sim``, with the same servo map and sensors as ``new``."""
+def ref_modules(ref: str) -> dict[str, Any]:
+    """The bridge, protocol and servo modules of git revision ``ref``, loaded from git."""
     root = Path(__file__).resolve().parents[1]
     folder = Path(tempfile.mkdtemp(prefix="bulletrov-sitl-ref-"))
     modules = {}
@@ -132,14 +135,38 @@ def old_bridge(ref: str, sim: Simulation, new: Bridge) -> object:
         sys.modules[spec.name] = module
         spec.loader.exec_module(module)
         modules[name] = module
-    m = new.map
-    ref_map = modules["servos"].ServoMap(m.servo, m.thruster, m.sign, m.pwm_us, m.command, m.n_thrusters)
+    return modules
+
+
+def build(scenario: Any, ref: dict[str, Any] | None = None) -> tuple[Simulation, Any]:
+    """A new simulation of ``scenario`` and its bridge (this one's, or the one of ``ref``'s modules), the
+    socket set up as its ``serve()`` sets it."""
+    sim = Simulation(scenario, keep=False)
     sock = open_socket(0)
-    if hasattr(modules["bridge"], "set_receive_timeout"):
-        modules["bridge"].set_receive_timeout(sock, IDLE_S)
+    m = servo_map(scenario.vehicle.ardusub, sim.model.n_thrusters)
+    imu, ranges = sim.sensors[0], _rangefinders(sim.sensors)
+    if ref is None:
+        set_receive_timeout(sock, IDLE_S)
+        return sim, Bridge(sim, sock, m, imu, ranges)
+    ref_map = ref["servos"].ServoMap(m.servo, m.thruster, m.sign, m.pwm_us, m.command, m.n_thrusters)
+    if hasattr(ref["bridge"], "set_receive_timeout"):
+        ref["bridge"].set_receive_timeout(sock, IDLE_S)
     else:  # (as its serve() had it: CPython's socket timeout)
         sock.settimeout(IDLE_S)
-    return modules["bridge"].Bridge(sim, sock, ref_map, new.imu, new.rangefinders)
+    return sim, ref["bridge"].Bridge(sim, sock, ref_map, imu, ranges)
+
+
+def measure(scenario: Any, frames: int, first: int, ref: dict[str, Any] | None = None) -> dict[str, float]:
+    """:func:`one_repeat` on a new simulation and bridge, after a warm-up of 500 frames."""
+    sim, bridge = build(scenario, ref)
+    try:
+        one_repeat(bridge, sim, 500, first)  # warm up: caches filled
+        return one_repeat(bridge, sim, frames, first + 500)
+    finally:
+        bridge.sock.close()
+        if hasattr(bridge, "close"):
+            bridge.close()
+        sim.close()
 
 
 def main() -> None:
@@ -149,19 +176,13 @@ def main() -> None:
     ap.add_argument("--against", default=None, metavar="REF", help="also run the bridge of this git revision")
     args = ap.parse_args()
     scenario = load_scenario("bluerov2_ardusub", [SENSORS])
-    sim = Simulation(scenario, keep=False)
-    sock = open_socket(0)
-    set_receive_timeout(sock, IDLE_S)
-    bridge = Bridge(sim, sock, servo_map(scenario.vehicle.ardusub, sim.model.n_thrusters), sim.sensors[0],
-                    _rangefinders(sim.sensors))
-    ref = old_bridge(args.against, sim, bridge) if args.against else None
-    one_repeat(bridge, sim, 500, 1)  # warm up: kernels compiled or loaded, caches filled
+    ref = ref_modules(args.against) if args.against else None
+    measure(scenario, 500, 1)  # kernels compiled or loaded
     results, ref_results = [], []
     for r in range(args.repeats):
         if ref is not None:
-            one_repeat(ref, sim, 500, 5_000_000 * (r + 1))  # (its own caches filled)
-            ref_results.append(one_repeat(ref, sim, args.frames, 5_000_000 * (r + 1) + 1000))  # type: ignore[arg-type]
-        results.append(one_repeat(bridge, sim, args.frames, 10_000 * (r + 1)))
+            ref_results.append(measure(scenario, args.frames, 1_000_000 * (r + 1), ref))
+        results.append(measure(scenario, args.frames, 1_000_000 * (r + 1)))
     med = {k: statistics.median(r[k] for r in results) for k in results[0]}
     print(f"bluerov2_ardusub, {args.frames} frames x {args.repeats} repeats (median):")
     print(f"  bridge per SITL frame (receive, parse, PWM map, reply, send): {med['bridge']:.1f} us")
@@ -174,13 +195,11 @@ def main() -> None:
           f"CPU {least['cpu']:.1f} us")
     if ref_results:
         old = {k: statistics.median(r[k] for r in ref_results) for k in ref_results[0]}
-        print(f"  against {args.against}, repeat by repeat on the same simulation (this / that):")
+        print(f"  against {args.against}, repeat by repeat, each on a simulation of its own (this / that):")
         print("    " + ", ".join(f"{k} {med[k] / old[k]:.2f}" for k in ("bridge", "cpu", *PARTS)))
         its = {k: min(r[k] for r in ref_results) for k in ("bridge", "cpu")}
         print(f"    its bridge / step: {old['bridge'] / old['step']:.2f} (its bridge {old['bridge']:.1f} us; least over "
               f"the repeats {its['bridge']:.1f} us, CPU {its['cpu']:.1f} us)")
-    sock.close()
-    sim.close()
 
 
 if __name__ == "__main__":

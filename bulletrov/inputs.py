@@ -39,14 +39,28 @@ class InputSchedule:
         At or after the last entry (a command while the simulation runs, past its schedule) this takes
         constant time and forgets the segments before ``step``, which the simulation has passed."""
         if step >= self._starts[-1]:
-            _, r0, w0 = self._segments[-1]
-            seg = (step, r0 if rpm is None else np.array(rpm, dtype=float),
-                   w0 if wrench is None else np.array(wrench, dtype=float))
-            self._entries = {step: (seg[1], seg[2])}
-            self._segments, self._starts = [seg], [step]
+            _, r, w = self._segments[-1]
+            if rpm is not None:
+                r = np.array(rpm, dtype=float)
+            if wrench is not None:
+                w = np.array(wrench, dtype=float)
+            self._entries = {step: (r, w)}
+            self._segments, self._starts = [(step, r, w)], [step]
             return
         self._merge(step, rpm, wrench)
         self._resolve()
+
+    def live_rpm(self, step: int) -> np.ndarray:
+        """The RPM from physics step ``step`` on, whatever the schedule sets later (its wrench holds), as an
+        array the caller writes in place before the steps it commands: a driver that commands every
+        frame (the SITL bridge) without a schedule entry each time. Starts at the RPM in force at
+        ``step``; a later :meth:`set` of the RPM ends it (the array then drives nothing)."""
+        live = np.array(self.at_step(step)[0], dtype=float)
+        entries = {s: (None, w) if s > step else (r, w) for s, (r, w) in self._entries.items()}
+        entries[step] = (live, entries.get(step, (None, None))[1])
+        self._entries = entries
+        self._resolve()
+        return live
 
     def _resolve(self) -> None:
         segs: list[tuple[int, np.ndarray, np.ndarray]] = []

@@ -188,6 +188,8 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
         repeat = json.loads(sitl.recv(4096))
         sitl.sendto(b"not a servo packet", ("127.0.0.1", port))
         sitl.sendto(servo_packet(1000, 201, [1500] * 16)[:30] + b"\0" * 12, ("127.0.0.1", port))
+        # a servo packet with 1000 bytes after it: longer than the bridge's buffer, cut, still refused
+        sitl.sendto(servo_packet(1000, 201, [1500] * 32) + b"\0" * 1000, ("127.0.0.1", port))
         time.sleep(0.5)  # nothing more: the simulation waits
         sitl.sendto(servo_packet(1000, 201, [1700] * 8 + [1500] * 8), ("127.0.0.1", port))
         last = json.loads(sitl.recv(4096))
@@ -210,7 +212,7 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["status"] == "ended" and summary["steps"] == 201
     s = summary["sitl"]
-    assert (s["frames"], s["repeated"], s["foreign"], s["malformed"]) == (201, 1, 1, 1)
+    assert (s["frames"], s["repeated"], s["foreign"], s["malformed"]) == (201, 1, 2, 1)
     rows = np.loadtxt(tmp_path / "run" / "timeseries.csv", delimiter=",", skiprows=1)
     assert rows[-1, 0] == pytest.approx(0.2, abs=1e-9)  # output.rate 50: a row every 20 steps
     assert "no packet for 2 s" in out

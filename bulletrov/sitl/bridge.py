@@ -18,12 +18,16 @@ without a reply) is answered again without a step, unless it crossed the reply (
 :data:`CROSSED_S` of it: SITL would take a second copy for its next frame's reply). Anything else on
 the port is counted and ignored. A script may hold the run at a simulated time
 (:mod:`bulletrov.sitl.control`).
+
+The frame's own cost is kept small (the issue's budget is 50 us): the commands are written in place
+into the vehicle's live RPM array (:meth:`~bulletrov.inputs.InputSchedule.live_rpm`), the state and
+the IMU's measurement are read as plain floats from what the run's observers hear (:class:`LastSample`),
+and replies go out on a socket connected to SITL (:class:`ReplySocket`).
 """
 
 from __future__ import annotations
 
 import math
-import operator
 import socket
 import struct
 from dataclasses import dataclass, field
@@ -33,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 from bulletrov.errors import BulletrovError
 from bulletrov.observer import Observer
-from bulletrov.sitl.protocol import BY_SIZE, MAX_FRAME_RATE_HZ, Refused, ServoPacket, fill_reply, \
+from bulletrov.sitl.protocol import BY_SIZE, MAX_FRAME_RATE_HZ, Refused, ServoPacket, \
     parse_servo_packet, reply_format, steps_per_frame
 from bulletrov.sitl.servos import ServoMap
 
@@ -43,7 +47,9 @@ if TYPE_CHECKING:
     from bulletrov.sitl.control import TimeControl
     from bulletrov.simulation import Simulation
 
-MAX_DATAGRAM = 2048
+#: the receive buffer [bytes]: SITL's packets are 40 or 72 bytes; a longer datagram is cut to this (and refused).
+#: A small buffer is a cheaper receive (CPython allocates it, then shrinks it to the datagram)
+MAX_DATAGRAM = 256
 #: a repeated frame within this long [s] of its reply crossed the reply (SITL re-sends after 1 s
 #: without one): not answered again (SITL would take the second copy for its next frame's reply)
 CROSSED_S = 0.5
@@ -82,17 +88,29 @@ class BridgeStats:
 
 
 class LastSample(Observer):
-    """The newest sample of a vehicle's steps, kept from each block the run hears (its 13-state as
-    plain floats, and its step): what the bridge answers with, read without asking the engine again."""
+    """What the bridge answers with, kept from what the run's observers hear (read without asking the
+    engine or the sensors again): the newest sample's 13-state as plain floats and its step, the IMU's
+    newest CSV row (its measurement as plain floats), and whether a rangefinder has measured since the
+    reply's text for them was made."""
 
-    def __init__(self) -> None:
+    def __init__(self, imu: "Sensor", rangefinders: "tuple[Sensor, ...]") -> None:
         self.k = -1  #: the sample's step (-1: none yet)
         self.state: list[float] = []  #: its state, world NED / body FRD (bulletrov.state's 13 numbers)
+        self.imu = imu
+        self.imu_row: list[float] | None = None  #: the IMU's newest row (Sensor.sample's: t, outputs, ...)
+        self.rangefinders = rangefinders
+        self.ranges_new = True  #: a rangefinder has measured anew (the reply's format is to be made again)
 
     def on_rows(self, sim: "VehicleView", rows: Rows) -> None:
         data = rows.data
         self.k = rows.k0 + data.shape[0] - 1
         self.state = data[-1, :STATE_COLUMNS].tolist()
+
+    def on_sensor(self, sim: "VehicleView", sensor: "Sensor", row: list[float]) -> None:
+        if sensor is self.imu:
+            self.imu_row = row
+        elif sensor in self.rangefinders:
+            self.ranges_new = True
 
 
 def open_socket(port: int, host: str = "127.0.0.1") -> socket.socket:
@@ -100,6 +118,32 @@ def open_socket(port: int, host: str = "127.0.0.1") -> socket.socket:
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind((host, port))
     return sock
+
+
+class ReplySocket:
+    """Where the replies go: a UDP socket connected to the SITL that sent the frame, connected anew when
+    another does (a restarted SITL sends from a new port). A connected socket keeps its route: a reply
+    costs the kernel about 3 us less than ``sendto`` on the receiving socket, which looks the route up
+    for every datagram. SITL reads its replies from any address (``SIM_JSON.cpp``: ``recv`` on a socket
+    it does not connect), so they may come from this socket's own port."""
+
+    def __init__(self) -> None:
+        self.sock: socket.socket | None = None
+        self.peer: Any = None  #: the address it is connected to
+
+    def send(self, data: bytes, addr: Any) -> None:
+        """``data`` to ``addr`` (SITL's address, as ``recvfrom`` gave it)."""
+        if addr != self.peer:
+            if self.sock is None:
+                self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.sock.connect(addr)
+            self.peer = addr
+        self.sock.send(data)  # type: ignore[union-attr]
+
+    def close(self) -> None:
+        if self.sock is not None:
+            self.sock.close()
+            self.sock, self.peer = None, None
 
 
 def set_receive_timeout(sock: socket.socket, timeout_s: float) -> None:
@@ -130,7 +174,8 @@ class Bridge:
     rangefinders
         (sensor, output) per ``rng_N``, in order: the altimeter's ``altitude``, the DVL's ``altitude``.
     vehicle
-        The vehicle (``inputs``, ``attach``); None: ``run`` itself (one vehicle).
+        The vehicle (``inputs``, ``attach``, ``k``); None: ``run`` itself (one vehicle). Its RPM is the
+        bridge's from the vehicle's current step on (:meth:`~bulletrov.inputs.InputSchedule.live_rpm`).
     control
         A script's hold on simulated time (:mod:`bulletrov.sitl.control`); None: SITL alone sets the pace.
     """
@@ -150,12 +195,25 @@ class Bridge:
         self._sent_at = 0.0  #: when the last reply went (perf_counter) [s]
         self._pwm: tuple[int, ...] | None = None
         self._commands: list[float] | None = None
-        self._inputs = self.vehicle.inputs
-        self._sample = self.vehicle.attach(LastSample())
+        # the thrusters' commands, written in place before each frame's steps (no schedule entry a frame)
+        self._rpm = self.vehicle.inputs.live_rpm(self.vehicle.k)
+        if self._rpm.shape != (servo_map.n_thrusters,):
+            raise ValueError(f"the servo map drives {servo_map.n_thrusters} thrusters, the vehicle has {self._rpm.size}")
+        self._write_rpm = struct.Struct(f"={servo_map.n_thrusters}d").pack_into
+        self._sample = self.vehicle.attach(LastSample(imu, tuple(s for s, _ in rangefinders)))
         self.control = control
         self._dt = float(run.dt)
-        self._range_from: list[Any] = []
         self._format = reply_format()  #: the reply's format with the rangefinders' newest text
+        self.replies = ReplySocket()
+        # where the IMU's row has its angular rate and specific force (after its time)
+        at, start = {}, 1
+        for o in imu.outputs:
+            at[o.name], start = start, start + o.size
+        self._gyro_at, self._accel_at = at["angular_rate"], at["specific_force"]
+
+    def close(self) -> None:
+        """Close the reply socket (the receiving one is the caller's)."""
+        self.replies.close()
 
     @property
     def started(self) -> bool:
@@ -197,7 +255,7 @@ class Bridge:
         held = self.answer(addr)
         stats = self.stats
         stats.step_s += t2 - t1
-        stats.bridge_s += (t1 - t0) + (perf_counter() - t2) - held
+        stats.bridge_s += (t1 - t0) + (self._sent_at - t2) - held
         return True
 
     def accept(self, data: bytes, addr: Any) -> tuple[int, ...] | None:
@@ -211,14 +269,15 @@ class Bridge:
                 if count == last and self._reply is not None:
                     self.stats.repeated += 1
                     if perf_counter() - self._sent_at > CROSSED_S:  # (the reply was lost)
-                        self.sock.sendto(self._reply, addr)
+                        self.replies.send(self._reply, addr)
                         self._sent_at = perf_counter()
                     return None
                 if last is not None and count < last:
                     self.stats.restarts += 1
                 self._last_count = count
                 return fields
-        self._refuse(parse_servo_packet(data))
+        self._refuse(parse_servo_packet(data) if len(data) < MAX_DATAGRAM else
+                     Refused("foreign", f"a datagram of {MAX_DATAGRAM} bytes or more"))
         return None
 
     def _refuse(self, refused: ServoPacket | Refused) -> None:
@@ -243,9 +302,9 @@ class Bridge:
             commands = self.map.command_list(pwm)
             if commands != self._commands:  # (the PWM moved inside the ESC's dead band: nothing to do)
                 self._commands = commands
-                # the step API's set_rpm without its checks (the map's commands are finite, one per
-                # thruster): they cost more than the rest of the frame's map; the schedule copies the list
-                self._inputs.set(self.vehicle.k, rpm=commands)
+                # into the live RPM array (the map's commands are finite, one per thruster): struct writes
+                # the 8-byte floats where NumPy would build a new array
+                self._write_rpm(self._rpm, 0, *commands)
         return stats.steps_per_frame  # type: ignore[return-value]
 
     def answer(self, addr: Any) -> float:
@@ -253,7 +312,7 @@ class Bridge:
         Returns the wall time held [s]."""
         self._reply = self.reply()
         held = 0.0 if self.control is None else self.hold([self])
-        self.sock.sendto(self._reply, addr)
+        self.replies.send(self._reply, addr)
         self._sent_at = perf_counter()
         self.stats.frames += 1
         return held
@@ -281,33 +340,35 @@ class Bridge:
         """The newest sample as SITL reads it (see the module docstring; plain floats: a 3-vector a
         frame costs less so than through NumPy)."""
         sample = self._sample
-        meas = self.imu.last_delivered
-        if meas is None or sample.k < 0:
+        row = sample.imu_row
+        if row is None or sample.k < 0:
             raise BulletrovError("the IMU has not measured yet")
-        g = meas[1]["angular_rate"].tolist()
-        a = meas[1]["specific_force"].tolist()
+        i, j = self._gyro_at, self._accel_at
+        gx, gy, gz, ax, ay, az = row[i], row[i + 1], row[i + 2], row[j], row[j + 1], row[j + 2]
+        check = gx + gy + gz + ax + ay + az
+        if check - check != 0.0:  # (nan or inf: SITL's parser would read garbage; the state is finite,
+            # the run ends at a divergence, and the rangefinders' text is checked where it is made)
+            raise ValueError(f"a SITL reply carries finite numbers only, got the IMU's {row[1:]}")
         n, e, d, w, qx, qy, qz, u, v, r = sample.state[:10]
         # the body velocity to NED: v' = v + w t + q_vec x t, t = 2 (q_vec x v)
         tx, ty, tz = 2.0 * (qy * r - qz * v), 2.0 * (qz * u - qx * r), 2.0 * (qx * v - qy * u)
-        values = ((sample.k + 1) * self._dt, g[0], g[1], g[2], a[0], a[1], a[2], n, e, d,
-                  u + w * tx + (qy * tz - qz * ty), v + w * ty + (qz * tx - qx * tz), r + w * tz + (qx * ty - qy * tx),
-                  w, qx, qy, qz)
-        return fill_reply(self._reply_format(), values)
+        if sample.ranges_new:
+            sample.ranges_new = False
+            self._format = self._ranges_format()
+        return self._format % ((sample.k + 1) * self._dt, gx, gy, gz, ax, ay, az, n, e, d,
+                               u + w * tx + (qy * tz - qz * ty), v + w * ty + (qz * tx - qx * tz),
+                               r + w * tz + (qx * ty - qy * tx), w, qx, qy, qz)
 
-    def _reply_format(self) -> bytes:
+    def _ranges_format(self) -> bytes:
         """The reply's format with rng_1, rng_2, ... written in: each rangefinder's newest distance (no
-        echo: left out), made again only when one has measured anew (they measure at 5-10 Hz, the frames
+        echo: left out). Made again only when one has measured anew (they measure at 5-10 Hz, the frames
         come at 1 kHz)."""
-        news = [sensor.last_delivered for sensor, _ in self.rangefinders]
-        old = self._range_from
-        if len(news) != len(old) or not all(map(operator.is_, news, old)):
-            self._range_from = news
-            ranges: list[float | None] = []
-            for m, (_, output) in zip(news, self.rangefinders):
-                d = float(m[1][output][0]) if m is not None and m[2] else math.nan
-                ranges.append(d if math.isfinite(d) else None)
-            self._format = reply_format(ranges)
-        return self._format
+        ranges: list[float | None] = []
+        for sensor, output in self.rangefinders:
+            m = sensor.last_delivered
+            d = float(m[1][output][0]) if m is not None and m[2] else math.nan
+            ranges.append(d if math.isfinite(d) else None)
+        return reply_format(ranges)
 
 
 def serve_fleet(run: Any, bridges: list[Bridge], first_timeout_s: float, idle_timeout_s: float) -> str:
@@ -352,7 +413,7 @@ def serve_fleet(run: Any, bridges: list[Bridge], first_timeout_s: float, idle_ti
                 b._reply = b.reply()
             bridges[0].hold(bridges)
             for i, b in enumerate(bridges):
-                b.sock.sendto(b._reply, pending[i][1])  # type: ignore[arg-type]
+                b.replies.send(b._reply, pending[i][1])  # type: ignore[arg-type]
                 b._sent_at = perf_counter()
                 b.stats.frames += 1
             pending.clear()

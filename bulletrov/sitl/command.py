@@ -202,10 +202,10 @@ def cmd_sitl(args: argparse.Namespace) -> int:
             "ardusub": plans[i].text() if args.ardusub else None}))
     notice_compiling()
     processes: list[ardusub.ArduSubProcess] = []
+    bridges: list[Bridge] = []
     try:
         with build(scenario, output_dir=out, observers=observers, vehicle_observers=per_vehicle, keep=False) as run:
             folder.prepare(out, overwrite=args.overwrite)
-            bridges = []
             for i, (name, member) in enumerate(members):
                 v = run.vehicles[name]
                 b = Bridge(run, socks[i], servo_map(member.vehicle.ardusub, v.model.n_thrusters),  # type: ignore[arg-type]
@@ -250,6 +250,8 @@ def cmd_sitl(args: argparse.Namespace) -> int:
     finally:
         for s in socks:
             s.close()
+        for b in bridges:
+            b.close()
         for p in processes:
             p.stop()
     end = run.end
