@@ -77,6 +77,47 @@ settings.register_profile("bulletrov", deadline=None, max_examples=100)
 settings.load_profile("bulletrov")
 
 
+#: the kernel families the suite needs, each compiled (or loaded from the cache) by one process of
+#: :func:`pytest_configure`, both at once: the Bullet engine's step with the EKF's kernels; the reference
+#: engine's with the batched engine's (a gym vector environment)
+_WARM_UPS = (
+    "from bulletrov.config import load_scenario\n"
+    "from bulletrov.simulation import Simulation\n"
+    "with Simulation(load_scenario('lawnmower_ekf', ['simulation.duration=0.05']), keep=False) as s:\n"
+    "    s.run()\n",
+    "from bulletrov.config import load_scenario\n"
+    "from bulletrov.simulation import Simulation\n"
+    "with Simulation(load_scenario('dp_current', ['simulation.duration=0.05']), engine='reference', keep=False) as s:\n"
+    "    s.run()\n"
+    "try:\n"
+    "    import gymnasium as gym, bulletrov.gym\n"
+    "except ImportError:\n"
+    "    raise SystemExit(0)\n"
+    "e = gym.make_vec('bulletrov/StationKeeping-v0', num_envs=2, vectorization_mode='vector_entry_point')\n"
+    "e.reset(seed=0)\n"
+    "e.step(e.action_space.sample())\n"
+    "e.close()\n",
+)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """In the main process, before xdist starts its workers: the kernels compiled into the cache the
+    workers read, by two processes at once. Otherwise every worker compiles the same kernels at its
+    start (a fresh clone: about 100 s of processor time each, done twice)."""
+    import os
+    import subprocess
+    import sys
+
+    if hasattr(config, "workerinput") or config.option.collectonly:
+        return
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              text=True, env=dict(os.environ, PYTHONWARNINGS="ignore")) for code in _WARM_UPS]
+    for proc in procs:
+        _, err = proc.communicate()
+        if proc.returncode != 0:  # (the tests then compile what they need themselves, and say what fails)
+            print(f"conftest: warming the kernel cache failed: {err.strip().splitlines()[-1:]}", file=sys.stderr)
+
+
 @pytest.fixture(scope="session", autouse=True)
 def compiled_kernels() -> None:
     """Compile (or load) the core kernels once, in this process, before any test: a subprocess test

@@ -123,12 +123,12 @@ def test_live_view_redraws_while_running(tmp_path):
     from bulletrov.recording.live_plot import LiveObserver, LiveView
     from bulletrov.simulation import Simulation
 
-    live = LiveView(tmp_path / "live.png", period=0.0)  # every chunk of the loop
-    with Simulation(load_scenario("straight_current_los_b", ["simulation.duration=30"]),
+    live = LiveView(tmp_path / "live.png", period=0.0)  # every block the observers hear
+    with Simulation(load_scenario("straight_current_los_b", ["simulation.duration=3"]),
                     observers=[LiveObserver(live)]) as sim:
         sim.run()
         east_now = float(sim.engine.state_ned()[1])
-    assert live.updates >= 3  # 3000 steps in chunks of at most 1000, plus the last
+    assert live.updates >= 30  # 300 steps in blocks cut at the control system's 10 Hz ticks, plus the end
     assert (tmp_path / "live.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(live._path_line.get_xdata()) > 2 and math.isclose(live._track.get_xdata()[-1], east_now,
                                                                  abs_tol=0.2)
