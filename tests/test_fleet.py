@@ -398,3 +398,27 @@ def write_many(tmp_path, n: int):
     path = tmp_path / "many.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
+
+
+def test_a_fleets_figures_are_drawn_side_by_side_and_one_that_fails_is_said(tmp_path, monkeypatch, capsys):
+    """Every vehicle's plot.png and fleet.png drawn by the fleet's few helpers by the time the command
+    returns; a figure that fails is said on stderr (exit 1) and the others are drawn all the same; no
+    helper is left."""
+    import multiprocessing
+
+    from bulletrov.recording import plot_process
+
+    real = plot_process.draw
+
+    def draw(out, label, result):  # (the helpers are forked after this: they draw with it)
+        if out.name == "rov2":
+            raise ValueError("no ink")
+        real(out, label, result)
+
+    monkeypatch.setattr(plot_process, "draw", draw)
+    out = tmp_path / "o"
+    assert main(["run", str(write_many(tmp_path, 4)), "--out", str(out), "--no-progress"]) == 1
+    assert "an output was not finished: FleetFolder: RuntimeError: ValueError: no ink" in capsys.readouterr().err
+    assert all((out / f"rov{i}" / "plot.png").stat().st_size > 10000 for i in (1, 3, 4))
+    assert not (out / "rov2" / "plot.png").exists() and (out / "fleet.png").stat().st_size > 10000
+    assert multiprocessing.active_children() == []

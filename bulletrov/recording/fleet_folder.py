@@ -52,6 +52,8 @@ def fleet_folders(out: Path, scenario: FleetScenario, plots: bool = True,
                                contacts=True if touch else None)
                for name, member in scenario.members}
     top = FleetFolder(out, scenario, members, overwrite, plots)
+    for m in members.values():
+        m.fleet = top
     if bag is not None:
         from bulletrov.ros.bag import FleetBag
 
@@ -154,6 +156,7 @@ class FleetFolder(Observer):
         self._f: Any = None
         self.summary: dict[str, Any] | None = None
         self.plots = plots
+        self._plotter: Any = None  #: the PlotPool of a run going on
 
     def on_start(self, fleet: "RunView") -> None:  # type: ignore[override]
         from bulletrov.recording import folder
@@ -176,10 +179,10 @@ class FleetFolder(Observer):
         if self.bag is not None:
             self.bag.on_start(fleet)  # type: ignore[arg-type]
         self._plotter = None
-        if self.plots:
+        if self.plots:  # the vehicles' plots and fleet.png, on as many helpers as processors
             from bulletrov.recording import plot_process
 
-            self._plotter = plot_process.take()  # matplotlib loads while the run goes
+            self._plotter = plot_process.PlotPool(len(self.members) + 1)  # matplotlib loads while the run goes
 
     def on_rows(self, fleet: "RunView", rows: dict[str, Rows]) -> None:  # type: ignore[override]
         self.separations.add(rows)
@@ -213,14 +216,19 @@ class FleetFolder(Observer):
         finally:
             folder.release(self.out)
 
+    def submit_plot(self, out: Path, label: str, result: Any) -> None:
+        """A vehicle's plots, to the fleet's helpers (drawn by the end of :meth:`on_end`)."""
+        if self._plotter is not None:
+            self._plotter.submit(out, label, result)
+
     def _draw(self, end: RunEnd) -> None:
-        """fleet.png from the vehicles' decimated rows (what their own plots draw)."""
+        """fleet.png from the vehicles' decimated rows (what their own plots draw), then every figure
+        asked for waited for."""
         plotter, self._plotter = self._plotter, None
         if plotter is None:
             return
         results = {name: m.plot_data.result for name, m in self.members.items()
                    if m.plot_data is not None and m.plot_data.result is not None}
         if end.status != "reset" and results and all(r.data.shape[0] > 1 for r in results.values()):
-            plotter.draw(self.out, self.scenario.file.name if self.scenario.file else self.scenario.label, results)
-        else:
-            plotter.close()
+            plotter.submit(self.out, self.scenario.file.name if self.scenario.file else self.scenario.label, results)
+        plotter.wait()

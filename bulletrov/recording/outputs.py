@@ -158,6 +158,8 @@ class RunFolder(Observer):
                                                   self.plot_data)
                                       if p is not None]
         self.summary: dict[str, Any] | None = None
+        #: the fleet's folder when this is one of its vehicles (its helpers draw this vehicle's plots)
+        self.fleet: Any = None
 
     # -- the run ------------------------------------------------------------------------------------
     def on_start(self, sim: "VehicleView") -> None:
@@ -170,7 +172,7 @@ class RunFolder(Observer):
                 resolved["control"]["modules"] = sim.control.resolved_entries(resolved["control"]["modules"])
             (self.out / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
         self._plotter = None
-        if self.plot_data is not None:
+        if self.plot_data is not None and self.fleet is None:  # (one of a fleet: the fleet's helpers draw)
             from bulletrov.recording import plot_process
 
             self._plotter = plot_process.take()  # imports matplotlib while the run goes
@@ -238,15 +240,17 @@ class RunFolder(Observer):
             np.savetxt(self.out / "path.csv", np.asarray(path), fmt="%.10g", delimiter=",", header="north,east,down",
                        comments="")
         plotter, self._plotter = self._plotter, None
-        if plotter is not None:
-            result = self.plot_data.result if self.plot_data is not None else None
-            if end.status != "reset" and result is not None and result.data.shape[0] > 1:
-                label = self.scenario.file.name if self.scenario.file else self.scenario.label
-                if sim.vehicle_names:  # one of several vehicles: say which
-                    label = f"{label}: {sim.name}"
+        result = self.plot_data.result if self.plot_data is not None else None
+        if end.status != "reset" and result is not None and result.data.shape[0] > 1:
+            label = self.scenario.file.name if self.scenario.file else self.scenario.label
+            if sim.vehicle_names:  # one of several vehicles: say which
+                label = f"{label}: {sim.name}"
+            if self.fleet is not None:
+                self.fleet.submit_plot(self.out, label, result)  # drawn beside the others, waited for by the fleet
+            elif plotter is not None:
                 plotter.draw(self.out, label, result)
-            else:
-                plotter.close()
+        elif plotter is not None:
+            plotter.close()
 
     # -- summary.json -------------------------------------------------------------------------------
     def _summary(self, sim: "VehicleView", end: RunEnd) -> dict[str, Any]:

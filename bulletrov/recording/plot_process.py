@@ -11,6 +11,7 @@ from __future__ import annotations
 import atexit
 import gc
 import multiprocessing
+import os
 import signal
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -66,15 +67,16 @@ def _serve(conn: Any, parent_end: Any) -> None:
             break
         prepare_figure(kind)
 
-    try:
-        out, label, result = conn.recv()
-    except (EOFError, OSError):
-        return
-    try:
-        draw(out, label, result)
-        conn.send(None)
-    except Exception as e:  # noqa: BLE001 - reported by the run
-        conn.send(f"{type(e).__name__}: {e}")
+    while True:  # one run's figures, or (a fleet's pool) several runs' one after another
+        try:
+            out, label, result = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            draw(out, label, result)
+            conn.send(None)
+        except Exception as e:  # noqa: BLE001 - reported by the run
+            conn.send(f"{type(e).__name__}: {e}")
 
 
 _spare: "PlotProcess | None" = None
@@ -110,6 +112,8 @@ class PlotProcess:
         self._conn: Any = None
         self._proc: Any = None
         self._used = False
+        self.pending = 0  #: figures asked for and not yet answered
+        self._problems: list[str] = []
         if "fork" in multiprocessing.get_all_start_methods():
             ctx = multiprocessing.get_context("fork")
             self._conn, child = ctx.Pipe()
@@ -119,22 +123,45 @@ class PlotProcess:
 
     def draw(self, out: Path, label: str, result: "RunResult | dict[str, RunResult]") -> None:
         """:func:`draw` in the helper when there is one; RuntimeError if that failed."""
+        self.submit(out, label, result)
+        try:
+            self.wait()
+        finally:
+            self.close()
+
+    def submit(self, out: Path, label: str, result: "RunResult | dict[str, RunResult]") -> None:
+        """Ask the helper for :func:`draw` and go on (:meth:`wait` for it); without a helper, draw now."""
         if self._proc is None:
-            return draw(out, label, result)
+            try:
+                draw(out, label, result)
+            except Exception as e:  # noqa: BLE001 - raised by wait(), as a helper's failure is
+                self._problems.append(f"{type(e).__name__}: {e}")
+            return
         self._used = True
         for r in (result.values() if isinstance(result, dict) else [result]):
             r.euler()  # computed here, where the kernels are loaded (the helper never loads numba)
         try:
             self._conn.send((out, label, result))
-            if not self._conn.poll(TIMEOUT):
-                raise RuntimeError(f"the plots took more than {TIMEOUT:g} s")
-            problem = self._conn.recv()
+            self.pending += 1
+        except (OSError, BrokenPipeError):
+            self._problems.append("the plotting process died")
+
+    def wait(self) -> None:
+        """Until the figures asked for are drawn; RuntimeError with the first failure."""
+        try:
+            while self.pending:
+                if not self._conn.poll(TIMEOUT):
+                    raise RuntimeError(f"the plots took more than {TIMEOUT:g} s")
+                problem = self._conn.recv()
+                self.pending -= 1
+                if problem:
+                    self._problems.append(problem)
         except (EOFError, OSError, BrokenPipeError):
-            problem = "the plotting process died"
-        finally:
-            self.close()
-        if problem:
-            raise RuntimeError(problem)
+            self.pending = 0
+            self._problems.append("the plotting process died")
+        problems, self._problems = self._problems, []
+        if problems:
+            raise RuntimeError(problems[0])
 
     def close(self) -> None:
         """End the helper (at once when it was not asked to draw)."""
@@ -147,3 +174,34 @@ class PlotProcess:
                 self._proc.kill()
                 self._proc.join()
             self._proc = None
+
+
+class PlotPool:
+    """Helpers that draw several runs' figures at once (a fleet: each vehicle's plots and fleet.png), as
+    many as there are processors or figures, whichever is fewer: a helper each would import matplotlib
+    once per vehicle, and one helper would draw them one after the other."""
+
+    def __init__(self, figures: int) -> None:
+        n = max(1, min(figures, os.cpu_count() or 1))
+        self.helpers = [take()] + [PlotProcess() for _ in range(n - 1)]
+
+    def submit(self, out: Path, label: str, result: "RunResult | dict[str, RunResult]") -> None:
+        """:meth:`PlotProcess.submit` to the helper with the fewest figures to draw."""
+        min(self.helpers, key=lambda h: h.pending).submit(out, label, result)
+
+    def wait(self) -> None:
+        """Every figure drawn, every helper ended; RuntimeError with the first failure."""
+        problems = []
+        for h in self.helpers:
+            try:
+                h.wait()
+            except RuntimeError as e:
+                problems.append(e)
+            finally:
+                h.close()
+        if problems:
+            raise problems[0]
+
+    def close(self) -> None:
+        for h in self.helpers:
+            h.close()
