@@ -322,3 +322,26 @@ def test_a_script_holds_simulated_time_and_sitl_gets_one_reply_per_frame(tmp_pat
     assert late["timestamp"] == pytest.approx(0.010, abs=1e-12)
     s = json.loads((tmp_path / "run" / "summary.json").read_text())["sitl"]
     assert (s["frames"], s["repeated"], s["holds"]) == (10, 1, 2)
+
+
+def test_a_reply_to_a_sitl_that_has_gone_is_lost_and_the_next_sitl_gets_its_own():
+    """The replies' connected socket hears of a SITL that has gone (ICMP port unreachable) and says so at
+    its next send: that reply, to a SITL restarted on another port, still goes."""
+    from bulletrov.sitl.bridge import ReplySocket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gone:
+        gone.bind(("127.0.0.1", 0))
+        gone_addr = gone.getsockname()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as restarted:
+        restarted.bind(("127.0.0.1", 0))
+        restarted.settimeout(600)
+        replies = ReplySocket()
+        try:
+            replies.send(b"to the first", gone_addr)
+            time.sleep(0.05)  # (the kernel's port unreachable comes back)
+            replies.send(b"again to the first", gone_addr)
+            time.sleep(0.05)
+            replies.send(b"to the second", restarted.getsockname())
+            assert restarted.recv(64) == b"to the second"
+        finally:
+            replies.close()

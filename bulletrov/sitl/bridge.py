@@ -132,13 +132,21 @@ class ReplySocket:
         self.peer: Any = None  #: the address it is connected to
 
     def send(self, data: bytes, addr: Any) -> None:
-        """``data`` to ``addr`` (SITL's address, as ``recvfrom`` gave it)."""
+        """``data`` to ``addr`` (SITL's address, as ``recvfrom`` gave it). A SITL that has gone loses its
+        reply, as with ``sendto``: a connected socket hears of it (ICMP port unreachable) and reports it
+        on its next send instead of sending; that send is made again."""
         if addr != self.peer:
             if self.sock is None:
                 self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             self.sock.connect(addr)
             self.peer = addr
-        self.sock.send(data)  # type: ignore[union-attr]
+        try:
+            self.sock.send(data)  # type: ignore[union-attr]
+        except ConnectionRefusedError:  # (an earlier reply's; this one was not sent)
+            try:
+                self.sock.send(data)  # type: ignore[union-attr]
+            except ConnectionRefusedError:
+                pass
 
     def close(self) -> None:
         if self.sock is not None:
