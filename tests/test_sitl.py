@@ -169,7 +169,7 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
     of the frame's step, timestamped with bulletrov's clock after the frame (the first at one step, never
     0: SITL reads a clock of 0 as "not stopped" and ArduSub would boot on the wall clock,
     AP_HAL_SITL/system.cpp micros64), the same reply again for a repeated frame count without a
-    step (once it cannot have crossed the reply), nothing while no packet comes; foreign and malformed
+    step (one that reached the bridge after the reply: the reply lost), nothing while no packet comes; foreign and malformed
     packets counted and ignored; SITL silent for --idle: the run ends (status ended, exit 0) with its
     folder written."""
     port = _free_port()
@@ -183,7 +183,7 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
             sitl.sendto(servo_packet(1000, count, [1700] * 8 + [1500] * 8), ("127.0.0.1", port))
             replies.append(json.loads(sitl.recv(4096)))
         again = servo_packet(1000, 200, [1900] * 8 + [1500] * 8)  # SITL re-sends a frame it has no reply for
-        time.sleep(1.0)  # (as SITL does, a second later: a repeat that soon after cannot have crossed it)
+        time.sleep(1.0)  # (as SITL does, a second later: after the reply, it cannot have crossed it)
         sitl.sendto(again, ("127.0.0.1", port))
         repeat = json.loads(sitl.recv(4096))
         sitl.sendto(b"not a servo packet", ("127.0.0.1", port))
@@ -216,6 +216,46 @@ def test_the_bridge_steps_in_lockstep_and_ends_when_sitl_stops(tmp_path):
     rows = np.loadtxt(tmp_path / "run" / "timeseries.csv", delimiter=",", skiprows=1)
     assert rows[-1, 0] == pytest.approx(0.2, abs=1e-9)  # output.rate 50: a row every 20 steps
     assert "no packet for 2 s" in out
+
+
+def test_a_repeat_that_crossed_the_reply_is_never_answered_however_late_the_bridge_reads_it():
+    """SITL re-sends a frame after a second without its reply (SIM_JSON.cpp ``recv_fdm``) and takes the
+    next reply it reads as its frame's. A re-send that reached the bridge before the reply went crossed
+    it: answering it too would give SITL a second copy, taken as the next frame's reply (a frame's shift
+    for the rest of the run). It is not answered when the bridge reads it 0.6 s after its reply (a loaded
+    machine, a SIGSTOP: the wall-clock rule before, 0.5 s after the reply, answered it); one that
+    arrived after the reply (the reply lost) is."""
+    from bulletrov.config import load_scenario
+    from bulletrov.simulation import Simulation
+    from bulletrov.sitl.bridge import MAX_DATAGRAM, Bridge, open_socket
+    from bulletrov.sitl.command import servo_map
+
+    scenario = load_scenario("bluerov2_ardusub", ["sensors=[{type: imu, rate: 1000}]"])
+    sim = Simulation(scenario, keep=False)
+    sock, sitl = open_socket(0), socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    bridge = Bridge(sim, sock, servo_map(scenario.vehicle.ardusub, sim.model.n_thrusters), sim.sensors[0], [])
+    try:
+        sitl.settimeout(600)
+        frame = servo_packet(1000, 1, [1500] * 16)
+        sitl.sendto(frame, sock.getsockname())
+        sitl.sendto(frame, sock.getsockname())  # re-sent before the reply went: the two cross
+        assert bridge.handle(*sock.recvfrom(MAX_DATAGRAM))
+        reply = sitl.recv(4096)
+        time.sleep(0.6)  # the bridge reads the re-send late
+        assert not bridge.handle(*sock.recvfrom(MAX_DATAGRAM))
+        sitl.setblocking(False)
+        with pytest.raises(BlockingIOError):  # one reply for the frame
+            sitl.recv(4096)
+        sitl.settimeout(600)
+        sitl.sendto(frame, sock.getsockname())  # re-sent after the reply: SITL never had it
+        assert not bridge.handle(*sock.recvfrom(MAX_DATAGRAM))
+        assert sitl.recv(4096) == reply
+        assert (bridge.stats.frames, bridge.stats.repeated) == (1, 2)
+    finally:
+        bridge.close()
+        sock.close()
+        sitl.close()
+        sim.close()
 
 
 def test_no_sitl_is_one_line_and_exit_2(tmp_path):

@@ -14,8 +14,11 @@ first reply's timestamp is one step, never 0: SITL takes a timestamp of 0 as no 
 clock of 0 as "not stopped" (``AP_HAL_SITL/system.cpp`` ``micros64``: the wall clock), and ArduSub
 would boot on the wall clock (docs/ardusub.md, "Determinism"). Without packets nothing steps: SITL's
 clock and bulletrov's stand still together. A packet with the frame count of the last one (SITL re-sends after a second
-without a reply) is answered again without a step, unless it crossed the reply (came within
-:data:`CROSSED_S` of it: SITL would take a second copy for its next frame's reply). Anything else on
+without a reply) is answered again without a step only when it reached the bridge's socket after the
+reply went (the reply was lost): one that arrived before it crossed the reply, and SITL would take a
+second copy for its next frame's reply, a frame's shift for the rest of the run. The kernel's arrival
+time of the datagram decides (:func:`arrival_s`), not when the bridge reads it, which a loaded machine
+or a stopped bridge delays by any amount. Anything else on
 the port is counted and ignored. A script may hold the run at a simulated time
 (:mod:`bulletrov.sitl.control`).
 
@@ -27,9 +30,11 @@ and replies go out on a socket connected to SITL (:class:`ReplySocket`).
 
 from __future__ import annotations
 
+import fcntl
 import math
 import socket
 import struct
+import time
 from dataclasses import dataclass, field
 from time import perf_counter
 from typing import TYPE_CHECKING, Any
@@ -50,9 +55,11 @@ if TYPE_CHECKING:
 #: the receive buffer [bytes]: SITL's packets are 40 or 72 bytes; a longer datagram is cut to this (and refused).
 #: A small buffer is a cheaper receive (CPython allocates it, then shrinks it to the datagram)
 MAX_DATAGRAM = 256
-#: a repeated frame within this long [s] of its reply crossed the reply (SITL re-sends after 1 s
-#: without one): not answered again (SITL would take the second copy for its next frame's reply)
-CROSSED_S = 0.5
+#: Linux's ioctl for the arrival time of a socket's last datagram (struct timeval, the real-time clock)
+SIOCGSTAMP = 0x8906
+#: a repeat that arrived this long [s] after the reply went is one SITL sent without it (the two clocks'
+#: readings to compare them are microseconds apart; SITL re-sends a second after its frame)
+LOST_MARGIN_S = 1e-3
 STATE_COLUMNS = 13  #: a sample's first columns: north, east, down, q_w..q_z, u, v, w, p, q, r (bulletrov.sample)
 
 
@@ -65,7 +72,7 @@ class BridgeStats:
     """What the bridge saw and what it cost (``sitl`` in the run's summary)."""
 
     frames: int = 0  #: servo packets that stepped the simulation
-    repeated: int = 0  #: packets with the last frame count, answered again without a step
+    repeated: int = 0  #: packets with the last frame count (answered again, without a step, when the reply was lost)
     malformed: int = 0  #: SITL's magic, wrong length or frame rate
     foreign: int = 0  #: not SITL's at all
     restarts: int = 0  #: frame count went backwards (SITL restarted)
@@ -114,10 +121,23 @@ class LastSample(Observer):
 
 
 def open_socket(port: int, host: str = "127.0.0.1") -> socket.socket:
-    """The UDP socket SITL sends to (bound to loopback)."""
+    """The UDP socket SITL sends to (bound to loopback), its datagrams stamped with their arrival time
+    by the kernel (:func:`arrival_s`)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind((host, port))
+    arrival_s(sock)  # (the first ask turns the stamps on: no datagram yet)
     return sock
+
+
+def arrival_s(sock: socket.socket) -> float | None:
+    """When the last datagram read from ``sock`` reached it (the kernel's stamp, ``time.time()``'s clock)
+    [s]; None before the first, or where the system has no SIOCGSTAMP. The stamps cost the kernel a clock
+    read per datagram; asked only for a repeated frame."""
+    try:
+        sec, usec = struct.unpack("@ll", fcntl.ioctl(sock.fileno(), SIOCGSTAMP, bytes(16)))
+    except OSError:
+        return None
+    return sec + usec * 1e-6
 
 
 class ReplySocket:
@@ -242,8 +262,8 @@ class Bridge:
                     return "done"
 
     def handle(self, data: bytes, addr: Any) -> bool:
-        """One datagram: a new frame steps and is answered (True); a repeat is answered again; anything
-        else is counted (False for both)."""
+        """One datagram: a new frame steps and is answered (True); a repeat is answered again if the
+        reply was lost (:meth:`reply_lost`); anything else is counted (False for both)."""
         t0 = perf_counter()
         fields = self.accept(data, addr)
         if fields is None:
@@ -260,7 +280,7 @@ class Bridge:
 
     def accept(self, data: bytes, addr: Any) -> tuple[int, ...] | None:
         """The datagram's fields (magic, frame rate, frame count, pwm...) when it is a new frame; None for
-        a repeat (answered again at once) or a refused one (counted)."""
+        a repeat (answered again at once if the reply was lost) or a refused one (counted)."""
         layout = BY_SIZE.get(len(data))
         if layout is not None:
             fields = layout[1](data)
@@ -268,7 +288,7 @@ class Bridge:
                 count, last = fields[2], self._last_count
                 if count == last and self._reply is not None:
                     self.stats.repeated += 1
-                    if perf_counter() - self._sent_at > CROSSED_S:  # (the reply was lost)
+                    if self.reply_lost():
                         self.replies.send(self._reply, addr)
                         self._sent_at = perf_counter()
                     return None
@@ -279,6 +299,16 @@ class Bridge:
         self._refuse(parse_servo_packet(data) if len(data) < MAX_DATAGRAM else
                      Refused("foreign", f"a datagram of {MAX_DATAGRAM} bytes or more"))
         return None
+
+    def reply_lost(self) -> bool:
+        """The repeated frame just read reached the socket after the last reply went (by more than
+        :data:`LOST_MARGIN_S`): SITL sent it without having the reply. One that arrived before crossed
+        the reply (SITL re-sends after a second without one, and has the reply by now)."""
+        came = arrival_s(self.sock)
+        if came is None:  # (no stamps: never a second copy, a lost reply is recovered by none)
+            return False
+        sent = self._sent_at + (time.time() - perf_counter())  # (the reply's time on the stamps' clock)
+        return came > sent + LOST_MARGIN_S
 
     def _refuse(self, refused: ServoPacket | Refused) -> None:
         stats = self.stats
