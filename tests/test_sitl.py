@@ -259,12 +259,21 @@ def test_a_repeat_that_crossed_the_reply_is_never_answered_however_late_the_brid
 
 
 def test_no_sitl_is_one_line_and_exit_2(tmp_path):
-    proc = _sitl_cli(tmp_path, _free_port(), "--timeout", "0.5")
+    """Nothing sends: one line, exit 2, nothing written; the ArduSub command line printed meanwhile hands
+    it the --params files after the vehicle's, by their absolute paths (SITL starts in a folder of its
+    own). A --params file that is not there: one line naming --params, exit 2."""
+    (tmp_path / "extra.parm").write_text("LOG_DISARMED 1\n")
+    proc = _sitl_cli(tmp_path, _free_port(), "--timeout", "0.5", "--params", "extra.parm")
     out, err = proc.communicate(timeout=600)
     assert proc.returncode == 2
     assert err.strip().count("\n") == 0 or "compiling" in err, err
     assert "no servo packet from ArduSub SITL within 0.5 s" in err
     assert not (tmp_path / "run" / "summary.json").exists()
+    assert f"bluerov2_heavy.parm,{tmp_path.resolve() / 'extra.parm'}" in out, out
+    proc = _sitl_cli(tmp_path, _free_port(), "--params", "missing.parm")
+    out, err = proc.communicate(timeout=600)
+    assert proc.returncode == 2 and err.strip().count("\n") == 0, err
+    assert "--params" in err and "missing.parm" in err
 
 
 def test_two_vehicles_step_together_once_both_sitls_have_sent_their_frame(tmp_path):

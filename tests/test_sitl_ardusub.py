@@ -243,12 +243,15 @@ def _session(out: Path, end_s: float) -> tuple[dict[str, object], dict[str, np.n
     """One run of the bridge with ArduSub and the script to ``end_s``: (what the script saw, the
     timeseries as {column: array}, the summary, the timeseries file's bytes)."""
     out.parent.mkdir(parents=True, exist_ok=True)
+    # ArduSub's file logger works on a thread paced by the wall clock, and the main loop waits on it (docs/
+    # ardusub.md, "Repeatable scripts"): off, for a run that is a function of the replies and the script alone
+    (out.parent / "repeatable.parm").write_text("LOG_BACKEND_TYPE 0\n")
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         control = s.getsockname()[1]
     cmd = [sys.executable, "-m", "bulletrov", "sitl", "bluerov2_ardusub", "--ardusub", str(ARDUSUB),
            "--instance", str(INSTANCE), "--speedup", "100", "--idle", "5", "--no-plots", "--out", str(out),
-           "--control", str(control),
+           "--control", str(control), "--params", str(out.parent / "repeatable.parm"),
            "--set", "simulation.dt=0.002",  # 500 Hz frames (ArduSub's loop runs at 400 Hz)
            "--set", "sensors=[{type: imu, rate: 500}, {type: depth, rate: 10}, {type: altimeter, rate: 10}]"]
     bridge = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=out.parent)

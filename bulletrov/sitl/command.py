@@ -45,6 +45,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--ardusub", type=Path, default=None, metavar="PATH",
                    help="start this ArduSub SITL binary (and stop it at the end); without it, print its command line")
     p.add_argument("--speedup", type=_positive, default=1.0, help="SITL's --speedup with --ardusub (default 1)")
+    p.add_argument("--params", type=Path, action="append", default=[], metavar="FILE",
+                   help="another ArduSub parameter file, after the vehicle's (repeatable: e.g. LOG_DISARMED 1 for "
+                        "repeatable scripts, docs/ardusub.md)")
     p.add_argument("--mavlink", default=None, metavar="udp:HOST:PORT",
                    help="with --ardusub, an extra MAVLink stream (QGroundControl: udp:127.0.0.1:14550)")
     p.add_argument("--timeout", type=_positive, default=FIRST_PACKET_S,
@@ -157,6 +160,9 @@ def cmd_sitl(args: argparse.Namespace) -> int:
             raise ConfigError(e.message, scenario.label, f"{key}{e.key}") from None
     if args.ardusub is not None and not (args.ardusub.is_file() and os.access(args.ardusub, os.X_OK)):
         raise ConfigError(f"not an executable file: {args.ardusub}", "command line", "--ardusub")
+    for extra in args.params:
+        if not extra.is_file():
+            raise ConfigError(f"no such parameter file: {extra}", "command line", "--params")
     if args.mavlink is not None and args.ardusub is None:
         raise ConfigError("needs --ardusub (without it, give ArduSub its own --serial1)", "command line", "--mavlink")
     mavlink_udp = None
@@ -184,7 +190,7 @@ def cmd_sitl(args: argparse.Namespace) -> int:
     for i, (name, member) in enumerate(members):
         sub = member.vehicle.ardusub
         assert sub is not None
-        params = [Path(sub.params)] if sub.params is not None else []
+        params = ([Path(sub.params)] if sub.params is not None else []) + [e.resolve() for e in args.params]
         yaw_deg = float(member.config.initial.euler_deg[2])
         udp = mavlink_udp
         if udp is not None and i:  # each vehicle's stream on the next port (QGroundControl listens on several)
