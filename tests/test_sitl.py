@@ -262,7 +262,7 @@ def test_no_sitl_is_one_line_and_exit_2(tmp_path):
     """Nothing sends: one line, exit 2, nothing written; the ArduSub command line printed meanwhile hands
     it the --params files after the vehicle's, by their absolute paths (SITL starts in a folder of its
     own). A --params file that is not there: one line naming --params, exit 2."""
-    (tmp_path / "extra.parm").write_text("LOG_DISARMED 1\n")
+    (tmp_path / "extra.parm").write_text("LOG_BACKEND_TYPE 0\n")
     proc = _sitl_cli(tmp_path, _free_port(), "--timeout", "0.5", "--params", "extra.parm")
     out, err = proc.communicate(timeout=600)
     assert proc.returncode == 2

@@ -305,7 +305,7 @@ class Bridge:
         :data:`LOST_MARGIN_S`): SITL sent it without having the reply. One that arrived before crossed
         the reply (SITL re-sends after a second without one, and has the reply by now)."""
         came = arrival_s(self.sock)
-        if came is None:  # (no stamps: never a second copy, a lost reply is recovered by none)
+        if came is None:  # (no stamps: never a second copy; a lost reply is then not made good)
             return False
         sent = self._sent_at + (time.time() - perf_counter())  # (the reply's time on the stamps' clock)
         return came > sent + LOST_MARGIN_S

@@ -46,8 +46,8 @@ def add_parser(sub: Any) -> None:
                    help="start this ArduSub SITL binary (and stop it at the end); without it, print its command line")
     p.add_argument("--speedup", type=_positive, default=1.0, help="SITL's --speedup with --ardusub (default 1)")
     p.add_argument("--params", type=Path, action="append", default=[], metavar="FILE",
-                   help="another ArduSub parameter file, after the vehicle's (repeatable: e.g. LOG_DISARMED 1 for "
-                        "repeatable scripts, docs/ardusub.md)")
+                   help="another ArduSub parameter file, after the vehicle's (repeatable; LOG_BACKEND_TYPE 0 for "
+                        "repeatable scripts: docs/ardusub.md)")
     p.add_argument("--mavlink", default=None, metavar="udp:HOST:PORT",
                    help="with --ardusub, an extra MAVLink stream (QGroundControl: udp:127.0.0.1:14550)")
     p.add_argument("--timeout", type=_positive, default=FIRST_PACKET_S,
