@@ -1,14 +1,15 @@
-"""ArduSub SITL (the real firmware, ../shared/ardusub/ardusub) flies the simulated BlueROV2 Heavy
-through ``bulletrov sitl bluerov2_ardusub --ardusub``, with pymavlink as the ground station and a
-script keyed to simulated time (``--control``: the bridge holds the run every 0.1 s of simulated time
-while the script sends its MAVLink messages). One full flight for the module (the firmware boots once):
-a submarine's HEARTBEAT, MANUAL and arming, forward on the pilot's input moves the vehicle north while
-it heads north, a yaw input turns it the way ArduSub's heading reports, stopping the bridge (SIGSTOP)
-for 3 s freezes ArduSub's clock with bulletrov's, ALT_HOLD after a dive to 5 m holds the depth within
-0.2 m for 30 s, ArduSub's depth equals bulletrov's, the motor test of each servo spins the thruster
-ArduSub's motor matrix says. A second run of the same script's first part (boot, arming, forward, yaw
-and the SIGSTOP) gives the same timeseries, byte for byte, every row. Skipped with a reason where the
-binary (GPL: never copied into the project) or pymavlink is absent."""
+"""ArduSub SITL (the real firmware, ../shared/ardusub/ardusub) flies the simulated BlueROV2 Heavy through
+``bulletrov sitl bluerov2_ardusub --ardusub``, with pymavlink as the ground station and a script keyed to
+simulated time (``--control``: the bridge holds the run every 0.1 s of simulated time while the script
+sends its MAVLink messages; ArduSub's file log off, ``LOG_BACKEND_TYPE 0``: its logger's thread runs on the
+wall clock and the main loop waits on it at arming). One full flight for the module (the firmware boots
+once): a submarine's HEARTBEAT, MANUAL and arming, forward on the pilot's input moves the vehicle north
+while it heads north, a yaw input turns it the way ArduSub's heading reports, stopping the bridge (SIGSTOP)
+for 3 s freezes ArduSub's clock with bulletrov's, ALT_HOLD after a dive to 5 m holds the depth within 0.2 m
+for 30 s, ArduSub's depth equals bulletrov's, the motor test of each servo spins the thruster ArduSub's
+motor matrix says. A second run of the same script's first part (boot, arming, forward, yaw and the
+SIGSTOP) gives the same timeseries, byte for byte, every row. Skipped with a reason where the binary (GPL:
+never copied into the project) or pymavlink is absent."""
 
 from __future__ import annotations
 

@@ -8,7 +8,8 @@ and the frames stepped so far). The script then sends its MAVLink messages, wait
 kernel has taken them (TCP: nothing left unacknowledged, ``TIOCOUTQ`` 0), and sends the next
 ``until``. ArduSub reads its serial ports at fixed points of its own simulated clock (the SITL
 scheduler's I/O ticks, every 10 ms), so a message delivered during a hold is read at the same simulated
-time in every run: a script keyed to simulated time is repeatable. ``until inf`` lets the run go free.
+time in every run: a script keyed to simulated time is repeatable (with ArduSub's file log off,
+``LOG_BACKEND_TYPE 0``: its thread runs on the wall clock, docs/ardusub.md). ``until inf`` lets the run go free.
 
 The bridge holds at its first reply until the first ``until`` comes. While it holds, SITL's re-sent
 servo packets (it re-sends once a second without a reply) are counted as repeats and not answered:
