@@ -1,14 +1,15 @@
-"""ArduSub SITL (the real firmware, ../shared/ardusub/ardusub) flies the simulated BlueROV2 Heavy
-through ``bulletrov sitl bluerov2_ardusub --ardusub``, with pymavlink as the ground station and a
-script keyed to simulated time (``--control``: the bridge holds the run every 0.1 s of simulated time
-while the script sends its MAVLink messages). One full flight for the module (the firmware boots once):
-a submarine's HEARTBEAT, MANUAL and arming, forward on the pilot's input moves the vehicle north while
-it heads north, a yaw input turns it the way ArduSub's heading reports, stopping the bridge (SIGSTOP)
-for 3 s freezes ArduSub's clock with bulletrov's, ALT_HOLD after a dive to 5 m holds the depth within
-0.2 m for 30 s, ArduSub's depth equals bulletrov's, the motor test of each servo spins the thruster
-ArduSub's motor matrix says. A second run of the same script's first part (boot, arming, forward, yaw
-and the SIGSTOP) gives the same timeseries, byte for byte, every row. Skipped with a reason where the
-binary (GPL: never copied into the project) or pymavlink is absent."""
+"""ArduSub SITL (the real firmware, ../shared/ardusub/ardusub) flies the simulated BlueROV2 Heavy through
+``bulletrov sitl bluerov2_ardusub --ardusub``, with pymavlink as the ground station and a script keyed to
+simulated time (``--control``: the bridge holds the run every 0.1 s of simulated time while the script
+sends its MAVLink messages; ArduSub's file log off, ``LOG_BACKEND_TYPE 0``: its logger's thread runs on the
+wall clock and the main loop waits on it at arming). One full flight for the module (the firmware boots
+once): a submarine's HEARTBEAT, MANUAL and arming, forward on the pilot's input moves the vehicle north
+while it heads north, a yaw input turns it the way ArduSub's heading reports, stopping the bridge (SIGSTOP)
+for 3 s freezes ArduSub's clock with bulletrov's, ALT_HOLD after a dive to 5 m holds the depth within 0.2 m
+for 30 s, ArduSub's depth equals bulletrov's, the motor test of each servo spins the thruster ArduSub's
+motor matrix says. A second run of the same script's first part (boot, arming, forward, yaw and the
+SIGSTOP) gives the same timeseries, byte for byte, every row. Skipped with a reason where the binary (GPL:
+never copied into the project) or pymavlink is absent."""
 
 from __future__ import annotations
 
@@ -243,12 +244,15 @@ def _session(out: Path, end_s: float) -> tuple[dict[str, object], dict[str, np.n
     """One run of the bridge with ArduSub and the script to ``end_s``: (what the script saw, the
     timeseries as {column: array}, the summary, the timeseries file's bytes)."""
     out.parent.mkdir(parents=True, exist_ok=True)
+    # ArduSub's file logger works on a thread paced by the wall clock, and the main loop waits on it (docs/
+    # ardusub.md, "Repeatable scripts"): off, for a run that is a function of the replies and the script alone
+    (out.parent / "repeatable.parm").write_text("LOG_BACKEND_TYPE 0\n")
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         control = s.getsockname()[1]
     cmd = [sys.executable, "-m", "bulletrov", "sitl", "bluerov2_ardusub", "--ardusub", str(ARDUSUB),
            "--instance", str(INSTANCE), "--speedup", "100", "--idle", "5", "--no-plots", "--out", str(out),
-           "--control", str(control),
+           "--control", str(control), "--params", str(out.parent / "repeatable.parm"),
            "--set", "simulation.dt=0.002",  # 500 Hz frames (ArduSub's loop runs at 400 Hz)
            "--set", "sensors=[{type: imu, rate: 500}, {type: depth, rate: 10}, {type: altimeter, rate: 10}]"]
     bridge = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=out.parent)
