@@ -16,7 +16,10 @@ MAVLINK_TCP_PORT = 5760  #: SITL's first MAVLink serial port, TCP (+10 per insta
 PORT_STEP = 10  #: SITL moves every port by this per instance (-I N)
 DEFAULT_HOME = (33.810313, -118.393867)  #: latitude, longitude [deg] (ArduPilot's own Sub SITL location)
 SUB_PARM = "sub.parm"  #: ArduPilot's default Sub SITL parameters (Tools/autotest/default_params/)
-STOP_WAIT_S = 10.0  #: SIGTERM, then this long before SIGKILL
+#: SIGTERM, then this long [s] before SIGKILL: ArduSub SITL acts on SIGTERM in its main loop, which by then
+#: waits for a physics reply that no longer comes (SIM_JSON's recv_fdm; seen here: alive 15 s after SIGTERM)
+TERM_WAIT_S = 1.0
+STOP_WAIT_S = 10.0  #: after SIGKILL, the longest wait for it to go [s]
 
 
 def json_port(instance: int) -> int:
@@ -96,12 +99,12 @@ class ArduSubProcess:
         return self.process.poll()
 
     def stop(self) -> None:
-        """SIGTERM to its PID (SIGKILL after :data:`STOP_WAIT_S`), then its folder goes."""
+        """SIGTERM to its PID (SIGKILL after :data:`TERM_WAIT_S`), then its folder goes."""
         try:
             if self.process.poll() is None:
                 self.process.terminate()
                 try:
-                    self.process.wait(STOP_WAIT_S)
+                    self.process.wait(TERM_WAIT_S)
                 except subprocess.TimeoutExpired:
                     self.process.kill()
                     self.process.wait(STOP_WAIT_S)
