@@ -201,7 +201,3 @@ class PlotPool:
                 h.close()
         if problems:
             raise problems[0]
-
-    def close(self) -> None:
-        for h in self.helpers:
-            h.close()

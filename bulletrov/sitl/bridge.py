@@ -233,11 +233,9 @@ class Bridge:
         self._dt = float(run.dt)
         self._format = reply_format()  #: the reply's format with the rangefinders' newest text
         self.replies = ReplySocket()
-        # where the IMU's row has its angular rate and specific force (after its time)
-        at, start = {}, 1
-        for o in imu.outputs:
-            at[o.name], start = start, start + o.size
-        self._gyro_at, self._accel_at = at["angular_rate"], at["specific_force"]
+        # where the IMU's row (its CSV columns: Sensor.header) has its angular rate and specific force
+        header = imu.header()
+        self._gyro_at, self._accel_at = header.index("angular_rate_1"), header.index("specific_force_1")
 
     def close(self) -> None:
         """Close the reply socket (the receiving one is the caller's)."""
